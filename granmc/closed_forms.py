@@ -1,0 +1,111 @@
+"""Closed-form constitutive relations of Jenkins & Savage (1983), eqs (40)-(42).
+
+All three were re-derived from the collision integrals (28), (30), (32) with the
+pair distribution (38) (derivation in ``docs/derivation.md``) and are checked
+against deterministic quadrature and the Monte Carlo estimator in the tests.
+They are printed correctly in the seed; several neighbouring equations are not
+(see ``docs/errata.md``).
+
+With rho = m n, n = 6 nu / (pi sigma^3) (reduced units m = sigma = 1 by default):
+
+    kappa = 2 rho nu g0 sigma (1+e) (T/pi)^{1/2}                       (below 40)
+    gamma = kappa (1-e) / (2 sigma^2) [12 T - (3 pi + 4 alpha) sigma (T/pi)^{1/2} tr D]   (40)
+    q     = -kappa grad T                                             (41)
+    P     = pi^{1/2} kappa sigma^{-1} T^{1/2} I - (1/5) kappa (2+alpha) [(tr D) I + 2 D]  (42)
+
+Plain numpy, no numba: these are evaluated once per case.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import FlowState
+from .radial import g0 as _g0
+
+__all__ = ["ClosedForm", "TransportCoefficients", "transport_coefficients", "closed_form",
+           "kappa"]
+
+
+def kappa(nu: float, e: float, T: float, sigma: float = 1.0, m: float = 1.0) -> float:
+    """Conductivity kappa = 2 rho nu g0 sigma (1+e) (T/pi)^{1/2} (defined below eq 40).
+
+    Parameters are the solid fraction ``nu``, restitution ``e``, temperature ``T``,
+    diameter ``sigma`` and mass ``m``; ``rho = m 6 nu / (pi sigma^3)``.
+    """
+    rho = m * 6.0 * nu / (math.pi * sigma**3)
+    return 2.0 * rho * nu * _g0(nu) * sigma * (1.0 + e) * math.sqrt(T / math.pi)
+
+
+@dataclass(frozen=True)
+class TransportCoefficients:
+    """The coefficients implied by (40)-(42) at one state (nu, e, alpha, T).
+
+    Attributes
+    ----------
+    pressure : float
+        Isotropic collisional pressure p = pi^{1/2} kappa T^{1/2} / sigma
+        = 2 (1+e) rho nu g0 T.
+    shear_viscosity : float
+        mu with P_dev = -2 mu D; mu = kappa (2+alpha) / 5.
+    bulk_viscosity : float
+        lambda_b with the isotropic part p - lambda_b tr D; lambda_b = kappa (2+alpha)/5.
+    conductivity : float
+        kappa, with q = -kappa grad T (41).
+    dissipation : float
+        gamma at tr D = 0: gamma0 = 6 (1-e) kappa T / sigma^2 (eq 49).
+    dissipation_dilatation : float
+        gamma1 with gamma = gamma0 - gamma1 tr D;
+        gamma1 = kappa (1-e) (3 pi + 4 alpha) (T/pi)^{1/2} / (2 sigma).
+    """
+
+    pressure: float
+    shear_viscosity: float
+    bulk_viscosity: float
+    conductivity: float
+    dissipation: float
+    dissipation_dilatation: float
+
+
+def transport_coefficients(nu: float, e: float, alpha: float, T: float,
+                           sigma: float = 1.0, m: float = 1.0) -> TransportCoefficients:
+    """Transport coefficients of eqs (40)-(42) at solid fraction ``nu``,
+    restitution ``e``, anisotropy ``alpha`` and temperature ``T``."""
+    st = FlowState(nu=nu, e=e, alpha=alpha, T=T, sigma=sigma, m=m)  # validates
+    k = kappa(st.nu, st.e, st.T, st.sigma, st.m)
+    mu = k * (2.0 + st.alpha) / 5.0
+    return TransportCoefficients(
+        pressure=math.sqrt(math.pi) * k * math.sqrt(st.T) / st.sigma,
+        shear_viscosity=mu,
+        bulk_viscosity=mu,
+        conductivity=k,
+        dissipation=6.0 * (1.0 - st.e) * k * st.T / st.sigma**2,
+        dissipation_dilatation=k * (1.0 - st.e) * (3.0 * math.pi + 4.0 * st.alpha)
+        * math.sqrt(st.T / math.pi) / (2.0 * st.sigma),
+    )
+
+
+@dataclass(frozen=True)
+class ClosedForm:
+    """P (3x3), q (3) and gamma from eqs (40)-(42) for one :class:`FlowState`."""
+
+    P: np.ndarray
+    q: np.ndarray
+    gamma: float
+
+
+def closed_form(state: FlowState) -> ClosedForm:
+    """Evaluate eqs (40), (41), (42) at ``state``.
+
+    Only the symmetric part D of the velocity gradient enters (42); the
+    antisymmetric part (rotation) drops out.
+    """
+    tc = transport_coefficients(state.nu, state.e, state.alpha, state.T, state.sigma, state.m)
+    D = state.D
+    trD = float(np.trace(D))
+    P = tc.pressure * np.eye(3) - tc.shear_viscosity * (trD * np.eye(3) + 2.0 * D)   # (42)
+    q = -tc.conductivity * np.asarray(state.grad_T, dtype=float)                   # (41)
+    gamma = tc.dissipation - tc.dissipation_dilatation * trD                       # (40)
+    return ClosedForm(P=P, q=q, gamma=float(gamma))
