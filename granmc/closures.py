@@ -79,7 +79,7 @@ def nu_from_phi(y) -> np.ndarray:
         xn = x - f / dphi_dnu(x)
         bad = ~((xn > lo) & (xn < hi))
         xn = np.where(bad, 0.5 * (lo + hi), xn)
-        done = np.all(np.abs(xn - x) <= 4e-16 * np.maximum(x, 1e-300))
+        done = np.all((np.abs(xn - x) <= 1e-15 * np.maximum(x, 1e-300)) | (np.abs(f) <= 2e-16 * y))
         x = xn
         if done:
             break

@@ -37,7 +37,7 @@ from .closures import RHO_P, Closure, ClosureScaling, nu_from_phi, dphi_dnu, MCC
 from .params import check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
-           "lambda_parameter"]
+           "lambda_parameter", "plot_profiles"]
 
 
 class ConvergenceError(RuntimeError):
@@ -268,14 +268,14 @@ def _newton(prob: _Problem, x0, *, tol, max_iter):
         t = min(1.0, 3.0 / big) if big > 0 else 1.0
         f0 = np.linalg.norm(R / np.concatenate([se, np.ones(len(R) - n)]))
         accepted = False
-        for _ in range(40):
+        for _ in range(30):
             xt = x + t * dx
             if prob.mode == "full" and np.any(xt[n:2 * n] <= 0):
                 t *= 0.5
                 continue
             try:
                 with np.errstate(all="ignore"):
-                    Rt, Jt, set_ = prob.residual(xt, jac=True)
+                    Rt, _, set_ = prob.residual(xt, jac=False)
             except ValueError:
                 t *= 0.5
                 continue
@@ -283,13 +283,16 @@ def _newton(prob: _Problem, x0, *, tol, max_iter):
                 t *= 0.5
                 continue
             ft = np.linalg.norm(Rt / np.concatenate([set_, np.ones(len(Rt) - n)]))
-            if ft <= (1.0 - 1e-4 * t) * f0 or ft < 1e-13:
+            if ft <= (1.0 - 1e-4 * t) * f0 or prob.scaled_norm(Rt, set_) < 1e-11:
                 accepted = True
                 break
             t *= 0.5
         if not accepted:
+            if res < 1e-9:      # already converged to round-off
+                return x, it - 1, res
             raise ConvergenceError("Newton line search failed (no descent)", "no_descent",
                                    iterations=it)
+        Rt, Jt, set_ = prob.residual(xt, jac=True)
         step = t * dx
         x, R, J, se = xt, Rt, Jt, set_
         res = prob.scaled_norm(R, se)
@@ -327,11 +330,54 @@ def _lumped_start(prob: _Problem, Qb, Qt):
 
 def _run(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar, tol, max_iter,
          x0=None):
-    prob = _Problem(sc, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar)
+    """Solve one problem; with gravity, by continuation in G from the gravity-free
+    solution (the T > 0 branch connected to it)."""
+    if G == 0.0:
+        return _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N, mode=mode, tol=tol,
+                         max_iter=max_iter)
+    p0, x_flat, it_total, res = _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N,
+                                          mode="none", tol=tol, max_iter=max_iter)
+    if mode == "full":
+        x_flat = np.concatenate([x_flat[:n], np.full(n, N), x_flat[-1:]])
+    xs = [(0.0, x_flat)]
+    theta, dtheta = 0.0, 0.125
+    while theta < 1.0:
+        th = min(1.0, theta + dtheta)
+        p = _Problem(sc, L, n, z0, dU, Qb, Qt, N, th * G, mode, rho_bar)
+        if len(xs) >= 2:   # secant predictor
+            (t1, x1), (t2, x2) = xs[-2], xs[-1]
+            start = x2 + (th - t2) / (t2 - t1) * (x2 - x1)
+            if mode == "full" and np.any(start[n:2 * n] <= 0):
+                start = x2
+        else:
+            start = xs[-1][1]
+        try:
+            x, it, res = _newton(p, start, tol=tol, max_iter=max_iter)
+            y = x[:n]
+            if np.max(np.abs(np.diff(y))) > 0.5:
+                raise ConvergenceError("under-resolved", "under_resolved")
+        except ConvergenceError:
+            dtheta *= 0.5
+            if dtheta < 1e-3:
+                y = xs[-1][1][:n]
+                raise ConvergenceError(
+                    "no positive-temperature solution: continuing from the gravity-free "
+                    f"solution, the T > 0 branch ends near G = {theta * G:.4g} (requested "
+                    f"G = {G:g}; min T -> {np.exp(y.min()):.3g})", "no_positive_solution",
+                    G_reached=theta * G) from None
+            continue
+        it_total += it
+        theta = th
+        xs.append((th, x))
+        dtheta = min(2.0 * dtheta, 0.5)
+    return p, xs[-1][1], it_total, res
+
+
+def _run_flat(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, mode, tol, max_iter):
+    prob = _Problem(sc, L, n, z0, dU, Qb, Qt, N, 0.0, mode, None)
     total_it = 0
-    if x0 is None:
-        w, S = _lumped_start(prob, Qb, Qt)
-        x0 = _initial_vector(prob, w, S)
+    w, S = _lumped_start(prob, Qb, Qt)
+    x0 = _initial_vector(prob, w, S)
     try:
         x, it, res = _newton(prob, x0, tol=tol, max_iter=max_iter)
         return prob, x, it, res
@@ -344,7 +390,7 @@ def _run(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar, tol, 
     last_ok = None
     while theta < 1.0:
         th = min(1.0, theta + dtheta) if xc is not None else 0.0
-        p = _Problem(sc, L, n, z0, dU, th * Qb, th * Qt, N, G, mode, rho_bar)
+        p = _Problem(sc, L, n, z0, dU, th * Qb, th * Qt, N, 0.0, mode, None)
         if xc is None:
             w, S = _lumped_start(p, th * Qb, th * Qt)
             start = _initial_vector(p, w, S)
@@ -361,18 +407,15 @@ def _run(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar, tol, 
             dtheta *= 0.5
             if dtheta < 1e-3:
                 y, P, S = p.split(xc)
-                lam = lambda_parameter(sc, S / N, L) if mode == "none" else float("nan")
+                lam = lambda_parameter(sc, S / N, L)
                 raise ConvergenceError(
                     "no positive-temperature solution: the T > 0 branch ends near "
                     f"{theta:.4g} x the requested boundary fluxes (min T -> {np.exp(y.min()):.3g}"
-                    + (f", lambda -> {lam:.4g}; pi^2 = {math.pi**2:.4g}" if mode == "none" else "")
-                    + ")", "no_positive_solution", theta=theta, lam=lam) from None
+                    f", lambda -> {lam:.4g}; pi^2 = {math.pi**2:.4g})",
+                    "no_positive_solution", theta=theta, lam=lam) from None
             continue
         total_it += it
         xc = xn
-        if th == 0.0:
-            theta = 0.0
-            dtheta = 0.25
         theta = th
         last_ok = (p, xn, total_it, res)
         if th >= 1.0:
@@ -610,33 +653,8 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                                "no_positive_solution")
     sgn = -1.0 if U < 0 else 1.0
     mode = "mean" if density == "mean" else "full"
-    if mode == "full":
-        # continuation through the mean-density problem for a good start
-        prob0 = _Problem(sc, L, n, 0.0, abs(U), Qb, Qt, N, G, "full", None)
-        w, S = _lumped_start(prob0, Qb, Qt)
-        x0 = _initial_vector(prob0, w, S)
-        y0, P0, _ = prob0.split(x0)
-        rb = max(min((N - P0[-1]) / (G * L) if G > 0 else 0.0, 0.999 * N / (G * L) if G > 0 else 0.0), 0.0)
-        x_start = None
-        try:
-            pm, xm, _, _ = _run(sc, L=L, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N, G=G,
-                                mode="mean", rho_bar=rb, tol=tol, max_iter=max_iter)
-            ym = xm[:n]
-            nu_m = nu_from_phi(pm.Pfix / (sc.a_p * np.exp(ym)))
-            # re-integrate the hydrostatic balance with that T profile
-            P = np.empty(n)
-            P[0] = N
-            for k in range(1, n):
-                P[k] = P[k - 1] - pm.h * G * RHO_P * nu_m[k - 1]
-            if np.all(P > 0):
-                x_start = np.concatenate([ym, P, [xm[-1]]])
-        except ConvergenceError:
-            pass
-        prob, x, it, res = _run(sc, L=L, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N, G=G,
-                                mode="full", rho_bar=None, tol=tol, max_iter=max_iter, x0=x_start)
-    else:
-        prob, x, it, res = _run(sc, L=L, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N, G=G,
-                                mode="mean", rho_bar=rho_bar, tol=tol, max_iter=max_iter)
+    prob, x, it, res = _run(sc, L=L, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N, G=G,
+                            mode=mode, rho_bar=rho_bar, tol=tol, max_iter=max_iter)
     r = _finish(prob, x, it, res, closure_name=closure.name, u0=0.0, t0=t0, rho_bar_in=rho_bar, N=N)
     if sgn < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
@@ -646,3 +664,23 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
             points=n, tol=tol, max_iter=max_iter, propagate=False))
     r.seconds = time.perf_counter() - t0
     return r
+
+
+def plot_profiles(res: ShearResult, path: str, title: str | None = None) -> None:
+    """Draw the u, T and nu profiles of ``res`` side by side into ``path`` (matplotlib)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(10, 4), sharey=True)
+    for a, v, lab in zip(ax, (res.u, res.T, res.nu), ("u", "T", r"$\nu$")):
+        a.plot(v, res.z, lw=1.8)
+        a.set_xlabel(lab)
+        a.grid(alpha=0.3)
+    ax[0].set_ylabel("z")
+    fig.suptitle(title or (f"closure={res.closure}  S/N={res.S_over_N:.5g}  "
+                           f"lambda={res.lam:.4g}" + (f"  G={res.gravity:g} ({res.density})"
+                                                     if res.gravity else "")))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
