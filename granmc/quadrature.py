@@ -98,7 +98,7 @@ from .radial import g0 as _g0
 __all__ = ["QuadratureResult", "reference", "half_range_rule", "DEFAULT_ORDER"]
 
 #: Default ``order`` per pair-distribution model.
-DEFAULT_ORDER = {"linear": 6, "exact": 24}
+DEFAULT_ORDER = {"linear": 6, "exact": 20}
 
 _N_ETA = 3    # Gauss-Hermite nodes for eta (exact to degree 5)
 _N_PERP = 2   # Gauss-Hermite nodes per perpendicular component (exact to degree 3)
@@ -381,7 +381,7 @@ def reference(state: FlowState, *, f2: str = "linear", order: int | None = None)
     order : int, optional
         Quadrature order (>= 2): Gauss-Legendre nodes in cos(theta), nodes of
         the half-range rule; the phi rule has ``2 order`` points.  Default
-        ``DEFAULT_ORDER[f2]`` (6 for linear, 24 for exact).
+        ``DEFAULT_ORDER[f2]`` (6 for linear, 20 for exact).
 
     Returns
     -------
