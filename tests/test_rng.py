@@ -1,0 +1,50 @@
+"""The random streams: distributions, independence, determinism."""
+import numpy as np
+import pytest
+from scipy import stats
+
+from granmc import rng
+
+
+def test_normal_distribution():
+    x = rng.normal_array(11, 2_000_000)
+    n = x.size
+    assert abs(x.mean()) < 4 / np.sqrt(n)
+    assert abs(x.var() - 1) < 4 * np.sqrt(2 / n)
+    assert abs(stats.skew(x)) < 4 * np.sqrt(6 / n)
+    assert abs(stats.kurtosis(x)) < 4 * np.sqrt(24 / n)
+    assert stats.kstest(x[:200_000], "norm").pvalue > 1e-4
+    # the tail beyond the ziggurat's base edge is sampled at the right rate
+    p = 2 * stats.norm.sf(rng._R)
+    cnt = np.sum(np.abs(x) > rng._R)
+    assert abs(cnt - n * p) < 5 * np.sqrt(n * p)
+    p4 = 2 * stats.norm.sf(4.5)
+    assert abs(np.sum(np.abs(x) > 4.5) - n * p4) < 5 * np.sqrt(n * p4) + 2
+
+
+def test_ziggurat_tables_consistent():
+    # every layer has the same area, including the top one
+    assert rng._TOP_AREA == pytest.approx(rng._V, rel=1e-9)
+
+
+def test_uniform_distribution():
+    u = rng.uniform_array(5, 500_000)
+    assert u.min() >= 0 and u.max() < 1
+    assert stats.kstest(u, "uniform").pvalue > 1e-4
+
+
+def test_streams_deterministic_and_distinct():
+    a = rng.normal_array(3, 1000, chunk=7)
+    b = rng.normal_array(3, 1000, chunk=7)
+    c = rng.normal_array(3, 1000, chunk=8)
+    d = rng.normal_array(4, 1000, chunk=7)
+    np.testing.assert_array_equal(a, b)
+    assert abs(np.corrcoef(a, c)[0, 1]) < 0.15 and abs(np.corrcoef(a, d)[0, 1]) < 0.15
+    # chunk j's state equals SeedSequence.spawn's j-th child
+    child = np.random.SeedSequence(3).spawn(9)[8]
+    np.testing.assert_array_equal(rng.chunk_states(3, 8, 1)[0], child.generate_state(4, np.uint64))
+
+
+def test_seed_validation():
+    with pytest.raises(ValueError, match="seed"):
+        rng.chunk_states(-1, 0, 1)
