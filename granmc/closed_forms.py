@@ -106,6 +106,6 @@ def closed_form(state: FlowState) -> ClosedForm:
     D = state.D
     trD = float(np.trace(D))
     P = tc.pressure * np.eye(3) - tc.shear_viscosity * (trD * np.eye(3) + 2.0 * D)   # (42)
-    q = -tc.conductivity * np.asarray(state.grad_T, dtype=float)                   # (41)
+    q = -tc.conductivity * np.asarray(state.grad_T, dtype=float) + 0.0             # (41); +0.0: no -0
     gamma = tc.dissipation - tc.dissipation_dilatation * trD                       # (40)
     return ClosedForm(P=P, q=q, gamma=float(gamma))

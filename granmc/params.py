@@ -26,8 +26,8 @@ def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=Fal
     The error message names the parameter and its allowed range, e.g.
     ``nu must be in (0, 1), got 1.5``.
     """
-    lb = "(" if lo_open else "["
-    rb = ")" if hi_open else "]"
+    lb = "(" if (lo_open or lo is None) else "["
+    rb = ")" if (hi_open or hi is None) else "]"
     rng = f"{lb}{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}{rb}"
     try:
         x = float(value)

@@ -1,0 +1,58 @@
+"""g0 (10) and the closed forms' transport coefficients."""
+import math
+
+import numpy as np
+import pytest
+
+import granmc as g
+from granmc.closed_forms import transport_coefficients
+from granmc.radial import dg0_dnu, g0, nu_from_pressure_function
+
+
+@pytest.mark.parametrize("nu", [1e-6, 0.1, 0.3, 0.5, 0.64, 0.9])
+def test_g0_printed_form(nu):
+    printed = 1 / (1 - nu) + 3 * nu / (2 * (1 - nu) ** 2) + nu**2 / (2 * (1 - nu) ** 3)
+    assert g0(nu) == pytest.approx(printed, rel=1e-13)
+    h = 1e-6 * (1 - nu)
+    assert dg0_dnu(nu) == pytest.approx((g0(nu + h) - g0(nu - h)) / (2 * h), rel=1e-7)
+
+
+@pytest.mark.parametrize("nu", [1e-6, 0.01, 0.3, 0.6, 0.95])
+def test_nu_inverse(nu):
+    assert nu_from_pressure_function(nu * nu * g0(nu)) == pytest.approx(nu, rel=1e-12)
+
+
+def test_g0_rejects():
+    for bad in (-0.1, 1.0, float("nan")):
+        with pytest.raises(ValueError, match="nu"):
+            g0(bad)
+
+
+def test_transport_identities():
+    nu, e, a, T, s, m = 0.37, 0.72, 1.3, 2.2, 0.5, 3.0
+    tc = transport_coefficients(nu, e, a, T, s, m)
+    rho = m * 6 * nu / (math.pi * s**3)
+    k = 2 * rho * nu * g0(nu) * s * (1 + e) * math.sqrt(T / math.pi)
+    assert tc.conductivity == pytest.approx(k, rel=1e-14)
+    assert tc.pressure == pytest.approx(2 * (1 + e) * rho * nu * g0(nu) * T, rel=1e-14)
+    assert tc.shear_viscosity == pytest.approx(k * (2 + a) / 5, rel=1e-14)
+    assert tc.dissipation == pytest.approx(6 * (1 - e) * k * T / s**2, rel=1e-14)
+    # Lun et al. (1984) dissipation, same physics: 12/sqrt(pi) (1-e^2) rho_p nu^2 g0 T^1.5 / sigma
+    rho_p = m / (math.pi * s**3 / 6)
+    assert tc.dissipation == pytest.approx(
+        12 / math.sqrt(math.pi) * (1 - e * e) * rho_p * nu**2 * g0(nu) * T**1.5 / s, rel=1e-13)
+
+
+def test_rotation_does_not_enter():
+    W = np.array([[0, 0.3, -0.2], [-0.3, 0, 0.1], [0.2, -0.1, 0]])
+    a = g.closed_form(g.FlowState(nu=0.3, e=0.8, grad_u=np.diag([0.1, 0.2, 0.3])))
+    b = g.closed_form(g.FlowState(nu=0.3, e=0.8, grad_u=np.diag([0.1, 0.2, 0.3]) + W))
+    np.testing.assert_allclose(a.P, b.P)
+    assert a.gamma == b.gamma
+
+
+def test_transport_validation():
+    with pytest.raises(ValueError, match=r"e must be in \[0, 1\]"):
+        transport_coefficients(0.3, 1.2, 1.0, 1.0)
+    with pytest.raises(ValueError, match=r"alpha must be in \[0, inf\)"):
+        transport_coefficients(0.3, 0.5, -1.0, 1.0)
