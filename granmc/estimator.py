@@ -1,0 +1,388 @@
+"""Monte Carlo estimates of the collision integrals P (28), q (30), gamma (32).
+
+Data flow: :class:`~granmc.params.FlowState` -> :func:`~granmc.f2.pair_model`
+-> sampler kernels (:mod:`granmc.samplers`) -> this module (batching, standard
+errors, stopping rules) -> :class:`Estimate`, which also carries the closed
+forms (40)-(42) and the z-score of every component.
+
+Randomness: one ``seed`` in; the run is cut into chunks of ``CHUNK`` samples and
+chunk ``j`` draws from its own stream (:func:`granmc.rng.chunk_states`).  Chunks
+are summed in index order after the parallel loop, so a seed gives bit-identical
+numbers for any thread count.
+"""
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import samplers as _s
+from ._numba import set_threads
+from .closed_forms import ClosedForm, closed_form
+from .f2 import PairModel, pair_model
+from .params import FlowState
+from .rng import chunk_states
+
+__all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
+           "sym_to_tensor"]
+
+CHUNK = 1 << 15
+SAMPLERS = ("plain", "importance", "symmetric", "linear-response")
+_KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC}
+DEFAULT_MAX_SAMPLES = 2_000_000_000
+NEGATIVE_WEIGHT_WARN = 1e-3
+
+
+class NegativeWeightWarning(UserWarning):
+    """The pair-distribution weight was negative for a non-negligible fraction of
+    samples: f2 is unphysical there (gradients not small against T^{1/2}/sigma)."""
+
+
+def sym_to_tensor(v6) -> np.ndarray:
+    """(xx, yy, zz, xy, xz, yz) -> symmetric 3x3."""
+    xx, yy, zz, xy, xz, yz = v6
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
+
+
+def _flat(cf: ClosedForm) -> np.ndarray:
+    P = cf.P
+    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *cf.q, cf.gamma])
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A Monte Carlo estimate with its uncertainty and the closed-form comparison.
+
+    Attributes
+    ----------
+    P, P_stderr : (3, 3) ndarray
+        Collisional pressure tensor (28) and its standard error.
+    q, q_stderr : (3,) ndarray
+        Collisional energy flux (30) and its standard error.
+    gamma, gamma_stderr : float
+        Collisional dissipation rate (32) and its standard error.
+    closed_form : ClosedForm
+        Eqs (40)-(42) at the same state (meaningful for ``f2="linear"``).
+    z : dict
+        ``{"P": 3x3, "q": 3, "gamma": float}``: (MC - closed form) / SE.  A
+        component that is zero by symmetry and exactly zero in both has z = 0.
+    samples : int
+        Samples used (for the linear-response sampler: summed over its terms).
+    seed, seconds, sampler, f2 : as used.
+    stop_reason : str
+        ``"samples"``, ``"rtol"``, ``"time_budget"`` or ``"max_samples"`` (the
+        target rtol was *not* reached).
+    converged : bool
+        False only when an ``rtol`` target was asked for and not reached.
+    negative_weight_fraction : float
+        Fraction of samples whose pair-distribution weight was negative.
+    rel_stderr : float
+        Largest SE/|estimate| over the components not zero by symmetry.
+    """
+
+    P: np.ndarray
+    P_stderr: np.ndarray
+    q: np.ndarray
+    q_stderr: np.ndarray
+    gamma: float
+    gamma_stderr: float
+    closed_form: ClosedForm
+    z: dict
+    samples: int
+    seed: int
+    seconds: float
+    sampler: str
+    f2: str
+    stop_reason: str
+    converged: bool
+    negative_weight_fraction: float
+    rel_stderr: float
+    state: FlowState = field(repr=False)
+
+    def flat(self):
+        """(values, stderrs, closed) as length-10 arrays in ``OUTPUT_NAMES`` order."""
+        v = np.array([*self.P[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *self.q, self.gamma])
+        se = np.array([*self.P_stderr[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *self.q_stderr,
+                       self.gamma_stderr])
+        return v, se, _flat(self.closed_form)
+
+    def table(self) -> str:
+        """Readable table: component, MC +- SE, closed form, z."""
+        v, se, cf = self.flat()
+        z = _zscores(v, se, cf)
+        lines = [f"{'component':<10} {'MC estimate':>14} {'+- SE':>11} {'closed form':>14} {'z':>7}"]
+        for name, a, b, c, zz in zip(_s.OUTPUT_NAMES, v, se, cf, z):
+            lines.append(f"{name:<10} {a:>14.7g} {b:>11.3g} {c:>14.7g} {zz:>7.2f}")
+        lines.append(f"samples {self.samples}  sampler {self.sampler}  f2 {self.f2}  seed {self.seed}  "
+                     f"seconds {self.seconds:.3f}  stop {self.stop_reason}  "
+                     f"max rel SE {self.rel_stderr:.3g}  negative-weight fraction "
+                     f"{self.negative_weight_fraction:.3g}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        cf = self.closed_form
+        return {
+            "P": self.P.tolist(), "P_stderr": self.P_stderr.tolist(),
+            "q": self.q.tolist(), "q_stderr": self.q_stderr.tolist(),
+            "gamma": self.gamma, "gamma_stderr": self.gamma_stderr,
+            "closed_form": {"P": cf.P.tolist(), "q": cf.q.tolist(), "gamma": cf.gamma},
+            "z": {"P": np.asarray(self.z["P"]).tolist(), "q": np.asarray(self.z["q"]).tolist(),
+                  "gamma": self.z["gamma"]},
+            "samples": self.samples, "seed": self.seed, "seconds": self.seconds,
+            "sampler": self.sampler, "f2": self.f2, "stop_reason": self.stop_reason,
+            "converged": self.converged, "rel_stderr": self.rel_stderr,
+            "negative_weight_fraction": self.negative_weight_fraction,
+            "inputs": self.state.as_dict(),
+        }
+
+
+def _zscores(v, se, cf):
+    d = v - cf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = np.where(se > 0, d / np.where(se > 0, se, 1.0), np.where(d == 0, 0.0, np.sign(d) * np.inf))
+    return z
+
+
+class _Accumulator:
+    """Running sums for one integral (one sampler run, one set of W terms)."""
+
+    def __init__(self, model: PairModel, kind: int, seed: int, stream: int, terms: dict):
+        self.model, self.kind, self.seed, self.terms = model, kind, seed, terms
+        self.stream = stream          # offsets chunk indices so terms use disjoint streams
+        self.nchunks = 0
+        self.n = 0
+        self.s = np.zeros(_s.NOUT)
+        self.s2 = np.zeros(_s.NOUT)
+        self.neg = 0
+
+    def run(self, nsamples: int) -> None:
+        nch = -(-nsamples // CHUNK)
+        counts = np.full(nch, CHUNK, dtype=np.int64)
+        counts[-1] = nsamples - CHUNK * (nch - 1)
+        states = chunk_states(self.seed, self.stream + self.nchunks, nch)
+        sums, sqs, negs = _s.run_chunks(states, counts, self.kind, self.model, **self.terms)
+        for j in range(nch):          # fixed order: thread-count independent
+            self.s += sums[j]
+            self.s2 += sqs[j]
+        self.neg += int(negs.sum())
+        self.nchunks += nch
+        self.n += nsamples
+
+    def mean_se(self):
+        n = self.n
+        mean = self.s / n
+        var = np.maximum(self.s2 / n - mean * mean, 0.0) * (n / max(n - 1, 1))
+        return mean, np.sqrt(var / n)
+
+
+def _check_count(name, v, lo=1):
+    if v is None:
+        return None
+    if isinstance(v, bool) or not float(v).is_integer() or int(v) < lo:
+        raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+    return int(v)
+
+
+def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
+             time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
+             seed: int = 0, threads: int | None = None, sampler: str = "symmetric",
+             f2: str = "linear", batch: int | None = None) -> Estimate:
+    """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
+
+    Parameters
+    ----------
+    state : FlowState
+        nu, e, alpha, T, the velocity gradient L[i][j] = du_i/dx_j and grad T.
+    samples : int, optional
+        Fixed sample count.  Exactly one of ``samples``, ``rtol``, ``time_budget``
+        may be given; with none, ``samples = 2**22``.
+    rtol : float, optional
+        Sample batch by batch until every component that is not zero by
+        symmetry has SE/|estimate| <= rtol, or ``max_samples`` is reached
+        (then ``converged`` is False and ``stop_reason == "max_samples"``).
+    time_budget : float, optional
+        Sample batch by batch for about this many seconds.
+    max_samples : int
+        Cap for ``rtol`` and ``time_budget`` runs.
+    seed : int
+        Non-negative; the single seed of every random stream.
+    threads : int, optional
+        numba threads (default: all).  Does not change the numbers.
+    sampler : {"plain", "importance", "symmetric", "linear-response"}
+        See :mod:`granmc.samplers`.
+    f2 : {"linear", "exact"}
+        Pair distribution (38) or (37).  The exact model has its own sampler
+        (k first, then the Maxwellians at the particle centres); ``sampler`` is
+        then ignored unless it is ``"plain"`` or the default.
+    batch : int, optional
+        First batch size for ``rtol``/``time_budget`` runs (default 2**18).
+
+    Returns
+    -------
+    Estimate
+    """
+    if not isinstance(state, FlowState):
+        raise TypeError("state must be a granmc.FlowState")
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
+    modes = sum(x is not None for x in (samples, rtol, time_budget))
+    if modes > 1:
+        raise ValueError("give at most one of samples, rtol, time_budget")
+    samples = _check_count("samples", samples, lo=2)
+    max_samples = _check_count("max_samples", max_samples, lo=2)
+    batch = _check_count("batch", batch, lo=2) or (1 << 18)
+    if rtol is not None:
+        rtol = float(rtol)
+        if not (math.isfinite(rtol) and 0 < rtol < 1):
+            raise ValueError(f"rtol must be in (0, 1), got {rtol}")
+    if time_budget is not None:
+        time_budget = float(time_budget)
+        if not (math.isfinite(time_budget) and time_budget > 0):
+            raise ValueError(f"time_budget must be > 0 seconds, got {time_budget}")
+    if isinstance(seed, bool) or not float(seed).is_integer() or int(seed) < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = int(seed)
+    if modes == 0:
+        samples = 1 << 22
+
+    model = pair_model(state, f2)
+    if f2 == "exact":
+        if sampler not in ("plain", "symmetric"):
+            raise ValueError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
+        sampler = "plain"
+        accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
+    elif sampler == "linear-response":
+        accs = _linear_response_terms(model, seed)
+    else:
+        accs = [_Accumulator(model, _KIND[sampler], seed, 0,
+                             {"iso": True} if sampler == "symmetric" else {})]
+    nonzero = model.structural_nonzero()
+    scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
+
+    prev = set_threads(threads)
+    t0 = time.perf_counter()
+    try:
+        if samples is not None:
+            _allocate_and_run(accs, samples, None)
+            stop = "samples"
+        else:
+            stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0)
+    finally:
+        set_threads(prev)
+    seconds = time.perf_counter() - t0
+
+    v, se = _combine(accs)
+    v, se = v * scale, se * scale
+    rel = _max_rel(v, se, nonzero)
+    n_total = sum(a.n for a in accs)
+    negfrac = sum(a.neg for a in accs) / n_total
+    if negfrac > NEGATIVE_WEIGHT_WARN:
+        warnings.warn(
+            f"pair-distribution weight negative for {negfrac:.2%} of samples: f2 is unphysical "
+            f"at these gradients (sigma |grad u| / T^(1/2) not small)", NegativeWeightWarning,
+            stacklevel=2)
+    cf = closed_form(state)
+    z = _zscores(v, se, _flat(cf))
+    return Estimate(
+        P=sym_to_tensor(v[:6]), P_stderr=sym_to_tensor(se[:6]), q=v[6:9].copy(),
+        q_stderr=se[6:9].copy(), gamma=float(v[9]), gamma_stderr=float(se[9]),
+        closed_form=cf, z={"P": sym_to_tensor(z[:6]), "q": z[6:9], "gamma": float(z[9])},
+        samples=int(n_total), seed=seed, seconds=seconds, sampler=sampler, f2=f2,
+        stop_reason=stop, converged=(stop != "max_samples"), negative_weight_fraction=negfrac,
+        rel_stderr=rel, state=state)
+
+
+def _max_rel(v, se, nonzero):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(nonzero, se / np.abs(v), 0.0)
+    r = np.where(np.isnan(r), np.inf, r)
+    return float(np.max(r))
+
+
+def _linear_response_terms(model: PairModel, seed: int):
+    """One accumulator per non-zero term of W: isotropic, grad u, grad T.
+
+    Each term uses its own block of chunk streams, so the terms are independent
+    and their variances add."""
+    terms = [dict(iso=True, use_L=False, use_T=False)]
+    if model.has_velocity_gradient:
+        terms.append(dict(iso=False, use_L=True, use_T=False))
+    if model.has_temperature_gradient:
+        terms.append(dict(iso=False, use_L=False, use_T=True))
+    return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
+
+
+def _combine(accs):
+    v = np.zeros(_s.NOUT)
+    var = np.zeros(_s.NOUT)
+    for a in accs:
+        m, se = a.mean_se()
+        v += m
+        var += se * se
+    return v, np.sqrt(var)
+
+
+def _allocate_and_run(accs, total, pilot):
+    """Split ``total`` new samples over the terms.
+
+    With one term it all goes there.  With several (linear response), samples go
+    where they reduce the worst relative error most: term t gets a share
+    proportional to max_i (s_ti / |v_i|) (Neyman allocation for the component
+    that sets the target), estimated from a pilot.
+    """
+    if len(accs) == 1:
+        accs[0].run(total)
+        return
+    if pilot is None or any(a.n == 0 for a in accs):
+        n0 = max(2, min(total // (4 * len(accs)), 1 << 16))
+        for a in accs:
+            a.run(n0)
+        total -= n0 * len(accs)
+        if total <= 0:
+            return
+    v, _ = _combine(accs)
+    sd = []
+    for a in accs:
+        _, se = a.mean_se()
+        sd.append(se * math.sqrt(a.n))
+    sd = np.array(sd)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(np.abs(v) > 0, sd / np.abs(v), 0.0)
+    share = np.nan_to_num(rel.max(axis=1), nan=0.0, posinf=0.0)
+    if share.sum() == 0:
+        share = np.ones(len(accs))
+    share = share / share.sum()
+    for a, f in zip(accs, share):
+        n = int(round(total * f))
+        if n >= 2:
+            a.run(n)
+
+
+def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):
+    done = lambda: sum(a.n for a in accs)
+    _allocate_and_run(accs, min(batch, max_samples), None)
+    while True:
+        v, se = _combine(accs)
+        v, se = v * scale, se * scale
+        n = done()
+        elapsed = time.perf_counter() - t0
+        if rtol is not None:
+            rel = _max_rel(v, se, nonzero)
+            if rel <= rtol:
+                return "rtol"
+            want = n * (rel / rtol) ** 2 * 1.05 if math.isfinite(rel) else 4 * n
+            nxt = int(min(max(want - n, n // 4, CHUNK), 4 * n))
+        else:
+            if elapsed >= budget:
+                return "time_budget"
+            rate = n / max(elapsed, 1e-9)
+            nxt = int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))
+        if n >= max_samples:
+            return "max_samples" if rtol is not None else "time_budget"
+        nxt = min(nxt, max_samples - n)
+        if nxt < 2:
+            return "max_samples" if rtol is not None else "time_budget"
+        _allocate_and_run(accs, nxt, True)

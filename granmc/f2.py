@@ -1,0 +1,162 @@
+"""The collisional pair distribution f2 at contact: eq (38) and eq (37).
+
+The samplers work in *reduced velocities* xi = c / T^{1/2} about the mean
+velocity at the contact point r (u(r) = 0 without loss of generality, so
+C = c - u(r) = c).  Then the Maxwellian product f10 f20 of (39)/(A10) is the
+standard normal density in (xi1, xi2) times n^2, and the only case data the
+kernels need are dimensionless gradients
+
+    Lam = sigma L / T^{1/2}     (L[i][j] = du_i/dx_j)
+    tau = sigma grad T / T
+    eta = sigma grad nu / nu    (exact model only)
+
+Linearised f2, eq (38).  With the gradient of the Maxwellians derived from (35)
+(the seed's eq (A11) is misprinted; see docs/errata.md):
+
+    (sigma/2)(k.grad) ln(f20/f10) = -(sigma/2T) c12.(L k) - (sigma/2T^2)(c12.Cbar)(k.grad T),
+
+with Cbar = (c1+c2)/2 - u, so that f2 = g0 f10 f20 W and
+
+    W = 1 - (alpha/sqrt(pi)) k.Lam k - (1/2) xi12.Lam k - (1/2)(xi12.Xibar)(k.tau).
+
+The density gradient cancels in (38) (it enters ln f20 and ln f10 equally).
+
+Exact f2, eq (37), for linear fields with particle 1 at r - sigma k/2 and
+particle 2 at r + sigma k/2 (no Taylor truncation): in reduced units
+xi1 ~ N(-Lam k/2, (1 - k.tau/2) I), xi2 ~ N(+Lam k/2, (1 + k.tau/2) I), and the
+weight n1 n2 / n^2 [1 - alpha k.u21/(pi T)^{1/2}] = (1 - (k.eta)^2/4)(1 - (alpha/sqrt(pi)) k.Lam k),
+with nu and T of g taken at the contact point.
+
+Scale factors back to physical units (m, sigma, n = 6 nu/(pi sigma^3)):
+P = n^2 g0 m sigma^3 T I_P, q = n^2 g0 m sigma^3 T^{3/2} I_q, gamma = n^2 g0 m sigma^2 T^{3/2} I_gamma,
+where I are the reduced integrals the kernels estimate.  This makes the
+scaling laws P ~ T, q ~ T^{3/2}, gamma ~ T^{3/2} exact by construction.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._numba import jit
+from .params import FlowState
+from .radial import g0 as _g0
+
+__all__ = ["PairModel", "pair_model", "linear_weight", "F2_KINDS"]
+
+F2_KINDS = ("linear", "exact")
+SQRT_PI = math.sqrt(math.pi)
+
+
+@dataclass(frozen=True)
+class PairModel:
+    """A pair distribution reduced to what the kernels need.
+
+    Attributes
+    ----------
+    kind : {"linear", "exact"}
+        Eq (38) or eq (37).
+    e, alpha : float
+        Restitution and anisotropy.
+    Lam, tau, eta : ndarray
+        Dimensionless gradients (module docstring).
+    scale_P, scale_q, scale_gamma : float
+        Factors from reduced integrals to physical P, q, gamma.
+    """
+
+    kind: str
+    e: float
+    alpha: float
+    Lam: np.ndarray
+    tau: np.ndarray
+    eta: np.ndarray
+    scale_P: float
+    scale_q: float
+    scale_gamma: float
+
+    @property
+    def has_velocity_gradient(self) -> bool:
+        return bool(np.any(self.Lam != 0.0))
+
+    @property
+    def has_temperature_gradient(self) -> bool:
+        return bool(np.any(self.tau != 0.0))
+
+    def structural_nonzero(self) -> np.ndarray:
+        """Which of the 10 outputs (Pxx,Pyy,Pzz,Pxy,Pxz,Pyz,qx,qy,qz,gamma) are not
+        zero by the reflection symmetry of the isotropic Maxwellian pair.
+
+        P_ij (i != j) needs Lam_ij + Lam_ji != 0, q_i needs tau_i != 0 (for eq 38;
+        eq 37 also couples q to Lam at second order, so all are kept there).
+        """
+        nz = np.ones(10, dtype=bool)
+        if self.kind == "linear":
+            S = self.Lam + self.Lam.T
+            nz[3], nz[4], nz[5] = S[0, 1] != 0, S[0, 2] != 0, S[1, 2] != 0
+            nz[6:9] = self.tau != 0
+        return nz
+
+
+def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
+    """Reduce a :class:`FlowState` to the dimensionless :class:`PairModel`.
+
+    Raises ``ValueError`` for the exact model when a temperature or density
+    gradient would make T or n negative within one diameter of the contact point.
+    """
+    if f2 not in F2_KINDS:
+        raise ValueError(f"f2 must be one of {F2_KINDS}, got {f2!r}")
+    s, T = state.sigma, state.T
+    Lam = np.ascontiguousarray(s * state.grad_u / math.sqrt(T))
+    tau = np.ascontiguousarray(s * state.grad_T / T)
+    eta = np.ascontiguousarray(s * state.grad_nu / state.nu)
+    for a, name in ((Lam, "grad_u"), (tau, "grad_T"), (eta, "grad_nu")):
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name} is too large for T = {T:g}: sigma*{name} scaled by T overflows")
+    if f2 == "exact":
+        if 0.5 * np.linalg.norm(tau) >= 1.0:
+            raise ValueError(
+                f"grad_T must satisfy sigma |grad_T| / 2 < T for the exact f2 (37) "
+                f"(T would be negative at a particle centre), got sigma|grad_T|/T = {np.linalg.norm(tau):g}")
+        if 0.5 * np.linalg.norm(eta) > 1.0:
+            raise ValueError(
+                f"grad_nu must satisfy sigma |grad_nu| / 2 <= nu for the exact f2 (37) "
+                f"(n would be negative at a particle centre), got sigma|grad_nu|/nu = {np.linalg.norm(eta):g}")
+    n = state.n
+    base = n * n * _g0(state.nu) * state.m
+    return PairModel(kind=f2, e=state.e, alpha=state.alpha, Lam=Lam, tau=tau, eta=eta,
+                     scale_P=base * s**3 * T, scale_q=base * s**3 * T**1.5,
+                     scale_gamma=base * s**2 * T**1.5)
+
+
+@jit
+def _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T):
+    """W of eq (38) in reduced velocities (module docstring)."""
+    w = 1.0
+    if use_L:
+        kLk = 0.0
+        xLk = 0.0
+        for a in range(3):
+            Lk = Lam[a, 0] * k[0] + Lam[a, 1] * k[1] + Lam[a, 2] * k[2]
+            kLk += k[a] * Lk
+            xLk += (x1[a] - x2[a]) * Lk
+        w -= alpha / SQRT_PI * kLk + 0.5 * xLk
+    if use_T:
+        xx = 0.0
+        kt = 0.0
+        for a in range(3):
+            xx += (x1[a] - x2[a]) * 0.5 * (x1[a] + x2[a])
+            kt += k[a] * tau[a]
+        w -= 0.5 * xx * kt
+    return w
+
+
+def linear_weight(xi1, xi2, k, model: PairModel) -> np.ndarray:
+    """W of eq (38) for arrays of reduced velocities ``xi1``, ``xi2`` and contact
+    directions ``k`` (shape (..., 3)); plain numpy, for tests and quadrature."""
+    xi1, xi2, k = (np.asarray(a, dtype=float) for a in (xi1, xi2, k))
+    Lk = np.einsum("ab,...b->...a", model.Lam, k)
+    x12 = xi1 - xi2
+    xb = 0.5 * (xi1 + xi2)
+    return (1.0 - model.alpha / SQRT_PI * np.sum(k * Lk, -1) - 0.5 * np.sum(x12 * Lk, -1)
+            - 0.5 * np.sum(x12 * xb, -1) * (k @ model.tau))

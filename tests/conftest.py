@@ -1,0 +1,35 @@
+import numpy as np
+import pytest
+
+import granmc as g
+
+# Named cases used across the suite.  None of them was used to tune anything.
+CASES = {
+    "shear": dict(nu=0.3, e=0.8, alpha=1.0, T=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]]),
+    "dilatation": dict(nu=0.45, e=0.6, alpha=0.5, T=2.5,
+                       grad_u=[[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]),
+    "grad_T": dict(nu=0.15, e=0.95, alpha=2.0, T=0.7, grad_T=[0.02, -0.05, 0.1]),
+    "mixed": dict(nu=0.3, e=0.8, alpha=1.0, T=1.0,
+                  grad_u=[[0.05, -0.04, 0.2], [0.07, -0.03, 0.01], [0.1, 0.02, 0.02]],
+                  grad_T=[0.03, 0.0, 0.1]),
+    "mixed_dense_cold": dict(nu=0.55, e=0.3, alpha=0.0, T=0.04,
+                             grad_u=[[-0.01, 0.03, 0.0], [0.0, 0.02, -0.04], [0.05, 0.0, 0.01]],
+                             grad_T=[0.0, 0.004, -0.002], sigma=1.0, m=1.0),
+    "mixed_units": dict(nu=0.2, e=0.0, alpha=1.5, T=3.0e-4, sigma=2e-3, m=4e-6,
+                        grad_u=[[0.0, 0.0, 1.5], [0.0, -2.0, 0.0], [3.0, 0.0, 1.0]],
+                        grad_T=[0.0, 0.0, 0.02]),
+}
+
+
+def state(name):
+    return g.FlowState(**CASES[name])
+
+
+def flat_closed(cf):
+    P = cf.P
+    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *cf.q, cf.gamma])
+
+
+@pytest.fixture(params=sorted(CASES))
+def case_name(request):
+    return request.param
