@@ -16,7 +16,7 @@ import numpy as np
 __all__ = ["main", "parse_matrix", "parse_vector", "UsageError"]
 
 
-class UsageError(Exception):
+class UsageError(ValueError):
     """Bad command-line input: printed as one line, exit status 2."""
 
 
@@ -73,19 +73,14 @@ def emit_json(obj) -> None:
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    _SUBCOMMANDS = []
-    try:  # each subcommand registers itself from its own module section below
-        from . import _cli_estimate
-        _SUBCOMMANDS.append(_cli_estimate)
-    except ImportError:
-        pass
-    try:
+    from . import _cli_estimate
+    _cli_estimate.register(sub)
+    try:  # the shear subcommand lands separately (issue 4)
         from . import _cli_shear
-        _SUBCOMMANDS.append(_cli_shear)
-    except ImportError:
-        pass
-    for mod in _SUBCOMMANDS:
-        mod.register(sub)
+    except ModuleNotFoundError:
+        _cli_shear = None
+    if _cli_shear is not None:
+        _cli_shear.register(sub)
     return p
 
 
@@ -106,4 +101,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    from granmc.cli import main as _main  # the package's classes, not __main__'s
+    sys.exit(_main())

@@ -1,0 +1,75 @@
+"""``granmc estimate``: an MC estimate of P, q, gamma next to the closed forms."""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .cli import UsageError, emit_json, parse_matrix, parse_vector
+from .estimator import SAMPLERS, estimate
+from .f2 import F2_KINDS
+from .params import FlowState
+
+
+def register(sub) -> None:
+    p = sub.add_parser("estimate", help="Monte Carlo collision integrals vs closed forms (40)-(42)",
+                       description="Estimate the collisional pressure tensor P (28), energy flux q (30) "
+                                   "and dissipation gamma (32) by Monte Carlo, next to the closed forms "
+                                   "(40)-(42). Reduced units m = sigma = 1 unless --sigma/--mass.")
+    p.add_argument("--nu", type=float, default=0.3, help="solid fraction, in (0, 1) [0.3]")
+    p.add_argument("--e", type=float, default=0.8, help="coefficient of restitution, in [0, 1] [0.8]")
+    p.add_argument("--alpha", type=float, default=1.0, help="anisotropy of g, eq (36), >= 0 [1]")
+    p.add_argument("--T", type=float, default=1.0, help="fluctuation energy T > 0 [1]")
+    p.add_argument("--grad-u", default=None,
+                   help="velocity gradient L[i][j] = du_i/dx_j, rows separated by ';' "
+                        "(e.g. '0,0,0.2;0,0,0;0,0,0')")
+    p.add_argument("--shear", type=float, default=None, help="simple shear rate G: L[0][2] = G")
+    p.add_argument("--grad-T", default="0,0,0", help="temperature gradient 'x,y,z' [0,0,0]")
+    p.add_argument("--grad-nu", default="0,0,0", help="solid-fraction gradient (exact f2 only)")
+    p.add_argument("--sigma", type=float, default=1.0, help="particle diameter [1]")
+    p.add_argument("--mass", type=float, default=1.0, help="particle mass [1]")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--samples", type=float, default=None, help="fixed number of samples")
+    g.add_argument("--rtol", type=float, default=None,
+                   help="target relative standard error of every component not zero by symmetry")
+    g.add_argument("--time-budget", type=float, default=None, help="sample for about this many seconds")
+    p.add_argument("--max-samples", type=float, default=2e9, help="cap for --rtol/--time-budget [2e9]")
+    p.add_argument("--sampler", default="symmetric", choices=SAMPLERS, help="sampler [symmetric]")
+    p.add_argument("--f2", default="linear", choices=F2_KINDS, help="pair distribution (38) or (37)")
+    p.add_argument("--seed", type=int, default=0, help="random seed >= 0 [0]")
+    p.add_argument("--threads", type=int, default=None, help="numba threads [all]")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def state_from_args(a) -> FlowState:
+    if a.grad_u is not None and a.shear is not None:
+        raise UsageError("give either --grad-u or --shear, not both")
+    if a.grad_u is not None:
+        L = parse_matrix("--grad-u", a.grad_u)
+    else:
+        L = np.zeros((3, 3))
+        if a.shear is not None:
+            L[0, 2] = a.shear
+    return FlowState(nu=a.nu, e=a.e, alpha=a.alpha, T=a.T, grad_u=L,
+                     grad_T=parse_vector("--grad-T", a.grad_T),
+                     grad_nu=parse_vector("--grad-nu", a.grad_nu), sigma=a.sigma, m=a.mass)
+
+
+def run(a) -> int:
+    st = state_from_args(a)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = estimate(st, samples=a.samples, rtol=a.rtol, time_budget=a.time_budget,
+                     max_samples=a.max_samples, seed=a.seed, threads=a.threads,
+                     sampler=a.sampler, f2=a.f2)
+    for w in caught:
+        print(f"granmc: warning: {w.message}", file=__import__("sys").stderr)
+    if a.json:
+        emit_json(r.to_dict())
+    else:
+        print(r.table())
+    if not r.converged:
+        print(f"granmc: warning: rtol {a.rtol:g} not reached within --max-samples "
+              f"(max relative SE {r.rel_stderr:.3g})", file=__import__("sys").stderr)
+    return 0
