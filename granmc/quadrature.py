@@ -37,7 +37,9 @@ Two pair distributions are available (``f2=``):
     ``f2 = g0(nu) [1 - alpha sigma k·L k/(pi T)^{1/2}] f1(c1; n1,u1,T1) f1(c2; n2,u2,T2)``
     (Maxwellians (35); nu and T of g taken at the contact point).  It agrees
     with ``"linear"`` to O(gradient^2).  Convergence in ``order`` is spectral
-    and the returned error estimate is the difference to a lower order.
+    (measured, gradients sigma|L| ~ T^{1/2}, sigma|grad T| ~ T: error ~1e-8 at
+    order 8, ~1e-13 at order 12, rounding from 16 on; default 20) and the
+    returned error estimate is the difference to a lower order.
 
 Quadrature layout (both models)
 -------------------------------
