@@ -69,15 +69,17 @@ Exactness (``"linear"``)
 With u_i = 0 and T_i = T every factor of the integrand -- the flux factor
 k·c12 = S t, the moment (c1'-c1), C1'^2 - C1^2, the energy change (all from
 (5)-(6)) and W -- is a polynomial in (t, eta, p) of degree <= 4 in t, <= 3 in
-eta and <= 2 in each p.  The half-range rule with ``order`` >= 3 nodes is exact
-to degree 2*order-1, 3-point Gauss-Hermite to degree 5 and 2-point to degree 3.
+eta and <= 2 in each p.  The half-range rule with ``order`` nodes is exact to
+degree 2*order-1, 3-point Gauss-Hermite to degree 5 and 2-point to degree 3.
 After the (exact) p-integration the perpendicular frame enters only through
 rotation invariants (e1⊗e1 + e2⊗e2 = I - k⊗k), so the k-integrand is a
-polynomial of degree <= 8 in the components of k, which Gauss-Legendre with
+polynomial in the components of k, of degree <= 4 (P: k⊗k times k·Lk;
+q: k times k·grad T times a scalar; gamma: k·Lk).  Gauss-Legendre with
 ``order`` nodes in cos(theta) and ``2*order`` trapezoid points in phi integrate
-exactly once order >= 5.  The default order 6 is therefore exact up to
-rounding, and so is the lower order 4 used for the error estimate except for
-terms of degree > 7 in k, which do not occur (the estimate is ~1e-16).
+polynomials in k of degree <= 2 order - 1 exactly.  Hence every order >= 3 is
+exact up to rounding (measured: order 2 is off by O(1), orders 3-8 agree with
+(40)-(42) to ~1e-15 relative for T from 1e-8 to 1e8); the default 6 and its
+comparison order 4 both are, so the error estimate is ~1e-15.
 
 Units: reduced (m = sigma = 1) unless the state says otherwise;
 n = 6 nu/(pi sigma^3), rho = m n (see :mod:`granmc.params`).

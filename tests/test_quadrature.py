@@ -90,6 +90,14 @@ def test_linear_quadrature_equals_closed_forms(kind, params):
     assert res.error_gamma < 1e-12 * _scales(st)[2]
 
 
+def test_linear_is_exact_from_order_3():
+    """Documented exactness: order >= 3 integrates (38) exactly (degree 4 in t); order 2 does not."""
+    st = FlowState(nu=0.4, e=0.3, alpha=1.7, T=2.0, grad_u=_LFULL, grad_T=_GT, m=1.3)
+    for o in (3, 4, 5, 8):
+        assert max(_rel_errors(reference(st, order=o), st)) < 1e-13
+    assert max(_rel_errors(reference(st, order=2), st)) > 1e-3
+
+
 def test_result_type_and_timing():
     st = FlowState(nu=0.4, e=0.7, grad_u=_LFULL, grad_T=_GT)
     reference(st)          # warm the node caches
