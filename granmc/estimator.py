@@ -30,8 +30,11 @@ __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
            "sym_to_tensor"]
 
 CHUNK = 1 << 15
-SAMPLERS = ("plain", "importance", "symmetric", "linear-response")
-_KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC}
+SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response")
+_KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
+         "tilted": _s.KIND_SYMMETRIC}
+_TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
+          "tilted": {"iso": True, "tilt": True}}
 DEFAULT_MAX_SAMPLES = 2_000_000_000
 NEGATIVE_WEIGHT_WARN = 1e-3
 
@@ -211,8 +214,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         Non-negative; the single seed of every random stream.
     threads : int, optional
         numba threads (default: all).  Does not change the numbers.
-    sampler : {"plain", "importance", "symmetric", "linear-response"}
-        See :mod:`granmc.samplers`.
+    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response"}
+        See :mod:`granmc.samplers`: ``tilted`` is ``symmetric`` with the
+        relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
+        the isotropic, velocity-gradient and temperature-gradient parts of (38)
+        as separate tilted integrals (only those the case has).
     f2 : {"linear", "exact"}
         Pair distribution (38) or (37).  The exact model has its own sampler
         (k first, then the Maxwellians at the particle centres); ``sampler`` is
@@ -257,8 +263,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     elif sampler == "linear-response":
         accs = _linear_response_terms(model, seed)
     else:
-        accs = [_Accumulator(model, _KIND[sampler], seed, 0,
-                             {"iso": True} if sampler == "symmetric" else {})]
+        accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
     nonzero = model.structural_nonzero()
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
 
@@ -307,11 +312,11 @@ def _linear_response_terms(model: PairModel, seed: int):
 
     Each term uses its own block of chunk streams, so the terms are independent
     and their variances add."""
-    terms = [dict(iso=True, use_L=False, use_T=False)]
+    terms = [dict(iso=True, use_L=False, use_T=False, tilt=True)]
     if model.has_velocity_gradient:
-        terms.append(dict(iso=False, use_L=True, use_T=False))
+        terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True))
     if model.has_temperature_gradient:
-        terms.append(dict(iso=False, use_L=False, use_T=True))
+        terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True))
     return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
 
 

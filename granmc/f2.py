@@ -29,7 +29,8 @@ with nu and T of g taken at the contact point.
 
 Scale factors back to physical units (m, sigma, n = 6 nu/(pi sigma^3)):
 P = n^2 g0 m sigma^3 T I_P, q = n^2 g0 m sigma^3 T^{3/2} I_q, gamma = n^2 g0 m sigma^2 T^{3/2} I_gamma,
-where I are the reduced integrals the kernels estimate.  This makes the
+where I are the reduced integrals the kernels estimate (I_gamma carrying the
+factor (1 - e^2) in front, see :func:`granmc.samplers._raw`).  This makes the
 scaling laws P ~ T, q ~ T^{3/2}, gamma ~ T^{3/2} exact by construction.
 """
 from __future__ import annotations
@@ -91,6 +92,7 @@ class PairModel:
         eq 37 also couples q to Lam at second order, so all are kept there).
         """
         nz = np.ones(10, dtype=bool)
+        nz[9] = self.e < 1.0          # gamma carries the exact factor (1 - e^2)
         if self.kind == "linear":
             S = self.Lam + self.Lam.T
             nz[3], nz[4], nz[5] = S[0, 1] != 0, S[0, 2] != 0, S[1, 2] != 0
@@ -126,7 +128,7 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
     base = n * n * _g0(state.nu) * state.m
     return PairModel(kind=f2, e=state.e, alpha=state.alpha, Lam=Lam, tau=tau, eta=eta,
                      scale_P=base * s**3 * T, scale_q=base * s**3 * T**1.5,
-                     scale_gamma=base * s**2 * T**1.5)
+                     scale_gamma=base * s**2 * T**1.5 * (1.0 - state.e) * (1.0 + state.e))
 
 
 @jit

@@ -9,6 +9,9 @@ direction k.  For each sample the kernels call the collision rule (5)-(6)
     q  (30): -(1/4) k_i (|xi1'|^2 - |xi1|^2)     times gn W / p(k)
     gamma (32): -(1/4)(|xi1'|^2+|xi2'|^2-|xi1|^2-|xi2|^2)  times gn W / p(k)
 
+(gamma is accumulated divided by (1 - e^2), see :func:`_raw`; the factor is put
+back in the scale factor of :class:`granmc.f2.PairModel`.)
+
 with gn = k . xi12, W the pair-distribution weight (:mod:`granmc.f2`) and p(k)
 the density k was drawn from.  Sums and sums of squares are kept per chunk, so
 the estimator can give a standard error from the per-sample variance.
@@ -69,12 +72,21 @@ SQRT_PI = math.sqrt(math.pi)
 
 @jit
 def _raw(x1, x2, k, e, c1p, c2p, out):
-    """Collision integrands X (6), Y (3), Z from the post-collision velocities."""
+    """Collision integrands X (6), Y (3), Z from the post-collision velocities.
+
+    Z is the gamma integrand divided by (1 - e^2): the energy change of a
+    collision is quadratic in (1+e) through (5)-(6) and vanishes at e = 1, so
+    dE(e) = (1 - e^2) dE(0) exactly, and dE(0) is computed here from the
+    post-collision velocities of the e = 0 collision.  This keeps gamma's
+    relative error meaningful as e -> 1, where dE(e) itself would be a
+    difference of nearly equal energies.  (``tests/test_collision.py`` checks
+    the identity on the literal e-collision.)
+    """
     gn = _collide(x1, x2, k, e, c1p, c2p)
-    d1 = c1p[0] * c1p[0] + c1p[1] * c1p[1] + c1p[2] * c1p[2] - (
-        x1[0] * x1[0] + x1[1] * x1[1] + x1[2] * x1[2])
-    d2 = c2p[0] * c2p[0] + c2p[1] * c2p[1] + c2p[2] * c2p[2] - (
-        x2[0] * x2[0] + x2[1] * x2[1] + x2[2] * x2[2])
+    s1 = x1[0] * x1[0] + x1[1] * x1[1] + x1[2] * x1[2]
+    s2 = x2[0] * x2[0] + x2[1] * x2[1] + x2[2] * x2[2]
+    d1 = c1p[0] * c1p[0] + c1p[1] * c1p[1] + c1p[2] * c1p[2] - s1
+    d2 = c2p[0] * c2p[0] + c2p[1] * c2p[1] + c2p[2] * c2p[2] - s2
     out[0] = -0.5 * (c1p[0] - x1[0]) * k[0]
     out[1] = -0.5 * (c1p[1] - x1[1]) * k[1]
     out[2] = -0.5 * (c1p[2] - x1[2]) * k[2]
@@ -84,7 +96,14 @@ def _raw(x1, x2, k, e, c1p, c2p, out):
     out[6] = -0.25 * k[0] * d1
     out[7] = -0.25 * k[1] * d1
     out[8] = -0.25 * k[2] * d1
-    out[9] = -0.25 * (d1 + d2)
+    # the e = 0 collision, (5)-(6) with e = 0
+    j0 = 0.5 * gn
+    d0 = 0.0
+    for a in range(3):
+        p1 = x1[a] - j0 * k[a]
+        p2 = x2[a] + j0 * k[a]
+        d0 += p1 * p1 + p2 * p2
+    out[9] = -0.25 * (d0 - s1 - s2)
     return gn, d1, d2
 
 
@@ -221,21 +240,49 @@ def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p,
 
 
 @jit
-def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, acc, acc2):
+def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc2):
+    """Symmetric sampler.  Draws xi12 and, only when the temperature-gradient term
+    is on, xibar = (xi1 + xi2)/2: P and gamma do not depend on xibar (Galilean
+    invariance of (5)-(6)), and q is zero by symmetry without that term.
+
+    With ``tilt`` the relative speed g = |xi12| is drawn from the density
+    proportional to g^4 exp(-g^2/4) (sqrt(2) times a chi variate with 5 degrees
+    of freedom) instead of g^2 exp(-g^2/4), with weight E[g^2]/g^2 = 6/g^2: the
+    isotropic pressure integrand (proportional to g^2) then has no radial
+    variance at all.
+    """
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); h = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     neg = 0
+    sqrt2 = math.sqrt(2.0)
+    sqrth = math.sqrt(0.5)
     for _ in range(n):
-        for a in range(3):
-            x1[a] = _normal(s)
-            x2[a] = _normal(s)
-        g = math.sqrt((x1[0] - x2[0]) ** 2 + (x1[1] - x2[1]) ** 2 + (x1[2] - x2[2]) ** 2)
-        for a in range(3):
-            h[a] = (x1[a] - x2[a]) / g
+        n1 = _normal(s); n2 = _normal(s); n3 = _normal(s)
+        r3 = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
+        h[0] = n1 / r3; h[1] = n2 / r3; h[2] = n3 / r3
+        if tilt:
+            n4 = _normal(s); n5 = _normal(s)
+            g = sqrt2 * math.sqrt(r3 * r3 + n4 * n4 + n5 * n5)
+            wt = 6.0 / (g * g)
+        else:
+            g = sqrt2 * r3
+            wt = 1.0
+        if use_T:
+            for a in range(3):
+                xb = sqrth * _normal(s)
+                x1[a] = xb + 0.5 * g * h[a]
+                x2[a] = xb - 0.5 * g * h[a]
+        else:
+            for a in range(3):
+                x1[a] = 0.5 * g * h[a]
+                x2[a] = -0.5 * g * h[a]
         _cosine_direction(_uniform(s), _uniform(s), h, k)
         w = _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
         if w < 0.0:
             neg += 1
+        if tilt:
+            for i in range(NOUT):
+                v[i] *= wt
         _accumulate(v, acc, acc2)
     return neg
 
@@ -283,7 +330,7 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2):
 
 
 @jit(parallel=True)
-def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T, sums, sqs, negs):
+def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T, tilt, sums, sqs, negs):
     for j in prange(states.shape[0]):
         s = states[j].copy()
         acc = np.zeros(NOUT)
@@ -293,7 +340,7 @@ def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T
         elif kind == KIND_IMPORTANCE:
             nneg = _chunk_importance(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2)
         elif kind == KIND_SYMMETRIC:
-            nneg = _chunk_symmetric(s, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, acc, acc2)
+            nneg = _chunk_symmetric(s, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc2)
         else:
             nneg = _chunk_exact(s, counts[j], e, alpha, Lam, tau, eta, acc, acc2)
         sums[j, :] = acc
@@ -302,7 +349,7 @@ def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T
 
 
 def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso: bool = True,
-               use_L: bool | None = None, use_T: bool | None = None):
+               use_L: bool | None = None, use_T: bool | None = None, tilt: bool = False):
     """Run the kernel ``kind`` on independent chunks in parallel.
 
     Parameters
@@ -335,5 +382,5 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
     negs = np.zeros(nch, dtype=np.int64)
     _run_chunks(states, np.ascontiguousarray(counts, dtype=np.int64), int(kind), float(model.e),
                 float(model.alpha), model.Lam, model.tau, model.eta, bool(iso), bool(use_L),
-                bool(use_T), sums, sqs, negs)
+                bool(use_T), bool(tilt), sums, sqs, negs)
     return sums, sqs, negs

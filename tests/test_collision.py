@@ -52,3 +52,12 @@ def test_kernel_rule_matches_numpy():
         np.testing.assert_allclose(a, ra, rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(b, rb, rtol=1e-14, atol=1e-14)
         assert gn == pytest.approx(np.dot(k[i], c1[i] - c2[i]))
+
+
+@pytest.mark.parametrize("e", [0.0, 0.3, 0.8, 0.99])
+def test_energy_change_factorises(e):
+    """dE(e) = (1 - e^2) dE(0), both from the literal collision rule: the basis of
+    the kernels' factored gamma integrand (samplers._raw)."""
+    c1, c2, k = _random(400, 3)
+    np.testing.assert_allclose(energy_change(c1, c2, k, e),
+                               (1 - e * e) * energy_change(c1, c2, k, 0.0), rtol=1e-9, atol=1e-9)

@@ -14,7 +14,7 @@ from granmc.f2 import linear_weight, pair_model
 from conftest import CASES, flat_closed, state
 
 K = 4.0  # |MC - exact| <= K SE, every component
-SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000,
+SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000, "tilted": 1_000_000,
            "linear-response": 1_000_000}
 
 
@@ -58,7 +58,7 @@ def test_calibration_z_scores():
     """Across independent seeds the z-scores are standard normal (mean, variance)."""
     st = state("mixed")
     nseed = 240
-    for sampler, n in (("symmetric", 1 << 14), ("plain", 1 << 15), ("importance", 1 << 14),
+    for sampler, n in (("symmetric", 1 << 14), ("plain", 1 << 15), ("importance", 1 << 14), ("tilted", 1 << 14),
                        ("linear-response", 1 << 15)):
         zs = []
         for s in range(nseed):
@@ -142,6 +142,7 @@ def test_symmetrization_equals_explicit_group_average():
         if k @ h < 0:
             k = -k
         got = samplers.symmetric_integrand(x1, x2, k, model)
+        got[9] *= (1 - e * e)  # the kernel stores gamma / (1 - e^2)
         acc = np.zeros(10)
         for sx in (1, -1):
             for sy in (1, -1):
