@@ -281,6 +281,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 
     v, se = _combine(accs)
     v, se = v * scale, se * scale
+    cf = closed_form(state)
+    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(se)) and np.all(np.isfinite(_flat(cf)))):
+        raise ValueError("the collision integrals overflow float64 for these inputs "
+                         f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
+                         f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
     rel = _max_rel(v, se, nonzero)
     n_total = sum(a.n for a in accs)
     negfrac = sum(a.neg for a in accs) / n_total
@@ -289,7 +294,6 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
             f"pair-distribution weight negative for {negfrac:.2%} of samples: f2 is unphysical "
             f"at these gradients (sigma |grad u| / T^(1/2) not small)", NegativeWeightWarning,
             stacklevel=2)
-    cf = closed_form(state)
     z = _zscores(v, se, _flat(cf))
     return Estimate(
         P=sym_to_tensor(v[:6]), P_stderr=sym_to_tensor(se[:6]), q=v[6:9].copy(),

@@ -47,6 +47,7 @@ from .radial import g0 as _g0
 __all__ = ["PairModel", "pair_model", "linear_weight", "F2_KINDS"]
 
 F2_KINDS = ("linear", "exact")
+MAX_REDUCED_GRADIENT = 1e100
 SQRT_PI = math.sqrt(math.pi)
 
 
@@ -112,9 +113,13 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
     Lam = np.ascontiguousarray(s * state.grad_u / math.sqrt(T))
     tau = np.ascontiguousarray(s * state.grad_T / T)
     eta = np.ascontiguousarray(s * state.grad_nu / state.nu)
-    for a, name in ((Lam, "grad_u"), (tau, "grad_T"), (eta, "grad_nu")):
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{name} is too large for T = {T:g}: sigma*{name} scaled by T overflows")
+    for a, name, what in ((Lam, "grad_u", "sigma |grad_u| / T^(1/2)"),
+                          (tau, "grad_T", "sigma |grad_T| / T"), (eta, "grad_nu", "sigma |grad_nu| / nu")):
+        size = float(np.max(np.abs(a))) if np.all(np.isfinite(a)) else math.inf
+        if size > MAX_REDUCED_GRADIENT:
+            # beyond this the per-sample integrands' squares overflow float64; the
+            # linear model is long meaningless there anyway (weight < 0 for ~1/2 of samples)
+            raise ValueError(f"{name} must satisfy {what} <= {MAX_REDUCED_GRADIENT:g}, got {size:g}")
     if f2 == "exact":
         if 0.5 * np.linalg.norm(tau) >= 1.0:
             raise ValueError(

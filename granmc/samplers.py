@@ -46,6 +46,7 @@ symmetric (2)
 exact (3)
     eq (37): k uniform on the sphere, then xi1, xi2 from the Maxwellians at the
     two particle centres (which depend on k); weight (1-(k.eta)^2/4)(1-(alpha/sqrt(pi)) k.Lam k).
+    Only the exchange symmetry survives the gradients here; q is averaged over it.
 """
 from __future__ import annotations
 
@@ -321,7 +322,10 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2):
         gn = k[0] * (x1[0] - x2[0]) + k[1] * (x1[1] - x2[1]) + k[2] * (x1[2] - x2[2])
         if gn <= 0.0:
             continue
-        _raw(x1, x2, k, e, c1p, c2p, v)
+        gn, d1, d2 = _raw(x1, x2, k, e, c1p, c2p, v)
+        # (37) is symmetric under the exchange (1 <-> 2, k -> -k) too: average q over it
+        for i in range(3):
+            v[6 + i] = -0.125 * k[i] * (d1 - d2)
         f = FOUR_PI * gn * w
         for i in range(NOUT):
             v[i] *= f

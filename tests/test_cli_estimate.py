@@ -1,0 +1,92 @@
+"""`granmc estimate` end to end, through a real subprocess."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+
+def run(*args):
+    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args],
+                       capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_json_keys_and_agreement():
+    rc, out, err = run("--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
+                       "--grad-u", "0.02,-0.05,0.3;0.01,0.04,0;-0.1,0.02,-0.03",
+                       "--grad-T", "0.05,-0.02,0.1", "--samples", "2e6", "--seed", "11", "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    for key in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr", "closed_form", "z",
+                "samples", "seed", "seconds", "inputs"):
+        assert key in d
+    assert set(d["closed_form"]) >= {"P", "q", "gamma"} and set(d["z"]) >= {"P", "q", "gamma"}
+    assert np.shape(d["P"]) == (3, 3) and np.shape(d["q"]) == (3,)
+    assert d["samples"] == 2_000_000 and d["seed"] == 11
+    assert d["inputs"]["grad_u"][0][2] == 0.3 and d["inputs"]["nu"] == 0.35
+    P, SE, CF = (np.array(x) for x in (d["P"], d["P_stderr"], d["closed_form"]["P"]))
+    assert np.all(np.abs(P - CF) <= 4 * SE + 1e-14 * np.abs(CF).max())
+    q, qse, qcf = (np.array(x) for x in (d["q"], d["q_stderr"], d["closed_form"]["q"]))
+    assert np.all(np.abs(q - qcf) <= 4 * qse)
+    assert abs(d["gamma"] - d["closed_form"]["gamma"]) <= 4 * d["gamma_stderr"]
+
+
+def test_shear_shorthand_and_table():
+    rc, out, err = run("--nu", "0.3", "--e", "0.8", "--alpha", "1", "--shear", "0.2",
+                       "--samples", "200000")
+    assert rc == 0, err
+    assert "P_xz" in out and "closed form" in out and "gamma" in out
+    rc2, out2, _ = run("--nu", "0.3", "--e", "0.8", "--alpha", "1", "--grad-u",
+                       "0,0,0.2;0,0,0;0,0,0", "--samples", "200000")
+    assert out.splitlines()[:-1] == out2.splitlines()[:-1]  # same numbers; last line has seconds
+
+
+def test_rtol_and_max_samples_reported():
+    rc, out, err = run("--shear", "0.2", "--rtol", "1e-6", "--max-samples", "100000", "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["converged"] is False and d["stop_reason"] == "max_samples"
+    assert "not reached" in err
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--nu", "0"], "nu must be in (0, 1)"),
+    (["--nu", "1"], "nu must be in (0, 1)"),
+    (["--nu", "-0.2"], "nu must be in (0, 1)"),
+    (["--e", "1.5"], "e must be in [0, 1]"),
+    (["--e", "-0.1"], "e must be in [0, 1]"),
+    (["--T", "0"], "T must be in (0, inf)"),
+    (["--T", "-1"], "T must be in (0, inf)"),
+    (["--T", "nan"], "T must be finite"),
+    (["--nu", "inf"], "nu must be finite"),
+    (["--alpha", "-1"], "alpha must be in [0, inf)"),
+    (["--grad-u", "1,2,3;4,5,6"], "--grad-u must be 3 rows"),
+    (["--grad-u", "1,2;3,4;5,6"], "--grad-u row 1 must have 3 components"),
+    (["--grad-u", "1,2,x;0,0,0;0,0,0"], "--grad-u row 1 must be 3 comma-separated numbers"),
+    (["--grad-u", "1,2,nan;0,0,0;0,0,0"], "must be finite"),
+    (["--grad-T", "1,2"], "--grad-T must have 3 components"),
+    (["--grad-T", "a,b,c"], "--grad-T must be 3 comma-separated numbers"),
+    (["--samples", "0"], "samples must be an integer >= 2"),
+    (["--rtol", "0"], "rtol must be in (0, 1)"),
+    (["--seed", "-1"], "seed must be a non-negative integer"),
+    (["--shear", "0.1", "--grad-u", "0,0,0;0,0,0;0,0,0"], "either --grad-u or --shear"),
+    (["--sampler", "nope"], "invalid choice"),
+    (["--samples", "10", "--rtol", "0.1"], "not allowed with"),
+])
+def test_bad_input_one_line_exit_2(args, fragment, capsys):
+    from granmc.cli import main
+    rc = main(["estimate", *args])
+    out, err = capsys.readouterr()
+    assert rc == 2
+    assert "Traceback" not in err
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert len(lines) == 1 and lines[0].startswith("granmc: error:"), err
+    assert fragment in lines[0], lines[0]
+
+
+def test_bad_input_subprocess_has_no_traceback():
+    rc, out, err = run("--nu", "1.5", "--json")
+    assert rc == 2 and out == ""
+    assert err.strip() == "granmc: error: nu must be in (0, 1), got 1.5"
