@@ -1,0 +1,388 @@
+"""Randomized quasi-Monte Carlo (RQMC) estimate of the reduced collision integrals.
+
+The integrand is the one of the tilted symmetric sampler
+(:func:`granmc.samplers._chunk_symmetric` with ``tilt=True``), written as a
+smooth function on the unit cube ``[0, 1)^d``:
+
+* dims 0-4: ``n_i = ndtri(u_i)``; relative speed ``g = sqrt(2) |(n1..n5)|``
+  (sqrt(2) times a chi_5 variate), direction ``h = (n1, n2, n3)/|(n1, n2, n3)|``,
+  tilt weight ``6/g^2``;
+* dims 5-7, only when the temperature-gradient term is on:
+  ``xibar = sqrt(1/2) (n6, n7, n8)`` (otherwise ``xibar = 0``: P and gamma do not
+  depend on it and q is zero by symmetry without that term);
+* last two dims: contact direction ``k`` with density (k.h)/pi on the hemisphere
+  about h, ``cos(theta) = sqrt(u)``, ``phi = 2 pi u'`` (see "Frame" below).
+
+Then ``x1 = xibar + g h/2``, ``x2 = xibar - g h/2`` and the per-sample value is
+:func:`granmc.samplers._symmetric_value` times the tilt weight, exactly as in
+``_chunk_symmetric``.  So d = 7 (no grad T) or 10.
+
+Points.  For each of ``n_scramble`` independent randomizations, a scrambled
+Sobol' point set of 2**m points from ``scipy.stats.qmc.Sobol(d, scramble=True,
+rng=SeedSequence(seed, spawn_key=(r,)))`` -- the r-th child of
+``SeedSequence(seed)``, built afresh for every engine because scipy spawns from
+the seed sequence it is given and so mutates it (LMS + digital shift, 30 bits).  The points are generated *inside* the numba kernel from that
+object's scrambled direction numbers and shift, in scipy's own (Gray-code)
+order -- ``tests/test_qmc.py`` checks bit-equality with ``Sobol.random_base2`` --
+because scipy's generator (~40 ns per coordinate, single-threaded) would cost
+more than the integrand itself.  Coordinates are taken at the centre of their
+2**-30 cell, ``u = (int + 1/2) 2**-30``, so ``ndtri`` never sees 0 (the shift
+moves every point by 2**-31, far below any error of interest).  ``ndtri`` is
+Wichura's AS 241 (PPND16, relative error ~1e-16) in numba.
+
+Estimate: the mean over scramblings of the per-scrambling point means, and
+``stderr = std(ddof=1) / sqrt(n_scramble)`` (as :func:`scipy.integrate.qmc_quad`).
+
+Determinism.  Each point set is cut into fixed blocks of ``BLOCK`` points; the
+blocks run in parallel (``prange``), each summed serially, and block sums are
+added in block order afterwards, so a seed gives bit-identical numbers for any
+thread count.
+
+Frame.  ``k = ct h + st (cos(phi) e1 + sin(phi) e2)`` needs an orthonormal frame
+(e1, e2) about h.  Two are available (``frame=``):
+
+``"duff"`` (default)
+    :func:`granmc.samplers._cosine_direction` (Duff et al. 2017).  It jumps
+    across h_z = 0, but with this parametrisation h_z = 0 is exactly n3 = 0,
+    i.e. the *axis-aligned dyadic* hyperplane u_2 = 1/2, which a Sobol' net
+    resolves exactly (each half of the cube carries a net of its own), and the
+    frame is smooth on each half.
+``"axis"``
+    e1 = z x h / |z x h|, e2 = h x e1: continuous except on the line h = +-z
+    (n1 = n2 = 0), where it winds once.
+
+Measured (see the report in the commit / docs): both give the same convergence
+order on the simple-shear case within noise; "duff" is kept (cheaper, no
+winding singularity).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.stats import qmc as _qmc
+
+from ._numba import jit, prange
+from .f2 import PairModel
+from .samplers import NOUT, _cosine_direction, _symmetric_value
+
+__all__ = ["rqmc_integrals", "rqmc_dimension", "ndtri", "sobol_points", "FRAMES", "BLOCK",
+           "M_MIN", "M_MAX"]
+
+BITS = 30
+BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
+M_MIN, M_MAX = 4, 26
+FRAMES = {"duff": 0, "axis": 1}
+_SQRT2 = math.sqrt(2.0)
+_SQRTH = math.sqrt(0.5)
+_TWO_PI = 2.0 * math.pi
+_SCALE = 1.0 / float(1 << BITS)
+
+# ---------------------------------------------------------------- AS 241 (PPND16)
+_A0, _A1, _A2, _A3 = 3.3871328727963666080e0, 1.3314166789178437745e2, 1.9715909503065514427e3, 1.3731693765509461125e4
+_A4, _A5, _A6, _A7 = 4.5921953931549871457e4, 6.7265770927008700853e4, 3.3430575583588128105e4, 2.5090809287301226727e3
+_B1, _B2, _B3, _B4 = 4.2313330701600911252e1, 6.8718700749205790830e2, 5.3941960214247511077e3, 2.1213794301586595867e4
+_B5, _B6, _B7 = 3.9307895800092710610e4, 2.8729085735721942674e4, 5.2264952788528545610e3
+_C0, _C1, _C2, _C3 = 1.42343711074968357734e0, 4.63033784615654529590e0, 5.76949722146069140550e0, 3.64784832476320460504e0
+_C4, _C5, _C6, _C7 = 1.27045825245236838258e0, 2.41780725177450611770e-1, 2.27238449892691845833e-2, 7.74545014278341407640e-4
+_D1, _D2, _D3, _D4 = 2.05319162663775882187e0, 1.67638483018380384940e0, 6.89767334985100004550e-1, 1.48103976427480074590e-1
+_D5, _D6, _D7 = 1.51986665636164571966e-2, 5.47593808499534494600e-4, 1.05075007164441684324e-9
+_E0, _E1, _E2, _E3 = 6.65790464350110377720e0, 5.46378491116411436990e0, 1.78482653991729133580e0, 2.96560571828504891230e-1
+_E4, _E5, _E6, _E7 = 2.65321895265761230930e-2, 1.24266094738807843860e-3, 2.71155556874348757815e-5, 2.01033439929228813265e-7
+_F1, _F2, _F3, _F4 = 5.99832206555887937690e-1, 1.36929880922735805310e-1, 1.48753612908506148525e-2, 7.86869131145613259100e-4
+_F5, _F6, _F7 = 1.84631831751005468180e-5, 1.42151175831644588870e-7, 2.04426310338993978564e-15
+
+
+@jit
+def _ndtri(p):
+    """Inverse standard normal CDF for 0 < p < 1 (Wichura 1988, AS 241 PPND16)."""
+    q = p - 0.5
+    if abs(q) <= 0.425:
+        r = 0.180625 - q * q
+        return q * (((((((_A7 * r + _A6) * r + _A5) * r + _A4) * r + _A3) * r + _A2) * r + _A1) * r + _A0) / \
+            (((((((_B7 * r + _B6) * r + _B5) * r + _B4) * r + _B3) * r + _B2) * r + _B1) * r + 1.0)
+    r = p if q < 0.0 else 1.0 - p
+    r = math.sqrt(-math.log(r))
+    if r <= 5.0:
+        r -= 1.6
+        val = (((((((_C7 * r + _C6) * r + _C5) * r + _C4) * r + _C3) * r + _C2) * r + _C1) * r + _C0) / \
+            (((((((_D7 * r + _D6) * r + _D5) * r + _D4) * r + _D3) * r + _D2) * r + _D1) * r + 1.0)
+    else:
+        r -= 5.0
+        val = (((((((_E7 * r + _E6) * r + _E5) * r + _E4) * r + _E3) * r + _E2) * r + _E1) * r + _E0) / \
+            (((((((_F7 * r + _F6) * r + _F5) * r + _F4) * r + _F3) * r + _F2) * r + _F1) * r + 1.0)
+    return -val if q < 0.0 else val
+
+
+@jit
+def _ndtri_array(p, out):
+    for i in range(p.size):
+        out.flat[i] = _ndtri(p.flat[i])
+
+
+def ndtri(p) -> np.ndarray:
+    """Vectorised :func:`_ndtri` (for tests); ``p`` must lie in (0, 1)."""
+    p = np.ascontiguousarray(p, dtype=float)
+    out = np.empty_like(p)
+    _ndtri_array(p, out)
+    return out
+
+
+# ---------------------------------------------------------------- directions
+@jit
+def _axis_direction(u1, u2, h, k):
+    """As :func:`granmc.samplers._cosine_direction`, frame built from the z axis:
+    e1 = z x h / |z x h|, e2 = h x e1 (singular only at h = +-z)."""
+    rho = math.sqrt(h[0] * h[0] + h[1] * h[1])
+    if rho > 0.0:
+        e10 = -h[1] / rho
+        e11 = h[0] / rho
+    else:
+        e10 = 1.0
+        e11 = 0.0
+    # e2 = h x e1 with e1 = (e10, e11, 0)
+    e20 = -h[2] * e11
+    e21 = h[2] * e10
+    e22 = h[0] * e11 - h[1] * e10
+    ct = math.sqrt(u1)
+    st = math.sqrt(1.0 - u1)
+    phi = _TWO_PI * u2
+    cp = st * math.cos(phi)
+    sp = st * math.sin(phi)
+    k[0] = ct * h[0] + cp * e10 + sp * e20
+    k[1] = ct * h[1] + cp * e11 + sp * e21
+    k[2] = ct * h[2] + sp * e22
+
+
+@jit
+def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, c1p, c2p, v):
+    """Tilted-symmetric integrand at one point u of the unit cube (module docstring)."""
+    n1 = _ndtri(u[0]); n2 = _ndtri(u[1]); n3 = _ndtri(u[2])
+    n4 = _ndtri(u[3]); n5 = _ndtri(u[4])
+    r3 = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
+    h[0] = n1 / r3; h[1] = n2 / r3; h[2] = n3 / r3
+    g = _SQRT2 * math.sqrt(r3 * r3 + n4 * n4 + n5 * n5)
+    wt = 6.0 / (g * g)
+    if use_T:
+        for a in range(3):
+            xb = _SQRTH * _ndtri(u[5 + a])
+            x1[a] = xb + 0.5 * g * h[a]
+            x2[a] = xb - 0.5 * g * h[a]
+        j = 8
+    else:
+        for a in range(3):
+            x1[a] = 0.5 * g * h[a]
+            x2[a] = -0.5 * g * h[a]
+        j = 5
+    if frame == 0:
+        _cosine_direction(u[j], u[j + 1], h, k)
+    else:
+        _axis_direction(u[j], u[j + 1], h, k)
+    _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
+    for i in range(NOUT):
+        v[i] *= wt
+
+
+@jit(parallel=True)
+def _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
+    """Per-block sums of the integrand over the rows of ``pts`` (n, d) (uniforms)."""
+    nb = sums.shape[0]
+    n = pts.shape[0]
+    for b in prange(nb):
+        x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
+        c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
+        acc = np.zeros(NOUT)
+        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
+            _point_value(pts[i], e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                         x1, x2, h, k, c1p, c2p, v)
+            for c in range(NOUT):
+                acc[c] += v[c]
+        sums[b, :] = acc
+
+
+@jit
+def _ctz(i):
+    """Number of trailing zero bits of i > 0."""
+    c = 0
+    while (i & 1) == 0:
+        i >>= 1
+        c += 1
+    return c
+
+
+@jit
+def _sobol_block_start(sv, shift, i0, q):
+    """Sobol' integers of point i0 in scipy's Gray-code order: shift XOR the
+    direction numbers of the set bits of gray(i0) = i0 ^ (i0 >> 1)."""
+    d = sv.shape[0]
+    for j in range(d):
+        q[j] = shift[j]
+    gi = i0 ^ (i0 >> 1)
+    b = 0
+    while gi > 0:
+        if gi & 1:
+            for j in range(d):
+                q[j] ^= sv[j, b]
+        gi >>= 1
+        b += 1
+
+
+@jit
+def _fill_points(sv, shift, n, out):
+    """Points 0..n-1 of the scrambled Sobol' sequence, cell-centred (for tests)."""
+    d = sv.shape[0]
+    q = np.empty(d, dtype=np.int64)
+    _sobol_block_start(sv, shift, 0, q)
+    for i in range(n):
+        for j in range(d):
+            out[i, j] = (q[j] + 0.5) * _SCALE
+        if i + 1 < n:
+            c = _ctz(i + 1)
+            for j in range(d):
+                q[j] ^= sv[j, c]
+
+
+@jit(parallel=True)
+def _sum_sobol(sv, shift, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
+    """Per-block sums of the integrand over the first n points of the scrambled
+    Sobol' sequence (direction numbers sv, shift), generated on the fly."""
+    nb = sums.shape[0]
+    d = sv.shape[0]
+    for b in prange(nb):
+        x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
+        c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
+        q = np.empty(d, dtype=np.int64)
+        u = np.empty(d)
+        acc = np.zeros(NOUT)
+        i0 = b * BLOCK
+        i1 = min(n, i0 + BLOCK)
+        _sobol_block_start(sv, shift, i0, q)
+        for i in range(i0, i1):
+            for j in range(d):
+                u[j] = (q[j] + 0.5) * _SCALE
+            _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                         x1, x2, h, k, c1p, c2p, v)
+            for c in range(NOUT):
+                acc[c] += v[c]
+            if i + 1 < i1:
+                cz = _ctz(i + 1)
+                for j in range(d):
+                    q[j] ^= sv[j, cz]
+        sums[b, :] = acc
+
+
+# ---------------------------------------------------------------- driver
+def rqmc_dimension(use_T: bool) -> int:
+    """Dimension of the unit cube: 7, or 10 with the temperature-gradient term."""
+    return 10 if use_T else 7
+
+
+def _child(seed: int, r: int) -> np.random.SeedSequence:
+    """A fresh copy of ``SeedSequence(seed).spawn(r + 1)[r]``."""
+    return np.random.SeedSequence(seed, spawn_key=(r,))
+
+
+def _sobol(d: int, seed: int, r: int):
+    """The scrambled Sobol' engine of scrambling ``r`` of ``seed``."""
+    sob = _qmc.Sobol(d, scramble=True, rng=_child(seed, r))
+    if sob.bits != BITS:  # pragma: no cover - scipy's default has been 30 since 1.7
+        raise RuntimeError(f"scipy Sobol' uses {sob.bits} bits, granmc.qmc assumes {BITS}")
+    return sob
+
+
+def _tables(sob):
+    sv = np.ascontiguousarray(sob._sv, dtype=np.int64)
+    shift = np.ascontiguousarray(sob._shift, dtype=np.int64)
+    return sv, shift
+
+
+def sobol_points(d: int, m: int, seed: int, r: int = 0) -> np.ndarray:
+    """The 2**m cell-centred points the kernel uses for scrambling r (tests)."""
+    sv, shift = _tables(_sobol(d, seed, r))
+    out = np.empty((1 << m, d))
+    _fill_points(sv, shift, 1 << m, out)
+    return out
+
+
+def _check_int(name, v, lo, hi=None):
+    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo \
+            or (hi is not None and v > hi):
+        raise ValueError(f"{name} must be an integer {'in ' if hi is not None else ''}{rng}, got {v!r}")
+    return int(v)
+
+
+def _block_mean(sums, n):
+    acc = np.zeros(NOUT)
+    for b in range(sums.shape[0]):        # fixed order: thread-count independent
+        acc += sums[b]
+    return acc / n
+
+
+def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso: bool = True,
+                   use_L: bool | None = None, use_T: bool | None = None, frame: str = "duff",
+                   in_kernel_points: bool = True):
+    """RQMC estimate of the reduced integrals of the tilted symmetric sampler.
+
+    Parameters
+    ----------
+    model : PairModel
+        Linear pair model (38) (:func:`granmc.f2.pair_model`).
+    m : int
+        log2 of the points per scrambling, in [M_MIN, M_MAX] = [4, 26].
+    n_scramble : int
+        Independent scramblings (>= 2), for the standard error.
+    seed : int
+        Non-negative; scrambling r uses ``SeedSequence(seed, spawn_key=(r,))``
+        (= ``SeedSequence(seed).spawn(n_scramble)[r]``).
+    iso, use_L, use_T : bool
+        Parts of W kept (as :func:`granmc.samplers.run_chunks`); ``use_L`` /
+        ``use_T`` default to whether the model has that gradient.
+    frame : {"duff", "axis"}
+        Orthonormal frame about h for the contact direction (module docstring).
+    in_kernel_points : bool
+        Generate the Sobol' points inside the kernel (default) or take them from
+        ``Sobol.random_base2`` (same points, slower; for tests and timing).
+
+    Returns
+    -------
+    mean, stderr : (10,) ndarray
+        Reduced integrals in ``samplers.OUTPUT_NAMES`` order (multiply by
+        ``model.scale_P`` / ``scale_q`` / ``scale_gamma`` for physical units), and
+        std over scramblings (ddof=1) / sqrt(n_scramble).
+    n_points : int
+        Integrand evaluations, ``n_scramble * 2**m``.
+    """
+    if not isinstance(model, PairModel):
+        raise TypeError("model must be a granmc.f2.PairModel")
+    if model.kind != "linear":
+        raise ValueError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
+    m = _check_int("m", m, M_MIN, M_MAX)
+    n_scramble = _check_int("n_scramble", n_scramble, 2)
+    seed = _check_int("seed", seed, 0)
+    if frame not in FRAMES:
+        raise ValueError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
+    if use_L is None:
+        use_L = model.has_velocity_gradient
+    if use_T is None:
+        use_T = model.has_temperature_gradient
+    iso, use_L, use_T = bool(iso), bool(use_L), bool(use_T)
+    d = rqmc_dimension(use_T)
+    n = 1 << m
+    nb = -(-n // BLOCK)
+    args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
+            np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame])
+    est = np.empty((n_scramble, NOUT))
+    for r in range(n_scramble):
+        sob = _sobol(d, seed, r)
+        sums = np.empty((nb, NOUT))
+        if in_kernel_points:
+            sv, shift = _tables(sob)
+            _sum_sobol(sv, shift, n, *args, sums)
+        else:
+            pts = sob.random_base2(m) + 0.5 * _SCALE
+            _sum_array(pts, *args, sums)
+        est[r] = _block_mean(sums, n)
+    mean = est.mean(axis=0)
+    stderr = est.std(axis=0, ddof=1) / math.sqrt(n_scramble)
+    return mean, stderr, n_scramble * n

@@ -1,0 +1,160 @@
+"""Tests of the randomized quasi-Monte Carlo estimator (granmc/qmc.py)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.special import ndtri as sp_ndtri
+from scipy.stats import qmc as sp_qmc
+
+import granmc as g
+from granmc import qmc
+from granmc._numba import get_threads, set_threads
+from granmc.closed_forms import closed_form
+from granmc.f2 import pair_model
+from granmc.quadrature import reference
+
+SHEAR = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=0.2)
+
+STATES = {
+    "shear": SHEAR,
+    "dilatation": g.FlowState(nu=0.45, e=0.6, alpha=0.5, T=2.5,
+                              grad_u=[[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]]),
+    "grad_T": g.FlowState(nu=0.15, e=0.95, alpha=2.0, T=0.7, grad_T=[0.02, -0.05, 0.1]),
+    "mixed": g.FlowState(nu=0.3, e=0.8, alpha=1.0, T=1.0,
+                         grad_u=[[0.05, -0.04, 0.2], [0.07, -0.03, 0.01], [0.1, 0.02, 0.02]],
+                         grad_T=[0.03, 0.0, 0.1]),
+    "mixed_dense_cold": g.FlowState(nu=0.55, e=0.3, alpha=0.0, T=0.04,
+                                    grad_u=[[-0.01, 0.03, 0.0], [0.0, 0.02, -0.04], [0.05, 0.0, 0.01]],
+                                    grad_T=[0.0, 0.004, -0.002]),
+}
+
+
+def _scale(model):
+    return np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
+
+
+def _flat(P, q, gamma):
+    P = np.asarray(P)
+    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *q, gamma])
+
+
+def _reduced_closed(state, model):
+    cf = closed_form(state)
+    return _flat(cf.P, cf.q, cf.gamma) / _scale(model)
+
+
+def _z(mean, se, ref):
+    d = mean - ref
+    return np.where(se > 0, d / np.where(se > 0, se, 1.0), np.where(np.abs(d) < 1e-14, 0.0, np.inf))
+
+
+def test_ndtri_matches_scipy():
+    rng = np.random.default_rng(0)
+    p = np.concatenate([rng.random(20000), np.logspace(-300, -1, 500), 1 - np.logspace(-16, -1, 200),
+                        (np.arange(1, 200) + 0.5) * 2.0**-30])
+    a, b = qmc.ndtri(p), sp_ndtri(p)
+    assert np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < 1e-14
+
+
+@pytest.mark.parametrize("d", [7, 10])
+def test_points_are_scipys_sobol(d):
+    """The in-kernel generator reproduces Sobol.random_base2 bit for bit (plus the
+    half-cell shift), for the engine seeded by the r-th child of SeedSequence(seed)."""
+    x = qmc.sobol_points(d, 11, 5, 3)
+    y = sp_qmc.Sobol(d, scramble=True, rng=np.random.SeedSequence(5).spawn(4)[3]).random_base2(11)
+    assert np.array_equal(x, y + 2.0**-31)
+    m1, s1, _ = qmc.rqmc_integrals(pair_model(STATES["mixed"]), m=10, n_scramble=2, seed=5)
+    m2, s2, _ = qmc.rqmc_integrals(pair_model(STATES["mixed"]), m=10, n_scramble=2, seed=5,
+                                   in_kernel_points=False)
+    np.testing.assert_array_equal(m1, m2)
+    np.testing.assert_array_equal(s1, s2)
+
+
+@pytest.mark.parametrize("name", sorted(STATES))
+def test_against_closed_forms(name):
+    state = STATES[name]
+    model = pair_model(state)
+    mean, se, n = qmc.rqmc_integrals(model, m=13, n_scramble=16, seed=11)
+    assert n == 16 * 2**13
+    ref = _reduced_closed(state, model)
+    z = _z(mean, se, ref)
+    assert np.all(np.abs(z) < 4.0), (name, z)
+    nz = model.structural_nonzero()
+    assert np.all(mean[~nz] == 0.0) and np.all(se[~nz] == 0.0)
+
+
+def test_against_quadrature():
+    state = STATES["mixed"]
+    model = pair_model(state)
+    quad = reference(state)
+    ref = _flat(quad.P, quad.q, quad.gamma) / _scale(model)
+    mean, se, _ = qmc.rqmc_integrals(model, m=13, n_scramble=16, seed=2)
+    assert np.all(np.abs(_z(mean, se, ref)) < 4.0)
+
+
+def test_frames_agree():
+    model = pair_model(STATES["mixed"])
+    a, sa, _ = qmc.rqmc_integrals(model, m=12, n_scramble=8, seed=4, frame="duff")
+    b, sb, _ = qmc.rqmc_integrals(model, m=12, n_scramble=8, seed=4, frame="axis")
+    s = np.hypot(sa, sb)
+    assert np.all(np.abs(a - b) <= 4.0 * np.where(s > 0, s, 1e-300))
+
+
+def test_threads_do_not_change_numbers():
+    model = pair_model(STATES["mixed"])
+    prev = get_threads()
+    try:
+        set_threads(1)
+        a = qmc.rqmc_integrals(model, m=14, n_scramble=2, seed=9)
+        set_threads(min(2, prev))
+        b = qmc.rqmc_integrals(model, m=14, n_scramble=2, seed=9)
+    finally:
+        set_threads(prev)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    c = qmc.rqmc_integrals(model, m=14, n_scramble=2, seed=10)
+    assert not np.array_equal(a[0], c[0])
+
+
+@pytest.mark.parametrize("kw, msg", [
+    (dict(m=3, n_scramble=4, seed=0), "m must be"),
+    (dict(m=27, n_scramble=4, seed=0), "m must be"),
+    (dict(m=10.0, n_scramble=4, seed=0), "m must be"),
+    (dict(m=10, n_scramble=1, seed=0), "n_scramble must be"),
+    (dict(m=10, n_scramble=4, seed=-1), "seed must be"),
+    (dict(m=10, n_scramble=4, seed=0, frame="x"), "frame must be"),
+])
+def test_validation(kw, msg):
+    with pytest.raises(ValueError, match=msg):
+        qmc.rqmc_integrals(pair_model(SHEAR), **kw)
+
+
+def test_exact_model_rejected():
+    with pytest.raises(ValueError, match="linear"):
+        qmc.rqmc_integrals(pair_model(SHEAR, "exact"), m=8, n_scramble=2, seed=0)
+
+
+def test_stderr_calibration():
+    """z-scores over many seeds: mean ~ 0, variance ~ 1 (Student t with
+    n_scramble - 1 = 7 degrees of freedom: var 7/5)."""
+    state = STATES["mixed"]
+    model = pair_model(state)
+    ref = _reduced_closed(state, model)
+    nz = model.structural_nonzero()
+    zs = []
+    for seed in range(60):
+        mean, se, _ = qmc.rqmc_integrals(model, m=8, n_scramble=8, seed=1000 + seed)
+        zs.append(_z(mean, se, ref)[nz])
+    zs = np.array(zs).ravel()       # 60 seeds x 10 components (correlated within a seed)
+    var_t = 7.0 / 5.0
+    assert abs(zs.mean()) < 4 * math.sqrt(var_t / 60)
+    assert 0.6 < zs.var() / var_t < 1.5
+
+
+def test_error_falls_faster_than_mc():
+    """Observed order of the RQMC standard error of P_xz on simple shear."""
+    model = pair_model(SHEAR)
+    ms = np.arange(8, 15, 2)
+    sd = [qmc.rqmc_integrals(model, m=int(m), n_scramble=16, seed=21)[1][4] for m in ms]
+    order = -np.polyfit(ms * math.log(2.0), np.log(sd), 1)[0]
+    assert order > 0.6, order
