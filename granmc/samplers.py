@@ -109,32 +109,58 @@ def _raw(x1, x2, k, e, c1p, c2p, out):
 
 
 @jit
+def _disk(s):
+    """A point uniform in the unit disk, by rejection (acceptance pi/4)."""
+    while True:
+        a = 2.0 * _uniform(s) - 1.0
+        b = 2.0 * _uniform(s) - 1.0
+        q = a * a + b * b
+        if q < 1.0:
+            return a, b, q
+
+
+@jit
 def _uniform_direction(s, k):
-    z = 2.0 * _uniform(s) - 1.0
-    phi = 2.0 * math.pi * _uniform(s)
-    r = math.sqrt(max(0.0, 1.0 - z * z))
-    k[0] = r * math.cos(phi)
-    k[1] = r * math.sin(phi)
-    k[2] = z
+    """k uniform on the sphere (Marsaglia 1972): no trigonometric calls."""
+    a, b, q = _disk(s)
+    r = 2.0 * math.sqrt(1.0 - q)
+    k[0] = a * r
+    k[1] = b * r
+    k[2] = 1.0 - 2.0 * q
+
+
+@jit
+def _frame(h):
+    """Orthonormal b1, b2 with (b1, b2, h) right-handed (Duff et al. 2017)."""
+    sgn = 1.0 if h[2] >= 0.0 else -1.0
+    a = -1.0 / (sgn + h[2])
+    b = h[0] * h[1] * a
+    return (1.0 + sgn * h[0] * h[0] * a, sgn * b, -sgn * h[0]), (b, sgn + h[1] * h[1] * a, -h[1])
+
+
+@jit
+def _cosine_direction_rng(s, h, k):
+    """k with density (k.h)/pi on the hemisphere about h: a point uniform in the
+    unit disk lifted onto the hemisphere (Malley's method), no trigonometry."""
+    a, b, q = _disk(s)
+    c = math.sqrt(1.0 - q)
+    b1, b2 = _frame(h)
+    for i in range(3):
+        k[i] = c * h[i] + a * b1[i] + b * b2[i]
 
 
 @jit
 def _cosine_direction(u1, u2, h, k):
-    """k with density (k.h)/pi on the hemisphere around unit h, from two uniforms.
-
-    Orthonormal basis about h after Duff et al. (2017), branch-free in h_z's sign.
-    """
-    sgn = 1.0 if h[2] >= 0.0 else -1.0
-    a = -1.0 / (sgn + h[2])
-    b = h[0] * h[1] * a
+    """k with density (k.h)/pi on the hemisphere about unit h, from two uniforms
+    (cos theta = sqrt(u1), phi = 2 pi u2): a smooth map, for quasi-Monte Carlo."""
     ct = math.sqrt(u1)
     st = math.sqrt(1.0 - u1)
     phi = 2.0 * math.pi * u2
     cp = st * math.cos(phi)
     sp = st * math.sin(phi)
-    k[0] = ct * h[0] + cp * (1.0 + sgn * h[0] * h[0] * a) + sp * b
-    k[1] = ct * h[1] + cp * (sgn * b) + sp * (sgn + h[1] * h[1] * a)
-    k[2] = ct * h[2] - cp * (sgn * h[0]) - sp * h[1]
+    b1, b2 = _frame(h)
+    for i in range(3):
+        k[i] = ct * h[i] + cp * b1[i] + sp * b2[i]
 
 
 @jit
@@ -180,7 +206,7 @@ def _chunk_importance(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2):
         g = math.sqrt((x1[0] - x2[0]) ** 2 + (x1[1] - x2[1]) ** 2 + (x1[2] - x2[2]) ** 2)
         for a in range(3):
             h[a] = (x1[a] - x2[a]) / g
-        _cosine_direction(_uniform(s), _uniform(s), h, k)
+        _cosine_direction_rng(s, h, k)
         _raw(x1, x2, k, e, c1p, c2p, v)
         w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
         if w < 0.0:
@@ -277,7 +303,7 @@ def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc
             for a in range(3):
                 x1[a] = 0.5 * g * h[a]
                 x2[a] = -0.5 * g * h[a]
-        _cosine_direction(_uniform(s), _uniform(s), h, k)
+        _cosine_direction_rng(s, h, k)
         w = _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
         if w < 0.0:
             neg += 1

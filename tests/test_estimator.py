@@ -204,3 +204,37 @@ def test_state_validation(kw, match):
     base.update(kw)
     with pytest.raises(ValueError, match=match):
         g.FlowState(**base)
+
+
+def test_direction_samplers_moments():
+    """Uniform sphere and cosine-weighted hemisphere: unit norm and exact moments."""
+    import numba
+    from granmc.rng import chunk_states
+
+    @numba.njit
+    def draw(s, n, h):
+        out = np.empty((n, 3)); out2 = np.empty((n, 3)); k = np.empty(3)
+        for i in range(n):
+            samplers._uniform_direction(s, k); out[i] = k
+            samplers._cosine_direction_rng(s, h, k); out2[i] = k
+        return out, out2
+
+    h = np.array([0.3, -0.5, 0.2]); h /= np.linalg.norm(h)
+    n = 400_000
+    ku, kc = draw(chunk_states(0, 0, 1)[0].copy(), n, h)
+    np.testing.assert_allclose(np.linalg.norm(ku, axis=1), 1, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(kc, axis=1), 1, atol=1e-14)
+    tol = 5 / np.sqrt(n)
+    np.testing.assert_allclose(ku.mean(0), 0, atol=tol)
+    np.testing.assert_allclose(ku.T @ ku / n, np.eye(3) / 3, atol=tol)
+    c = kc @ h
+    assert c.min() >= 0
+    assert abs(c.mean() - 2 / 3) < tol and abs((c**2).mean() - 0.5) < tol   # density cos/pi
+    # azimuthal isotropy about h
+    perp = kc - c[:, None] * h
+    np.testing.assert_allclose(perp.mean(0), 0, atol=tol)
+    # the smooth map used by quasi-Monte Carlo: k.h = sqrt(u1), unit norm
+    for u1, u2 in ((0.37, 0.81), (0.0, 0.5), (0.999, 0.01)):
+        k = np.empty(3)
+        samplers._cosine_direction(u1, u2, h, k)
+        assert abs(np.linalg.norm(k) - 1) < 1e-14 and abs(k @ h - np.sqrt(u1)) < 1e-14
