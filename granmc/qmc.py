@@ -41,19 +41,40 @@ thread count.
 Frame.  ``k = ct h + st (cos(phi) e1 + sin(phi) e2)`` needs an orthonormal frame
 (e1, e2) about h.  Two are available (``frame=``):
 
-``"duff"`` (default)
-    :func:`granmc.samplers._cosine_direction` (Duff et al. 2017).  It jumps
-    across h_z = 0, but with this parametrisation h_z = 0 is exactly n3 = 0,
-    i.e. the *axis-aligned dyadic* hyperplane u_2 = 1/2, which a Sobol' net
-    resolves exactly (each half of the cube carries a net of its own), and the
-    frame is smooth on each half.
-``"axis"``
+``"axis"`` (default)
     e1 = z x h / |z x h|, e2 = h x e1: continuous except on the line h = +-z
-    (n1 = n2 = 0), where it winds once.
+    (n1 = n2 = 0, codimension 2), where it winds once.
+``"duff"``
+    :func:`granmc.samplers._cosine_direction` (Duff et al. 2017).  It jumps
+    across h_z = 0, but with this parametrisation that is exactly n3 = 0, i.e.
+    the axis-aligned dyadic hyperplane u_2 = 1/2, which every elementary
+    interval of a Sobol' net respects; on each half the frame is smooth.  So
+    the jump is much less harmful than a generic one.
 
-Measured (see the report in the commit / docs): both give the same convergence
-order on the simple-shear case within noise; "duff" is kept (cheaper, no
-winding singularity).
+Measured, 32 scramblings, m = 8..18, seed 3 (per-scrambling std, fitted order
+of std vs N = 2**m; the ~13% noise of each std makes orders uncertain by ~0.1):
+
+===================  ============  ============  =========================
+case, component      order "axis"  order "duff"  rel std at 2**18, a / d
+===================  ============  ============  =========================
+shear P_xz           0.81          0.76          2.25e-4 / 2.12e-4
+shear P_zz           0.89          0.89          4.67e-5 / 6.98e-5
+shear gamma          1.03          1.03          3.69e-6 (frame-free)
+grad_T q_z           0.66          0.67          1.16e-3 / 1.16e-3
+grad_T P_zz          0.91          0.87          4.27e-5 / 9.66e-5
+===================  ============  ============  =========================
+
+(shear: FlowState.simple_shear(0.3, 0.8, 1, 1, G=0.2); grad_T: nu 0.15,
+e 0.95, alpha 2, T 0.7, grad_T (0.02, -0.05, 0.1).)  Same orders; "axis" has
+1.5-2.3x smaller errors on the diagonal of P, so it is the default.  gamma
+depends on k only through k.h and does not see the frame.
+
+Performance (2-core machine, after JIT warm-up, simple shear, 7 dims):
+~6.2e6 points/s with the in-kernel points (the same points via
+``Sobol.random_base2`` + the array kernel: 1.4e6-2e6/s, scipy's generator alone
+costing ~0.1 s per 2**20 x 7 and AS 241 in numba ~30 ns per call).  Relative SE
+1e-5 on P_xz needs about 2**22 points x 5 scramblings, ~3.3 s (m = 22, 8
+scramblings: 7.8e-6 in 5.4 s); Monte Carlo (tilted) would need ~2.5e10 samples.
 """
 from __future__ import annotations
 
@@ -72,7 +93,7 @@ __all__ = ["rqmc_integrals", "rqmc_dimension", "ndtri", "sobol_points", "FRAMES"
 BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
-FRAMES = {"duff": 0, "axis": 1}
+FRAMES = {"axis": 1, "duff": 0}
 _SQRT2 = math.sqrt(2.0)
 _SQRTH = math.sqrt(0.5)
 _TWO_PI = 2.0 * math.pi
@@ -320,7 +341,7 @@ def _block_mean(sums, n):
 
 
 def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso: bool = True,
-                   use_L: bool | None = None, use_T: bool | None = None, frame: str = "duff",
+                   use_L: bool | None = None, use_T: bool | None = None, frame: str = "axis",
                    in_kernel_points: bool = True):
     """RQMC estimate of the reduced integrals of the tilted symmetric sampler.
 
@@ -338,7 +359,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     iso, use_L, use_T : bool
         Parts of W kept (as :func:`granmc.samplers.run_chunks`); ``use_L`` /
         ``use_T`` default to whether the model has that gradient.
-    frame : {"duff", "axis"}
+    frame : {"axis", "duff"}
         Orthonormal frame about h for the contact direction (module docstring).
     in_kernel_points : bool
         Generate the Sobol' points inside the kernel (default) or take them from

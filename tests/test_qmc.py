@@ -152,9 +152,13 @@ def test_stderr_calibration():
 
 
 def test_error_falls_faster_than_mc():
-    """Observed order of the RQMC standard error of P_xz on simple shear."""
+    """Observed order of the RQMC standard error of P_xz on simple shear.
+
+    The order measured over seeds is ~0.8 (0.72-0.85 for m = 8..16 with 16
+    scramblings), so the bound is 0.65: clearly above Monte Carlo's 0.5, but
+    not at the edge of the seed-to-seed scatter."""
     model = pair_model(SHEAR)
-    ms = np.arange(8, 15, 2)
-    sd = [qmc.rqmc_integrals(model, m=int(m), n_scramble=16, seed=21)[1][4] for m in ms]
+    ms = np.arange(8, 17, 2)
+    sd = [qmc.rqmc_integrals(model, m=int(m), n_scramble=32, seed=21)[1][4] for m in ms]
     order = -np.polyfit(ms * math.log(2.0), np.log(sd), 1)[0]
-    assert order > 0.6, order
+    assert order > 0.65, order
