@@ -195,3 +195,27 @@ def test_exact_range_edges_allowed(kw):
 def test_exact_rejects_other_samplers(sampler):
     with pytest.raises(ValueError, match="sampler"):
         estimate(g.FlowState(**EXACT_CASES["mixed"]), samples=1000, f2="exact", sampler=sampler)
+
+
+def test_pure_temperature_gradient_exact_equals_linear():
+    """Finding: with grad T alone (37) equals (38) exactly (to rounding) for every
+    allowed sigma|grad T|/T < 2: the relative velocity has variance T1 + T2 = 2T
+    whatever k, so P and gamma ignore grad T, and q is linear in T2 - T1."""
+    for tau in (0.1, 1.0, 1.9):
+        st = g.FlowState(nu=0.3, e=0.8, T=1.0, grad_T=[0.0, 0.6 * tau, 0.8 * tau])
+        np.testing.assert_allclose(_flat_ref(reference(st, f2="exact")), flat_closed(g.closed_form(st)),
+                                   rtol=1e-11, atol=1e-13)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/f2.py PairModel.structural_nonzero: for kind='exact' every q_i is flagged "
+    "non-zero, but q of (37) vanishes by symmetry without grad T (and without grad nu coupled "
+    "to L): for pure shear q = 0, so rel_stderr = SE/|q| never drops and "
+    "estimate(..., f2='exact', rtol=...) always ends with stop_reason='max_samples' "
+    "(measured: rtol=1e-2, shear G=0.3 -> rel_stderr 7 after 3e6 samples). Fix: flag q_i for "
+    "the exact model only when tau != 0 or (eta != 0 and Lam != 0)."))
+def test_exact_rtol_converges_for_pure_shear():
+    st = g.FlowState(**EXACT_CASES["shear_moderate"])
+    assert np.max(np.abs(reference(st, f2="exact").q)) < 1e-15
+    r = estimate(st, rtol=2e-2, max_samples=2_000_000, seed=3, f2="exact")
+    assert r.converged and r.stop_reason == "rtol"

@@ -1,0 +1,323 @@
+"""Extreme inputs: e -> 1 and e = 0, very dilute and very dense, T from 1e-12 to
+1e12 (scaling laws to rounding), enormous gradients (finite or a ValueError
+naming the parameter, never inf/NaN or another exception), the CLI at the same
+extremes, and every sampler where it makes sense.
+
+Tolerances come from the estimator's own standard errors: |MC - exact| <= 4 SE.
+Known bugs are marked ``xfail(strict=True)`` with the bug in the reason."""
+import json
+import math
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+import granmc as g
+from granmc.estimator import SAMPLERS, NegativeWeightWarning, estimate
+from granmc.f2 import pair_model
+from granmc.quadrature import reference
+
+from conftest import CASES, flat_closed
+
+K = 4.0
+N = 400_000
+ALL = SAMPLERS + ("exact",)
+MIXED = CASES["mixed"]
+
+
+def _est(st, sampler, samples=N, seed=77):
+    if sampler == "exact":
+        return estimate(st, samples=samples, seed=seed, f2="exact")
+    return estimate(st, samples=samples, seed=seed, sampler=sampler)
+
+
+def _target(st, sampler):
+    """What the MC must agree with: (40)-(42), or the quadrature of (37)."""
+    if sampler == "exact":
+        r = reference(st, f2="exact")
+        return np.array([*r.P[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *r.q, r.gamma])
+    return flat_closed(g.closed_form(st))
+
+
+def _agree(r, target):
+    v, se, _ = r.flat()
+    assert np.all(np.isfinite(v)) and np.all(np.isfinite(se))
+    for i in range(10):
+        if se[i] == 0:
+            assert v[i] == 0 and abs(target[i]) <= 1e-13 * abs(target[0]), i
+        else:
+            assert abs(v[i] - target[i]) <= K * se[i], (i, v[i], target[i], se[i])
+
+
+def _all_finite(r):
+    v, se, cf = r.flat()
+    z = np.concatenate([np.ravel(r.z["P"]), np.ravel(r.z["q"]), [r.z["gamma"]]])
+    for a in (v, se, cf, z, r.P, r.P_stderr, r.q, r.q_stderr, r.closed_form.P, r.closed_form.q):
+        assert np.all(np.isfinite(a)), a
+    assert math.isfinite(r.negative_weight_fraction)
+    d = r.to_dict()
+    d.pop("rel_stderr")     # may be inf: see test_rel_stderr_finite_when_a_component_underflows
+    json.dumps(d, allow_nan=False, default=float)
+
+
+# --------------------------------------------------------------------- e -> 1
+
+@pytest.mark.parametrize("sampler", ALL)
+def test_gamma_near_elastic_keeps_its_relative_error(sampler):
+    """The kernels factor (1 - e^2) out of gamma exactly: at e = 1 - 1e-12 gamma is
+    (1 - e^2)/(1 - 0.64) times the e = 0.8 value for the same samples, with the
+    same relative SE, and it agrees with (40) (or the exact quadrature) within 4 SE."""
+    st8 = g.FlowState(**{**MIXED, "e": 0.8})
+    st1 = g.FlowState(**{**MIXED, "e": 1.0 - 1e-12})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NegativeWeightWarning)
+        a, b = _est(st8, sampler), _est(st1, sampler)
+    f = (1 - st1.e) * (1 + st1.e) / ((1 - 0.8) * (1 + 0.8))
+    assert 1e-12 < b.gamma < 1e-10
+    assert b.gamma == pytest.approx(f * a.gamma, rel=1e-9)
+    assert b.gamma_stderr / abs(b.gamma) == pytest.approx(a.gamma_stderr / abs(a.gamma), rel=1e-9)
+    assert a.gamma_stderr / abs(a.gamma) < 1e-2
+    _agree(b, _target(st1, sampler))
+
+
+@pytest.mark.parametrize("sampler", ALL)
+def test_elastic_gamma_is_exactly_zero(sampler):
+    st = g.FlowState(**{**MIXED, "e": 1.0})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NegativeWeightWarning)
+        r = _est(st, sampler, samples=200_000)
+    assert r.gamma == 0.0 and r.gamma_stderr == 0.0 and r.closed_form.gamma == 0.0
+    assert r.z["gamma"] == 0.0
+    assert not pair_model(st).structural_nonzero()[9]
+    _all_finite(r)
+    _agree(r, _target(st, sampler))
+
+
+@pytest.mark.parametrize("sampler", ALL)
+def test_perfectly_inelastic(sampler):
+    st = g.FlowState(**{**MIXED, "e": 0.0})
+    r = _est(st, sampler)
+    _all_finite(r)
+    _agree(r, _target(st, sampler))
+
+
+# ----------------------------------------------------------- dilute and dense
+
+@pytest.mark.parametrize("nu", [1e-6, 0.6, 0.64, 0.7, 0.9, 0.99, 1 - 1e-9])
+@pytest.mark.parametrize("sampler", ["symmetric", "tilted", "linear-response", "exact"])
+def test_dilute_and_dense(nu, sampler):
+    """nu enters only through n^2 g0 (and grad nu / nu for (37)): finite results,
+    agreement within 4 SE, and a relative SE independent of nu."""
+    st = g.FlowState(**{**MIXED, "nu": nu})
+    r = _est(st, sampler, samples=200_000)
+    _all_finite(r)
+    _agree(r, _target(st, sampler))
+    ref = _est(g.FlowState(**{**MIXED, "nu": 0.3}), sampler, samples=200_000)
+    np.testing.assert_allclose(r.P_stderr / np.abs(r.P).max(), ref.P_stderr / np.abs(ref.P).max(),
+                               rtol=1e-10)
+
+
+# ------------------------------------------------------------ temperature scaling
+
+@pytest.mark.parametrize("T", [1e-12, 1e12, 1e-100, 1e100])
+@pytest.mark.parametrize("sampler", ALL)
+def test_temperature_scaling_is_exact(T, sampler):
+    """With sigma L / sqrt(T) and sigma grad T / T held fixed, P ~ T, q ~ T^{3/2},
+    gamma ~ T^{3/2} to rounding, for the same seed; and (40)-(42) agree within 4 SE."""
+    base = g.FlowState(**MIXED)
+    st = base.replace(T=base.T * T, grad_u=base.grad_u * math.sqrt(T), grad_T=base.grad_T * T)
+    a, b = _est(base, sampler, samples=200_000), _est(st, sampler, samples=200_000)
+    _all_finite(b)
+    t32 = T * math.sqrt(T)
+    np.testing.assert_allclose(b.P / T, a.P, rtol=1e-12, atol=1e-13 * np.abs(a.P).max())
+    np.testing.assert_allclose(b.P_stderr / T, a.P_stderr, rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(b.q / t32, a.q, rtol=1e-12, atol=1e-13 * np.abs(a.q).max())
+    assert b.gamma / t32 == pytest.approx(a.gamma, rel=1e-12)
+    assert b.gamma_stderr / t32 == pytest.approx(a.gamma_stderr, rel=1e-12)
+    _agree(b, _target(st, sampler))
+
+
+def test_extreme_temperature_without_gradients_is_finite():
+    """Down to T = 1e-300 and up to 1e200 with no gradients: finite, P ~ T (gamma may
+    underflow to 0 at T^{3/2} < 1e-308; then its SE and the closed form are 0 too)."""
+    for T in (1e-300, 1e-200, 1e200):
+        r = estimate(g.FlowState(nu=0.3, e=0.8, T=T), samples=100_000, seed=1)
+        _all_finite(r)
+        _agree(r, flat_closed(r.closed_form))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/estimator.py _max_rel: a component flagged non-zero by structural_nonzero() "
+    "that is exactly 0 (gamma underflowing at T = 1e-300; q of the exact model without grad T "
+    "at G = 1e30) gives se/|v| = 0/0 -> rel_stderr = inf, so an rtol run can never stop. "
+    "Fix: treat 0 +- 0 as converged (rel 0)."))
+def test_rel_stderr_finite_when_a_component_underflows():
+    r = estimate(g.FlowState(nu=0.3, e=0.8, T=1e-300), samples=20_000, seed=1)
+    assert math.isfinite(r.rel_stderr)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/f2.py pair_model: scale_q/scale_gamma use T**1.5, a Python float power that "
+    "raises OverflowError (not ValueError) for T > ~3e205; estimate() and the CLI crash "
+    "(CLI: traceback, exit 1). Fix: T * math.sqrt(T) and a ValueError naming T when a scale "
+    "factor is not finite."))
+@pytest.mark.parametrize("T", [1e250, 1e300])
+def test_huge_temperature_is_finite_or_valueerror(T):
+    st = g.FlowState(nu=0.3, e=0.8, T=T)
+    try:
+        r = estimate(st, samples=10_000, seed=1)
+    except ValueError as exc:
+        assert "T" in str(exc)
+    else:
+        _all_finite(r)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/closed_forms.py transport_coefficients: dissipation 6(1-e) kappa T / sigma^2 "
+    "overflows to inf for T > ~3e205 (kappa ~ T^{1/2}); closed_form() returns gamma = inf "
+    "instead of a ValueError naming T."))
+def test_closed_form_huge_temperature():
+    cf = g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
+    assert np.all(np.isfinite(flat_closed(cf)))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/quadrature.py _integrate (the W of (38), line ~353): (0.5*sig/T**2) raises "
+    "ZeroDivisionError for T < ~1e-154 and OverflowError for T > ~1e154 (T**2 under/overflows "
+    "as a Python float), even with zero gradients. Fix: work in reduced velocities (divide by "
+    "sqrt(T) first) or write (sig/T) * (1/T)."))
+@pytest.mark.parametrize("T", [1e-200, 1e200])
+def test_reference_quadrature_extreme_temperature(T):
+    st = g.FlowState(nu=0.3, e=0.8, T=T)
+    for f2 in ("linear", "exact"):
+        try:
+            r = reference(st, f2=f2)
+        except ValueError as exc:
+            assert "T" in str(exc)
+        else:
+            assert np.all(np.isfinite(r.P)) and math.isfinite(r.gamma)
+
+
+# ------------------------------------------------------------ enormous gradients
+
+HUGE = [
+    ("shear 1e6", dict(grad_u=[[0, 0, 1e6], [0, 0, 0], [0, 0, 0]]), "grad_u"),
+    ("shear 1e30", dict(grad_u=[[0, 0, 1e30], [0, 0, 0], [0, 0, 0]]), "grad_u"),
+    ("shear 1e200", dict(grad_u=[[0, 0, 1e200], [0, 0, 0], [0, 0, 0]]), "grad_u"),
+    ("shear 1e300", dict(grad_u=[[0, 0, 1e300], [0, 0, 0], [0, 0, 0]]), "grad_u"),
+    ("full L 1e300", dict(grad_u=np.full((3, 3), -1e300)), "grad_u"),
+    ("max float L", dict(grad_u=np.full((3, 3), 1.7e308)), "grad_u"),
+    ("tiny T, L = 1", dict(T=1e-12, grad_u=np.ones((3, 3))), "grad_u"),
+    ("T 1e-300, L = 1", dict(T=1e-300, grad_u=np.ones((3, 3))), "grad_u"),
+    ("T 1e-300, L = 1e-140", dict(T=1e-300, grad_u=np.full((3, 3), 1e-140)), "grad_u"),
+    ("grad T 1e6", dict(grad_T=[1e6, 0, -1e6]), "grad_T"),
+    ("grad T 1e30", dict(grad_T=[0, 1e30, 0]), "grad_T"),
+    ("grad T 1e300", dict(grad_T=[1e300, 1e300, 1e300]), "grad_T"),
+    ("tiny T, grad T 1", dict(T=1e-12, grad_T=[1.0, 0, 0]), "grad_T"),
+    ("grad nu 1e300", dict(grad_nu=[0, 0, 1e300]), "grad_nu"),
+    ("all huge", dict(grad_u=np.full((3, 3), 1e300), grad_T=[1e300] * 3, grad_nu=[1e300] * 3), "grad"),
+]
+
+
+_NO_COLLISIONS = pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/estimator.py: with f2='exact' and L = 1e10 (reduced) of the form "
+    "L_ij = c > 0, k.c12 = -k.Lam k + noise < 0 for every sample, so every sample is rejected; "
+    "the estimate is 0 with SE exactly 0 and the returned z-scores vs (40)-(42) are inf. "
+    "Fix: when no sample contributed (or SE == 0 for a component flagged non-zero) return "
+    "z = nan-free (e.g. 0 with a warning) or raise/warn that the sample found no collisions."))
+
+
+@pytest.mark.parametrize("sampler", ALL)
+@pytest.mark.parametrize("label, kw, name", HUGE, ids=[h[0] for h in HUGE])
+def test_enormous_gradients_finite_or_valueerror(label, kw, name, sampler, request):
+    if sampler == "exact" and label == "T 1e-300, L = 1e-140":
+        request.applymarker(_NO_COLLISIONS)
+    st = g.FlowState(nu=0.3, e=0.8, **kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NegativeWeightWarning)
+        try:
+            r = _est(st, sampler, samples=20_000, seed=3)
+        except ValueError as exc:
+            assert name in str(exc), str(exc)
+            return
+    _all_finite(r)
+
+
+@pytest.mark.parametrize("sampler", ALL)
+def test_large_gradients_warn_negative_weight(sampler):
+    """Where the result is finite but the weight is negative for many samples, the
+    estimator must say so (NegativeWeightWarning)."""
+    st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=1e6)
+    with pytest.warns(NegativeWeightWarning):
+        r = _est(st, sampler, samples=50_000)
+    assert r.negative_weight_fraction > 0.1
+
+
+@pytest.mark.parametrize("sampler", [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=(
+    "BUG granmc/samplers.py _symmetric_value / estimator._linear_response_terms: the "
+    "linear-response sampler never evaluates the full W; its grad-T term returns w = 1.0 and "
+    "its isotropic term always has W = 1, so negative_weight_fraction is 0 for a temperature-"
+    "gradient case where W < 0 on ~50% of samples (symmetric sampler: 0.50), and no "
+    "NegativeWeightWarning is raised. (With a velocity gradient the fraction is diluted by "
+    "the isotropic term's samples: 0.29 vs 0.50.) Fix: count sign(W_full) in every term, or "
+    "take the fraction from one term that evaluates the full W."))) if s == "linear-response"
+    else s for s in SAMPLERS])
+def test_large_temperature_gradient_warns_negative_weight(sampler):
+    st = g.FlowState(nu=0.3, e=0.8, grad_T=[0.0, 0.0, 1e6])
+    with pytest.warns(NegativeWeightWarning):
+        r = _est(st, sampler, samples=50_000)
+    assert r.negative_weight_fraction > 0.1
+
+
+# ------------------------------------------------------------------------ CLI
+
+def _cli(*args):
+    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args, "--samples", "20000",
+                        "--json"], capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def _numbers(x):
+    if isinstance(x, dict):
+        for v in x.values():
+            yield from _numbers(v)
+    elif isinstance(x, list):
+        for v in x:
+            yield from _numbers(v)
+    else:
+        yield x
+
+
+def _check_cli(rc, out, err, name):
+    if rc == 0:
+        d = json.loads(out)
+        for key in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr", "closed_form", "z"):
+            vals = list(_numbers(d[key]))
+            assert all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals), (key, vals)
+    else:
+        assert rc == 2, (rc, err)
+        assert out == ""
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
+
+
+@pytest.mark.parametrize("args, name", [
+    (("--shear", "1e6"), "grad"),
+    (("--shear", "1e300"), "grad_u"),
+    (("--T", "1e-12", "--grad-u", "1,1,1;1,1,1;1,1,1"), "grad_u"),
+    (("--grad-T", "1e300,0,0"), "grad_T"),
+    (("--nu", "0.999999", "--e", "1"), "nu"),
+    (("--T", "1e-12", "--grad-T", "1,0,0", "--f2", "exact"), "grad_T"),
+])
+def test_cli_extremes(args, name):
+    _check_cli(*_cli(*args), name)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "BUG: `python -m granmc estimate --T 1e250 --json` dies with an OverflowError traceback, "
+    "exit 1 (granmc/f2.py T**1.5; cli.main catches only ValueError). Expected a one-line "
+    "error naming T, exit 2."))
+def test_cli_huge_temperature():
+    _check_cli(*_cli("--T", "1e250"), "T")
