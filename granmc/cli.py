@@ -95,6 +95,10 @@ def main(argv=None) -> int:
     except (UsageError, ValueError) as exc:
         print(f"granmc: error: {exc}", file=sys.stderr)
         return 2
+    except ArithmeticError as exc:  # inputs beyond float64; the library should say ValueError
+        print(f"granmc: error: numerical range exceeded ({type(exc).__name__}: {exc}); "
+              f"rescale the inputs", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("granmc: interrupted", file=sys.stderr)
         return 130

@@ -74,7 +74,8 @@ def transport_coefficients(nu: float, e: float, alpha: float, T: float,
     """Transport coefficients of eqs (40)-(42) at solid fraction ``nu``,
     restitution ``e``, anisotropy ``alpha`` and temperature ``T``."""
     st = FlowState(nu=nu, e=e, alpha=alpha, T=T, sigma=sigma, m=m)  # validates
-    k = kappa(st.nu, st.e, st.T, st.sigma, st.m)
+    with np.errstate(over="ignore"):
+        k = kappa(st.nu, st.e, st.T, st.sigma, st.m)
     mu = k * (2.0 + st.alpha) / 5.0
     return TransportCoefficients(
         pressure=math.sqrt(math.pi) * k * math.sqrt(st.T) / st.sigma,
@@ -108,4 +109,7 @@ def closed_form(state: FlowState) -> ClosedForm:
     P = tc.pressure * np.eye(3) - tc.shear_viscosity * (trD * np.eye(3) + 2.0 * D)   # (42)
     q = -tc.conductivity * np.asarray(state.grad_T, dtype=float) + 0.0             # (41); +0.0: no -0
     gamma = tc.dissipation - tc.dissipation_dilatation * trD                       # (40)
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(q)) and math.isfinite(gamma)):
+        raise ValueError(f"the closed forms overflow float64 at nu={state.nu:g}, T={state.T:g}, "
+                         f"sigma={state.sigma:g}, m={state.m:g} with these gradients; rescale the units")
     return ClosedForm(P=P, q=q, gamma=float(gamma))

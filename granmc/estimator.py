@@ -30,7 +30,8 @@ __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
            "sym_to_tensor"]
 
 CHUNK = 1 << 15
-SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response")
+RQMC_SCRAMBLINGS = 16
+SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
@@ -81,7 +82,9 @@ class Estimate:
     converged : bool
         False only when an ``rtol`` target was asked for and not reached.
     negative_weight_fraction : float
-        Fraction of samples whose pair-distribution weight was negative.
+        Fraction of the collisions (weighted by their rate (k.c12)_+) at which the
+        pair-distribution weight is negative (for ``rqmc`` from a side run of
+        2^16 tilted MC samples).
     rel_stderr : float
         Largest SE/|estimate| over the components not zero by symmetry.
     """
@@ -152,6 +155,8 @@ def _zscores(v, se, cf):
 class _Accumulator:
     """Running sums for one integral (one sampler run, one set of W terms)."""
 
+    order = 0.5                       # SE ~ N^-order
+
     def __init__(self, model: PairModel, kind: int, seed: int, stream: int, terms: dict):
         self.model, self.kind, self.seed, self.terms = model, kind, seed, terms
         self.stream = stream          # offsets chunk indices so terms use disjoint streams
@@ -159,7 +164,7 @@ class _Accumulator:
         self.n = 0
         self.s = np.zeros(_s.NOUT)
         self.s2 = np.zeros(_s.NOUT)
-        self.neg = 0
+        self.negs = np.zeros(2)       # collision-rate-weighted (W < 0, all)
 
     def run(self, nsamples: int) -> None:
         nch = -(-nsamples // CHUNK)
@@ -170,7 +175,7 @@ class _Accumulator:
         for j in range(nch):          # fixed order: thread-count independent
             self.s += sums[j]
             self.s2 += sqs[j]
-        self.neg += int(negs.sum())
+            self.negs += negs[j]
         self.nchunks += nch
         self.n += nsamples
 
@@ -179,6 +184,38 @@ class _Accumulator:
         mean = self.s / n
         var = np.maximum(self.s2 / n - mean * mean, 0.0) * (n / max(n - 1, 1))
         return mean, np.sqrt(var / n)
+
+
+class _RQMCAccumulator:
+    """Randomized QMC (:mod:`granmc.qmc`): ``run(n)`` re-estimates with the
+    smallest 2**m points per scrambling giving at least n points in all."""
+
+    order = 0.8                       # measured for P_xz, see granmc/qmc.py
+
+    def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
+        self.model, self.seed, self.n_scramble = model, seed, n_scramble
+        self.n = 0
+        self.mean = self.se = np.zeros(_s.NOUT)
+        self.negs = np.zeros(2)       # not tallied by the QMC kernel
+
+    def run(self, nsamples: int) -> None:
+        from .qmc import M_MAX, M_MIN, rqmc_integrals
+        want = max(self.n + nsamples, self.n_scramble << M_MIN)
+        m = min(max(M_MIN, math.ceil(math.log2(want / self.n_scramble))), M_MAX)
+        if self.n_scramble << m <= self.n:
+            raise ValueError(f"rqmc: more than {self.n_scramble} x 2^{M_MAX} points requested")
+        self.mean, self.se, self.n = rqmc_integrals(self.model, m=m, n_scramble=self.n_scramble,
+                                                    seed=self.seed)
+        if self.negs[1] == 0:
+            # the QMC kernel does not tally negative weights; a short MC run of the
+            # same (tilted) sampler does, on streams disjoint from every MC run
+            st = chunk_states(self.seed, 1 << 50, 4)
+            _, _, negs = _s.run_chunks(st, np.full(4, 1 << 14), _s.KIND_SYMMETRIC, self.model,
+                                       tilt=True, count=True)
+            self.negs = negs.sum(axis=0)
+
+    def mean_se(self):
+        return self.mean, self.se
 
 
 def _check_count(name, v, lo=1):
@@ -214,11 +251,14 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         Non-negative; the single seed of every random stream.
     threads : int, optional
         numba threads (default: all).  Does not change the numbers.
-    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response"}
+    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}
         See :mod:`granmc.samplers`: ``tilted`` is ``symmetric`` with the
         relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
         the isotropic, velocity-gradient and temperature-gradient parts of (38)
-        as separate tilted integrals (only those the case has).
+        as separate tilted integrals (only those the case has); ``rqmc`` is
+        randomized quasi-Monte Carlo on the tilted integrand (scrambled Sobol'
+        points, 16 scramblings, SE from their spread; ``samples`` is rounded up
+        to 16 x 2^m).
     f2 : {"linear", "exact"}
         Pair distribution (38) or (37).  The exact model has its own sampler
         (k first, then the Maxwellians at the particle centres); ``sampler`` is
@@ -262,6 +302,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
         accs = _linear_response_terms(model, seed)
+    elif sampler == "rqmc":
+        accs = [_RQMCAccumulator(model, seed)]
     else:
         accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
     nonzero = model.structural_nonzero()
@@ -288,12 +330,16 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
                          f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
     rel = _max_rel(v, se, nonzero)
     n_total = sum(a.n for a in accs)
-    negfrac = sum(a.neg for a in accs) / n_total
+    negs = sum(a.negs for a in accs)
+    if negs[1] == 0:
+        raise ValueError("no impending collision (k . c12 > 0) was sampled: at these gradients "
+                         "f2 has (numerically) no collisions; the integrals are not defined")
+    negfrac = float(negs[0] / negs[1])
     if negfrac > NEGATIVE_WEIGHT_WARN:
         warnings.warn(
-            f"pair-distribution weight negative for {negfrac:.2%} of samples: f2 is unphysical "
-            f"at these gradients (sigma |grad u| / T^(1/2) not small)", NegativeWeightWarning,
-            stacklevel=2)
+            f"pair-distribution weight negative at {negfrac:.2%} of collisions: f2 is unphysical "
+            f"at these gradients (sigma |grad u| / T^(1/2) or sigma |grad T| / T not small)",
+            NegativeWeightWarning, stacklevel=2)
     z = _zscores(v, se, _flat(cf))
     return Estimate(
         P=sym_to_tensor(v[:6]), P_stderr=sym_to_tensor(se[:6]), q=v[6:9].copy(),
@@ -305,9 +351,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 
 
 def _max_rel(v, se, nonzero):
+    """Largest SE/|v| over the components not zero by symmetry.  A component
+    with SE exactly 0 (e.g. a value that underflows to 0) cannot improve and
+    counts as 0."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(nonzero, se / np.abs(v), 0.0)
-    r = np.where(np.isnan(r), np.inf, r)
+        r = np.where(nonzero & (se > 0), se / np.abs(v), 0.0)
     return float(np.max(r))
 
 
@@ -316,11 +364,14 @@ def _linear_response_terms(model: PairModel, seed: int):
 
     Each term uses its own block of chunk streams, so the terms are independent
     and their variances add."""
-    terms = [dict(iso=True, use_L=False, use_T=False, tilt=True)]
+    # negative weights are tallied in one run only: the grad-T run if there is
+    # one (it draws xibar, which W needs), else the isotropic run
+    hasT = model.has_temperature_gradient
+    terms = [dict(iso=True, use_L=False, use_T=False, tilt=True, count=not hasT)]
     if model.has_velocity_gradient:
-        terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True))
-    if model.has_temperature_gradient:
-        terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True))
+        terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True, count=False))
+    if hasT:
+        terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True, count=True))
     return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
 
 
@@ -382,7 +433,8 @@ def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):
             rel = _max_rel(v, se, nonzero)
             if rel <= rtol:
                 return "rtol"
-            want = n * (rel / rtol) ** 2 * 1.05 if math.isfinite(rel) else 4 * n
+            order = min(a.order for a in accs)
+            want = n * (rel / rtol) ** (1.0 / order) * 1.05 if math.isfinite(rel) else 4 * n
             nxt = int(min(max(want - n, n // 4, CHUNK), 4 * n))
         else:
             if elapsed >= budget:

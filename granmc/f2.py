@@ -98,6 +98,25 @@ class PairModel:
             S = self.Lam + self.Lam.T
             nz[3], nz[4], nz[5] = S[0, 1] != 0, S[0, 2] != 0, S[1, 2] != 0
             nz[6:9] = self.tau != 0
+            return nz
+        # exact (37): a coordinate reflection R that leaves Lam, tau and eta
+        # invariant (R Lam R = Lam, R tau = tau, R eta = +-eta: eta enters squared)
+        # is a symmetry of f2, and every output odd under it vanishes.  Without tau,
+        # the inversion (xi1, xi2, k) -> -(xi1, xi2, k) is one too, and q vanishes.
+        pairs = ((0, 1), (0, 2), (1, 2))
+        for a in range(3):
+            sgn = np.ones(3)
+            sgn[a] = -1.0
+            if (np.array_equal(self.Lam * np.outer(sgn, sgn), self.Lam)
+                    and np.array_equal(self.tau * sgn, self.tau)
+                    and (np.array_equal(self.eta * sgn, self.eta)
+                         or np.array_equal(self.eta * sgn, -self.eta))):
+                for m, (i, j) in enumerate(pairs):
+                    if (i == a) != (j == a):
+                        nz[3 + m] = False
+                nz[6 + a] = False
+        if not self.has_temperature_gradient:
+            nz[6:9] = False
         return nz
 
 
@@ -131,9 +150,15 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
                 f"(n would be negative at a particle centre), got sigma|grad_nu|/nu = {np.linalg.norm(eta):g}")
     n = state.n
     base = n * n * _g0(state.nu) * state.m
+    T15 = T * math.sqrt(T)   # not T**1.5: a float power raises OverflowError
+    scales = (base * s**3 * T, base * s**3 * T15, base * s**2 * T15 * (1.0 - state.e) * (1.0 + state.e))
+    if not all(math.isfinite(x) for x in scales):
+        raise ValueError(
+            f"T, m, sigma and nu overflow float64 together (nu={state.nu:g}, T={T:g}, "
+            f"sigma={s:g}, m={state.m:g}): T must be small enough that n^2 g0 m sigma^3 T^(3/2) "
+            f"is finite; rescale the units")
     return PairModel(kind=f2, e=state.e, alpha=state.alpha, Lam=Lam, tau=tau, eta=eta,
-                     scale_P=base * s**3 * T, scale_q=base * s**3 * T**1.5,
-                     scale_gamma=base * s**2 * T**1.5 * (1.0 - state.e) * (1.0 + state.e))
+                     scale_P=scales[0], scale_q=scales[1], scale_gamma=scales[2])
 
 
 @jit

@@ -350,7 +350,7 @@ def _integrate(state: FlowState, model: str, order: int):
             Cbar = 0.5 * (c1 + c2)                            # u(r) = 0
             W = (1.0 - alpha * sig * kLk[:, None] / math.sqrt(math.pi * T)
                  - (0.5 * sig / T) * np.einsum("kvi,ki->kv", c12, Lk)
-                 - (0.5 * sig / T**2) * np.einsum("kvi,kvi->kv", c12, Cbar) * (k @ gT)[:, None])
+                 - (0.5 * sig / T) / T * np.einsum("kvi,kvi->kv", c12, Cbar) * (k @ gT)[:, None])
             w = w * W
         a = np.einsum("kvi,ki->kv", c12, k)                  # k.c12 = S t >= 0
         J = 0.5 * (1.0 + e) * a                               # |impulse|/m, eq (4)
@@ -414,8 +414,19 @@ def reference(state: FlowState, *, f2: str = "linear", order: int | None = None)
     if f2 == "exact":
         _check_exact_range(state)
     lower = max(1, order - max(2, order // 3))
-    P, q, gam, npts = _integrate(state, f2, order)
-    P2, q2, gam2, _ = _integrate(state, f2, lower)
+    # Integrate at T = 1 with the same reduced gradients (sigma L / T^1/2,
+    # sigma grad T / T) and scale back: c = T^1/2 xi makes P ~ T and q, gamma ~ T^3/2
+    # exact, and keeps the nodes' velocities O(1) whatever T (no under/overflow).
+    T = state.T
+    unit = state.replace(T=1.0, grad_u=state.grad_u / math.sqrt(T), grad_T=state.grad_T / T)
+    P, q, gam, npts = _integrate(unit, f2, order)
+    P2, q2, gam2, _ = _integrate(unit, f2, lower)
+    T15 = T * math.sqrt(T)
+    with np.errstate(over="ignore", invalid="ignore"):
+        P, P2, q, q2, gam, gam2 = P * T, P2 * T, q * T15, q2 * T15, gam * T15, gam2 * T15
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(q)) and math.isfinite(gam)):
+        raise ValueError(f"the collision integrals overflow float64 at T={T:g} (nu={state.nu:g}, "
+                         f"sigma={state.sigma:g}, m={state.m:g}); rescale the units")
     P.setflags(write=False)
     q.setflags(write=False)
     return QuadratureResult(

@@ -171,10 +171,20 @@ def _accumulate(vals, acc, acc2):
 
 
 @jit
-def _chunk_plain(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2):
+def _count(rate, w, negs):
+    """Collision-rate-weighted tally of negative pair-distribution weights:
+    negs[0] += rate [W < 0], negs[1] += rate, with ``rate`` the sample's share of
+    the collision rate (k.c12)_+ / p.  The ratio is the fraction of collisions at
+    which f2 is negative, the same quantity for every sampler."""
+    if w < 0.0:
+        negs[0] += rate
+    negs[1] += rate
+
+
+@jit
+def _chunk_plain(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-    neg = 0
     for _ in range(n):
         for a in range(3):
             x1[a] = _normal(s)
@@ -185,20 +195,17 @@ def _chunk_plain(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2):
             continue  # zero contribution, but still a sample
         _raw(x1, x2, k, e, c1p, c2p, v)
         w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
-        if w < 0.0:
-            neg += 1
+        _count(FOUR_PI * gn, w, negs)
         f = FOUR_PI * gn * w
         for i in range(NOUT):
             v[i] *= f
         _accumulate(v, acc, acc2)
-    return neg
 
 
 @jit
-def _chunk_importance(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2):
+def _chunk_importance(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); h = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-    neg = 0
     for _ in range(n):
         for a in range(3):
             x1[a] = _normal(s)
@@ -209,22 +216,17 @@ def _chunk_importance(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2):
         _cosine_direction_rng(s, h, k)
         _raw(x1, x2, k, e, c1p, c2p, v)
         w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
-        if w < 0.0:
-            neg += 1
+        _count(math.pi * g, w, negs)
         f = math.pi * g * w
         for i in range(NOUT):
             v[i] *= f
         _accumulate(v, acc, acc2)
-    return neg
 
 
 @jit
 def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v):
-    """Group-averaged integrand of one importance sample (module docstring).
-
-    Returns the literal weight W of the unreflected sample (for the
-    negative-weight count), or 1.0 when neither iso nor use_L is on.
-    """
+    """Group-averaged integrand of one importance sample (module docstring),
+    written into ``v``."""
     ai = alpha / SQRT_PI
     x120 = x1[0] - x2[0]
     x121 = x1[1] - x2[1]
@@ -237,9 +239,6 @@ def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p,
         fd -= Lam[0, 0] * (ai * k[0] * k[0] + 0.5 * x120 * k[0])
         fd -= Lam[1, 1] * (ai * k[1] * k[1] + 0.5 * x121 * k[1])
         fd -= Lam[2, 2] * (ai * k[2] * k[2] + 0.5 * x122 * k[2])
-    w = 1.0
-    if use_L or iso:
-        w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
     for i in range(3):
         v[i] *= f * fd
     v[9] *= f * fd
@@ -263,11 +262,11 @@ def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p,
         v[6] = 0.0
         v[7] = 0.0
         v[8] = 0.0
-    return w
 
 
 @jit
-def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc2):
+def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count, has_L, has_T,
+                     acc, acc2, negs):
     """Symmetric sampler.  Draws xi12 and, only when the temperature-gradient term
     is on, xibar = (xi1 + xi2)/2: P and gamma do not depend on xibar (Galilean
     invariance of (5)-(6)), and q is zero by symmetry without that term.
@@ -277,10 +276,13 @@ def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc
     of freedom) instead of g^2 exp(-g^2/4), with weight E[g^2]/g^2 = 6/g^2: the
     isotropic pressure integrand (proportional to g^2) then has no radial
     variance at all.
+
+    With ``count`` the literal weight W of the whole model (``has_L``,
+    ``has_T``) is tallied by :func:`_count`; the caller turns it on only for a
+    run that draws every variable W needs.
     """
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); h = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-    neg = 0
     sqrt2 = math.sqrt(2.0)
     sqrth = math.sqrt(0.5)
     for _ in range(n):
@@ -304,14 +306,13 @@ def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc
                 x1[a] = 0.5 * g * h[a]
                 x2[a] = -0.5 * g * h[a]
         _cosine_direction_rng(s, h, k)
-        w = _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
-        if w < 0.0:
-            neg += 1
+        _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
+        if count:
+            _count(math.pi * g * wt, _weight_linear(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
         if tilt:
             for i in range(NOUT):
                 v[i] *= wt
         _accumulate(v, acc, acc2)
-    return neg
 
 
 def symmetric_integrand(x1, x2, k, model, iso=True, use_L=True, use_T=True) -> np.ndarray:
@@ -324,10 +325,9 @@ def symmetric_integrand(x1, x2, k, model, iso=True, use_L=True, use_T=True) -> n
 
 
 @jit
-def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2):
+def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); Lk = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-    neg = 0
     ai = alpha / SQRT_PI
     for _ in range(n):
         _uniform_direction(s, k)
@@ -343,11 +343,10 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2):
             x1[a] = -0.5 * Lk[a] + s1 * _normal(s)
             x2[a] = 0.5 * Lk[a] + s2 * _normal(s)
         w = (1.0 - 0.25 * ke * ke) * (1.0 - ai * kLk)
-        if w < 0.0:
-            neg += 1
         gn = k[0] * (x1[0] - x2[0]) + k[1] * (x1[1] - x2[1]) + k[2] * (x1[2] - x2[2])
         if gn <= 0.0:
             continue
+        _count(FOUR_PI * gn, w, negs)
         gn, d1, d2 = _raw(x1, x2, k, e, c1p, c2p, v)
         # (37) is symmetric under the exchange (1 <-> 2, k -> -k) too: average q over it
         for i in range(3):
@@ -356,30 +355,33 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2):
         for i in range(NOUT):
             v[i] *= f
         _accumulate(v, acc, acc2)
-    return neg
 
 
 @jit(parallel=True)
-def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T, tilt, sums, sqs, negs):
+def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T, tilt, count,
+                has_L, has_T, sums, sqs, negs):
     for j in prange(states.shape[0]):
         s = states[j].copy()
         acc = np.zeros(NOUT)
         acc2 = np.zeros(NOUT)
+        ng = np.zeros(2)
         if kind == KIND_PLAIN:
-            nneg = _chunk_plain(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2)
+            _chunk_plain(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
         elif kind == KIND_IMPORTANCE:
-            nneg = _chunk_importance(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2)
+            _chunk_importance(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
         elif kind == KIND_SYMMETRIC:
-            nneg = _chunk_symmetric(s, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, acc, acc2)
+            _chunk_symmetric(s, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, count,
+                             has_L, has_T, acc, acc2, ng)
         else:
-            nneg = _chunk_exact(s, counts[j], e, alpha, Lam, tau, eta, acc, acc2)
+            _chunk_exact(s, counts[j], e, alpha, Lam, tau, eta, acc, acc2, ng)
         sums[j, :] = acc
         sqs[j, :] = acc2
-        negs[j] = nneg
+        negs[j, :] = ng
 
 
 def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso: bool = True,
-               use_L: bool | None = None, use_T: bool | None = None, tilt: bool = False):
+               use_L: bool | None = None, use_T: bool | None = None, tilt: bool = False,
+               count: bool = True):
     """Run the kernel ``kind`` on independent chunks in parallel.
 
     Parameters
@@ -394,23 +396,32 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
     iso, use_L, use_T : bool
         Which parts of W to keep (linear model).  ``use_L``/``use_T`` default to
         "the case has that gradient", so absent terms are never computed.
+    tilt : bool
+        Symmetric sampler only: draw the relative speed from g^4 exp(-g^2/4).
+    count : bool
+        Symmetric sampler only: tally negative weights of the whole model
+        (the plain, importance and exact kernels always do).
 
     Returns
     -------
     sums, sqs : (nchunk, 10) float64
         Per-chunk sums and sums of squares of the reduced integrands.
-    negs : (nchunk,) int64
-        Per-chunk counts of samples with negative pair-distribution weight.
+    negs : (nchunk, 2) float64
+        Per-chunk collision-rate-weighted tallies (negative-weight part, all),
+        see :func:`_count`.
     """
+    has_L, has_T = model.has_velocity_gradient, model.has_temperature_gradient
     if use_L is None:
-        use_L = model.has_velocity_gradient
+        use_L = has_L
     if use_T is None:
-        use_T = model.has_temperature_gradient
+        use_T = has_T
+    if kind == KIND_SYMMETRIC and count and has_T and not use_T:
+        raise ValueError("counting negative weights needs xibar: run with use_T when grad T != 0")
     nch = states.shape[0]
     sums = np.zeros((nch, NOUT))
     sqs = np.zeros((nch, NOUT))
-    negs = np.zeros(nch, dtype=np.int64)
+    negs = np.zeros((nch, 2))
     _run_chunks(states, np.ascontiguousarray(counts, dtype=np.int64), int(kind), float(model.e),
                 float(model.alpha), model.Lam, model.tau, model.eta, bool(iso), bool(use_L),
-                bool(use_T), bool(tilt), sums, sqs, negs)
+                bool(use_T), bool(tilt), bool(count), has_L, has_T, sums, sqs, negs)
     return sums, sqs, negs

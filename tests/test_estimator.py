@@ -15,7 +15,7 @@ from conftest import CASES, flat_closed, state
 
 K = 4.0  # |MC - exact| <= K SE, every component
 SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000, "tilted": 1_000_000,
-           "linear-response": 1_000_000}
+           "linear-response": 1_000_000, "rqmc": 1 << 20}
 
 
 def _check(r, k=K):
@@ -59,7 +59,7 @@ def test_calibration_z_scores():
     st = state("mixed")
     nseed = 240
     for sampler, n in (("symmetric", 1 << 14), ("plain", 1 << 15), ("importance", 1 << 14), ("tilted", 1 << 14),
-                       ("linear-response", 1 << 15)):
+                       ("linear-response", 1 << 15), ("rqmc", 1 << 14)):
         zs = []
         for s in range(nseed):
             r = estimate(st, samples=n, seed=1000 + s, sampler=sampler)

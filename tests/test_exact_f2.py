@@ -110,19 +110,26 @@ def test_exact_without_gradients_is_the_isotropic_linear_result():
 
 
 def _negative_fraction_shear(G, alpha, n=4000):
-    """Fraction of uniform k with 1 - (alpha/sqrt(pi)) G k_x k_z < 0 (midpoint rule)."""
+    """Fraction of collisions at which 1 - (alpha/sqrt(pi)) G k_x k_z < 0 (midpoint
+    rule over k).  Collisions are weighted by their rate at k, E[(k.c12)_+] with
+    k.c12 ~ N(-G k_x k_z, 2) in reduced units (the Maxwellians of (37) are centred
+    on -/+ Lam k / 2): E[X_+] = mu Phi(mu/s) + s phi(mu/s)."""
+    from scipy.stats import norm
     mu = -1 + (np.arange(n) + 0.5) * 2 / n
     phi = (np.arange(2 * n) + 0.5) * 2 * math.pi / (2 * n)
     kz = mu[:, None]
     kx = np.sqrt(1 - mu[:, None] ** 2) * np.cos(phi[None, :])
-    return float(np.mean(1 - alpha / math.sqrt(math.pi) * G * kx * kz < 0))
+    m, sd = -G * kx * kz, math.sqrt(2.0)
+    rate = m * norm.cdf(m / sd) + sd * norm.pdf(m / sd)
+    neg = 1 - alpha / math.sqrt(math.pi) * G * kx * kz < 0
+    return float(np.sum(rate * neg) / np.sum(rate))
 
 
 def test_negative_weight_fraction_and_warning_exact():
     """The weight of (37) is (1 - (k.eta)^2/4)(1 - (alpha/sqrt(pi)) k.Lam k): for
     simple shear it is negative iff k_x k_z > sqrt(pi)/(alpha G), possible only
-    for G > 2 sqrt(pi)/alpha = 3.54.  The reported fraction matches the exact
-    solid-angle fraction within 4 binomial SE, and the warning fires."""
+    for G > 2 sqrt(pi)/alpha = 3.54.  The reported (collision-rate-weighted)
+    fraction matches a deterministic quadrature of it, and the warning fires."""
     n = 1_000_000
     st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=3.0)
     with warnings.catch_warnings():
@@ -135,7 +142,8 @@ def test_negative_weight_fraction_and_warning_exact():
             r = estimate(st, samples=n, seed=1, f2="exact")
         p = _negative_fraction_shear(G, 1.0)
         assert p > 1e-3
-        assert abs(r.negative_weight_fraction - p) <= K * math.sqrt(p * (1 - p) / n), (G, p)
+        # a ratio estimator with weights (k.c12)_+: allow ~3x the binomial SE
+        assert abs(r.negative_weight_fraction - p) <= 3 * K * math.sqrt(p * (1 - p) / n), (G, p)
         assert np.all(np.isfinite(r.flat()[0])) and np.all(np.isfinite(r.flat()[1]))
     # the density factor 1 - (k.eta)^2/4 is >= 0 up to and including the bound
     st = g.FlowState(nu=0.3, e=0.8, grad_nu=[0.0, 0.0, 0.6])
@@ -207,14 +215,9 @@ def test_pure_temperature_gradient_exact_equals_linear():
                                    rtol=1e-11, atol=1e-13)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/f2.py PairModel.structural_nonzero: for kind='exact' every q_i is flagged "
-    "non-zero, but q of (37) vanishes by symmetry without grad T (and without grad nu coupled "
-    "to L): for pure shear q = 0, so rel_stderr = SE/|q| never drops and "
-    "estimate(..., f2='exact', rtol=...) always ends with stop_reason='max_samples' "
-    "(measured: rtol=1e-2, shear G=0.3 -> rel_stderr 7 after 3e6 samples). Fix: flag q_i for "
-    "the exact model only when tau != 0 or (eta != 0 and Lam != 0)."))
 def test_exact_rtol_converges_for_pure_shear():
+    """q (and P_xy, P_yz) of (37) vanish by symmetry in pure shear, so an rtol run
+    must not wait for them (structural_nonzero)."""
     st = g.FlowState(**EXACT_CASES["shear_moderate"])
     assert np.max(np.abs(reference(st, f2="exact").q)) < 1e-15
     r = estimate(st, rtol=2e-2, max_samples=2_000_000, seed=3, f2="exact")

@@ -148,21 +148,11 @@ def test_extreme_temperature_without_gradients_is_finite():
         _agree(r, flat_closed(r.closed_form))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/estimator.py _max_rel: a component flagged non-zero by structural_nonzero() "
-    "that is exactly 0 (gamma underflowing at T = 1e-300; q of the exact model without grad T "
-    "at G = 1e30) gives se/|v| = 0/0 -> rel_stderr = inf, so an rtol run can never stop. "
-    "Fix: treat 0 +- 0 as converged (rel 0)."))
 def test_rel_stderr_finite_when_a_component_underflows():
     r = estimate(g.FlowState(nu=0.3, e=0.8, T=1e-300), samples=20_000, seed=1)
     assert math.isfinite(r.rel_stderr)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/f2.py pair_model: scale_q/scale_gamma use T**1.5, a Python float power that "
-    "raises OverflowError (not ValueError) for T > ~3e205; estimate() and the CLI crash "
-    "(CLI: traceback, exit 1). Fix: T * math.sqrt(T) and a ValueError naming T when a scale "
-    "factor is not finite."))
 @pytest.mark.parametrize("T", [1e250, 1e300])
 def test_huge_temperature_is_finite_or_valueerror(T):
     st = g.FlowState(nu=0.3, e=0.8, T=T)
@@ -174,20 +164,12 @@ def test_huge_temperature_is_finite_or_valueerror(T):
         _all_finite(r)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/closed_forms.py transport_coefficients: dissipation 6(1-e) kappa T / sigma^2 "
-    "overflows to inf for T > ~3e205 (kappa ~ T^{1/2}); closed_form() returns gamma = inf "
-    "instead of a ValueError naming T."))
 def test_closed_form_huge_temperature():
-    cf = g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
-    assert np.all(np.isfinite(flat_closed(cf)))
+    """Where (40)-(42) overflow float64 they refuse with a ValueError naming T."""
+    with pytest.raises(ValueError, match="T="):
+        g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/quadrature.py _integrate (the W of (38), line ~353): (0.5*sig/T**2) raises "
-    "ZeroDivisionError for T < ~1e-154 and OverflowError for T > ~1e154 (T**2 under/overflows "
-    "as a Python float), even with zero gradients. Fix: work in reduced velocities (divide by "
-    "sqrt(T) first) or write (sig/T) * (1/T)."))
 @pytest.mark.parametrize("T", [1e-200, 1e200])
 def test_reference_quadrature_extreme_temperature(T):
     st = g.FlowState(nu=0.3, e=0.8, T=T)
@@ -221,19 +203,14 @@ HUGE = [
 ]
 
 
-_NO_COLLISIONS = pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/estimator.py: with f2='exact' and L = 1e10 (reduced) of the form "
-    "L_ij = c > 0, k.c12 = -k.Lam k + noise < 0 for every sample, so every sample is rejected; "
-    "the estimate is 0 with SE exactly 0 and the returned z-scores vs (40)-(42) are inf. "
-    "Fix: when no sample contributed (or SE == 0 for a component flagged non-zero) return "
-    "z = nan-free (e.g. 0 with a warning) or raise/warn that the sample found no collisions."))
-
-
 @pytest.mark.parametrize("sampler", ALL)
 @pytest.mark.parametrize("label, kw, name", HUGE, ids=[h[0] for h in HUGE])
 def test_enormous_gradients_finite_or_valueerror(label, kw, name, sampler, request):
     if sampler == "exact" and label == "T 1e-300, L = 1e-140":
-        request.applymarker(_NO_COLLISIONS)
+        # every sampled pair recedes (k.c12 < 0): the estimator refuses
+        with pytest.raises(ValueError, match="no impending collision"):
+            _est(g.FlowState(nu=0.3, e=0.8, **kw), sampler, samples=20_000, seed=3)
+        return
     st = g.FlowState(nu=0.3, e=0.8, **kw)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NegativeWeightWarning)
@@ -250,20 +227,19 @@ def test_large_gradients_warn_negative_weight(sampler):
     """Where the result is finite but the weight is negative for many samples, the
     estimator must say so (NegativeWeightWarning)."""
     st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=1e6)
+    if sampler == "exact":
+        # In (37) the weight is negative only where the two Maxwellians are swept
+        # apart (k_x k_z > 0): there k.c12 ~ N(-G k_x k_z, 2T) < 0 and nothing
+        # collides, so the fraction of *collisions* with negative weight is ~0.
+        r = _est(st, sampler, samples=50_000)
+        assert r.negative_weight_fraction < 1e-3
+        return
     with pytest.warns(NegativeWeightWarning):
         r = _est(st, sampler, samples=50_000)
     assert r.negative_weight_fraction > 0.1
 
 
-@pytest.mark.parametrize("sampler", [pytest.param(s, marks=pytest.mark.xfail(strict=True, reason=(
-    "BUG granmc/samplers.py _symmetric_value / estimator._linear_response_terms: the "
-    "linear-response sampler never evaluates the full W; its grad-T term returns w = 1.0 and "
-    "its isotropic term always has W = 1, so negative_weight_fraction is 0 for a temperature-"
-    "gradient case where W < 0 on ~50% of samples (symmetric sampler: 0.50), and no "
-    "NegativeWeightWarning is raised. (With a velocity gradient the fraction is diluted by "
-    "the isotropic term's samples: 0.29 vs 0.50.) Fix: count sign(W_full) in every term, or "
-    "take the fraction from one term that evaluates the full W."))) if s == "linear-response"
-    else s for s in SAMPLERS])
+@pytest.mark.parametrize("sampler", SAMPLERS)
 def test_large_temperature_gradient_warns_negative_weight(sampler):
     st = g.FlowState(nu=0.3, e=0.8, grad_T=[0.0, 0.0, 1e6])
     with pytest.warns(NegativeWeightWarning):
@@ -315,9 +291,5 @@ def test_cli_extremes(args, name):
     _check_cli(*_cli(*args), name)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: `python -m granmc estimate --T 1e250 --json` dies with an OverflowError traceback, "
-    "exit 1 (granmc/f2.py T**1.5; cli.main catches only ValueError). Expected a one-line "
-    "error naming T, exit 2."))
 def test_cli_huge_temperature():
     _check_cli(*_cli("--T", "1e250"), "T")
