@@ -2,20 +2,33 @@
 
 The integrand is the one of the tilted symmetric sampler
 (:func:`granmc.samplers._chunk_symmetric` with ``tilt=True``), written as a
-smooth function on the unit cube ``[0, 1)^d``:
+function on the unit cube ``[0, 1)^d``.  Three parametrisations (``frame=``):
 
-* dims 0-4: ``n_i = ndtri(u_i)``; relative speed ``g = sqrt(2) |(n1..n5)|``
-  (sqrt(2) times a chi_5 variate), direction ``h = (n1, n2, n3)/|(n1, n2, n3)|``,
-  tilt weight ``6/g^2``;
-* dims 5-7, only when the temperature-gradient term is on:
-  ``xibar = sqrt(1/2) (n6, n7, n8)`` (otherwise ``xibar = 0``: P and gamma do not
-  depend on it and q is zero by symmetry without that term);
-* last two dims: contact direction ``k`` with density (k.h)/pi on the hemisphere
-  about h, ``cos(theta) = sqrt(u)``, ``phi = 2 pi u'`` (see "Frame" below).
+``"spherical"`` (default), d = 5 (+3 with grad T)
+    g = sqrt(2) chi5^{-1}(u0) (inverse CDF of the chi distribution with 5
+    degrees of freedom, :func:`_chi5_inv_fast`); h at polar angle pi u1 and
+    azimuth 2 pi u2; k about h at polar angle (pi/2) u3, azimuth 2 pi u4, in the
+    frame (e_theta, e_phi) of h; the Jacobians are weights.  Every factor is a
+    smooth function of u (angles, not cosines, so that no sqrt(1 - c^2) appears)
+    and the frame is smooth in (u1, u2); only the unbounded speed tail as
+    u0 -> 1 is left.  See :func:`_point_value_spherical`.
+``"axis"`` and ``"duff"``, d = 7 (+3)
+    dims 0-4: ``n_i = ndtri(u_i)``; ``g = sqrt(2) |(n1..n5)|``, ``h = (n1, n2, n3)/|(n1, n2, n3)|``;
+    last two dims: ``cos(theta) = sqrt(u)``, ``phi = 2 pi u'`` about h, with the
+    frame of "Frame" below.
 
-Then ``x1 = xibar + g h/2``, ``x2 = xibar - g h/2`` and the per-sample value is
-:func:`granmc.samplers._symmetric_value` times the tilt weight, exactly as in
-``_chunk_symmetric``.  So d = 7 (no grad T) or 10.
+With grad T, ``xibar = sqrt(1/2) ndtri(u)`` in three more dims (otherwise
+``xibar = 0``: P and gamma do not depend on it and q is zero by symmetry without
+that term).  Then ``x1 = xibar + g h/2``, ``x2 = xibar - g h/2`` and the
+per-sample value is :func:`granmc.samplers._symmetric_value` times the weights.
+
+Measured orders of the standard error (simple shear, 32 scramblings, m = 8..16,
+seeds 5, 9, 21): "spherical" P_xz 0.91, P_zz 1.17-1.26, gamma 1.14-1.19;
+"axis" P_xz 0.82-0.90, P_zz 0.92-0.98, gamma 1.0-1.05.  At 16 x 2^18 points the
+spherical map's relative SE is 1.8e-5 (P_xz), 1.8e-7 (P_zz), 4.4e-7 (gamma)
+against 4.5e-5, 1.05e-5, 1.06e-6 for "axis"; it costs ~1.5x more per point
+(4.5 vs 7 M points/s on 2 cores), so it wins on every component, by ~50x on the
+diagonal of P.
 
 Points.  For each of ``n_scramble`` independent randomizations, a scrambled
 Sobol' point set of 2**m points from ``scipy.stats.qmc.Sobol(d, scramble=True,
@@ -38,10 +51,10 @@ blocks run in parallel (``prange``), each summed serially, and block sums are
 added in block order afterwards, so a seed gives bit-identical numbers for any
 thread count.
 
-Frame.  ``k = ct h + st (cos(phi) e1 + sin(phi) e2)`` needs an orthonormal frame
-(e1, e2) about h.  Two are available (``frame=``):
+Frame (7-dimensional maps).  ``k = ct h + st (cos(phi) e1 + sin(phi) e2)``
+needs an orthonormal frame (e1, e2) about h.  Two are available:
 
-``"axis"`` (default)
+``"axis"``
     e1 = z x h / |z x h|, e2 = h x e1: continuous except on the line h = +-z
     (n1 = n2 = 0, codimension 2), where it winds once.
 ``"duff"``
@@ -51,25 +64,10 @@ Frame.  ``k = ct h + st (cos(phi) e1 + sin(phi) e2)`` needs an orthonormal frame
     interval of a Sobol' net respects; on each half the frame is smooth.  So
     the jump is much less harmful than a generic one.
 
-Measured, 32 scramblings, m = 8..18, seed 3 (per-scrambling std, fitted order
-of std vs N = 2**m; the ~13% noise of each std makes orders uncertain by ~0.1):
+"axis" gave 1.5-2.3x smaller errors than "duff" on the diagonal of P, at the
+same order.
 
-===================  ============  ============  =========================
-case, component      order "axis"  order "duff"  rel std at 2**18, a / d
-===================  ============  ============  =========================
-shear P_xz           0.81          0.76          2.25e-4 / 2.12e-4
-shear P_zz           0.89          0.89          4.67e-5 / 6.98e-5
-shear gamma          1.03          1.03          3.69e-6 (frame-free)
-grad_T q_z           0.66          0.67          1.16e-3 / 1.16e-3
-grad_T P_zz          0.91          0.87          4.27e-5 / 9.66e-5
-===================  ============  ============  =========================
-
-(shear: FlowState.simple_shear(0.3, 0.8, 1, 1, G=0.2); grad_T: nu 0.15,
-e 0.95, alpha 2, T 0.7, grad_T (0.02, -0.05, 0.1).)  Same orders; "axis" has
-1.5-2.3x smaller errors on the diagonal of P, so it is the default.  gamma
-depends on k only through k.h and does not see the frame.
-
-Performance (2-core machine, after JIT warm-up, simple shear, 7 dims):
+Performance of the 7-dimensional maps (2-core machine, after JIT warm-up, simple shear):
 ~6.2e6 points/s with the in-kernel points (the same points via
 ``Sobol.random_base2`` + the array kernel: 1.4e6-2e6/s, scipy's generator alone
 costing ~0.1 s per 2**20 x 7 and AS 241 in numba ~30 ns per call).  Relative SE
@@ -87,13 +85,13 @@ from ._numba import jit, prange
 from .f2 import PairModel
 from .samplers import NOUT, _cosine_direction, _symmetric_value
 
-__all__ = ["rqmc_integrals", "rqmc_dimension", "ndtri", "sobol_points", "FRAMES", "BLOCK",
+__all__ = ["rqmc_integrals", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
            "M_MIN", "M_MAX"]
 
 BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
-FRAMES = {"axis": 1, "duff": 0}
+FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
 _SQRT2 = math.sqrt(2.0)
 _SQRTH = math.sqrt(0.5)
 _TWO_PI = 2.0 * math.pi
@@ -175,9 +173,190 @@ def _axis_direction(u1, u2, h, k):
     k[2] = ct * h[2] + sp * e22
 
 
+_SQ2PI = math.sqrt(2.0 / math.pi)
+
+
+@jit
+def _chi5_cdf(r, upper):
+    """The chi_5 CDF F(r) (``upper``: the complement 1 - F) and density
+    f(r) = sqrt(2/pi) r^4 exp(-r^2/2) / 3, each to full relative precision."""
+    r2 = r * r
+    ex = math.exp(-0.5 * r2)
+    pdf = _SQ2PI * r2 * r2 * ex / 3.0
+    if r < 1.0:
+        # F = P(5/2, x), x = r^2/2, by its Kummer series: the closed form below
+        # cancels catastrophically for small r
+        x = 0.5 * r2
+        term = 1.0
+        acc = 1.0
+        for n in range(1, 40):
+            term *= x / (2.5 + n)
+            acc += term
+            if term < 1e-17 * acc:
+                break
+        F = x * x * math.sqrt(x) * ex * acc / 3.3233509704478426   # Gamma(7/2)
+        return (1.0 - F if upper else F), pdf
+    tail = _SQ2PI * r * ex * (1.0 + r2 / 3.0)
+    if upper:
+        return math.erfc(r / _SQRT2) + tail, pdf
+    return math.erf(r / _SQRT2) - tail, pdf
+
+
+@jit
+def _chi5_inv(u):
+    """Inverse CDF of the chi distribution with 5 degrees of freedom, 0 < u < 1.
+
+    F(r) = erf(r/sqrt 2) - sqrt(2/pi) r exp(-r^2/2) (1 + r^2/3) (the half-integer
+    incomplete gamma in closed form; its Kummer series below r = 1; the
+    complement with erfc for u >= 1/2).  Newton on log F = log u (log(1-F) in the
+    upper half), which converges fast in the power-law lower tail and the
+    Gaussian upper tail alike, from the Wilson-Hilferty start, safeguarded by a
+    shrinking bracket.  3-4 steps typically; accurate to ~1e-13 relative (checked
+    against scipy in ``tests/test_qmc.py``).
+    """
+    upper = u >= 0.5
+    target = math.log1p(-u) if upper else math.log(u)
+    z = _ndtri(u)
+    c = 1.0 - 2.0 / 45.0 + z * math.sqrt(2.0 / 45.0)
+    r = math.sqrt(5.0 * c * c * c) if c > 0.05 else 0.5
+    lo = 0.0
+    hi = 40.0
+    for _ in range(100):
+        F, pdf = _chi5_cdf(r, upper)
+        if F <= 0.0:                 # far tail: bisect
+            hi = r
+            r = 0.5 * (lo + hi)
+            continue
+        d = math.log(F) - target     # increasing in r below, decreasing above
+        if (d > 0.0) != upper:
+            hi = r
+        else:
+            lo = r
+        slope = (-pdf if upper else pdf) / F
+        rn = r - d / slope if slope != 0.0 else 0.5 * (lo + hi)
+        if not (lo < rn < hi):
+            rn = 0.5 * (lo + hi)
+        done = abs(rn - r) <= 1e-8 * r
+        r = rn
+        if done:
+            # one more Newton step: quadratic convergence takes ~1e-8 to ~1e-16
+            F, pdf = _chi5_cdf(r, upper)
+            if F > 0.0 and pdf > 0.0:
+                r -= (math.log(F) - target) / ((-pdf if upper else pdf) / F)
+            return r
+    return r
+
+
+# Hermite table of r(z) = chi5^{-1}(Phi(z)) on [-Z_TAB, Z_TAB]: r is smooth and
+# nearly linear in z, so a cubic per interval is good to ~1e-9, and one Newton
+# step of :func:`_chi5_inv`'s iteration polishes it to rounding.
+_Z_TAB = 8.0
+_N_TAB = 2048
+
+
+def _build_chi5_table():
+    from scipy.special import ndtr
+    z = np.linspace(-_Z_TAB, _Z_TAB, _N_TAB + 1)
+    u = ndtr(z)
+    r = np.array([_chi5_inv(x) for x in u])
+    pdf_r = _SQ2PI * r**4 * np.exp(-0.5 * r * r) / 3.0
+    drdz = np.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi) / pdf_r
+    return r, drdz
+
+
+_R_TAB, _DR_TAB = _build_chi5_table()
+_H_TAB = 2.0 * _Z_TAB / _N_TAB
+
+
+@jit
+def _chi5_inv_fast(u):
+    """chi5^{-1}(u) by the Hermite table in z = ndtri(u) plus one Newton step on
+    log F (log(1-F) for u >= 1/2); outside |z| < Z_TAB, the full iteration."""
+    z = _ndtri(u)
+    t = (z + _Z_TAB) / _H_TAB
+    j = int(math.floor(t))
+    if j < 0 or j >= _N_TAB:
+        return _chi5_inv(u)
+    x = t - j
+    x2 = x * x
+    x3 = x2 * x
+    r = ((2.0 * x3 - 3.0 * x2 + 1.0) * _R_TAB[j] + (x3 - 2.0 * x2 + x) * _H_TAB * _DR_TAB[j]
+         + (-2.0 * x3 + 3.0 * x2) * _R_TAB[j + 1] + (x3 - x2) * _H_TAB * _DR_TAB[j + 1])
+    upper = u >= 0.5
+    F, pdf = _chi5_cdf(r, upper)
+    if F > 0.0 and pdf > 0.0:
+        target = math.log1p(-u) if upper else math.log(u)
+        r -= (math.log(F) - target) / ((-pdf if upper else pdf) / F)
+    return r
+
+
+def chi5_inv(u, fast: bool = True) -> np.ndarray:
+    """Vectorised :func:`_chi5_inv_fast` (``fast``) or :func:`_chi5_inv` (for tests)."""
+    u = np.ascontiguousarray(u, dtype=float)
+    out = np.empty_like(u)
+    f = _chi5_inv_fast if fast else _chi5_inv
+    for i in range(u.size):
+        out.flat[i] = f(u.flat[i])
+    return out
+
+
+@jit
+def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p, c2p, v):
+    """The tilted-symmetric integrand on a smooth 5-dimensional parametrisation
+    (plus 3 for xibar with grad T):
+
+    * g = sqrt(2) chi5^{-1}(u0), tilt weight 6/g^2 (as the tilted sampler);
+    * h at polar angle pi u1 and azimuth 2 pi u2, weight (pi/2) sin(pi u1)
+      against the uniform sphere;
+    * k about h at polar angle (pi/2) u3 and azimuth 2 pi u4 in the frame
+      (e_theta, e_phi) of h, weight pi cos(theta_k) sin(theta_k) against the
+      cosine-weighted hemisphere the per-sample value assumes.
+
+    Angles rather than cosines make every factor (sines included) a smooth
+    function of u, and the frame (e_theta, e_phi) is smooth in (u1, u2): the only
+    non-smoothness left is the unbounded speed tail as u0 -> 1.
+    """
+    g = _SQRT2 * _chi5_inv_fast(u[0])
+    th = math.pi * u[1]
+    ch = math.cos(th)
+    sh = math.sin(th)
+    ph = _TWO_PI * u[2]
+    cph = math.cos(ph)
+    sph = math.sin(ph)
+    tk = 0.5 * math.pi * u[3]
+    ct = math.cos(tk)
+    st = math.sin(tk)
+    pk = _TWO_PI * u[4]
+    a = st * math.cos(pk)
+    b = st * math.sin(pk)
+    wt = (6.0 / (g * g)) * (0.5 * math.pi * sh) * (math.pi * ct * st)
+    h[0] = sh * cph
+    h[1] = sh * sph
+    h[2] = ch
+    # e_theta = (ch cph, ch sph, -sh), e_phi = (-sph, cph, 0)
+    k[0] = ct * h[0] + a * ch * cph - b * sph
+    k[1] = ct * h[1] + a * ch * sph + b * cph
+    k[2] = ct * h[2] - a * sh
+    if use_T:
+        for i in range(3):
+            xb = _SQRTH * _ndtri(u[5 + i])
+            x1[i] = xb + 0.5 * g * h[i]
+            x2[i] = xb - 0.5 * g * h[i]
+    else:
+        for i in range(3):
+            x1[i] = 0.5 * g * h[i]
+            x2[i] = -0.5 * g * h[i]
+    _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
+    for i in range(NOUT):
+        v[i] *= wt
+
+
 @jit
 def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, c1p, c2p, v):
     """Tilted-symmetric integrand at one point u of the unit cube (module docstring)."""
+    if frame == 2:
+        _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p, c2p, v)
+        return
     n1 = _ndtri(u[0]); n2 = _ndtri(u[1]); n3 = _ndtri(u[2])
     n4 = _ndtri(u[3]); n5 = _ndtri(u[4])
     r3 = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
@@ -293,9 +472,10 @@ def _sum_sobol(sv, shift, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums)
 
 
 # ---------------------------------------------------------------- driver
-def rqmc_dimension(use_T: bool) -> int:
-    """Dimension of the unit cube: 7, or 10 with the temperature-gradient term."""
-    return 10 if use_T else 7
+def rqmc_dimension(use_T: bool, frame: str = "spherical") -> int:
+    """Dimension of the unit cube: 5 ("spherical") or 7, plus 3 with the
+    temperature-gradient term."""
+    return (5 if frame == "spherical" else 7) + (3 if use_T else 0)
 
 
 def _child(seed: int, r: int) -> np.random.SeedSequence:
@@ -341,7 +521,7 @@ def _block_mean(sums, n):
 
 
 def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso: bool = True,
-                   use_L: bool | None = None, use_T: bool | None = None, frame: str = "axis",
+                   use_L: bool | None = None, use_T: bool | None = None, frame: str = "spherical",
                    in_kernel_points: bool = True):
     """RQMC estimate of the reduced integrals of the tilted symmetric sampler.
 
@@ -359,8 +539,11 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     iso, use_L, use_T : bool
         Parts of W kept (as :func:`granmc.samplers.run_chunks`); ``use_L`` /
         ``use_T`` default to whether the model has that gradient.
-    frame : {"axis", "duff"}
-        Orthonormal frame about h for the contact direction (module docstring).
+    frame : {"spherical", "axis", "duff"}
+        Parametrisation: ``"spherical"`` (default) is the smooth 5-dimensional
+        map of :func:`_point_value_spherical`; ``"axis"`` and ``"duff"`` are the
+        7-dimensional normal-variate maps with the two frames of the module
+        docstring.
     in_kernel_points : bool
         Generate the Sobol' points inside the kernel (default) or take them from
         ``Sobol.random_base2`` (same points, slower; for tests and timing).
@@ -388,7 +571,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     if use_T is None:
         use_T = model.has_temperature_gradient
     iso, use_L, use_T = bool(iso), bool(use_L), bool(use_T)
-    d = rqmc_dimension(use_T)
+    d = rqmc_dimension(use_T, frame)
     n = 1 << m
     nb = -(-n // BLOCK)
     args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),

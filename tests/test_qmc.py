@@ -92,12 +92,22 @@ def test_against_quadrature():
     assert np.all(np.abs(_z(mean, se, ref)) < 4.0)
 
 
-def test_frames_agree():
+@pytest.mark.parametrize("other", ["axis", "spherical"])
+def test_frames_agree(other):
     model = pair_model(STATES["mixed"])
     a, sa, _ = qmc.rqmc_integrals(model, m=12, n_scramble=8, seed=4, frame="duff")
-    b, sb, _ = qmc.rqmc_integrals(model, m=12, n_scramble=8, seed=4, frame="axis")
+    b, sb, _ = qmc.rqmc_integrals(model, m=12, n_scramble=8, seed=4, frame=other)
     s = np.hypot(sa, sb)
     assert np.all(np.abs(a - b) <= 4.0 * np.where(s > 0, s, 1e-300))
+
+
+def test_chi5_inverse_matches_scipy():
+    from scipy.stats import chi
+    u = np.concatenate([10.0 ** -np.arange(1, 16), 1 - 10.0 ** -np.arange(1, 11),
+                        np.linspace(1e-4, 1 - 1e-4, 5001)])
+    ref = chi(5).ppf(u)
+    for fast in (False, True):
+        np.testing.assert_allclose(qmc.chi5_inv(u, fast=fast), ref, rtol=2e-12)
 
 
 def test_threads_do_not_change_numbers():
@@ -151,14 +161,20 @@ def test_stderr_calibration():
     assert 0.6 < zs.var() / var_t < 1.5
 
 
-def test_error_falls_faster_than_mc():
+@pytest.mark.parametrize("frame, comp, bound", [("axis", 4, 0.65), ("spherical", 4, 0.75),
+                                                ("spherical", 2, 1.05)])
+def test_error_falls_faster_than_mc(frame, comp, bound):
     """Observed order of the RQMC standard error of P_xz on simple shear.
 
-    The order measured over seeds is ~0.8 (0.72-0.85 for m = 8..16 with 16
-    scramblings), so the bound is 0.65: clearly above Monte Carlo's 0.5, but
-    not at the edge of the seed-to-seed scatter."""
+    With the 7-dimensional normal-variate map ("axis") the order measured over
+    seeds is ~0.8 (0.72-0.85 for m = 8..16 with 16 scramblings), so the bound is
+    0.65: clearly above Monte Carlo's 0.5, but not at the edge of the
+    seed-to-seed scatter.  The smooth 5-dimensional "spherical" map (the
+    default) measured 0.91 for P_xz and 1.17-1.26 for P_zz (seeds 5, 9, 21),
+    bounds 0.75 and 1.05."""
     model = pair_model(SHEAR)
     ms = np.arange(8, 17, 2)
-    sd = [qmc.rqmc_integrals(model, m=int(m), n_scramble=32, seed=21)[1][4] for m in ms]
+    sd = [qmc.rqmc_integrals(model, m=int(m), n_scramble=32, seed=21, frame=frame)[1][comp]
+          for m in ms]
     order = -np.polyfit(ms * math.log(2.0), np.log(sd), 1)[0]
-    assert order > 0.65, order
+    assert order > bound, order
