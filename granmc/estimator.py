@@ -187,25 +187,29 @@ class _Accumulator:
 
 
 class _RQMCAccumulator:
-    """Randomized QMC (:mod:`granmc.qmc`): ``run(n)`` re-estimates with the
-    smallest 2**m points per scrambling giving at least n points in all."""
+    """Randomized QMC (:class:`granmc.qmc.RQMCRun`): ``run(n)`` extends every
+    scrambling to the smallest 2**m points that make at least n more in all."""
 
-    order = 0.8                       # measured for P_xz, see granmc/qmc.py
+    order = 0.9                       # measured for P_xz, see granmc/qmc.py
 
     def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
-        self.model, self.seed, self.n_scramble = model, seed, n_scramble
-        self.n = 0
-        self.mean = self.se = np.zeros(_s.NOUT)
+        from .qmc import RQMCRun
+        self.model, self.seed = model, seed
+        self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed)
         self.negs = np.zeros(2)       # not tallied by the QMC kernel
 
+    @property
+    def n(self) -> int:
+        return self._run.points
+
     def run(self, nsamples: int) -> None:
-        from .qmc import M_MAX, M_MIN, rqmc_integrals
-        want = max(self.n + nsamples, self.n_scramble << M_MIN)
-        m = min(max(M_MIN, math.ceil(math.log2(want / self.n_scramble))), M_MAX)
-        if self.n_scramble << m <= self.n:
-            raise ValueError(f"rqmc: more than {self.n_scramble} x 2^{M_MAX} points requested")
-        self.mean, self.se, self.n = rqmc_integrals(self.model, m=m, n_scramble=self.n_scramble,
-                                                    seed=self.seed)
+        from .qmc import M_MAX, M_MIN
+        ns = self._run.n_scramble
+        want = max(self.n + nsamples, ns << M_MIN)
+        m = max(M_MIN, math.ceil(math.log2(want / ns)))
+        if m > M_MAX:
+            raise ValueError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
+        self._run.extend(m)
         if self.negs[1] == 0:
             # the QMC kernel does not tally negative weights; a short MC run of the
             # same (tilted) sampler does, on streams disjoint from every MC run
@@ -215,7 +219,7 @@ class _RQMCAccumulator:
             self.negs = negs.sum(axis=0)
 
     def mean_se(self):
-        return self.mean, self.se
+        return self._run.result()
 
 
 def _check_count(name, v, lo=1):

@@ -85,7 +85,7 @@ from ._numba import jit, prange
 from .f2 import PairModel
 from .samplers import NOUT, _cosine_direction, _symmetric_value
 
-__all__ = ["rqmc_integrals", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
+__all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
            "M_MIN", "M_MAX"]
 
 BITS = 30
@@ -443,8 +443,8 @@ def _fill_points(sv, shift, n, out):
 
 
 @jit(parallel=True)
-def _sum_sobol(sv, shift, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
-    """Per-block sums of the integrand over the first n points of the scrambled
+def _sum_sobol(sv, shift, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
+    """Per-block sums of the integrand over points start..n-1 of the scrambled
     Sobol' sequence (direction numbers sv, shift), generated on the fly."""
     nb = sums.shape[0]
     d = sv.shape[0]
@@ -454,7 +454,7 @@ def _sum_sobol(sv, shift, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums)
         q = np.empty(d, dtype=np.int64)
         u = np.empty(d)
         acc = np.zeros(NOUT)
-        i0 = b * BLOCK
+        i0 = start + b * BLOCK
         i1 = min(n, i0 + BLOCK)
         _sobol_block_start(sv, shift, i0, q)
         for i in range(i0, i1):
@@ -513,13 +513,6 @@ def _check_int(name, v, lo, hi=None):
     return int(v)
 
 
-def _block_mean(sums, n):
-    acc = np.zeros(NOUT)
-    for b in range(sums.shape[0]):        # fixed order: thread-count independent
-        acc += sums[b]
-    return acc / n
-
-
 def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso: bool = True,
                    use_L: bool | None = None, use_T: bool | None = None, frame: str = "spherical",
                    in_kernel_points: bool = True):
@@ -557,36 +550,72 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     n_points : int
         Integrand evaluations, ``n_scramble * 2**m``.
     """
-    if not isinstance(model, PairModel):
-        raise TypeError("model must be a granmc.f2.PairModel")
-    if model.kind != "linear":
-        raise ValueError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
     m = _check_int("m", m, M_MIN, M_MAX)
-    n_scramble = _check_int("n_scramble", n_scramble, 2)
-    seed = _check_int("seed", seed, 0)
-    if frame not in FRAMES:
-        raise ValueError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
-    if use_L is None:
-        use_L = model.has_velocity_gradient
-    if use_T is None:
-        use_T = model.has_temperature_gradient
-    iso, use_L, use_T = bool(iso), bool(use_L), bool(use_T)
-    d = rqmc_dimension(use_T, frame)
-    n = 1 << m
-    nb = -(-n // BLOCK)
-    args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
-            np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame])
-    est = np.empty((n_scramble, NOUT))
-    for r in range(n_scramble):
-        sob = _sobol(d, seed, r)
-        sums = np.empty((nb, NOUT))
-        if in_kernel_points:
-            sv, shift = _tables(sob)
-            _sum_sobol(sv, shift, n, *args, sums)
-        else:
-            pts = sob.random_base2(m) + 0.5 * _SCALE
-            _sum_array(pts, *args, sums)
-        est[r] = _block_mean(sums, n)
-    mean = est.mean(axis=0)
-    stderr = est.std(axis=0, ddof=1) / math.sqrt(n_scramble)
-    return mean, stderr, n_scramble * n
+    run = RQMCRun(model, n_scramble=n_scramble, seed=seed, iso=iso, use_L=use_L, use_T=use_T,
+                  frame=frame, in_kernel_points=in_kernel_points)
+    run.extend(m)
+    mean, stderr = run.result()
+    return mean, stderr, run.points
+
+
+class RQMCRun:
+    """A randomized QMC run that can be extended: the first 2**m points of a
+    scrambled Sobol' sequence are a (t, m, d)-net for every m, so going from
+    2**m to 2**m' points per scrambling only evaluates the new ones.
+
+    Parameters are those of :func:`rqmc_integrals`.  ``extend(m)`` grows every
+    scrambling to 2**m points; ``result()`` gives (mean, stderr) of the reduced
+    integrals; ``points`` counts the evaluations.  The same seed and the same
+    sequence of ``extend`` calls give identical numbers for any thread count.
+    """
+
+    def __init__(self, model: PairModel, *, n_scramble: int, seed: int, iso: bool = True,
+                 use_L: bool | None = None, use_T: bool | None = None, frame: str = "spherical",
+                 in_kernel_points: bool = True):
+        if not isinstance(model, PairModel):
+            raise TypeError("model must be a granmc.f2.PairModel")
+        if model.kind != "linear":
+            raise ValueError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
+        self.n_scramble = _check_int("n_scramble", n_scramble, 2)
+        self.seed = _check_int("seed", seed, 0)
+        if frame not in FRAMES:
+            raise ValueError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
+        if use_L is None:
+            use_L = model.has_velocity_gradient
+        if use_T is None:
+            use_T = model.has_temperature_gradient
+        iso, use_L, use_T = bool(iso), bool(use_L), bool(use_T)
+        self.d = rqmc_dimension(use_T, frame)
+        self.in_kernel_points = bool(in_kernel_points)
+        self._args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
+                      np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame])
+        self._engines = [_sobol(self.d, self.seed, r) for r in range(self.n_scramble)]
+        self._tables = [_tables(e) for e in self._engines] if self.in_kernel_points else None
+        self.n = 0                                   # points per scrambling so far
+        self._sums = np.zeros((self.n_scramble, NOUT))
+
+    @property
+    def points(self) -> int:
+        return self.n_scramble * self.n
+
+    def extend(self, m: int) -> None:
+        m = _check_int("m", m, M_MIN, M_MAX)
+        n = 1 << m
+        if n <= self.n:
+            return
+        nb = -(-(n - self.n) // BLOCK)
+        for r in range(self.n_scramble):
+            sums = np.empty((nb, NOUT))
+            if self.in_kernel_points:
+                sv, shift = self._tables[r]
+                _sum_sobol(sv, shift, self.n, n, *self._args, sums)
+            else:
+                pts = self._engines[r].random(n - self.n) + 0.5 * _SCALE
+                _sum_array(pts, *self._args, sums)
+            for b in range(nb):                      # fixed order: thread-count independent
+                self._sums[r] += sums[b]
+        self.n = n
+
+    def result(self):
+        est = self._sums / self.n
+        return est.mean(axis=0), est.std(axis=0, ddof=1) / math.sqrt(self.n_scramble)
