@@ -232,7 +232,7 @@ def _check_count(name, v, lo=1):
 
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
              time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
-             seed: int = 0, threads: int | None = None, sampler: str = "symmetric",
+             seed: int = 0, threads: int | None = None, sampler: str = "tilted",
              f2: str = "linear", batch: int | None = None) -> Estimate:
     """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
 
