@@ -34,7 +34,8 @@ def register(sub) -> None:
                    help="target relative standard error of every component not zero by symmetry")
     g.add_argument("--time-budget", type=float, default=None, help="sample for about this many seconds")
     p.add_argument("--max-samples", type=float, default=2e9, help="cap for --rtol/--time-budget [2e9]")
-    p.add_argument("--sampler", default="tilted", choices=SAMPLERS, help="sampler [tilted]")
+    p.add_argument("--sampler", default=None, choices=SAMPLERS,
+                   help="sampler [tilted; plain for --f2 exact]")
     p.add_argument("--f2", default="linear", choices=F2_KINDS, help="pair distribution (38) or (37)")
     p.add_argument("--seed", type=int, default=0, help="random seed >= 0 [0]")
     p.add_argument("--threads", type=int, default=None, help="numba threads [all]")

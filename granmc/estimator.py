@@ -31,6 +31,7 @@ __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
 
 CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
+DEFAULT_SAMPLER = "tilted"
 SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
@@ -232,7 +233,7 @@ def _check_count(name, v, lo=1):
 
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
              time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
-             seed: int = 0, threads: int | None = None, sampler: str = "tilted",
+             seed: int = 0, threads: int | None = None, sampler: str | None = None,
              f2: str = "linear", batch: int | None = None) -> Estimate:
     """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
 
@@ -255,7 +256,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         Non-negative; the single seed of every random stream.
     threads : int, optional
         numba threads (default: all).  Does not change the numbers.
-    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}
+    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}, optional
+        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one.
         See :mod:`granmc.samplers`: ``tilted`` is ``symmetric`` with the
         relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
         the isotropic, velocity-gradient and temperature-gradient parts of (38)
@@ -265,8 +267,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         to 16 x 2^m).
     f2 : {"linear", "exact"}
         Pair distribution (38) or (37).  The exact model has its own sampler
-        (k first, then the Maxwellians at the particle centres); ``sampler`` is
-        then ignored unless it is ``"plain"`` or the default.
+        (k first, then the Maxwellians at the particle centres), selected by
+        ``sampler="plain"`` or the default.
     batch : int, optional
         First batch size for ``rtol``/``time_budget`` runs (default 2**18).
 
@@ -276,6 +278,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     """
     if not isinstance(state, FlowState):
         raise TypeError("state must be a granmc.FlowState")
+    if sampler is None:
+        sampler = DEFAULT_SAMPLER if f2 == "linear" else "plain"
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
     modes = sum(x is not None for x in (samples, rtol, time_budget))
@@ -300,9 +304,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 
     model = pair_model(state, f2)
     if f2 == "exact":
-        if sampler not in ("plain", "symmetric"):
+        if sampler != "plain":
             raise ValueError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
-        sampler = "plain"
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
         accs = _linear_response_terms(model, seed)
