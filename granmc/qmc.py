@@ -83,7 +83,7 @@ from scipy.stats import qmc as _qmc
 
 from ._numba import jit, prange
 from .f2 import PairModel
-from .samplers import NOUT, _cosine_direction, _symmetric_value
+from .samplers import NOUT, _cosine_direction, _set_pair, _symmetric_value
 
 __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
            "M_MIN", "M_MAX"]
@@ -301,6 +301,16 @@ def chi5_inv(u, fast: bool = True) -> np.ndarray:
 
 
 @jit
+def _pair_from_cube(u, j, g, h, use_T, x1, x2):
+    """x1, x2 from g, h and, with grad T, xibar = sqrt(1/2) ndtri(u[j:j+3])."""
+    if use_T:
+        _set_pair(g, h, _SQRTH * _ndtri(u[j]), _SQRTH * _ndtri(u[j + 1]), _SQRTH * _ndtri(u[j + 2]),
+                  x1, x2)
+    else:
+        _set_pair(g, h, 0.0, 0.0, 0.0, x1, x2)
+
+
+@jit
 def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p, c2p, v):
     """The tilted-symmetric integrand on a smooth 5-dimensional parametrisation
     (plus 3 for xibar with grad T):
@@ -337,15 +347,7 @@ def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, 
     k[0] = ct * h[0] + a * ch * cph - b * sph
     k[1] = ct * h[1] + a * ch * sph + b * cph
     k[2] = ct * h[2] - a * sh
-    if use_T:
-        for i in range(3):
-            xb = _SQRTH * _ndtri(u[5 + i])
-            x1[i] = xb + 0.5 * g * h[i]
-            x2[i] = xb - 0.5 * g * h[i]
-    else:
-        for i in range(3):
-            x1[i] = 0.5 * g * h[i]
-            x2[i] = -0.5 * g * h[i]
+    _pair_from_cube(u, 5, g, h, use_T, x1, x2)
     _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
     for i in range(NOUT):
         v[i] *= wt
@@ -363,17 +365,8 @@ def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, 
     h[0] = n1 / r3; h[1] = n2 / r3; h[2] = n3 / r3
     g = _SQRT2 * math.sqrt(r3 * r3 + n4 * n4 + n5 * n5)
     wt = 6.0 / (g * g)
-    if use_T:
-        for a in range(3):
-            xb = _SQRTH * _ndtri(u[5 + a])
-            x1[a] = xb + 0.5 * g * h[a]
-            x2[a] = xb - 0.5 * g * h[a]
-        j = 8
-    else:
-        for a in range(3):
-            x1[a] = 0.5 * g * h[a]
-            x2[a] = -0.5 * g * h[a]
-        j = 5
+    _pair_from_cube(u, 5, g, h, use_T, x1, x2)
+    j = 8 if use_T else 5
     if frame == 0:
         _cosine_direction(u[j], u[j + 1], h, k)
     else:

@@ -164,6 +164,18 @@ def _cosine_direction(u1, u2, h, k):
 
 
 @jit
+def _set_pair(g, h, xb0, xb1, xb2, x1, x2):
+    """x1, x2 = xibar +- g h / 2: the pair from its relative speed g, direction h
+    and centre-of-mass velocity xibar."""
+    x1[0] = xb0 + 0.5 * g * h[0]
+    x1[1] = xb1 + 0.5 * g * h[1]
+    x1[2] = xb2 + 0.5 * g * h[2]
+    x2[0] = xb0 - 0.5 * g * h[0]
+    x2[1] = xb1 - 0.5 * g * h[1]
+    x2[2] = xb2 - 0.5 * g * h[2]
+
+
+@jit
 def _accumulate(vals, acc, acc2):
     for i in range(NOUT):
         acc[i] += vals[i]
@@ -278,36 +290,36 @@ def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count, h
     variance at all.
 
     With ``count`` the literal weight W of the whole model (``has_L``,
-    ``has_T``) is tallied by :func:`_count`; the caller turns it on only for a
-    run that draws every variable W needs.
+    ``has_T``) is tallied by :func:`_count` on every 8th sample; the caller turns
+    it on only for a run that draws every variable W needs.
     """
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); h = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     sqrt2 = math.sqrt(2.0)
     sqrth = math.sqrt(0.5)
-    for _ in range(n):
-        n1 = _normal(s); n2 = _normal(s); n3 = _normal(s)
-        r3 = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
-        h[0] = n1 / r3; h[1] = n2 / r3; h[2] = n3 / r3
+    for i in range(n):
+        # xi12 = g h with h uniform on the sphere and g/sqrt(2) a chi variate with
+        # 3 (or, tilted, 5) degrees of freedom: chi^2_3 = chi^2_2 + N^2 and
+        # chi^2_5 = chi^2_4 + N^2, with chi^2_2 = -2 log U (cheaper than 3 or 5 normals)
+        _uniform_direction(s, h)
+        z = _normal(s)
         if tilt:
-            n4 = _normal(s); n5 = _normal(s)
-            g = sqrt2 * math.sqrt(r3 * r3 + n4 * n4 + n5 * n5)
+            r2 = z * z - 2.0 * math.log((1.0 - _uniform(s)) * (1.0 - _uniform(s)))
+            g = sqrt2 * math.sqrt(r2)
             wt = 6.0 / (g * g)
         else:
-            g = sqrt2 * r3
+            r2 = z * z - 2.0 * math.log(1.0 - _uniform(s))
+            g = sqrt2 * math.sqrt(r2)
             wt = 1.0
         if use_T:
-            for a in range(3):
-                xb = sqrth * _normal(s)
-                x1[a] = xb + 0.5 * g * h[a]
-                x2[a] = xb - 0.5 * g * h[a]
+            _set_pair(g, h, sqrth * _normal(s), sqrth * _normal(s), sqrth * _normal(s), x1, x2)
         else:
-            for a in range(3):
-                x1[a] = 0.5 * g * h[a]
-                x2[a] = -0.5 * g * h[a]
+            _set_pair(g, h, 0.0, 0.0, 0.0, x1, x2)
         _cosine_direction_rng(s, h, k)
         _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
-        if count:
+        if count and (i & 7) == 0:
+            # every 8th sample: W costs ~20% of a sample, and the tally is only a
+            # diagnostic (still unbiased on the subsample)
             _count(math.pi * g * wt, _weight_linear(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
         if tilt:
             for i in range(NOUT):
