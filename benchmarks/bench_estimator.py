@@ -6,8 +6,9 @@ Prints two tables:
    JIT warm-up (median of ``--repeats`` runs);
 2. wall time to reach a relative standard error of 1e-3 on gamma and on the
    pressure P_zz for the default case (median of ``--repeats`` runs), using
-   ``estimate(rtol=...)`` restricted to that component (fixed-sample runs
-   sized from a pilot, so every component is measured on its own).
+   fixed-sample runs sized from a pilot of 2^20 samples (SE ~ N^-1/2), so every
+   component is measured on its own.  RQMC, whose SE falls faster, is timed in
+   ``benchmarks/speed_accuracy.py``.
 
 Usage: python benchmarks/bench_estimator.py [--repeats 5] [--samples 2e7]
 """
@@ -71,6 +72,8 @@ def main():
     print("| sampler | component | samples | seconds | achieved rel SE |")
     print("|---|---|---|---|---|")
     for s in SAMPLERS:
+        if s == "rqmc":   # its SE does not scale as N^-1/2: see benchmarks/speed_accuracy.py
+            continue
         for comp in ("gamma", "P_zz"):
             t, need, ach = time_to(s, comp, 1e-3, a.repeats)
             print(f"| {s} | {comp} | {need:.3g} | {t:.3f} | {ach:.2e} |")

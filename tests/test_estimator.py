@@ -238,3 +238,19 @@ def test_direction_samplers_moments():
         k = np.empty(3)
         samplers._cosine_direction(u1, u2, h, k)
         assert abs(np.linalg.norm(k) - 1) < 1e-14 and abs(k @ h - np.sqrt(u1)) < 1e-14
+
+
+@pytest.mark.parametrize("sampler", SAMPLERS)
+def test_every_sampler_agrees_with_quadrature_reference(sampler):
+    """The deterministic quadrature (exact for (38)) is the ground truth."""
+    from granmc.quadrature import reference
+    st = state("mixed")
+    ref = reference(st)
+    r = estimate(st, samples=SAMPLES[sampler], seed=77, sampler=sampler)
+    v, se, _ = r.flat()
+    rv = flat_closed(ref)
+    for i, name in enumerate(samplers.OUTPUT_NAMES):
+        if se[i] == 0:
+            assert v[i] == 0 and abs(rv[i]) < 1e-13 * abs(rv[0]), name
+        else:
+            assert abs(v[i] - rv[i]) <= K * se[i], (name, v[i], rv[i], se[i])
