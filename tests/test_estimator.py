@@ -30,6 +30,13 @@ def _check(r, k=K):
             assert abs(v[i] - cf[i]) <= k * se[i], (name, v[i], cf[i], se[i])
 
 
+# The "mixed" cases sit near the 0.1% negative-weight warning threshold of (38)
+# (|L| ~ 0.2 in several entries plus grad T): the warning is expected there and is
+# tested on its own in test_negative_weight_warning.
+_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.estimator.NegativeWeightWarning")
+
+
+@_NEAR_THRESHOLD
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_mc_matches_closed_forms(case_name, sampler):
     r = estimate(state(case_name), samples=SAMPLES[sampler], seed=1234, sampler=sampler)
@@ -54,6 +61,7 @@ def test_wrong_closed_form_is_detected():
     assert abs(r.P[0, 2] - wrong) > K * r.P_stderr[0, 2]
 
 
+@_NEAR_THRESHOLD
 def test_calibration_z_scores():
     """Across independent seeds the z-scores are standard normal (mean, variance)."""
     st = state("mixed")
