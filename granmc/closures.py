@@ -35,7 +35,7 @@ import numpy as np
 
 from .closed_forms import transport_coefficients
 from .params import check_real
-from .radial import g0 as _g0, dg0_dnu as _dg0
+from .radial import dnu2g0 as _dnu2g0, nu2g0 as _nu2g0, nu_from_nu2g0 as _nu_from_nu2g0
 
 __all__ = ["RHO_P", "Closure", "ClosureScaling", "ClosedFormClosure", "LunClosure",
            "MCClosure", "phi", "nu_from_phi"]
@@ -45,45 +45,20 @@ RHO_P = 6.0 / math.pi   # particle material density in reduced units m = sigma =
 
 def phi(nu):
     """Phi(nu) = rho_p nu^2 g0(nu), the density factor shared by all closures."""
-    nu = np.asarray(nu, dtype=float)
-    out = RHO_P * nu * nu * (1.0 - 0.5 * nu) / (1.0 - nu) ** 3
-    return float(out) if out.ndim == 0 else out
+    return RHO_P * _nu2g0(nu)
 
 
 def dphi_dnu(nu):
     """d Phi / d nu = rho_p (2 nu g0 + nu^2 g0')."""
-    nu = np.asarray(nu, dtype=float)
-    return RHO_P * (2.0 * nu * (1.0 - 0.5 * nu) / (1.0 - nu) ** 3 + nu * nu * _dg0(nu))
+    return RHO_P * _dnu2g0(nu)
 
 
 def nu_from_phi(y) -> np.ndarray:
-    """Invert Phi(nu) = y (vectorised, y > 0) for nu in (0, 1).
-
-    Phi is strictly increasing from 0 to infinity, so the root is unique.
-    Safeguarded Newton on a bracket, to ~1e-15 relative accuracy.
-    """
+    """Invert Phi(nu) = y (vectorised, y > 0) for nu in (0, 1)."""
     y = np.asarray(y, dtype=float)
-    scalar = y.ndim == 0
-    y = np.atleast_1d(y)
     if np.any(~np.isfinite(y)) or np.any(y <= 0):
         raise ValueError("the local pressure function p/(a_p T) must be positive and finite")
-    lo = np.zeros_like(y)
-    hi = np.ones_like(y)
-    # start: dilute nu ~ sqrt(y/rho_p), dense 1 - (rho_p/(2y))^{1/3}
-    x = np.minimum(np.sqrt(y / RHO_P), 1.0 - (RHO_P / (2.0 * y)) ** (1.0 / 3.0))
-    x = np.clip(np.where(np.isfinite(x), x, 0.5), 1e-300, 1.0 - 1e-16)
-    for _ in range(200):
-        f = phi(x) - y
-        lo = np.where(f < 0, x, lo)
-        hi = np.where(f > 0, x, hi)
-        xn = x - f / dphi_dnu(x)
-        bad = ~((xn > lo) & (xn < hi))
-        xn = np.where(bad, 0.5 * (lo + hi), xn)
-        done = np.all((np.abs(xn - x) <= 1e-15 * np.maximum(x, 1e-300)) | (np.abs(f) <= 2e-16 * y))
-        x = xn
-        if done:
-            break
-    return float(x[0]) if scalar else x
+    return _nu_from_nu2g0(y / RHO_P)
 
 
 @dataclass(frozen=True)

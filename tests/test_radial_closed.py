@@ -6,7 +6,7 @@ import pytest
 
 import granmc as g
 from granmc.closed_forms import transport_coefficients
-from granmc.radial import dg0_dnu, g0, nu_from_pressure_function
+from granmc.radial import dg0_dnu, dnu2g0, g0, nu2g0, nu_from_nu2g0
 
 
 @pytest.mark.parametrize("nu", [1e-6, 0.1, 0.3, 0.5, 0.64, 0.9])
@@ -17,9 +17,20 @@ def test_g0_printed_form(nu):
     assert dg0_dnu(nu) == pytest.approx((g0(nu + h) - g0(nu - h)) / (2 * h), rel=1e-7)
 
 
-@pytest.mark.parametrize("nu", [1e-6, 0.01, 0.3, 0.6, 0.95])
+@pytest.mark.parametrize("nu", [1e-6, 0.01, 0.3, 0.6, 0.95, 1 - 1e-6])
 def test_nu_inverse(nu):
-    assert nu_from_pressure_function(nu * nu * g0(nu)) == pytest.approx(nu, rel=1e-12)
+    assert nu2g0(nu) == pytest.approx(nu * nu * g0(nu), rel=1e-14)
+    assert nu_from_nu2g0(nu * nu * g0(nu)) == pytest.approx(nu, rel=1e-12)
+    h = 1e-5 * min(nu, 1 - nu)
+    assert dnu2g0(nu) == pytest.approx((nu2g0(nu + h) - nu2g0(nu - h)) / (2 * h), rel=1e-6)
+
+
+def test_nu_inverse_vectorised_and_validated():
+    nus = np.array([1e-4, 0.2, 0.5, 0.7, 0.9])
+    np.testing.assert_allclose(nu_from_nu2g0(nu2g0(nus)), nus, rtol=1e-12)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="nu"):
+            nu_from_nu2g0(bad)
 
 
 def test_g0_rejects():
@@ -56,3 +67,13 @@ def test_transport_validation():
         transport_coefficients(0.3, 1.2, 1.0, 1.0)
     with pytest.raises(ValueError, match=r"alpha must be in \[0, inf\)"):
         transport_coefficients(0.3, 0.5, -1.0, 1.0)
+
+
+def test_nu_inverse_keeps_converged_points():
+    """Regression: the vectorised Newton once replaced an already-converged
+    iterate by a bisection midpoint (nu/2) when the Newton step fell on the
+    bracket end; it must return nu to rounding for every input."""
+    nus = np.random.default_rng(0).uniform(1e-6, 1 - 1e-6, 20_000)
+    np.testing.assert_allclose(nu_from_nu2g0(nus * nus * g0(nus)), nus, rtol=1e-13)
+    for nu in (0.01, 0.3, 0.6, 0.95):   # the inputs that showed it
+        assert nu_from_nu2g0(nu * nu * g0(nu)) == pytest.approx(nu, rel=1e-14)
