@@ -7,10 +7,11 @@ py-pde's ``backends/numba/utils.py::jit``).
 * ``cache=True`` everywhere: the kernels are compiled once per machine.
 * ``parallel=True`` only for the chunk drivers that loop over independent RNG
   streams with ``prange``; the per-sample kernels stay serial.
-* ``fastmath`` is off: reassociation would change the summation order of the
-  accumulators and break the promise that a seed gives bit-identical numbers
-  for any thread count.  It was measured to buy < 5% on the sampling kernels
-  (see docs/performance.md), which is not worth that promise.
+* ``fastmath`` is off.  Measured once, single-threaded, after warm-up: plain
+  kernel 11.0 -> 11.9 M samples/s (+8%), tilted 6.3 -> 6.5 (+3%); and it
+  changed results in the last bits (gamma 1.0386470271060433 ->
+  ...0435 for the same seed), because it lets LLVM reassociate sums.  A
+  change of result for a few per cent is not worth it.
 """
 from __future__ import annotations
 
