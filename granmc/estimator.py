@@ -395,10 +395,13 @@ def _combine(accs):
 def _allocate_and_run(accs, total, pilot):
     """Split ``total`` new samples over the terms.
 
-    With one term it all goes there.  With several (linear response), samples go
-    where they reduce the worst relative error most: term t gets a share
-    proportional to max_i (s_ti / |v_i|) (Neyman allocation for the component
-    that sets the target), estimated from a pilot.
+    With one term it all goes there.  With several (linear response), term t
+    gets a share proportional to max_i (s_ti / |v_i|), its largest per-sample
+    relative standard deviation over the components (estimated from a pilot):
+    each term is sized for the component it matters most to.  (A strict Neyman
+    split for the single worst component was tried: it sends whole batches to
+    one term while the worst component alternates, and overshot the target by
+    10x in samples on the mixed case.)
     """
     if len(accs) == 1:
         accs[0].run(total)
