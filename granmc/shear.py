@@ -328,13 +328,36 @@ def _lumped_start(prob: _Problem, Qb, Qt):
     return w, S
 
 
+_COARSE = 101   # grid of the continuation in G when more points are asked for
+
+
 def _run(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar, tol, max_iter,
          x0=None):
     """Solve one problem; with gravity, by continuation in G from the gravity-free
-    solution (the T > 0 branch connected to it)."""
+    solution (the T > 0 branch connected to it).
+
+    Grid sequencing: for n > _COARSE the continuation runs on _COARSE points and
+    its solution, interpolated, starts a single Newton solve on the fine grid
+    (one continuation step costs ~n; the fine solve then needs a few iterations).
+    If that fails, the continuation is redone on the fine grid.
+    """
     if G == 0.0:
         return _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N, mode=mode, tol=tol,
                          max_iter=max_iter)
+    if n > _COARSE:
+        try:
+            pc, xc, itc, _ = _run(sc, L=L, n=_COARSE, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N, G=G,
+                                  mode=mode, rho_bar=rho_bar, tol=tol, max_iter=max_iter)
+            p = _Problem(sc, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar)
+            yc, Pc, Sc = pc.split(xc)
+            start = [np.interp(p.z, pc.z, yc)]
+            if mode == "full":
+                start.append(np.interp(p.z, pc.z, Pc))
+            x, it, res = _newton(p, np.concatenate(start + [[Sc]]), tol=tol, max_iter=max_iter)
+            if np.max(np.abs(np.diff(x[:n]))) <= 0.5:
+                return p, x, itc + it, res
+        except ConvergenceError:
+            pass   # the fine-grid continuation below decides, and reports
     p0, x_flat, it_total, res = _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N,
                                           mode="none", tol=tol, max_iter=max_iter)
     if mode == "full":
