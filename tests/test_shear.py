@@ -294,3 +294,19 @@ def test_cli_nonconvergence_reported(capsys):
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--Q", "0.1", "--N", "1"],
                         capsys)
     assert rc == 3 and "not converged" in err and "positive-temperature" in err
+
+
+def test_grid_sequencing_gives_the_same_solution(monkeypatch):
+    """The gravity continuation runs on a coarse grid and one Newton solve finishes
+    on the fine one; forcing the continuation onto the fine grid must give the
+    same discrete solution (to the Newton tolerance)."""
+    import granmc.shear as sh
+    kw = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full", points=401,
+              propagate=False)
+    a = sh.solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
+    monkeypatch.setattr(sh, "_COARSE", 10_000)
+    b = sh.solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
+    assert a.iterations < b.iterations
+    assert a.S_over_N == pytest.approx(b.S_over_N, rel=1e-12)
+    np.testing.assert_allclose(a.T, b.T, rtol=1e-9)
+    np.testing.assert_allclose(a.nu, b.nu, rtol=1e-9)
