@@ -284,43 +284,51 @@ class MCClosure(Closure):
                        grad_T: float = 0.1) -> "MCClosure":
         """Estimate the coefficients with :func:`granmc.estimator.estimate`.
 
-        One reference state (simple shear ``u_x = shear_rate z``, ``T' = grad_T``,
-        ``tr D = 0``) gives all four: ``p = P_zz``, ``mu = -P_xz/shear_rate``,
-        ``kappa = -q_z/grad_T`` and ``gamma``.  Each is divided by its
-        ``Phi(nu) T^k`` factor; for the linearised f2 (38) the quotients are
-        state independent.  Standard errors are divided the same way.
+        Each coefficient comes from its own estimator run, on independent
+        streams (seeds spawned from ``seed``), so that the four are statistically
+        independent and the error propagation of :func:`granmc.shear` (which
+        adds their effects in quadrature) is exact to first order:
+
+        * ``a_p = P_zz / (Phi T)`` and ``a_g = gamma / (Phi T^{3/2})`` from two
+          runs at rest;
+        * ``a_mu = -P_xz / (shear_rate Phi T^{1/2})`` in simple shear ``u_x = shear_rate z``;
+        * ``a_k = -q_z / (grad_T Phi T^{1/2})`` with ``T' = grad_T``.
+
+        For the linearised f2 (38) the quotients are state independent.
+        Standard errors are divided the same way.
         """
-        from .estimator import estimate  # optional module
+        from .estimator import estimate
         from .params import FlowState
 
         e = check_real("e", e, lo=0.0, hi=1.0)
         alpha = check_real("alpha", alpha, lo=0.0)
         shear_rate = check_real("shear_rate", shear_rate, lo=0.0, lo_open=True)
         grad_T = check_real("grad_T", grad_T, lo=0.0, lo_open=True)
-        st = FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=shear_rate,
-                                    grad_T=[0.0, 0.0, grad_T])
-        kw = dict(seed=seed)
-        if rtol is not None and samples is None:
-            kw["rtol"] = rtol
+        kw = {}
         if samples is not None:
             kw["samples"] = samples
+        elif rtol is not None:
+            kw["rtol"] = rtol
         if threads is not None:
             kw["threads"] = threads
-        r = estimate(st, **kw)
-        F = phi(st.nu)
-        sT = math.sqrt(st.T)
-        P = np.asarray(r.P, float)
-        Pse = np.asarray(r.P_stderr, float)
-        q = np.asarray(r.q, float)
-        qse = np.asarray(r.q_stderr, float)
-        a = dict(a_p=P[2, 2] / (F * st.T), a_mu=-0.5 * (P[0, 2] + P[2, 0]) / (shear_rate * F * sT),
-                 a_k=-q[2] / (grad_T * F * sT), a_g=float(r.gamma) / (F * st.T * sT))
-        se = dict(a_p=Pse[2, 2] / (F * st.T),
-                  a_mu=0.5 * math.hypot(Pse[0, 2], Pse[2, 0]) / (shear_rate * F * sT),
-                  a_k=qse[2] / (grad_T * F * sT), a_g=float(r.gamma_stderr) / (F * st.T * sT))
-        info = dict(samples=getattr(r, "samples", None), seconds=getattr(r, "seconds", None),
-                    rtol=rtol, seed=seed, nu=st.nu, T=st.T)
-        return cls(e, alpha, stderr=se, info=info, **a)
+        seeds = [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(4)]
+        rest = FlowState(nu=nu, e=e, alpha=alpha, T=T)
+        shear = FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=shear_rate)
+        cond = FlowState(nu=nu, e=e, alpha=alpha, T=T, grad_T=[0.0, 0.0, grad_T])
+        rp, rg, rm, rk = (estimate(st, seed=sd, **kw)
+                          for st, sd in zip((rest, rest, shear, cond), seeds))
+        F = phi(rest.nu)
+        sT = math.sqrt(rest.T)
+        a = dict(a_p=rp.P[2, 2] / (F * rest.T), a_mu=-rm.P[0, 2] / (shear_rate * F * sT),
+                 a_k=-rk.q[2] / (grad_T * F * sT), a_g=rg.gamma / (F * rest.T * sT))
+        se = dict(a_p=rp.P_stderr[2, 2] / (F * rest.T), a_mu=rm.P_stderr[0, 2] / (shear_rate * F * sT),
+                  a_k=rk.q_stderr[2] / (grad_T * F * sT), a_g=rg.gamma_stderr / (F * rest.T * sT))
+        runs = (rp, rg, rm, rk)
+        info = dict(samples=sum(r.samples for r in runs), seconds=sum(r.seconds for r in runs),
+                    rtol=rtol, seed=seed, nu=rest.nu, T=rest.T,
+                    converged=all(r.converged for r in runs))
+        return cls(e, alpha, stderr={k: float(v) for k, v in se.items()}, info=info,
+                   **{k: float(v) for k, v in a.items()})
 
     def with_coefficients(self, **a) -> "MCClosure":
         """A copy with some coefficients replaced (for error propagation)."""

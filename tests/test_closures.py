@@ -107,7 +107,6 @@ def test_mc_closure_error_propagation_synthetic():
 
 
 def test_mc_closure_vs_closed_form():
-    pytest.importorskip("granmc.estimator", reason="Monte Carlo estimator module not available")
     m = MCClosure.from_estimator(0.9, 1.0, rtol=5e-3, seed=3)
     cf = ClosedFormClosure(0.9, 1.0).scaling()
     for k in ("a_p", "a_mu", "a_k", "a_g"):
@@ -121,7 +120,6 @@ def test_mc_closure_vs_closed_form():
 
 
 def test_cli_mc_closure_reports_stderr(capsys):
-    pytest.importorskip("granmc.estimator", reason="Monte Carlo estimator module not available")
     import json
     from granmc import cli
     rc = cli.main(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--Q", "0.002", "--N", "1",
