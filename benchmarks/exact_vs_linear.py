@@ -46,52 +46,48 @@ def _point(st, samples, seed):
     return ref, cf, mc
 
 
-def shear_scan(samples, seed=1):
+# component name -> how to read it off a result with P and q arrays and gamma
+_COMPONENTS = {
+    "Pxz": lambda r: (r.P[0, 2], getattr(r, "P_stderr", np.zeros((3, 3)))[0, 2]),
+    "Pzz": lambda r: (r.P[2, 2], getattr(r, "P_stderr", np.zeros((3, 3)))[2, 2]),
+    "Pxx": lambda r: (r.P[0, 0], getattr(r, "P_stderr", np.zeros((3, 3)))[0, 0]),
+    "qz": lambda r: (r.q[2], getattr(r, "q_stderr", np.zeros(3))[2]),
+    "qx": lambda r: (r.q[0], getattr(r, "q_stderr", np.zeros(3))[0]),
+    "gamma": lambda r: (r.gamma, getattr(r, "gamma_stderr", 0.0)),
+}
+
+
+def _scan(key, values, make_state, names, samples, seed):
+    """One row per value: exact (quadrature), MC of (37) with SE, linear closed form."""
     rows = []
-    for G in G_VALUES:
-        st = g.FlowState.simple_shear(NU, E, ALPHA, T, G=G)
-        ref, cf, mc = _point(st, samples, seed)
-        row = dict(G=G, neg=mc.negative_weight_fraction, qerr=max(ref.error.values()))
-        for name, fe, fm, fs, fl in (
-                ("Pxz", ref.P[0, 2], mc.P[0, 2], mc.P_stderr[0, 2], cf.P[0, 2]),
-                ("Pzz", ref.P[2, 2], mc.P[2, 2], mc.P_stderr[2, 2], cf.P[2, 2]),
-                ("Pxx", ref.P[0, 0], mc.P[0, 0], mc.P_stderr[0, 0], cf.P[0, 0]),
-                ("gamma", ref.gamma, mc.gamma, mc.gamma_stderr, cf.gamma)):
-            row[name] = dict(exact=fe, mc=fm, se=fs, linear=fl, rel=(fl - fe) / fe)
+    for x in values:
+        ref, cf, mc = _point(make_state(x), samples, seed)
+        row = {key: x, "neg": mc.negative_weight_fraction, "qerr": max(ref.error.values())}
+        for name in names:
+            get = _COMPONENTS[name]
+            fe, fm, fs, fl = get(ref)[0], get(mc)[0], get(mc)[1], get(cf)[0]
+            row[name] = dict(exact=fe, mc=fm, se=fs, linear=fl, rel=(fl - fe) / fe if fe else 0.0)
         rows.append(row)
     return rows
+
+
+def shear_scan(samples, seed=1):
+    return _scan("G", G_VALUES, lambda G: g.FlowState.simple_shear(NU, E, ALPHA, T, G=G),
+                 ("Pxz", "Pzz", "Pxx", "gamma"), samples, seed)
 
 
 def tau_scan(samples, seed=1):
-    rows = []
-    for tau in TAU_VALUES:
-        st = g.FlowState(nu=NU, e=E, alpha=ALPHA, T=T, grad_T=[0.0, 0.0, tau * T])
-        ref, cf, mc = _point(st, samples, seed)
-        row = dict(tau=tau, neg=mc.negative_weight_fraction, qerr=max(ref.error.values()))
-        for name, fe, fm, fs, fl in (
-                ("qz", ref.q[2], mc.q[2], mc.q_stderr[2], cf.q[2]),
-                ("Pzz", ref.P[2, 2], mc.P[2, 2], mc.P_stderr[2, 2], cf.P[2, 2]),
-                ("Pxx", ref.P[0, 0], mc.P[0, 0], mc.P_stderr[0, 0], cf.P[0, 0]),
-                ("gamma", ref.gamma, mc.gamma, mc.gamma_stderr, cf.gamma)):
-            row[name] = dict(exact=fe, mc=fm, se=fs, linear=fl, rel=(fl - fe) / fe)
-        rows.append(row)
-    return rows
+    return _scan("tau", TAU_VALUES,
+                 lambda tau: g.FlowState(nu=NU, e=E, alpha=ALPHA, T=T, grad_T=[0.0, 0.0, tau * T]),
+                 ("qz", "Pzz", "Pxx", "gamma"), samples, seed)
 
 
 def mixed_scan(samples, seed=1):
     """Simple shear G plus grad T = (0, 0, TAU_MIXED T / sigma): q couples to G."""
-    rows = []
-    for G in G_VALUES:
-        st = g.FlowState.simple_shear(NU, E, ALPHA, T, G=G, grad_T=[0.0, 0.0, TAU_MIXED * T])
-        ref, cf, mc = _point(st, samples, seed)
-        row = dict(G=G, neg=mc.negative_weight_fraction, qerr=max(ref.error.values()))
-        for name, fe, fm, fs, fl in (
-                ("qz", ref.q[2], mc.q[2], mc.q_stderr[2], cf.q[2]),
-                ("qx", ref.q[0], mc.q[0], mc.q_stderr[0], cf.q[0]),
-                ("gamma", ref.gamma, mc.gamma, mc.gamma_stderr, cf.gamma)):
-            row[name] = dict(exact=fe, mc=fm, se=fs, linear=fl, rel=(fl - fe) / fe if fe else 0.0)
-        rows.append(row)
-    return rows
+    return _scan("G", G_VALUES,
+                 lambda G: g.FlowState.simple_shear(NU, E, ALPHA, T, G=G,
+                                                    grad_T=[0.0, 0.0, TAU_MIXED * T]),
+                 ("qz", "qx", "gamma"), samples, seed)
 
 
 def threshold(xs, rels, level=0.01):

@@ -4,7 +4,7 @@ naming the parameter, never inf/NaN or another exception), the CLI at the same
 extremes, and every sampler where it makes sense.
 
 Tolerances come from the estimator's own standard errors: |MC - exact| <= 4 SE.
-Known bugs are marked ``xfail(strict=True)`` with the bug in the reason."""
+(The bugs these tests found were fixed; see the git history of this file.)"""
 import json
 import math
 import subprocess

@@ -173,7 +173,7 @@ def test_gravity_bad_inputs():
 
 def test_bessel_mean_density_vs_mpmath():
     """Mean-density problem (51): w = A K_{i mu}(s) + B Re I_{i mu}(s), eqs (54)-(56)."""
-    mp = pytest.importorskip("mpmath")
+    import mpmath as mp   # in the test extra
     mp.mp.dps = 40
     G, rb, Qb, Qt = 0.002, 1.5, 0.001, 0.002
     r = solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=Qb, Q_top=Qt, density="mean",
