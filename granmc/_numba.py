@@ -12,6 +12,12 @@ py-pde's ``backends/numba/utils.py::jit``).
   changed results in the last bits (gamma 1.0386470271060433 ->
   ...0435 for the same seed), because it lets LLVM reassociate sums.  A
   change of result for a few per cent is not worth it.
+* ``error_model="numpy"``: a division by zero gives inf/NaN (IEEE) instead of a
+  Python ``ZeroDivisionError`` check on every division.  Measured in one
+  session: the tilted kernel went from 6.8 to 7.7 M samples/s on 1 thread and
+  from 11.7 to 12.7-14.8 on 2; plain was unchanged; results were bit-identical
+  (P_xz, gamma for seed 1).  A non-finite result never escapes: the estimator
+  refuses it with a ValueError.
 """
 from __future__ import annotations
 
@@ -23,8 +29,9 @@ prange = numba.prange
 
 
 def jit(func=None, *, parallel: bool = False):
-    """numba ``njit`` with granmc's options (``cache=True``, no fastmath)."""
-    opts = dict(cache=True, nogil=True, fastmath=False, parallel=parallel)
+    """numba ``njit`` with granmc's options (``cache=True``, no fastmath, numpy
+    error model)."""
+    opts = dict(cache=True, nogil=True, fastmath=False, parallel=parallel, error_model="numpy")
     if func is None:
         return lambda f: numba.njit(**opts)(f)
     return numba.njit(**opts)(func)
