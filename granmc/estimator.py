@@ -425,10 +425,11 @@ def _allocate_and_run(accs, total, pilot):
     if share.sum() == 0:
         share = np.ones(len(accs))
     share = share / share.sum()
-    for a, f in zip(accs, share):
-        n = int(round(total * f))
+    ns = np.floor(total * share).astype(np.int64)
+    ns[int(np.argmax(share))] += total - int(ns.sum())    # exactly ``total`` in all
+    for a, n in zip(accs, ns):
         if n >= 2:
-            a.run(n)
+            a.run(int(n))
 
 
 def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):

@@ -90,3 +90,31 @@ def test_bad_input_subprocess_has_no_traceback():
     rc, out, err = run("--nu", "1.5", "--json")
     assert rc == 2 and out == ""
     assert err.strip() == "granmc: error: nu must be in (0, 1), got 1.5"
+
+
+def _json_main(capsys, *args):
+    from granmc.cli import main
+    rc = main(["estimate", *args, "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("sampler", ["plain", "importance", "symmetric", "tilted",
+                                     "linear-response", "rqmc"])
+def test_every_sampler_from_the_cli(sampler, capsys):
+    d = _json_main(capsys, "--shear", "0.2", "--grad-T", "0,0,0.1", "--samples", "4e5",
+                   "--sampler", sampler, "--seed", "3")
+    assert d["sampler"] == sampler and d["samples"] >= 400_000
+    P, SE, CF = (np.array(x) for x in (d["P"], d["P_stderr"], d["closed_form"]["P"]))
+    assert np.all(np.abs(P - CF) <= 4 * SE + 1e-14)
+
+
+def test_exact_f2_time_budget_and_threads_from_the_cli(capsys):
+    d = _json_main(capsys, "--shear", "0.5", "--f2", "exact", "--grad-nu", "0,0,0.2",
+                   "--time-budget", "0.3", "--threads", "1")
+    assert d["f2"] == "exact" and d["stop_reason"] == "time_budget"
+    assert d["inputs"]["grad_nu"] == [0.0, 0.0, 0.2]
+    assert 0.0 <= d["negative_weight_fraction"] < 1e-3
+    # the density gradient lowers the stresses of (37) at second order
+    assert d["P"][2][2] < d["closed_form"]["P"][2][2]

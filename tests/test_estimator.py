@@ -40,7 +40,7 @@ _NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.estimator.NegativeW
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_mc_matches_closed_forms(case_name, sampler):
     r = estimate(state(case_name), samples=SAMPLES[sampler], seed=1234, sampler=sampler)
-    assert r.samples >= SAMPLES[sampler] - 4  # LR rounds its split
+    assert r.samples == SAMPLES[sampler]
     _check(r)
     assert r.stop_reason == "samples" and r.converged
 
