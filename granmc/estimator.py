@@ -23,7 +23,7 @@ from . import samplers as _s
 from ._numba import set_threads
 from .closed_forms import ClosedForm, closed_form
 from .f2 import PairModel, pair_model
-from .params import FlowState
+from .params import FlowState, check_int
 from .rng import chunk_states
 
 __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
@@ -224,11 +224,7 @@ class _RQMCAccumulator:
 
 
 def _check_count(name, v, lo=1):
-    if v is None:
-        return None
-    if isinstance(v, bool) or not float(v).is_integer() or int(v) < lo:
-        raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
-    return int(v)
+    return None if v is None else check_int(name, v, lo, accept_float=True)
 
 
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
@@ -296,9 +292,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         time_budget = float(time_budget)
         if not (math.isfinite(time_budget) and time_budget > 0):
             raise ValueError(f"time_budget must be > 0 seconds, got {time_budget}")
-    if isinstance(seed, bool) or not float(seed).is_integer() or int(seed) < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    seed = int(seed)
+    seed = check_int("seed", seed, 0, accept_float=True)
     if modes == 0:
         samples = 1 << 22
 

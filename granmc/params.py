@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["FlowState", "check_real", "as_matrix3", "as_vector3", "number_density"]
+__all__ = ["FlowState", "check_real", "check_int", "as_matrix3", "as_vector3", "number_density"]
 
 
 def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
@@ -40,6 +40,21 @@ def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=Fal
     if bad:
         raise ValueError(f"{name} must be in {rng}, got {x:g}")
     return x
+
+
+def check_int(name: str, value, lo: int, hi: int | None = None, *, accept_float: bool = False) -> int:
+    """Return ``value`` as an int in [lo, hi] (or >= lo), or raise ``ValueError``
+    naming the parameter and the range.  ``accept_float`` also takes floats
+    with an integral value (1e6 from a command line); bools are never ints here.
+    """
+    rng = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
+    ok = not isinstance(value, bool) and (
+        isinstance(value, (int, np.integer))
+        or (accept_float and isinstance(value, (float, np.floating)) and math.isfinite(value)
+            and float(value).is_integer()))
+    if not ok or value < lo or (hi is not None and value > hi):
+        raise ValueError(f"{name} must be an integer {rng}, got {value!r}")
+    return int(value)
 
 
 def _fmt(v) -> str:

@@ -83,6 +83,7 @@ from scipy.stats import qmc as _qmc
 
 from ._numba import jit, prange
 from .f2 import PairModel
+from .params import check_int
 from .samplers import NOUT, _cosine_direction, _set_pair, _symmetric_value
 
 __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
@@ -498,14 +499,6 @@ def sobol_points(d: int, m: int, seed: int, r: int = 0) -> np.ndarray:
     return out
 
 
-def _check_int(name, v, lo, hi=None):
-    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo \
-            or (hi is not None and v > hi):
-        raise ValueError(f"{name} must be an integer {'in ' if hi is not None else ''}{rng}, got {v!r}")
-    return int(v)
-
-
 def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso: bool = True,
                    use_L: bool | None = None, use_T: bool | None = None, frame: str = "spherical",
                    in_kernel_points: bool = True):
@@ -543,7 +536,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     n_points : int
         Integrand evaluations, ``n_scramble * 2**m``.
     """
-    m = _check_int("m", m, M_MIN, M_MAX)
+    m = check_int("m", m, M_MIN, M_MAX)
     run = RQMCRun(model, n_scramble=n_scramble, seed=seed, iso=iso, use_L=use_L, use_T=use_T,
                   frame=frame, in_kernel_points=in_kernel_points)
     run.extend(m)
@@ -569,8 +562,8 @@ class RQMCRun:
             raise TypeError("model must be a granmc.f2.PairModel")
         if model.kind != "linear":
             raise ValueError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
-        self.n_scramble = _check_int("n_scramble", n_scramble, 2)
-        self.seed = _check_int("seed", seed, 0)
+        self.n_scramble = check_int("n_scramble", n_scramble, 2)
+        self.seed = check_int("seed", seed, 0)
         if frame not in FRAMES:
             raise ValueError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
         if use_L is None:
@@ -592,7 +585,7 @@ class RQMCRun:
         return self.n_scramble * self.n
 
     def extend(self, m: int) -> None:
-        m = _check_int("m", m, M_MIN, M_MAX)
+        m = check_int("m", m, M_MIN, M_MAX)
         n = 1 << m
         if n <= self.n:
             return

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from ._numba import jit
+from .params import check_int
 
 __all__ = ["chunk_states", "uniform_array", "normal_array"]
 
@@ -115,8 +116,7 @@ def chunk_states(seed: int, start: int, count: int) -> np.ndarray:
     Returns a (count, 4) uint64 array.  Chunk j's state is
     ``SeedSequence(seed, spawn_key=(j,)).generate_state(4, uint64)``.
     """
-    if int(seed) < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed}")
+    seed = check_int("seed", seed, 0, accept_float=True)
     out = np.empty((count, 4), dtype=np.uint64)
     for i in range(count):
         st = np.random.SeedSequence(int(seed), spawn_key=(start + i,)).generate_state(4, np.uint64)

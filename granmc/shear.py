@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from .closures import RHO_P, Closure, ClosureScaling, nu_from_phi, dphi_dnu, MCClosure
-from .params import check_real
+from .params import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
            "lambda_parameter", "plot_profiles"]
@@ -515,19 +515,9 @@ def _check_common(closure, L, U, N, points, tol, max_iter):
     L = check_real("L", L, lo=0.0, lo_open=True)
     U = check_real("U", U)
     N = check_real("N", N, lo=0.0, lo_open=True)
-    try:
-        pts = int(points)
-    except (TypeError, ValueError):
-        raise ValueError(f"points must be an integer in [5, 1000001], got {points!r}") from None
-    if pts != points or not 5 <= pts <= 1_000_001:
-        raise ValueError(f"points must be an integer in [5, 1000001], got {points!r}")
+    pts = check_int("points", points, 5, 1_000_001, accept_float=True)
     tol = check_real("tol", tol, lo=0.0, hi=1e-3, lo_open=True)
-    try:
-        mi = int(max_iter)
-    except (TypeError, ValueError):
-        raise ValueError(f"max_iter must be an integer in [1, 10000], got {max_iter!r}") from None
-    if mi != max_iter or not 1 <= mi <= 10000:
-        raise ValueError(f"max_iter must be an integer in [1, 10000], got {max_iter!r}")
+    mi = check_int("max_iter", max_iter, 1, 10000, accept_float=True)
     return L, U, N, pts, tol, mi
 
 

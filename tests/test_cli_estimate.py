@@ -70,7 +70,7 @@ def test_rtol_and_max_samples_reported():
     (["--grad-T", "a,b,c"], "--grad-T must be 3 comma-separated numbers"),
     (["--samples", "0"], "samples must be an integer >= 2"),
     (["--rtol", "0"], "rtol must be in (0, 1)"),
-    (["--seed", "-1"], "seed must be a non-negative integer"),
+    (["--seed", "-1"], "seed must be an integer >= 0"),
     (["--shear", "0.1", "--grad-u", "0,0,0;0,0,0;0,0,0"], "either --grad-u or --shear"),
     (["--sampler", "nope"], "invalid choice"),
     (["--samples", "10", "--rtol", "0.1"], "not allowed with"),
