@@ -21,7 +21,7 @@ import time
 import numba
 
 import granmc as g
-from granmc.estimator import SAMPLERS, estimate
+from granmc.integrals.estimator import SAMPLERS, estimate
 
 DEFAULT = g.FlowState(nu=0.3, e=0.8, alpha=1.0, T=1.0,
                       grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]], grad_T=[0, 0, 0.1])

@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from granmc.closures import ClosedFormClosure
-from granmc.shear import solve_couette, solve_couette_gravity
+from granmc.flow.closures import ClosedFormClosure
+from granmc.flow.shear import solve_couette, solve_couette_gravity
 
 E, ALPHA, L, U, N, Q = 0.9, 1.0, 20.0, 1.0, 1.0, 0.002
 CF = ClosedFormClosure(E, ALPHA)

@@ -24,8 +24,8 @@ import warnings
 import numpy as np
 
 import granmc as g
-from granmc.estimator import NegativeWeightWarning, estimate
-from granmc.quadrature import reference
+from granmc.integrals.estimator import NegativeWeightWarning, estimate
+from granmc.integrals.quadrature import reference
 
 NU, E, ALPHA, T = 0.3, 0.8, 1.0, 1.0
 G_VALUES = [0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]

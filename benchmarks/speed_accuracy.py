@@ -33,9 +33,9 @@ import numba
 import numpy as np
 
 import granmc as g
-from granmc.estimator import SAMPLERS, estimate
-from granmc.f2 import pair_model
-from granmc.quadrature import reference
+from granmc.integrals.estimator import SAMPLERS, estimate
+from granmc.theory.f2 import pair_model
+from granmc.integrals.quadrature import reference
 
 CASES = {
     "simple shear": g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=0.2),

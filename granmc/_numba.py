@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numba
 
+from .errors import InputError
+
 __all__ = ["jit", "prange", "set_threads", "get_threads"]
 
 prange = numba.prange
@@ -46,7 +48,7 @@ def set_threads(n: int | None) -> int:
     prev = get_threads()
     if n is not None:
         if int(n) < 1 or int(n) > numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(
+            raise InputError(
                 f"threads must be in [1, {numba.config.NUMBA_NUM_THREADS}], got {n}")
         numba.set_num_threads(int(n))
     return prev

@@ -8,8 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from granmc.closures import ClosedFormClosure, LunClosure
-from granmc.shear import solve_couette, solve_couette_gravity
+from granmc.flow.closures import ClosedFormClosure, LunClosure
+from granmc.flow.shear import solve_couette, solve_couette_gravity
 
 
 def main(path="docs/shear_profile.png"):

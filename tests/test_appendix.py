@@ -23,9 +23,9 @@ from numpy.polynomial.hermite_e import hermegauss
 from numpy.polynomial.laguerre import laggauss
 from numpy.polynomial.legendre import leggauss
 
-from granmc.closed_forms import closed_form
-from granmc.params import FlowState
-from granmc.radial import g0
+from granmc.theory.closed_forms import closed_form
+from granmc.theory.state import FlowState
+from granmc.theory.g0 import g0
 
 RNG = np.random.default_rng(1983)
 NH = 12   # hemisphere rule: 12 x 24 nodes

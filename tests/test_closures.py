@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from granmc.closures import (ClosedFormClosure, LunClosure, MCClosure, RHO_P, make_closure,
+from granmc.flow.closures import (ClosedFormClosure, LunClosure, MCClosure, RHO_P, make_closure,
                              nu_from_phi, phi)
-from granmc.closed_forms import transport_coefficients
-from granmc.radial import g0
-from granmc.shear import solve_couette
+from granmc.theory.closed_forms import transport_coefficients
+from granmc.theory.g0 import g0
+from granmc.flow.shear import solve_couette
 
 
 def test_structure_closed_form_and_values():

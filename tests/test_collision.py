@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from granmc.collision import collide, energy_change
+from granmc.theory.collision import collide, energy_change
 
 
 def _random(n, seed=0):
@@ -43,7 +43,7 @@ def test_energy_change_is_quarter_not_half(e, m):
 
 
 def test_kernel_rule_matches_numpy():
-    from granmc.collision import _collide
+    from granmc.theory.collision import _collide
     c1, c2, k = _random(50, 2)
     for i in range(50):
         a, b = np.empty(3), np.empty(3)

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc.closed_forms import kappa
-from granmc.estimator import estimate
+from granmc.theory.closed_forms import kappa
+from granmc.integrals.estimator import estimate
 
 
 @pytest.mark.parametrize("nu, e, alpha, T, G", [(0.3, 0.9, 1.0, 1.0, 0.1), (0.5, 0.6, 2.5, 0.3, 0.05)])

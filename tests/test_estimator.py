@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc import samplers
-from granmc.estimator import SAMPLERS, estimate
-from granmc.f2 import linear_weight, pair_model
+from granmc.integrals import samplers
+from granmc.integrals.estimator import SAMPLERS, estimate
+from granmc.theory.f2 import linear_weight, pair_model
 
 from conftest import CASES, flat_closed, state
 
@@ -33,7 +33,7 @@ def _check(r, k=K):
 # The "mixed" cases sit near the 0.1% negative-weight warning threshold of (38)
 # (|L| ~ 0.2 in several entries plus grad T): the warning is expected there and is
 # tested on its own in test_negative_weight_warning.
-_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.estimator.NegativeWeightWarning")
+_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.integrals.estimator.NegativeWeightWarning")
 
 
 @_NEAR_THRESHOLD
@@ -166,7 +166,7 @@ def test_symmetrization_equals_explicit_group_average():
 
 def _literal_integrand(x1, x2, k, e, model):
     """gn W / p(k) times the (28)/(30)/(32) integrands, from the collision rule."""
-    from granmc.collision import collide
+    from granmc.theory.collision import collide
     c1p, c2p = collide(x1, x2, k, e)
     g = np.linalg.norm(x1 - x2)
     w = linear_weight(x1, x2, k, model)
@@ -181,7 +181,7 @@ def _literal_integrand(x1, x2, k, e, model):
 
 def test_negative_weight_warning():
     st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=5.0)
-    with pytest.warns(g.estimator.NegativeWeightWarning):
+    with pytest.warns(g.NegativeWeightWarning):
         r = estimate(st, samples=100_000, seed=1)
     assert r.negative_weight_fraction > 0.05
 
@@ -217,7 +217,7 @@ def test_state_validation(kw, match):
 def test_direction_samplers_moments():
     """Uniform sphere and cosine-weighted hemisphere: unit norm and exact moments."""
     import numba
-    from granmc.rng import chunk_states
+    from granmc.integrals.rng import chunk_states
 
     @numba.njit
     def draw(s, n, h):
@@ -251,7 +251,7 @@ def test_direction_samplers_moments():
 @pytest.mark.parametrize("sampler", SAMPLERS)
 def test_every_sampler_agrees_with_quadrature_reference(sampler):
     """The deterministic quadrature (exact for (38)) is the ground truth."""
-    from granmc.quadrature import reference
+    from granmc.integrals.quadrature import reference
     st = state("mixed")
     ref = reference(st)
     r = estimate(st, samples=SAMPLES[sampler], seed=77, sampler=sampler)

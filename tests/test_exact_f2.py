@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc import samplers
-from granmc.estimator import NegativeWeightWarning, estimate
-from granmc.quadrature import reference
+from granmc.integrals import samplers
+from granmc.integrals.estimator import NegativeWeightWarning, estimate
+from granmc.integrals.quadrature import reference
 
 from conftest import flat_closed
 

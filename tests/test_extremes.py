@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc.estimator import SAMPLERS, NegativeWeightWarning, estimate
-from granmc.f2 import pair_model
-from granmc.quadrature import reference
+from granmc.integrals.estimator import SAMPLERS, NegativeWeightWarning, estimate
+from granmc.theory.f2 import pair_model
+from granmc.integrals.quadrature import reference
 
 from conftest import CASES, flat_closed
 

@@ -7,11 +7,11 @@ from scipy.special import ndtri as sp_ndtri
 from scipy.stats import qmc as sp_qmc
 
 import granmc as g
-from granmc import qmc
+from granmc.integrals import qmc
 from granmc._numba import get_threads, set_threads
-from granmc.closed_forms import closed_form
-from granmc.f2 import pair_model
-from granmc.quadrature import reference
+from granmc.theory.closed_forms import closed_form
+from granmc.theory.f2 import pair_model
+from granmc.integrals.quadrature import reference
 
 SHEAR = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=0.2)
 

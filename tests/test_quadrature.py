@@ -1,4 +1,4 @@
-"""Deterministic reference quadrature (granmc.quadrature) against the closed forms
+"""Deterministic reference quadrature (granmc.integrals.quadrature) against the closed forms
 (40)-(42), and the exact pair distribution (37) against the linear one (38)."""
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import mpmath
 import numpy as np
 import pytest
 
-from granmc.closed_forms import closed_form, kappa, transport_coefficients
-from granmc.params import FlowState
-from granmc.quadrature import DEFAULT_ORDER, QuadratureResult, half_range_rule, reference
+from granmc.theory.closed_forms import closed_form, kappa, transport_coefficients
+from granmc.theory.state import FlowState
+from granmc.integrals.quadrature import DEFAULT_ORDER, QuadratureResult, half_range_rule, reference
 
 # (nu, e, alpha, T, sigma, m): includes e = 0, e = 1, T = 1e-8 and T = 1e8
 STATES = [
@@ -118,7 +118,7 @@ def test_equilibrium_values():
     """Zero gradients: P = p I with p = 2(1+e) rho nu g0 T, q = 0, gamma = 6(1-e) kappa T/sigma^2."""
     st = FlowState(nu=0.35, e=0.6, alpha=1.0, T=2.0, sigma=1.3, m=0.7)
     res = reference(st)
-    from granmc.radial import g0
+    from granmc.theory.g0 import g0
     p = 2 * (1 + st.e) * st.rho * st.nu * g0(st.nu) * st.T
     assert np.allclose(res.P, p * np.eye(3), rtol=0, atol=1e-14 * p)
     assert np.abs(res.q).max() < 1e-15 * p

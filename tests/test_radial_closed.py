@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc.closed_forms import transport_coefficients
-from granmc.radial import dg0_dnu, dnu2g0, g0, nu2g0, nu_from_nu2g0
+from granmc.theory.closed_forms import transport_coefficients
+from granmc.theory.g0 import dg0_dnu, dnu2g0, g0, nu2g0, nu_from_nu2g0
 
 
 @pytest.mark.parametrize("nu", [1e-6, 0.1, 0.3, 0.5, 0.64, 0.9])

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from granmc import rng
+from granmc.integrals import rng
 
 
 def test_normal_distribution():

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from granmc.closures import ClosedFormClosure, LunClosure
-from granmc.shear import ConvergenceError, solve_couette, solve_couette_gravity
+from granmc.flow.closures import ClosedFormClosure, LunClosure
+from granmc.flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
 from granmc import cli
 
 E, ALPHA, L, U, N = 0.9, 1.0, 20.0, 1.0, 1.0
@@ -63,7 +63,7 @@ def test_analytic_all_regimes(Q):
     integ = np.trapezoid(gam, r.z) if hasattr(np, "trapezoid") else np.trapz(gam, r.z)
     assert 2 * r.S * U == pytest.approx(2 * Q + integ, rel=1e-10)
     # nu from N = P_zz = 2(1+e) rho_p nu^2 g0 T (47)
-    from granmc.radial import g0
+    from granmc.theory.g0 import g0
     assert np.allclose(2 * (1 + E) * 6 / math.pi * r.nu ** 2 * g0(r.nu) * r.T, N, rtol=1e-12)
 
 
@@ -300,7 +300,7 @@ def test_grid_sequencing_gives_the_same_solution(monkeypatch):
     """The gravity continuation runs on a coarse grid and one Newton solve finishes
     on the fine one; forcing the continuation onto the fine grid must give the
     same discrete solution (to the Newton tolerance)."""
-    import granmc.shear as sh
+    import granmc.flow.shear as sh
     kw = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full", points=401,
               propagate=False)
     a = sh.solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)

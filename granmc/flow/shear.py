@@ -7,7 +7,7 @@ The solver knows the balance laws only:
   mean density: P_zz = N - rho_bar G z, eq 51; full: rho = rho_p nu(z)),
 * energy (45), (52):    ``(kappa T')' + S u' - gamma = 0``,
 
-with the coefficients supplied by a closure object (:mod:`granmc.closures`).
+with the coefficients supplied by a closure object (:mod:`granmc.flow.closures`).
 Unknowns are ``y = ln T`` on a uniform vertex grid (so an iterate can never
 have T <= 0: only the positive-temperature branch is representable), the shear
 stress S (an eigen-parameter fixed by the velocity boundary condition) and, for
@@ -34,23 +34,11 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from .closures import RHO_P, Closure, ClosureScaling, nu_from_phi, dphi_dnu, MCClosure
-from .params import check_int, check_real
+from ..errors import ConvergenceError, InputError
+from ..theory.state import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
            "lambda_parameter", "plot_profiles"]
-
-
-class ConvergenceError(RuntimeError):
-    """The solver found no positive-temperature solution (or did not converge).
-
-    ``reason`` is ``"no_positive_solution"`` or ``"max_iter"`` or ``"singular"``;
-    ``details`` holds the diagnostics (last lambda, min T, ...).
-    """
-
-    def __init__(self, message: str, reason: str = "max_iter", **details):
-        super().__init__(message)
-        self.reason = reason
-        self.details = details
 
 
 @dataclass
@@ -511,7 +499,7 @@ def _finish(prob: _Problem, x, it, res, *, closure_name, u0, t0, rho_bar_in, N):
 
 def _check_common(closure, L, U, N, points, tol, max_iter):
     if not isinstance(closure, Closure):
-        raise ValueError(f"closure must be a granmc.closures.Closure, got {type(closure).__name__}")
+        raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
     L = check_real("L", L, lo=0.0, lo_open=True)
     U = check_real("U", U)
     N = check_real("N", N, lo=0.0, lo_open=True)
@@ -556,7 +544,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     Parameters
     ----------
     closure : Closure
-        Supplies p, mu, kappa, gamma (e.g. :class:`~granmc.closures.ClosedFormClosure`).
+        Supplies p, mu, kappa, gamma (e.g. :class:`~granmc.flow.closures.ClosedFormClosure`).
     L : float
         Gap width (> 0), in particle diameters.
     U : float
@@ -572,7 +560,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     max_iter : int
         Newton iteration cap (per continuation step).
     propagate : bool
-        With an :class:`~granmc.closures.MCClosure`, propagate its standard
+        With an :class:`~granmc.flow.closures.MCClosure`, propagate its standard
         errors into ``result.stderr`` (8 extra solves).
 
     Returns
@@ -645,17 +633,17 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     Qb = check_real("Q_bottom", Q_bottom)
     Qt = check_real("Q_top", Q_top)
     if density not in ("mean", "full"):
-        raise ValueError(f"density must be 'mean' or 'full', got {density!r}")
+        raise InputError(f"density must be 'mean' or 'full', got {density!r}")
     if density == "mean":
         if rho_bar is None:
-            raise ValueError("rho_bar is required with density='mean' (eq 51)")
+            raise InputError("rho_bar is required with density='mean' (eq 51)")
         rho_bar = check_real("rho_bar", rho_bar, lo=0.0, hi=RHO_P, hi_open=True)
         if N - rho_bar * G * L <= 0:
-            raise ValueError(f"N must exceed rho_bar*G*L = {rho_bar * G * L:g} so that the "
+            raise InputError(f"N must exceed rho_bar*G*L = {rho_bar * G * L:g} so that the "
                              f"pressure (51) stays positive at the top plate, got N={N:g}")
     else:
         if rho_bar is not None:
-            raise ValueError("rho_bar is an output with density='full'; do not give it")
+            raise InputError("rho_bar is an output with density='full'; do not give it")
     sc = closure.scaling()
     t0 = time.perf_counter()
     if U == 0 and Qb + Qt >= 0:

@@ -30,7 +30,7 @@ with nu and T of g taken at the contact point.
 Scale factors back to physical units (m, sigma, n = 6 nu/(pi sigma^3)):
 P = n^2 g0 m sigma^3 T I_P, q = n^2 g0 m sigma^3 T^{3/2} I_q, gamma = n^2 g0 m sigma^2 T^{3/2} I_gamma,
 where I are the reduced integrals the kernels estimate (I_gamma carrying the
-factor (1 - e^2) in front, see :func:`granmc.samplers._raw`).  This makes the
+factor (1 - e^2) in front, see :func:`granmc.integrals.samplers._raw`).  This makes the
 scaling laws P ~ T, q ~ T^{3/2}, gamma ~ T^{3/2} exact by construction.
 """
 from __future__ import annotations
@@ -40,9 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._numba import jit
-from .params import FlowState
-from .radial import g0 as _g0
+from ..errors import InputError
+from .._numba import jit
+from .state import FlowState
+from .g0 import g0 as _g0
 
 __all__ = ["PairModel", "pair_model", "linear_weight", "F2_KINDS"]
 
@@ -127,7 +128,7 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
     gradient would make T or n negative within one diameter of the contact point.
     """
     if f2 not in F2_KINDS:
-        raise ValueError(f"f2 must be one of {F2_KINDS}, got {f2!r}")
+        raise InputError(f"f2 must be one of {F2_KINDS}, got {f2!r}")
     s, T = state.sigma, state.T
     Lam = np.ascontiguousarray(s * state.grad_u / math.sqrt(T))
     tau = np.ascontiguousarray(s * state.grad_T / T)
@@ -138,14 +139,14 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
         if size > MAX_REDUCED_GRADIENT:
             # beyond this the per-sample integrands' squares overflow float64; the
             # linear model is long meaningless there anyway (weight < 0 for ~1/2 of samples)
-            raise ValueError(f"{name} must satisfy {what} <= {MAX_REDUCED_GRADIENT:g}, got {size:g}")
+            raise InputError(f"{name} must satisfy {what} <= {MAX_REDUCED_GRADIENT:g}, got {size:g}")
     if f2 == "exact":
         if 0.5 * np.linalg.norm(tau) >= 1.0:
-            raise ValueError(
+            raise InputError(
                 f"grad_T must satisfy sigma |grad_T| / 2 < T for the exact f2 (37) "
                 f"(T would be negative at a particle centre), got sigma|grad_T|/T = {np.linalg.norm(tau):g}")
         if 0.5 * np.linalg.norm(eta) > 1.0:
-            raise ValueError(
+            raise InputError(
                 f"grad_nu must satisfy sigma |grad_nu| / 2 <= nu for the exact f2 (37) "
                 f"(n would be negative at a particle centre), got sigma|grad_nu|/nu = {np.linalg.norm(eta):g}")
     n = state.n
@@ -153,7 +154,7 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
     T15 = T * math.sqrt(T)   # not T**1.5: a float power raises OverflowError
     scales = (base * s**3 * T, base * s**3 * T15, base * s**2 * T15 * (1.0 - state.e) * (1.0 + state.e))
     if not all(math.isfinite(x) for x in scales):
-        raise ValueError(
+        raise InputError(
             f"T, m, sigma and nu overflow float64 together (nu={state.nu:g}, T={T:g}, "
             f"sigma={s:g}, m={state.m:g}): T must be small enough that n^2 g0 m sigma^3 T^(3/2) "
             f"is finite; rescale the units")

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._numba import jit
+from .._numba import jit
 
 __all__ = ["collide", "energy_change"]
 

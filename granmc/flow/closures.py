@@ -1,4 +1,4 @@
-"""Closure objects for the shear-flow solver (:mod:`granmc.shear`).
+"""Closure objects for the shear-flow solver (:mod:`granmc.flow.shear`).
 
 A closure supplies, at fixed restitution ``e`` (and anisotropy ``alpha`` where
 the theory has one), the four coefficients the balance laws (43)-(45) need, as
@@ -33,9 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .closed_forms import transport_coefficients
-from .params import check_real
-from .radial import dnu2g0 as _dnu2g0, nu2g0 as _nu2g0, nu_from_nu2g0 as _nu_from_nu2g0
+from ..errors import InputError
+from ..theory.closed_forms import transport_coefficients
+from ..theory.state import check_real
+from ..theory.g0 import dnu2g0 as _dnu2g0, nu2g0 as _nu2g0, nu_from_nu2g0 as _nu_from_nu2g0
 
 __all__ = ["RHO_P", "Closure", "ClosureScaling", "ClosedFormClosure", "LunClosure",
            "MCClosure", "phi", "nu_from_phi"]
@@ -57,7 +58,7 @@ def nu_from_phi(y) -> np.ndarray:
     """Invert Phi(nu) = y (vectorised, y > 0) for nu in (0, 1)."""
     y = np.asarray(y, dtype=float)
     if np.any(~np.isfinite(y)) or np.any(y <= 0):
-        raise ValueError("the local pressure function p/(a_p T) must be positive and finite")
+        raise InputError("the local pressure function p/(a_p T) must be positive and finite")
     return _nu_from_nu2g0(y / RHO_P)
 
 
@@ -150,7 +151,7 @@ class Closure:
                                  "structure a Phi(nu) T^k")
             out[k] = float(ref)
         if out["a_p"] <= 0 or out["a_mu"] <= 0 or out["a_k"] <= 0 or out["a_g"] < 0:
-            raise ValueError(f"closure {self.name!r}: coefficients must be positive "
+            raise InputError(f"closure {self.name!r}: coefficients must be positive "
                              f"(gamma >= 0), got {out}")
         self._scaling = ClosureScaling(**out)
         return self._scaling
@@ -170,11 +171,11 @@ class Closure:
 
 
 class ClosedFormClosure(Closure):
-    """Jenkins & Savage (1983) closed forms (40)-(42), via :mod:`granmc.closed_forms`.
+    """Jenkins & Savage (1983) closed forms (40)-(42), via :mod:`granmc.theory.closed_forms`.
 
     p = 2 (1+e) rho_p nu^2 g0 T (47), mu = kappa (2+alpha)/5 (46),
     kappa = 2 rho_p nu^2 g0 (1+e) (T/pi)^{1/2} (below 40), gamma = 6 (1-e) kappa T (49).
-    The functions call :func:`granmc.closed_forms.transport_coefficients` point
+    The functions call :func:`granmc.theory.closed_forms.transport_coefficients` point
     by point, so :meth:`scaling` checks the structure against that code.
     """
 
@@ -229,7 +230,7 @@ class LunClosure(Closure):
         self.c_k = 9.0 * sp * eta * eta * (4.0 * eta - 3.0) / (41.0 - 33.0 * eta) + 4.0 * eta / sp
         self.c_g = 12.0 * (1.0 - self.e ** 2) / sp
         if self.c_mu <= 0 or self.c_k <= 0:
-            raise ValueError(f"e must be large enough for positive Lun collisional viscosity "
+            raise InputError(f"e must be large enough for positive Lun collisional viscosity "
                              f"and conductivity, got e={self.e:g}")
 
     def pressure(self, nu, T):
@@ -282,11 +283,11 @@ class MCClosure(Closure):
                        samples: int | None = None, threads: int | None = None,
                        nu: float = 0.3, T: float = 1.0, shear_rate: float = 0.1,
                        grad_T: float = 0.1) -> "MCClosure":
-        """Estimate the coefficients with :func:`granmc.estimator.estimate`.
+        """Estimate the coefficients with :func:`granmc.integrals.estimator.estimate`.
 
         Each coefficient comes from its own estimator run, on independent
         streams (seeds spawned from ``seed``), so that the four are statistically
-        independent and the error propagation of :func:`granmc.shear` (which
+        independent and the error propagation of :func:`granmc.flow.shear` (which
         adds their effects in quadrature) is exact to first order:
 
         * ``a_p = P_zz / (Phi T)`` and ``a_g = gamma / (Phi T^{3/2})`` from two
@@ -297,8 +298,8 @@ class MCClosure(Closure):
         For the linearised f2 (38) the quotients are state independent.
         Standard errors are divided the same way.
         """
-        from .estimator import estimate
-        from .params import FlowState
+        from ..integrals.estimator import estimate
+        from ..theory.state import FlowState
 
         e = check_real("e", e, lo=0.0, hi=1.0)
         alpha = check_real("alpha", alpha, lo=0.0)
@@ -357,4 +358,4 @@ def make_closure(kind: str, e: float, alpha: float = 1.0, **mc_kw) -> Closure:
         return LunClosure(e)
     if kind == "mc":
         return MCClosure.from_estimator(e, alpha, **mc_kw)
-    raise ValueError(f"closure must be one of closed, mc, lun; got {kind!r}")
+    raise InputError(f"closure must be one of closed, mc, lun; got {kind!r}")

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["FlowState", "check_real", "check_int", "as_matrix3", "as_vector3", "number_density"]
 
 
@@ -32,13 +34,13 @@ def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=Fal
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number in {rng}, got {value!r}") from None
+        raise InputError(f"{name} must be a real number in {rng}, got {value!r}") from None
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite and in {rng}, got {x}")
+        raise InputError(f"{name} must be finite and in {rng}, got {x}")
     bad = (lo is not None and (x < lo or (lo_open and x == lo))) or (
         hi is not None and (x > hi or (hi_open and x == hi)))
     if bad:
-        raise ValueError(f"{name} must be in {rng}, got {x:g}")
+        raise InputError(f"{name} must be in {rng}, got {x:g}")
     return x
 
 
@@ -53,7 +55,7 @@ def check_int(name: str, value, lo: int, hi: int | None = None, *, accept_float:
         or (accept_float and isinstance(value, (float, np.floating)) and math.isfinite(value)
             and float(value).is_integer()))
     if not ok or value < lo or (hi is not None and value > hi):
-        raise ValueError(f"{name} must be an integer {rng}, got {value!r}")
+        raise InputError(f"{name} must be an integer {rng}, got {value!r}")
     return int(value)
 
 
@@ -66,11 +68,11 @@ def as_matrix3(name: str, value) -> np.ndarray:
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a 3x3 array of real numbers, got {value!r}") from None
+        raise InputError(f"{name} must be a 3x3 array of real numbers, got {value!r}") from None
     if a.shape != (3, 3):
-        raise ValueError(f"{name} must be 3x3, got shape {a.shape}")
+        raise InputError(f"{name} must be 3x3, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise InputError(f"{name} must be finite, got {a.tolist()}")
     return a
 
 
@@ -79,11 +81,11 @@ def as_vector3(name: str, value) -> np.ndarray:
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 real numbers, got {value!r}") from None
+        raise InputError(f"{name} must be 3 real numbers, got {value!r}") from None
     if a.shape != (3,):
-        raise ValueError(f"{name} must have 3 components, got shape {a.shape}")
+        raise InputError(f"{name} must have 3 components, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+        raise InputError(f"{name} must be finite, got {a.tolist()}")
     return a
 
 

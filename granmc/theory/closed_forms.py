@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import FlowState
-from .radial import g0 as _g0
+from ..errors import InputError
+from .state import FlowState
+from .g0 import g0 as _g0
 
 __all__ = ["ClosedForm", "TransportCoefficients", "transport_coefficients", "closed_form",
            "kappa"]
@@ -110,6 +111,6 @@ def closed_form(state: FlowState) -> ClosedForm:
     q = -tc.conductivity * np.asarray(state.grad_T, dtype=float) + 0.0             # (41); +0.0: no -0
     gamma = tc.dissipation - tc.dissipation_dilatation * trD                       # (40)
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(q)) and math.isfinite(gamma)):
-        raise ValueError(f"the closed forms overflow float64 at nu={state.nu:g}, T={state.T:g}, "
+        raise InputError(f"the closed forms overflow float64 at nu={state.nu:g}, T={state.T:g}, "
                          f"sigma={state.sigma:g}, m={state.m:g} with these gradients; rescale the units")
     return ClosedForm(P=P, q=q, gamma=float(gamma))

@@ -1,12 +1,12 @@
 """Monte Carlo estimates of the collision integrals P (28), q (30), gamma (32).
 
-Data flow: :class:`~granmc.params.FlowState` -> :func:`~granmc.f2.pair_model`
--> sampler kernels (:mod:`granmc.samplers`) -> this module (batching, standard
+Data flow: :class:`~granmc.theory.state.FlowState` -> :func:`~granmc.theory.f2.pair_model`
+-> sampler kernels (:mod:`granmc.integrals.samplers`) -> this module (batching, standard
 errors, stopping rules) -> :class:`Estimate`, which also carries the closed
 forms (40)-(42) and the z-score of every component.
 
 Randomness: one ``seed`` in; the run is cut into chunks of ``CHUNK`` samples and
-chunk ``j`` draws from its own stream (:func:`granmc.rng.chunk_states`).  Chunks
+chunk ``j`` draws from its own stream (:func:`granmc.integrals.rng.chunk_states`).  Chunks
 are summed in index order after the parallel loop, so a seed gives bit-identical
 numbers for any thread count.
 """
@@ -20,10 +20,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import samplers as _s
-from ._numba import set_threads
-from .closed_forms import ClosedForm, closed_form
-from .f2 import PairModel, pair_model
-from .params import FlowState, check_int
+from .._numba import set_threads
+from ..errors import InputError, NegativeWeightWarning
+from ..results import OUTPUT_NAMES, flatten, sym_to_tensor
+from ..theory.closed_forms import ClosedForm, closed_form
+from ..theory.f2 import PairModel, pair_model
+from ..theory.state import FlowState, check_int
 from .rng import chunk_states
 
 __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
@@ -41,20 +43,8 @@ DEFAULT_MAX_SAMPLES = 2_000_000_000
 NEGATIVE_WEIGHT_WARN = 1e-3
 
 
-class NegativeWeightWarning(UserWarning):
-    """The pair-distribution weight was negative for a non-negligible fraction of
-    samples: f2 is unphysical there (gradients not small against T^{1/2}/sigma)."""
-
-
-def sym_to_tensor(v6) -> np.ndarray:
-    """(xx, yy, zz, xy, xz, yz) -> symmetric 3x3."""
-    xx, yy, zz, xy, xz, yz = v6
-    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
-
-
 def _flat(cf: ClosedForm) -> np.ndarray:
-    P = cf.P
-    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *cf.q, cf.gamma])
+    return flatten(cf.P, cf.q, cf.gamma)
 
 
 @dataclass(frozen=True)
@@ -111,9 +101,8 @@ class Estimate:
 
     def flat(self):
         """(values, stderrs, closed) as length-10 arrays in ``OUTPUT_NAMES`` order."""
-        v = np.array([*self.P[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *self.q, self.gamma])
-        se = np.array([*self.P_stderr[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *self.q_stderr,
-                       self.gamma_stderr])
+        v = flatten(self.P, self.q, self.gamma)
+        se = flatten(self.P_stderr, self.q_stderr, self.gamma_stderr)
         return v, se, _flat(self.closed_form)
 
     def table(self) -> str:
@@ -121,7 +110,7 @@ class Estimate:
         v, se, cf = self.flat()
         z = _zscores(v, se, cf)
         lines = [f"{'component':<10} {'MC estimate':>14} {'+- SE':>11} {'closed form':>14} {'z':>7}"]
-        for name, a, b, c, zz in zip(_s.OUTPUT_NAMES, v, se, cf, z):
+        for name, a, b, c, zz in zip(OUTPUT_NAMES, v, se, cf, z):
             lines.append(f"{name:<10} {a:>14.7g} {b:>11.3g} {c:>14.7g} {zz:>7.2f}")
         lines.append(f"samples {self.samples}  sampler {self.sampler}  f2 {self.f2}  seed {self.seed}  "
                      f"seconds {self.seconds:.3f}  stop {self.stop_reason}  "
@@ -188,7 +177,7 @@ class _Accumulator:
 
 
 class _RQMCAccumulator:
-    """Randomized QMC (:class:`granmc.qmc.RQMCRun`): ``run(n)`` extends every
+    """Randomized QMC (:class:`granmc.integrals.qmc.RQMCRun`): ``run(n)`` extends every
     scrambling to the smallest 2**m points that make at least n more in all."""
 
     order = 0.9                       # measured for P_xz, see granmc/qmc.py
@@ -209,7 +198,7 @@ class _RQMCAccumulator:
         want = max(self.n + nsamples, ns << M_MIN)
         m = max(M_MIN, math.ceil(math.log2(want / ns)))
         if m > M_MAX:
-            raise ValueError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
+            raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
         self._run.extend(m)
         if self.negs[1] == 0:
             # the QMC kernel does not tally negative weights; a short MC run of the
@@ -254,7 +243,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         numba threads (default: all).  Does not change the numbers.
     sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}, optional
         Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one.
-        See :mod:`granmc.samplers`: ``tilted`` is ``symmetric`` with the
+        See :mod:`granmc.integrals.samplers`: ``tilted`` is ``symmetric`` with the
         relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
         the isotropic, velocity-gradient and temperature-gradient parts of (38)
         as separate tilted integrals (only those the case has); ``rqmc`` is
@@ -277,21 +266,21 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     if sampler is None:
         sampler = DEFAULT_SAMPLER if f2 == "linear" else "plain"
     if sampler not in SAMPLERS:
-        raise ValueError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
+        raise InputError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
     modes = sum(x is not None for x in (samples, rtol, time_budget))
     if modes > 1:
-        raise ValueError("give at most one of samples, rtol, time_budget")
+        raise InputError("give at most one of samples, rtol, time_budget")
     samples = _check_count("samples", samples, lo=2)
     max_samples = _check_count("max_samples", max_samples, lo=2)
     batch = _check_count("batch", batch, lo=2) or (1 << 18)
     if rtol is not None:
         rtol = float(rtol)
         if not (math.isfinite(rtol) and 0 < rtol < 1):
-            raise ValueError(f"rtol must be in (0, 1), got {rtol}")
+            raise InputError(f"rtol must be in (0, 1), got {rtol}")
     if time_budget is not None:
         time_budget = float(time_budget)
         if not (math.isfinite(time_budget) and time_budget > 0):
-            raise ValueError(f"time_budget must be > 0 seconds, got {time_budget}")
+            raise InputError(f"time_budget must be > 0 seconds, got {time_budget}")
     seed = check_int("seed", seed, 0, accept_float=True)
     if modes == 0:
         samples = 1 << 22
@@ -299,7 +288,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     model = pair_model(state, f2)
     if f2 == "exact":
         if sampler != "plain":
-            raise ValueError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
+            raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
         accs = _linear_response_terms(model, seed)
@@ -326,14 +315,14 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     v, se = v * scale, se * scale
     cf = closed_form(state)
     if not (np.all(np.isfinite(v)) and np.all(np.isfinite(se)) and np.all(np.isfinite(_flat(cf)))):
-        raise ValueError("the collision integrals overflow float64 for these inputs "
+        raise InputError("the collision integrals overflow float64 for these inputs "
                          f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
                          f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
     rel = _max_rel(v, se, nonzero)
     n_total = sum(a.n for a in accs)
     negs = sum(a.negs for a in accs)
     if negs[1] == 0:
-        raise ValueError("no impending collision (k . c12 > 0) was sampled: at these gradients "
+        raise InputError("no impending collision (k . c12 > 0) was sampled: at these gradients "
                          "f2 has (numerically) no collisions; the integrals are not defined")
     negfrac = float(negs[0] / negs[1])
     if negfrac > NEGATIVE_WEIGHT_WARN:

@@ -2,7 +2,7 @@
 
 A *sample* is a Maxwellian pair (xi1, xi2) in reduced velocities and a contact
 direction k.  For each sample the kernels call the collision rule (5)-(6)
-(:func:`granmc.collision._collide`) and accumulate, for the 10 outputs
+(:func:`granmc.theory.collision._collide`) and accumulate, for the 10 outputs
 (Pxx, Pyy, Pzz, Pxy, Pxz, Pyz, qx, qy, qz, gamma), the reduced integrands
 
     P  (28): -(1/2) (xi1' - xi1)_i k_j          times gn W / p(k)
@@ -10,9 +10,9 @@ direction k.  For each sample the kernels call the collision rule (5)-(6)
     gamma (32): -(1/4)(|xi1'|^2+|xi2'|^2-|xi1|^2-|xi2|^2)  times gn W / p(k)
 
 (gamma is accumulated divided by (1 - e^2), see :func:`_raw`; the factor is put
-back in the scale factor of :class:`granmc.f2.PairModel`.)
+back in the scale factor of :class:`granmc.theory.f2.PairModel`.)
 
-with gn = k . xi12, W the pair-distribution weight (:mod:`granmc.f2`) and p(k)
+with gn = k . xi12, W the pair-distribution weight (:mod:`granmc.theory.f2`) and p(k)
 the density k was drawn from.  Sums and sums of squares are kept per chunk, so
 the estimator can give a standard error from the per-sample variance.
 
@@ -54,17 +54,16 @@ import math
 
 import numpy as np
 
-from ._numba import jit, prange
-from .collision import _collide
-from .f2 import _weight_linear
+from .._numba import jit, prange
+from ..results import NOUT, OUTPUT_NAMES
+from ..theory.collision import _collide
+from ..theory.f2 import _weight_linear
 from .rng import _normal, _uniform
 
 __all__ = ["KIND_PLAIN", "KIND_IMPORTANCE", "KIND_SYMMETRIC", "KIND_EXACT", "NOUT", "OUTPUT_NAMES",
            "run_chunks", "symmetric_integrand"]
 
 KIND_PLAIN, KIND_IMPORTANCE, KIND_SYMMETRIC, KIND_EXACT = 0, 1, 2, 3
-NOUT = 10
-OUTPUT_NAMES = ("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz", "q_x", "q_y", "q_z", "gamma")
 _I = (0, 1, 2, 0, 0, 1)   # tensor index pairs of the 6 P outputs
 _J = (0, 1, 2, 1, 2, 2)
 FOUR_PI = 4.0 * math.pi
@@ -399,7 +398,7 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
     Parameters
     ----------
     states : (nchunk, 4) uint64
-        One xoshiro256** state per chunk (:func:`granmc.rng.chunk_states`).
+        One xoshiro256** state per chunk (:func:`granmc.integrals.rng.chunk_states`).
     counts : (nchunk,) int64
         Samples per chunk.
     kind : int

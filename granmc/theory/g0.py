@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
+
 
 __all__ = ["g0", "dg0_dnu", "nu2g0", "dnu2g0", "nu_from_nu2g0"]
 
@@ -16,7 +18,7 @@ def g0(nu):
     """Carnahan-Starling contact value g0(nu) of eq (10); nu in [0, 1)."""
     nu = np.asarray(nu, dtype=float)
     if np.any(~np.isfinite(nu)) or np.any((nu < 0) | (nu >= 1)):
-        raise ValueError(f"nu must be in [0, 1), got {nu}")
+        raise InputError(f"nu must be in [0, 1), got {nu}")
     out = (1.0 - 0.5 * nu) / (1.0 - nu) ** 3
     return float(out) if out.ndim == 0 else out
 
@@ -54,7 +56,7 @@ def nu_from_nu2g0(y):
     scalar = y.ndim == 0
     y = np.atleast_1d(y)
     if np.any(~np.isfinite(y)) or np.any(y <= 0):
-        raise ValueError("nu^2 g0 must be positive and finite to give a solid fraction in (0, 1)")
+        raise InputError("nu^2 g0 must be positive and finite to give a solid fraction in (0, 1)")
     lo = np.zeros_like(y)
     hi = np.ones_like(y)
     # start: dilute nu ~ sqrt(y), dense 1 - (1/(2y))^{1/3}

@@ -82,7 +82,7 @@ exact up to rounding (measured: order 2 is off by O(1), orders 3-8 agree with
 comparison order 4 both are, so the error estimate is ~1e-15.
 
 Units: reduced (m = sigma = 1) unless the state says otherwise;
-n = 6 nu/(pi sigma^3), rho = m n (see :mod:`granmc.params`).
+n = 6 nu/(pi sigma^3), rho = m n (see :mod:`granmc.theory.state`).
 """
 from __future__ import annotations
 
@@ -96,8 +96,9 @@ from numpy.polynomial.hermite_e import hermegauss
 from numpy.polynomial.legendre import leggauss
 from scipy.linalg import eigh_tridiagonal
 
-from .params import FlowState
-from .radial import g0 as _g0
+from ..errors import InputError
+from ..theory.state import FlowState
+from ..theory.g0 import g0 as _g0
 
 __all__ = ["QuadratureResult", "reference", "half_range_rule", "DEFAULT_ORDER"]
 
@@ -186,7 +187,7 @@ def half_range_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
         (pi/2)^{1/2}.
     """
     if not (1 <= n <= _MAX_ORDER):
-        raise ValueError(f"half-range rule order must be in [1, {_MAX_ORDER}], got {n}")
+        raise InputError(f"half-range rule order must be in [1, {_MAX_ORDER}], got {n}")
     L = 2.0 * math.sqrt(2.0 * n) + 14.0
     n_panel = int(math.ceil(2.0 * L))          # panels of width <= 1/2
     x, wx = leggauss(_PANEL_NODES)
@@ -279,14 +280,14 @@ def _check_exact_range(state: FlowState) -> None:
     gT = float(np.linalg.norm(state.grad_T))
     if 0.5 * s * gT >= state.T:
         lim = 2.0 * state.T / s
-        raise ValueError(
+        raise InputError(
             f"grad_T too large for f2='exact': T1, T2 = T -/+ (sigma/2) k.grad_T must be > 0 "
             f"for every k, i.e. |grad_T| must be in [0, 2 T/sigma) = [0, {lim:g}), "
             f"got |grad_T| = {gT:g}")
     gn = float(np.linalg.norm(state.grad_nu))
     if 0.5 * s * gn > state.nu:
         lim = 2.0 * state.nu / s
-        raise ValueError(
+        raise InputError(
             f"grad_nu too large for f2='exact': n1, n2 = n (1 -/+ sigma k.grad_nu/(2 nu)) must "
             f"be >= 0 for every k, i.e. |grad_nu| must be in [0, 2 nu/sigma] = [0, {lim:g}], "
             f"got |grad_nu| = {gn:g}")
@@ -402,14 +403,14 @@ def reference(state: FlowState, *, f2: str = "linear", order: int | None = None)
     """
     t0 = time.perf_counter()
     if not isinstance(state, FlowState):
-        raise ValueError(f"state must be a granmc.params.FlowState, got {type(state).__name__}")
+        raise InputError(f"state must be a granmc.theory.state.FlowState, got {type(state).__name__}")
     if f2 not in DEFAULT_ORDER:
-        raise ValueError(f"f2 must be one of {sorted(DEFAULT_ORDER)}, got {f2!r}")
+        raise InputError(f"f2 must be one of {sorted(DEFAULT_ORDER)}, got {f2!r}")
     if order is None:
         order = DEFAULT_ORDER[f2]
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) \
             or not (2 <= order <= _MAX_ORDER):
-        raise ValueError(f"order must be an integer in [2, {_MAX_ORDER}], got {order!r}")
+        raise InputError(f"order must be an integer in [2, {_MAX_ORDER}], got {order!r}")
     order = int(order)
     if f2 == "exact":
         _check_exact_range(state)
@@ -425,7 +426,7 @@ def reference(state: FlowState, *, f2: str = "linear", order: int | None = None)
     with np.errstate(over="ignore", invalid="ignore"):
         P, P2, q, q2, gam, gam2 = P * T, P2 * T, q * T15, q2 * T15, gam * T15, gam2 * T15
     if not (np.all(np.isfinite(P)) and np.all(np.isfinite(q)) and math.isfinite(gam)):
-        raise ValueError(f"the collision integrals overflow float64 at T={T:g} (nu={state.nu:g}, "
+        raise InputError(f"the collision integrals overflow float64 at T={T:g} (nu={state.nu:g}, "
                          f"sigma={state.sigma:g}, m={state.m:g}); rescale the units")
     P.setflags(write=False)
     q.setflags(write=False)

@@ -1,7 +1,7 @@
 """Randomized quasi-Monte Carlo (RQMC) estimate of the reduced collision integrals.
 
 The integrand is the one of the tilted symmetric sampler
-(:func:`granmc.samplers._chunk_symmetric` with ``tilt=True``), written as a
+(:func:`granmc.integrals.samplers._chunk_symmetric` with ``tilt=True``), written as a
 function on the unit cube ``[0, 1)^d``.  Three parametrisations (``frame=``):
 
 ``"spherical"`` (default), d = 5 (+3 with grad T)
@@ -20,7 +20,7 @@ function on the unit cube ``[0, 1)^d``.  Three parametrisations (``frame=``):
 With grad T, ``xibar = sqrt(1/2) ndtri(u)`` in three more dims (otherwise
 ``xibar = 0``: P and gamma do not depend on it and q is zero by symmetry without
 that term).  Then ``x1 = xibar + g h/2``, ``x2 = xibar - g h/2`` and the
-per-sample value is :func:`granmc.samplers._symmetric_value` times the weights.
+per-sample value is :func:`granmc.integrals.samplers._symmetric_value` times the weights.
 
 Measured orders of the standard error (simple shear, 32 scramblings, m = 8..16,
 seeds 5, 9, 21): "spherical" P_xz 0.91, P_zz 1.17-1.26, gamma 1.14-1.19;
@@ -58,7 +58,7 @@ needs an orthonormal frame (e1, e2) about h.  Two are available:
     e1 = z x h / |z x h|, e2 = h x e1: continuous except on the line h = +-z
     (n1 = n2 = 0, codimension 2), where it winds once.
 ``"duff"``
-    :func:`granmc.samplers._cosine_direction` (Duff et al. 2017).  It jumps
+    :func:`granmc.integrals.samplers._cosine_direction` (Duff et al. 2017).  It jumps
     across h_z = 0, but with this parametrisation that is exactly n3 = 0, i.e.
     the axis-aligned dyadic hyperplane u_2 = 1/2, which every elementary
     interval of a Sobol' net respects; on each half the frame is smooth.  So
@@ -81,10 +81,12 @@ import math
 import numpy as np
 from scipy.stats import qmc as _qmc
 
-from ._numba import jit, prange
-from .f2 import PairModel
-from .params import check_int
-from .samplers import NOUT, _cosine_direction, _set_pair, _symmetric_value
+from ..errors import InputError
+from .._numba import jit, prange
+from ..theory.f2 import PairModel
+from ..theory.state import check_int
+from ..results import NOUT
+from .samplers import _cosine_direction, _set_pair, _symmetric_value
 
 __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
            "M_MIN", "M_MAX"]
@@ -151,7 +153,7 @@ def ndtri(p) -> np.ndarray:
 # ---------------------------------------------------------------- directions
 @jit
 def _axis_direction(u1, u2, h, k):
-    """As :func:`granmc.samplers._cosine_direction`, frame built from the z axis:
+    """As :func:`granmc.integrals.samplers._cosine_direction`, frame built from the z axis:
     e1 = z x h / |z x h|, e2 = h x e1 (singular only at h = +-z)."""
     rho = math.sqrt(h[0] * h[0] + h[1] * h[1])
     if rho > 0.0:
@@ -481,7 +483,7 @@ def _sobol(d: int, seed: int, r: int):
     """The scrambled Sobol' engine of scrambling ``r`` of ``seed``."""
     sob = _qmc.Sobol(d, scramble=True, rng=_child(seed, r))
     if sob.bits != BITS:  # pragma: no cover - scipy's default has been 30 since 1.7
-        raise RuntimeError(f"scipy Sobol' uses {sob.bits} bits, granmc.qmc assumes {BITS}")
+        raise RuntimeError(f"scipy Sobol' uses {sob.bits} bits, granmc.integrals.qmc assumes {BITS}")
     return sob
 
 
@@ -507,7 +509,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     Parameters
     ----------
     model : PairModel
-        Linear pair model (38) (:func:`granmc.f2.pair_model`).
+        Linear pair model (38) (:func:`granmc.theory.f2.pair_model`).
     m : int
         log2 of the points per scrambling, in [M_MIN, M_MAX] = [4, 26].
     n_scramble : int
@@ -516,7 +518,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
         Non-negative; scrambling r uses ``SeedSequence(seed, spawn_key=(r,))``
         (= ``SeedSequence(seed).spawn(n_scramble)[r]``).
     iso, use_L, use_T : bool
-        Parts of W kept (as :func:`granmc.samplers.run_chunks`); ``use_L`` /
+        Parts of W kept (as :func:`granmc.integrals.samplers.run_chunks`); ``use_L`` /
         ``use_T`` default to whether the model has that gradient.
     frame : {"spherical", "axis", "duff"}
         Parametrisation: ``"spherical"`` (default) is the smooth 5-dimensional
@@ -559,13 +561,13 @@ class RQMCRun:
                  use_L: bool | None = None, use_T: bool | None = None, frame: str = "spherical",
                  in_kernel_points: bool = True):
         if not isinstance(model, PairModel):
-            raise TypeError("model must be a granmc.f2.PairModel")
+            raise TypeError("model must be a granmc.theory.f2.PairModel")
         if model.kind != "linear":
-            raise ValueError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
+            raise InputError(f"rqmc_integrals needs the linear pair model (38), got f2={model.kind!r}")
         self.n_scramble = check_int("n_scramble", n_scramble, 2)
         self.seed = check_int("seed", seed, 0)
         if frame not in FRAMES:
-            raise ValueError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
+            raise InputError(f"frame must be one of {tuple(FRAMES)}, got {frame!r}")
         if use_L is None:
             use_L = model.has_velocity_gradient
         if use_T is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import UsageError, emit_json
+from .common import UsageError, emit_json
 
 __all__ = ["register", "run"]
 
@@ -37,14 +37,14 @@ def register(subparsers) -> None:
 
 
 def _closure(args):
-    from .closures import make_closure
+    from ..flow.closures import make_closure
     if args.closure == "mc":
         return make_closure("mc", args.e, args.alpha, rtol=args.mc_rtol, seed=args.seed)
     return make_closure(args.closure, args.e, args.alpha)
 
 
 def run(args: argparse.Namespace) -> int:
-    from .shear import ConvergenceError, solve_couette, solve_couette_gravity
+    from ..flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
 
     gravity = args.gravity is not None
     if not gravity:
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         if density == "full" and args.rho_bar is not None:
             raise UsageError("--rho-bar is not an input with --density full (rho_bar is reported)")
     if args.closure == "mc":
-        from .params import check_real
+        from ..theory.state import check_real
         check_real("mc-rtol", args.mc_rtol, lo=0.0, hi=0.5, lo_open=True)
     try:
         closure = _closure(args)
@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.closure == "mc" and "S_over_N_stderr" not in d:
         d["S_over_N_stderr"] = None
     if args.plot:
-        from .shear import plot_profiles
+        from ..flow.shear import plot_profiles
         try:
             plot_profiles(res, args.plot)
         except ImportError:

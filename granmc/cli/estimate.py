@@ -1,14 +1,15 @@
 """``granmc estimate``: an MC estimate of P, q, gamma next to the closed forms."""
 from __future__ import annotations
 
+import sys
 import warnings
 
 import numpy as np
 
-from .cli import UsageError, emit_json, parse_matrix, parse_vector
-from .estimator import SAMPLERS, estimate
-from .f2 import F2_KINDS
-from .params import FlowState
+from .common import UsageError, emit_json, parse_matrix, parse_vector
+from ..integrals.estimator import SAMPLERS, estimate
+from ..theory.f2 import F2_KINDS
+from ..theory.state import FlowState
 
 
 def register(sub) -> None:
@@ -65,12 +66,12 @@ def run(a) -> int:
                      max_samples=a.max_samples, seed=a.seed, threads=a.threads,
                      sampler=a.sampler, f2=a.f2)
     for w in caught:
-        print(f"granmc: warning: {w.message}", file=__import__("sys").stderr)
+        print(f"granmc: warning: {w.message}", file=sys.stderr)
     if a.json:
         emit_json(r.to_dict())
     else:
         print(r.table())
     if not r.converged:
         print(f"granmc: warning: rtol {a.rtol:g} not reached within --max-samples "
-              f"(max relative SE {r.rel_stderr:.3g})", file=__import__("sys").stderr)
+              f"(max relative SE {r.rel_stderr:.3g})", file=sys.stderr)
     return 0

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from ._numba import jit
-from .params import check_int
+from .._numba import jit
+from ..theory.state import check_int
 
 __all__ = ["chunk_states", "uniform_array", "normal_array"]
 

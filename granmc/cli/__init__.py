@@ -1,0 +1,77 @@
+"""The ``granmc`` command line.
+
+Exit status
+-----------
+0  success
+2  bad input (one line on stderr naming the parameter and its allowed range)
+3  a solver found no acceptable solution (``ConvergenceError``)
+4  ``--strict`` and the result carries at least one warning
+70 an unexpected exception: a bug in granmc (one line on stderr saying so)
+130 interrupted
+A closed output pipe (``granmc ... | head``) ends the command quietly with 0.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from ..errors import ConvergenceError, InputError
+from .common import UsageError, Parser
+
+__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
+           "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_NOT_CONVERGED = 3
+EXIT_STRICT = 4
+EXIT_BUG = 70
+EXIT_INTERRUPTED = 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import estimate, shear
+    p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
+    sub = p.add_subparsers(dest="command", parser_class=Parser)
+    estimate.register(sub)
+    shear.register(sub)
+    return p
+
+
+def _quiet_pipe() -> int:
+    # stdout's reader is gone: point stdout at devnull so the interpreter's
+    # final flush does not raise again, and exit as Unix filters do.
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return EXIT_OK
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return EXIT_USAGE
+        rc = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return rc
+    except BrokenPipeError:
+        return _quiet_pipe()
+    except (UsageError, InputError) as exc:
+        print(f"granmc: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ConvergenceError as exc:
+        print(f"granmc: {getattr(args, 'command', '')}: not converged: {exc}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
+    except KeyboardInterrupt:
+        print("granmc: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # noqa: BLE001 -- anything else is a bug, never "bad input"
+        print(f"granmc: internal error (a bug in granmc, please report it): "
+              f"{type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_BUG

@@ -1,0 +1,2 @@
+"""Flow layer: closure objects (closed form, Lun, Monte Carlo) and the plane
+shear-flow solver.  Imports the integrals, theory and base layers."""
