@@ -12,6 +12,7 @@ import sys
 import numpy as np
 
 from ..errors import InputError
+from ..results import jsonable
 
 __all__ = ["Parser", "parse_matrix", "parse_vector", "UsageError", "emit_json", "jsonable"]
 
@@ -45,24 +46,6 @@ def parse_matrix(name: str, text: str) -> list[list[float]]:
     if len(rows) != 3:
         raise UsageError(f"{name} must be 3 rows separated by ';' (a 3x3 matrix), got {len(rows)} rows in {text!r}")
     return [parse_vector(f"{name} row {i + 1}", r) for i, r in enumerate(rows)]
-
-
-def _finite(v: float) -> float | None:
-    return float(v) if math.isfinite(v) else None
-
-
-def jsonable(x):
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, dict):
-        return {k: jsonable(v) for k, v in x.items()}
-    if isinstance(x, (np.floating, float)):
-        return _finite(float(x))
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def emit_json(obj) -> None:
