@@ -35,8 +35,10 @@ def register(sub) -> None:
                    help="target relative standard error of every component not zero by symmetry")
     g.add_argument("--time-budget", type=float, default=None, help="sample for about this many seconds")
     p.add_argument("--max-samples", type=float, default=2e9, help="cap for --rtol/--time-budget [2e9]")
-    p.add_argument("--sampler", default=None, choices=SAMPLERS,
-                   help="sampler [tilted; plain for --f2 exact]")
+    p.add_argument("--sampler", default="auto", choices=SAMPLERS,
+                   help="sampler [auto: the fastest to the accuracy asked, docs/performance.md]")
+    p.add_argument("--outputs", default=None,
+                   help="compute only these outputs, e.g. 'P_xz,gamma' (P, q: all components) [all]")
     p.add_argument("--f2", default="linear", choices=F2_KINDS, help="pair distribution (38) or (37)")
     p.add_argument("--seed", type=int, default=0, help="random seed >= 0 [0]")
     p.add_argument("--threads", type=int, default=None, help="numba threads [all]")
@@ -64,7 +66,7 @@ def run(a) -> int:
         warnings.simplefilter("always")
         r = estimate(st, samples=a.samples, rtol=a.rtol, time_budget=a.time_budget,
                      max_samples=a.max_samples, seed=a.seed, threads=a.threads,
-                     sampler=a.sampler, f2=a.f2)
+                     sampler=a.sampler, f2=a.f2, outputs=a.outputs)
     for w in caught:
         print(f"granmc: warning: {w.message}", file=sys.stderr)
     if a.json:

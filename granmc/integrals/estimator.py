@@ -26,6 +26,7 @@ from ..results import OUTPUT_NAMES, flatten, sym_to_tensor
 from ..theory.closed_forms import ClosedForm, closed_form
 from ..theory.f2 import PairModel, pair_model
 from ..theory.state import FlowState, check_int
+from .planning import SPLIT_SAMPLERS, plan_terms, resolve_method
 from .rng import chunk_states
 
 __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
@@ -34,7 +35,7 @@ __all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
 CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
 DEFAULT_SAMPLER = "tilted"
-SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
+SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc", "auto")
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
@@ -182,10 +183,10 @@ class _RQMCAccumulator:
 
     order = 0.9                       # measured for P_xz, see granmc/qmc.py
 
-    def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
+    def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS, **terms):
         from .qmc import RQMCRun
         self.model, self.seed = model, seed
-        self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed)
+        self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed, **terms)
         self.negs = np.zeros(2)       # not tallied by the QMC kernel
 
     @property
@@ -201,15 +202,37 @@ class _RQMCAccumulator:
             raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
         self._run.extend(m)
         if self.negs[1] == 0:
-            # the QMC kernel does not tally negative weights; a short MC run of the
-            # same (tilted) sampler does, on streams disjoint from every MC run
-            st = chunk_states(self.seed, 1 << 50, 4)
-            _, _, negs = _s.run_chunks(st, np.full(4, 1 << 14), _s.KIND_SYMMETRIC, self.model,
-                                       tilt=True, count=True)
-            self.negs = negs.sum(axis=0)
+            # the QMC kernel does not tally negative weights
+            self.negs = _negative_tally(self.model, self.seed)
 
     def mean_se(self):
         return self._run.result()
+
+
+def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
+    """Negative-weight tally of the whole W from a short tilted MC run (4 x 2^14
+    samples) on streams disjoint from every MC run: for samplers or term plans
+    whose own runs do not draw every variable W needs."""
+    st = chunk_states(seed, 1 << 50, 4)
+    _, _, negs = _s.run_chunks(st, np.full(4, 1 << 14), _s.KIND_SYMMETRIC, model,
+                               tilt=True, count=True)
+    return negs.sum(axis=0)
+
+
+class _TallyOnly:
+    """A term-less accumulator that only carries the side-run negative-weight tally."""
+
+    n = 0
+    order = 1.0
+
+    def __init__(self, model: PairModel, seed: int):
+        self.negs = _negative_tally(model, seed)
+
+    def run(self, nsamples: int) -> None:  # never given samples
+        raise AssertionError("tally-only accumulator")
+
+    def mean_se(self):
+        return np.zeros(_s.NOUT), np.zeros(_s.NOUT)
 
 
 def _check_count(name, v, lo=1):
@@ -219,7 +242,7 @@ def _check_count(name, v, lo=1):
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
              time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
              seed: int = 0, threads: int | None = None, sampler: str | None = None,
-             f2: str = "linear", batch: int | None = None) -> Estimate:
+             f2: str = "linear", batch: int | None = None, outputs=None) -> Estimate:
     """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
 
     Parameters
@@ -256,6 +279,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         ``sampler="plain"`` or the default.
     batch : int, optional
         First batch size for ``rtol``/``time_budget`` runs (default 2**18).
+    outputs : list of str, optional
+        Outputs to compute (names of :data:`granmc.results.OUTPUT_NAMES`, or
+        ``"P"``/``"q"``); default all.  Only the parts of W those outputs need
+        are computed (:func:`granmc.integrals.planning.plan_terms`), only they
+        enter the ``rtol`` stop rule, and the others are NaN.
 
     Returns
     -------
@@ -272,7 +300,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         raise InputError("give at most one of samples, rtol, time_budget")
     samples = _check_count("samples", samples, lo=2)
     max_samples = _check_count("max_samples", max_samples, lo=2)
-    batch = _check_count("batch", batch, lo=2) or (1 << 18)
+    batch = _check_count("batch", batch, lo=2)
     if rtol is not None:
         rtol = float(rtol)
         if not (math.isfinite(rtol) and 0 < rtol < 1):
@@ -286,17 +314,34 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         samples = 1 << 22
 
     model = pair_model(state, f2)
+    if sampler == "auto":
+        method, _ = resolve_method(model, sampler, samples=samples, rtol=rtol,
+                                   time_budget=time_budget, outputs=outputs)
+        sampler = method.sampler
+        batch = method.batch if batch is None else batch
+    batch = batch or (1 << 18)
+    if f2 == "exact" and sampler != "plain":
+        raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
+    plan = plan_terms(model, sampler, outputs)
     if f2 == "exact":
-        if sampler != "plain":
-            raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
-        accs = _linear_response_terms(model, seed)
+        accs = _linear_response_terms(model, seed, plan)
     elif sampler == "rqmc":
-        accs = [_RQMCAccumulator(model, seed)]
+        accs = [_RQMCAccumulator(model, seed, iso=plan.iso, use_L=plan.use_L, use_T=plan.use_T)]
+    elif sampler in SPLIT_SAMPLERS:
+        # the split is exact sample by sample: compute only the parts of W the
+        # requested outputs receive; without the grad-T part the run cannot
+        # tally the whole W, so a side run does
+        tally = not (model.has_temperature_gradient and not plan.use_T)
+        accs = [_Accumulator(model, _KIND[sampler], seed, 0,
+                             dict(_TERMS[sampler], iso=plan.iso, use_L=plan.use_L,
+                                  use_T=plan.use_T, count=tally))]
+        if not tally:
+            accs.append(_TallyOnly(model, seed))
     else:
         accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
-    nonzero = model.structural_nonzero()
+    nonzero = plan.active
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
 
     prev = set_threads(threads)
@@ -313,8 +358,12 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 
     v, se = _combine(accs)
     v, se = v * scale, se * scale
+    v[~plan.requested] = np.nan        # not requested: not computed, never reported as a number
+    se[~plan.requested] = np.nan
     cf = closed_form(state)
-    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(se)) and np.all(np.isfinite(_flat(cf)))):
+    req = plan.requested
+    if not (np.all(np.isfinite(v[req])) and np.all(np.isfinite(se[req]))
+            and np.all(np.isfinite(_flat(cf)))):
         raise InputError("the collision integrals overflow float64 for these inputs "
                          f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
                          f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
@@ -349,20 +398,29 @@ def _max_rel(v, se, nonzero):
     return float(np.max(r))
 
 
-def _linear_response_terms(model: PairModel, seed: int):
-    """One accumulator per non-zero term of W: isotropic, grad u, grad T.
+def _linear_response_terms(model: PairModel, seed: int, plan):
+    """One accumulator per term of W the plan needs: isotropic, grad u, grad T
+    (:func:`granmc.integrals.planning.plan_terms`).
 
     Each term uses its own block of chunk streams, so the terms are independent
     and their variances add."""
     # negative weights are tallied in one run only: the grad-T run if there is
-    # one (it draws xibar, which W needs), else the isotropic run
+    # one (it draws xibar, which W needs), else the first run -- or, when the
+    # case has grad T but the plan drops that term, a side run
     hasT = model.has_temperature_gradient
-    terms = [dict(iso=True, use_L=False, use_T=False, tilt=True, count=not hasT)]
-    if model.has_velocity_gradient:
+    terms = []
+    if plan.iso:
+        terms.append(dict(iso=True, use_L=False, use_T=False, tilt=True, count=False))
+    if plan.use_L:
         terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True, count=False))
-    if hasT:
+    if plan.use_T:
         terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True, count=True))
-    return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
+    elif not hasT:
+        terms[0]["count"] = True
+    accs = [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
+    if hasT and not plan.use_T:
+        accs.append(_TallyOnly(model, seed))
+    return accs
 
 
 def _combine(accs):

@@ -1,0 +1,205 @@
+"""Where the theory stops holding: the validity report of a state or a profile.
+
+Every check returns a list of :class:`~granmc.errors.WarningRecord` (empty when
+the theory holds) with ``code``, ``message``, ``value`` and ``limit``; along a
+profile ``where = {"z": ...}`` is the worst point.  The estimator adds the
+codes ``negative-weight`` and ``not-converged`` itself; this module adds:
+
+``dense``
+    nu >= ``DENSE_NU`` = 0.64 (random close packing of equal spheres) anywhere,
+    or nu at or past the validity limit ``nu_max`` of the g0 model in use
+    (:mod:`granmc.theory.g0`), whichever is lower.  There g0 and the binary-
+    collision picture of J&S lose their meaning; nu > 0.74 (face-centred cubic
+    packing) is impossible for spheres.  value = max nu, limit = min(0.64, nu_max).
+
+``dilute``
+    The streaming (kinetic) pressure rho T, which J&S neglect, against the
+    collisional pressure 2 (1+e) rho nu g0 T of (40): their ratio is
+    1 / (2 (1+e) nu g0(nu)).  Flagged when it exceeds ``DILUTE_RATIO`` = 0.25
+    anywhere and the closure is collisional (``COLLISIONAL`` : the J&S closed
+    forms, their Monte Carlo estimate, Lun's collisional part); the full Lun
+    et al. (1984) closure (``--closure lun``) carries the streaming terms.
+    value = the largest ratio, limit = 0.25.
+
+``strong-gradient``
+    The linear f2 (38) departs from the exact (37) by more than 1%.  The
+    thresholds are the measurements of ``docs/exact_vs_linear.md`` (deterministic
+    quadrature of both, ``benchmarks/exact_vs_linear.py``), the measure of the
+    velocity gradient being s = sigma ||L||_F / T^(1/2) (Frobenius norm; the
+    shear rate G for simple shear):
+
+    * simple shear (L L = 0: every Couette profile): 1% on P_zz, P_xx, gamma at
+      s = 0.318 (``STRONG_SHEAR`` = 0.32); P_xz follows at 0.56, q_z at 0.40;
+    * any other velocity gradient: the smallest threshold measured over the
+      shapes of that benchmark's check (``docs/exact_vs_linear.md``, "Other
+      velocity gradients"): pure dilatation, 1% on gamma at s = 0.136
+      (``STRONG_GENERAL`` = 0.136; planar extension 0.225);
+    * with a temperature gradient and q among the outputs: (37) has a heat-flux
+      component q_x proportional to G tau that (38) lacks; |q_37 - q_38| / |q_37|
+      = 0.29 s independently of |grad T| (measured for tau = 0.01 ... 1.9), so
+      1% at s = 0.0345 (``STRONG_SHEAR_Q``);
+    * the temperature gradient alone: (37) equals (38) to rounding for every
+      tau = sigma |grad T| / T < 2 (measured), so there is no 1% threshold; the
+      limit is tau = 2 (``STRONG_GRAD_T``), where T would be <= 0 at a particle
+      centre and (37) itself does not exist.
+
+    value = the measure, limit = its threshold; along a profile the worst ratio.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import WarningRecord
+from .g0 import get_g0
+
+__all__ = ["check_state", "check_fields", "check_profile", "check_shear_result",
+           "DENSE_NU", "DILUTE_RATIO", "STRONG_SHEAR", "STRONG_GENERAL", "STRONG_SHEAR_Q",
+           "STRONG_GRAD_T", "COLLISIONAL", "VALIDITY_CODES"]
+
+DENSE_NU = 0.64            # random close packing of equal spheres
+DILUTE_RATIO = 0.25        # streaming / collisional pressure
+STRONG_SHEAR = 0.32        # 1% departure of (38) from (37), simple shear (0.318 measured)
+STRONG_GENERAL = 0.136     # smallest 1% threshold over gradient shapes (pure dilatation)
+STRONG_SHEAR_Q = 0.0345    # 1% on the q vector with grad T (q_x ~ G tau missing from (38))
+STRONG_GRAD_T = 2.0        # (37) needs T > 0 at both particle centres: sigma|grad T|/T < 2
+COLLISIONAL = ("closed", "mc", "lun-collisional", "js")
+VALIDITY_CODES = ("dense", "dilute", "strong-gradient")
+
+
+def _g0_model(g0, nu_max=None):
+    return get_g0(g0, nu_max)
+
+
+def _worst(values, z):
+    i = int(np.nanargmax(values))
+    return float(np.asarray(values).reshape(-1)[i]), (None if z is None else {"z": float(np.asarray(z).reshape(-1)[i])})
+
+
+def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", g0=None,
+                 nu_max=None, simple_shear: bool = True, q_requested: bool = False,
+                 sigma: float = 1.0, z=None) -> list[WarningRecord]:
+    """The validity checks on fields given pointwise (scalars or arrays along a profile).
+
+    Parameters
+    ----------
+    nu, T : float or array
+        Solid fraction and fluctuation energy.
+    e : float
+        Coefficient of restitution.
+    shear : float or array, optional
+        ||L||_F, the Frobenius norm of the velocity gradient (|du/dz| along a
+        Couette profile).
+    grad_T : float or array, optional
+        |grad T|.
+    closure : str
+        Closure name (``"closed"`` for the J&S integrals of a state).
+    g0, nu_max : optional
+        g0 model name (or object) and its nu_max (:func:`granmc.theory.g0.get_g0`).
+    simple_shear : bool
+        The velocity gradient is a simple shear (L L = 0), as along a Couette profile.
+    q_requested : bool
+        q is an output (the q_x coupling threshold applies with grad T).
+    sigma : float
+        Particle diameter.
+    z : array, optional
+        Positions of the profile points: the records then carry ``where = {"z": ...}``.
+    """
+    model = _g0_model(g0, nu_max)
+    nu = np.atleast_1d(np.asarray(nu, dtype=float))
+    T = np.atleast_1d(np.asarray(T, dtype=float))
+    out: list[WarningRecord] = []
+    where_txt = (lambda w: f" at z = {w['z']:.4g}" if w else "")
+
+    # dense
+    limit = min(DENSE_NU, float(model.nu_max))
+    vmax, w = _worst(nu, z)
+    if vmax >= limit:
+        why = ("random close packing 0.64" if limit == DENSE_NU
+               else f"the validity limit nu_max = {model.nu_max:g} of g0 model {model.name!r}")
+        out.append(WarningRecord(
+            "dense", f"nu = {vmax:.4g}{where_txt(w)} is at or past {why}: g0 and binary "
+                     "collisions lose their meaning there (nu > 0.74 is impossible for spheres)",
+            value=vmax, limit=limit, where=w))
+
+    # dilute
+    if closure in COLLISIONAL:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ok = nu < model.nu_max
+            g = np.where(ok, model(np.where(ok, nu, 0.0)), np.inf)
+            ratio = 1.0 / (2.0 * (1.0 + e) * nu * g)
+        rmax, w = _worst(ratio, z)
+        if rmax > DILUTE_RATIO:
+            out.append(WarningRecord(
+                "dilute", f"streaming pressure rho T, which the collisional closure {closure!r} "
+                          f"neglects, is {rmax:.3g} of the collisional pressure{where_txt(w)} "
+                          f"(> {DILUTE_RATIO:g}, i.e. 1/(2(1+e) nu g0) > {DILUTE_RATIO:g}); "
+                          "use --closure lun (the full Lun et al. 1984 closure)",
+                value=rmax, limit=DILUTE_RATIO, where=w))
+
+    # strong gradient: the worst ratio measure/limit over the measures present
+    cands = []
+    if shear is not None:
+        s = sigma * np.atleast_1d(np.asarray(shear, dtype=float)) / np.sqrt(T)
+        lim = STRONG_SHEAR if simple_shear else STRONG_GENERAL
+        what = ("sigma ||grad u|| / T^(1/2)", "(38) departs from (37) by more than 1% on P_ii and "
+                "gamma" if simple_shear else "(38) departs from (37) by more than 1% for some "
+                "gradient shape (smallest measured threshold, pure dilatation)")
+        cands.append((s, lim, what))
+        if q_requested and grad_T is not None and np.any(np.asarray(grad_T) != 0):
+            cands.append((s, STRONG_SHEAR_Q, ("sigma ||grad u|| / T^(1/2)", "with grad T, (37) has a "
+                          "heat flux q_x ~ G tau that (38) lacks: q departs by more than 1%")))
+    if grad_T is not None:
+        tau = sigma * np.atleast_1d(np.asarray(grad_T, dtype=float)) / T
+        cands.append((tau, STRONG_GRAD_T, ("sigma |grad T| / T", "T would be <= 0 at a particle "
+                      "centre: neither (37) nor its linearisation (38) holds")))
+    best = None
+    for vals, lim, what in cands:
+        r, w = _worst(vals / lim, z)
+        if r >= 1.0 and (best is None or r > best[0]):
+            best = (r, r * lim, lim, what, w)
+    if best is not None:
+        r, val, lim, (name, why), w = best
+        out.append(WarningRecord(
+            "strong-gradient", f"{name} = {val:.3g}{where_txt(w)} >= {lim:g}: {why} "
+                               "(thresholds: docs/exact_vs_linear.md)",
+            value=val, limit=lim, where=w))
+    return out
+
+
+def check_state(state, *, closure: str = "closed", g0=None, nu_max=None,
+                outputs=None) -> list[WarningRecord]:
+    """Validity report of a homogeneous :class:`~granmc.theory.state.FlowState`.
+
+    ``g0``/``nu_max`` default to the state's own model when it carries one.
+    ``outputs`` (names, default all) decides whether the q threshold applies.
+    """
+    if g0 is None:
+        g0 = getattr(state, "g0", None)
+        if g0 is not None and not isinstance(g0, str) and hasattr(g0, "nu_max"):
+            nu_max = None
+    L = np.asarray(state.grad_u, dtype=float)
+    simple = bool(np.allclose(L @ L, 0.0, atol=0.0, rtol=0.0))
+    q_req = outputs is None or any(str(o).startswith("q") for o in outputs)
+    return check_fields(state.nu, state.T, state.e, shear=float(np.linalg.norm(L)),
+                        grad_T=float(np.linalg.norm(state.grad_T)), closure=closure, g0=g0,
+                        nu_max=nu_max, simple_shear=simple, q_requested=q_req, sigma=state.sigma)
+
+
+def check_profile(z, u, T, nu, *, e: float, closure: str = "closed", g0=None, nu_max=None,
+                  sigma: float = 1.0) -> list[WarningRecord]:
+    """Validity report along a plane shear profile u(z), T(z), nu(z): every grid
+    point is checked and each record names the worst point's z.  The velocity
+    gradient of plane shear is a simple shear, ||L|| = |du/dz|, |grad T| = |dT/dz|
+    (second-order differences, :func:`numpy.gradient`)."""
+    z = np.asarray(z, dtype=float)
+    dudz = np.abs(np.gradient(np.asarray(u, dtype=float), z, edge_order=2))
+    dTdz = np.abs(np.gradient(np.asarray(T, dtype=float), z, edge_order=2))
+    return check_fields(nu, T, e, shear=dudz, grad_T=dTdz, closure=closure, g0=g0,
+                        nu_max=nu_max, simple_shear=True, q_requested=False, sigma=sigma, z=z)
+
+
+def check_shear_result(res, *, e: float, closure: str, g0=None, nu_max=None) -> list[WarningRecord]:
+    """:func:`check_profile` on a :class:`granmc.flow.shear.ShearResult`."""
+    return check_profile(res.z, res.u, res.T, res.nu, e=e, closure=closure, g0=g0, nu_max=nu_max)
