@@ -42,9 +42,11 @@ class SceneRun:
                 "command": "granmc " + shlex.join(self.command) if self.command else None}
 
     def to_dict(self) -> dict:
+        """JSON-ready: the command's JSON object plus the record."""
+        from ..results import jsonable
         d = dict(self.payload)
         d.update(self.record())
-        return d
+        return jsonable(d)
 
     def record_text(self) -> str:
         lines = [f"scene     kind {self.scene['kind']}",
@@ -107,7 +109,7 @@ def execute_state(sc: dict) -> SceneRun:
         r = estimate(state, **mode, max_samples=acc["max_samples"], seed=acc["seed"],
                      threads=acc.get("threads"), sampler=acc["sampler"], f2=sc["f2"], outputs=outputs)
     own = list(getattr(r, "warnings", None) or []) or _records_from(caught)
-    recs = _merge(own, check_state(state, closure="closed", outputs=outputs))
+    recs = _merge(own, check_state(state, closure="closed", outputs=outputs, f2=sc["f2"]))
     return SceneRun(scene=sc, payload=r.to_dict(), text=r.table(), method=method.to_dict(),
                     computed=list(plan.computed), skipped=list(plan.skipped), warnings=recs,
                     command=state_command(sc), result=r)

@@ -94,7 +94,9 @@ def _coerce(key: Key, v, fail, dotted):
             v = int(v)
         if not isinstance(v, int):
             fail(dotted, f"must be an integer, got {_type_name(v)} {v!r}")
-        _check_range(key, v, fail, dotted)
+        if (key.lo is not None and v < key.lo) or (key.hi is not None and v > key.hi):
+            rng = f">= {key.lo:g}" if key.hi is None else f"in [{key.lo:g}, {key.hi:g}]"
+            fail(dotted, f"must be an integer {rng}, got {v}")
         return int(v)
     if t == "bool":
         if not isinstance(v, bool):

@@ -169,11 +169,13 @@ def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", 
 
 
 def check_state(state, *, closure: str = "closed", g0=None, nu_max=None,
-                outputs=None) -> list[WarningRecord]:
+                outputs=None, f2: str = "linear") -> list[WarningRecord]:
     """Validity report of a homogeneous :class:`~granmc.theory.state.FlowState`.
 
     ``g0``/``nu_max`` default to the state's own model when it carries one.
     ``outputs`` (names, default all) decides whether the q threshold applies.
+    With ``f2="exact"`` the integrals use (37) itself, so the thresholds on the
+    departure of (38) from (37) do not apply (``strong-gradient`` is not checked).
     """
     if g0 is None:
         g0 = getattr(state, "g0", None)
@@ -182,8 +184,11 @@ def check_state(state, *, closure: str = "closed", g0=None, nu_max=None,
     L = np.asarray(state.grad_u, dtype=float)
     simple = bool(np.allclose(L @ L, 0.0, atol=0.0, rtol=0.0))
     q_req = outputs is None or any(str(o).startswith("q") for o in outputs)
-    return check_fields(state.nu, state.T, state.e, shear=float(np.linalg.norm(L)),
-                        grad_T=float(np.linalg.norm(state.grad_T)), closure=closure, g0=g0,
+    exact = f2 == "exact"
+    return check_fields(state.nu, state.T, state.e,
+                        shear=None if exact else float(np.linalg.norm(L)),
+                        grad_T=None if exact else float(np.linalg.norm(state.grad_T)),
+                        closure=closure, g0=g0,
                         nu_max=nu_max, simple_shear=simple, q_requested=q_req, sigma=state.sigma)
 
 
