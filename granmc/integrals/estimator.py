@@ -219,22 +219,6 @@ def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
     return negs.sum(axis=0)
 
 
-class _TallyOnly:
-    """A term-less accumulator that only carries the side-run negative-weight tally."""
-
-    n = 0
-    order = 1.0
-
-    def __init__(self, model: PairModel, seed: int):
-        self.negs = _negative_tally(model, seed)
-
-    def run(self, nsamples: int) -> None:  # never given samples
-        raise AssertionError("tally-only accumulator")
-
-    def mean_se(self):
-        return np.zeros(_s.NOUT), np.zeros(_s.NOUT)
-
-
 def _check_count(name, v, lo=1):
     return None if v is None else check_int(name, v, lo, accept_float=True)
 
@@ -323,6 +307,9 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     if f2 == "exact" and sampler != "plain":
         raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
     plan = plan_terms(model, sampler, outputs)
+    # a split run without the grad-T part cannot tally the whole W: a side run does
+    side_tally = (sampler in ("symmetric", "tilted", "linear-response")
+                  and model.has_temperature_gradient and not plan.use_T)
     if f2 == "exact":
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
@@ -333,12 +320,9 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         # the split is exact sample by sample: compute only the parts of W the
         # requested outputs receive; without the grad-T part the run cannot
         # tally the whole W, so a side run does
-        tally = not (model.has_temperature_gradient and not plan.use_T)
         accs = [_Accumulator(model, _KIND[sampler], seed, 0,
                              dict(_TERMS[sampler], iso=plan.iso, use_L=plan.use_L,
-                                  use_T=plan.use_T, count=tally))]
-        if not tally:
-            accs.append(_TallyOnly(model, seed))
+                                  use_T=plan.use_T, count=not side_tally))]
     else:
         accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
     nonzero = plan.active
@@ -352,6 +336,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
             stop = "samples"
         else:
             stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0)
+        side = _negative_tally(model, seed) if side_tally else 0.0
     finally:
         set_threads(prev)
     seconds = time.perf_counter() - t0
@@ -369,7 +354,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
                          f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
     rel = _max_rel(v, se, nonzero)
     n_total = sum(a.n for a in accs)
-    negs = sum(a.negs for a in accs)
+    negs = sum(a.negs for a in accs) + side
     if negs[1] == 0:
         raise InputError("no impending collision (k . c12 > 0) was sampled: at these gradients "
                          "f2 has (numerically) no collisions; the integrals are not defined")
@@ -406,8 +391,7 @@ def _linear_response_terms(model: PairModel, seed: int, plan):
     and their variances add."""
     # negative weights are tallied in one run only: the grad-T run if there is
     # one (it draws xibar, which W needs), else the first run -- or, when the
-    # case has grad T but the plan drops that term, a side run
-    hasT = model.has_temperature_gradient
+    # case has grad T but the plan drops that term, a side run (``estimate``)
     terms = []
     if plan.iso:
         terms.append(dict(iso=True, use_L=False, use_T=False, tilt=True, count=False))
@@ -415,12 +399,9 @@ def _linear_response_terms(model: PairModel, seed: int, plan):
         terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True, count=False))
     if plan.use_T:
         terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True, count=True))
-    elif not hasT:
+    elif not model.has_temperature_gradient:
         terms[0]["count"] = True
-    accs = [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
-    if hasT and not plan.use_T:
-        accs.append(_TallyOnly(model, seed))
-    return accs
+    return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
 
 
 def _combine(accs):

@@ -109,6 +109,10 @@ def execute_state(sc: dict) -> SceneRun:
         r = estimate(state, **mode, max_samples=acc["max_samples"], seed=acc["seed"],
                      threads=acc.get("threads"), sampler=acc["sampler"], f2=sc["f2"], outputs=outputs)
     own = list(getattr(r, "warnings", None) or []) or _records_from(caught)
+    if not r.converged and "not-converged" not in {w.code for w in own}:
+        own.append(WarningRecord("not-converged", f"rtol {acc['rtol']:g} not reached within "
+                                 f"max_samples {acc['max_samples']}: max relative SE "
+                                 f"{r.rel_stderr:.3g}", value=r.rel_stderr, limit=acc["rtol"]))
     recs = _merge(own, check_state(state, closure="closed", outputs=outputs, f2=sc["f2"]))
     return SceneRun(scene=sc, payload=r.to_dict(), text=r.table(), method=method.to_dict(),
                     computed=list(plan.computed), skipped=list(plan.skipped), warnings=recs,
