@@ -1,0 +1,175 @@
+"""The validity report (issue 9, section 3): each code on a case that trips it
+and on one that does not; the worst point of a profile; the thresholds
+against an independent quadrature measurement of (37) vs (38)."""
+import json
+
+import numpy as np
+import pytest
+
+import granmc as g
+from granmc.integrals.quadrature import reference
+from granmc.theory import validity as V
+
+
+def codes(recs):
+    return [r.code for r in recs]
+
+
+def shear(nu=0.5, e=0.8, G=0.1, **kw):
+    return g.FlowState.simple_shear(nu, e, G=G, **kw)
+
+
+# ------------------------------------------------------------- dense
+def test_dense_trips_at_random_close_packing():
+    assert "dense" in codes(V.check_state(shear(nu=0.64)))
+    assert "dense" not in codes(V.check_state(shear(nu=0.63)))
+    r = [x for x in V.check_state(shear(nu=0.7)) if x.code == "dense"][0]
+    assert r.value == 0.7 and r.limit == V.DENSE_NU
+
+
+def test_dense_at_the_g0_models_own_limit():
+    recs = V.check_fields(0.55, 1.0, 0.8, g0="lun-savage", nu_max=0.55)
+    assert "dense" in codes(recs) and [r for r in recs if r.code == "dense"][0].limit == 0.55
+    assert "dense" not in codes(V.check_fields(0.54, 1.0, 0.8, g0="lun-savage", nu_max=0.55))
+    # a model that diverges above 0.64 is capped by random close packing
+    assert [r.limit for r in V.check_fields(0.645, 1.0, 0.8, g0="ma-ahmadi") if r.code == "dense"] == [0.64]
+
+
+# ------------------------------------------------------------- dilute
+def _ratio(nu, e):
+    return 1.0 / (2.0 * (1.0 + e) * nu * float(g.g0(nu)))
+
+
+def test_dilute_threshold_is_the_pressure_ratio():
+    # streaming / collisional pressure computed from the closed form (40) independently
+    for nu in (0.2, 0.3, 0.36, 0.4):
+        st = shear(nu=nu, G=0.0)
+        cf = g.closed_form(st)
+        ratio = st.rho * st.T / cf.P[0, 0]
+        assert ratio == pytest.approx(_ratio(nu, 0.8), rel=1e-12)
+        assert ("dilute" in codes(V.check_state(st))) == (ratio > 0.25)
+    assert "dilute" in codes(V.check_state(shear(nu=0.3, G=0.0)))
+    assert "dilute" not in codes(V.check_state(shear(nu=0.4, G=0.0)))
+
+
+def test_dilute_only_for_collisional_closures():
+    for c in ("closed", "mc", "lun-collisional"):
+        recs = V.check_fields(0.1, 1.0, 0.8, closure=c)
+        assert "dilute" in codes(recs)
+        assert "--closure lun" in [r for r in recs if r.code == "dilute"][0].message
+    assert "dilute" not in codes(V.check_fields(0.1, 1.0, 0.8, closure="lun"))
+    assert "dilute" not in codes(V.check_fields(0.1, 1.0, 0.8, closure="lun-mfix"))
+
+
+# ------------------------------------------------------------- strong gradient
+def test_strong_gradient_simple_shear():
+    assert "strong-gradient" in codes(V.check_state(shear(G=0.33)))
+    assert "strong-gradient" not in codes(V.check_state(shear(G=0.31)))
+    # scales with sqrt(T) and sigma
+    assert "strong-gradient" not in codes(V.check_state(shear(G=0.33, T=4.0)))
+    assert "strong-gradient" in codes(V.check_state(shear(G=0.33 / 2, T=1.0, sigma=2.0)))
+
+
+def test_strong_gradient_general_gradient_uses_smallest_threshold():
+    L = np.eye(3) / np.sqrt(3)
+    assert "strong-gradient" in codes(V.check_state(g.FlowState(nu=0.5, e=0.8, grad_u=0.14 * L)))
+    assert "strong-gradient" not in codes(V.check_state(g.FlowState(nu=0.5, e=0.8, grad_u=0.13 * L)))
+
+
+def test_strong_gradient_q_coupling_only_when_q_is_an_output():
+    st = shear(G=0.04).replace(grad_T=[0, 0, 0.1])
+    assert "strong-gradient" in codes(V.check_state(st))
+    assert "strong-gradient" not in codes(V.check_state(st, outputs=["P_xz", "gamma"]))
+    assert "strong-gradient" not in codes(V.check_state(shear(G=0.03).replace(grad_T=[0, 0, 0.1])))
+
+
+def test_strong_gradient_grad_T_alone():
+    assert "strong-gradient" not in codes(V.check_fields(0.5, 1.0, 0.8, grad_T=1.9))
+    assert "strong-gradient" in codes(V.check_fields(0.5, 1.0, 0.8, grad_T=2.0))
+
+
+def test_no_strong_gradient_for_the_exact_f2():
+    assert "strong-gradient" not in codes(V.check_state(shear(G=0.5), f2="exact"))
+
+
+# ------------------------------------------------------------- the thresholds, measured independently
+def _dep(st):
+    ex, li = reference(st, f2="exact"), reference(st, f2="linear")
+    dP = np.max(np.abs(np.diag(ex.P) - np.diag(li.P)) / np.abs(np.diag(ex.P)))
+    dg = abs(ex.gamma - li.gamma) / abs(ex.gamma)
+    dq = np.linalg.norm(ex.q - li.q) / np.linalg.norm(ex.q) if np.any(ex.q) else 0.0
+    return max(dP, dg), dq
+
+
+@pytest.mark.parametrize("L,limit", [(np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, 0]]), V.STRONG_SHEAR),
+                                     (np.eye(3) / np.sqrt(3), V.STRONG_GENERAL)])
+def test_thresholds_are_the_one_percent_points(L, limit):
+    lo, _ = _dep(g.FlowState(nu=0.3, e=0.8, grad_u=0.97 * limit * L))
+    hi, _ = _dep(g.FlowState(nu=0.3, e=0.8, grad_u=1.03 * limit * L))
+    assert lo < 0.0101 and hi > 0.0099 and lo < hi
+
+
+def test_q_threshold_independent_of_grad_T():
+    for tau in (0.05, 0.5, 1.5):
+        _, lo = _dep(shear(nu=0.3, G=0.97 * V.STRONG_SHEAR_Q).replace(grad_T=[0, 0, tau]))
+        _, hi = _dep(shear(nu=0.3, G=1.03 * V.STRONG_SHEAR_Q).replace(grad_T=[0, 0, tau]))
+        assert lo < 0.01 < hi
+    _, d = _dep(g.FlowState(nu=0.3, e=0.8, grad_T=[0, 0, 1.9]))   # grad T alone: no departure
+    assert d < 1e-12
+
+
+# ------------------------------------------------------------- profiles
+def test_profile_reports_the_worst_z():
+    z = np.linspace(-5, 5, 101)
+    nu = 0.5 + 0.1 * np.exp(-(z - 3.0) ** 2)     # peak 0.6 at z = 3: below 0.64
+    T = np.ones_like(z)
+    u = 0.1 * z
+    assert V.check_profile(z, u, T, nu, e=0.8) == []
+    nu2 = 0.5 + 0.2 * np.exp(-(z - 3.0) ** 2)    # 0.7 at z = 3
+    d = [r for r in V.check_profile(z, u, T, nu2, e=0.8) if r.code == "dense"][0]
+    assert d.where == {"z": pytest.approx(3.0)} and d.value == pytest.approx(0.7)
+    T3 = 1.0 - 0.9 * np.exp(-(z + 2.0) ** 2)     # cold spot at z = -2: largest |du/dz| / sqrt(T)
+    s = [r for r in V.check_profile(z, 3.5 * u, T3, nu, e=0.8) if r.code == "strong-gradient"][0]
+    assert s.where["z"] == pytest.approx(-2.0, abs=0.15)
+    nu4 = np.where(z < -4, 0.1, 0.5)             # dilute only near the bottom wall
+    w = [r for r in V.check_profile(z, u, T, nu4, e=0.8) if r.code == "dilute"][0]
+    assert w.where["z"] < -4
+    assert "dilute" not in codes(V.check_profile(z, u, T, nu4, e=0.8, closure="lun"))
+
+
+def test_shear_result_profile_check():
+    res = g.solve_couette(g.make_closure("closed", 0.9), L=20, U=1, Q=0.002, N=1)
+    recs = V.check_shear_result(res, e=0.9, closure="closed")
+    d = [r for r in recs if r.code == "dense"][0]
+    i = int(np.argmax(res.nu))
+    assert d.value == res.nu[i] and d.where["z"] == res.z[i]
+
+
+# ------------------------------------------------------------- through granmc run (every code, incl. the estimator's)
+def _run(tmp_path, capsys, text):
+    from granmc.cli import main
+    p = tmp_path / "s.toml"
+    p.write_text(text)
+    rc = main(["run", str(p), "--json"])
+    out, _ = capsys.readouterr()
+    return rc, json.loads(out)
+
+
+def test_run_reports_estimator_codes(tmp_path, capsys):
+    rc, d = _run(tmp_path, capsys, 'kind = "state"\nnu = 0.5\ngrad_T = [0, 0, 1.5]\n[accuracy]\nsamples = 40000')
+    assert "negative-weight" in [w["code"] for w in d["warnings"]]
+    rc, d = _run(tmp_path, capsys, 'kind = "state"\nnu = 0.5\n[accuracy]\nrtol = 1e-5\n'
+                                   'max_samples = 40000\nsampler = "tilted"')
+    assert "not-converged" in [w["code"] for w in d["warnings"]]
+    rc, d = _run(tmp_path, capsys, 'kind = "state"\nnu = 0.5\n[accuracy]\nsamples = 40000')
+    assert d["warnings"] == []
+    for w in _run(tmp_path, capsys, 'kind = "state"\nnu = 0.7\n[accuracy]\nsamples = 40000')[1]["warnings"]:
+        assert {"code", "message", "value", "limit"} <= set(w)
+
+
+def test_run_couette_reports_worst_z(tmp_path, capsys):
+    rc, d = _run(tmp_path, capsys, 'kind = "couette"\ne = 0.9\nL = 20\nU = 1\nN = 1\ngravity = 0.002\n'
+                                   'Q_bottom = 0.001\nQ_top = 0.002\ndensity = "full"')
+    dense = [w for w in d["warnings"] if w["code"] == "dense"][0]
+    i = int(np.argmax(d["nu"]))
+    assert dense["where"]["z"] == d["z"][i] and dense["value"] == d["nu"][i]
