@@ -42,7 +42,7 @@ def _ratio(nu, e):
 
 def test_dilute_threshold_is_the_pressure_ratio():
     # streaming / collisional pressure computed from the closed form (40) independently
-    for nu in (0.2, 0.3, 0.36, 0.4):
+    for nu in np.linspace(0.2, 0.45, 51):      # ratios from 0.79 to 0.14, spaced ~0.005 near 0.25
         st = shear(nu=nu, G=0.0)
         cf = g.closed_form(st)
         ratio = st.rho * st.T / cf.P[0, 0]

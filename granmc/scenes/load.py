@@ -14,7 +14,11 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
+
+try:
+    import tomllib
+except ModuleNotFoundError:       # Python 3.10: the same parser, as a package
+    import tomli as tomllib
 
 from ..errors import InputError
 from .schema import ABSENT, REQUIRED, Key, get_kind, kind_names
