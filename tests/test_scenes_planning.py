@@ -140,6 +140,14 @@ def test_unrequested_outputs_do_not_drive_the_stop_rule():
     b = estimate(SHEAR_T, rtol=3e-3, seed=2, sampler="tilted")
     assert a.converged and b.converged and a.samples < b.samples
     assert a.P_stderr[2, 2] / a.P[2, 2] <= 3e-3
+    # an unrequested output that is computed anyway (P_xz rides on the grad-u part
+    # that gamma needs for the dilatation) does not drive the stop either
+    st = g.FlowState(nu=0.3, e=0.8, grad_u=np.array([[0, 0, 0.2], [0, 0, 0], [0, 0, 0]]) + 0.05 * np.eye(3))
+    p = plan_terms(pair_model(st), "tilted", ["gamma"])
+    assert p.use_L and not p.active[4]
+    a = estimate(st, rtol=3e-3, seed=2, sampler="tilted", outputs=["gamma"])
+    b = estimate(st, rtol=3e-3, seed=2, sampler="tilted", outputs=["gamma", "P_xz"])
+    assert a.converged and b.converged and a.samples < b.samples
 
 
 def test_negative_weight_tally_survives_skipping():
