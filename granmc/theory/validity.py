@@ -32,8 +32,8 @@ codes ``negative-weight`` and ``not-converged`` itself; this module adds:
       s = 0.318 (``STRONG_SHEAR`` = 0.32); P_xz follows at 0.56, q_z at 0.40;
     * any other velocity gradient: the smallest threshold measured over the
       shapes of that benchmark's check (``docs/exact_vs_linear.md``, "Other
-      velocity gradients"): pure dilatation, 1% on gamma at s = 0.136
-      (``STRONG_GENERAL`` = 0.136; planar extension 0.225);
+      velocity gradients"): pure dilatation, 1% on gamma at s = 0.133
+      (``STRONG_GENERAL`` = 0.133; planar extension 0.219, axisymmetric extension 0.198);
     * with a temperature gradient and q among the outputs: (37) has a heat-flux
       component q_x proportional to G tau that (38) lacks; |q_37 - q_38| / |q_37|
       = 0.29 s independently of |grad T| (measured for tau = 0.01 ... 1.9), so
@@ -61,7 +61,7 @@ __all__ = ["check_state", "check_fields", "check_profile", "check_shear_result",
 DENSE_NU = 0.64            # random close packing of equal spheres
 DILUTE_RATIO = 0.25        # streaming / collisional pressure
 STRONG_SHEAR = 0.32        # 1% departure of (38) from (37), simple shear (0.318 measured)
-STRONG_GENERAL = 0.136     # smallest 1% threshold over gradient shapes (pure dilatation)
+STRONG_GENERAL = 0.133     # smallest 1% threshold over gradient shapes (pure dilatation)
 STRONG_SHEAR_Q = 0.0345    # 1% on the q vector with grad T (q_x ~ G tau missing from (38))
 STRONG_GRAD_T = 2.0        # (37) needs T > 0 at both particle centres: sigma|grad T|/T < 2
 COLLISIONAL = ("closed", "mc", "lun-collisional", "js")
