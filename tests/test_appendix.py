@@ -5,7 +5,7 @@ needed).
 
 For every printed identity there is a test of the *correct* form (passes) and,
 where the seed is misprinted, an assertion that the *printed* form is far off,
-so each test proves its misprint.  See docs/errata_appendix.md.
+so each test proves its misprint.  See docs/errata.md (and docs/errata_appendix_details.md).
 
 The hemisphere rule: k = h cos(theta) + i sin(theta) cos(phi) + j sin(theta) sin(phi)
 (the paper's (A1), h = c12/|c12|) with Gauss-Legendre in cos(theta) on [0, 1]
