@@ -1,541 +1,264 @@
-"""Finite-difference solver for plane Couette flow of a granular material (section 7).
+"""Plane Couette flow of a granular material (Jenkins & Savage 1983, section 7).
 
-The solver knows the balance laws only:
+The public solvers :func:`solve_couette` (gravity-free, eqs 57-66) and
+:func:`solve_couette_gravity` (eqs 50-56, mean or full density) validate the
+input, build a problem object (:mod:`granmc.flow.problems`: residual and
+Jacobian), hand it to the generic Newton iteration and continuation
+(:mod:`granmc.flow.newton`), and turn the discrete solution into a
+:class:`ShearResult`.  Any closure (:mod:`granmc.flow.closures`) works:
 
-* momentum (43), (50):  ``mu u' = S`` (S = -P_xz, constant),
-* momentum (44):        ``P_zz' = -rho G`` (gravity-free: P_zz = N, eq 59;
-  mean density: P_zz = N - rho_bar G z, eq 51; full: rho = rho_p nu(z)),
-* energy (45), (52):    ``(kappa T')' + S u' - gamma = 0``,
+* ``path="general"``: unknowns ln T, a logistic transform of nu (so that
+  0 < nu < nu_max of the g0 model for every iterate) and S; any closure.
+* ``path="scaling"``: closures of the form ``a Phi(nu) T^k`` only; unknowns
+  ln T and S (plus P_zz for the full density), nu eliminated.  Same discrete
+  solution as the general path (tested), measured faster
+  (``benchmarks/bench_shear.py``).
+* ``path="auto"`` (default): scaling when the closure has the structure.
 
-with the coefficients supplied by a closure object (:mod:`granmc.flow.closures`).
-Unknowns are ``y = ln T`` on a uniform vertex grid (so an iterate can never
-have T <= 0: only the positive-temperature branch is representable), the shear
-stress S (an eigen-parameter fixed by the velocity boundary condition) and, for
-the full variable-density problem, the pressure P_zz(z).  ``u`` is eliminated
-with ``u' = S/mu`` and recovered by the trapezoidal rule.
-
-Discretisation (second order): conservative fluxes
-``F_{i+1/2} = (kappa T')_{i+1/2} = k_hat (P_i + P_{i+1}) (w_{i+1} - w_i)/h`` with
-``w = T^{1/2}`` (using kappa = k_hat P T^{-1/2}, the closures' shared structure), half cells at the
-walls carrying the prescribed energy fluxes, trapezoidal rule for
-``U = int S/mu dz``, trapezoidal rule for ``P' = -rho G``.  Newton iteration
-with a sparse Jacobian (``scipy.sparse`` + SuperLU), backtracking on the
-residual norm, an iteration cap, and continuation in the boundary fluxes when
-Newton from the lumped start fails.  Failure raises :class:`ConvergenceError`.
+A closure's own uncertainty (``closure.perturbations()``, e.g. the Monte
+Carlo closure) is propagated by re-solving at +-1 stderr of each input.
+Failure raises :class:`~granmc.errors.ConvergenceError`; no profile ever has
+T <= 0 or nu >= nu_max.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import spsolve
 
-from .closures import RHO_P, Closure, ClosureScaling, nu_from_phi, dphi_dnu, MCClosure
-from ..errors import ConvergenceError, InputError
+from .closures import RHO_P, Closure, ClosureScaling
+from .newton import DEFAULT_POLICY, NewtonPolicy, max_log_T_jump, solve_flat, solve_gravity
+from .problems import CouetteProblem, ScalingCouetteProblem
+from ..errors import ConvergenceError, InputError, WarningRecord
+from ..results import Result
 from ..theory.state import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
-           "lambda_parameter", "plot_profiles"]
+           "lambda_parameter", "PATHS"]
+
+PATHS = ("auto", "scaling", "general")
 
 
 @dataclass
-class ShearResult:
-    """Solution of the plane shear flow.
+class ShearResult(Result):
+    """Solution of the plane shear flow (follows :class:`granmc.results.Result`).
 
     Attributes
     ----------
     S, N, S_over_N : float
         Shear stress S = -P_xz (50), normal stress N (pressure at the bottom
         plate with gravity), their ratio.
-    lam : float
-        lambda of (61), generalised to any closure:
-        ``lambda = L^2 [ (S/N)^2/mu_hat - g_hat ] / (2 k_hat)``, evaluated with N.
-    z, u, T, nu, q_z : ndarray
-        Grid and profiles; q_z = -kappa T' (48) by second-order differences.
-    P_zz : ndarray
-        Normal stress profile.
-    converged : bool
+    lam : float or None
+        lambda of (61), generalised to a scaling closure:
+        ``lambda = L^2 [ (S/N)^2/mu_hat - g_hat ] / (2 k_hat)``, evaluated with
+        N; ``None`` for a closure without the scaling structure.
+    z, u, T, nu, q_z, P_zz : ndarray
+        Grid and profiles; q_z = -kappa T' (48) by second-order differences
+        (the wall values are the prescribed fluxes).
     iterations : int
         Newton iterations (summed over continuation steps).
     residual : float
         Final max-norm of the scaled residual.
     rho_bar : float or None
-        Mean density (gravity cases: the input for "mean", computed for "full").
+        Mean density (gravity: the input for "mean", computed for "full").
+    gravity, density :
+        G and "mean"/"full" (0 and None without gravity).
+    closure, g0, path : str
+        Closure name, g0 model name, solver path used ("scaling"/"general").
     stderr : dict
-        With an MC closure: "S_over_N", "S", "lambda", "T", "u", "nu" standard
-        errors propagated from the coefficient standard errors.
+        Propagated closure uncertainty ("S_over_N", "S", "lambda", "T", "u",
+        "nu"); empty for a deterministic closure.
+    inputs : dict
+        The solver inputs.
+    warnings : list of WarningRecord
+        E.g. ``not-converged`` from an MC closure used with
+        ``allow_unconverged=True``.  Empty when all is well.
     """
 
     S: float
     N: float
     S_over_N: float
-    lam: float
+    lam: float | None
     z: np.ndarray
     u: np.ndarray
     T: np.ndarray
     nu: np.ndarray
     q_z: np.ndarray
     P_zz: np.ndarray
-    converged: bool
     iterations: int
     residual: float
     rho_bar: float | None = None
     gravity: float = 0.0
     density: str | None = None
     closure: str = ""
+    g0: str = ""
+    path: str = ""
     seconds: float = 0.0
     stderr: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
 
-    def to_dict(self) -> dict:
+    def components(self) -> dict:
+        se = self.stderr or {}
+        out = {"S": (self.S, se.get("S")), "S_over_N": (self.S_over_N, se.get("S_over_N"))}
+        if self.lam is not None:
+            out["lambda"] = (self.lam, se.get("lambda"))
+        if self.rho_bar is not None:
+            out["rho_bar"] = (self.rho_bar, None)
+        return out
+
+    def _payload(self) -> dict:
         d = {"S": self.S, "N": self.N, "S_over_N": self.S_over_N, "lambda": self.lam,
+             "S_over_N_stderr": self.stderr.get("S_over_N") if self.stderr else None,
              "z": self.z, "u": self.u, "T": self.T, "nu": self.nu, "q_z": self.q_z,
-             "converged": self.converged, "iterations": self.iterations,
-             "residual": self.residual, "closure": self.closure}
+             "P_zz": self.P_zz, "iterations": self.iterations, "residual": self.residual,
+             "closure": self.closure, "g0": self.g0, "path": self.path, "seconds": self.seconds}
         if self.gravity:
-            d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar, P_zz=self.P_zz)
+            d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar)
         if self.stderr:
-            d["S_over_N_stderr"] = self.stderr.get("S_over_N")
             d["stderr"] = {k: v for k, v in self.stderr.items() if k != "S_over_N"}
         return d
 
 
-def lambda_parameter(sc: ClosureScaling, S_over_N: float, L: float) -> float:
-    """lambda of (61) for a closure with constants ``sc``:
-    ``L^2 [ (S/N)^2 / mu_hat - g_hat ] / (2 k_hat)``.  For (40)-(42) this is
+def lambda_parameter(sc: ClosureScaling, S_over_N: float, gap: float) -> float:
+    """lambda of (61) for a scaling closure with constants ``sc``:
+    ``gap^2 [ (S/N)^2 / mu_hat - g_hat ] / (2 k_hat)``.  For (40)-(42) this is
     ``(L/sigma)^2 [5 pi/(2 (2+alpha)) (S/N)^2 - 3 (1-e)]``."""
-    return L * L * (S_over_N ** 2 / sc.mu_hat - sc.g_hat) / (2.0 * sc.k_hat)
+    return gap * gap * (S_over_N ** 2 / sc.mu_hat - sc.g_hat) / (2.0 * sc.k_hat)
 
 
 # --------------------------------------------------------------------------
-# core
-# --------------------------------------------------------------------------
-
-class _Problem:
-    """Discrete system on z in [z0, z0 + L] with n vertices."""
-
-    def __init__(self, sc: ClosureScaling, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar):
-        self.sc, self.L, self.n = sc, L, n
-        self.z = z0 + np.linspace(0.0, L, n)
-        self.h = L / (n - 1)
-        self.dU, self.Qb, self.Qt, self.N, self.G = dU, Qb, Qt, N, G
-        self.mode = mode   # "none" | "mean" | "full"
-        w = np.full(n, self.h)
-        w[0] = w[-1] = 0.5 * self.h
-        self.w = w
-        if mode == "none":
-            self.Pfix = np.full(n, N)
-        elif mode == "mean":
-            self.Pfix = N - rho_bar * G * (self.z - z0)
-        else:
-            self.Pfix = None
-        self.nunk = n + 1 if mode != "full" else 2 * n + 1
-
-    # unknown vector: [y (n), S] or [y (n), P (n), S]
-    def split(self, x):
-        n = self.n
-        y = x[:n]
-        if self.mode == "full":
-            return y, x[n:2 * n], x[-1]
-        return y, self.Pfix, x[-1]
-
-    def nu_of(self, P, T):
-        return nu_from_phi(P / (self.sc.a_p * T))
-
-    def residual(self, x, jac=False):
-        sc, n, h = self.sc, self.n, self.h
-        y, P, S = self.split(x)
-        T = np.exp(y)
-        rT = np.exp(-0.5 * y)
-        kap = sc.k_hat * P * rT
-        mu = sc.mu_hat * P * rT
-        gam = sc.g_hat * P / rT
-        prod = S * S / mu
-        # kappa T' = 2 k_hat P w' with w = T^{1/2} (shared structure); at half points
-        w = 1.0 / rT
-        Kp = sc.k_hat * (P[:-1] + P[1:])
-        dw = w[1:] - w[:-1]
-        F = Kp * dw / h                           # F_{i+1/2} = (kappa T')_{i+1/2}
-        div = np.empty(n)
-        div[1:-1] = (F[1:] - F[:-1]) / h
-        div[0] = (F[0] - self.Qb) / (0.5 * h)       # kappa T'(z0) = -q_z(z0) = Q_bottom
-        div[-1] = (-self.Qt - F[-1]) / (0.5 * h)    # kappa T'(z1) = -q_z(z1) = -Q_top
-        scale_e = np.maximum(np.abs(prod) + np.abs(gam), 1e-300)
-        Re = (div + prod - gam)
-        Ru = np.dot(self.w, S / mu) - self.dU
-        parts = [Re]
-        if self.mode == "full":
-            nu = self.nu_of(P, T)
-            rho = RHO_P * nu
-            Rp = np.empty(n)
-            Rp[0] = P[0] - self.N
-            Rp[1:] = P[1:] - P[:-1] + 0.5 * h * self.G * (rho[1:] + rho[:-1])
-            parts.append(Rp)
-        parts.append([Ru])
-        R = np.concatenate(parts)
-        if not jac:
-            return R, None, scale_e
-        # ---- Jacobian ----
-        rows, cols, vals = [], [], []
-
-        def add(r, c, v):
-            rows.append(r); cols.append(c); vals.append(v)
-
-        i = np.arange(n - 1)
-        # dF_{i+1/2}/dy_i and /dy_{i+1}
-        dF_dyl = -0.5 * Kp * w[:-1] / h
-        dF_dyr = 0.5 * Kp * w[1:] / h
-        cdiv = np.full(n, 1.0 / h)
-        cdiv[0] = cdiv[-1] = 2.0 / h
-        # Re_i gets +F_{i+1/2} (i = 0..n-2) and -F_{i-1/2} (i = 1..n-1)
-        add(i, i, cdiv[:-1] * dF_dyl)
-        add(i, i + 1, cdiv[:-1] * dF_dyr)
-        add(i + 1, i, -cdiv[1:] * dF_dyl)
-        add(i + 1, i + 1, -cdiv[1:] * dF_dyr)
-        ii = np.arange(n)
-        add(ii, ii, 0.5 * prod - 0.5 * gam)
-        iS = self.nunk - 1
-        add(ii, np.full(n, iS), 2.0 * S / mu)
-        add(np.full(n, iS), ii, self.w * 0.5 * S / mu)
-        add(np.array([iS]), np.array([iS]), np.array([np.dot(self.w, 1.0 / mu)]))
-        if self.mode == "full":
-            jP = n + ii
-            # d kappa/dP = kappa/P etc.
-            dF_dPl = sc.k_hat * dw / h
-            dF_dPr = dF_dPl
-            add(i, n + i, cdiv[:-1] * dF_dPl)
-            add(i, n + i + 1, cdiv[:-1] * dF_dPr)
-            add(i + 1, n + i, -cdiv[1:] * dF_dPl)
-            add(i + 1, n + i + 1, -cdiv[1:] * dF_dPr)
-            add(ii, jP, (-prod - gam) / P)
-            add(np.full(n, iS), jP, -self.w * S / (mu * P))
-            # pressure rows
-            dphi = dphi_dnu(nu)
-            dnu_dP = 1.0 / (sc.a_p * T * dphi)
-            dnu_dy = -P / (sc.a_p * T * dphi)
-            r0 = n
-            add(np.array([r0]), np.array([n]), np.array([1.0]))
-            k = np.arange(1, n)
-            c = 0.5 * h * self.G * RHO_P
-            add(r0 + k, n + k, 1.0 + c * dnu_dP[1:])
-            add(r0 + k, n + k - 1, -1.0 + c * dnu_dP[:-1])
-            add(r0 + k, k, c * dnu_dy[1:])
-            add(r0 + k, k - 1, c * dnu_dy[:-1])
-        J = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(self.nunk, self.nunk))
-        return R, J, scale_e
-
-    def scaled_norm(self, R, scale_e):
-        n = self.n
-        re = np.max(np.abs(R[:n]) / scale_e)
-        ru = abs(R[-1]) / max(abs(self.dU), self.L * 1e-300, 1e-300) if self.dU else abs(R[-1])
-        out = max(re, ru)
-        if self.mode == "full":
-            out = max(out, np.max(np.abs(R[n:2 * n])) / self.N)
-        return float(out)
+def _problem(closure: Closure, path: str, **params):
+    if path == "auto":
+        path = "scaling" if closure.scaling() is not None else "general"
+    if path == "scaling":
+        if closure.scaling() is None:
+            raise InputError(f"path='scaling' needs a closure of the form a Phi(nu) T^k; "
+                             f"{closure.name!r} is not (use path='general' or 'auto')")
+        return ScalingCouetteProblem(closure, **params)
+    return CouetteProblem(closure, **params)
 
 
-def _newton(prob: _Problem, x0, *, tol, max_iter):
-    x = x0.copy()
-    R, J, se = prob.residual(x, jac=True)
-    res = prob.scaled_norm(R, se)
-    it = 0
-    for it in range(1, max_iter + 1):
-        try:
-            with np.errstate(all="ignore"):
-                dx = -spsolve(J, R)
-        except Exception as exc:  # singular factorisation
-            raise ConvergenceError(f"singular Jacobian at iteration {it}: {exc}", "singular") from None
-        if not np.all(np.isfinite(dx)):
-            raise ConvergenceError(f"singular Jacobian at iteration {it}", "singular")
-        # limit the log-temperature step (factor e^3 per iteration)
-        n = prob.n
-        big = np.max(np.abs(dx[:n]))
-        t = min(1.0, 3.0 / big) if big > 0 else 1.0
-        f0 = np.linalg.norm(R / np.concatenate([se, np.ones(len(R) - n)]))
-        accepted = False
-        for _ in range(30):
-            xt = x + t * dx
-            if prob.mode == "full" and np.any(xt[n:2 * n] <= 0):
-                t *= 0.5
-                continue
-            try:
-                with np.errstate(all="ignore"):
-                    Rt, _, set_ = prob.residual(xt, jac=False)
-            except ValueError:
-                t *= 0.5
-                continue
-            if not np.all(np.isfinite(Rt)):
-                t *= 0.5
-                continue
-            ft = np.linalg.norm(Rt / np.concatenate([set_, np.ones(len(Rt) - n)]))
-            if ft <= (1.0 - 1e-4 * t) * f0 or prob.scaled_norm(Rt, set_) < 1e-11:
-                accepted = True
-                break
-            t *= 0.5
-        if not accepted:
-            if res < 1e-9:      # already converged to round-off
-                return x, it - 1, res
-            raise ConvergenceError("Newton line search failed (no descent)", "no_descent",
-                                   iterations=it)
-        Rt, Jt, set_ = prob.residual(xt, jac=True)
-        step = t * dx
-        x, R, J, se = xt, Rt, Jt, set_
-        res = prob.scaled_norm(R, se)
-        S = x[-1]
-        small = (np.max(np.abs(step[:n])) < tol and abs(step[-1]) <= tol * max(abs(S), 1e-300)
-                 and (prob.mode != "full" or np.max(np.abs(step[n:2 * n])) < tol * prob.N))
-        if (small and res < 1e-8) or res < 1e-13:
-            return x, it, res
-    raise ConvergenceError(f"Newton did not converge in {max_iter} iterations "
-                           f"(scaled residual {res:.3g})", "max_iter", iterations=it, residual=res)
+def _describe_end(prob, x):
+    sc = prob.closure.scaling()
+    if sc is None:
+        return "", {}
+    lam = lambda_parameter(sc, x[-1] / prob.N, prob.gap)
+    return f", lambda -> {lam:.4g}; pi^2 = {math.pi ** 2:.4g}", {"lam": lam}
 
 
-def _lumped_start(prob: _Problem, Qb, Qt):
-    """Uniform-T start from the global balances (lumped model).
-
-    With mean pressure Pm: S = dU mu_hat Pm/(w L) and S dU = Qb + Qt + L g_hat Pm w
-    give L g_hat Pm w^2 + (Qb+Qt) w - dU^2 mu_hat Pm / L = 0.
-    """
-    sc, L = prob.sc, prob.L
-    Pm = float(np.mean(prob.Pfix)) if prob.Pfix is not None else 0.75 * prob.N
-    a = L * sc.g_hat * Pm
-    b = Qb + Qt
-    c = -prob.dU ** 2 * sc.mu_hat * Pm / L
-    if a > 0:
-        disc = b * b - 4 * a * c
-        w = (-b + math.sqrt(max(disc, 0.0))) / (2 * a) if disc > 0 else -b / (2 * a)
-        if not w > 0:  # fluxes remove more than shear can supply: guess a small T
-            w = math.sqrt(max(-c, 1e-30) / a) if c < 0 else math.sqrt(max(-b, 1e-30) / a)
-    else:
-        w = -c / b if b > 0 else max(abs(prob.dU) / L, 1e-3)
-    w = max(w, 1e-12)
-    S = prob.dU * sc.mu_hat * Pm / (w * L)
-    return w, S
-
-
-_COARSE = 101   # grid of the continuation in G when more points are asked for
-
-
-def _run(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar, tol, max_iter,
-         x0=None):
-    """Solve one problem; with gravity, by continuation in G from the gravity-free
-    solution (the T > 0 branch connected to it).
-
-    Grid sequencing: for n > _COARSE the continuation runs on _COARSE points and
-    its solution, interpolated, starts a single Newton solve on the fine grid
-    (one continuation step costs ~n; the fine solve then needs a few iterations).
-    If that fails, the continuation is redone on the fine grid.
-    """
-    if G == 0.0:
-        return _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N, mode=mode, tol=tol,
-                         max_iter=max_iter)
-    if n > _COARSE:
-        try:
-            pc, xc, itc, _ = _run(sc, L=L, n=_COARSE, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N, G=G,
-                                  mode=mode, rho_bar=rho_bar, tol=tol, max_iter=max_iter)
-            p = _Problem(sc, L, n, z0, dU, Qb, Qt, N, G, mode, rho_bar)
-            yc, Pc, Sc = pc.split(xc)
-            start = [np.interp(p.z, pc.z, yc)]
-            if mode == "full":
-                start.append(np.interp(p.z, pc.z, Pc))
-            x, it, res = _newton(p, np.concatenate(start + [[Sc]]), tol=tol, max_iter=max_iter)
-            if np.max(np.abs(np.diff(x[:n]))) <= 0.5:
-                return p, x, itc + it, res
-        except ConvergenceError:
-            pass   # the fine-grid continuation below decides, and reports
-    p0, x_flat, it_total, res = _run_flat(sc, L=L, n=n, z0=z0, dU=dU, Qb=Qb, Qt=Qt, N=N,
-                                          mode="none", tol=tol, max_iter=max_iter)
-    if mode == "full":
-        x_flat = np.concatenate([x_flat[:n], np.full(n, N), x_flat[-1:]])
-    xs = [(0.0, x_flat)]
-    theta, dtheta = 0.0, 0.125
-    while theta < 1.0:
-        th = min(1.0, theta + dtheta)
-        p = _Problem(sc, L, n, z0, dU, Qb, Qt, N, th * G, mode, rho_bar)
-        if len(xs) >= 2:   # secant predictor
-            (t1, x1), (t2, x2) = xs[-2], xs[-1]
-            start = x2 + (th - t2) / (t2 - t1) * (x2 - x1)
-            if mode == "full" and np.any(start[n:2 * n] <= 0):
-                start = x2
-        else:
-            start = xs[-1][1]
-        try:
-            x, it, res = _newton(p, start, tol=tol, max_iter=max_iter)
-            y = x[:n]
-            if np.max(np.abs(np.diff(y))) > 0.5:
-                raise ConvergenceError("under-resolved", "under_resolved")
-        except ConvergenceError:
-            dtheta *= 0.5
-            if dtheta < 1e-3:
-                y = xs[-1][1][:n]
-                raise ConvergenceError(
-                    "no positive-temperature solution: continuing from the gravity-free "
-                    f"solution, the T > 0 branch ends near G = {theta * G:.4g} (requested "
-                    f"G = {G:g}; min T -> {np.exp(y.min()):.3g})", "no_positive_solution",
-                    G_reached=theta * G) from None
-            continue
-        it_total += it
-        theta = th
-        xs.append((th, x))
-        dtheta = min(2.0 * dtheta, 0.5)
-    return p, xs[-1][1], it_total, res
-
-
-def _run_flat(sc: ClosureScaling, *, L, n, z0, dU, Qb, Qt, N, mode, tol, max_iter):
-    prob = _Problem(sc, L, n, z0, dU, Qb, Qt, N, 0.0, mode, None)
-    total_it = 0
-    w, S = _lumped_start(prob, Qb, Qt)
-    x0 = _initial_vector(prob, w, S)
+def _solve(prob, policy: NewtonPolicy):
     try:
-        x, it, res = _newton(prob, x0, tol=tol, max_iter=max_iter)
-        return prob, x, it, res
-    except ConvergenceError as first:
-        total_it += first.details.get("iterations", 0)
-        first_err = first
-    # continuation in the boundary fluxes, from theta = 0 (no flux)
-    theta, dtheta = 0.0, 0.25
-    xc = None
-    last_ok = None
-    while theta < 1.0:
-        th = min(1.0, theta + dtheta) if xc is not None else 0.0
-        p = _Problem(sc, L, n, z0, dU, th * Qb, th * Qt, N, 0.0, mode, None)
-        if xc is None:
-            w, S = _lumped_start(p, th * Qb, th * Qt)
-            start = _initial_vector(p, w, S)
-        else:
-            start = xc
-        try:
-            xn, it, res = _newton(p, start, tol=tol, max_iter=max_iter)
-        except ConvergenceError:
-            if xc is None:
+        if prob.gravity == 0.0:
+            return solve_flat(prob, policy, _describe_end)
+        return solve_gravity(prob, policy, _describe_end)
+    except ConvergenceError as exc:
+        x = exc.details.get("x")
+        if isinstance(prob, CouetteProblem) and x is not None:
+            nu = prob.nu_of_s(x[prob.n:2 * prob.n])
+            if np.max(nu) > prob.nu_max * (1.0 - 1e-6):
                 raise ConvergenceError(
-                    "no positive-temperature solution found: Newton failed from the lumped "
-                    f"start ({first_err}) and at zero boundary flux",
-                    "no_positive_solution") from None
-            dtheta *= 0.5
-            if dtheta < 1e-3:
-                y, P, S = p.split(xc)
-                lam = lambda_parameter(sc, S / N, L)
-                raise ConvergenceError(
-                    "no positive-temperature solution: the T > 0 branch ends near "
-                    f"{theta:.4g} x the requested boundary fluxes (min T -> {np.exp(y.min()):.3g}"
-                    f", lambda -> {lam:.4g}; pi^2 = {math.pi**2:.4g})",
-                    "no_positive_solution", theta=theta, lam=lam) from None
-            continue
-        total_it += it
-        xc = xn
-        theta = th
-        last_ok = (p, xn, total_it, res)
-        if th >= 1.0:
-            break
-        dtheta = min(2 * dtheta, 0.5)
-    p, x, it, res = last_ok
-    return p, x, total_it, res
+                    f"no solution below the packing limit: the iterate reached "
+                    f"nu = {np.max(nu):.6g} at the g0 model's divergence nu_max = "
+                    f"{prob.nu_max:g} ({prob.closure.g0.name}) ({exc})", "packing") from None
+        raise
 
 
-def _initial_vector(prob, w, S):
-    n = prob.n
-    y = np.full(n, 2.0 * math.log(w))
-    if prob.mode == "full":
-        # hydrostatic start with uniform T: integrate P' = -rho_p nu(P, T) G
-        T = w * w
-        P = np.empty(n)
-        P[0] = prob.N
-        for k in range(1, n):
-            if P[k - 1] <= 0:
-                P[k:] = P[k - 1]
-                break
-            nu = nu_from_phi(P[k - 1] / (prob.sc.a_p * T))
-            P[k] = P[k - 1] - prob.h * prob.G * RHO_P * nu
-        P = np.maximum(P, 1e-6 * prob.N)
-        return np.concatenate([y, P, [S]])
-    return np.concatenate([y, [S]])
-
-
-def _finish(prob: _Problem, x, it, res, *, closure_name, u0, t0, rho_bar_in, N):
-    y, P, S = prob.split(x)
-    T = np.exp(y)
-    sc = prob.sc
+def _finish(prob, x, it, res, policy, *, u0, t0, inputs):
+    f = prob.fields(x)
+    T, nu, P, S = f["T"], f["nu"], f["P"], f["S"]
+    cl = prob.closure
     if not (np.all(np.isfinite(T)) and np.all(T > 0) and math.isfinite(S)):
         raise ConvergenceError("solver produced a non-positive or non-finite temperature",
                                "no_positive_solution")
-    P = np.asarray(P, float)
-    lam = float(lambda_parameter(sc, S / N, prob.L))
-    if prob.mode == "none" and lam >= math.pi ** 2 * (1.0 - 1e-9):
+    if np.any(nu >= cl.g0.nu_max) or (isinstance(prob, CouetteProblem) and not prob.admissible(x)):
+        raise ConvergenceError(f"no solution below the packing limit nu_max = {cl.g0.nu_max:g} "
+                               f"of g0 model {cl.g0.name!r}", "packing")
+    sc = cl.scaling()
+    lam = None if sc is None else float(lambda_parameter(sc, S / prob.N, prob.gap))
+    if prob.mode == "none" and lam is not None and lam >= math.pi ** 2 * (1.0 - 1e-9):
         # w'' + (lambda/L^2) w = 0 with the flux data has a positive solution only
         # for lambda < pi^2; a discrete solution beyond that is a grid artefact.
         raise ConvergenceError(
             f"no positive-temperature solution: lambda = {lam:.6g} >= pi^2 = {math.pi**2:.6g}; "
             "the temperature would vanish at the walls (reduce Q or L)",
             "no_positive_solution", lam=lam)
-    jump = float(np.max(np.abs(np.diff(y)))) if prob.n > 1 else 0.0
-    if jump > 0.5:
+    jump = max_log_T_jump(prob, x)
+    if jump > policy.log_T_jump_limit:
         raise ConvergenceError(
             f"under-resolved or no positive-temperature solution: T changes by a factor "
             f"{math.exp(jump):.3g} between neighbouring grid points (min T = {T.min():.3g}); "
             "increase points, or the T > 0 branch does not exist for these data",
             "under_resolved", lam=lam)
-    mu = sc.mu_hat * P / np.sqrt(T)
-    wv = np.sqrt(T)
+    mu = cl.shear_viscosity(nu, T)
+    kap = cl.conductivity(nu, T)
+    w = np.sqrt(T)
     up = S / mu
     u = u0 + np.concatenate([[0.0], np.cumsum(0.5 * prob.h * (up[1:] + up[:-1]))])
-    q = -2.0 * sc.k_hat * P * np.gradient(wv, prob.h, edge_order=2)
+    q = -2.0 * kap * w * np.gradient(w, prob.h, edge_order=2)      # -kappa T' = -2 kappa w w'
     q[0] = -prob.Qb
     q[-1] = prob.Qt
-    nu = nu_from_phi(P / (sc.a_p * T))
-    if prob.mode == "full":
-        rho_bar = float(np.dot(prob.w, RHO_P * nu) / prob.L)
-    else:
-        rho_bar = rho_bar_in
-    return ShearResult(S=float(S), N=N, S_over_N=float(S / N),
-                       lam=lam, z=prob.z, u=u, T=T, nu=nu,
-                       q_z=q, P_zz=P, converged=True, iterations=int(it), residual=float(res),
-                       rho_bar=rho_bar, gravity=prob.G, density=None if prob.mode == "none" else prob.mode,
-                       closure=closure_name, seconds=time.perf_counter() - t0)
+    rho_bar = float(np.dot(prob.quad_w, RHO_P * nu) / prob.gap) if prob.mode == "full" else prob.rho_bar
+    return ShearResult(S=float(S), N=prob.N, S_over_N=float(S / prob.N), lam=lam, z=prob.z, u=u,
+                       T=T, nu=nu, q_z=q, P_zz=np.asarray(P, float) * np.ones(prob.n),
+                       iterations=int(it), residual=float(res), rho_bar=rho_bar,
+                       gravity=prob.gravity, density=None if prob.mode == "none" else prob.mode,
+                       closure=cl.name, g0=cl.g0.name,
+                       path="scaling" if isinstance(prob, ScalingCouetteProblem) else "general",
+                       seconds=time.perf_counter() - t0, inputs=inputs,
+                       warnings=list(cl.warnings))
 
 
-def _check_common(closure, L, U, N, points, tol, max_iter):
+def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy):
     if not isinstance(closure, Closure):
         raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
-    L = check_real("L", L, lo=0.0, lo_open=True)
+    gap = check_real("L", gap, lo=0.0, lo_open=True)
     U = check_real("U", U)
     N = check_real("N", N, lo=0.0, lo_open=True)
     pts = check_int("points", points, 5, 1_000_001, accept_float=True)
     tol = check_real("tol", tol, lo=0.0, hi=1e-3, lo_open=True)
     mi = check_int("max_iter", max_iter, 1, 10000, accept_float=True)
-    return L, U, N, pts, tol, mi
+    if path not in PATHS:
+        raise InputError(f"path must be one of {', '.join(PATHS)}, got {path!r}")
+    if policy is None:
+        policy = NewtonPolicy(tol=tol, max_iter=mi)
+    elif not isinstance(policy, NewtonPolicy):
+        raise InputError(f"policy must be a NewtonPolicy, got {type(policy).__name__}")
+    return gap, U, N, pts, policy
+
+
+def _dissipates(closure) -> bool:
+    return float(np.asarray(closure.dissipation(np.array([0.3 * closure.g0.nu_max]),
+                                                np.array([1.0])))[0]) > 0.0
 
 
 def _with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
-    """Propagate MC coefficient standard errors by re-solving at +-1 stderr."""
-    if not isinstance(closure, MCClosure):
+    """Propagate the closure's uncertainty by re-solving at +-1 stderr of each input."""
+    perts = closure.perturbations()
+    if not perts:
         return res
-    var = {k: 0.0 for k in ("S_over_N", "S", "lambda")}
+    scal = {"S_over_N": "S_over_N", "S": "S", "lambda": "lam"}
+    var = {k: 0.0 for k in scal}
     prof = {k: np.zeros_like(res.T) for k in ("T", "u", "nu")}
-    for key, se in closure.stderr.items():
-        if se <= 0:
-            continue
-        a = closure.a[key]
-        plus = solve_again(closure.with_coefficients(**{key: a + se}))
-        minus = solve_again(closure.with_coefficients(**{key: max(a - se, 0.5 * a)}))
-        dsc = (a + se) - max(a - se, 0.5 * a)
-        f = 2 * se / dsc
-        var["S_over_N"] += (f * 0.5 * (plus.S_over_N - minus.S_over_N)) ** 2
-        var["S"] += (f * 0.5 * (plus.S - minus.S)) ** 2
-        var["lambda"] += (f * 0.5 * (plus.lam - minus.lam)) ** 2
+    for pt in perts:
+        plus, minus = solve_again(pt.plus), solve_again(pt.minus)
+        for k, attr in scal.items():
+            a, b = getattr(plus, attr), getattr(minus, attr)
+            if a is not None:
+                var[k] += (pt.factor * 0.5 * (a - b)) ** 2
         for k in prof:
-            prof[k] += (f * 0.5 * (getattr(plus, k) - getattr(minus, k))) ** 2
-    res.stderr = {k: math.sqrt(v) for k, v in var.items()}
+            prof[k] += (pt.factor * 0.5 * (getattr(plus, k) - getattr(minus, k))) ** 2
+    res.stderr = {k: math.sqrt(v) for k, v in var.items() if not (k == "lambda" and res.lam is None)}
     res.stderr.update({k: np.sqrt(v) for k, v in prof.items()})
     return res
 
 
 def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                   points: int = 201, tol: float = 1e-10, max_iter: int = 50,
-                  propagate: bool = True) -> ShearResult:
+                  propagate: bool = True, path: str = "auto",
+                  policy: NewtonPolicy | None = None) -> ShearResult:
     """Gravity-free plane Couette flow, eqs (57)-(61), on z in [-L/2, L/2].
 
     Boundary conditions u(+-L/2) = +-U (57) and q_z(+-L/2) = +-Q (58); the
@@ -544,7 +267,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     Parameters
     ----------
     closure : Closure
-        Supplies p, mu, kappa, gamma (e.g. :class:`~granmc.flow.closures.ClosedFormClosure`).
+        Any closure (:func:`granmc.flow.closures.make_closure`).
     L : float
         Gap width (> 0), in particle diameters.
     U : float
@@ -555,13 +278,15 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         Normal stress (> 0).
     points : int
         Grid vertices (>= 5).
-    tol : float
-        Newton step tolerance (relative for S, absolute for ln T).
-    max_iter : int
-        Newton iteration cap (per continuation step).
+    tol, max_iter :
+        Newton step tolerance and iteration cap (used when ``policy`` is None).
     propagate : bool
-        With an :class:`~granmc.flow.closures.MCClosure`, propagate its standard
-        errors into ``result.stderr`` (8 extra solves).
+        Propagate the closure's uncertainty (``closure.perturbations()``) into
+        ``result.stderr`` (two extra solves per uncertain input).
+    path : {"auto", "scaling", "general"}
+        Solver path (module docstring).
+    policy : NewtonPolicy, optional
+        The full numerical policy (overrides ``tol`` and ``max_iter``).
 
     Returns
     -------
@@ -569,39 +294,39 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
 
     Raises
     ------
-    ValueError
+    InputError
         Bad input (message names the parameter and its range).
     ConvergenceError
-        No positive-temperature solution (e.g. lambda >= pi^2) or no convergence.
+        No positive-temperature solution (e.g. lambda >= pi^2), no solution below
+        the g0 model's packing limit (reason "packing"), or no convergence.
     """
-    L, U, N, n, tol, max_iter = _check_common(closure, L, U, N, points, tol, max_iter)
+    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy)
     Q = check_real("Q", Q)
-    sc = closure.scaling()
     t0 = time.perf_counter()
+    dissipative = _dissipates(closure)
     if U == 0 and Q >= 0:
         raise ConvergenceError(
             "no positive-temperature solution: with U = 0 there is no shear work, so energy "
             f"must enter through the walls (Q < 0); got Q = {Q:g}", "no_positive_solution")
-    if sc.g_hat == 0 and Q <= 0 and U != 0:
+    if not dissipative and Q <= 0 and U != 0:
         raise ConvergenceError(
             "no steady solution: elastic particles (e = 1) do not dissipate, so the shear "
             f"work must leave through the walls (Q > 0); got Q = {Q:g}", "no_positive_solution")
-    if sc.g_hat == 0 and U == 0:
+    if not dissipative and U == 0:
         raise ConvergenceError("no steady solution: e = 1 and U = 0 give no shear work and no "
                                "dissipation; Q < 0 would heat without bound",
                                "no_positive_solution")
-    sgn = -1.0 if U < 0 else 1.0
-    prob, x, it, res = _run(sc, L=L, n=n, z0=-0.5 * L, dU=2 * abs(U), Qb=Q, Qt=Q, N=N, G=0.0,
-                            mode="none", rho_bar=None, tol=tol, max_iter=max_iter)
-    r = _finish(prob, x, it, res, closure_name=closure.name, u0=-abs(U), t0=t0, rho_bar_in=None, N=N)
-    if sgn < 0:
-        r.u = -r.u
-        r.S = -r.S
-        r.S_over_N = -r.S_over_N
+    inputs = dict(L=gap, U=U, Q=Q, N=N, points=n, closure=closure.name, e=closure.e,
+                  alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max, path=path,
+                  tol=policy.tol, max_iter=policy.max_iter)
+    prob = _problem(closure, path, gap=gap, n=n, z0=-0.5 * gap, dU=2 * abs(U), Qb=Q, Qt=Q, N=N)
+    prob, x, it, res = _solve(prob, policy)
+    r = _finish(prob, x, it, res, policy, u0=-abs(U), t0=t0, inputs=inputs)
+    if U < 0:
+        r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
     if propagate:
-        r = _with_stderr(closure, r, lambda c: solve_couette(c, L=L, U=U, Q=Q, N=N, points=n,
-                                                             tol=tol, max_iter=max_iter,
-                                                             propagate=False))
+        r = _with_stderr(closure, r, lambda c: solve_couette(
+            c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy))
     r.seconds = time.perf_counter() - t0
     return r
 
@@ -609,7 +334,8 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
 def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: float,
                           Q_bottom: float, Q_top: float, density: str = "mean",
                           rho_bar: float | None = None, points: int = 201, tol: float = 1e-10,
-                          max_iter: int = 50, propagate: bool = True) -> ShearResult:
+                          max_iter: int = 50, propagate: bool = True, path: str = "auto",
+                          policy: NewtonPolicy | None = None) -> ShearResult:
     """Plane shear flow under gravity, eqs (50)-(56), on z in [0, L].
 
     u(0) = 0, u(L) = U; N = P_zz(0); q_z(0) = -Q_bottom, q_z(L) = +Q_top.
@@ -626,10 +352,10 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
 
     Raises
     ------
-    ValueError, ConvergenceError
+    InputError, ConvergenceError
     """
-    L, U, N, n, tol, max_iter = _check_common(closure, L, U, N, points, tol, max_iter)
-    G = check_real("G", G, lo=0.0)
+    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy)
+    gravity = check_real("G", G, lo=0.0)
     Qb = check_real("Q_bottom", Q_bottom)
     Qt = check_real("Q_top", Q_top)
     if density not in ("mean", "full"):
@@ -637,51 +363,33 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     if density == "mean":
         if rho_bar is None:
             raise InputError("rho_bar is required with density='mean' (eq 51)")
-        rho_bar = check_real("rho_bar", rho_bar, lo=0.0, hi=RHO_P, hi_open=True)
-        if N - rho_bar * G * L <= 0:
-            raise InputError(f"N must exceed rho_bar*G*L = {rho_bar * G * L:g} so that the "
+        rho_max = RHO_P * closure.g0.nu_max
+        rho_bar = check_real("rho_bar", rho_bar, lo=0.0, hi=rho_max, hi_open=True)
+        if N - rho_bar * gravity * gap <= 0:
+            raise InputError(f"N must exceed rho_bar*G*L = {rho_bar * gravity * gap:g} so that the "
                              f"pressure (51) stays positive at the top plate, got N={N:g}")
-    else:
-        if rho_bar is not None:
-            raise InputError("rho_bar is an output with density='full'; do not give it")
-    sc = closure.scaling()
+    elif rho_bar is not None:
+        raise InputError("rho_bar is an output with density='full'; do not give it")
     t0 = time.perf_counter()
     if U == 0 and Qb + Qt >= 0:
         raise ConvergenceError("no positive-temperature solution: with U = 0 energy must enter "
                                "through the plates (Q_bottom + Q_top < 0)", "no_positive_solution")
-    if sc.g_hat == 0 and Qb + Qt <= 0:
+    if not _dissipates(closure) and Qb + Qt <= 0:
         raise ConvergenceError("no steady solution: e = 1 needs Q_bottom + Q_top > 0",
                                "no_positive_solution")
-    sgn = -1.0 if U < 0 else 1.0
-    mode = "mean" if density == "mean" else "full"
-    prob, x, it, res = _run(sc, L=L, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N, G=G,
-                            mode=mode, rho_bar=rho_bar, tol=tol, max_iter=max_iter)
-    r = _finish(prob, x, it, res, closure_name=closure.name, u0=0.0, t0=t0, rho_bar_in=rho_bar, N=N)
-    if sgn < 0:
+    inputs = dict(L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
+                  rho_bar=rho_bar, points=n, closure=closure.name, e=closure.e,
+                  alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max, path=path,
+                  tol=policy.tol, max_iter=policy.max_iter)
+    prob = _problem(closure, path, gap=gap, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N,
+                    gravity=gravity, mode=density, rho_bar=rho_bar)
+    prob, x, it, res = _solve(prob, policy)
+    r = _finish(prob, x, it, res, policy, u0=0.0, t0=t0, inputs=inputs)
+    if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
     if propagate:
         r = _with_stderr(closure, r, lambda c: solve_couette_gravity(
-            c, L=L, U=U, N=N, G=G, Q_bottom=Qb, Q_top=Qt, density=density, rho_bar=rho_bar,
-            points=n, tol=tol, max_iter=max_iter, propagate=False))
+            c, L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
+            rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy))
     r.seconds = time.perf_counter() - t0
     return r
-
-
-def plot_profiles(res: ShearResult, path: str, title: str | None = None) -> None:
-    """Draw the u, T and nu profiles of ``res`` side by side into ``path`` (matplotlib)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 3, figsize=(10, 4), sharey=True)
-    for a, v, lab in zip(ax, (res.u, res.T, res.nu), ("u", "T", r"$\nu$")):
-        a.plot(v, res.z, lw=1.8)
-        a.set_xlabel(lab)
-        a.grid(alpha=0.3)
-    ax[0].set_ylabel("z")
-    fig.suptitle(title or (f"closure={res.closure}  S/N={res.S_over_N:.5g}  "
-                           f"lambda={res.lam:.4g}" + (f"  G={res.gravity:g} ({res.density})"
-                                                     if res.gravity else "")))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
