@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import (ClosedFormClosure, LunClosure, MCClosure, RHO_P, make_closure,
-                             nu_from_phi, phi)
+from granmc.flow.closures import (ClosedFormClosure, LunCollisionalClosure, MCClosure, RHO_P,
+                                  make_closure, nu_from_phi, phi)
 from granmc.theory.closed_forms import transport_coefficients
 from granmc.theory.g0 import g0
 from granmc.flow.shear import solve_couette
@@ -28,18 +28,15 @@ def test_structure_closed_form_and_values():
     assert c.dissipation(np.array([nu]), np.array([T]))[0] == pytest.approx(tc.dissipation)
 
 
-def test_structure_check_rejects_other_forms():
-    class Bad(ClosedFormClosure):
-        def conductivity(self, nu, T):
-            return super().conductivity(nu, T) * (1 + np.asarray(nu))
-    with pytest.raises(ValueError, match="state independent"):
-        Bad(0.9, 1.0).scaling()
+def test_scaling_is_none_for_the_full_lun_closure():
+    assert make_closure("lun", 0.9).scaling() is None
+    assert make_closure("lun-collisional", 0.9).scaling() is not None
 
 
 def test_lun_shares_pressure_and_dissipation():
     for e in (0.5, 0.8, 0.9, 1.0):
         js0 = ClosedFormClosure(e, 0.0).scaling()
-        lun = LunClosure(e).scaling()
+        lun = LunCollisionalClosure(e).scaling()
         assert lun.a_p == pytest.approx(js0.a_p, rel=1e-14)
         assert lun.a_g == pytest.approx(js0.a_g, rel=1e-14, abs=1e-300)
         eta = (1 + e) / 2
@@ -54,7 +51,7 @@ def test_lun_vs_mfix_full_expression_dense_limit():
     """The MFIX LUN_1984 viscosity/conductivity divided by Phi -> our constants as nu g0 -> inf."""
     e = 0.9
     eta = (1 + e) / 2
-    lun = LunClosure(e)
+    lun = LunCollisionalClosure(e).scaling()
     nu = 0.6
     g = 1e6  # formal dense limit of the (nu g0) expansion
     mu_star = 5 * math.sqrt(math.pi) * RHO_P / 96
@@ -64,8 +61,8 @@ def test_lun_vs_mfix_full_expression_dense_limit():
     kth = 75 * RHO_P * math.sqrt(math.pi) / (48 * eta * (41 - 33 * eta))
     k = kth / g * ((1 + 2.4 * eta * nu * g) * (1 + 2.4 * eta ** 2 * (4 * eta - 3) * nu * g)
                    + 64 / (25 * math.pi) * (41 - 33 * eta) * (eta * nu * g) ** 2)
-    assert mu / (RHO_P * nu * nu * g) == pytest.approx(lun.c_mu, rel=1e-5)
-    assert k / (RHO_P * nu * nu * g) == pytest.approx(lun.c_k, rel=1e-5)
+    assert mu / (RHO_P * nu * nu * g) == pytest.approx(lun.a_mu, rel=1e-5)
+    assert k / (RHO_P * nu * nu * g) == pytest.approx(lun.a_k, rel=1e-5)
 
 
 def test_nu_from_phi_roundtrip():
@@ -79,6 +76,12 @@ def test_nu_from_phi_roundtrip():
 def test_make_closure_and_validation():
     assert make_closure("closed", 0.9, 1).name == "closed"
     assert make_closure("lun", 0.9).name == "lun"
+    assert make_closure("lun-mfix", 0.9).name == "lun-mfix"
+    assert make_closure("lun-collisional", 0.9).name == "lun-collisional"
+    with pytest.raises(ValueError, match="alpha"):
+        make_closure("lun", 0.9, 1.0)
+    with pytest.raises(ValueError, match="mfix_alpha"):
+        make_closure("lun", 0.9, mfix_alpha=1.6)
     with pytest.raises(ValueError, match="closure"):
         make_closure("bogus", 0.9)
     with pytest.raises(ValueError, match="e must be"):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import ClosedFormClosure, LunClosure
+from granmc.flow.closures import ClosedFormClosure, LunCollisionalClosure
 from granmc.flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
 from granmc import cli
 
@@ -47,7 +47,7 @@ def analytic_profiles(e, alpha, L, U, Q, N, z):
 def test_analytic_all_regimes(Q):
     r = solve_couette(CF, L=L, U=U, Q=Q, N=N, points=801)
     x, lam, T, u = analytic_profiles(E, ALPHA, L, U, Q, N, r.z)
-    assert r.converged and np.all(r.T > 0)
+    assert np.all(r.T > 0) and r.warnings == []
     assert (lam > 0) == (Q > 0)
     assert r.S_over_N == pytest.approx(x, rel=1e-12)
     assert r.lam == pytest.approx(lam, rel=1e-9, abs=1e-12)
@@ -55,8 +55,12 @@ def test_analytic_all_regimes(Q):
     assert np.max(np.abs(r.u - u)) < 1e-4 * U
     assert r.u[0] == pytest.approx(-U) and r.u[-1] == pytest.approx(U, rel=1e-12)
     assert r.q_z[0] == pytest.approx(-Q) and r.q_z[-1] == pytest.approx(Q)
-    # q_z = -kappa T' consistent inside (second-order differences)
-    assert np.all(np.sign(r.q_z[1:-1] * r.z[1:-1]) >= 0) if Q > 0 else True
+    # interior q_z = -kappa T' = -2 k_hat N w'(z), w' from the analytic profile of each regime
+    r_ = math.sqrt(abs(lam))
+    wz = np.sqrt(T)
+    dw = (-r_ / L * np.tan(r_ * r.z / L) * wz) if lam > 0 else (r_ / L * np.tanh(r_ * r.z / L) * wz)
+    q_exact = -2 * CF.scaling().k_hat * N * dw
+    assert np.max(np.abs(r.q_z - q_exact)) < 1e-4 * abs(Q)
     # global energy balance 2 S U = 2 Q + int gamma dz
     sc = CF.scaling()
     gam = sc.g_hat * N * np.sqrt(r.T)
@@ -78,6 +82,7 @@ def test_homogeneous_62_63_table():
         assert r.S_over_N == pytest.approx(sn, rel=1e-12)
         assert np.sqrt(r.T) * L / U == pytest.approx(w63, rel=1e-10)
         assert abs(r.lam) < 1e-10
+        assert np.all(r.q_z == 0.0)          # lambda = 0 regime: w' = 0, no flux anywhere
     assert rows[0][2] == pytest.approx(0.338514, rel=1e-5)   # e = 0.9, alpha = 1
 
 
@@ -246,8 +251,8 @@ def test_full_density_vs_mean():
 
 
 def test_lun_closure_solves():
-    r = solve_couette(LunClosure(E), L=L, U=U, Q=0.002, N=N, points=101)
-    sc = LunClosure(E).scaling()
+    r = solve_couette(LunCollisionalClosure(E), L=L, U=U, Q=0.002, N=N, points=101)
+    sc = LunCollisionalClosure(E).scaling()
     q = 0.002 / (U * N)
     x = 0.5 * (q + math.sqrt(q * q + 4 * sc.mu_hat * sc.g_hat))   # generic (66)
     assert r.S_over_N == pytest.approx(x, rel=1e-12)
@@ -264,10 +269,10 @@ def test_cli_json_keys(capsys):
                          "--Q", "0.002", "--N", "1", "--points", "51", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
-    for k in ("S", "N", "S_over_N", "lambda", "z", "u", "T", "nu", "q_z", "converged",
-              "iterations", "residual"):
+    for k in ("S", "N", "S_over_N", "lambda", "z", "u", "T", "nu", "q_z", "warnings",
+              "iterations", "residual", "inputs", "closure", "g0", "path"):
         assert k in d
-    assert len(d["T"]) == 51 and d["converged"] is True
+    assert len(d["T"]) == 51 and d["warnings"] == [] and d["inputs"]["Q"] == 0.002
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1",
                          "--gravity", "0.002", "--Q-bottom", "0.001", "--Q-top", "0.002",
                          "--density", "full", "--points", "51", "--json"], capsys)
@@ -300,12 +305,12 @@ def test_grid_sequencing_gives_the_same_solution(monkeypatch):
     """The gravity continuation runs on a coarse grid and one Newton solve finishes
     on the fine one; forcing the continuation onto the fine grid must give the
     same discrete solution (to the Newton tolerance)."""
-    import granmc.flow.shear as sh
+    from granmc.flow.newton import NewtonPolicy
     kw = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full", points=401,
               propagate=False)
-    a = sh.solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
-    monkeypatch.setattr(sh, "_COARSE", 10_000)
-    b = sh.solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
+    a = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
+    b = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), policy=NewtonPolicy(coarse_points=10_000),
+                              **kw)
     assert a.iterations < b.iterations
     assert a.S_over_N == pytest.approx(b.S_over_N, rel=1e-12)
     np.testing.assert_allclose(a.T, b.T, rtol=1e-9)

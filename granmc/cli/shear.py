@@ -5,6 +5,8 @@ import argparse
 import sys
 
 from .common import UsageError, emit_json
+from ..flow.closures import CLOSURE_NAMES, MFIX_ALPHA
+from ..theory.g0 import G0_MODELS
 
 __all__ = ["register", "run"]
 
@@ -13,9 +15,11 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "shear", help="plane Couette flow between parallel plates (section 7)",
         description="Finite-difference solution of plane shear flow, with or without gravity. "
-                    "Reduced units: m = sigma = 1, rho_p = 6/pi.")
+                    "Reduced units: m = sigma = 1, rho_p = 6/pi. Exit status: 0 ok, 2 bad input, "
+                    "3 no solution / not converged, 4 --strict with warnings.")
     p.add_argument("--e", type=float, required=True, help="coefficient of restitution in [0, 1]")
-    p.add_argument("--alpha", type=float, default=1.0, help="anisotropy alpha >= 0 (default 1)")
+    p.add_argument("--alpha", type=float, default=None,
+                   help="anisotropy alpha >= 0 of --closure closed|mc (default 1); the Lun closures have none")
     p.add_argument("--L", type=float, required=True, help="gap width L > 0")
     p.add_argument("--U", type=float, required=True,
                    help="wall speed: u(+-L/2) = +-U (gravity-free) or u(L) = U (gravity)")
@@ -23,9 +27,26 @@ def register(subparsers) -> None:
                    help="energy flux out through each wall, q_z(+-L/2) = +-Q (gravity-free)")
     p.add_argument("--N", type=float, required=True, help="normal stress (bottom pressure with gravity)")
     p.add_argument("--points", type=int, default=201, help="grid vertices (default 201)")
-    p.add_argument("--closure", choices=("closed", "mc", "lun"), default="closed")
+    p.add_argument("--closure", choices=CLOSURE_NAMES, default="closed",
+                   help="closed: JS83 (40)-(42); lun: full Lun et al. (1984), streaming + "
+                        "collisional; lun-collisional: its collisional part; lun-mfix: MFIX's "
+                        "variant, viscosity x (2+A)/3; mc: Monte Carlo coefficients")
+    p.add_argument("--g0", choices=tuple(G0_MODELS), default=None,
+                   help="radial distribution model (default carnahan-starling)")
+    p.add_argument("--nu-max", type=float, default=None,
+                   help="divergence of --g0 lun-savage (default 0.64)")
+    p.add_argument("--mfix-alpha", type=float, default=None, metavar="A",
+                   help=f"MFIX ALPHA of the (2+A)/3 viscosity factor, --closure lun-mfix only "
+                        f"(default {MFIX_ALPHA}; A = 1 is the original theory)")
+    p.add_argument("--path", choices=("auto", "scaling", "general"), default="auto",
+                   help="solver path (default auto: scaling for closures of the form a Phi T^k)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit with status 4 if the result carries any warning")
     p.add_argument("--mc-rtol", type=float, default=2e-3, help="estimator rtol for --closure mc")
     p.add_argument("--seed", type=int, default=0, help="estimator seed for --closure mc")
+    p.add_argument("--mc-allow-unconverged", action="store_true",
+                   help="use MC coefficients that missed --mc-rtol (the result then carries a "
+                        "not-converged warning) instead of exiting with status 3")
     p.add_argument("--gravity", type=float, default=None, metavar="G", help="gravitational acceleration G >= 0")
     p.add_argument("--rho-bar", type=float, default=None, help="mean density for --density mean (eq 51)")
     p.add_argument("--Q-bottom", type=float, default=None, help="q_z(0) = -Q_bottom (gravity)")
@@ -38,13 +59,17 @@ def register(subparsers) -> None:
 
 def _closure(args):
     from ..flow.closures import make_closure
+    kw = dict(g0=args.g0, nu_max=args.nu_max, mfix_alpha=args.mfix_alpha)
     if args.closure == "mc":
-        return make_closure("mc", args.e, args.alpha, rtol=args.mc_rtol, seed=args.seed)
-    return make_closure(args.closure, args.e, args.alpha)
+        return make_closure("mc", args.e, args.alpha, rtol=args.mc_rtol, seed=args.seed,
+                            allow_unconverged=args.mc_allow_unconverged, **kw)
+    return make_closure(args.closure, args.e, args.alpha, **kw)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
+    from ..errors import ConvergenceError
+    from ..flow.shear import solve_couette, solve_couette_gravity
+    from . import EXIT_NOT_CONVERGED, EXIT_STRICT
 
     gravity = args.gravity is not None
     if not gravity:
@@ -73,39 +98,48 @@ def run(args: argparse.Namespace) -> int:
         closure = _closure(args)
     except ImportError as exc:
         raise UsageError(f"--closure mc needs the Monte Carlo estimator: {exc}") from None
+    except ConvergenceError as exc:
+        if args.json:
+            emit_json({"converged": False, "reason": exc.reason, "error": str(exc), "warnings": []})
+        print(f"granmc: shear: not converged: {exc}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     try:
         if gravity:
             res = solve_couette_gravity(closure, L=args.L, U=args.U, N=args.N, G=args.gravity,
                                         Q_bottom=qb, Q_top=qt, density=density,
-                                        rho_bar=args.rho_bar, points=args.points)
+                                        rho_bar=args.rho_bar, points=args.points, path=args.path)
         else:
-            res = solve_couette(closure, L=args.L, U=args.U, Q=args.Q, N=args.N, points=args.points)
+            res = solve_couette(closure, L=args.L, U=args.U, Q=args.Q, N=args.N, points=args.points,
+                                path=args.path)
     except ConvergenceError as exc:
         if args.json:
-            emit_json({"converged": False, "reason": exc.reason, "error": str(exc)})
+            emit_json({"converged": False, "reason": exc.reason, "error": str(exc), "warnings": []})
         print(f"granmc: shear: not converged: {exc}", file=sys.stderr)
-        return 3
+        return EXIT_NOT_CONVERGED
     d = res.to_dict()
-    if args.closure == "mc" and "S_over_N_stderr" not in d:
-        d["S_over_N_stderr"] = None
     if args.plot:
-        from ..flow.shear import plot_profiles
+        from ..flow.plotting import plot_profiles
         try:
             plot_profiles(res, args.plot)
         except ImportError:
-            raise UsageError("--plot needs matplotlib (pip install granmc[plot])") from None
+            raise UsageError("--plot needs matplotlib (pip install matplotlib)") from None
     if args.json:
         emit_json(d)
     else:
         lines = [f"closure   {res.closure}", f"S         {res.S:.10g}", f"N         {res.N:.10g}",
+                 f"g0        {res.g0}",
                  f"S/N       {res.S_over_N:.10g}" + (f" +- {d['S_over_N_stderr']:.3g}"
                                                      if d.get("S_over_N_stderr") else ""),
-                 f"lambda    {res.lam:.10g}",
+                 f"lambda    {'n/a (closure without scaling structure)' if res.lam is None else format(res.lam, '.10g')}",
                  f"T         min {res.T.min():.6g}  max {res.T.max():.6g}",
                  f"nu        min {res.nu.min():.6g}  max {res.nu.max():.6g}"]
         if res.rho_bar is not None:
             lines.append(f"rho_bar   {res.rho_bar:.10g}")
-        lines.append(f"converged {res.converged} in {res.iterations} Newton iterations "
-                     f"(residual {res.residual:.2e}, {res.seconds * 1e3:.1f} ms)")
+        lines.append(f"solved    in {res.iterations} Newton iterations ({res.path} path, "
+                     f"residual {res.residual:.2e}, {res.seconds * 1e3:.1f} ms)")
         print("\n".join(lines))
+        for w in res.warnings:
+            print(f"granmc: shear: warning [{w.code}]: {w.message}", file=sys.stderr)
+    if args.strict and res.warnings:
+        return EXIT_STRICT
     return 0

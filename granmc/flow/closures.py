@@ -246,8 +246,15 @@ class Closure:
         p = np.asarray(p, float)
         T = np.broadcast_to(np.asarray(T, float), p.shape)
         return invert_increasing(lambda x: self.pressure(x, T) / T,
-                                 lambda x: self.derivatives(x, T)["pressure"][0] / T,
+                                 lambda x: self._dp_dnu(x, T) / T,
                                  p / T, self.g0.nu_max, what="the pressure")
+
+    def _dp_dnu(self, nu, T):
+        if type(self).derivatives is Closure.derivatives:    # generic: differentiate p only
+            nu = np.asarray(nu, float)
+            hn = 1e-2 * np.minimum(nu, self.g0.nu_max - nu)
+            return richardson_derivative(lambda x: self.pressure(x, T), nu, hn)
+        return self.derivatives(nu, T)["pressure"][0]
 
     def scaling(self) -> ClosureScaling | None:
         """Constants of the scaling structure, or ``None`` if the closure lacks it."""
@@ -463,7 +470,41 @@ class LunClosure(Closure):
 
     def _x(self, nu):
         nu = np.asarray(nu, float)
-        return nu, self.g0(nu), nu * self.g0(nu)
+        if np.any(~(nu >= 0)) or np.any(nu >= self.g0.nu_max):
+            self.g0.check(nu)               # raises InputError naming the range
+        g = self.g0._value(nu)
+        return nu, g, nu * g
+
+    def derivatives(self, nu, T) -> dict:
+        """Analytic: every coefficient is f(nu) T^k, so d/dT = k f/T, and d/dnu
+        follows from x' = g0 + nu g0' term by term (tested against the
+        generic Richardson route of :meth:`Closure.derivatives`)."""
+        nu, g, x = self._x(nu)
+        T = np.asarray(T, float)
+        dg = self.g0._derivative(nu)
+        dx = g + nu * dg
+        eta = self.eta
+        sT = np.sqrt(T)
+        out = {}
+        p = RHO_P * nu * T * (1.0 + 4.0 * eta * x)
+        out["pressure"] = (RHO_P * T * (1.0 + 4.0 * eta * (x + nu * dx)), p / T)
+        ms = self._mu_star(T)
+        a1, a2 = 1.6 * eta, 1.6 * eta * (3.0 * eta - 2.0)
+        A, B = 1.0 + a1 * x, 1.0 + a2 * x
+        kb = 0.6 * eta * 256.0 / (5.0 * math.pi)
+        mu = self.c_v * (ms / (eta * (2.0 - eta)) * A * B / g + kb * ms * nu * x)
+        dAB_g = (a1 * dx * B + A * a2 * dx) / g - A * B * dg / (g * g)
+        out["shear_viscosity"] = (self.c_v * (ms / (eta * (2.0 - eta)) * dAB_g
+                                              + kb * ms * (x + nu * dx)), 0.5 * mu / T)
+        K = 75.0 * RHO_P * np.sqrt(math.pi * T) / (48.0 * eta * (41.0 - 33.0 * eta))
+        b1, b2 = 2.4 * eta, 2.4 * eta * eta * (4.0 * eta - 3.0)
+        cq = 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * eta * eta
+        C = (1.0 + b1 * x) * (1.0 + b2 * x) + cq * x * x
+        dC = b1 * dx * (1.0 + b2 * x) + (1.0 + b1 * x) * b2 * dx + 2.0 * cq * x * dx
+        out["conductivity"] = (K * (dC / g - C * dg / (g * g)), 0.5 * K * C / g / T)
+        cg = 12.0 * (1.0 - self.e ** 2) * RHO_P / math.sqrt(math.pi)
+        out["dissipation"] = (cg * (x + nu * dx) * T * sT, 1.5 * cg * nu * x * sT)
+        return out
 
     def pressure(self, nu, T):
         nu, g, x = self._x(nu)

@@ -310,13 +310,13 @@ class CouetteProblem(_Base):
         mu T^{1/2}/P and g_hat = gamma/(P T^{1/2}), iterated to a fixed point in T."""
         cl, Pm = self.closure, self.mean_pressure()
         T = 1.0
-        for _ in range(60):
+        for _ in range(40):
             nu = cl.nu_from_pressure(np.array([Pm]), np.array([T]))
             mh = float(cl.shear_viscosity(nu, T)[0]) * math.sqrt(T) / Pm
             gh = float(cl.dissipation(nu, T)[0]) / (Pm * math.sqrt(T))
             w, S = self._lumped(mh, gh)
             Tn = math.sqrt(T * w * w)          # damped (geometric mean) update
-            if abs(math.log(Tn / T)) < 1e-12:
+            if abs(math.log(Tn / T)) < 1e-8:      # a start: loose is enough
                 break
             T = Tn
         P = self.Pfix if self.Pfix is not None else self._hydrostatic(
