@@ -588,6 +588,7 @@ class MCClosure(ScalingClosure):
                        samples: int | None = None, threads: int | None = None,
                        nu: float = 0.3, T: float = 1.0, shear_rate: float = 0.1,
                        grad_T: float = 0.1, g0=None, nu_max=None,
+                       max_samples: int | None = None,
                        allow_unconverged: bool = False) -> "MCClosure":
         """Estimate the coefficients with :func:`granmc.integrals.estimator.estimate`.
 
@@ -623,6 +624,8 @@ class MCClosure(ScalingClosure):
             kw["rtol"] = rtol
         if threads is not None:
             kw["threads"] = threads
+        if max_samples is not None:
+            kw["max_samples"] = max_samples
         seeds = [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(4)]
         # TODO(g0-thread): pass g0= to FlowState once it has the field (the
         # quotients below are g0 independent for (38), so CS is exact here)

@@ -43,17 +43,18 @@ from ..errors import ConvergenceError
 
 __all__ = ["CouetteProblem", "ScalingCouetteProblem", "PARAMS"]
 
-PARAMS = ("gap", "n", "z0", "dU", "Qb", "Qt", "N", "gravity", "mode", "rho_bar")
+PARAMS = ("gap", "n", "z0", "dU", "Qb", "Qt", "N", "gravity", "mode", "rho_bar", "branch")
 
 
 class _Base:
     """Geometry and data shared by the Couette problems (z in [z0, z0 + gap])."""
 
     def __init__(self, closure: Closure, *, gap, n, z0, dU, Qb, Qt, N, gravity=0.0, mode="none",
-                 rho_bar=None):
+                 rho_bar=None, branch="dense"):
         self.closure = closure
         self.gap, self.n, self.z0, self.dU = gap, n, z0, dU
         self.Qb, self.Qt, self.N, self.gravity, self.mode, self.rho_bar = Qb, Qt, N, gravity, mode, rho_bar
+        self.branch = branch    # "dense" | "dilute": which lumped root starts Newton
         self.z = z0 + np.linspace(0.0, gap, n)
         self.h = gap / (n - 1)
         w = np.full(n, self.h)
@@ -306,22 +307,37 @@ class CouetteProblem(_Base):
         return np.concatenate([np.log(T), _logit(nu, self.nu_max), [0.0]])
 
     def initial_guess(self):
-        """Lumped start: the scaling quadratic with the closure's local mu_hat =
-        mu T^{1/2}/P and g_hat = gamma/(P T^{1/2}), iterated to a fixed point in T."""
-        cl, Pm = self.closure, self.mean_pressure()
-        T = 1.0
-        for _ in range(40):
-            nu = cl.nu_from_pressure(np.array([Pm]), np.array([T]))
-            mh = float(cl.shear_viscosity(nu, T)[0]) * math.sqrt(T) / Pm
-            gh = float(cl.dissipation(nu, T)[0]) / (Pm * math.sqrt(T))
-            w, S = self._lumped(mh, gh)
-            Tn = math.sqrt(T * w * w)          # damped (geometric mean) update
-            if abs(math.log(Tn / T)) < 1e-8:      # a start: loose is enough
-                break
-            T = Tn
+        """Lumped start: uniform T at the mean pressure Pm solving the global
+        balances S = dU mu/L and S dU = Qb + Qt + L gamma, i.e.
+        f(T) = dU^2 mu(nu, T)/L - (Qb + Qt) - L gamma(nu, T) = 0 with
+        p(nu, T) = Pm; scanned on a log grid of T (vectorised), refined
+        linearly in ln T at a sign change (the |f| minimum if none).
+
+        With streaming terms a given N can have two uniform solutions: a
+        dense, cold one and a dilute, hot one (the dilute pressure rho_p nu T
+        grows as nu -> 0 at fixed shear, since T ~ 1/nu^2).  ``branch``
+        picks the sign change at the lowest T ("dense") or the highest
+        ("dilute"); Newton and the continuation then follow that branch."""
+        cl, Pm, gap = self.closure, self.mean_pressure(), self.gap
+        lnT = np.linspace(-40.0, 40.0, 321)
+        T = np.exp(lnT)
+        with np.errstate(all="ignore"):
+            nu = cl.nu_from_pressure(np.full(T.shape, Pm), T)
+            f = (self.dU ** 2 * cl.shear_viscosity(nu, T) / gap - (self.Qb + self.Qt)
+                 - gap * cl.dissipation(nu, T))
+        ok = np.isfinite(f)
+        idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
+        if len(idx):
+            i = idx[0] if self.branch == "dense" else idx[-1]
+            t = f[i] / (f[i] - f[i + 1])
+            T0 = math.exp(lnT[i] + t * (lnT[i + 1] - lnT[i]))
+        else:
+            T0 = float(T[ok][np.argmin(np.abs(f[ok]))]) if np.any(ok) else 1.0
+        nu0 = cl.nu_from_pressure(np.array([Pm]), np.array([T0]))
+        S = self.dU * float(cl.shear_viscosity(nu0, T0)[0]) / gap
         P = self.Pfix if self.Pfix is not None else self._hydrostatic(
-            T, lambda P, T_: float(cl.nu_from_pressure(np.array([P]), np.array([T_]))[0]))
-        x = self._start_vector(np.full(self.n, w * w), P)
+            T0, lambda P, T_: float(cl.nu_from_pressure(np.array([P]), np.array([T_]))[0]))
+        x = self._start_vector(np.full(self.n, T0), P)
         x[-1] = S
         return x
 

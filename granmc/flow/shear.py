@@ -211,7 +211,9 @@ def _finish(prob, x, it, res, policy, *, u0, t0, inputs):
                        warnings=list(cl.warnings))
 
 
-def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy):
+def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy, branch):
+    if branch not in ("dense", "dilute"):
+        raise InputError(f"branch must be 'dense' or 'dilute', got {branch!r}")
     if not isinstance(closure, Closure):
         raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
     gap = check_real("L", gap, lo=0.0, lo_open=True)
@@ -258,7 +260,7 @@ def _with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
 def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                   points: int = 201, tol: float = 1e-10, max_iter: int = 50,
                   propagate: bool = True, path: str = "auto",
-                  policy: NewtonPolicy | None = None) -> ShearResult:
+                  policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
     """Gravity-free plane Couette flow, eqs (57)-(61), on z in [-L/2, L/2].
 
     Boundary conditions u(+-L/2) = +-U (57) and q_z(+-L/2) = +-Q (58); the
@@ -287,6 +289,12 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         Solver path (module docstring).
     policy : NewtonPolicy, optional
         The full numerical policy (overrides ``tol`` and ``max_iter``).
+    branch : {"dense", "dilute"}
+        With a closure that has streaming terms (``lun``, ``lun-mfix``) one N
+        can admit a dense, cold and a dilute, hot solution; this picks the
+        start of the iteration (:meth:`CouetteProblem.initial_guess`).
+        Closures of the scaling form have one solution and ignore nothing:
+        they have a single root, so both values give it.
 
     Returns
     -------
@@ -300,7 +308,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         No positive-temperature solution (e.g. lambda >= pi^2), no solution below
         the g0 model's packing limit (reason "packing"), or no convergence.
     """
-    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy)
+    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     Q = check_real("Q", Q)
     t0 = time.perf_counter()
     dissipative = _dissipates(closure)
@@ -316,17 +324,19 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         raise ConvergenceError("no steady solution: e = 1 and U = 0 give no shear work and no "
                                "dissipation; Q < 0 would heat without bound",
                                "no_positive_solution")
-    inputs = dict(L=gap, U=U, Q=Q, N=N, points=n, closure=closure.name, e=closure.e,
+    inputs = dict(L=gap, U=U, Q=Q, N=N, points=n, branch=branch, closure=closure.name, e=closure.e,
                   alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max, path=path,
                   tol=policy.tol, max_iter=policy.max_iter)
-    prob = _problem(closure, path, gap=gap, n=n, z0=-0.5 * gap, dU=2 * abs(U), Qb=Q, Qt=Q, N=N)
+    prob = _problem(closure, path, gap=gap, n=n, z0=-0.5 * gap, dU=2 * abs(U), Qb=Q, Qt=Q, N=N,
+                    branch=branch)
     prob, x, it, res = _solve(prob, policy)
     r = _finish(prob, x, it, res, policy, u0=-abs(U), t0=t0, inputs=inputs)
     if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
     if propagate:
         r = _with_stderr(closure, r, lambda c: solve_couette(
-            c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy))
+            c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy,
+            branch=branch))
     r.seconds = time.perf_counter() - t0
     return r
 
@@ -335,7 +345,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                           Q_bottom: float, Q_top: float, density: str = "mean",
                           rho_bar: float | None = None, points: int = 201, tol: float = 1e-10,
                           max_iter: int = 50, propagate: bool = True, path: str = "auto",
-                          policy: NewtonPolicy | None = None) -> ShearResult:
+                          policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
     """Plane shear flow under gravity, eqs (50)-(56), on z in [0, L].
 
     u(0) = 0, u(L) = U; N = P_zz(0); q_z(0) = -Q_bottom, q_z(L) = +Q_top.
@@ -354,7 +364,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     ------
     InputError, ConvergenceError
     """
-    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy)
+    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     gravity = check_real("G", G, lo=0.0)
     Qb = check_real("Q_bottom", Q_bottom)
     Qt = check_real("Q_top", Q_top)
@@ -378,11 +388,11 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
         raise ConvergenceError("no steady solution: e = 1 needs Q_bottom + Q_top > 0",
                                "no_positive_solution")
     inputs = dict(L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
-                  rho_bar=rho_bar, points=n, closure=closure.name, e=closure.e,
+                  rho_bar=rho_bar, points=n, branch=branch, closure=closure.name, e=closure.e,
                   alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max, path=path,
                   tol=policy.tol, max_iter=policy.max_iter)
     prob = _problem(closure, path, gap=gap, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N,
-                    gravity=gravity, mode=density, rho_bar=rho_bar)
+                    gravity=gravity, mode=density, rho_bar=rho_bar, branch=branch)
     prob, x, it, res = _solve(prob, policy)
     r = _finish(prob, x, it, res, policy, u0=0.0, t0=t0, inputs=inputs)
     if U < 0:
@@ -390,6 +400,6 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     if propagate:
         r = _with_stderr(closure, r, lambda c: solve_couette_gravity(
             c, L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
-            rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy))
+            rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy, branch=branch))
     r.seconds = time.perf_counter() - t0
     return r
