@@ -5,6 +5,11 @@ Gravity-free S/N is grid-exact (discrete conservation reproduces (66)), so the
 table also shows the max relative error of the T profile against the corrected
 (64); the gravity (mean-density) table shows the O(h^2) error of S/N against a
 Richardson-extrapolated reference.  Times are medians of repeated solves.
+
+Then: the scaling (fast) path against the general path on the same closure
+(identical discrete solutions; ratio general/scaling from one run), and the
+S/N of one flow under every closure and every g0 model (the table of
+docs/shear.md).
 """
 import math
 import statistics
@@ -12,8 +17,9 @@ import time
 
 import numpy as np
 
-from granmc.flow.closures import ClosedFormClosure
+from granmc.flow.closures import ClosedFormClosure, MCClosure, make_closure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
+from granmc.theory.g0 import G0_MODELS
 
 E, ALPHA, L, U, N, Q = 0.9, 1.0, 20.0, 1.0, 1.0, 0.002
 CF = ClosedFormClosure(E, ALPHA)
@@ -73,6 +79,51 @@ def main():
                                                      Q_top=0.002, density="full", points=201), reps=3)
     print(f"gravity, full density, 201 points: S/N={r.S_over_N:.10g} rho_bar={r.rho_bar:.6g} "
           f"median {t * 1e3:.1f} ms ({r.iterations} Newton iterations incl. continuation)")
+    print()
+    paths_table()
+    print()
+    closure_g0_table()
+
+
+def paths_table():
+    """Scaling path vs general path, same closure (closed forms), same discrete solution."""
+    print("scaling path vs general path (closure closed, e=0.9): median ms, ratio general/scaling")
+    print(f"{'problem':>14} {'points':>7} {'scaling ms':>11} {'general ms':>11} {'ratio':>6} {'|dS/N|/S/N':>11}")
+    cases = {
+        "flat": lambda n, p: solve_couette(CF, L=L, U=U, Q=Q, N=N, points=n, path=p),
+        "gravity mean": lambda n, p: solve_couette_gravity(CF, L=L, U=U, N=N, G=0.002, Q_bottom=0.001,
+                                                           Q_top=0.002, density="mean", rho_bar=1.5,
+                                                           points=n, path=p),
+        "gravity full": lambda n, p: solve_couette_gravity(CF, L=L, U=U, N=N, G=0.002, Q_bottom=0.001,
+                                                           Q_top=0.002, density="full", points=n, path=p),
+    }
+    for name, fn in cases.items():
+        for n in (51, 201, 801):
+            reps = 5 if n <= 201 else 3
+            ts, r1 = median_time(lambda: fn(n, "scaling"), reps=reps)
+            tg, r2 = median_time(lambda: fn(n, "general"), reps=reps)
+            print(f"{name:>14} {n:7d} {ts * 1e3:11.2f} {tg * 1e3:11.2f} {tg / ts:6.2f} "
+                  f"{abs(r2.S_over_N / r1.S_over_N - 1):11.1e}")
+
+
+def closure_g0_table():
+    """S/N of the README flows under every closure and every g0 (docs/shear.md)."""
+    sc = ClosedFormClosure(E, ALPHA).scaling()
+    mc = MCClosure(E, ALPHA, a_p=sc.a_p, a_mu=sc.a_mu, a_k=sc.a_k, a_g=sc.a_g)   # = closed, no MC noise
+    print("S/N by closure and g0 (e=0.9; flat: L=20 U=1 Q=0.002 N=1; full: the README gravity "
+          "example G=0.002 Q_bottom=0.001 Q_top=0.002 density full), 201 points")
+    names = sorted(G0_MODELS)
+    print(f"{'closure':>16} | " + " | ".join(f"{g:>26}" for g in names))
+    print(f"{'':>16} | " + " | ".join(f"{'flat S/N   full S/N  max nu':>26}" for _ in names))
+    for kind in ("closed", "lun", "lun-collisional", "lun-mfix"):
+        cells = []
+        for g in names:
+            cl = make_closure(kind, E, g0=g)
+            f = solve_couette(cl, L=L, U=U, Q=Q, N=N, points=201)
+            h = solve_couette_gravity(cl, L=L, U=U, N=N, G=0.002, Q_bottom=0.001, Q_top=0.002,
+                                      density="full", points=201)
+            cells.append(f"{f.S_over_N:.5f}  {h.S_over_N:.5f}  {h.nu.max():.4f}")
+        print(f"{kind:>16} | " + " | ".join(f"{c:>26}" for c in cells))
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from granmc.flow.closures import ClosedFormClosure, LunClosure
+from granmc.flow.closures import ClosedFormClosure, LunClosure, LunCollisionalClosure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 
 
@@ -17,7 +17,9 @@ def main(path="docs/shear_profile.png"):
     runs = [
         ("JS83, Q=0.002 (λ>0)", solve_couette(cf, L=20, U=1, Q=0.002, N=1, points=201)),
         ("JS83, Q=-0.002 (λ<0)", solve_couette(cf, L=20, U=1, Q=-0.002, N=1, points=201)),
-        ("Lun84 coll., Q=0.002", solve_couette(LunClosure(0.9), L=20, U=1, Q=0.002, N=1, points=201)),
+        ("Lun84 coll., Q=0.002", solve_couette(LunCollisionalClosure(0.9), L=20, U=1, Q=0.002, N=1,
+                                               points=201)),
+        ("Lun84 full, Q=0.002", solve_couette(LunClosure(0.9), L=20, U=1, Q=0.002, N=1, points=201)),
     ]
     full = solve_couette_gravity(cf, L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002,
                                  density="full", points=201)

@@ -11,9 +11,12 @@ Jacobian), hand it to the generic Newton iteration and continuation
   0 < nu < nu_max of the g0 model for every iterate) and S; any closure.
 * ``path="scaling"``: closures of the form ``a Phi(nu) T^k`` only; unknowns
   ln T and S (plus P_zz for the full density), nu eliminated.  Same discrete
-  solution as the general path (tested), measured faster
-  (``benchmarks/bench_shear.py``).
-* ``path="auto"`` (default): scaling when the closure has the structure.
+  solution as the general path (tested).
+* ``path="auto"`` (default): scaling when the closure has the structure and
+  the density is not "full"; measured in ``benchmarks/bench_shear.py`` (one
+  run, closed forms): general/scaling time 1.5-1.8 without gravity, 1.8-1.9
+  with the mean density, but 0.20-0.25 with the full density, where the
+  scaling path pays for inverting nu(P, T) at every residual.
 
 A closure's own uncertainty (``closure.perturbations()``, e.g. the Monte
 Carlo closure) is propagated by re-solving at +-1 stderr of each input.
@@ -132,7 +135,11 @@ def lambda_parameter(sc: ClosureScaling, S_over_N: float, gap: float) -> float:
 # --------------------------------------------------------------------------
 def _problem(closure: Closure, path: str, **params):
     if path == "auto":
-        path = "scaling" if closure.scaling() is not None else "general"
+        # measured (benchmarks/bench_shear.py): the scaling path is 1.5-1.9x faster
+        # without gravity and with the mean density, but 4-5x slower with the full
+        # density (it inverts nu from P at every residual); the general path there
+        scaling = closure.scaling() is not None and params.get("mode", "none") != "full"
+        path = "scaling" if scaling else "general"
     if path == "scaling":
         if closure.scaling() is None:
             raise InputError(f"path='scaling' needs a closure of the form a Phi(nu) T^k; "
