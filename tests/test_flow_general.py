@@ -11,7 +11,7 @@ import pytest
 from granmc.errors import ConvergenceError, WarningRecord
 from granmc.flow.closures import MCClosure, make_closure
 from granmc.flow.newton import NewtonPolicy, newton
-from granmc.flow.problems import CouetteProblem, ScalingCouetteProblem
+from granmc.flow.problems import CouetteProblem
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.theory.g0 import G0_MODELS
 
@@ -46,6 +46,44 @@ def test_scaling_and_general_paths_agree(kind, case):
     np.testing.assert_allclose(b.nu, a.nu, rtol=1e-9)
     np.testing.assert_allclose(b.q_z, a.q_z, rtol=1e-7, atol=1e-12)
     assert b.lam == pytest.approx(a.lam, rel=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("mode", ["none", "mean", "full"])
+@pytest.mark.parametrize("cls", ["general", "scaling"])
+def test_jacobian_matches_finite_differences(kind, mode, cls):
+    """The analytic sparse Jacobian of each problem object, column by column."""
+    from granmc.flow.problems import ScalingCouetteProblem
+    if cls == "scaling" and kind == "lun":
+        pytest.skip("no scaling structure")
+    cl = make_closure(kind, 0.8, g0="lun-savage")
+    Prob = CouetteProblem if cls == "general" else ScalingCouetteProblem
+    prob = Prob(cl, gap=5.0, n=9, z0=0.0, dU=1.0, Qb=0.01, Qt=0.02, N=1.0,
+                gravity=0.0 if mode == "none" else 0.05, mode=mode,
+                rho_bar=1.0 if mode == "mean" else None)
+    rng = np.random.default_rng(1)
+    x = prob.initial_guess()
+    x[:prob.n] += 0.1 * rng.standard_normal(prob.n)      # a non-uniform state
+    if cls == "general":
+        x[prob.n:2 * prob.n] += 0.1 * rng.standard_normal(prob.n)
+    R, J, _ = prob.residual(x, jac=True)
+    J = J.toarray()
+    for j in range(prob.nunk):
+        h = 1e-6 * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        col = (prob.residual(xp)[0] - prob.residual(xm)[0]) / (2 * h)
+        np.testing.assert_allclose(J[:, j], col, rtol=1e-5, atol=1e-7 * np.max(np.abs(col)) + 1e-12,
+                                   err_msg=f"column {j}")
+
+
+def test_auto_path_choice():
+    cf = make_closure("closed", 0.9)
+    assert solve_couette(cf, points=21, **FLAT).path == "scaling"
+    assert solve_couette_gravity(cf, points=21, density="mean", rho_bar=1.5, **GRAV).path == "scaling"
+    assert solve_couette_gravity(cf, points=21, **README_FULL).path == "general"
+    assert solve_couette(make_closure("lun", 0.9), points=21, **FLAT).path == "general"
 
 
 def test_scaling_path_refuses_a_general_closure():

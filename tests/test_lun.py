@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import (Closure, LunClosure, LunCollisionalClosure, RHO_P,
-                                  make_closure, richardson_derivative)
+from granmc.flow.closures import Closure, LunClosure, make_closure, richardson_derivative
 from granmc.theory.g0 import G0_MODELS, get_g0
 
 

@@ -264,13 +264,6 @@ class Closure:
         """The closure's independent uncertain inputs (empty: deterministic)."""
         return []
 
-    def describe(self) -> dict:
-        d = dict(closure=self.name, e=self.e, alpha=self.alpha, g0=self.g0.to_dict())
-        sc = self.scaling()
-        if sc is not None:
-            d.update(a_p=sc.a_p, a_mu=sc.a_mu, a_k=sc.a_k, a_g=sc.a_g)
-        return d
-
     def __repr__(self):
         return f"{type(self).__name__}(e={self.e:g}, alpha={self.alpha}, g0={self.g0!r})"
 

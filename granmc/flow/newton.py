@@ -8,7 +8,6 @@ frozen :class:`NewtonPolicy`.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .closures import RHO_P, Closure, ClosureScaling
-from .newton import DEFAULT_POLICY, NewtonPolicy, max_log_T_jump, solve_flat, solve_gravity
+from .newton import NewtonPolicy, max_log_T_jump, solve_flat, solve_gravity
 from .problems import CouetteProblem, ScalingCouetteProblem
-from ..errors import ConvergenceError, InputError, WarningRecord
+from ..errors import ConvergenceError, InputError
 from ..results import Result
 from ..theory.state import check_int, check_real
 
