@@ -42,8 +42,9 @@ def register(subparsers) -> None:
                    help="solver path (default auto: scaling for closures of the form a Phi T^k)")
     p.add_argument("--strict", action="store_true",
                    help="exit with status 4 if the result carries any warning")
-    p.add_argument("--mc-rtol", type=float, default=2e-3, help="estimator rtol for --closure mc")
-    p.add_argument("--seed", type=int, default=0, help="estimator seed for --closure mc")
+    p.add_argument("--mc-rtol", type=float, default=None,
+                   help="estimator rtol for --closure mc (default 2e-3)")
+    p.add_argument("--seed", type=int, default=None, help="estimator seed for --closure mc (default 0)")
     p.add_argument("--mc-allow-unconverged", action="store_true",
                    help="use MC coefficients that missed --mc-rtol (the result then carries a "
                         "not-converged warning) instead of exiting with status 3")
@@ -61,8 +62,11 @@ def _closure(args):
     from ..flow.closures import make_closure
     kw = dict(g0=args.g0, nu_max=args.nu_max, mfix_alpha=args.mfix_alpha)
     if args.closure == "mc":
-        return make_closure("mc", args.e, args.alpha, rtol=args.mc_rtol, seed=args.seed,
+        return make_closure("mc", args.e, args.alpha, rtol=2e-3 if args.mc_rtol is None else args.mc_rtol,
+                            seed=0 if args.seed is None else args.seed,
                             allow_unconverged=args.mc_allow_unconverged, **kw)
+    if args.mc_rtol is not None or args.seed is not None or args.mc_allow_unconverged:
+        raise UsageError("--mc-rtol, --seed and --mc-allow-unconverged apply only to --closure mc")
     return make_closure(args.closure, args.e, args.alpha, **kw)
 
 
@@ -91,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--rho-bar is required with --density mean (eq 51)")
         if density == "full" and args.rho_bar is not None:
             raise UsageError("--rho-bar is not an input with --density full (rho_bar is reported)")
-    if args.closure == "mc":
+    if args.closure == "mc" and args.mc_rtol is not None:
         from ..theory.state import check_real
         check_real("mc-rtol", args.mc_rtol, lo=0.0, hi=0.5, lo_open=True)
     try:
