@@ -300,8 +300,8 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         With a closure that has streaming terms (``lun``, ``lun-mfix``) one N
         can admit a dense, cold and a dilute, hot solution; this picks the
         start of the iteration (:meth:`CouetteProblem.initial_guess`).
-        Closures of the scaling form have one solution and ignore nothing:
-        they have a single root, so both values give it.
+        Closures of the scaling form have a single uniform root, so both
+        values give the same solution.
 
     Returns
     -------
