@@ -36,6 +36,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     estimate.register(sub)
     shear.register(sub)
+    from . import plot, sweep  # granmc sweep, granmc plot (issue 10)
+    for m in (sweep, plot): m.register(sub)  # noqa: E701
     return p
 
 

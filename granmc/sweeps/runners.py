@@ -1,0 +1,366 @@
+"""Point runners: what one sweep point computes, by base kind, and their registry.
+
+A runner turns one :class:`~granmc.sweeps.grid.Point` (resolved parameters +
+seed) into the output part of one row.  The engine knows nothing else about
+the physics, so a new base kind (a scene, ``dem-shear``) is one call::
+
+    from granmc.sweeps.runners import Runner, register
+
+    class MySceneRunner(Runner):
+        kind = "my-scene"
+        def outputs(self, sweep): return [("S_over_N", float), ...]
+        def run(self, point): return {"S_over_N": ..., "samples": ..., "method": ...}
+
+    register("my-scene", MySceneRunner())
+
+and, for ``granmc sweep SCENE.toml``, :func:`register_scene_loader` with a
+function ``path -> (kind, base parameters dict)``.
+
+A runner must be picklable (it is shipped to worker processes and Dask
+workers; a module-level class with plain attributes is) and deterministic:
+``run`` may depend only on ``point.params`` and ``point.seed``.
+
+Two runners are built in:
+
+* ``"state"``: a :class:`~granmc.theory.state.FlowState` exactly as
+  ``granmc estimate`` takes it (its parameters are the ``estimate`` flags,
+  built by :func:`granmc.cli.estimate.state_from_args`), estimated by
+  :func:`granmc.integrals.estimator.estimate`;
+* ``"couette"``: plane Couette flow (section 7) as ``granmc shear`` takes it,
+  solved by :func:`granmc.flow.shear.solve_couette` or
+  :func:`~granmc.flow.shear.solve_couette_gravity` with a closure from
+  :func:`granmc.flow.closures.make_closure`.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from dataclasses import dataclass
+
+from ..errors import ConvergenceError, GranmcWarning, InputError
+from ..results import OUTPUT_NAMES
+from .grid import COMPONENT_BASES, component_index, component_names
+
+__all__ = ["Param", "Runner", "StateRunner", "CouetteRunner", "register", "get", "kinds",
+           "register_scene_loader", "scene_loader", "META_COLUMNS", "warning_codes"]
+
+#: columns every row ends with, after the runner's outputs
+META_COLUMNS = (("seed", int), ("samples", int), ("seconds", float), ("method", str),
+                ("warnings", str), ("error", str))
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a base kind: its command-line flag, value type,
+    default, allowed words (``choices``) and help."""
+
+    name: str
+    flag: str
+    type: type = float
+    default: object = None
+    choices: tuple | None = None
+    help: str = ""
+    required: bool = False
+    scalar: bool = True          # False: a whole vector/matrix, fixed only (its entries sweep)
+
+
+class Runner:
+    """Base class of point runners (see the module docstring)."""
+
+    kind = ""
+
+    def parameters(self) -> dict[str, Param]:
+        """The parameters a sweep of this kind takes (name -> :class:`Param`);
+        the CLI turns them into ``--flag SPEC`` options.  Default: none (a scene
+        kind gets its parameters from the scene file)."""
+        return {}
+
+    def validate(self, sweep) -> None:
+        """Raise :class:`~granmc.errors.InputError` before any work if a point is bad."""
+
+    def outputs(self, sweep) -> list[tuple[str, type]]:
+        """(column, type) of the outputs, in order."""
+        raise NotImplementedError
+
+    def warmup(self, sweep) -> None:
+        """Compile / load the numba kernels this sweep needs (once per worker)."""
+
+    def run(self, point) -> dict:
+        """Outputs of one point, plus ``samples``, ``seconds``, ``method`` and
+        ``warnings`` (a ``;``-joined string of warning codes); ``error`` for a
+        point that has no answer (e.g. a :class:`ConvergenceError`)."""
+        raise NotImplementedError
+
+
+_RUNNERS: dict[str, Runner] = {}
+_SCENE_LOADER = None
+
+
+def register(kind: str, runner: Runner, *, replace: bool = False) -> Runner:
+    """Make ``runner`` the runner of base ``kind``.  Registering a taken kind
+    needs ``replace=True``."""
+    if not isinstance(runner, Runner):
+        raise TypeError(f"runner must be a granmc.sweeps.runners.Runner, got {type(runner).__name__}")
+    if kind in _RUNNERS and not replace:
+        raise ValueError(f"a runner for {kind!r} is already registered")
+    _RUNNERS[kind] = runner
+    return runner
+
+
+def get(kind: str) -> Runner:
+    try:
+        return _RUNNERS[kind]
+    except KeyError:
+        raise InputError(f"no sweep runner for base kind {kind!r}; known: {', '.join(kinds())}") from None
+
+
+def kinds() -> list[str]:
+    return sorted(_RUNNERS)
+
+
+def register_scene_loader(loader) -> None:
+    """``loader(path) -> (kind, base dict)`` reads a scene file for ``granmc sweep SCENE``."""
+    global _SCENE_LOADER
+    _SCENE_LOADER = loader
+
+
+def scene_loader():
+    return _SCENE_LOADER
+
+
+# --------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------
+_CODE_OF = {"NegativeWeightWarning": "negative-weight", "ConvergenceWarning": "not-converged",
+            "IgnoredInputWarning": "ignored-input"}
+
+
+def warning_codes(result, caught=()) -> str:
+    """``;``-joined warning codes of ``result``: its ``warnings`` records where
+    it has them, else the granmc Python warnings caught while it ran."""
+    recs = getattr(result, "warnings", None)
+    if recs is not None:
+        codes = [w.code for w in recs]
+    else:
+        codes = []
+        for w in caught:
+            if not issubclass(w.category, GranmcWarning):
+                continue
+            msg = str(w.message)
+            if msg.startswith("[") and "]" in msg:
+                codes.append(msg[1:msg.index("]")])
+            else:
+                codes.append(_CODE_OF.get(w.category.__name__, w.category.__name__))
+    if getattr(result, "converged", True) is False and "not-converged" not in codes:
+        codes.append("not-converged")
+    return ";".join(dict.fromkeys(codes))
+
+
+def _params_from_cli(register_fn, skip) -> dict[str, Param]:
+    """The parameters of a ``granmc`` subcommand, read from its own parser, so a
+    sweep takes exactly the flags (names, types, defaults, choices) it does."""
+    from ..cli.common import Parser
+    sub = Parser().add_subparsers(parser_class=Parser)
+    register_fn(sub)
+    (parser,) = sub.choices.values()
+    out = {}
+    for act in parser._actions:
+        if not act.option_strings or act.dest in skip or isinstance(
+                act, (argparse._HelpAction, argparse._StoreTrueAction)):
+            continue
+        flag = max(act.option_strings, key=len)
+        kind = act.type if act.type in (int, float) else str
+        out[act.dest] = Param(act.dest, flag, kind, act.default,
+                              tuple(act.choices) if act.choices else None, act.help or "",
+                              bool(act.required), act.dest not in COMPONENT_BASES)
+    return out
+
+
+def _resolved(p: dict) -> dict:
+    return {k: v for k, v in p.items() if "." not in k}
+
+
+# --------------------------------------------------------------------------
+# state: granmc estimate
+# --------------------------------------------------------------------------
+class StateRunner(Runner):
+    """One ``granmc estimate`` per point.  Gradient entries are parameters of
+    their own (``grad_u.xz``, ``grad_T.z``, ``grad_nu.x``; see
+    :mod:`granmc.sweeps.grid`); ``time_budget`` is refused (not reproducible)."""
+
+    kind = "state"
+
+    def parameters(self) -> dict[str, Param]:
+        from ..cli.estimate import register as reg
+        ps = _params_from_cli(reg, skip={"seed", "threads", "json"})
+        for base in COMPONENT_BASES:
+            for name in component_names(base):
+                ps[name] = Param(name, "--" + name.replace("_", "-", 1), float, None,
+                                 help=f"one entry of --{base.replace('_', '-', 1)}")
+        return ps
+
+    def namespace(self, params: dict) -> argparse.Namespace:
+        """The ``granmc estimate`` namespace of a point: the base flags, with the
+        addressed gradient entries written into ``grad_u``/``grad_T``/``grad_nu``."""
+        from ..cli.common import UsageError, parse_matrix, parse_vector
+        ns = argparse.Namespace(**_resolved(params))
+        comps = {k: v for k, v in params.items() if "." in k and v is not None}
+        for base in COMPONENT_BASES:
+            mine = {k: v for k, v in comps.items() if k.startswith(base + ".")}
+            if not mine:
+                continue
+            if base == "grad_u" and ns.shear is not None:
+                raise UsageError("give either --shear or --grad-u.ij entries, not both")
+            cur = getattr(ns, base)
+            flag = "--" + base.replace("_", "-", 1)
+            if base == "grad_u":
+                m = [list(r) for r in (parse_matrix(flag, cur) if cur is not None else [[0.0] * 3] * 3)]
+                for k, v in mine.items():
+                    i, j = component_index(k)[1]
+                    m[i][j] = float(v)
+                setattr(ns, base, ";".join(",".join(repr(x) for x in r) for r in m))
+            else:
+                vec = list(parse_vector(flag, cur))
+                for k, v in mine.items():
+                    vec[component_index(k)[1][0]] = float(v)
+                setattr(ns, base, ",".join(repr(x) for x in vec))
+        return ns
+
+    def state(self, params: dict):
+        from ..cli.estimate import state_from_args
+        return state_from_args(self.namespace(params))
+
+    def validate(self, sweep) -> None:
+        if sweep.base.get("time_budget") is not None or "time_budget" in sweep.swept_names:
+            raise InputError("--time-budget is not reproducible (the sample count depends on the "
+                             "machine); use --samples or --rtol in a sweep")
+        for p in sweep.points():           # FlowState validation: cheap, before any work
+            self.state(p.params)
+
+    def outputs(self, sweep):
+        return [(f"{n}{s}", float) for n in OUTPUT_NAMES for s in ("", "_stderr", "_closed")]
+
+    def warmup(self, sweep) -> None:
+        from ..integrals.estimator import estimate
+        seen = set()
+        for p in sweep.points():
+            key = (p.params.get("sampler"), p.params.get("f2"))
+            if key in seen:
+                continue
+            seen.add(key)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                estimate(self.state(p.params), samples=1 << 16, seed=0, sampler=key[0], f2=key[1])
+            if len(seen) == len(_choices(sweep, "sampler")) * len(_choices(sweep, "f2")):
+                break
+
+    def run(self, point) -> dict:
+        from ..integrals.estimator import estimate
+        ns = self.namespace(point.params)
+        from ..cli.estimate import state_from_args
+        st = state_from_args(ns)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = estimate(st, samples=ns.samples, rtol=ns.rtol, time_budget=ns.time_budget,
+                         max_samples=ns.max_samples, seed=point.seed, sampler=ns.sampler, f2=ns.f2)
+        v, se, cf = r.flat()
+        row = {}
+        for name, a, b, c in zip(OUTPUT_NAMES, v, se, cf):
+            row[name], row[name + "_stderr"], row[name + "_closed"] = float(a), float(b), float(c)
+        row.update(samples=int(r.samples), seconds=float(r.seconds), method=r.sampler,
+                   warnings=warning_codes(r, caught))
+        return row
+
+
+def _choices(sweep, name):
+    vals = dict(sweep.axes).get(name)
+    return vals if vals is not None else [sweep.base.get(name)]
+
+
+# --------------------------------------------------------------------------
+# couette: granmc shear
+# --------------------------------------------------------------------------
+COUETTE_OUTPUTS = ("S_over_N", "S_over_N_stderr", "lambda", "lambda_stderr", "S", "S_stderr",
+                   "nu_min", "nu_max", "T_min", "T_max", "rho_bar", "iterations")
+
+
+class CouetteRunner(Runner):
+    """One plane-Couette solve per point, with the ``granmc shear`` parameters.
+    A point without a positive-temperature solution gets a row whose ``error``
+    is the solver's reason and message (outputs empty)."""
+
+    kind = "couette"
+
+    def parameters(self) -> dict[str, Param]:
+        from ..cli.shear import register as reg
+        return _params_from_cli(reg, skip={"seed", "json", "plot"})
+
+    @staticmethod
+    def solver_args(p: dict) -> tuple[str, dict]:
+        """(solver name, keyword arguments) of a point; InputError for bad combinations."""
+        gravity = p.get("gravity") is not None
+        common = dict(L=p["L"], U=p["U"], N=p["N"], points=p["points"])
+        if not gravity:
+            for k in ("rho_bar", "Q_bottom", "Q_top", "density"):
+                if p.get(k) is not None:
+                    raise InputError(f"--{k.replace('_', '-')} needs --gravity G")
+            if p.get("Q") is None:
+                raise InputError("--Q is required without --gravity")
+            return "solve_couette", dict(common, Q=p["Q"])
+        if p.get("Q") is not None and (p.get("Q_bottom") is not None or p.get("Q_top") is not None):
+            raise InputError("give either --Q (both plates) or --Q-bottom/--Q-top with --gravity")
+        qb = p["Q_bottom"] if p.get("Q_bottom") is not None else p.get("Q")
+        qt = p["Q_top"] if p.get("Q_top") is not None else p.get("Q")
+        if qb is None or qt is None:
+            raise InputError("--Q-bottom and --Q-top (or --Q) are required with --gravity")
+        return "solve_couette_gravity", dict(common, G=p["gravity"], Q_bottom=qb, Q_top=qt,
+                                             density=p.get("density") or "mean",
+                                             rho_bar=p.get("rho_bar"))
+
+    def validate(self, sweep) -> None:
+        for name in ("e", "L", "U", "N"):
+            if sweep.base.get(name) is None and name not in sweep.swept_names:
+                raise InputError(f"--{name} is required for a couette sweep")
+        for p in sweep.points():
+            self.solver_args(p.params)
+
+    def outputs(self, sweep):
+        return [(c, int if c == "iterations" else float) for c in COUETTE_OUTPUTS]
+
+    def warmup(self, sweep) -> None:
+        if "mc" in _choices(sweep, "closure"):
+            from ..integrals.estimator import estimate
+            from ..theory.state import FlowState
+            estimate(FlowState(nu=0.3, e=0.8), samples=1 << 16, seed=0)
+
+    def run(self, point) -> dict:
+        from ..flow import shear
+        from ..flow.closures import make_closure
+        p = point.params
+        t0 = time.perf_counter()
+        name, kw = self.solver_args(p)
+        mc = p["closure"] == "mc"
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            closure = make_closure(p["closure"], p["e"], p["alpha"],
+                                   **(dict(rtol=p["mc_rtol"], seed=point.seed) if mc else {}))
+            samples = closure.info["samples"] if mc else None
+            try:
+                res = getattr(shear, name)(closure, **kw)
+            except ConvergenceError as exc:
+                return dict(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
+                            warnings=warning_codes(None, caught), error=f"{exc.reason}: {exc}")
+        se = res.stderr or {}
+        row = dict(S_over_N=res.S_over_N, S_over_N_stderr=se.get("S_over_N"), S=res.S,
+                   S_stderr=se.get("S"), iterations=res.iterations, rho_bar=res.rho_bar,
+                   nu_min=float(res.nu.min()), nu_max=float(res.nu.max()),
+                   T_min=float(res.T.min()), T_max=float(res.T.max()))
+        row["lambda"], row["lambda_stderr"] = res.lam, se.get("lambda")
+        row.update(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
+                   warnings=warning_codes(res, caught))
+        return row
+
+
+register("state", StateRunner())
+register("couette", CouetteRunner())
