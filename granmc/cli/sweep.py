@@ -56,7 +56,7 @@ def parse_sweep_args(argv: list[str]) -> tuple[dict, list[tuple[str, str]], str 
                 i += 1
                 continue
             if not eq:
-                if i + 1 >= len(argv):
+                if i + 1 >= len(argv) or argv[i + 1].startswith("--"):
                     raise UsageError(f"{flag} needs a value")
                 val = argv[i + 1]
                 i += 1

@@ -204,7 +204,9 @@ class StateRunner(Runner):
         """The ``granmc estimate`` namespace of a point: the base flags, with the
         addressed gradient entries written into ``grad_u``/``grad_T``/``grad_nu``."""
         from ..cli.common import UsageError, parse_matrix, parse_vector
-        ns = argparse.Namespace(**_resolved(params))
+        if getattr(self, "_defaults", None) is None:
+            self._defaults = {n: p.default for n, p in self.parameters().items() if "." not in n}
+        ns = argparse.Namespace(**{**self._defaults, **_resolved(params)})
         comps = {k: v for k, v in params.items() if "." in k and v is not None}
         for base in COMPONENT_BASES:
             mine = {k: v for k, v in comps.items() if k.startswith(base + ".")}

@@ -158,7 +158,8 @@ class CsvStore:
         self._fd = None
         self._size = 0
         self.done: set[int] = set()
-        self._write = os.write               # replaceable in tests (full-disk simulation)
+
+    _write = staticmethod(os.write)          # replaceable in tests (full-disk simulation)
 
     # -- opening -----------------------------------------------------------
     def open(self) -> set[int]:
