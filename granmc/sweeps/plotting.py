@@ -63,6 +63,14 @@ def label(name: str) -> str:
     return sym + suffix + (f" [{unit}]" if unit else "")
 
 
+def _short(name: str) -> str:
+    """The symbol of a column (the math part of its label), else its name."""
+    lab = label(name)
+    i = lab.find("$")
+    j = lab.find("$", i + 1)
+    return lab[i:j + 1] if i >= 0 and j > i else name
+
+
 def _num(s):
     if s is None or s == "":
         return math.nan
@@ -130,6 +138,7 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     xs_all = []
     for ax, y in zip(axes[:, 0], ys):
+        closed = False
         for k, (h, rs) in enumerate(sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))):
             rs = sorted(rs, key=lambda r: _num(r[x]))
             xs = [_num(r[x]) for r in rs]
@@ -137,14 +146,18 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
             vs = [_num(r[y]) for r in rs]
             se = [_num(r[y + "_stderr"]) for r in rs] if y + "_stderr" in cols else None
             c = colors[k % len(colors)]
-            tag = f"{label(hue).split(' [')[0]} = {h:g}" if isinstance(h, float) else (
-                f"{hue} = {h}" if hue else "")
+            tag = (f"{_short(hue)} = {h:g}" if isinstance(h, float) else f"{_short(hue)} = {h}") if hue else (
+                "MC ± SE")
             have_se = se is not None and any(isinstance(s, float) and math.isfinite(s) for s in se)
             ax.errorbar(xs, vs, yerr=se if have_se else None, fmt="o", ms=4, capsize=3, color=c,
-                        label=(tag + " " if tag else "") + ("MC ± SE" if have_se else y))
+                        label=tag if hue or have_se else _short(y))
             if y + "_closed" in cols:
-                ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.3,
-                        label=(tag + " " if tag else "") + "closed form (40)-(42)")
+                ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.3)
+                closed = True
+        if closed:
+            ax.plot([], [], "-", color="0.4", lw=1.3, label="closed form (40)-(42)")
+            if hue:
+                ax.errorbar([], [], yerr=[], fmt="o", ms=4, capsize=3, color="0.4", label="MC ± SE")
         ax.set_ylabel(label(y))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
