@@ -421,3 +421,47 @@ def test_registering_a_new_kind(tmp_path):
             a * 2 + np.random.default_rng(point_seed(4, i)).random() for i, a in enumerate([1, 2, 3])]
     finally:
         runners._RUNNERS.pop("toy", None)
+
+
+def test_point_specific_input_error_is_an_error_row(tmp_path, capsys):
+    # rho_bar G L >= N at the larger G only: that point gets an error row, the sweep goes on
+    out = tmp_path / "g.csv"
+    assert sweep_cli("--base", "couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1",
+                     "--gravity", "0.001,0.1", "--Q", "0.001", "--rho-bar", "0.5",
+                     "--out", str(out), "--workers", "1") == 0
+    a, b = rows_of(out)
+    assert a["error"] == "" and float(a["S_over_N"]) > 0
+    assert b["error"].startswith("input: N must exceed") and b["S_over_N"] == ""
+    assert "1 without a solution" in capsys.readouterr().err
+    for bad, msg in ((["--samples", "1"], "samples must be"), (["--rtol", "2"], "rtol must be")):
+        assert sweep_cli("--e", "0.7,0.9", *bad, "--out", str(tmp_path / "x.csv")) == 2
+        assert msg in capsys.readouterr().err
+    assert sweep_cli("--base", "couette", "--e", "0.9,1.1", "--L", "20", "--U", "1", "--N", "1",
+                     "--Q", "0", "--out", str(tmp_path / "y.csv")) == 2
+    assert "e must be in [0, 1]" in capsys.readouterr().err
+
+
+def test_progress_bar_on_a_terminal(tmp_path):
+    import fcntl
+    import pty
+    import struct
+    import termios
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    p = subprocess.Popen([sys.executable, "-m", "granmc", "sweep", "--e", "0.7,0.9", *BASE, "--workers", "1",
+                          "--out", str(tmp_path / "t.csv")], cwd=ROOT, stderr=slave,
+                         stdout=subprocess.DEVNULL)
+    os.close(slave)
+    buf = b""
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        buf += chunk
+    assert p.wait(timeout=120) == 0
+    os.close(master)
+    text = buf.decode("utf-8", "replace")
+    assert "2/2" in text and "pt/s" in text and "2 computed" in text

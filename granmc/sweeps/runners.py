@@ -237,8 +237,15 @@ class StateRunner(Runner):
         if sweep.base.get("time_budget") is not None or "time_budget" in sweep.swept_names:
             raise InputError("--time-budget is not reproducible (the sample count depends on the "
                              "machine); use --samples or --rtol in a sweep")
-        for p in sweep.points():           # FlowState validation: cheap, before any work
+        from ..theory.state import check_int, check_real
+        for p in sweep.points():           # cheap checks, before any work
             self.state(p.params)
+            q = p.params
+            for name in ("samples", "max_samples"):
+                if q.get(name) is not None:
+                    check_int(name, q[name], 2, accept_float=True)
+            if q.get("rtol") is not None:
+                check_real("rtol", q["rtol"], lo=0.0, hi=1.0, lo_open=True, hi_open=True)
 
     def outputs(self, sweep):
         return [(f"{n}{s}", float) for n in OUTPUT_NAMES for s in ("", "_stderr", "_closed")]
@@ -262,10 +269,16 @@ class StateRunner(Runner):
         ns = self.namespace(point.params)
         from ..cli.estimate import state_from_args
         st = state_from_args(ns)
+        t0 = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            r = estimate(st, samples=ns.samples, rtol=ns.rtol, time_budget=ns.time_budget,
-                         max_samples=ns.max_samples, seed=point.seed, sampler=ns.sampler, f2=ns.f2)
+            try:
+                r = estimate(st, samples=ns.samples, rtol=ns.rtol, time_budget=ns.time_budget,
+                             max_samples=ns.max_samples, seed=point.seed, sampler=ns.sampler,
+                             f2=ns.f2)
+            except InputError as exc:      # e.g. overflow at this point only
+                return dict(seconds=time.perf_counter() - t0, method=ns.sampler or "",
+                            warnings=warning_codes(None, caught), error=f"input: {exc}")
         v, se, cf = r.flat()
         row = {}
         for name, a, b, c in zip(OUTPUT_NAMES, v, se, cf):
@@ -324,8 +337,18 @@ class CouetteRunner(Runner):
         for name in ("e", "L", "U", "N"):
             if sweep.base.get(name) is None and name not in sweep.swept_names:
                 raise InputError(f"--{name} is required for a couette sweep")
+        from ..flow.closures import make_closure
+        from ..theory.state import check_int, check_real
         for p in sweep.points():
-            self.solver_args(p.params)
+            q = p.params
+            self.solver_args(q)
+            if q["closure"] != "mc":
+                make_closure(q["closure"], q["e"], q["alpha"])     # e, alpha ranges
+            else:
+                check_real("mc-rtol", q["mc_rtol"], lo=0.0, hi=0.5, lo_open=True)
+            check_real("L", q["L"], lo=0.0, lo_open=True)
+            check_real("N", q["N"], lo=0.0, lo_open=True)
+            check_int("points", q["points"], 5, 1_000_001)
 
     def outputs(self, sweep):
         return [(c, int if c == "iterations" else float) for c in COUETTE_OUTPUTS]
@@ -350,9 +373,10 @@ class CouetteRunner(Runner):
             samples = closure.info["samples"] if mc else None
             try:
                 res = getattr(shear, name)(closure, **kw)
-            except ConvergenceError as exc:
+            except (ConvergenceError, InputError) as exc:   # this point has no answer
+                why = getattr(exc, "reason", "input")
                 return dict(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
-                            warnings=warning_codes(None, caught), error=f"{exc.reason}: {exc}")
+                            warnings=warning_codes(None, caught), error=f"{why}: {exc}")
         se = res.stderr or {}
         row = dict(S_over_N=res.S_over_N, S_over_N_stderr=se.get("S_over_N"), S=res.S,
                    S_stderr=se.get("S"), iterations=res.iterations, rho_bar=res.rho_bar,
