@@ -75,3 +75,13 @@ def test_missing_matplotlib_one_line_install_hint(state_csv, tmp_path):
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and 'pip install ".[plot]"' in r.stderr
+
+
+def test_plot_parquet(tmp_path):
+    pytest.importorskip("pyarrow")
+    out = tmp_path / "s.parquet"
+    assert main(["sweep", "--e", "0.5,0.7,0.9", "--shear", "0.1", "--samples", "20000", "--out", str(out),
+                 "--workers", "1", "--quiet"]) == 0
+    fig = tmp_path / "p.png"
+    assert main(["plot", str(out), "--x", "e", "--y", "gamma", "--out", str(fig)]) == 0
+    assert mpl_image.imread(str(fig)).shape[0] > 100

@@ -367,9 +367,11 @@ def test_couette_mc_closure_has_stderr(tmp_path):
     (["--nu"], "needs a value"),
     (["--base", "dem"], "no sweep runner"),
     (["nosuch.toml"], "scene"),
+    (["--e", "0.5", "--out", "/nonexistent/dir/x.csv"], "does not exist"),
+    (["--e", "0.5", "--workers", "0"], "workers must be"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, msg):
-    out = [] if msg == "--out" else ["--out", str(tmp_path / "s.csv")]
+    out = [] if msg == "--out" or "--out" in args else ["--out", str(tmp_path / "s.csv")]
     assert sweep_cli(*args, *out) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and "\n" not in err
