@@ -31,12 +31,14 @@ EXIT_INTERRUPTED = 130
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import coefficients, estimate, shear
+    from . import coefficients, estimate, plot, shear, sweep
     p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     estimate.register(sub)
     shear.register(sub)
     coefficients.register(sub)
+    sweep.register(sub)
+    plot.register(sub)
     return p
 
 
