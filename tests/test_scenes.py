@@ -60,7 +60,9 @@ def test_defaults_are_the_cli_defaults():
     assert c["points"] == b.points and c["closure"] == b.closure == "closed"
     assert "accuracy" not in c                  # only for closure = "mc"
     m = resolve(loads('kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05\nclosure = "mc"'))
-    assert m["accuracy"] == {"rtol": b.mc_rtol, "seed": b.seed}
+    # granmc shear's effective defaults for --closure mc (cli/shear.py: rtol 2e-3, seed 0)
+    assert m["accuracy"] == {"rtol": 2e-3, "seed": 0, "allow_unconverged": False}
+    assert c["path"] == b.path == "auto" and "alpha" in c
 
 
 def test_integer_literal_accepted_for_float_and_float_for_count():

@@ -15,6 +15,7 @@ import warnings as _warnings
 from dataclasses import dataclass, field
 
 from ..errors import GranmcWarning, WarningRecord
+from .load import SceneError
 from .schema import (COUETTE_ACCURACY, COUETTE_KEYS, STATE_ACCURACY, STATE_KEYS, Kind,
                      check_couette_scene, check_state_scene, couette_command, get_kind,
                      make_state, register_kind, state_command)
@@ -122,13 +123,11 @@ def execute_state(sc: dict) -> SceneRun:
 # ------------------------------------------------------------------ kind "couette"
 def _closure(sc):
     from ..flow.closures import make_closure
-    kw = {}
-    if "g0" in sc and sc["g0"] != "carnahan-starling" or "nu_max" in sc:
-        kw.update(g0=sc["g0"], nu_max=sc.get("nu_max"))
+    kw = dict(g0=sc["g0"], nu_max=sc.get("nu_max"), mfix_alpha=sc.get("mfix_alpha"))
     if sc["closure"] == "mc":
-        return make_closure("mc", sc["e"], sc["alpha"], rtol=sc["accuracy"]["rtol"],
-                            seed=sc["accuracy"]["seed"], **kw)
-    return make_closure(sc["closure"], sc["e"], sc.get("alpha", 1.0), **kw)
+        acc = sc["accuracy"]
+        kw.update(rtol=acc["rtol"], seed=acc["seed"], allow_unconverged=acc["allow_unconverged"])
+    return make_closure(sc["closure"], sc["e"], sc.get("alpha"), **kw)
 
 
 def execute_couette(sc: dict) -> SceneRun:
@@ -144,15 +143,13 @@ def execute_couette(sc: dict) -> SceneRun:
             res = solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
                                         Q_bottom=sc["Q_bottom"], Q_top=sc["Q_top"],
                                         density=sc["density"], rho_bar=sc.get("rho_bar"),
-                                        points=sc["points"])
+                                        points=sc["points"], path=sc["path"])
         else:
             res = solve_couette(closure, L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
-                                points=sc["points"])
+                                points=sc["points"], path=sc["path"])
     d = res.to_dict()
-    if sc["closure"] == "mc" and "S_over_N_stderr" not in d:
-        d["S_over_N_stderr"] = None            # as granmc shear prints it
     if "plot" in sc:
-        from ..flow.shear import plot_profiles
+        from ..flow.plotting import plot_profiles
         plot_profiles(res, sc["plot"])
     own = list(getattr(res, "warnings", None) or []) or _records_from(caught)
     recs = _merge(own, check_shear_result(res, e=sc["e"], closure=sc["closure"], g0=sc["g0"],
@@ -163,7 +160,8 @@ def execute_couette(sc: dict) -> SceneRun:
                       " (local nu from P_zz, rho_bar reported)"))
     else:
         problem = "symmetric Couette flow without gravity, eqs (57)-(61) on [-L/2, L/2]"
-    method = {"problem": problem, "closure": sc["closure"], "g0": sc["g0"], "points": sc["points"]}
+    method = {"problem": problem, "closure": sc["closure"], "g0": sc["g0"], "points": sc["points"],
+              "path": getattr(res, "path", None)}
     computed = [{"name": "closure", "kind": "coefficients",
                  "reason": f"{sc['closure']}: p, mu, kappa, gamma at the {sc['points']} grid "
                            "vertices, where the Newton solver needs them"}]
@@ -189,7 +187,9 @@ def _couette_text(res, d) -> str:
             ("nu", f"min {res.nu.min():.6g}  max {res.nu.max():.6g}")]
     if res.rho_bar is not None:
         rows.append(("rho_bar", f"{res.rho_bar:.10g}"))
-    rows.append(("solved", f"in {res.iterations} Newton iterations (residual {res.residual:.2e})"))
+    rows.insert(3, ("g0", res.g0))
+    rows.append(("solved", f"in {res.iterations} Newton iterations ({res.path} path, "
+                           f"residual {res.residual:.2e})"))
     return "\n".join(f"{a:<9} {b}" for a, b in rows)
 
 
@@ -199,3 +199,32 @@ register_kind(Kind("state", STATE_KEYS, {"accuracy": STATE_ACCURACY}, check_stat
 register_kind(Kind("couette", COUETTE_KEYS, {"accuracy": COUETTE_ACCURACY}, check_couette_scene,
                    couette_command, execute_couette,
                    "plane shear flow between plates, with or without gravity (granmc shear)"))
+
+
+# ------------------------------------------------------------------ granmc sweep SCENE.toml
+def sweep_base(path) -> tuple[str, dict]:
+    """``granmc sweep SCENE.toml``: the sweep's base kind and parameters of a scene
+    file -- the values of its equivalent command's flags (the sweep runners take
+    the flags of ``granmc estimate`` / ``granmc shear``)."""
+    from ..cli import build_parser
+    from ..sweeps import runners
+    from .load import load_resolved
+    sc = load_resolved(path)
+    kind = get_kind(sc["kind"])
+    if kind.command is None:
+        raise SceneError(str(path), "kind", f"scene kind {sc['kind']!r} has no command to sweep")
+    ns = build_parser().parse_args(kind.command(sc))
+    names = [n for n in runners.get(sc["kind"]).parameters() if "." not in n]
+    return sc["kind"], {n: getattr(ns, n) for n in names if hasattr(ns, n)}
+
+
+def _register_sweep_loader() -> None:
+    try:
+        from ..sweeps import runners
+    except ImportError:          # the sweeps layer is optional here
+        return
+    if runners.scene_loader() is None:
+        runners.register_scene_loader(sweep_base)
+
+
+_register_sweep_loader()

@@ -304,6 +304,9 @@ COUETTE_KEYS = {
     "g0": Key("g0", "str", "carnahan-starling", "radial distribution model", choices=_g0_names),
     "nu_max": Key("nu_max", "float", ABSENT, "divergence of g0 'lun-savage' (default 0.64)",
                   lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+    "mfix_alpha": Key("mfix_alpha", "float", ABSENT, "MFIX ALPHA of the (2+A)/3 viscosity factor, "
+                      "closure = 'lun-mfix' only (default 1.6)"),
+    "path": Key("path", "str", "auto", "solver path", choices=("auto", "scaling", "general")),
     "gravity": Key("gravity", "float", ABSENT, "gravitational acceleration G (omit: no gravity)", lo=0.0),
     "rho_bar": Key("rho_bar", "float", ABSENT, "mean density, density = 'mean' (eq 51)",
                    lo=0.0, lo_open=True),
@@ -316,6 +319,8 @@ COUETTE_KEYS = {
 COUETTE_ACCURACY = {
     "rtol": Key("rtol", "float", 2e-3, "estimator rtol of closure = 'mc'", lo=0.0, hi=0.5, lo_open=True),
     "seed": Key("seed", "int", 0, "estimator seed of closure = 'mc'", lo=0),
+    "allow_unconverged": Key("allow_unconverged", "bool", False,
+                             "use MC coefficients that missed rtol (with a not-converged warning)"),
 }
 
 
@@ -340,6 +345,8 @@ def check_couette_scene(sc, fail, raw) -> None:
     _check_g0(sc, fail)
     if (sc["g0"] != "carnahan-starling" or "nu_max" in sc) and not _shear_has_g0():
         fail("g0", "this granmc has no g0 models in the shear solver yet (carnahan-starling only)")
+    if "mfix_alpha" in sc and sc["closure"] != "lun-mfix":
+        fail("mfix_alpha", f"applies only to closure = 'lun-mfix', not {sc['closure']!r}")
     if not grav:
         for k in ("rho_bar", "Q_bottom", "Q_top", "density"):
             if k in sc:
@@ -374,8 +381,14 @@ def couette_command(sc) -> list[str]:
         argv.append(f"--g0={sc['g0']}")
         if "nu_max" in sc:
             argv.append(f"--nu-max={_num(sc['nu_max'])}")
+    if "mfix_alpha" in sc:
+        argv.append(f"--mfix-alpha={_num(sc['mfix_alpha'])}")
+    if "path" in sc:
+        argv.append(f"--path={sc['path']}")
     if "accuracy" in sc:
         argv += [f"--mc-rtol={_num(sc['accuracy']['rtol'])}", f"--seed={sc['accuracy']['seed']}"]
+        if sc["accuracy"].get("allow_unconverged"):
+            argv.append("--mc-allow-unconverged")
     for k, flag in (("gravity", "--gravity"), ("rho_bar", "--rho-bar"), ("Q_bottom", "--Q-bottom"),
                     ("Q_top", "--Q-top")):
         if k in sc:
