@@ -94,11 +94,12 @@ def test_no_strong_gradient_for_the_exact_f2():
 
 # ------------------------------------------------------------- the thresholds, measured independently
 def _dep(st):
-    ex, li = reference(st, f2="exact"), reference(st, f2="linear")
-    dP = np.max(np.abs(np.diag(ex.P) - np.diag(li.P)) / np.abs(np.diag(ex.P)))
-    dg = abs(ex.gamma - li.gamma) / abs(ex.gamma)
-    dq = np.linalg.norm(ex.q - li.q) / np.linalg.norm(ex.q) if np.any(ex.q) else 0.0
-    return max(dP, dg), dq
+    """Departure of the closed forms (40)-(42), i.e. of (38), from the quadrature of (37)
+    (benchmarks/validity_thresholds.py measures the same against the (38) quadrature)."""
+    ex, cf = reference(st, f2="exact"), g.closed_form(st)
+    rel = [abs(a - b) / abs(a) for a, b in zip((*np.diag(ex.P), ex.gamma), (*np.diag(cf.P), cf.gamma))]
+    dq = float(np.linalg.norm(ex.q - cf.q) / np.linalg.norm(ex.q)) if np.any(ex.q) else 0.0
+    return max(rel), dq
 
 
 @pytest.mark.parametrize("L,limit", [(np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, 0]]), V.STRONG_SHEAR),
