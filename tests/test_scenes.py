@@ -317,3 +317,24 @@ def test_property_invalid_scene_one_line_exit_2(tmp_path_factory, raw, edit):
         rc = main(["run", str(p)])
     lines = err.getvalue().strip().splitlines()
     assert rc == 2 and len(lines) == 1 and str(p) in lines[0] and f"{k}" in lines[0], lines
+
+
+def test_readme_example_output_is_real(capsys):
+    text = (ROOT / "README.md").read_text()
+    marker = "`granmc run scenes/couette_lambda_positive.toml` prints (stdout):\n\n```\n"
+    a = text.index(marker) + len(marker)
+    shown = text[a:text.index("```\n", a)]
+    rc, out, _ = run_cli(capsys, "run", str(ROOT / "scenes" / "couette_lambda_positive.toml"))
+    assert rc == 0 and out == shown
+
+
+def test_not_converged_exit_3_with_json(tmp_path, capsys):
+    p = write(tmp_path, 'kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.0005\nN = 0.05\nclosure = "lun"')
+    rc, out, err = run_cli(capsys, "run", str(p), "--json")
+    assert rc == 3 and "not converged" in err
+    d = json.loads(out)
+    assert d["converged"] is False and d["scene"]["closure"] == "lun" and d["warnings"] == []
+    import shlex
+    rc2, out2, _ = run_cli(capsys, *shlex.split(d["command"])[1:], "--json")
+    assert rc2 == 3 and {k: v for k, v in json.loads(out2).items()} == \
+        {k: d[k] for k in ("converged", "reason", "error", "warnings")}

@@ -27,14 +27,24 @@ def register(sub) -> None:
 
 
 def run(a) -> int:
-    from ..scenes import dumps, execute, load_resolved
-    from . import EXIT_STRICT
+    import shlex
+    from ..errors import ConvergenceError
+    from ..scenes import dumps, execute, get_kind, load_resolved
+    from . import EXIT_NOT_CONVERGED, EXIT_STRICT
     sc = load_resolved(a.scene)
     if a.dry_run:
         sys.stdout.write(dumps(sc, header=f"resolved from {a.scene}: every default filled in; "
                                           "`granmc run` on this file gives the same result"))
         return 0
-    sr = execute(sc)
+    try:
+        sr = execute(sc)
+    except ConvergenceError as exc:
+        if a.json:       # as the equivalent command prints it, plus the scene
+            cmd = get_kind(sc["kind"]).command
+            emit_json({"converged": False, "reason": exc.reason, "error": str(exc), "warnings": [],
+                       "scene": sc, "command": "granmc " + shlex.join(cmd(sc)) if cmd else None})
+        print(f"granmc: run: not converged: {exc}", file=sys.stderr)
+        return EXIT_NOT_CONVERGED
     if a.json:
         emit_json(sr.to_dict())
     else:
