@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 
 from .common import UsageError, emit_json, parse_matrix, parse_vector
-from ..integrals.estimator import SAMPLERS, estimate
+from ..integrals.estimator import SAMPLER_CHOICES, estimate
 from ..theory.f2 import F2_KINDS
 from ..theory.state import FlowState
 
@@ -35,7 +35,7 @@ def register(sub) -> None:
                    help="target relative standard error of every component not zero by symmetry")
     g.add_argument("--time-budget", type=float, default=None, help="sample for about this many seconds")
     p.add_argument("--max-samples", type=float, default=2e9, help="cap for --rtol/--time-budget [2e9]")
-    p.add_argument("--sampler", default="auto", choices=SAMPLERS,
+    p.add_argument("--sampler", default="auto", choices=SAMPLER_CHOICES,
                    help="sampler [auto: the fastest to the accuracy asked, docs/performance.md]")
     p.add_argument("--outputs", default=None,
                    help="compute only these outputs, e.g. 'P_xz,gamma' (P, q: all components) [all]")

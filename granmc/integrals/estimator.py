@@ -29,13 +29,15 @@ from ..theory.state import FlowState, check_int
 from .planning import SPLIT_SAMPLERS, plan_terms, resolve_method
 from .rng import chunk_states
 
-__all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
+__all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "NegativeWeightWarning",
            "sym_to_tensor"]
 
 CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
 DEFAULT_SAMPLER = "tilted"
-SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc", "auto")
+SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
+# what ``sampler=`` accepts: a sampler, or "auto" (granmc.integrals.planning.choose_sampler)
+SAMPLER_CHOICES = SAMPLERS + ("auto",)
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
@@ -248,8 +250,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         Non-negative; the single seed of every random stream.
     threads : int, optional
         numba threads (default: all).  Does not change the numbers.
-    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}, optional
-        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one.
+    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc", "auto"}, optional
+        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one
+        (the command line's default is ``"auto"``).  ``"auto"`` picks the sampler
+        that reaches the accuracy asked fastest with a calibrated error bar
+        (:func:`granmc.integrals.planning.choose_sampler`), and its first batch.
         See :mod:`granmc.integrals.samplers`: ``tilted`` is ``symmetric`` with the
         relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
         the isotropic, velocity-gradient and temperature-gradient parts of (38)
@@ -277,8 +282,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         raise TypeError("state must be a granmc.FlowState")
     if sampler is None:
         sampler = DEFAULT_SAMPLER if f2 == "linear" else "plain"
-    if sampler not in SAMPLERS:
-        raise InputError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
+    if sampler not in SAMPLER_CHOICES:
+        raise InputError(f"sampler must be one of {SAMPLER_CHOICES}, got {sampler!r}")
     modes = sum(x is not None for x in (samples, rtol, time_budget))
     if modes > 1:
         raise InputError("give at most one of samples, rtol, time_budget")

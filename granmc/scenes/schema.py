@@ -161,8 +161,8 @@ def _f2_kinds():
 
 
 def _samplers():
-    from ..integrals.estimator import SAMPLERS
-    return SAMPLERS
+    from ..integrals.estimator import SAMPLER_CHOICES
+    return SAMPLER_CHOICES
 
 
 def _output_names():
