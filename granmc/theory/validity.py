@@ -44,6 +44,14 @@ codes ``negative-weight`` and ``not-converged`` itself; this module adds:
       centre and (37) itself does not exist.
 
     value = the measure, limit = its threshold; along a profile the worst ratio.
+
+Where the records go.  ``ShearResult.warnings`` (every plane shear solution),
+``Estimate.warnings``, ``granmc coefficients``, ``granmc run`` and sweep rows
+carry them next to the solver's and estimator's own records, and the command
+line prints them to stderr in text mode (``--strict``: exit status 4).  Unlike
+those, they are not also issued as Python warnings: they follow from the inputs
+alone (call these functions to check inputs beforehand), and they would repeat
+on every perturbed re-solve of an MC closure and on every point of a sweep.
 """
 from __future__ import annotations
 
