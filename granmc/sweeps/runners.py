@@ -275,7 +275,7 @@ class StateRunner(Runner):
             try:
                 r = estimate(st, samples=ns.samples, rtol=ns.rtol, time_budget=ns.time_budget,
                              max_samples=ns.max_samples, seed=point.seed, sampler=ns.sampler,
-                             f2=ns.f2)
+                             f2=ns.f2, outputs=getattr(ns, "outputs", None))
             except InputError as exc:      # e.g. overflow at this point only
                 return dict(seconds=time.perf_counter() - t0, method=ns.sampler or "",
                             warnings=warning_codes(None, caught), error=f"input: {exc}")
