@@ -65,8 +65,12 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seeds", type=int, default=60)
     ap.add_argument("--skip-calibration", action="store_true")
+    ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names")
+    ap.add_argument("--rtols", default=",".join(map(str, RTOLS)))
     a = ap.parse_args()
-    for st in CASES.values():
+    cases = {k: CASES[k] for k in a.cases.split(",")}
+    rtols = [float(x) for x in a.rtols.split(",")]
+    for st in cases.values():
         for s in ("tilted", "rqmc"):
             estimate(st, samples=1 << 16, sampler=s)
     print("# seconds to rtol (every component not zero by symmetry), median of", a.repeats)
@@ -75,14 +79,14 @@ def main():
     print("| case | rtol | tilted s (samples) | rqmc s (points) | tilted, batch 2^15 | "
           "rqmc, batch 16x2^12 | auto picks | auto s |")
     print("|---|---|---|---|---|---|---|---|")
-    for name, st in CASES.items():
-        for rt in RTOLS:
+    for name, st in cases.items():
+        for rt in rtols:
             tt, nt = time_to(st, "tilted", rt, a.repeats)
             tq, nq = time_to(st, "rqmc", rt, a.repeats)
             ts, ns = time_to(st, "tilted", rt, a.repeats, batch=AUTO_TILTED_FIRST)
             tr, nr = time_to(st, "rqmc", rt, a.repeats, batch=AUTO_RQMC_FIRST)
             ta, na = time_to(st, "auto", rt, a.repeats)
-            pick = choose_sampler("auto", rtol=rt).sampler
+            pick = estimate(st, rtol=rt, sampler="auto", max_samples=1 << 16).sampler
             print(f"| {name} | {rt:g} | {tt:.4f} ({nt:.3g}) | {tq:.4f} ({nq:.3g}) | "
                   f"{ts:.4f} ({ns:.3g}) | {tr:.4f} ({nr:.3g}) | {pick} | {ta:.4f} |", flush=True)
     if a.skip_calibration:

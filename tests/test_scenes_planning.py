@@ -152,8 +152,10 @@ def test_unrequested_outputs_do_not_drive_the_stop_rule():
 
 def test_negative_weight_tally_survives_skipping():
     st = g.FlowState(nu=0.3, e=0.8, grad_T=[0, 0, 1.5])     # large tau: W < 0 often
-    a = estimate(st, samples=1 << 16, seed=1, sampler="tilted", outputs=["gamma"])
-    b = estimate(st, samples=1 << 16, seed=1, sampler="tilted")
+    with pytest.warns(g.NegativeWeightWarning):
+        a = estimate(st, samples=1 << 16, seed=1, sampler="tilted", outputs=["gamma"])
+    with pytest.warns(g.NegativeWeightWarning):
+        b = estimate(st, samples=1 << 16, seed=1, sampler="tilted")
     assert a.negative_weight_fraction > 1e-3 and b.negative_weight_fraction > 1e-3
 
 
