@@ -338,3 +338,13 @@ def test_not_converged_exit_3_with_json(tmp_path, capsys):
     rc2, out2, _ = run_cli(capsys, *shlex.split(d["command"])[1:], "--json")
     assert rc2 == 3 and {k: v for k, v in json.loads(out2).items()} == \
         {k: d[k] for k in ("converged", "reason", "error", "warnings")}
+
+
+def test_plot_key_writes_the_profile(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("matplotlib")
+    monkeypatch.chdir(tmp_path)
+    p = write(tmp_path, 'kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05\npoints = 41\n'
+                        'plot = "profiles.png"')
+    rc, out, _ = run_cli(capsys, "run", str(p), "--json")
+    assert rc == 0 and (tmp_path / "profiles.png").stat().st_size > 0
+    assert "--plot=profiles.png" in json.loads(out)["command"]
