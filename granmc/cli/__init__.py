@@ -5,7 +5,8 @@ Exit status
 0  success
 2  bad input (one line on stderr naming the parameter and its allowed range)
 3  a solver found no acceptable solution (``ConvergenceError``)
-4  ``--strict`` and the result carries at least one warning
+4  ``--strict`` and the result carries at least one warning (the output is
+   printed first; the helpers are in :mod:`granmc.cli.common`)
 70 an unexpected exception: a bug in granmc (one line on stderr saying so)
 130 interrupted
 A closed output pipe (``granmc ... | head``) ends the command quietly with 0.
@@ -17,17 +18,11 @@ import os
 import sys
 
 from ..errors import ConvergenceError, InputError
-from .common import UsageError, Parser
+from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
+                     EXIT_USAGE, Parser, UsageError)
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
            "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
-
-EXIT_OK = 0
-EXIT_USAGE = 2
-EXIT_NOT_CONVERGED = 3
-EXIT_STRICT = 4
-EXIT_BUG = 70
-EXIT_INTERRUPTED = 130
 
 
 def build_parser() -> argparse.ArgumentParser:

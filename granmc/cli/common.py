@@ -1,6 +1,15 @@
-"""Helpers shared by the ``granmc`` subcommands: the one-line-error parser,
-vector/matrix parsing and strict JSON output.  Imported by every subcommand
-module and by :mod:`granmc.cli`; it imports none of them.
+"""Helpers shared by the ``granmc`` subcommands: the exit codes, the
+one-line-error parser, vector/matrix parsing, strict JSON output and the
+warnings/``--strict`` plumbing.  Imported by every subcommand module and by
+:mod:`granmc.cli`; it imports none of them.
+
+A subcommand that produces a result ``r`` (a :class:`granmc.results.Result`)
+does::
+
+    add_strict(parser)                     # in register(): adds --strict
+    r = call_collecting(compute, ...)      # Python warnings -> r.warnings only
+    emit_json(r.to_dict()) or print(...)   # the output first
+    return finish(r.warnings, args)        # stderr lines; EXIT_STRICT if --strict
 """
 from __future__ import annotations
 
@@ -8,13 +17,24 @@ import argparse
 import json
 import math
 import sys
+import warnings as _warnings
 
 import numpy as np
 
 from ..errors import InputError
 from ..results import jsonable
 
-__all__ = ["Parser", "parse_matrix", "parse_vector", "UsageError", "emit_json", "jsonable"]
+__all__ = ["Parser", "parse_matrix", "parse_vector", "UsageError", "emit_json", "jsonable",
+           "add_strict", "call_collecting", "print_warnings", "finish",
+           "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED", "EXIT_STRICT", "EXIT_BUG",
+           "EXIT_INTERRUPTED"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_NOT_CONVERGED = 3
+EXIT_STRICT = 4
+EXIT_BUG = 70
+EXIT_INTERRUPTED = 130
 
 
 class UsageError(InputError):
@@ -51,3 +71,39 @@ def parse_matrix(name: str, text: str) -> list[list[float]]:
 def emit_json(obj) -> None:
     """Print ``obj`` as strict JSON (non-finite floats become null)."""
     print(json.dumps(jsonable(obj), allow_nan=False))
+
+
+def add_strict(parser) -> None:
+    """Add ``--strict``: any warning of the result makes the command exit with
+    ``EXIT_STRICT`` (4), after the output has been printed."""
+    parser.add_argument("--strict", action="store_true",
+                        help=f"exit with status {EXIT_STRICT} if the result carries any warning")
+
+
+def call_collecting(fn, *args, **kwargs):
+    """Call ``fn`` with granmc's Python warnings captured (they are also in the
+    result's ``warnings`` list, which is what the CLI reports).  Returns
+    ``(result, other)`` with ``other`` the messages of any non-granmc warning."""
+    from ..errors import GranmcWarning
+    with _warnings.catch_warnings(record=True) as caught:
+        _warnings.simplefilter("always")
+        result = fn(*args, **kwargs)
+    other = [str(w.message) for w in caught if not issubclass(w.category, GranmcWarning)]
+    return result, other
+
+
+def print_warnings(records, other=()) -> None:
+    """One stderr line per warning: ``granmc: warning [code]: message``."""
+    for rec in records:
+        print(f"granmc: warning [{rec.code}]: {rec.message}", file=sys.stderr)
+    for msg in other:
+        print(f"granmc: warning: {msg}", file=sys.stderr)
+
+
+def finish(records, args, other=()) -> int:
+    """Print the warnings to stderr and return the exit status: ``EXIT_STRICT``
+    if ``args.strict`` and there is at least one warning, else ``EXIT_OK``."""
+    print_warnings(records, other)
+    if getattr(args, "strict", False) and (records or other):
+        return EXIT_STRICT
+    return EXIT_OK

@@ -1,14 +1,13 @@
 """``granmc estimate``: an MC estimate of P, q, gamma next to the closed forms."""
 from __future__ import annotations
 
-import sys
-import warnings
-
 import numpy as np
 
-from .common import UsageError, emit_json, parse_matrix, parse_vector
+from .common import (UsageError, add_strict, call_collecting, emit_json, finish, parse_matrix,
+                     parse_vector)
 from ..integrals.estimator import SAMPLERS, estimate
 from ..theory.f2 import F2_KINDS
+from ..theory.g0 import DEFAULT_G0, G0_MODELS
 from ..theory.state import FlowState
 
 
@@ -17,7 +16,8 @@ def register(sub) -> None:
                        description="Estimate the collisional pressure tensor P (28), energy flux q (30) "
                                    "and dissipation gamma (32) by Monte Carlo, next to the closed forms "
                                    "(40)-(42). Reduced units m = sigma = 1 unless --sigma/--mass.")
-    p.add_argument("--nu", type=float, default=0.3, help="solid fraction, in (0, 1) [0.3]")
+    p.add_argument("--nu", type=float, default=0.3,
+                   help="solid fraction, in (0, nu_max of the g0 model) [0.3]")
     p.add_argument("--e", type=float, default=0.8, help="coefficient of restitution, in [0, 1] [0.8]")
     p.add_argument("--alpha", type=float, default=1.0, help="anisotropy of g, eq (36), >= 0 [1]")
     p.add_argument("--T", type=float, default=1.0, help="fluctuation energy T > 0 [1]")
@@ -26,9 +26,14 @@ def register(sub) -> None:
                         "(e.g. '0,0,0.2;0,0,0;0,0,0')")
     p.add_argument("--shear", type=float, default=None, help="simple shear rate G: L[0][2] = G")
     p.add_argument("--grad-T", default="0,0,0", help="temperature gradient 'x,y,z' [0,0,0]")
-    p.add_argument("--grad-nu", default="0,0,0", help="solid-fraction gradient (exact f2 only)")
+    p.add_argument("--grad-nu", default="0,0,0",
+                   help="solid-fraction gradient; needs --f2 exact (it drops out of (38)) [0,0,0]")
     p.add_argument("--sigma", type=float, default=1.0, help="particle diameter [1]")
     p.add_argument("--mass", type=float, default=1.0, help="particle mass [1]")
+    p.add_argument("--g0", default=DEFAULT_G0, choices=tuple(G0_MODELS),
+                   help=f"radial distribution at contact [{DEFAULT_G0}]")
+    p.add_argument("--nu-max", type=float, default=None,
+                   help="divergence of --g0 lun-savage [0.64]; bad input for the other models")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--samples", type=float, default=None, help="fixed number of samples")
     g.add_argument("--rtol", type=float, default=None,
@@ -41,6 +46,7 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed >= 0 [0]")
     p.add_argument("--threads", type=int, default=None, help="numba threads [all]")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_strict(p)
     p.set_defaults(func=run)
 
 
@@ -53,25 +59,22 @@ def state_from_args(a) -> FlowState:
         L = np.zeros((3, 3))
         if a.shear is not None:
             L[0, 2] = a.shear
+    grad_nu = parse_vector("--grad-nu", a.grad_nu)
+    if a.f2 == "linear" and any(x != 0.0 for x in grad_nu):
+        raise UsageError("--grad-nu has no effect with --f2 linear (the density gradient drops "
+                         "out of (38)); use --f2 exact or omit --grad-nu")
     return FlowState(nu=a.nu, e=a.e, alpha=a.alpha, T=a.T, grad_u=L,
-                     grad_T=parse_vector("--grad-T", a.grad_T),
-                     grad_nu=parse_vector("--grad-nu", a.grad_nu), sigma=a.sigma, m=a.mass)
+                     grad_T=parse_vector("--grad-T", a.grad_T), grad_nu=grad_nu,
+                     sigma=a.sigma, m=a.mass, g0=a.g0, nu_max=a.nu_max)
 
 
 def run(a) -> int:
     st = state_from_args(a)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        r = estimate(st, samples=a.samples, rtol=a.rtol, time_budget=a.time_budget,
-                     max_samples=a.max_samples, seed=a.seed, threads=a.threads,
-                     sampler=a.sampler, f2=a.f2)
-    for w in caught:
-        print(f"granmc: warning: {w.message}", file=sys.stderr)
+    r, other = call_collecting(estimate, st, samples=a.samples, rtol=a.rtol,
+                               time_budget=a.time_budget, max_samples=a.max_samples, seed=a.seed,
+                               threads=a.threads, sampler=a.sampler, f2=a.f2)
     if a.json:
         emit_json(r.to_dict())
     else:
         print(r.table())
-    if not r.converged:
-        print(f"granmc: warning: rtol {a.rtol:g} not reached within --max-samples "
-              f"(max relative SE {r.rel_stderr:.3g})", file=sys.stderr)
-    return 0
+    return finish(r.warnings, a, other)

@@ -9,30 +9,49 @@ Randomness: one ``seed`` in; the run is cut into chunks of ``CHUNK`` samples and
 chunk ``j`` draws from its own stream (:func:`granmc.integrals.rng.chunk_states`).  Chunks
 are summed in index order after the parallel loop, so a seed gives bit-identical
 numbers for any thread count.
+
+Warnings.  Every :class:`Estimate` has a ``warnings`` list of
+:class:`~granmc.errors.WarningRecord` (empty when all is well); each record is
+also issued as a Python warning of its class:
+
+* ``not-converged`` (:class:`~granmc.errors.ConvergenceWarning`): an ``rtol``
+  run stopped on ``max_samples``; value = achieved max relative SE, limit = rtol;
+* ``negative-weight`` (:class:`~granmc.errors.NegativeWeightWarning`): f2 < 0
+  at more than 1e-3 of the collisions; value = that fraction, limit = 1e-3;
+* ``ignored-input`` (:class:`~granmc.errors.IgnoredInputWarning`): a non-zero
+  ``grad_nu`` with the linear f2 (38), from which the density gradient drops out.
+
+z-scores.  ``z = (MC - closed form)/SE``.  For the MC samplers it is
+asymptotically standard normal.  For ``rqmc`` the SE comes from 16 scramblings,
+so the raw ratio follows a Student t with 15 degrees of freedom; the reported z
+is its *normal-equivalent*, sign(t) Phi^-1(F_15(|t|)) (:func:`normal_equivalent_z`),
+so every reported z reads on the same N(0, 1) scale; ``Estimate.z_dof`` says 15
+(``None`` for MC).
 """
 from __future__ import annotations
 
 import math
 import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats as _stats
 
 from . import samplers as _s
 from .._numba import set_threads
-from ..errors import InputError, NegativeWeightWarning
-from ..results import OUTPUT_NAMES, flatten, sym_to_tensor
+from ..errors import (ConvergenceWarning, IgnoredInputWarning, InputError, NegativeWeightWarning,
+                      WarningRecord, issue)
+from ..results import NOUT, OUTPUT_NAMES, Result, flatten, sym_to_tensor
 from ..theory.closed_forms import ClosedForm, closed_form
 from ..theory.f2 import PairModel, pair_model
 from ..theory.state import FlowState, check_int
 from .rng import chunk_states
 
-__all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "NegativeWeightWarning",
-           "sym_to_tensor"]
+__all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "stop_rule", "normal_equivalent_z"]
 
 CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
+RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
 DEFAULT_SAMPLER = "tilted"
 SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
@@ -47,9 +66,51 @@ def _flat(cf: ClosedForm) -> np.ndarray:
     return flatten(cf.P, cf.q, cf.gamma)
 
 
+def stop_rule(n: int, max_samples: int, *, rel: float | None = None, rtol: float | None = None,
+              elapsed: float | None = None, budget: float | None = None) -> str | None:
+    """The stop rule of the adaptive loop, as a pure function.
+
+    After ``n`` samples, with largest relative SE ``rel`` (``rtol`` runs) or
+    ``elapsed`` seconds (``time_budget`` runs), return why to stop, or ``None``
+    to go on:
+
+    * ``"rtol"`` exactly when ``rel <= rtol``;
+    * ``"time_budget"`` when ``elapsed >= budget``;
+    * ``"max_samples"`` when fewer than 2 samples are left below ``max_samples``
+      (for either kind of run; for an ``rtol`` run this means not converged).
+    """
+    if rtol is not None and rel <= rtol:
+        return "rtol"
+    if budget is not None and elapsed >= budget:
+        return "time_budget"
+    if max_samples - n < 2:
+        return "max_samples"
+    return None
+
+
+def normal_equivalent_z(t, dof: int | None):
+    """Map a Student-t variate with ``dof`` degrees of freedom to the standard
+    normal variate with the same tail probability, keeping the sign:
+    z = sign(t) Phi^-1(F_dof(|t|)), computed from the survival functions
+    (accurate far in the tails).  ``dof=None`` returns ``t`` unchanged.
+    Monotone in t; tends to t as dof -> infinity; +-inf stays +-inf."""
+    t = np.asarray(t, dtype=float)
+    if dof is None:
+        return t
+    with np.errstate(invalid="ignore"):
+        z = np.sign(t) * _stats.norm.isf(_stats.t.sf(np.abs(t), dof))
+    return np.where(t == 0, 0.0, z)
+
+
 @dataclass(frozen=True)
-class Estimate:
+class Estimate(Result):
     """A Monte Carlo estimate with its uncertainty and the closed-form comparison.
+
+    Follows :class:`granmc.results.Result`: ``components()`` gives
+    ``{name: (value, stderr)}`` in :data:`~granmc.results.OUTPUT_NAMES` order,
+    ``inputs`` the state (``FlowState.as_dict``, g0 name and nu_max included),
+    ``warnings`` the :class:`~granmc.errors.WarningRecord` list and
+    ``to_dict()`` a JSON-ready dict.
 
     Attributes
     ----------
@@ -62,22 +123,30 @@ class Estimate:
     closed_form : ClosedForm
         Eqs (40)-(42) at the same state (meaningful for ``f2="linear"``).
     z : dict
-        ``{"P": 3x3, "q": 3, "gamma": float}``: (MC - closed form) / SE.  A
-        component that is zero by symmetry and exactly zero in both has z = 0.
+        ``{"P": 3x3, "q": 3, "gamma": float}``: (MC - closed form) / SE, on the
+        N(0, 1) scale (for ``rqmc`` the normal-equivalent of the t_15 ratio, see
+        ``z_dof``).  A component that is zero by symmetry and exactly zero in
+        both has z = 0.
     samples : int
         Samples used (for the linear-response sampler: summed over its terms).
     seed, seconds, sampler, f2 : as used.
     stop_reason : str
         ``"samples"``, ``"rtol"``, ``"time_budget"`` or ``"max_samples"`` (the
-        target rtol was *not* reached).
+        cap was hit first; for an ``rtol`` run the target was *not* reached).
     converged : bool
-        False only when an ``rtol`` target was asked for and not reached.
+        False only when an ``rtol`` target was asked for and not reached
+        (then ``warnings`` holds a ``not-converged`` record).
     negative_weight_fraction : float
         Fraction of the collisions (weighted by their rate (k.c12)_+) at which the
         pair-distribution weight is negative (for ``rqmc`` from a side run of
         2^16 tilted MC samples).
     rel_stderr : float
         Largest SE/|estimate| over the components not zero by symmetry.
+    warnings : list of WarningRecord
+        Empty when all is well (module docstring lists the codes).
+    z_dof : int or None
+        Degrees of freedom of the raw (MC - closed form)/SE ratio: 15 for
+        ``rqmc`` (its z are normal-equivalents), ``None`` for MC (asymptotically normal).
     """
 
     P: np.ndarray
@@ -98,6 +167,16 @@ class Estimate:
     negative_weight_fraction: float
     rel_stderr: float
     state: FlowState = field(repr=False)
+    warnings: list = field(default_factory=list)
+    z_dof: int | None = None
+
+    @property
+    def inputs(self) -> dict:
+        return self.state.as_dict()
+
+    def components(self) -> dict:
+        v, se, _ = self.flat()
+        return {name: (float(a), float(b)) for name, a, b in zip(OUTPUT_NAMES, v, se)}
 
     def flat(self):
         """(values, stderrs, closed) as length-10 arrays in ``OUTPUT_NAMES`` order."""
@@ -108,7 +187,7 @@ class Estimate:
     def table(self) -> str:
         """Readable table: component, MC +- SE, closed form, z."""
         v, se, cf = self.flat()
-        z = _zscores(v, se, cf)
+        z = normal_equivalent_z(_zscores(v, se, cf), self.z_dof)
         lines = [f"{'component':<10} {'MC estimate':>14} {'+- SE':>11} {'closed form':>14} {'z':>7}"]
         for name, a, b, c, zz in zip(OUTPUT_NAMES, v, se, cf, z):
             lines.append(f"{name:<10} {a:>14.7g} {b:>11.3g} {c:>14.7g} {zz:>7.2f}")
@@ -118,7 +197,7 @@ class Estimate:
                      f"{self.negative_weight_fraction:.3g}")
         return "\n".join(lines)
 
-    def to_dict(self) -> dict:
+    def _payload(self) -> dict:
         cf = self.closed_form
         return {
             "P": self.P.tolist(), "P_stderr": self.P_stderr.tolist(),
@@ -131,7 +210,8 @@ class Estimate:
             "sampler": self.sampler, "f2": self.f2, "stop_reason": self.stop_reason,
             "converged": self.converged, "rel_stderr": self.rel_stderr,
             "negative_weight_fraction": self.negative_weight_fraction,
-            "inputs": self.state.as_dict(),
+            "z_dof": self.z_dof,
+            "z_kind": "normal" if self.z_dof is None else "normal-equivalent of t",
         }
 
 
@@ -152,8 +232,8 @@ class _Accumulator:
         self.stream = stream          # offsets chunk indices so terms use disjoint streams
         self.nchunks = 0
         self.n = 0
-        self.s = np.zeros(_s.NOUT)
-        self.s2 = np.zeros(_s.NOUT)
+        self.sum = np.zeros(NOUT)
+        self.sum2 = np.zeros(NOUT)
         self.negs = np.zeros(2)       # collision-rate-weighted (W < 0, all)
 
     def run(self, nsamples: int) -> None:
@@ -163,16 +243,16 @@ class _Accumulator:
         states = chunk_states(self.seed, self.stream + self.nchunks, nch)
         sums, sqs, negs = _s.run_chunks(states, counts, self.kind, self.model, **self.terms)
         for j in range(nch):          # fixed order: thread-count independent
-            self.s += sums[j]
-            self.s2 += sqs[j]
+            self.sum += sums[j]
+            self.sum2 += sqs[j]
             self.negs += negs[j]
         self.nchunks += nch
         self.n += nsamples
 
     def mean_se(self):
         n = self.n
-        mean = self.s / n
-        var = np.maximum(self.s2 / n - mean * mean, 0.0) * (n / max(n - 1, 1))
+        mean = self.sum / n
+        var = np.maximum(self.sum2 / n - mean * mean, 0.0) * (n / max(n - 1, 1))
         return mean, np.sqrt(var / n)
 
 
@@ -180,7 +260,7 @@ class _RQMCAccumulator:
     """Randomized QMC (:class:`granmc.integrals.qmc.RQMCRun`): ``run(n)`` extends every
     scrambling to the smallest 2**m points that make at least n more in all."""
 
-    order = 0.9                       # measured for P_xz, see granmc/qmc.py
+    order = RQMC_ORDER                # measured for P_xz, see docs/performance.md
 
     def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
         from .qmc import RQMCRun
@@ -240,7 +320,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     seed : int
         Non-negative; the single seed of every random stream.
     threads : int, optional
-        numba threads (default: all).  Does not change the numbers.
+        numba threads for this call (default: all).  Does not change the
+        numbers, and numba's thread count is restored on return.
     sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}, optional
         Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one.
         See :mod:`granmc.integrals.samplers`: ``tilted`` is ``symmetric`` with the
@@ -286,6 +367,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         samples = 1 << 22
 
     model = pair_model(state, f2)
+    records = []
+    if f2 == "linear" and np.any(state.grad_nu != 0.0):
+        records.append(issue(WarningRecord(
+            "ignored-input", "grad_nu has no effect with the linear f2 (38): the density gradient "
+            "drops out of it; use f2='exact' (37) for its effect"), IgnoredInputWarning))
     if f2 == "exact":
         if sampler != "plain":
             raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
@@ -299,7 +385,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     nonzero = model.structural_nonzero()
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
 
-    prev = set_threads(threads)
+    prev = set_threads(threads)       # scoped: restored in ``finally``
     t0 = time.perf_counter()
     try:
         if samples is not None:
@@ -326,18 +412,26 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
                          "f2 has (numerically) no collisions; the integrals are not defined")
     negfrac = float(negs[0] / negs[1])
     if negfrac > NEGATIVE_WEIGHT_WARN:
-        warnings.warn(
+        records.append(issue(WarningRecord(
+            "negative-weight",
             f"pair-distribution weight negative at {negfrac:.2%} of collisions: f2 is unphysical "
             f"at these gradients (sigma |grad u| / T^(1/2) or sigma |grad T| / T not small)",
-            NegativeWeightWarning, stacklevel=2)
-    z = _zscores(v, se, _flat(cf))
+            value=negfrac, limit=NEGATIVE_WEIGHT_WARN), NegativeWeightWarning))
+    converged = not (rtol is not None and stop == "max_samples")
+    if not converged:
+        records.append(issue(WarningRecord(
+            "not-converged", f"rtol {rtol:g} not reached within max_samples {max_samples}: "
+            f"max relative SE {rel:.3g} after {n_total} samples", value=rel, limit=rtol),
+            ConvergenceWarning))
+    z_dof = RQMC_SCRAMBLINGS - 1 if sampler == "rqmc" else None
+    z = normal_equivalent_z(_zscores(v, se, _flat(cf)), z_dof)
     return Estimate(
         P=sym_to_tensor(v[:6]), P_stderr=sym_to_tensor(se[:6]), q=v[6:9].copy(),
         q_stderr=se[6:9].copy(), gamma=float(v[9]), gamma_stderr=float(se[9]),
         closed_form=cf, z={"P": sym_to_tensor(z[:6]), "q": z[6:9], "gamma": float(z[9])},
         samples=int(n_total), seed=seed, seconds=seconds, sampler=sampler, f2=f2,
-        stop_reason=stop, converged=(stop != "max_samples"), negative_weight_fraction=negfrac,
-        rel_stderr=rel, state=state)
+        stop_reason=stop, converged=converged, negative_weight_fraction=negfrac,
+        rel_stderr=rel, state=state, warnings=records, z_dof=z_dof)
 
 
 def _max_rel(v, se, nonzero):
@@ -366,8 +460,8 @@ def _linear_response_terms(model: PairModel, seed: int):
 
 
 def _combine(accs):
-    v = np.zeros(_s.NOUT)
-    var = np.zeros(_s.NOUT)
+    v = np.zeros(NOUT)
+    var = np.zeros(NOUT)
     for a in accs:
         m, se = a.mean_se()
         v += m
@@ -382,9 +476,9 @@ def _allocate_and_run(accs, total, pilot):
     gets a share proportional to max_i (s_ti / |v_i|), its largest per-sample
     relative standard deviation over the components (estimated from a pilot):
     each term is sized for the component it matters most to.  (A strict Neyman
-    split for the single worst component was tried: it sends whole batches to
-    one term while the worst component alternates, and overshot the target by
-    10x in samples on the mixed case.)
+    split for the single worst component was tried and rejected: it sends whole
+    batches to one term while the worst component alternates, and overshot the
+    target by 10x in samples on the mixed case.)
     """
     if len(accs) == 1:
         accs[0].run(total)
@@ -416,28 +510,22 @@ def _allocate_and_run(accs, total, pilot):
 
 
 def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):
-    done = lambda: sum(a.n for a in accs)
+    """Sample batch by batch until :func:`stop_rule` says stop; return its reason."""
     _allocate_and_run(accs, min(batch, max_samples), None)
     while True:
         v, se = _combine(accs)
         v, se = v * scale, se * scale
-        n = done()
+        n = sum(a.n for a in accs)
         elapsed = time.perf_counter() - t0
+        rel = _max_rel(v, se, nonzero) if rtol is not None else None
+        reason = stop_rule(n, max_samples, rel=rel, rtol=rtol, elapsed=elapsed, budget=budget)
+        if reason is not None:
+            return reason
         if rtol is not None:
-            rel = _max_rel(v, se, nonzero)
-            if rel <= rtol:
-                return "rtol"
             order = min(a.order for a in accs)
             want = n * (rel / rtol) ** (1.0 / order) * 1.05 if math.isfinite(rel) else 4 * n
             nxt = int(min(max(want - n, n // 4, CHUNK), 4 * n))
         else:
-            if elapsed >= budget:
-                return "time_budget"
             rate = n / max(elapsed, 1e-9)
             nxt = int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))
-        if n >= max_samples:
-            return "max_samples" if rtol is not None else "time_budget"
-        nxt = min(nxt, max_samples - n)
-        if nxt < 2:
-            return "max_samples" if rtol is not None else "time_budget"
-        _allocate_and_run(accs, nxt, True)
+        _allocate_and_run(accs, min(nxt, max_samples - n), True)

@@ -51,7 +51,7 @@ half-space k·c12 > 0.  For fixed k both velocity distributions are Gaussians,
 Write ``z_i = x_i k + p_i1 e1 + p_i2 e2`` with an orthonormal frame
 (k, e1, e2) and rotate the two normal components,
 
-    zeta = (s1 x1 - s2 x2)/S,   eta = (s2 x1 + s1 x2)/S,   S = (T1 + T2)^{1/2},
+    zeta = (s1 x1 - s2 x2)/S,   omega = (s2 x1 + s1 x2)/S,   S = (T1 + T2)^{1/2},
 
 so that ``k·c12 = k·(u1-u2) + S zeta`` and the collision condition is the
 single half-line ``zeta > beta = -k·(u1-u2)/S``.  With ``zeta = beta + t``:
@@ -61,15 +61,15 @@ single half-line ``zeta > beta = -k·(u1-u2)/S``.  With ``zeta = beta + t``:
   fine Gauss-Legendre discretisation and Golub-Welsch (:func:`half_range_rule`);
   the shift enters as the factor exp(-t beta - beta^2/2) (beta = 0 for
   ``"linear"``);
-* eta and the four perpendicular components p: probabilists' Gauss-Hermite;
+* omega and the four perpendicular components p: probabilists' Gauss-Hermite;
 * k: Gauss-Legendre in cos(theta) times the trapezoid rule in phi.
 
 Exactness (``"linear"``)
 ~~~~~~~~~~~~~~~~~~~~~~~~
 With u_i = 0 and T_i = T every factor of the integrand -- the flux factor
 k·c12 = S t, the moment (c1'-c1), C1'^2 - C1^2, the energy change (all from
-(5)-(6)) and W -- is a polynomial in (t, eta, p) of degree <= 4 in t, <= 3 in
-eta and <= 2 in each p.  The half-range rule with ``order`` nodes is exact to
+(5)-(6)) and W -- is a polynomial in (t, omega, p) of degree <= 4 in t, <= 3 in
+omega and <= 2 in each p.  The half-range rule with ``order`` nodes is exact to
 degree 2*order-1, 3-point Gauss-Hermite to degree 5 and 2-point to degree 3.
 After the (exact) p-integration the perpendicular frame enters only through
 rotation invariants (e1⊗e1 + e2⊗e2 = I - k⊗k), so the k-integrand is a
@@ -81,6 +81,16 @@ exact up to rounding (measured: order 2 is off by O(1), orders 3-8 agree with
 (40)-(42) to ~1e-15 relative for T from 1e-8 to 1e8); the default 6 and its
 comparison order 4 both are, so the error estimate is ~1e-15.
 
+g0 is the model the state carries (``state.g0``).
+
+Two routes on purpose.  W of (38) is coded here (:func:`_weight_38`, physical
+velocities, numpy) independently of the MC/RQMC kernels' coding
+(:func:`granmc.theory.f2._weight_linear`, reduced velocities, numba); and the
+exact (37) weight and Maxwellian shifts are coded here independently of
+``granmc.integrals.samplers._chunk_exact``.  ``tests/test_two_routes.py``
+checks that the two W codings agree pointwise, and the MC-vs-quadrature tests
+check the integrals.
+
 Units: reduced (m = sigma = 1) unless the state says otherwise;
 n = 6 nu/(pi sigma^3), rho = m n (see :mod:`granmc.theory.state`).
 """
@@ -88,7 +98,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -97,15 +107,15 @@ from numpy.polynomial.legendre import leggauss
 from scipy.linalg import eigh_tridiagonal
 
 from ..errors import InputError
+from ..results import OUTPUT_NAMES, Result, flatten
 from ..theory.state import FlowState
-from ..theory.g0 import g0 as _g0
 
 __all__ = ["QuadratureResult", "reference", "half_range_rule", "DEFAULT_ORDER"]
 
 #: Default ``order`` per pair-distribution model.
 DEFAULT_ORDER = {"linear": 6, "exact": 20}
 
-_N_ETA = 3    # Gauss-Hermite nodes for eta (exact to degree 5)
+_N_OMEGA = 3  # Gauss-Hermite nodes for omega (exact to degree 5)
 _N_PERP = 2   # Gauss-Hermite nodes per perpendicular component (exact to degree 3)
 _MAX_ORDER = 64
 _PANEL_NODES = 32
@@ -113,8 +123,12 @@ _CHUNK_POINTS = 400_000   # quadrature points per vectorised block
 
 
 @dataclass(frozen=True)
-class QuadratureResult:
+class QuadratureResult(Result):
     """Collisional P, q and gamma from :func:`reference`.
+
+    Follows :class:`granmc.results.Result`: ``components()`` gives
+    ``{name: (value, error)}`` with the per-component error estimate
+    ``|order - lower_order|``; ``inputs``, ``warnings`` (empty) and ``to_dict()``.
 
     Attributes
     ----------
@@ -152,6 +166,22 @@ class QuadratureResult:
     error_q: float
     error_gamma: float
     f2: str
+    error_flat: np.ndarray = None
+    inputs: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)
+
+    def flat(self) -> np.ndarray:
+        """The 10 outputs in :data:`~granmc.results.OUTPUT_NAMES` order."""
+        return flatten(self.P, self.q, self.gamma)
+
+    def components(self) -> dict:
+        return {name: (float(v), float(err))
+                for name, v, err in zip(OUTPUT_NAMES, self.flat(), self.error_flat)}
+
+    def _payload(self) -> dict:
+        return {"P": self.P, "q": self.q, "gamma": self.gamma, "error": self.error_flat,
+                "order": self.order, "lower_order": self.lower_order, "nodes": self.nodes,
+                "seconds": self.seconds, "f2": self.f2}
 
     @property
     def error(self) -> dict:
@@ -254,12 +284,12 @@ def _sphere_rule(n_mu: int, n_phi: int):
 
 @lru_cache(maxsize=None)
 def _velocity_grid(n_t: int):
-    """Flattened (t, eta, p11, p12, p21, p22) grid and its weights."""
+    """Flattened (t, omega, p11, p12, p21, p22) grid and its weights."""
     t, wt = half_range_rule(n_t)
-    eta, weta = _hermite_prob(_N_ETA)
+    omega, womega = _hermite_prob(_N_OMEGA)
     p, wp = _hermite_prob(_N_PERP)
-    grids = np.meshgrid(t, eta, p, p, p, p, indexing="ij")
-    wgrids = np.meshgrid(wt, weta, wp, wp, wp, wp, indexing="ij")
+    grids = np.meshgrid(t, omega, p, p, p, p, indexing="ij")
+    wgrids = np.meshgrid(wt, womega, wp, wp, wp, wp, indexing="ij")
     pts = np.stack([g.ravel() for g in grids], axis=1)       # (V, 6)
     w = np.prod(np.stack([g.ravel() for g in wgrids], axis=1), axis=1)
     return pts, w
@@ -293,6 +323,17 @@ def _check_exact_range(state: FlowState) -> None:
             f"got |grad_nu| = {gn:g}")
 
 
+def _weight_38(c12, Cbar, k, L, grad_T, T, sigma, alpha):
+    """W of (38) in physical velocities: broadcasting over leading axes
+    (c12, Cbar: (..., 3); k: (..., 3)).  Independent of the kernels' coding
+    (module docstring, "Two routes on purpose")."""
+    Lk = np.einsum("ij,...j->...i", L, k)
+    kLk = np.sum(k * Lk, axis=-1)
+    return (1.0 - alpha * sigma * kLk / math.sqrt(math.pi * T)
+            - (0.5 * sigma / T) * np.sum(c12 * Lk, axis=-1)
+            - (0.5 * sigma / T) / T * np.sum(c12 * Cbar, axis=-1) * (k @ grad_T))
+
+
 def _integrate(state: FlowState, model: str, order: int):
     """One evaluation of (28), (30), (32) at quadrature order ``order``.
 
@@ -303,12 +344,12 @@ def _integrate(state: FlowState, model: str, order: int):
     gT = np.asarray(state.grad_T, dtype=float)
     gnu = np.asarray(state.grad_nu, dtype=float)
     n = state.n
-    g0 = _g0(state.nu)
+    g0 = state.g0(state.nu)
     exact = model == "exact"
 
     kk, ee1, ee2, wkk = _sphere_rule(order, 2 * order)
     pts, wv = _velocity_grid(order)
-    t, eta = pts[:, 0], pts[:, 1]
+    t, omega = pts[:, 0], pts[:, 1]
     p = pts[:, 2:]
     nV = t.size
     P = np.zeros((3, 3))
@@ -333,8 +374,8 @@ def _integrate(state: FlowState, model: str, order: int):
         S = np.sqrt(T1 + T2)
         beta = -np.einsum("ki,ki->k", k, u1 - u2) / S        # (K,)
         zeta = beta[:, None] + t[None, :]                    # (K,V)
-        x1 = (s1[:, None] * zeta + s2[:, None] * eta[None, :]) / S[:, None]
-        x2 = (-s2[:, None] * zeta + s1[:, None] * eta[None, :]) / S[:, None]
+        x1 = (s1[:, None] * zeta + s2[:, None] * omega[None, :]) / S[:, None]
+        x2 = (-s2[:, None] * zeta + s1[:, None] * omega[None, :]) / S[:, None]
         # velocities (K,V,3)
         z1 = (x1[..., None] * k[:, None, :] + p[None, :, 0, None] * e1[:, None, :]
               + p[None, :, 1, None] * e2[:, None, :])
@@ -349,10 +390,7 @@ def _integrate(state: FlowState, model: str, order: int):
         c12 = c1 - c2
         if not exact:                                         # W of (38)
             Cbar = 0.5 * (c1 + c2)                            # u(r) = 0
-            W = (1.0 - alpha * sig * kLk[:, None] / math.sqrt(math.pi * T)
-                 - (0.5 * sig / T) * np.einsum("kvi,ki->kv", c12, Lk)
-                 - (0.5 * sig / T) / T * np.einsum("kvi,kvi->kv", c12, Cbar) * (k @ gT)[:, None])
-            w = w * W
+            w = w * _weight_38(c12, Cbar, k[:, None, :], L, gT, T, sig, alpha)
         a = np.einsum("kvi,ki->kv", c12, k)                  # k.c12 = S t >= 0
         J = 0.5 * (1.0 + e) * a                               # |impulse|/m, eq (4)
         c1p = c1 - J[..., None] * k[:, None, :]               # eq (5)
@@ -434,4 +472,5 @@ def reference(state: FlowState, *, f2: str = "linear", order: int | None = None)
         P=P, q=q, gamma=float(gam), order=order, lower_order=lower, nodes=int(npts),
         seconds=time.perf_counter() - t0,
         error_P=float(np.max(np.abs(P - P2))), error_q=float(np.max(np.abs(q - q2))),
-        error_gamma=abs(gam - gam2), f2=f2)
+        error_gamma=abs(gam - gam2), f2=f2,
+        error_flat=np.abs(flatten(P, q, gam) - flatten(P2, q2, gam2)), inputs=state.as_dict())

@@ -20,7 +20,7 @@ import numpy as np
 from .._numba import jit
 from ..theory.state import check_int
 
-__all__ = ["chunk_states", "uniform_array", "normal_array"]
+__all__ = ["chunk_states"]   # uniform_array, normal_array: test helpers
 
 # ---------------------------------------------------------------- ziggurat tables
 _NLAYER = 256
@@ -56,29 +56,29 @@ def _rotl(x, k):
 
 
 @jit
-def _next_u64(s):
-    result = _rotl(s[1] * np.uint64(5), 7) * np.uint64(9)
-    t = s[1] << np.uint64(17)
-    s[2] ^= s[0]
-    s[3] ^= s[1]
-    s[1] ^= s[2]
-    s[0] ^= s[3]
-    s[2] ^= t
-    s[3] = _rotl(s[3], 45)
+def _next_u64(rng):
+    result = _rotl(rng[1] * np.uint64(5), 7) * np.uint64(9)
+    t = rng[1] << np.uint64(17)
+    rng[2] ^= rng[0]
+    rng[3] ^= rng[1]
+    rng[1] ^= rng[2]
+    rng[0] ^= rng[3]
+    rng[2] ^= t
+    rng[3] = _rotl(rng[3], 45)
     return result
 
 
 @jit
-def _uniform(s):
+def _uniform(rng):
     """Uniform on [0, 1) with 53 random bits."""
-    return float(_next_u64(s) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return float(_next_u64(rng) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
 @jit
-def _normal(s):
+def _normal(rng):
     """Standard normal variate, 256-layer ziggurat."""
     while True:
-        r = _next_u64(s)
+        r = _next_u64(rng)
         idx = int(r & np.uint64(0xFF))
         r >>= np.uint64(8)
         neg = (r & np.uint64(1)) != 0
@@ -89,25 +89,25 @@ def _normal(s):
         if idx == 0:
             # tail beyond R (Marsaglia 1964)
             while True:
-                xx = -_INV_R * math.log1p(-_uniform(s))
-                yy = -math.log1p(-_uniform(s))
+                xx = -_INV_R * math.log1p(-_uniform(rng))
+                yy = -math.log1p(-_uniform(rng))
                 if yy + yy > xx * xx:
                     return -(_R + xx) if neg else (_R + xx)
         # wedge between f(x_idx) and f(x_{idx+1})
-        if _FI[idx] + _uniform(s) * (_FI[idx + 1] - _FI[idx]) < math.exp(-0.5 * x * x):
+        if _FI[idx] + _uniform(rng) * (_FI[idx + 1] - _FI[idx]) < math.exp(-0.5 * x * x):
             return -x if neg else x
 
 
 @jit
-def _fill_uniform(s, out):
+def _fill_uniform(rng, out):
     for i in range(out.size):
-        out[i] = _uniform(s)
+        out[i] = _uniform(rng)
 
 
 @jit
-def _fill_normal(s, out):
+def _fill_normal(rng, out):
     for i in range(out.size):
-        out[i] = _normal(s)
+        out[i] = _normal(rng)
 
 
 def chunk_states(seed: int, start: int, count: int) -> np.ndarray:
@@ -128,15 +128,15 @@ def chunk_states(seed: int, start: int, count: int) -> np.ndarray:
 
 def uniform_array(seed: int, n: int, chunk: int = 0) -> np.ndarray:
     """``n`` uniforms from chunk ``chunk`` of ``seed`` (for tests)."""
-    s = chunk_states(seed, chunk, 1)[0].copy()
+    rng = chunk_states(seed, chunk, 1)[0].copy()
     out = np.empty(n)
-    _fill_uniform(s, out)
+    _fill_uniform(rng, out)
     return out
 
 
 def normal_array(seed: int, n: int, chunk: int = 0) -> np.ndarray:
     """``n`` standard normals from chunk ``chunk`` of ``seed`` (for tests)."""
-    s = chunk_states(seed, chunk, 1)[0].copy()
+    rng = chunk_states(seed, chunk, 1)[0].copy()
     out = np.empty(n)
-    _fill_normal(s, out)
+    _fill_normal(rng, out)
     return out

@@ -3,7 +3,7 @@
 A *sample* is a Maxwellian pair (xi1, xi2) in reduced velocities and a contact
 direction k.  For each sample the kernels call the collision rule (5)-(6)
 (:func:`granmc.theory.collision._collide`) and accumulate, for the 10 outputs
-(Pxx, Pyy, Pzz, Pxy, Pxz, Pyz, qx, qy, qz, gamma), the reduced integrands
+(in :data:`granmc.results.OUTPUT_NAMES` order), the reduced integrands
 
     P  (28): -(1/2) (xi1' - xi1)_i k_j          times gn W / p(k)
     q  (30): -(1/4) k_i (|xi1'|^2 - |xi1|^2)     times gn W / p(k)
@@ -39,13 +39,14 @@ symmetric (2)
     with B_ab = -(alpha/sqrt(pi)) k_a k_b - (1/2) xi12_a k_b and
     Bt_a = -(1/2)(xi12 . xibar) k_a, and Ysym the exchange-averaged q integrand.
     Terms whose means vanish by symmetry are thus exactly zero sample by sample.
-    ``tests/test_samplers.py`` checks this against explicit averaging over the
-    16 group elements.  The flags ``iso``, ``use_L``, ``use_T`` keep only the
+    ``tests/test_estimator.py::test_symmetrization_equals_explicit_group_average`` checks
+    this against explicit averaging over the 16 group elements.  The flags
+    ``iso``, ``use_L``, ``use_T`` keep only the
     isotropic, velocity-gradient or temperature-gradient part of W: that is the
     linear-response decomposition, and a term whose flag is off is never computed.
 exact (3)
     eq (37): k uniform on the sphere, then xi1, xi2 from the Maxwellians at the
-    two particle centres (which depend on k); weight (1-(k.eta)^2/4)(1-(alpha/sqrt(pi)) k.Lam k).
+    two particle centres (which depend on k); weight (1-(k.dlnn)^2/4)(1-(alpha/sqrt(pi)) k.Lam k).
     Only the exchange symmetry survives the gradients here; q is averaged over it.
 """
 from __future__ import annotations
@@ -55,17 +56,18 @@ import math
 import numpy as np
 
 from .._numba import jit, prange
-from ..results import NOUT, OUTPUT_NAMES
+from ..results import NOUT, OUTPUT_NAMES, P_INDEX
 from ..theory.collision import _collide
 from ..theory.f2 import _weight_linear
 from .rng import _normal, _uniform
 
+# symmetric_integrand is a test helper, not public API
 __all__ = ["KIND_PLAIN", "KIND_IMPORTANCE", "KIND_SYMMETRIC", "KIND_EXACT", "NOUT", "OUTPUT_NAMES",
-           "run_chunks", "symmetric_integrand"]
+           "run_chunks"]
 
 KIND_PLAIN, KIND_IMPORTANCE, KIND_SYMMETRIC, KIND_EXACT = 0, 1, 2, 3
-_I = (0, 1, 2, 0, 0, 1)   # tensor index pairs of the 6 P outputs
-_J = (0, 1, 2, 1, 2, 2)
+_I = tuple(i for i, _ in P_INDEX)   # tensor index pairs of the 6 P outputs
+_J = tuple(j for _, j in P_INDEX)
 FOUR_PI = 4.0 * math.pi
 SQRT_PI = math.sqrt(math.pi)
 
@@ -108,20 +110,20 @@ def _raw(x1, x2, k, e, c1p, c2p, out):
 
 
 @jit
-def _disk(s):
+def _disk(rng):
     """A point uniform in the unit disk, by rejection (acceptance pi/4)."""
     while True:
-        a = 2.0 * _uniform(s) - 1.0
-        b = 2.0 * _uniform(s) - 1.0
+        a = 2.0 * _uniform(rng) - 1.0
+        b = 2.0 * _uniform(rng) - 1.0
         q = a * a + b * b
         if q < 1.0:
             return a, b, q
 
 
 @jit
-def _uniform_direction(s, k):
+def _uniform_direction(rng, k):
     """k uniform on the sphere (Marsaglia 1972): no trigonometric calls."""
-    a, b, q = _disk(s)
+    a, b, q = _disk(rng)
     r = 2.0 * math.sqrt(1.0 - q)
     k[0] = a * r
     k[1] = b * r
@@ -138,10 +140,10 @@ def _frame(h):
 
 
 @jit
-def _cosine_direction_rng(s, h, k):
+def _cosine_direction_rng(rng, h, k):
     """k with density (k.h)/pi on the hemisphere about h: a point uniform in the
     unit disk lifted onto the hemisphere (Malley's method), no trigonometry."""
-    a, b, q = _disk(s)
+    a, b, q = _disk(rng)
     c = math.sqrt(1.0 - q)
     b1, b2 = _frame(h)
     for i in range(3):
@@ -193,14 +195,14 @@ def _count(rate, w, negs):
 
 
 @jit
-def _chunk_plain(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
+def _chunk_plain(rng, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     for _ in range(n):
         for a in range(3):
-            x1[a] = _normal(s)
-            x2[a] = _normal(s)
-        _uniform_direction(s, k)
+            x1[a] = _normal(rng)
+            x2[a] = _normal(rng)
+        _uniform_direction(rng, k)
         gn = k[0] * (x1[0] - x2[0]) + k[1] * (x1[1] - x2[1]) + k[2] * (x1[2] - x2[2])
         if gn <= 0.0:
             continue  # zero contribution, but still a sample
@@ -214,17 +216,17 @@ def _chunk_plain(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
 
 
 @jit
-def _chunk_importance(s, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
+def _chunk_importance(rng, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); h = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     for _ in range(n):
         for a in range(3):
-            x1[a] = _normal(s)
-            x2[a] = _normal(s)
+            x1[a] = _normal(rng)
+            x2[a] = _normal(rng)
         g = math.sqrt((x1[0] - x2[0]) ** 2 + (x1[1] - x2[1]) ** 2 + (x1[2] - x2[2]) ** 2)
         for a in range(3):
             h[a] = (x1[a] - x2[a]) / g
-        _cosine_direction_rng(s, h, k)
+        _cosine_direction_rng(rng, h, k)
         _raw(x1, x2, k, e, c1p, c2p, v)
         w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
         _count(math.pi * g, w, negs)
@@ -276,7 +278,7 @@ def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p,
 
 
 @jit
-def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count, has_L, has_T,
+def _chunk_symmetric(rng, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count, has_L, has_T,
                      acc, acc2, negs):
     """Symmetric sampler.  Draws xi12 and, only when the temperature-gradient term
     is on, xibar = (xi1 + xi2)/2: P and gamma do not depend on xibar (Galilean
@@ -300,21 +302,21 @@ def _chunk_symmetric(s, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count, h
         # xi12 = g h with h uniform on the sphere and g/sqrt(2) a chi variate with
         # 3 (or, tilted, 5) degrees of freedom: chi^2_3 = chi^2_2 + N^2 and
         # chi^2_5 = chi^2_4 + N^2, with chi^2_2 = -2 log U (cheaper than 3 or 5 normals)
-        _uniform_direction(s, h)
-        z = _normal(s)
+        _uniform_direction(rng, h)
+        z = _normal(rng)
         if tilt:
-            r2 = z * z - 2.0 * math.log((1.0 - _uniform(s)) * (1.0 - _uniform(s)))
+            r2 = z * z - 2.0 * math.log((1.0 - _uniform(rng)) * (1.0 - _uniform(rng)))
             g = sqrt2 * math.sqrt(r2)
             wt = 6.0 / (g * g)
         else:
-            r2 = z * z - 2.0 * math.log(1.0 - _uniform(s))
+            r2 = z * z - 2.0 * math.log(1.0 - _uniform(rng))
             g = sqrt2 * math.sqrt(r2)
             wt = 1.0
         if use_T:
-            _set_pair(g, h, sqrth * _normal(s), sqrth * _normal(s), sqrth * _normal(s), x1, x2)
+            _set_pair(g, h, sqrth * _normal(rng), sqrth * _normal(rng), sqrth * _normal(rng), x1, x2)
         else:
             _set_pair(g, h, 0.0, 0.0, 0.0, x1, x2)
-        _cosine_direction_rng(s, h, k)
+        _cosine_direction_rng(rng, h, k)
         _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
         if count and (i & 7) == 0:
             # every 8th sample: W costs ~20% of a sample, and the tally is only a
@@ -336,14 +338,14 @@ def symmetric_integrand(x1, x2, k, model, iso=True, use_L=True, use_T=True) -> n
 
 
 @jit
-def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2, negs):
+def _chunk_exact(rng, n, e, alpha, Lam, tau, dlnn, acc, acc2, negs):
     x1 = np.empty(3); x2 = np.empty(3); k = np.empty(3); Lk = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     ai = alpha / SQRT_PI
     for _ in range(n):
-        _uniform_direction(s, k)
+        _uniform_direction(rng, k)
         kt = k[0] * tau[0] + k[1] * tau[1] + k[2] * tau[2]
-        ke = k[0] * eta[0] + k[1] * eta[1] + k[2] * eta[2]
+        ke = k[0] * dlnn[0] + k[1] * dlnn[1] + k[2] * dlnn[2]
         kLk = 0.0
         for a in range(3):
             Lk[a] = Lam[a, 0] * k[0] + Lam[a, 1] * k[1] + Lam[a, 2] * k[2]
@@ -351,8 +353,8 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2, negs):
         s1 = math.sqrt(1.0 - 0.5 * kt)
         s2 = math.sqrt(1.0 + 0.5 * kt)
         for a in range(3):
-            x1[a] = -0.5 * Lk[a] + s1 * _normal(s)
-            x2[a] = 0.5 * Lk[a] + s2 * _normal(s)
+            x1[a] = -0.5 * Lk[a] + s1 * _normal(rng)
+            x2[a] = 0.5 * Lk[a] + s2 * _normal(rng)
         w = (1.0 - 0.25 * ke * ke) * (1.0 - ai * kLk)
         gn = k[0] * (x1[0] - x2[0]) + k[1] * (x1[1] - x2[1]) + k[2] * (x1[2] - x2[2])
         if gn <= 0.0:
@@ -369,22 +371,22 @@ def _chunk_exact(s, n, e, alpha, Lam, tau, eta, acc, acc2, negs):
 
 
 @jit(parallel=True)
-def _run_chunks(states, counts, kind, e, alpha, Lam, tau, eta, iso, use_L, use_T, tilt, count,
+def _run_chunks(states, counts, kind, e, alpha, Lam, tau, dlnn, iso, use_L, use_T, tilt, count,
                 has_L, has_T, sums, sqs, negs):
     for j in prange(states.shape[0]):
-        s = states[j].copy()
+        rng = states[j].copy()
         acc = np.zeros(NOUT)
         acc2 = np.zeros(NOUT)
         ng = np.zeros(2)
         if kind == KIND_PLAIN:
-            _chunk_plain(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
+            _chunk_plain(rng, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
         elif kind == KIND_IMPORTANCE:
-            _chunk_importance(s, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
+            _chunk_importance(rng, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
         elif kind == KIND_SYMMETRIC:
-            _chunk_symmetric(s, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, count,
+            _chunk_symmetric(rng, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, count,
                              has_L, has_T, acc, acc2, ng)
         else:
-            _chunk_exact(s, counts[j], e, alpha, Lam, tau, eta, acc, acc2, ng)
+            _chunk_exact(rng, counts[j], e, alpha, Lam, tau, dlnn, acc, acc2, ng)
         sums[j, :] = acc
         sqs[j, :] = acc2
         negs[j, :] = ng
@@ -433,6 +435,6 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
     sqs = np.zeros((nch, NOUT))
     negs = np.zeros((nch, 2))
     _run_chunks(states, np.ascontiguousarray(counts, dtype=np.int64), int(kind), float(model.e),
-                float(model.alpha), model.Lam, model.tau, model.eta, bool(iso), bool(use_L),
+                float(model.alpha), model.Lam, model.tau, model.dlnn, bool(iso), bool(use_L),
                 bool(use_T), bool(tilt), bool(count), has_L, has_T, sums, sqs, negs)
     return sums, sqs, negs

@@ -7,17 +7,20 @@ density is ``n = 6 nu / (pi sigma^3)`` and the mass density ``rho = m n``;
 as in Jenkins & Savage (1983).
 
 Every public entry point funnels its inputs through :class:`FlowState`, so the
-allowed ranges are decided here once.  Bad input raises ``ValueError`` naming
-the parameter and its allowed range; nothing is clipped.
+allowed ranges are decided here once.  Bad input raises
+:class:`~granmc.errors.InputError` (a ``ValueError``) naming the parameter and
+its allowed range; nothing is clipped.  The state also carries the g0 model
+(:mod:`granmc.theory.g0`) that every consumer of g0 uses.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
+from .g0 import DEFAULT_G0, G0Model, get_g0
 
 __all__ = ["FlowState", "check_real", "check_int", "as_matrix3", "as_vector3", "number_density"]
 
@@ -45,7 +48,7 @@ def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=Fal
 
 
 def check_int(name: str, value, lo: int, hi: int | None = None, *, accept_float: bool = False) -> int:
-    """Return ``value`` as an int in [lo, hi] (or >= lo), or raise ``ValueError``
+    """Return ``value`` as an int in [lo, hi] (or >= lo), or raise ``InputError``
     naming the parameter and the range.  ``accept_float`` also takes floats
     with an integral value (1e6 from a command line); bools are never ints here.
     """
@@ -64,7 +67,7 @@ def _fmt(v) -> str:
 
 
 def as_matrix3(name: str, value) -> np.ndarray:
-    """A finite 3x3 float array, or ``ValueError`` naming ``name``."""
+    """A finite 3x3 float array, or ``InputError`` naming ``name``."""
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -77,7 +80,7 @@ def as_matrix3(name: str, value) -> np.ndarray:
 
 
 def as_vector3(name: str, value) -> np.ndarray:
-    """A finite length-3 float array, or ``ValueError`` naming ``name``."""
+    """A finite length-3 float array, or ``InputError`` naming ``name``."""
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -94,7 +97,7 @@ def number_density(nu: float, sigma: float = 1.0) -> float:
     return 6.0 * nu / (math.pi * sigma**3)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FlowState:
     """The local mean fields at the contact point, and their gradients.
 
@@ -118,6 +121,20 @@ class FlowState:
         used only by the exact pair distribution (37).
     sigma, m : float
         Particle diameter and mass (> 0); 1 in reduced units.
+    g0 : G0Model or str, default ``"carnahan-starling"``
+        The radial distribution at contact (eq 10 by default); a name is
+        resolved by :func:`granmc.theory.g0.get_g0` together with ``nu_max``.
+        After construction ``state.g0`` is always a :class:`G0Model`, and
+        ``nu`` must lie below its ``nu_max``.
+    nu_max : float, optional (init only)
+        Divergence of the ``lun-savage`` model (default 0.64); bad input for a
+        model with a fixed divergence.
+
+    Notes
+    -----
+    Equality is value equality over every field, arrays included (``-0.0 ==
+    0.0``), and the hash is consistent with it, so states can key dicts and
+    caches.
     """
 
     nu: float
@@ -129,23 +146,41 @@ class FlowState:
     grad_nu: np.ndarray = field(default_factory=lambda: np.zeros(3))
     sigma: float = 1.0
     m: float = 1.0
+    g0: G0Model | str = DEFAULT_G0
+    nu_max: InitVar[float | None] = None
 
-    def __post_init__(self):
-        s = object.__setattr__
-        s(self, "nu", check_real("nu", self.nu, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
-        s(self, "e", check_real("e", self.e, lo=0.0, hi=1.0))
-        s(self, "alpha", check_real("alpha", self.alpha, lo=0.0))
-        s(self, "T", check_real("T", self.T, lo=0.0, lo_open=True))
-        s(self, "sigma", check_real("sigma", self.sigma, lo=0.0, lo_open=True))
-        s(self, "m", check_real("m", self.m, lo=0.0, lo_open=True))
+    def __post_init__(self, nu_max):
+        set_field = object.__setattr__       # the dataclass is frozen
+        set_field(self, "nu", check_real("nu", self.nu, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
+        set_field(self, "e", check_real("e", self.e, lo=0.0, hi=1.0))
+        set_field(self, "alpha", check_real("alpha", self.alpha, lo=0.0))
+        set_field(self, "T", check_real("T", self.T, lo=0.0, lo_open=True))
+        set_field(self, "sigma", check_real("sigma", self.sigma, lo=0.0, lo_open=True))
+        set_field(self, "m", check_real("m", self.m, lo=0.0, lo_open=True))
+        model = get_g0(self.g0, nu_max)
+        model.check(self.nu, "nu")            # nu < nu_max of the g0 model, message names it
+        set_field(self, "g0", model)
         gu = as_matrix3("grad_u", self.grad_u)
         gT = as_vector3("grad_T", self.grad_T)
         gn = as_vector3("grad_nu", self.grad_nu)
         for a in (gu, gT, gn):
+            a += 0.0                          # -0.0 -> 0.0, so equal states hash equally
             a.setflags(write=False)
-        s(self, "grad_u", gu)
-        s(self, "grad_T", gT)
-        s(self, "grad_nu", gn)
+        set_field(self, "grad_u", gu)
+        set_field(self, "grad_T", gT)
+        set_field(self, "grad_nu", gn)
+
+    def _key(self) -> tuple:
+        return (self.nu, self.e, self.alpha, self.T, self.sigma, self.m, self.g0,
+                tuple(self.grad_u.ravel()), tuple(self.grad_T), tuple(self.grad_nu))
+
+    def __eq__(self, other):
+        if not isinstance(other, FlowState):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
 
     @classmethod
     def simple_shear(cls, nu, e, alpha=1.0, T=1.0, G=0.0, **kw) -> "FlowState":
@@ -170,12 +205,15 @@ class FlowState:
         return 0.5 * (self.grad_u + self.grad_u.T)
 
     def replace(self, **kw) -> "FlowState":
+        """A copy with some fields changed (validated again)."""
         d = dict(nu=self.nu, e=self.e, alpha=self.alpha, T=self.T, grad_u=self.grad_u,
-                 grad_T=self.grad_T, grad_nu=self.grad_nu, sigma=self.sigma, m=self.m)
+                 grad_T=self.grad_T, grad_nu=self.grad_nu, sigma=self.sigma, m=self.m, g0=self.g0)
         d.update(kw)
         return FlowState(**d)
 
     def as_dict(self) -> dict:
+        """JSON-ready inputs; ``g0`` is the model's name and ``nu_max`` its divergence."""
         return dict(nu=self.nu, e=self.e, alpha=self.alpha, T=self.T,
                     grad_u=self.grad_u.tolist(), grad_T=self.grad_T.tolist(),
-                    grad_nu=self.grad_nu.tolist(), sigma=self.sigma, m=self.m)
+                    grad_nu=self.grad_nu.tolist(), sigma=self.sigma, m=self.m,
+                    g0=self.g0.name, nu_max=self.g0.nu_max)
