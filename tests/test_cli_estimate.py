@@ -118,3 +118,108 @@ def test_exact_f2_time_budget_and_threads_from_the_cli(capsys):
     assert 0.0 <= d["negative_weight_fraction"] < 1e-3
     # the density gradient lowers the stresses of (37) at second order
     assert d["P"][2][2] < d["closed_form"]["P"][2][2]
+
+
+# ---------------------------------------------------------------- issue 7: flags, warnings, exits
+def test_every_flag_arrives_in_inputs(capsys):
+    d = _json_main(capsys, "--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
+                   "--grad-u", "0.02,-0.05,0.3;0.01,0.04,0;-0.1,0.02,-0.03",
+                   "--grad-T", "0.05,-0.02,0.1", "--grad-nu", "0.01,0.02,-0.03",
+                   "--sigma", "1.1", "--mass", "0.9", "--g0", "lun-savage", "--nu-max", "0.6",
+                   "--f2", "exact", "--samples", "2e4", "--seed", "11")
+    assert d["inputs"] == {"nu": 0.35, "e": 0.7, "alpha": 1.5, "T": 2.0,
+                           "grad_u": [[0.02, -0.05, 0.3], [0.01, 0.04, 0.0], [-0.1, 0.02, -0.03]],
+                           "grad_T": [0.05, -0.02, 0.1], "grad_nu": [0.01, 0.02, -0.03],
+                           "sigma": 1.1, "m": 0.9, "g0": "lun-savage", "nu_max": 0.6}
+    assert d["f2"] == "exact" and d["seed"] == 11 and d["samples"] == 20_000
+    assert d["sampler"] == "plain" and d["warnings"] == []
+
+
+def test_nonzero_q_agrees_with_its_closed_form(capsys):
+    d = _json_main(capsys, "--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
+                   "--shear", "0.1", "--grad-T", "0.05,-0.02,0.1", "--samples", "1e6",
+                   "--seed", "11")
+    q, qse, qcf = (np.array(x) for x in (d["q"], d["q_stderr"], d["closed_form"]["q"]))
+    import granmc as g
+    kap = g.kappa(0.35, 0.7, 2.0)
+    np.testing.assert_allclose(qcf, -kap * np.array([0.05, -0.02, 0.1]), rtol=1e-14)
+    assert np.all(np.abs(qcf) > 8 * qse)              # a real, resolved flux, not 0 vs 0
+    assert np.all(np.abs(q - qcf) <= 4 * qse)
+
+
+def test_json_always_has_warnings_and_text_mode_prints_them(capsys):
+    from granmc.cli import main
+    d = _json_main(capsys, "--shear", "0.2", "--samples", "1e5")
+    assert d["warnings"] == []
+    rc = main(["estimate", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5"])
+    out, err = capsys.readouterr()
+    assert rc == 0 and "P_xz" in out
+    assert err.startswith("granmc: warning [not-converged]: rtol 1e-06 not reached")
+
+
+def test_strict_exit_4_after_the_output(capsys):
+    from granmc.cli import EXIT_STRICT, main
+    assert EXIT_STRICT == 4
+    rc = main(["estimate", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5",
+               "--json", "--strict"])
+    out, err = capsys.readouterr()
+    assert rc == 4
+    d = json.loads(out)
+    assert [w["code"] for w in d["warnings"]] == ["not-converged"]
+    assert d["warnings"][0]["limit"] == 1e-6 and d["warnings"][0]["value"] == d["rel_stderr"]
+    rc = main(["estimate", "--shear", "5", "--samples", "1e5", "--strict"])
+    out, err = capsys.readouterr()
+    assert rc == 4 and "P_xz" in out and "[negative-weight]" in err
+    rc = main(["estimate", "--shear", "0.2", "--samples", "1e5", "--strict"])
+    assert rc == 0
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--grad-nu", "0,0,0.1"], "--grad-nu has no effect with --f2 linear"),
+    (["--g0", "torquato", "--nu", "0.64"], "for g0 model 'torquato'"),
+    (["--g0", "lun-savage", "--nu-max", "0.5", "--nu", "0.5"], "for g0 model 'lun-savage'"),
+    (["--g0", "ma-ahmadi", "--nu-max", "0.6"], "nu_max applies only to g0 'lun-savage'"),
+    (["--nu-max", "0.6"], "nu_max applies only to g0 'lun-savage'"),
+    (["--g0", "lun-savage", "--nu-max", "1.5"], "nu_max must be in (0, 1)"),
+    (["--g0", "bogus"], "invalid choice"),
+])
+def test_g0_and_grad_nu_bad_input(args, fragment, capsys):
+    from granmc.cli import main
+    rc = main(["estimate", *args])
+    out, err = capsys.readouterr()
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert rc == 2 and out == "" and len(lines) == 1 and fragment in lines[0], err
+
+
+@pytest.mark.parametrize("exc, code", [(ZeroDivisionError("x"), 70), (ValueError("plain"), 70),
+                                       (KeyError("k"), 70), (__import__("granmc").InputError("bad"), 2)])
+def test_bugs_are_not_bad_input(monkeypatch, capsys, exc, code):
+    import granmc.cli.estimate as ce
+    from granmc.cli import main
+
+    def boom(*a, **k):
+        raise exc
+    monkeypatch.setattr(ce, "estimate", boom)
+    rc = main(["estimate", "--samples", "1e4"])
+    out, err = capsys.readouterr()
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert rc == code and len(lines) == 1 and "Traceback" not in err
+    if code == 70:
+        assert "internal error (a bug in granmc" in lines[0] and type(exc).__name__ in lines[0]
+    else:
+        assert lines[0] == "granmc: error: bad"
+
+
+def test_closed_pipe_exits_quietly():
+    # the literal shell pipeline ...
+    p = subprocess.run(["bash", "-o", "pipefail", "-c",
+                        f"'{sys.executable}' -m granmc estimate --json --samples 1e5 | head -c 50"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0 and len(p.stdout) == 50 and p.stderr == "", p.stderr
+    # ... and a reader that is gone before the first write (EPIPE for certain)
+    for extra in (["--json"], []):
+        proc = subprocess.Popen([sys.executable, "-m", "granmc", "estimate", "--samples", "1e5",
+                                 *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        assert proc.wait(timeout=300) == 0 and err == "", err
