@@ -46,15 +46,17 @@ def _point(st, samples, seed):
     return ref, cf, mc
 
 
-# component name -> how to read it off a result with P and q arrays and gamma
-_COMPONENTS = {
-    "Pxz": lambda r: (r.P[0, 2], getattr(r, "P_stderr", np.zeros((3, 3)))[0, 2]),
-    "Pzz": lambda r: (r.P[2, 2], getattr(r, "P_stderr", np.zeros((3, 3)))[2, 2]),
-    "Pxx": lambda r: (r.P[0, 0], getattr(r, "P_stderr", np.zeros((3, 3)))[0, 0]),
-    "qz": lambda r: (r.q[2], getattr(r, "q_stderr", np.zeros(3))[2]),
-    "qx": lambda r: (r.q[0], getattr(r, "q_stderr", np.zeros(3))[0]),
-    "gamma": lambda r: (r.gamma, getattr(r, "gamma_stderr", 0.0)),
-}
+# table name -> component name of the result protocol (granmc.results.OUTPUT_NAMES)
+_NAMES = {"Pxz": "P_xz", "Pzz": "P_zz", "Pxx": "P_xx", "qz": "q_z", "qx": "q_x", "gamma": "gamma"}
+
+
+def _component(r, name):
+    """(value, uncertainty) of any result: MC stderr, quadrature error, 0 for a closed form."""
+    v, se = r.components()[_NAMES[name]]
+    return v, (0.0 if se is None else se)
+
+
+_COMPONENTS = {name: (lambda r, _n=name: _component(r, _n)) for name in _NAMES}
 
 
 def _scan(key, values, make_state, names, samples, seed):

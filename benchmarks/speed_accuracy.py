@@ -48,17 +48,13 @@ CASES = {
 COMPONENTS = {"P_xz": 4, "P_zz": 2, "q_z": 8, "gamma": 9}
 
 
-def flat(P, q, gamma):
-    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *q, gamma])
-
-
 def run(a):
     os.makedirs(a.out, exist_ok=True)
     ns = [1 << k for k in (range(14, 21, 2) if a.quick else range(14, 25, 2))]
     rows = []
     for cname, st in CASES.items():
         ref = reference(st)
-        rv = flat(ref.P, ref.q, ref.gamma)
+        rv = ref.flat()
         nonzero = pair_model(st).structural_nonzero()   # skip components zero by symmetry
         for s in SAMPLERS:
             estimate(st, samples=1 << 14, sampler=s)                 # JIT warm-up

@@ -1,7 +1,7 @@
-import numpy as np
 import pytest
 
 import granmc as g
+from granmc.results import flatten
 
 # Named cases used across the suite.  None of them was used to tune anything.
 CASES = {
@@ -26,8 +26,8 @@ def state(name):
 
 
 def flat_closed(cf):
-    P = cf.P
-    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *cf.q, cf.gamma])
+    """Any result with P, q, gamma -> the 10 outputs in OUTPUT_NAMES order."""
+    return flatten(cf.P, cf.q, cf.gamma)
 
 
 @pytest.fixture(params=sorted(CASES))

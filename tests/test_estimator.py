@@ -1,7 +1,6 @@
 """Monte Carlo estimates against the closed forms (40)-(42), with tolerances
 taken from the estimator's own standard errors, and the error bars' calibration."""
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -11,7 +10,9 @@ from granmc.integrals import samplers
 from granmc.integrals.estimator import SAMPLERS, estimate
 from granmc.theory.f2 import linear_weight, pair_model
 
-from conftest import CASES, flat_closed, state
+from granmc.results import flatten
+
+from conftest import flat_closed, state
 
 K = 4.0  # |MC - exact| <= K SE, every component
 SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000, "tilted": 1_000_000,
@@ -173,9 +174,7 @@ def _literal_integrand(x1, x2, k, e, model):
     d1 = c1p @ c1p - x1 @ x1
     d2 = c2p @ c2p - x2 @ x2
     dv = c1p - x1
-    P = -0.5 * np.outer(dv, k)
-    out = np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2],
-                    *(-0.25 * k * d1), -0.25 * (d1 + d2)])
+    out = flatten(-0.5 * np.outer(dv, k), -0.25 * k * d1, -0.25 * (d1 + d2))
     return out * np.pi * g * w
 
 

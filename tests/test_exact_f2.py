@@ -33,8 +33,7 @@ EXACT_CASES = {
 
 
 def _flat_ref(r):
-    P = r.P
-    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *r.q, r.gamma])
+    return r.flat()
 
 
 @pytest.mark.parametrize("name", sorted(EXACT_CASES))
@@ -126,7 +125,7 @@ def _negative_fraction_shear(G, alpha, n=4000):
 
 
 def test_negative_weight_fraction_and_warning_exact():
-    """The weight of (37) is (1 - (k.eta)^2/4)(1 - (alpha/sqrt(pi)) k.Lam k): for
+    """The weight of (37) is (1 - (k.dlnn)^2/4)(1 - (alpha/sqrt(pi)) k.Lam k): for
     simple shear it is negative iff k_x k_z > sqrt(pi)/(alpha G), possible only
     for G > 2 sqrt(pi)/alpha = 3.54.  The reported (collision-rate-weighted)
     fraction matches a deterministic quadrature of it, and the warning fires."""
@@ -145,7 +144,7 @@ def test_negative_weight_fraction_and_warning_exact():
         # a ratio estimator with weights (k.c12)_+: allow ~3x the binomial SE
         assert abs(r.negative_weight_fraction - p) <= 3 * K * math.sqrt(p * (1 - p) / n), (G, p)
         assert np.all(np.isfinite(r.flat()[0])) and np.all(np.isfinite(r.flat()[1]))
-    # the density factor 1 - (k.eta)^2/4 is >= 0 up to and including the bound
+    # the density factor 1 - (k.dlnn)^2/4 is >= 0 up to and including the bound
     st = g.FlowState(nu=0.3, e=0.8, grad_nu=[0.0, 0.0, 0.6])
     r = estimate(st, samples=200_000, seed=1, f2="exact")
     assert r.negative_weight_fraction == 0.0

@@ -37,7 +37,7 @@ def _target(st, sampler):
     """What the MC must agree with: (40)-(42), or the quadrature of (37)."""
     if sampler == "exact":
         r = reference(st, f2="exact")
-        return np.array([*r.P[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *r.q, r.gamma])
+        return r.flat()
     return flat_closed(g.closed_form(st))
 
 

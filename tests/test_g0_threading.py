@@ -10,7 +10,7 @@ import pytest
 import granmc as g
 from granmc.theory.closed_forms import kappa, transport_coefficients
 from granmc.theory.f2 import pair_model
-from granmc.theory.g0 import G0_MODELS, get_g0
+from granmc.theory.g0 import get_g0
 
 mp.mp.dps = 40
 

@@ -12,6 +12,7 @@ from granmc._numba import get_threads, set_threads
 from granmc.theory.closed_forms import closed_form
 from granmc.theory.f2 import pair_model
 from granmc.integrals.quadrature import reference
+from granmc.results import flatten
 
 SHEAR = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=0.2)
 
@@ -34,8 +35,7 @@ def _scale(model):
 
 
 def _flat(P, q, gamma):
-    P = np.asarray(P)
-    return np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2], *q, gamma])
+    return flatten(P, q, gamma)
 
 
 def _reduced_closed(state, model):

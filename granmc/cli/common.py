@@ -19,7 +19,6 @@ import math
 import sys
 import warnings as _warnings
 
-import numpy as np
 
 from ..errors import InputError
 from ..results import jsonable

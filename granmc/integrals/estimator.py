@@ -260,7 +260,7 @@ class _RQMCAccumulator:
     """Randomized QMC (:class:`granmc.integrals.qmc.RQMCRun`): ``run(n)`` extends every
     scrambling to the smallest 2**m points that make at least n more in all."""
 
-    order = RQMC_ORDER                # measured for P_xz, see docs/performance.md
+    order = RQMC_ORDER                # measured for P_xz, see granmc/integrals/qmc.py
 
     def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
         from .qmc import RQMCRun

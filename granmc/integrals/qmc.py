@@ -24,7 +24,12 @@ per-sample value is :func:`granmc.integrals.samplers._symmetric_value` times the
 
 Measured orders of the standard error (simple shear, 32 scramblings, m = 8..16,
 seeds 5, 9, 21): "spherical" P_xz 0.91, P_zz 1.17-1.26, gamma 1.14-1.19;
-"axis" P_xz 0.82-0.90, P_zz 0.92-0.98, gamma 1.0-1.05.  At 16 x 2^18 points the
+"axis" P_xz 0.82-0.90, P_zz 0.92-0.98, gamma 1.0-1.05.  Re-measured for the
+estimator's 16 scramblings over m = 8..18 (seeds 5, 9, 21, 33), "spherical":
+P_xz 0.95-1.00, P_zz 1.23-1.42, gamma 1.07-1.20; ``granmc.integrals.estimator``
+sizes its rtol batches with ``RQMC_ORDER = 1.0`` (the slowest, P_xz), and
+``benchmarks/speed_accuracy.py`` fits 1.05 for P_xz over its own range
+(docs/performance.md).  At 16 x 2^18 points the
 spherical map's relative SE is 1.8e-5 (P_xz), 1.8e-7 (P_zz), 4.4e-7 (gamma)
 against 4.5e-5, 1.05e-5, 1.06e-6 for "axis"; it costs ~1.5x more per point
 (4.5 vs 7 M points/s on 2 cores), so it wins on every component, by ~50x on the
@@ -88,8 +93,8 @@ from ..theory.state import check_int
 from ..results import NOUT
 from .samplers import _cosine_direction, _set_pair, _symmetric_value
 
-__all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "ndtri", "chi5_inv", "sobol_points", "FRAMES", "BLOCK",
-           "M_MIN", "M_MAX"]
+# ndtri, chi5_inv, sobol_points are test helpers, not public API
+__all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_MIN", "M_MAX"]
 
 BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
@@ -532,7 +537,7 @@ def rqmc_integrals(model: PairModel, *, m: int, n_scramble: int, seed: int, iso:
     Returns
     -------
     mean, stderr : (10,) ndarray
-        Reduced integrals in ``samplers.OUTPUT_NAMES`` order (multiply by
+        Reduced integrals in :data:`granmc.results.OUTPUT_NAMES` order (multiply by
         ``model.scale_P`` / ``scale_q`` / ``scale_gamma`` for physical units), and
         std over scramblings (ddof=1) / sqrt(n_scramble).
     n_points : int
