@@ -24,7 +24,8 @@ import warnings
 import numpy as np
 
 import granmc as g
-from granmc.integrals.estimator import NegativeWeightWarning, estimate
+from granmc.errors import NegativeWeightWarning
+from granmc.integrals.estimator import estimate
 from granmc.integrals.quadrature import reference
 
 NU, E, ALPHA, T = 0.3, 0.8, 1.0, 1.0

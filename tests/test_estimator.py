@@ -34,7 +34,7 @@ def _check(r, k=K):
 # The "mixed" cases sit near the 0.1% negative-weight warning threshold of (38)
 # (|L| ~ 0.2 in several entries plus grad T): the warning is expected there and is
 # tested on its own in test_negative_weight_warning.
-_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.integrals.estimator.NegativeWeightWarning")
+_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
 
 
 @_NEAR_THRESHOLD

@@ -12,7 +12,8 @@ import pytest
 
 import granmc as g
 from granmc.integrals import samplers
-from granmc.integrals.estimator import NegativeWeightWarning, estimate
+from granmc.errors import NegativeWeightWarning
+from granmc.integrals.estimator import estimate
 from granmc.integrals.quadrature import reference
 
 from conftest import flat_closed

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc.integrals.estimator import SAMPLERS, NegativeWeightWarning, estimate
+from granmc.errors import NegativeWeightWarning
+from granmc.integrals.estimator import SAMPLERS, estimate
 from granmc.theory.f2 import pair_model
 from granmc.integrals.quadrature import reference
 
