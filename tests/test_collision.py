@@ -43,11 +43,11 @@ def test_energy_change_is_quarter_not_half(e, m):
 
 
 def test_kernel_rule_matches_numpy():
-    from granmc.theory.collision import _collide
+    from granmc.theory.collision import collide_kernel
     c1, c2, k = _random(50, 2)
     for i in range(50):
         a, b = np.empty(3), np.empty(3)
-        gn = _collide(c1[i], c2[i], k[i], 0.7, a, b)
+        gn = collide_kernel(c1[i], c2[i], k[i], 0.7, a, b)
         ra, rb = collide(c1[i], c2[i], k[i], 0.7)
         np.testing.assert_allclose(a, ra, rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(b, rb, rtol=1e-14, atol=1e-14)

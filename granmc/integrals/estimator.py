@@ -305,7 +305,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     Parameters
     ----------
     state : FlowState
-        nu, e, alpha, T, the velocity gradient L[i][j] = du_i/dx_j and grad T.
+        nu, e, alpha, T, the velocity gradient L[i][j] = du_i/dx_j, grad T,
+        grad nu (exact f2 only) and the g0 model.
     samples : int, optional
         Fixed sample count.  Exactly one of ``samples``, ``rtol``, ``time_budget``
         may be given; with none, ``samples = 2**22``.
@@ -341,6 +342,22 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     Returns
     -------
     Estimate
+        With ``warnings`` (a list of :class:`~granmc.errors.WarningRecord`,
+        empty when all is well) and ``inputs`` (the state, g0 model included).
+
+    Warns
+    -----
+    ConvergenceWarning
+        ``rtol`` not reached within ``max_samples`` (record ``not-converged``).
+    NegativeWeightWarning
+        f2 < 0 at more than 1e-3 of the collisions (record ``negative-weight``).
+    IgnoredInputWarning
+        ``state.grad_nu != 0`` with ``f2="linear"`` (record ``ignored-input``).
+
+    Notes
+    -----
+    g0 is the model ``state.g0`` carries; it enters through the scale factors
+    of :func:`~granmc.theory.f2.pair_model` and the closed forms alike.
     """
     if not isinstance(state, FlowState):
         raise TypeError("state must be a granmc.FlowState")

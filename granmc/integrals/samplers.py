@@ -2,7 +2,7 @@
 
 A *sample* is a Maxwellian pair (xi1, xi2) in reduced velocities and a contact
 direction k.  For each sample the kernels call the collision rule (5)-(6)
-(:func:`granmc.theory.collision._collide`) and accumulate, for the 10 outputs
+(:func:`granmc.theory.collision.collide_kernel`) and accumulate, for the 10 outputs
 (in :data:`granmc.results.OUTPUT_NAMES` order), the reduced integrands
 
     P  (28): -(1/2) (xi1' - xi1)_i k_j          times gn W / p(k)
@@ -57,8 +57,8 @@ import numpy as np
 
 from .._numba import jit, prange
 from ..results import NOUT, OUTPUT_NAMES, P_INDEX
-from ..theory.collision import _collide
-from ..theory.f2 import _weight_linear
+from ..theory.collision import collide_kernel
+from ..theory.f2 import weight_38_kernel
 from .rng import _normal, _uniform
 
 # symmetric_integrand is a test helper, not public API
@@ -84,7 +84,7 @@ def _raw(x1, x2, k, e, c1p, c2p, out):
     difference of nearly equal energies.  (``tests/test_collision.py`` checks
     the identity on the literal e-collision.)
     """
-    gn = _collide(x1, x2, k, e, c1p, c2p)
+    gn = collide_kernel(x1, x2, k, e, c1p, c2p)
     s1 = x1[0] * x1[0] + x1[1] * x1[1] + x1[2] * x1[2]
     s2 = x2[0] * x2[0] + x2[1] * x2[1] + x2[2] * x2[2]
     d1 = c1p[0] * c1p[0] + c1p[1] * c1p[1] + c1p[2] * c1p[2] - s1
@@ -207,7 +207,7 @@ def _chunk_plain(rng, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs):
         if gn <= 0.0:
             continue  # zero contribution, but still a sample
         _raw(x1, x2, k, e, c1p, c2p, v)
-        w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
+        w = weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T)
         _count(FOUR_PI * gn, w, negs)
         f = FOUR_PI * gn * w
         for i in range(NOUT):
@@ -228,7 +228,7 @@ def _chunk_importance(rng, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs)
             h[a] = (x1[a] - x2[a]) / g
         _cosine_direction_rng(rng, h, k)
         _raw(x1, x2, k, e, c1p, c2p, v)
-        w = _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T)
+        w = weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T)
         _count(math.pi * g, w, negs)
         f = math.pi * g * w
         for i in range(NOUT):
@@ -321,7 +321,7 @@ def _chunk_symmetric(rng, n, e, alpha, Lam, tau, iso, use_L, use_T, tilt, count,
         if count and (i & 7) == 0:
             # every 8th sample: W costs ~20% of a sample, and the tally is only a
             # diagnostic (still unbiased on the subsample)
-            _count(math.pi * g * wt, _weight_linear(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
+            _count(math.pi * g * wt, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
         if tilt:
             for i in range(NOUT):
                 v[i] *= wt

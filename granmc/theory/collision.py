@@ -18,11 +18,12 @@ import numpy as np
 
 from .._numba import jit
 
-__all__ = ["collide", "energy_change"]
+# collide_kernel: the jitted form, the one kernel the integrals layer calls
+__all__ = ["collide", "energy_change", "collide_kernel"]
 
 
 @jit
-def _collide(c1, c2, k, e, c1p, c2p):
+def collide_kernel(c1, c2, k, e, c1p, c2p):
     """Write the post-collision velocities (5)-(6) into ``c1p``, ``c2p``.
 
     Returns k . c12 (the pre-collision normal relative speed).

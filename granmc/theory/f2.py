@@ -46,7 +46,8 @@ from ..errors import InputError
 from .._numba import jit
 from .state import FlowState
 
-__all__ = ["PairModel", "pair_model", "F2_KINDS"]   # linear_weight: a test helper
+# weight_38_kernel: the jitted W the integrals layer calls; linear_weight: a test helper
+__all__ = ["PairModel", "pair_model", "F2_KINDS", "weight_38_kernel"]
 
 F2_KINDS = ("linear", "exact")
 MAX_REDUCED_GRADIENT = 1e100
@@ -170,7 +171,7 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
 
 
 @jit
-def _weight_linear(x1, x2, k, Lam, tau, alpha, use_L, use_T):
+def weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T):
     """W of eq (38) in reduced velocities (module docstring).
 
     The MC and RQMC kernels use this coding.  :mod:`granmc.integrals.quadrature`
