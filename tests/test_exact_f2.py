@@ -12,7 +12,7 @@ import pytest
 
 import granmc as g
 from granmc.integrals import samplers
-from granmc.errors import NegativeWeightWarning
+from granmc.errors import IgnoredInputWarning, NegativeWeightWarning
 from granmc.integrals.estimator import estimate
 from granmc.integrals.quadrature import reference
 
@@ -180,6 +180,7 @@ def test_exact_range_errors(kw, match):
         reference(st, f2="exact")
     with warnings.catch_warnings():                 # the linear model has no such limit
         warnings.simplefilter("ignore", NegativeWeightWarning)   # (but W < 0 often there)
+        warnings.simplefilter("ignore", IgnoredInputWarning)     # grad_nu drops out of (38)
         r = estimate(st, samples=1000, f2="linear")
     assert np.all(np.isfinite(r.flat()[0]))
 
