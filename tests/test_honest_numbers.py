@@ -182,3 +182,18 @@ def test_threads_are_restored_after_an_error(monkeypatch):
     with pytest.raises(RuntimeError, match="boom"):
         g.estimate(state("shear"), samples=50_000, seed=1, threads=1)
     assert seen == [1] and numba.get_num_threads() == n_all
+
+
+# ----------------------------------------------------------------- SE vs spread (issue 7, section 6)
+@pytest.mark.parametrize("sampler", ["plain", "tilted", "rqmc"])
+def test_stderr_matches_the_spread_of_independent_seeds(sampler):
+    """A bloated (or shrunken) SE passes |MC - exact| <= k SE tests; this one
+    compares the reported SE with the spread of 40 independent seeds."""
+    st = state("mixed")
+    runs = [g.estimate(st, samples=16 * 2**8 if sampler == "rqmc" else 20_000, seed=100 + s,
+                       sampler=sampler) for s in range(40)]
+    v = np.array([r.flat()[0] for r in runs])
+    se = np.array([r.flat()[1] for r in runs])
+    for i in (0, 2, 4, 9):                                # P_xx, P_zz, P_xz, gamma
+        ratio = np.std(v[:, i], ddof=1) / np.sqrt(np.mean(se[:, i] ** 2))
+        assert 0.7 < ratio < 1.4, (OUTPUT_NAMES[i], ratio)

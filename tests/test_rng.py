@@ -48,3 +48,18 @@ def test_streams_deterministic_and_distinct():
 def test_seed_validation():
     with pytest.raises(ValueError, match="seed"):
         rng.chunk_states(-1, 0, 1)
+
+
+def test_chunk_streams_are_the_spawned_children_and_distinct():
+    """chunk_states(seed, start, count) gives, for every chunk j, exactly the
+    state of SeedSequence(seed).spawn(...)[j], and no two chunks share one."""
+    import numpy as np
+    from granmc.integrals.rng import chunk_states
+    for seed in (0, 7, 2**40 + 3):
+        st = chunk_states(seed, 5, 64)
+        children = np.random.SeedSequence(seed).spawn(69)[5:]
+        for j, child in enumerate(children):
+            np.testing.assert_array_equal(st[j], child.generate_state(4, np.uint64))
+        assert len({tuple(row) for row in st}) == 64
+        # a run cut differently sees the same streams
+        np.testing.assert_array_equal(chunk_states(seed, 0, 69)[5:], st)
