@@ -21,13 +21,15 @@ from .theory.g0 import g0
 from .theory.closed_forms import closed_form, transport_coefficients, kappa, ClosedForm, TransportCoefficients
 from .integrals.estimator import estimate, Estimate, SAMPLERS
 from .integrals.quadrature import reference, QuadratureResult
-from .flow.closures import ClosedFormClosure, LunClosure, MCClosure, make_closure
+from .flow.closures import (CLOSURE_NAMES, ClosedFormClosure, LunClosure, LunCollisionalClosure,
+                            MCClosure, make_closure)
 from .flow.shear import ShearResult, solve_couette, solve_couette_gravity
 
 __version__ = "0.2.0.dev0"
 __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
            "TransportCoefficients", "estimate", "Estimate", "SAMPLERS", "reference",
-           "QuadratureResult", "ClosedFormClosure", "LunClosure", "MCClosure", "make_closure",
+           "QuadratureResult", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure", "MCClosure",
+           "make_closure", "CLOSURE_NAMES",
            "ShearResult", "solve_couette", "solve_couette_gravity", "ConvergenceError",
            "InputError", "GranmcWarning", "ConvergenceWarning", "NegativeWeightWarning",
            "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES", "__version__"]

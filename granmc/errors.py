@@ -38,10 +38,12 @@ class InputError(ValueError):
 class ConvergenceError(RuntimeError):
     """A solver found no acceptable solution, or did not converge.
 
-    ``reason`` is one of ``"no_positive_solution"`` (no T > 0 branch),
-    ``"max_iter"`` (Newton did not converge), ``"singular"`` (singular
-    Jacobian), ``"packing"`` (the profile would pass the g0 model's divergence)
-    or ``"continuation"`` (the continuation step fell below its floor);
+    ``reason`` is one of ``"no_positive_solution"`` (no T > 0 branch; also
+    where the continuation ends), ``"max_iter"`` (Newton did not converge),
+    ``"singular"`` (singular Jacobian), ``"no_descent"`` (the damped Newton
+    step stalled), ``"under_resolved"`` (the grid cannot resolve the
+    profile), ``"packing"`` (the profile would pass the g0 model's divergence)
+    or ``"not_converged"`` (a Monte Carlo closure missed its accuracy target);
     ``details`` holds the diagnostics.
     """
 

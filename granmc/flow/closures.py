@@ -333,21 +333,21 @@ class ClosedFormClosure(ScalingClosure):
     kappa (2+alpha)/5, so the bulk viscosity is zeta = 5 mu/3.
 
     The constants are measured from
-    :func:`granmc.theory.closed_forms.transport_coefficients` (Carnahan-Starling
-    g0) at four (nu, T) points, which also checks the structure; every
-    coefficient is proportional to g0, so another g0 model enters through
-    Phi = rho_p nu^2 g0(nu).
+    :func:`granmc.theory.closed_forms.transport_coefficients` with the
+    closure's own g0 model at four (nu, T) points (scaled below the model's
+    nu_max), which also checks the structure a * Phi(nu) * T^k.
     """
 
-    # TODO(g0-thread): once transport_coefficients takes g0=, measure with g0=self.g0
     name = "closed"
 
     def __init__(self, e: float, alpha: float = 1.0, *, g0=None, nu_max=None):
         super().__init__(e, alpha, g0=g0, nu_max=nu_max)
         vals = {k: [] for k in ("a_p", "a_mu", "a_k", "a_g", "a_lambda")}
+        shrink = min(1.0, 0.9 * self.g0.nu_max / max(nu for nu, _ in _PROBES))
         for nu, T in _PROBES:
-            tc = transport_coefficients(nu, self.e, self.alpha, T)
-            F = phi(nu)           # transport_coefficients uses Carnahan-Starling
+            nu = nu * shrink
+            tc = transport_coefficients(nu, self.e, self.alpha, T, g0=self.g0)
+            F = RHO_P * self.g0.nu2g0(nu)
             vals["a_p"].append(tc.pressure / (F * T))
             vals["a_mu"].append(tc.shear_viscosity / (F * math.sqrt(T)))
             vals["a_k"].append(tc.conductivity / (F * math.sqrt(T)))
@@ -620,14 +620,13 @@ class MCClosure(ScalingClosure):
         if max_samples is not None:
             kw["max_samples"] = max_samples
         seeds = [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(4)]
-        # TODO(g0-thread): pass g0= to FlowState once it has the field (the
-        # quotients below are g0 independent for (38), so CS is exact here)
-        rest = FlowState(nu=nu, e=e, alpha=alpha, T=T)
-        shear = FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=shear_rate)
-        cond = FlowState(nu=nu, e=e, alpha=alpha, T=T, grad_T=[0.0, 0.0, grad_T])
+        g0_model = get_g0(g0, nu_max)
+        rest = FlowState(nu=nu, e=e, alpha=alpha, T=T, g0=g0_model)
+        shear = FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=shear_rate, g0=g0_model)
+        cond = FlowState(nu=nu, e=e, alpha=alpha, T=T, grad_T=[0.0, 0.0, grad_T], g0=g0_model)
         runs = [estimate(st, seed=sd, **kw) for st, sd in zip((rest, rest, shear, cond), seeds)]
         rp, rg, rm, rk = runs
-        F = phi(rest.nu)
+        F = RHO_P * g0_model.nu2g0(rest.nu)
         sT = math.sqrt(rest.T)
         a = dict(a_p=rp.P[2, 2] / (F * rest.T), a_mu=-rm.P[0, 2] / (shear_rate * F * sT),
                  a_k=-rk.q[2] / (grad_T * F * sT), a_g=rg.gamma / (F * rest.T * sT))
@@ -645,7 +644,7 @@ class MCClosure(ScalingClosure):
                                        "not_converged")
             warns.append(WarningRecord("not-converged", msg, limit=rtol))
         return cls(e, alpha, stderr={k: float(v) for k, v in se.items()}, info=info,
-                   g0=g0, nu_max=nu_max, warnings=warns, **{k: float(v) for k, v in a.items()})
+                   g0=g0_model, warnings=warns, **{k: float(v) for k, v in a.items()})
 
     def with_coefficients(self, **a) -> "MCClosure":
         """A copy with some coefficients replaced (for error propagation)."""
