@@ -1,7 +1,6 @@
 """Monte Carlo estimates against the closed forms (40)-(42), with tolerances
 taken from the estimator's own standard errors, and the error bars' calibration."""
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -11,7 +10,9 @@ from granmc.integrals import samplers
 from granmc.integrals.estimator import SAMPLERS, estimate
 from granmc.theory.f2 import linear_weight, pair_model
 
-from conftest import CASES, flat_closed, state
+from granmc.results import flatten
+
+from conftest import flat_closed, state
 
 K = 4.0  # |MC - exact| <= K SE, every component
 SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000, "tilted": 1_000_000,
@@ -33,7 +34,7 @@ def _check(r, k=K):
 # The "mixed" cases sit near the 0.1% negative-weight warning threshold of (38)
 # (|L| ~ 0.2 in several entries plus grad T): the warning is expected there and is
 # tested on its own in test_negative_weight_warning.
-_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.integrals.estimator.NegativeWeightWarning")
+_NEAR_THRESHOLD = pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
 
 
 @_NEAR_THRESHOLD
@@ -109,7 +110,8 @@ def test_rtol_stops_when_reached():
 
 
 def test_rtol_reports_max_samples():
-    r = estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3)
+    with pytest.warns(g.ConvergenceWarning):
+        r = estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3)
     assert r.stop_reason == "max_samples" and not r.converged
     assert r.samples == 200_000 and r.rel_stderr > 1e-5
 
@@ -173,9 +175,7 @@ def _literal_integrand(x1, x2, k, e, model):
     d1 = c1p @ c1p - x1 @ x1
     d2 = c2p @ c2p - x2 @ x2
     dv = c1p - x1
-    P = -0.5 * np.outer(dv, k)
-    out = np.array([P[0, 0], P[1, 1], P[2, 2], P[0, 1], P[0, 2], P[1, 2],
-                    *(-0.25 * k * d1), -0.25 * (d1 + d2)])
+    out = flatten(-0.5 * np.outer(dv, k), -0.25 * k * d1, -0.25 * (d1 + d2))
     return out * np.pi * g * w
 
 

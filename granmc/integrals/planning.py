@@ -169,7 +169,7 @@ def plan_terms(model, sampler: str, outputs=None) -> TermPlan:
         # (37): gradients are factors/shifts of one product; nothing splits
         for term, g, what in (("grad_u", has_L, "grad_u is zero"),
                               ("grad_T", has_T, "grad_T is zero"),
-                              ("grad_nu", bool(np.any(model.eta != 0.0)), "grad_nu is zero")):
+                              ("grad_nu", bool(np.any(model.dlnn != 0.0)), "grad_nu is zero")):
             if g:
                 comp.append(_entry(term, "term", "enters the product form (37)"))
             else:
@@ -230,7 +230,7 @@ def plan_terms(model, sampler: str, outputs=None) -> TermPlan:
     else:
         comp.append(_entry("grad_T", "term", "q" if split else
                            f"the {sampler} sampler weights every output by the whole W"))
-    if np.any(model.eta != 0.0):
+    if np.any(model.dlnn != 0.0):
         skip.append(_entry("grad_nu", "term", "drops out of the linear f2 (38)"))
     else:
         skip.append(_entry("grad_nu", "term", "grad_nu is zero"))
