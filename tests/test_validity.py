@@ -174,3 +174,19 @@ def test_run_couette_reports_worst_z(tmp_path, capsys):
     dense = [w for w in d["warnings"] if w["code"] == "dense"][0]
     i = int(np.argmax(d["nu"]))
     assert dense["where"]["z"] == d["z"][i] and dense["value"] == d["nu"][i]
+
+
+# ------------------------------------------------------------- every result carries the report
+def test_every_result_carries_the_report(capsys):
+    from granmc.cli import main
+    from granmc.integrals.estimator import estimate
+    r = estimate(shear(nu=0.3, G=0.1), samples=1 << 15, seed=1)
+    assert "dilute" in codes(r.warnings) and "dilute" in [w["code"] for w in r.to_dict()["warnings"]]
+    assert codes(estimate(shear(nu=0.5, G=0.1), samples=1 << 15, seed=1).warnings) == []
+    res = g.solve_couette(g.make_closure("closed", 0.9), L=20, U=1, Q=0.002, N=1, points=51)
+    assert "dense" in codes(res.warnings)
+    assert main(["coefficients", "--closure", "closed", "--nu", "0.1", "--e", "0.9", "--json"]) == 0
+    d = json.loads(capsys.readouterr()[0])
+    assert "dilute" in [w["code"] for w in d["warnings"]]
+    assert main(["coefficients", "--closure", "lun", "--nu", "0.1", "--e", "0.9", "--json"]) == 0
+    assert [w["code"] for w in json.loads(capsys.readouterr()[0])["warnings"]] == []
