@@ -190,3 +190,11 @@ def test_every_result_carries_the_report(capsys):
     assert "dilute" in [w["code"] for w in d["warnings"]]
     assert main(["coefficients", "--closure", "lun", "--nu", "0.1", "--e", "0.9", "--json"]) == 0
     assert [w["code"] for w in json.loads(capsys.readouterr()[0])["warnings"]] == []
+
+
+def test_shear_result_keeps_closure_records_and_the_report():
+    from granmc.flow.closures import MCClosure
+    with pytest.warns(g.ConvergenceWarning):
+        m = MCClosure.from_estimator(0.9, 1.0, rtol=1e-7, max_samples=2 ** 14, allow_unconverged=True)
+    res = g.solve_couette(m, L=20, U=1, Q=0.002, N=1, points=31, propagate=False)
+    assert "not-converged" in codes(res.warnings) and "dense" in codes(res.warnings)
