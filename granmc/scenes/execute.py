@@ -62,20 +62,6 @@ class SceneRun:
         return "\n".join(lines)
 
 
-def _records_from(caught) -> list[WarningRecord]:
-    out = []
-    for w in caught:
-        if issubclass(w.category, GranmcWarning):
-            msg = str(w.message)
-            code = msg[1:msg.index("]")] if msg.startswith("[") and "]" in msg else \
-                {"NegativeWeightWarning": "negative-weight", "ConvergenceWarning": "not-converged"}.get(
-                    w.category.__name__, "warning")
-            out.append(WarningRecord(code, msg.split("] ", 1)[-1]))
-        else:
-            _warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return out
-
-
 def _merge(*lists) -> list[WarningRecord]:
     seen, out = set(), []
     for lst in lists:
@@ -105,16 +91,11 @@ def execute_state(sc: dict) -> SceneRun:
     outputs = sc.get("outputs")
     mode = {k: acc.get(k) for k in ("samples", "rtol", "time_budget")}
     method, plan = resolve_method(pair_model(state, sc["f2"]), acc["sampler"], outputs=outputs, **mode)
-    with _warnings.catch_warnings(record=True) as caught:
-        _warnings.simplefilter("always")
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore", GranmcWarning)   # they are in r.warnings
         r = estimate(state, **mode, max_samples=acc["max_samples"], seed=acc["seed"],
                      threads=acc.get("threads"), sampler=acc["sampler"], f2=sc["f2"], outputs=outputs)
-    own = list(getattr(r, "warnings", None) or []) or _records_from(caught)
-    if not r.converged and "not-converged" not in {w.code for w in own}:
-        own.append(WarningRecord("not-converged", f"rtol {acc['rtol']:g} not reached within "
-                                 f"max_samples {acc['max_samples']}: max relative SE "
-                                 f"{r.rel_stderr:.3g}", value=r.rel_stderr, limit=acc["rtol"]))
-    recs = _merge(own, check_state(state, closure="closed", outputs=outputs, f2=sc["f2"]))
+    recs = _merge(r.warnings, check_state(state, closure="closed", outputs=outputs, f2=sc["f2"]))
     return SceneRun(scene=sc, payload=r.to_dict(), text=r.table(), method=method.to_dict(),
                     computed=list(plan.computed), skipped=list(plan.skipped), warnings=recs,
                     command=state_command(sc), result=r)
@@ -135,8 +116,8 @@ def execute_couette(sc: dict) -> SceneRun:
     from ..flow.shear import solve_couette, solve_couette_gravity
     from ..theory.validity import check_shear_result
 
-    with _warnings.catch_warnings(record=True) as caught:
-        _warnings.simplefilter("always")
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore", GranmcWarning)   # they are in res.warnings
         closure = _closure(sc)
         grav = "gravity" in sc
         if grav:
@@ -151,8 +132,7 @@ def execute_couette(sc: dict) -> SceneRun:
     if "plot" in sc:
         from ..flow.plotting import plot_profiles
         plot_profiles(res, sc["plot"])
-    own = list(getattr(res, "warnings", None) or []) or _records_from(caught)
-    recs = _merge(own, check_shear_result(res, e=sc["e"], closure=sc["closure"], g0=sc["g0"],
+    recs = _merge(res.warnings, check_shear_result(res, e=sc["e"], closure=sc["closure"], g0=sc["g0"],
                                           nu_max=sc.get("nu_max")))
     if grav:
         problem = (f"gravity G = {sc['gravity']:g}, {sc['density']} density"
