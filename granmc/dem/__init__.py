@@ -1,0 +1,23 @@
+"""DEM cross-check of the kinetic theory: homogeneous simple shear of
+frictionless inelastic spheres simulated by LAMMPS (the ``dem`` extra), with
+every closure's prediction beside it.
+
+Public API::
+
+    from granmc.dem import DemShear, run_dem_shear
+    res = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=1000, strain=200))
+    res.to_dict()   # P, P_stderr, T, T_stderr, S_over_N, S_over_N_stderr, overlap_max, closures, ...
+
+Nothing here imports lammps until a run starts, so ``import granmc.dem``
+works without the extra; a run without it raises :class:`DemUnavailable`
+whose message is the install command.
+"""
+from ._lammps import INSTALL_HINT, DemUnavailable
+from .contact import SpringDashpot, e_from_zeta, zeta_from_e
+from .predict import G0Rescaled, ShearPrediction, js_alpha_for, predict_shear
+from .result import (DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, DemShear, DemShearResult, closure_set,
+                     run_dem_shear)
+
+__all__ = ["DemShear", "DemShearResult", "run_dem_shear", "DemUnavailable", "INSTALL_HINT",
+           "SpringDashpot", "zeta_from_e", "e_from_zeta", "predict_shear", "ShearPrediction",
+           "G0Rescaled", "js_alpha_for", "closure_set", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT"]

@@ -1,0 +1,72 @@
+"""Import the ``lammps`` Python module with its MPI runtime found inside the
+environment.
+
+The PyPI ``lammps`` wheel links ``libmpi.so.12`` but does not carry it; the
+``mpich`` wheel installs it under ``<sys.prefix>/lib``, which is not on the
+dynamic loader's path.  We preload it with ``RTLD_GLOBAL`` so that
+``liblammps.so`` resolves against it, and the user never sets
+``LD_LIBRARY_PATH``.
+"""
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import sys
+
+__all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps"]
+
+INSTALL_HINT = ('the DEM engine needs the "dem" extra: pip install ".[dem]" from a clone '
+                '(installs lammps and mpich)')
+
+
+class DemUnavailable(ImportError):
+    """lammps (or its MPI runtime) is not installed."""
+
+
+_MODULE = None
+
+
+def _mpi_candidates():
+    seen = []
+    for root in dict.fromkeys((sys.prefix, sys.base_prefix, getattr(sys, "exec_prefix", sys.prefix))):
+        for pat in ("lib/libmpi.so.12", "lib/libmpi.so.*", "lib/libmpi.so", "lib64/libmpi.so.12"):
+            for p in sorted(glob.glob(os.path.join(root, pat))):
+                if p not in seen:
+                    seen.append(p)
+    return seen
+
+
+def lammps_module():
+    """The ``lammps`` module, with libmpi preloaded; raises :class:`DemUnavailable`."""
+    global _MODULE
+    if _MODULE is not None:
+        return _MODULE
+    errors = []
+    for path in _mpi_candidates():
+        try:
+            ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+            break
+        except OSError as exc:      # pragma: no cover - a broken file; try the next
+            errors.append(f"{path}: {exc}")
+    try:
+        import lammps  # noqa: F401
+        from lammps import lammps as _cls  # the class; fails here if libmpi is missing
+        _cls.__name__
+    except (ImportError, OSError) as exc:
+        raise DemUnavailable(f"{INSTALL_HINT} ({type(exc).__name__}: {exc})") from None
+    _MODULE = lammps
+    return _MODULE
+
+
+def new_lammps():
+    """A fresh, silent LAMMPS instance (no log file, no screen output)."""
+    mod = lammps_module()
+    try:
+        lmp = mod.lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite"])
+    except OSError as exc:
+        raise DemUnavailable(f"{INSTALL_HINT} ({exc})") from None
+    if not lmp.has_package("GRANULAR"):
+        lmp.close()
+        raise DemUnavailable("this lammps build has no GRANULAR package; " + INSTALL_HINT)
+    return lmp

@@ -1,0 +1,147 @@
+"""Closure predictions of homogeneous simple shear.
+
+In steady homogeneous simple shear u_x = gamma_dot z (L[0][2] = du_x/dz) the
+energy balance (J&S 45 with q = 0 and d/dt = 0) reduces to
+
+    production = dissipation:   -P_xz gamma_dot = mu(nu, T) gamma_dot^2 = gamma(nu, T),
+
+which fixes T.  Then the shear stress S = -P_xz = mu gamma_dot, the normal
+stress N = P_zz = p(nu, T), and S/N follow (J&S sign convention: P is
+compressive positive, as LAMMPS's pressure tensor).
+
+:func:`predict_shear` solves the balance with a bracketing root finder in
+log T, using only a closure's ``pressure``, ``shear_viscosity`` and
+``dissipation`` methods, so it works for every closure object (also those
+whose coefficients are not pure powers of T, such as closures with kinetic
+parts).  For the J&S closed forms the answer is analytic,
+T = (2 + alpha) gamma_dot^2 / (30 (1 - e)) and
+S/N = sqrt(6 (2 + alpha)(1 - e) / (5 pi)), independent of nu and of g0.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..errors import ConvergenceError, InputError
+from ..theory.state import check_real
+
+__all__ = ["ShearPrediction", "predict_shear", "G0Rescaled", "js_alpha_for"]
+
+
+@dataclass(frozen=True)
+class ShearPrediction:
+    """Predicted homogeneous shear state of one closure."""
+
+    closure: str
+    T: float
+    S: float
+    N: float
+
+    @property
+    def S_over_N(self) -> float:
+        return self.S / self.N
+
+    def to_dict(self) -> dict:
+        return dict(closure=self.closure, T=self.T, S=self.S, N=self.N, S_over_N=self.S_over_N)
+
+
+def _f(closure, nu, gd, logT):
+    T = math.exp(logT)
+    prod = float(closure.shear_viscosity(nu, T)) * gd * gd
+    diss = float(closure.dissipation(nu, T))
+    return math.log(prod) - math.log(diss)
+
+
+def predict_shear(closure, nu: float, shear_rate: float = 1.0, *, name: str | None = None) -> ShearPrediction:
+    """Steady homogeneous shear predicted by ``closure`` at solid fraction nu.
+
+    Raises :class:`~granmc.errors.ConvergenceError` (reason
+    ``no_positive_solution``) when production and dissipation never balance
+    (e.g. e = 1: no dissipation).
+    """
+    nu = check_real("nu", nu, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    gd = check_real("shear_rate", shear_rate, lo=0.0, lo_open=True)
+    label = name or getattr(closure, "name", type(closure).__name__)
+    if float(closure.dissipation(nu, gd * gd)) <= 0.0:
+        raise ConvergenceError(f"closure {label!r} has no dissipation at nu={nu:g}: no steady "
+                               "homogeneous shear", reason="no_positive_solution")
+    # the balance is monotone in log T for every closure here (mu ~ T^1/2, gamma ~ T^3/2);
+    # bracket around T = gamma_dot^2 by expanding decades
+    x0 = math.log(gd * gd)
+    lo, hi = x0 - 1.0, x0 + 1.0
+    flo, fhi = _f(closure, nu, gd, lo), _f(closure, nu, gd, hi)
+    for _ in range(60):
+        if flo * fhi <= 0:
+            break
+        lo -= 2.0
+        hi += 2.0
+        flo, fhi = _f(closure, nu, gd, lo), _f(closure, nu, gd, hi)
+    else:
+        raise ConvergenceError(f"closure {label!r}: production never equals dissipation at "
+                               f"nu={nu:g}", reason="no_positive_solution")
+    x = brentq(lambda s: _f(closure, nu, gd, s), lo, hi, xtol=1e-14, rtol=1e-14, maxiter=200)
+    T = math.exp(x)
+    S = float(closure.shear_viscosity(nu, T)) * gd
+    N = float(closure.pressure(nu, T))
+    return ShearPrediction(label, T, S, N)
+
+
+class G0Rescaled:
+    """A purely collisional closure evaluated with another g0 model.
+
+    Every coefficient of a collisional closure carries the factor nu^2 g0
+    (Carnahan-Starling in :mod:`granmc.flow.closures`); this wrapper
+    multiplies all four by g0_model(nu)/g0_CS(nu).  Not valid for closures
+    with kinetic (1/g0) parts.
+    """
+
+    def __init__(self, closure, g0_model):
+        from ..theory.g0 import g0 as g0_cs
+        self.base = closure
+        self.g0 = g0_model
+        self._cs = g0_cs
+        self.name = f"{getattr(closure, 'name', 'closure')}[g0={g0_model.name}]"
+
+    def _r(self, nu):
+        return self.g0(nu) / self._cs(nu)
+
+    def pressure(self, nu, T):
+        return self.base.pressure(nu, T) * self._r(nu)
+
+    def shear_viscosity(self, nu, T):
+        return self.base.shear_viscosity(nu, T) * self._r(nu)
+
+    def conductivity(self, nu, T):
+        return self.base.conductivity(nu, T) * self._r(nu)
+
+    def dissipation(self, nu, T):
+        return self.base.dissipation(nu, T) * self._r(nu)
+
+
+def js_alpha_for(observable: str, value: float, e: float, nu: float, shear_rate: float = 1.0,
+                 *, alpha_max: float = 100.0) -> float:
+    """The J&S alpha whose predicted ``observable`` ("T" or "S_over_N") equals ``value``.
+
+    Solved with :func:`predict_shear` on :class:`~granmc.flow.closures.ClosedFormClosure`
+    (both observables increase with alpha).  Returns ``nan`` when the value lies
+    below the alpha = 0 prediction (J&S needs alpha >= 0) and raises InputError
+    above the alpha_max one.
+    """
+    from ..flow.closures import ClosedFormClosure
+
+    if observable not in ("T", "S_over_N"):
+        raise InputError(f"observable must be 'T' or 'S_over_N', got {observable!r}")
+
+    def g(a):
+        p = predict_shear(ClosedFormClosure(e, a), nu, shear_rate)
+        return getattr(p, observable) - value
+
+    g0v = g(0.0)
+    if g0v > 0:
+        return math.nan
+    if g(alpha_max) < 0:
+        raise InputError(f"{observable}={value:g} needs alpha > {alpha_max:g}")
+    return float(brentq(g, 0.0, alpha_max, xtol=1e-12, rtol=1e-12))

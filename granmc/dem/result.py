@@ -1,0 +1,287 @@
+"""The DEM homogeneous-shear case, its runner and its result."""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError, ValidityWarning, WarningRecord, issue
+from ..results import Result
+from ..theory.state import check_int, check_real
+from . import steady
+from .contact import SpringDashpot
+from .predict import predict_shear
+
+__all__ = ["DemShear", "DemShearResult", "run_dem_shear", "SOFT_CONTACT_LIMIT",
+           "DEFAULT_STIFFNESS", "closure_set"]
+
+# k_n/(m gamma_dot^2) when neither stiffness nor max_overlap is given (the
+# issue's measured case; gives a largest sampled overlap of about 0.02-0.03 sigma)
+DEFAULT_STIFFNESS = 2.0e4
+# the largest sampled overlap above which a run warns "soft-contact"
+SOFT_CONTACT_LIMIT = 0.05
+# v_ref = V_REF_FACTOR sqrt(T) for max_overlap: only exp(-4) ~ 2% of collisions
+# of a Maxwellian gas at T (normal speed density ~ g exp(-g^2/4T)) come faster
+V_REF_FACTOR = 4.0
+_COMP = ("xx", "yy", "zz", "xy", "xz", "yz")
+_IDX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+@dataclass(frozen=True)
+class DemShear:
+    """A homogeneous simple shear u_x = shear_rate * z of frictionless inelastic spheres.
+
+    Parameters
+    ----------
+    nu : float
+        Solid fraction, 0 < nu <= 0.6.
+    e : float
+        Normal restitution of a binary collision, 0 < e < 1.
+    particles : int
+        Number of spheres (>= 50).
+    strain : float
+        Total shear strain shear_rate * t (> 0).
+    stiffness : float, optional
+        k_n (force per unit overlap).  Default ``DEFAULT_STIFFNESS * shear_rate**2``.
+    max_overlap : float, optional
+        Instead of ``stiffness``: the largest overlap (in sigma) of a binary
+        collision at normal speed 4 sqrt(T_JS), T_JS the J&S prediction at
+        alpha (:mod:`granmc.dem.predict`).
+    shear_rate : float
+        gamma_dot (> 0), default 1.
+    seed : int
+        Seed of positions and initial velocities.
+    alpha : float
+        The J&S anisotropy used for the J&S prediction (default 1).
+    dt_fraction : float
+        Time step = contact time / dt_fraction (default 50, >= 10).
+    block_strain : float
+        Strain per averaging block (default 0.05).
+    """
+
+    nu: float
+    e: float
+    particles: int = 1000
+    strain: float = 200.0
+    stiffness: float | None = None
+    max_overlap: float | None = None
+    shear_rate: float = 1.0
+    seed: int = 0
+    alpha: float = 1.0
+    dt_fraction: float = 50.0
+    block_strain: float = 0.05
+
+    def __post_init__(self):
+        check_real("nu", self.nu, lo=0.0, hi=0.6, lo_open=True)
+        check_real("e", self.e, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        check_int("particles", self.particles, 50)
+        check_real("strain", self.strain, lo=0.0, lo_open=True)
+        check_real("shear_rate", self.shear_rate, lo=0.0, lo_open=True)
+        check_int("seed", self.seed, 0)
+        check_real("alpha", self.alpha, lo=0.0)
+        check_real("dt_fraction", self.dt_fraction, lo=10.0)
+        check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
+        if self.stiffness is not None and self.max_overlap is not None:
+            raise InputError("give stiffness or max_overlap, not both")
+        if self.stiffness is not None:
+            check_real("stiffness", self.stiffness, lo=0.0, lo_open=True)
+        if self.max_overlap is not None:
+            check_real("max_overlap", self.max_overlap, lo=0.0, hi=0.2, lo_open=True)
+        if self.block_strain * 8 > self.strain:
+            raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
+                             f"got strain={self.strain:g}")
+
+    def js_temperature(self) -> float:
+        from ..flow.closures import ClosedFormClosure
+        return predict_shear(ClosedFormClosure(self.e, self.alpha), self.nu, self.shear_rate).T
+
+    def contact(self) -> SpringDashpot:
+        """The spring-dashpot this case uses."""
+        if self.max_overlap is not None:
+            v = V_REF_FACTOR * math.sqrt(self.js_temperature())
+            return SpringDashpot.for_overlap(self.e, self.max_overlap, v)
+        k = self.stiffness if self.stiffness is not None else DEFAULT_STIFFNESS * self.shear_rate ** 2
+        return SpringDashpot(float(k), self.e)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def closure_set(e: float, alpha: float) -> dict:
+    """The closures every DEM result is compared with: J&S closed forms at the
+    case's alpha and the Lun closures available in :mod:`granmc.flow.closures`."""
+    from ..flow import closures as C
+
+    out = {f"closed(alpha={alpha:g})": C.ClosedFormClosure(e, alpha)}
+    for name in ("lun", "lun-collisional", "lun-mfix"):
+        try:
+            out[name] = C.make_closure(name, e, alpha)
+        except InputError:
+            continue        # not provided by this version of granmc.flow.closures
+    return out
+
+
+@dataclass
+class DemShearResult(Result):
+    """Stresses and temperature of one DEM run, with standard errors.
+
+    ``P`` is the 3x3 stress (kinetic + collisional), compressive positive
+    (J&S and LAMMPS convention); ``P_kinetic`` and ``P_collisional`` its parts.
+    All ``*_stderr`` are autocorrelation-corrected standard errors of the
+    steady-state mean (:mod:`granmc.dem.steady`).
+    """
+
+    case: DemShear
+    P: np.ndarray
+    P_stderr: np.ndarray
+    P_kinetic: np.ndarray
+    P_kinetic_stderr: np.ndarray
+    P_collisional: np.ndarray
+    P_collisional_stderr: np.ndarray
+    T: float
+    T_stderr: float
+    S_over_N: float
+    S_over_N_stderr: float
+    pressure: float
+    pressure_stderr: float
+    overlap_max: float
+    overlap_mean: float
+    profile_slope: float
+    profile_slope_stderr: float
+    steady: dict
+    run: dict
+    closures: dict
+    warnings: list = field(default_factory=list)
+
+    @property
+    def inputs(self) -> dict:
+        d = self.case.to_dict()
+        c = self.case.contact()
+        d.update(stiffness=c.stiffness, contact_time=c.contact_time, zeta=c.zeta,
+                 lammps_damp=c.lammps_damp)
+        return d
+
+    def components(self) -> dict:
+        out = {f"P_{n}": (float(self.P[i, j]), float(self.P_stderr[i, j])) for n, (i, j) in zip(_COMP, _IDX)}
+        out.update(T=(self.T, self.T_stderr), S_over_N=(self.S_over_N, self.S_over_N_stderr),
+                   pressure=(self.pressure, self.pressure_stderr))
+        return out
+
+    def _payload(self) -> dict:
+        return dict(P=self.P, P_stderr=self.P_stderr, P_kinetic=self.P_kinetic,
+                    P_kinetic_stderr=self.P_kinetic_stderr, P_collisional=self.P_collisional,
+                    P_collisional_stderr=self.P_collisional_stderr, T=self.T, T_stderr=self.T_stderr,
+                    S_over_N=self.S_over_N, S_over_N_stderr=self.S_over_N_stderr,
+                    pressure=self.pressure, pressure_stderr=self.pressure_stderr,
+                    overlap_max=self.overlap_max, overlap_mean=self.overlap_mean,
+                    profile_slope=self.profile_slope, profile_slope_stderr=self.profile_slope_stderr,
+                    steady=self.steady, run=self.run, closures=self.closures)
+
+
+def _tensor(v6):
+    m = np.empty((3, 3))
+    for k, (i, j) in enumerate(_IDX):
+        m[i, j] = m[j, i] = v6[k]
+    return m
+
+
+def _compare(pred: float, dem: float, se: float) -> dict:
+    return dict(predicted=pred, dem=dem, dem_stderr=se,
+                rel_dev=(pred - dem) / dem if dem != 0 else math.nan,
+                z=(pred - dem) / se if se > 0 else math.nan)
+
+
+def analyse(case: DemShear, raw: dict) -> DemShearResult:
+    """Steady-state detection, standard errors and closure comparison of one run."""
+    warnings = []
+    Ptot = raw["P_kin"] + raw["P_col"]
+    # the transient: MSER on T, P_zz and P_xz; cut at the latest of the three
+    cuts, oks = [], []
+    for series in (raw["T"], Ptot[:, 2], Ptot[:, 4]):
+        d, ok = steady.mser_cut(series)
+        cuts.append(d)
+        oks.append(ok)
+    cut = max(cuts)
+    n = len(raw["T"])
+    if not all(oks):
+        warnings.append(issue(WarningRecord(
+            "not-steady", "the MSER cut fell at the end of the searched first half of the run: "
+                          "the transient may not be over; run a longer strain",
+            value=cut / n, limit=0.45), ValidityWarning))
+    sl = slice(cut, None)
+    stats_k = [steady.mean_se(raw["P_kin"][sl, k]) for k in range(6)]
+    stats_c = [steady.mean_se(raw["P_col"][sl, k]) for k in range(6)]
+    stats_t = [steady.mean_se(Ptot[sl, k]) for k in range(6)]
+    sT = steady.mean_se(raw["T"][sl])
+    sSN = steady.ratio_se(-Ptot[sl, 4], Ptot[sl, 2])
+    sp = steady.mean_se(Ptot[sl, :3].mean(axis=1))
+    sslope = steady.mean_se(raw["profile_slope"][sl])
+    n_eff = min(s.n_eff for s in (*stats_t[:3], stats_t[4], sT, sSN))
+    if n_eff < 10:
+        warnings.append(issue(WarningRecord(
+            "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
+                           "are themselves uncertain; run a longer strain", value=n_eff, limit=10),
+            ValidityWarning))
+    ov_max = float(np.max(raw["overlap_max"][sl]))
+    ov_mean = float(np.mean(raw["overlap_mean"][sl]))
+    if ov_max > SOFT_CONTACT_LIMIT:
+        warnings.append(issue(WarningRecord(
+            "soft-contact", f"largest overlap {ov_max:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: "
+                            "the soft spheres may not stand in for hard ones; raise stiffness",
+            value=ov_max, limit=SOFT_CONTACT_LIMIT), ValidityWarning))
+    if abs(sslope.mean - 1.0) > max(0.02, 4 * sslope.stderr):
+        warnings.append(issue(WarningRecord(
+            "inhomogeneous", f"mean velocity profile slope {sslope.mean:.4f} of the imposed one: the "
+                             "shear is not homogeneous (clustering or shear banding)",
+            value=sslope.mean, limit=1.0), ValidityWarning))
+    P = _tensor([s.mean for s in stats_t])
+    Pse = _tensor([s.stderr for s in stats_t])
+    gd = case.shear_rate
+    S, N = -P[0, 2], P[2, 2]
+    closures = {}
+    for name, clo in closure_set(case.e, case.alpha).items():
+        try:
+            p = predict_shear(clo, case.nu, gd, name=name)
+        except ConvergenceError as exc:
+            closures[name] = dict(error=str(exc))
+            continue
+        closures[name] = dict(T=_compare(p.T, sT.mean, sT.stderr),
+                              S=_compare(p.S, S, Pse[0, 2]),
+                              N=_compare(p.N, N, Pse[2, 2]),
+                              S_over_N=_compare(p.S_over_N, sSN.mean, sSN.stderr))
+    steady_info = dict(rule="MSER on T, P_zz and P_xz; the latest cut", cut_block=cut,
+                       cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
+                       blocks_used=n - cut, n_eff=n_eff,
+                       tau_blocks=dict(T=sT.tau, P_zz=stats_t[2].tau, P_xz=stats_t[4].tau, S_over_N=sSN.tau))
+    run = dict(steps=int(raw["steps"]), dt=raw["dt"], block_steps=int(raw["block_steps"]),
+               box=raw["box"], seconds=raw["seconds"], contacts_mean=float(np.mean(raw["contacts"][sl])))
+    return DemShearResult(
+        case=case, P=P, P_stderr=Pse,
+        P_kinetic=_tensor([s.mean for s in stats_k]), P_kinetic_stderr=_tensor([s.stderr for s in stats_k]),
+        P_collisional=_tensor([s.mean for s in stats_c]),
+        P_collisional_stderr=_tensor([s.stderr for s in stats_c]),
+        T=sT.mean, T_stderr=sT.stderr, S_over_N=sSN.mean, S_over_N_stderr=sSN.stderr,
+        pressure=sp.mean, pressure_stderr=sp.stderr, overlap_max=ov_max, overlap_mean=ov_mean,
+        profile_slope=sslope.mean, profile_slope_stderr=sslope.stderr,
+        steady=steady_info, run=run, closures=closures, warnings=warnings)
+
+
+def run_dem_shear(case: DemShear, progress=None) -> DemShearResult:
+    """Run ``case`` with LAMMPS and analyse it.
+
+    ``progress(strain_done, strain_total)`` is called after every block.
+    Raises :class:`~granmc.dem.DemUnavailable` (an ImportError) with the
+    install command when lammps is missing.
+    """
+    from .engine import run_lammps_shear
+
+    if not isinstance(case, DemShear):
+        raise InputError(f"case must be a DemShear, got {type(case).__name__}")
+    contact = case.contact()
+    T0 = case.js_temperature()
+    raw = run_lammps_shear(nu=case.nu, n_particles=case.particles, contact=contact,
+                           shear_rate=case.shear_rate, strain=case.strain,
+                           dt_fraction=case.dt_fraction, T0=T0, seed=case.seed,
+                           block_strain=case.block_strain, progress=progress)
+    return analyse(case, raw)
