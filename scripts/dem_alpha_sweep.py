@@ -8,8 +8,10 @@ resumes where it stopped: rerun the same command.
 
 Points, in this order:
 1. hard-sphere check at e = 0.9, nu = 0.3 and 0.5: stiffness 2e4 and 1e5 (x5),
-   N = 1000 and 2000;
-2. the grid nu = 0.10, 0.15, ..., 0.55 for e = 0.9, 0.8, 0.7, 0.95 (N = 1000).
+   N = 1000 and 2000 (strain 50);
+2. the grid nu = 0.10, 0.15, ..., 0.55 for e = 0.9, 0.8, 0.7, 0.95 (N = 1000,
+   strain 30), interleaved: hard-sphere nu = 0.3, grid e = 0.9, hard-sphere
+   nu = 0.5, then the other e.
 """
 from __future__ import annotations
 
@@ -26,18 +28,29 @@ FIELDS = ["study", "nu", "e", "particles", "strain", "stiffness", "seed", "T", "
           "P_xy", "P_yz", "P_kin_zz", "P_kin_xz", "pressure", "pressure_stderr", "overlap_max",
           "overlap_mean", "profile_slope", "profile_slope_stderr", "cut_strain", "n_eff", "steps",
           "seconds", "warnings"]
-STRAIN = 50.0
+STRAIN_HS = 50.0      # the hard-sphere check needs the tighter SEs
+STRAIN_GRID = 30.0
+NUS = tuple(round(0.10 + 0.05 * i, 2) for i in range(10))
+
+
+def hard_sphere(nu):
+    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=2e4, seed=1)
+    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=1e5, seed=2)
+    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=2000, strain=STRAIN_HS, stiffness=2e4, seed=3)
+
+
+def grid(e):
+    for i, nu in enumerate(NUS):
+        yield "alpha", DemShear(nu=nu, e=e, particles=1000, strain=STRAIN_GRID, stiffness=2e4, seed=10 + i)
 
 
 def points():
-    for nu in (0.3, 0.5):
-        yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN, stiffness=2e4, seed=1)
-        yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN, stiffness=1e5, seed=2)
-        yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=2000, strain=STRAIN, stiffness=2e4, seed=3)
-    for e in (0.9, 0.8, 0.7, 0.95):
-        for i in range(10):
-            nu = round(0.10 + 0.05 * i, 2)
-            yield "alpha", DemShear(nu=nu, e=e, particles=1000, strain=STRAIN, stiffness=2e4, seed=10 + i)
+    # interleaved so that a partial run still has a bit of each study
+    yield from hard_sphere(0.3)
+    yield from grid(0.9)
+    yield from hard_sphere(0.5)
+    for e in (0.8, 0.7, 0.95):
+        yield from grid(e)
 
 
 def key(study, c):

@@ -20,16 +20,17 @@ incoming one, so
     e = exp(-pi zeta / sqrt(1 - zeta^2))   <=>   zeta = -ln e / sqrt(pi^2 + ln^2 e).
 
 e is independent of the impact speed (the reason for the linear model).  The
-largest overlap, at omega_d t* = atan(sqrt(1-zeta^2)/zeta), is
+largest overlap is reached at omega_d t* = atan(sqrt(1-zeta^2)/zeta):
 
-    delta_max = (v/omega_0) exp(-zeta t*/sqrt(1-zeta^2) * omega_d ...)
+    delta_max = (v/omega_d) exp(-zeta omega_0 t*) sin(omega_d t*)
 
-written exactly in :func:`max_overlap`; for e -> 1 it is v sqrt(m_eff/k_n).
+(:meth:`SpringDashpot.max_overlap`); for e -> 1 it is v sqrt(m_eff/k_n).
 
 LAMMPS parametrisation: ``pair_coeff * * hooke KN DAMP damping mass_velocity``
 gives the normal force k_n delta n - eta_n v_n with eta_n = DAMP * m_eff, so
-DAMP = 2 zeta omega_0.  :mod:`tests.test_dem_contact` checks e in a two-particle
-LAMMPS run.
+DAMP = 2 zeta omega_0 (``damping velocity`` with DAMP = eta_n gives the same
+force; measured).  ``tests/test_dem_contact.py`` checks the formula against an
+ODE integration and e in two-particle LAMMPS runs.
 """
 from __future__ import annotations
 

@@ -82,8 +82,10 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
 
     Returns a dict with the block series ``P_kin`` (n, 6), ``P_col`` (n, 6),
     ``T`` (n,), ``overlap_max`` (n,), ``overlap_mean`` (n,), ``contacts`` (n,),
-    ``strain`` (n,) (at the end of each block), the velocity profile slope
-    estimate, and the run parameters.  Stress components are ordered
+    ``strain`` (n,) (at the end of each block), ``profile_slope`` (n,) (the
+    least-squares slope of v_x on z of the snapshot at each block end, over
+    shear_rate), ``T_snapshot`` (n,) (T of that snapshot computed here by numpy,
+    an independent check of ``compute temp/deform``), and the run parameters.  Stress components are ordered
     (xx, yy, zz, xy, xz, yz) as LAMMPS's.
     """
     from ._lammps import new_lammps
@@ -137,6 +139,7 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
         ov_mean = np.empty(n_blocks)
         ncon = np.empty(n_blocks)
         slope = np.empty(n_blocks)
+        T_snap = np.empty(n_blocks)
         for b in range(n_blocks):
             # "pre yes" (the default) is required: with "pre no" fix deform neither tilts
             # the box nor sets the streaming rate (measured, LAMMPS 2025.7.22)
@@ -157,6 +160,10 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
             z = xs[:, 2] - lmp.extract_box()[0][2]
             zc = z - z.mean()
             slope[b] = float(np.dot(zc, vs[:, 0] - vs[:, 0].mean()) / np.dot(zc, zc)) / shear_rate
+            # an independent T from the snapshot: v minus the imposed profile, by numpy
+            cs = np.array(vs, dtype=float)
+            cs[:, 0] -= shear_rate * z
+            T_snap[b] = float(np.sum(cs * cs)) / (3.0 * n_particles)
             if progress is not None:
                 progress((b + 1) * block_steps / steps_per_strain, strain)
     finally:
@@ -164,7 +171,7 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
         lmp.close()
     T = (P_kin[:, 0] + P_kin[:, 1] + P_kin[:, 2]) * V / (3.0 * n_particles)
     return dict(P_kin=P_kin, P_col=P_col, T=T, overlap_max=ov_max, overlap_mean=ov_mean,
-                contacts=ncon, profile_slope=slope,
+                contacts=ncon, profile_slope=slope, T_snapshot=T_snap,
                 strain=np.arange(1, n_blocks + 1) * block_steps / steps_per_strain,
                 steps=n_blocks * block_steps, dt=dt, block_steps=block_steps, box=L,
                 seconds=wall)

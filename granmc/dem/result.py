@@ -254,8 +254,10 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
                        cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
                        blocks_used=n - cut, n_eff=n_eff,
                        tau_blocks=dict(T=sT.tau, P_zz=stats_t[2].tau, P_xz=stats_t[4].tau, S_over_N=sSN.tau))
+    sTs = steady.mean_se(raw["T_snapshot"][sl]) if "T_snapshot" in raw else None
     run = dict(steps=int(raw["steps"]), dt=raw["dt"], block_steps=int(raw["block_steps"]),
-               box=raw["box"], seconds=raw["seconds"], contacts_mean=float(np.mean(raw["contacts"][sl])))
+               box=raw["box"], seconds=raw["seconds"], contacts_mean=float(np.mean(raw["contacts"][sl])),
+               T_snapshot=sTs.mean if sTs else None, T_snapshot_stderr=sTs.stderr if sTs else None)
     return DemShearResult(
         case=case, P=P, P_stderr=Pse,
         P_kinetic=_tensor([s.mean for s in stats_k]), P_kinetic_stderr=_tensor([s.stderr for s in stats_k]),

@@ -1,0 +1,77 @@
+"""Closure predictions of homogeneous shear (granmc.dem.predict)."""
+import math
+
+import numpy as np
+import pytest
+
+from granmc.dem import G0Rescaled, js_alpha_for, predict_shear
+from granmc.errors import ConvergenceError
+from granmc.flow.closures import ClosedFormClosure, LunClosure, RHO_P, phi
+from granmc.theory.g0 import get_g0
+
+
+@pytest.mark.parametrize("nu, e, alpha, gd", [(0.1, 0.9, 1.0, 1.0), (0.3, 0.7, 0.0, 2.5),
+                                              (0.55, 0.95, 3.0, 0.4)])
+def test_js_closed_form_homogeneous_shear(nu, e, alpha, gd):
+    # production = dissipation with (46), (49): T = (2+alpha) gd^2 / (30 (1-e)),
+    # S/N = sqrt(6 (2+alpha)(1-e)/(5 pi)), N = 2 (1+e) rho_p nu^2 g0 T (47)
+    p = predict_shear(ClosedFormClosure(e, alpha), nu, gd)
+    T = (2 + alpha) * gd ** 2 / (30 * (1 - e))
+    assert abs(p.T / T - 1) < 1e-12
+    assert abs(p.S_over_N / math.sqrt(6 * (2 + alpha) * (1 - e) / (5 * math.pi)) - 1) < 1e-12
+    assert abs(p.N / (2 * (1 + e) * phi(nu) * T) - 1) < 1e-12
+
+
+def test_lun_collisional_analytic():
+    c = LunClosure(0.8)
+    p = predict_shear(c, 0.4, 1.7)
+    T = c.c_mu * 1.7 ** 2 / c.c_g
+    assert abs(p.T / T - 1) < 1e-12
+    assert abs(p.S / (c.c_mu * phi(0.4) * math.sqrt(T) * 1.7) - 1) < 1e-12
+
+
+class ToyKinetic:
+    """Not a pure power of T: mu = a T^1/2 + b T, gamma = c T^{3/2} (a kinetic-like extra term)."""
+    name = "toy"
+
+    def pressure(self, nu, T):
+        return 3.0 * T
+
+    def shear_viscosity(self, nu, T):
+        return 0.2 * math.sqrt(T) + 0.05 * T
+
+    def dissipation(self, nu, T):
+        return 0.4 * T ** 1.5
+
+
+def test_generic_root_finder_on_non_power_closure():
+    gd = 1.3
+    p = predict_shear(ToyKinetic(), 0.3, gd)
+    # independent route: with w = sqrt(T), 0.4 w^3 = gd^2 (0.2 w + 0.05 w^2) -> 0.4 w^2 - 0.05 gd^2 w - 0.2 gd^2 = 0
+    w = np.roots([0.4, -0.05 * gd ** 2, -0.2 * gd ** 2]).real.max()
+    assert abs(p.T / w ** 2 - 1) < 1e-12
+    assert abs(p.S - (0.2 * w + 0.05 * w * w) * gd) < 1e-12
+
+
+def test_no_dissipation_raises():
+    with pytest.raises(ConvergenceError):
+        predict_shear(ClosedFormClosure(1.0, 1.0), 0.3, 1.0)
+
+
+@pytest.mark.parametrize("obs", ["T", "S_over_N"])
+def test_alpha_inversion_round_trip(obs):
+    for a in (0.0, 0.37, 2.0):
+        v = getattr(predict_shear(ClosedFormClosure(0.85, a), 0.3), obs)
+        assert abs(js_alpha_for(obs, v, 0.85, 0.3) - a) < 1e-9
+    # below the alpha = 0 value J&S cannot match
+    v0 = getattr(predict_shear(ClosedFormClosure(0.85, 0.0), 0.3), obs)
+    assert math.isnan(js_alpha_for(obs, 0.9 * v0, 0.85, 0.3))
+
+
+def test_g0_rescaled_changes_stress_level_not_T():
+    base = ClosedFormClosure(0.9, 1.0)
+    ls = get_g0("lun-savage")
+    p0 = predict_shear(base, 0.5)
+    p1 = predict_shear(G0Rescaled(base, ls), 0.5)
+    assert abs(p1.T / p0.T - 1) < 1e-12
+    assert abs(p1.N / p0.N - ls(0.5) / ((1 - 0.25) / 0.5 ** 3)) < 1e-12

@@ -1,0 +1,88 @@
+"""A small LAMMPS homogeneous-shear run through the whole pipeline (a few seconds)."""
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from granmc.dem import DemShear, run_dem_shear
+from granmc.errors import InputError, ValidityWarning
+
+
+@pytest.fixture(scope="module")
+def small():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ValidityWarning)   # few-samples is expected this short
+        return run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=4))
+
+
+def test_stresses_and_temperature(small):
+    r = small
+    assert r.T > 0 and math.isfinite(r.T_stderr) and r.T_stderr > 0
+    assert np.all(np.isfinite(r.P_stderr)) and np.all(r.P_stderr > 0)
+    assert np.allclose(r.P, r.P.T) and np.allclose(r.P, r.P_kinetic + r.P_collisional)
+    # zero by the symmetry of simple shear: P_xy and P_yz within 4 SE of 0
+    for i, j in ((0, 1), (1, 2)):
+        assert abs(r.P[i, j]) < 4 * r.P_stderr[i, j]
+    # compressive positive (J&S convention): N > 0, S = -P_xz > 0, both parts
+    assert r.P[2, 2] > 0 and r.P[0, 2] < 0
+    assert r.P_collisional[2, 2] > 0 and r.P_kinetic[2, 2] > 0
+    assert 0.1 < r.S_over_N < 0.6 and r.S_over_N_stderr > 0
+    assert abs(r.S_over_N - (-r.P[0, 2] / r.P[2, 2])) < 1e-12
+    # kinetic stress consistent with T: tr P_kin = 3 n T, n = 6 nu / pi
+    assert abs(np.trace(r.P_kinetic) / (3 * 6 * 0.3 / math.pi) - r.T) < 1e-9 * r.T
+
+
+def test_homogeneous_shear_and_independent_temperature(small):
+    r = small
+    # the measured mean velocity profile has the imposed slope (Lees-Edwards + remap v)
+    assert abs(r.profile_slope - 1) < max(0.03, 4 * r.profile_slope_stderr)
+    # T from numpy on snapshots (v minus gamma_dot z) agrees with compute temp/deform
+    ts, se = r.run["T_snapshot"], r.run["T_snapshot_stderr"]
+    assert abs(ts - r.T) < 4 * math.hypot(se, r.T_stderr)
+
+
+def test_result_record(small):
+    d = small.to_dict()
+    for k in ("P", "P_stderr", "T", "T_stderr", "S_over_N", "S_over_N_stderr", "overlap_max",
+              "closures", "warnings", "inputs"):
+        assert k in d
+    json.dumps(d, allow_nan=False)
+    assert 0 < d["overlap_max"] < 0.05 and 0 < d["overlap_mean"] < d["overlap_max"]
+    assert d["steady"]["blocks_used"] > 0 and d["steady"]["n_eff"] > 1
+    assert d["run"]["steps"] > 0 and d["run"]["seconds"] > 0
+    assert d["inputs"]["stiffness"] == 2e4 and d["inputs"]["nu"] == 0.3
+    assert set(d["closures"]) >= {"closed(alpha=1)", "lun"}
+    for name, block in d["closures"].items():
+        for obs in ("T", "S", "N", "S_over_N"):
+            c = block[obs]
+            assert c["predicted"] > 0 and c["dem"] > 0 and c["dem_stderr"] > 0
+            assert abs(c["rel_dev"] - (c["predicted"] - c["dem"]) / c["dem"]) < 1e-12
+            assert abs(c["z"] - (c["predicted"] - c["dem"]) / c["dem_stderr"]) < 1e-9
+    js = d["closures"]["closed(alpha=1)"]
+    assert abs(js["T"]["predicted"] - 3 / (30 * 0.1)) < 1e-9       # (2 + alpha)/(30 (1 - e))
+
+
+@pytest.mark.filterwarnings("ignore:.*few-samples")
+def test_soft_contact_warns():
+    with pytest.warns(ValidityWarning, match="soft-contact"):
+        r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=300.0, seed=1))
+    assert "soft-contact" in r.warning_codes
+
+
+@pytest.mark.parametrize("kw, name", [(dict(nu=0.7), "nu"), (dict(e=1.0), "e"),
+                                      (dict(particles=10), "particles"),
+                                      (dict(stiffness=1e4, max_overlap=0.01), "stiffness or max_overlap"),
+                                      (dict(strain=0.1), "strain")])
+def test_bad_input(kw, name):
+    base = dict(nu=0.3, e=0.9)
+    base.update(kw)
+    with pytest.raises(InputError, match=name):
+        DemShear(**base)
+
+
+def test_max_overlap_sets_stiffness():
+    c = DemShear(nu=0.3, e=0.9, max_overlap=0.01).contact()
+    # J&S T = 1 at e = 0.9, alpha = 1: v_ref = 4
+    assert abs(c.max_overlap(4.0) - 0.01) < 1e-12
