@@ -60,6 +60,10 @@ def test_result_record(small):
             assert c["predicted"] > 0 and c["dem"] > 0 and c["dem_stderr"] > 0
             assert abs(c["rel_dev"] - (c["predicted"] - c["dem"]) / c["dem"]) < 1e-12
             assert abs(c["z"] - (c["predicted"] - c["dem"]) / c["dem_stderr"]) < 1e-9
+        # each DEM value and SE is the result's own
+        for obs, v, se in (("T", d["T"], d["T_stderr"]), ("S_over_N", d["S_over_N"], d["S_over_N_stderr"]),
+                           ("S", -d["P"][0][2], d["P_stderr"][0][2]), ("N", d["P"][2][2], d["P_stderr"][2][2])):
+            assert block[obs]["dem"] == v and block[obs]["dem_stderr"] == se
     js = d["closures"]["closed(alpha=1)"]
     assert abs(js["T"]["predicted"] - 3 / (30 * 0.1)) < 1e-9       # (2 + alpha)/(30 (1 - e))
 
@@ -86,3 +90,38 @@ def test_max_overlap_sets_stiffness():
     c = DemShear(nu=0.3, e=0.9, max_overlap=0.01).contact()
     # J&S T = 1 at e = 0.9, alpha = 1: v_ref = 4
     assert abs(c.max_overlap(4.0) - 0.01) < 1e-12
+
+
+def test_missing_extra_says_how_to_install():
+    import subprocess
+    import sys
+    code = ("import sys; sys.modules['lammps'] = None\n"
+            "from granmc.dem import DemShear, DemUnavailable, run_dem_shear\n"
+            "try:\n    run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1))\n"
+            "except DemUnavailable as exc:\n    print(exc)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert 'pip install ".[dem]"' in out.stdout and len(out.stdout.strip().splitlines()) == 1
+
+
+@pytest.mark.filterwarnings("ignore:.*few-samples")
+def test_hard_sphere_check_record():
+    from granmc.dem import hard_sphere_check
+    out = hard_sphere_check(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, seed=2))
+    assert out["stiff"].inputs["stiffness"] == 5 * out["base"].inputs["stiffness"]
+    assert out["large"].case.particles == 200
+    for blk in ("stiffness", "size"):
+        for d in out[blk].values():
+            assert math.isfinite(d["z"]) and math.isfinite(d["rel_diff"])
+    assert isinstance(out["agree"], bool)
+
+
+def test_engine_starts_in_homogeneous_shear():
+    # the streaming profile is set at the start: the first block already has the
+    # imposed slope and the initial T (a wrong initial profile relaxes later, and
+    # would hide in the steady-state averages)
+    from granmc.dem.contact import SpringDashpot
+    from granmc.dem.engine import run_lammps_shear
+    raw = run_lammps_shear(nu=0.3, n_particles=200, contact=SpringDashpot(2e4, 0.9), shear_rate=2.0,
+                           strain=0.4, dt_fraction=50, T0=4.0, seed=3, block_strain=0.05)
+    assert abs(raw["profile_slope"][0] - 1) < 0.05
+    assert abs(raw["T"][0] / 4.0 - 1) < 0.2 and abs(raw["T_snapshot"][0] / 4.0 - 1) < 0.2

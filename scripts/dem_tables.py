@@ -1,0 +1,160 @@
+"""Tables and the alpha plot of docs/dem.md from the sweep CSV.
+
+    /work/venv/bin/python scripts/dem_tables.py docs/dem_sweep.csv [docs/dem_alpha.png]
+
+Prints markdown: the hard-sphere check, alpha(nu, e) from S/N and from T
+with the J&S and Lun deviations, and the g0 comparison at nu >= 0.5.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from granmc.dem import G0Rescaled, closure_set, js_alpha_for, predict_shear  # noqa: E402
+from granmc.flow.closures import ClosedFormClosure  # noqa: E402
+from granmc.theory.g0 import G0_MODELS, get_g0  # noqa: E402
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        out = []
+        for r in csv.DictReader(f):
+            for k, v in r.items():
+                if k not in ("study", "warnings"):
+                    r[k] = float(v)
+            out.append(r)
+    return out
+
+
+def alpha_with_se(obs, value, se, e, nu):
+    """alpha and its SE by the delta method (central difference over +-1 SE)."""
+    a = js_alpha_for(obs, value, e, nu)
+    if math.isnan(a):
+        return a, math.nan
+    hi = js_alpha_for(obs, value + se, e, nu)
+    lo = js_alpha_for(obs, value - se, e, nu)
+    if math.isnan(lo):
+        return a, hi - a
+    return a, 0.5 * (hi - lo)
+
+
+def fmt(v, se=None, d=3):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "—"
+    if se is None or math.isnan(se):
+        return f"{v:.{d}f}"
+    return f"{v:.{d}f} ± {se:.{d}f}"
+
+
+def hard_sphere_table(R):
+    print("| nu | N | k_n | T | S/N | P_zz | overlap max / mean | z(T) | z(S/N) | z(P_zz) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    hs = [r for r in R if r["study"] == "hard-sphere"]
+    for nu in sorted({r["nu"] for r in hs}):
+        grp = [r for r in hs if r["nu"] == nu]
+        base = next((r for r in grp if r["particles"] == 1000 and r["stiffness"] == 2e4), None)
+        for r in grp:
+            zs = []
+            for k in ("T", "S_over_N", "P_zz"):
+                if base is None or r is base:
+                    zs.append("—")
+                else:
+                    zs.append(f"{(r[k] - base[k]) / math.hypot(r[k + '_stderr'], base[k + '_stderr']):+.1f}")
+            print(f"| {nu:g} | {r['particles']:.0f} | {r['stiffness']:.0e} | {fmt(r['T'], r['T_stderr'], 4)} "
+                  f"| {fmt(r['S_over_N'], r['S_over_N_stderr'], 4)} | {fmt(r['P_zz'], r['P_zz_stderr'], 3)} "
+                  f"| {r['overlap_max']:.3f} / {r['overlap_mean']:.4f} | {' | '.join(zs)} |")
+
+
+def alpha_table(R):
+    pts = sorted((r for r in R if r["study"] == "alpha"), key=lambda r: (r["e"], r["nu"]))
+    names = None
+    print("| e | nu | T_DEM | S/N_DEM | alpha from S/N | alpha from T | z(alpha_SN - alpha_T) "
+          "| J&S(alpha=1) dev T / S/N / N | Lun dev T / S/N / N | kinetic share of P_zz | warnings |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    out = []
+    for r in pts:
+        nu, e = r["nu"], r["e"]
+        aS, aSse = alpha_with_se("S_over_N", r["S_over_N"], r["S_over_N_stderr"], e, nu)
+        aT, aTse = alpha_with_se("T", r["T"], r["T_stderr"], e, nu)
+        zc = (aS - aT) / math.hypot(aSse, aTse) if not (math.isnan(aS) or math.isnan(aT)) else math.nan
+        devs = {}
+        cs = closure_set(e, 1.0)
+        names = list(cs)
+        for name, c in cs.items():
+            p = predict_shear(c, nu)
+            devs[name] = ((p.T - r["T"]) / r["T"], (p.S_over_N - r["S_over_N"]) / r["S_over_N"],
+                          (p.N - r["P_zz"]) / r["P_zz"])
+        js = devs["closed(alpha=1)"]
+        lun = devs.get("lun", (math.nan,) * 3)
+        kin = r["P_kin_zz"] / r["P_zz"]
+        print(f"| {e:g} | {nu:.2f} | {fmt(r['T'], r['T_stderr'], 3)} | {fmt(r['S_over_N'], r['S_over_N_stderr'], 4)} "
+              f"| {fmt(aS, aSse, 2)} | {fmt(aT, aTse, 2)} | {fmt(zc, None, 1)} "
+              f"| {js[0]:+.0%} / {js[1]:+.0%} / {js[2]:+.0%} | {lun[0]:+.0%} / {lun[1]:+.0%} / {lun[2]:+.0%} "
+              f"| {kin:.0%} | {r['warnings'] or ''} |")
+        out.append((e, nu, aS, aSse, aT, aTse))
+    print(f"\n(closures compared: {', '.join(names or [])})")
+    return out
+
+
+def g0_table(R):
+    models = [get_g0(n) for n in G0_MODELS]
+    pts = sorted((r for r in R if r["nu"] >= 0.5), key=lambda r: (r["study"], r["e"], r["nu"]))
+    print("| e | nu | DEM P_zz (collisional part) | " + " | ".join(f"J&S N, g0 = {m.name}" for m in models) + " |")
+    print("|---|---|---|" + "---|" * len(models))
+    seen = set()
+    for r in pts:
+        k = (r["e"], r["nu"])
+        if k in seen or r["particles"] != 1000 or r["stiffness"] != 2e4:
+            continue
+        seen.add(k)
+        cells = []
+        for m in models:
+            try:
+                p = predict_shear(G0Rescaled(ClosedFormClosure(r["e"], 1.0), m), r["nu"])
+                cells.append(f"{p.N:.2f} ({(p.N - r['P_zz']) / r['P_zz']:+.0%})")
+            except ValueError:
+                cells.append("past nu_max")
+        col = r["P_zz"] - r["P_kin_zz"]
+        print(f"| {r['e']:g} | {r['nu']:.2f} | {r['P_zz']:.2f} ({col:.2f}) | " + " | ".join(cells) + " |")
+
+
+def plot(pts, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for e in sorted({p[0] for p in pts}):
+        q = [p for p in pts if p[0] == e]
+        for k, (i, lab) in enumerate(((2, "from S/N"), (4, "from T"))):
+            ax[k].errorbar([p[1] for p in q], [p[i] for p in q], yerr=[p[i + 1] for p in q],
+                           marker="o", capsize=3, label=f"e = {e:g}")
+            ax[k].set_title(f"J&S alpha {lab} of the DEM")
+            ax[k].set_xlabel(r"solid fraction $\nu$")
+    ax[0].set_ylabel(r"$\alpha$")
+    for a in ax:
+        a.axhline(1.0, color="k", lw=0.6, ls="--")
+        a.grid(alpha=0.3)
+        a.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv):
+    R = rows(argv[1] if len(argv) > 1 else "docs/dem_sweep.csv")
+    print("## hard-sphere check\n")
+    hard_sphere_table(R)
+    print("\n## alpha(nu, e)\n")
+    pts = alpha_table(R)
+    print("\n## g0 at nu >= 0.5\n")
+    g0_table(R)
+    if len(argv) > 2 and pts:
+        plot(pts, argv[2])
+
+
+if __name__ == "__main__":
+    main(sys.argv)
