@@ -4,7 +4,9 @@ Runs the points one after another in ONE process (run it with ``nice``) and
 appends each finished point as one CSV row (flush + fsync), so a killed run
 resumes where it stopped: rerun the same command.
 
-    nice -n 10 /work/venv/bin/python scripts/dem_alpha_sweep.py docs/dem_sweep.csv
+    nice -n 10 /work/venv/bin/python scripts/dem_alpha_sweep.py docs/dem_sweep.csv [SERIES_DIR]
+
+With SERIES_DIR, each point's raw block series is also saved there (.npz).
 
 Points, in this order:
 1. hard-sphere check at e = 0.9, nu = 0.3 and 0.5: stiffness 2e4 and 1e5 (x5),
@@ -57,7 +59,20 @@ def key(study, c):
     return (study, f"{c.nu:g}", f"{c.e:g}", str(c.particles), f"{c.stiffness:g}", str(c.seed))
 
 
-def main(path):
+def save_series(series_dir, study, c, r):
+    """The raw block series of one point as a compressed .npz (for re-analysis)."""
+    import numpy as np
+    os.makedirs(series_dir, exist_ok=True)
+    name = "_".join(key(study, c)) + ".npz"
+    tmp = os.path.join(series_dir, name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, **{k: np.asarray(v) for k, v in r.series.items()})
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, os.path.join(series_dir, name))
+
+
+def main(path, series_dir=None):
     done = set()
     if os.path.exists(path):
         with open(path, newline="") as f:
@@ -73,6 +88,8 @@ def main(path):
             if key(study, c) in done:
                 continue
             r = run_dem_shear(c)
+            if series_dir:
+                save_series(series_dir, study, c, r)
             P, Pse = r.P, r.P_stderr
             row = dict(study=study, nu=c.nu, e=c.e, particles=c.particles, strain=c.strain,
                        stiffness=c.stiffness, seed=c.seed, T=r.T, T_stderr=r.T_stderr,
@@ -95,4 +112,5 @@ def main(path):
 if __name__ == "__main__":
     import warnings
     warnings.simplefilter("ignore")
-    main(sys.argv[1] if len(sys.argv) > 1 else "docs/dem_sweep.csv")
+    main(sys.argv[1] if len(sys.argv) > 1 else "docs/dem_sweep.csv",
+         sys.argv[2] if len(sys.argv) > 2 else None)

@@ -63,9 +63,13 @@ def test_alpha_inversion_round_trip(obs):
     for a in (0.0, 0.37, 2.0):
         v = getattr(predict_shear(ClosedFormClosure(0.85, a), 0.3), obs)
         assert abs(js_alpha_for(obs, v, 0.85, 0.3) - a) < 1e-9
-    # below the alpha = 0 value J&S cannot match
-    v0 = getattr(predict_shear(ClosedFormClosure(0.85, 0.0), 0.3), obs)
-    assert math.isnan(js_alpha_for(obs, 0.9 * v0, 0.85, 0.3))
+    # alpha < 0: the closed forms continued linearly in alpha (mu = kappa (2+alpha)/5);
+    # analytic T = (2+alpha)/(30(1-e)), S/N = sqrt(6(2+alpha)(1-e)/(5 pi)) at gamma_dot = 1
+    a = -0.6
+    v = dict(T=(2 + a) / (30 * 0.15), S_over_N=math.sqrt(6 * (2 + a) * 0.15 / (5 * math.pi)))[obs]
+    assert abs(js_alpha_for(obs, v, 0.85, 0.3) - a) < 1e-9
+    # at or below the alpha -> -2 limit (no viscosity) J&S cannot match
+    assert math.isnan(js_alpha_for(obs, 1e-12, 0.85, 0.3))
 
 
 def test_g0_rescaled_changes_stress_level_not_T():

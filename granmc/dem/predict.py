@@ -121,27 +121,56 @@ class G0Rescaled:
         return self.base.dissipation(nu, T) * self._r(nu)
 
 
+class _JSAlpha:
+    """J&S closed forms with alpha continued below 0.
+
+    mu = kappa (2 + alpha)/5 (46) is linear in alpha and p, gamma (47), (49)
+    do not depend on it, so mu(alpha) = mu(0) + alpha (mu(1) - mu(0)) exactly;
+    the continuation keeps mu > 0 for alpha > -2.  (The closure objects refuse
+    alpha < 0; a DEM can ask for it.)
+    """
+
+    name = "closed"
+
+    def __init__(self, e, alpha):
+        from ..flow.closures import ClosedFormClosure
+        self.c0 = ClosedFormClosure(e, 0.0)
+        self.c1 = ClosedFormClosure(e, 1.0)
+        self.alpha = alpha
+
+    def pressure(self, nu, T):
+        return self.c0.pressure(nu, T)
+
+    def shear_viscosity(self, nu, T):
+        m0 = self.c0.shear_viscosity(nu, T)
+        return m0 + self.alpha * (self.c1.shear_viscosity(nu, T) - m0)
+
+    def dissipation(self, nu, T):
+        return self.c0.dissipation(nu, T)
+
+
+ALPHA_MIN = -2.0
+
+
 def js_alpha_for(observable: str, value: float, e: float, nu: float, shear_rate: float = 1.0,
                  *, alpha_max: float = 100.0) -> float:
     """The J&S alpha whose predicted ``observable`` ("T" or "S_over_N") equals ``value``.
 
-    Solved with :func:`predict_shear` on :class:`~granmc.flow.closures.ClosedFormClosure`
-    (both observables increase with alpha).  Returns ``nan`` when the value lies
-    below the alpha = 0 prediction (J&S needs alpha >= 0) and raises InputError
-    above the alpha_max one.
+    Solved with :func:`predict_shear` on the J&S closed forms, continued to
+    alpha in (-2, 0) (see :class:`_JSAlpha`); both observables increase with
+    alpha.  Returns ``nan`` when the value lies at or below the alpha -> -2
+    limit (zero viscosity) and raises InputError above the alpha_max one.
     """
-    from ..flow.closures import ClosedFormClosure
-
     if observable not in ("T", "S_over_N"):
         raise InputError(f"observable must be 'T' or 'S_over_N', got {observable!r}")
 
     def g(a):
-        p = predict_shear(ClosedFormClosure(e, a), nu, shear_rate)
+        p = predict_shear(_JSAlpha(e, a), nu, shear_rate)
         return getattr(p, observable) - value
 
-    g0v = g(0.0)
-    if g0v > 0:
+    lo = ALPHA_MIN + 1e-9
+    if g(lo) > 0:
         return math.nan
     if g(alpha_max) < 0:
         raise InputError(f"{observable}={value:g} needs alpha > {alpha_max:g}")
-    return float(brentq(g, 0.0, alpha_max, xtol=1e-12, rtol=1e-12))
+    return float(brentq(g, lo, alpha_max, xtol=1e-12, rtol=1e-12))

@@ -129,7 +129,8 @@ class DemShearResult(Result):
     ``P`` is the 3x3 stress (kinetic + collisional), compressive positive
     (J&S and LAMMPS convention); ``P_kinetic`` and ``P_collisional`` its parts.
     All ``*_stderr`` are autocorrelation-corrected standard errors of the
-    steady-state mean (:mod:`granmc.dem.steady`).
+    steady-state mean (:mod:`granmc.dem.steady`).  ``series`` holds the raw
+    block series of the run (not part of ``to_dict``), for re-analysis.
     """
 
     case: DemShear
@@ -153,6 +154,7 @@ class DemShearResult(Result):
     run: dict
     closures: dict
     warnings: list = field(default_factory=list)
+    series: dict | None = field(default=None, repr=False, compare=False)   # the raw block series
 
     @property
     def inputs(self) -> dict:
@@ -266,7 +268,7 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
         T=sT.mean, T_stderr=sT.stderr, S_over_N=sSN.mean, S_over_N_stderr=sSN.stderr,
         pressure=sp.mean, pressure_stderr=sp.stderr, overlap_max=ov_max, overlap_mean=ov_mean,
         profile_slope=sslope.mean, profile_slope_stderr=sslope.stderr,
-        steady=steady_info, run=run, closures=closures, warnings=warnings)
+        steady=steady_info, run=run, closures=closures, warnings=warnings, series=raw)
 
 
 def run_dem_shear(case: DemShear, progress=None) -> DemShearResult:
