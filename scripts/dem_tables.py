@@ -14,7 +14,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from granmc.dem import G0Rescaled, closure_set, js_alpha_for, predict_shear  # noqa: E402
+from granmc.dem import SOFT_CONTACT_LIMIT, G0Rescaled, closure_set, js_alpha_for, predict_shear  # noqa: E402
 from granmc.flow.closures import ClosedFormClosure  # noqa: E402
 from granmc.theory.g0 import G0_MODELS, get_g0  # noqa: E402
 
@@ -73,8 +73,9 @@ def alpha_table(R):
     pts = sorted((r for r in R if r["study"] == "alpha"), key=lambda r: (r["e"], r["nu"]))
     names = None
     print("| e | nu | T_DEM | S/N_DEM | alpha from S/N | alpha from T | z(alpha_SN - alpha_T) "
-          "| J&S(alpha=1) dev T / S/N / N | Lun dev T / S/N / N | kinetic share of P_zz | warnings |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "| J&S(alpha=1) dev T / S/N / N | Lun dev T / S/N / N | kinetic share of P_zz "
+          "| S/N collisional part | warnings |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     out = []
     for r in pts:
         nu, e = r["nu"], r["e"]
@@ -91,35 +92,42 @@ def alpha_table(R):
         js = devs["closed(alpha=1)"]
         lun = devs.get("lun", (math.nan,) * 3)
         kin = r["P_kin_zz"] / r["P_zz"]
+        sn_col = -(r["P_xz"] - r["P_kin_xz"]) / (r["P_zz"] - r["P_kin_zz"])
+        warn = [w for w in r["warnings"].split() if w != "soft-contact"]
+        if r["overlap_mean"] > SOFT_CONTACT_LIMIT:        # today's rule (older rows used another)
+            warn.append("soft-contact")
         print(f"| {e:g} | {nu:.2f} | {fmt(r['T'], r['T_stderr'], 3)} | {fmt(r['S_over_N'], r['S_over_N_stderr'], 4)} "
               f"| {fmt(aS, aSse, 2)} | {fmt(aT, aTse, 2)} | {fmt(zc, None, 1)} "
               f"| {js[0]:+.0%} / {js[1]:+.0%} / {js[2]:+.0%} | {lun[0]:+.0%} / {lun[1]:+.0%} / {lun[2]:+.0%} "
-              f"| {kin:.0%} | {r['warnings'] or ''} |")
+              f"| {kin:.0%} | {sn_col:.3f} | {' '.join(warn)} |")
         out.append((e, nu, aS, aSse, aT, aTse))
     print(f"\n(closures compared: {', '.join(names or [])})")
     return out
 
 
 def g0_table(R):
+    """J&S pressure p = 2(1+e) rho_p nu^2 g0 T at the DEM's own T, against the DEM's
+    collisional P_zz: a test of nu^2 g0 alone (J&S p is purely collisional)."""
     models = [get_g0(n) for n in G0_MODELS]
-    pts = sorted((r for r in R if r["nu"] >= 0.5), key=lambda r: (r["study"], r["e"], r["nu"]))
-    print("| e | nu | DEM P_zz (collisional part) | " + " | ".join(f"J&S N, g0 = {m.name}" for m in models) + " |")
-    print("|---|---|---|" + "---|" * len(models))
+    pts = sorted((r for r in R if r["nu"] >= 0.45), key=lambda r: (r["e"], r["nu"]))
+    print("| e | nu | T_DEM | DEM collisional P_zz | "
+          + " | ".join(f"p(nu, T_DEM), g0 = {m.name}" for m in models) + " |")
+    print("|---|---|---|---|" + "---|" * len(models))
     seen = set()
     for r in pts:
         k = (r["e"], r["nu"])
         if k in seen or r["particles"] != 1000 or r["stiffness"] != 2e4:
             continue
         seen.add(k)
+        col = r["P_zz"] - r["P_kin_zz"]
         cells = []
         for m in models:
             try:
-                p = predict_shear(G0Rescaled(ClosedFormClosure(r["e"], 1.0), m), r["nu"])
-                cells.append(f"{p.N:.2f} ({(p.N - r['P_zz']) / r['P_zz']:+.0%})")
+                p = G0Rescaled(ClosedFormClosure(r["e"], 1.0), m).pressure(r["nu"], r["T"])
+                cells.append(f"{p:.2f} ({(p - col) / col:+.0%})")
             except ValueError:
                 cells.append("past nu_max")
-        col = r["P_zz"] - r["P_kin_zz"]
-        print(f"| {r['e']:g} | {r['nu']:.2f} | {r['P_zz']:.2f} ({col:.2f}) | " + " | ".join(cells) + " |")
+        print(f"| {r['e']:g} | {r['nu']:.2f} | {r['T']:.3f} | {col:.2f} | " + " | ".join(cells) + " |")
 
 
 def plot(pts, path):
@@ -127,7 +135,7 @@ def plot(pts, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for e in sorted({p[0] for p in pts}):
         q = [p for p in pts if p[0] == e]
         for k, (i, lab) in enumerate(((2, "from S/N"), (4, "from T"))):
@@ -136,6 +144,7 @@ def plot(pts, path):
             ax[k].set_title(f"J&S alpha {lab} of the DEM")
             ax[k].set_xlabel(r"solid fraction $\nu$")
     ax[0].set_ylabel(r"$\alpha$")
+    ax[1].set_yscale("symlog", linthresh=1.0)
     for a in ax:
         a.axhline(1.0, color="k", lw=0.6, ls="--")
         a.grid(alpha=0.3)
@@ -150,7 +159,7 @@ def main(argv):
     hard_sphere_table(R)
     print("\n## alpha(nu, e)\n")
     pts = alpha_table(R)
-    print("\n## g0 at nu >= 0.5\n")
+    print("\n## g0 at nu >= 0.45\n")
     g0_table(R)
     if len(argv) > 2 and pts:
         plot(pts, argv[2])

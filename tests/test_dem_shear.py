@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from granmc.dem import DemShear, run_dem_shear
+from granmc.dem import SOFT_CONTACT_LIMIT, DemShear, run_dem_shear
 from granmc.errors import InputError, ValidityWarning
 
 
@@ -73,6 +73,14 @@ def test_soft_contact_warns():
     with pytest.warns(ValidityWarning, match="soft-contact"):
         r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=300.0, seed=1))
     assert "soft-contact" in r.warning_codes
+    w = next(w for w in r.warnings if w.code == "soft-contact")
+    assert w.value == r.overlap_mean and w.limit == SOFT_CONTACT_LIMIT
+
+
+@pytest.mark.filterwarnings("ignore:.*few-samples")
+def test_stiff_contact_does_not_warn():
+    r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=2e5, seed=1))
+    assert r.overlap_mean < SOFT_CONTACT_LIMIT and "soft-contact" not in r.warning_codes
 
 
 @pytest.mark.parametrize("kw, name", [(dict(nu=0.7), "nu"), (dict(e=1.0), "e"),

@@ -19,8 +19,12 @@ __all__ = ["DemShear", "DemShearResult", "run_dem_shear", "SOFT_CONTACT_LIMIT",
 # k_n/(m gamma_dot^2) when neither stiffness nor max_overlap is given (the
 # issue's measured case; gives a largest sampled overlap of about 0.02-0.03 sigma)
 DEFAULT_STIFFNESS = 2.0e4
-# the largest sampled overlap above which a run warns "soft-contact"
-SOFT_CONTACT_LIMIT = 0.05
+# the mean overlap (over touching pairs, in sigma) above which a run warns
+# "soft-contact": at nu = 0.3, e = 0.9 a mean overlap of 0.006 (k_n = 2e4) gives a
+# pressure 2.6 % (4.7 SE) below that of the 5x stiffer run (mean overlap 0.0026),
+# while T and S/N agree within their SE (docs/dem.md, hard-sphere check).  The mean
+# is used, not the largest sampled overlap, which grows with N and run length.
+SOFT_CONTACT_LIMIT = 0.004
 # v_ref = V_REF_FACTOR sqrt(T) for max_overlap: only exp(-4) ~ 2% of collisions
 # of a Maxwellian gas at T (normal speed density ~ g exp(-g^2/4T)) come faster
 V_REF_FACTOR = 4.0
@@ -227,11 +231,12 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
             ValidityWarning))
     ov_max = float(np.max(raw["overlap_max"][sl]))
     ov_mean = float(np.mean(raw["overlap_mean"][sl]))
-    if ov_max > SOFT_CONTACT_LIMIT:
+    if ov_mean > SOFT_CONTACT_LIMIT:
         warnings.append(issue(WarningRecord(
-            "soft-contact", f"largest overlap {ov_max:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: "
-                            "the soft spheres may not stand in for hard ones; raise stiffness",
-            value=ov_max, limit=SOFT_CONTACT_LIMIT), ValidityWarning))
+            "soft-contact", f"mean overlap {ov_mean:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: the "
+                            "pressure of these soft spheres is a few % below the hard-sphere one "
+                            "(T and S/N are less sensitive; docs/dem.md); raise stiffness",
+            value=ov_mean, limit=SOFT_CONTACT_LIMIT, where=dict(overlap_max=ov_max)), ValidityWarning))
     if abs(sslope.mean - 1.0) > max(0.02, 4 * sslope.stderr):
         warnings.append(issue(WarningRecord(
             "inhomogeneous", f"mean velocity profile slope {sslope.mean:.4f} of the imposed one: the "
