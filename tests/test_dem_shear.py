@@ -68,7 +68,7 @@ def test_result_record(small):
     assert abs(js["T"]["predicted"] - 3 / (30 * 0.1)) < 1e-9       # (2 + alpha)/(30 (1 - e))
 
 
-@pytest.mark.filterwarnings("ignore:.*few-samples")
+@pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_soft_contact_warns():
     with pytest.warns(ValidityWarning, match="soft-contact"):
         r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=300.0, seed=1))
@@ -77,7 +77,7 @@ def test_soft_contact_warns():
     assert w.value == r.overlap_mean and w.limit == SOFT_CONTACT_LIMIT
 
 
-@pytest.mark.filterwarnings("ignore:.*few-samples")
+@pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_stiff_contact_does_not_warn():
     r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=2e5, seed=1))
     assert r.overlap_mean < SOFT_CONTACT_LIMIT and "soft-contact" not in r.warning_codes
@@ -111,7 +111,7 @@ def test_missing_extra_says_how_to_install():
     assert 'pip install ".[dem]"' in out.stdout and len(out.stdout.strip().splitlines()) == 1
 
 
-@pytest.mark.filterwarnings("ignore:.*few-samples")
+@pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_hard_sphere_check_record():
     from granmc.dem import hard_sphere_check
     out = hard_sphere_check(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, seed=2))

@@ -214,7 +214,7 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
         warnings.append(issue(WarningRecord(
             "not-steady", "the MSER cut fell at the end of the searched first half of the run: "
                           "the transient may not be over; run a longer strain",
-            value=cut / n, limit=0.45), ValidityWarning))
+            value=cut / n, limit=0.45), ValidityWarning, stacklevel=4))
     sl = slice(cut, None)
     stats_k = [steady.mean_se(raw["P_kin"][sl, k]) for k in range(6)]
     stats_c = [steady.mean_se(raw["P_col"][sl, k]) for k in range(6)]
@@ -228,7 +228,7 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
         warnings.append(issue(WarningRecord(
             "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
                            "are themselves uncertain; run a longer strain", value=n_eff, limit=10),
-            ValidityWarning))
+            ValidityWarning, stacklevel=4))
     ov_max = float(np.max(raw["overlap_max"][sl]))
     ov_mean = float(np.mean(raw["overlap_mean"][sl]))
     if ov_mean > SOFT_CONTACT_LIMIT:
@@ -236,12 +236,12 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
             "soft-contact", f"mean overlap {ov_mean:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: the "
                             "pressure of these soft spheres is a few % below the hard-sphere one "
                             "(T and S/N are less sensitive; docs/dem.md); raise stiffness",
-            value=ov_mean, limit=SOFT_CONTACT_LIMIT, where=dict(overlap_max=ov_max)), ValidityWarning))
+            value=ov_mean, limit=SOFT_CONTACT_LIMIT, where=dict(overlap_max=ov_max)), ValidityWarning, stacklevel=4))
     if abs(sslope.mean - 1.0) > max(0.02, 4 * sslope.stderr):
         warnings.append(issue(WarningRecord(
             "inhomogeneous", f"mean velocity profile slope {sslope.mean:.4f} of the imposed one: the "
                              "shear is not homogeneous (clustering or shear banding)",
-            value=sslope.mean, limit=1.0), ValidityWarning))
+            value=sslope.mean, limit=1.0), ValidityWarning, stacklevel=4))
     P = _tensor([s.mean for s in stats_t])
     Pse = _tensor([s.stderr for s in stats_t])
     gd = case.shear_rate
