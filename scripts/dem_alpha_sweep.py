@@ -13,7 +13,8 @@ Points, in this order:
    N = 1000 and 2000 (strain 50);
 2. the grid nu = 0.10, 0.15, ..., 0.55 for e = 0.9, 0.8, 0.7, 0.95 (N = 1000,
    strain 30), interleaved: hard-sphere nu = 0.3, grid e = 0.9, hard-sphere
-   nu = 0.5, then the other e.
+   nu = 0.5, then the other e;
+3. a third stiffness, 5e5 (strain 20), at nu = 0.5 and 0.3.
 """
 from __future__ import annotations
 
@@ -53,6 +54,9 @@ def points():
     yield from hard_sphere(0.5)
     for e in (0.8, 0.7, 0.95):
         yield from grid(e)
+    # a third stiffness (x25), shorter: does the k_n^{-1/2} picture of the soft-sphere bias hold?
+    for nu in (0.5, 0.3):
+        yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=20.0, stiffness=5e5, seed=4)
 
 
 def key(study, c):
