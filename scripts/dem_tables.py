@@ -1,6 +1,8 @@
 """Tables and the alpha plot of docs/dem.md from the sweep CSV.
 
-    /work/venv/bin/python scripts/dem_tables.py docs/dem_sweep.csv [docs/dem_alpha.png]
+    /work/venv/bin/python scripts/dem_tables.py docs/dem_sweep.csv [docs/dem_alpha.png] [--docs docs/dem.md]
+
+With --docs, the tables between the marker comments of that file are replaced.
 
 Prints markdown: the hard-sphere check, alpha(nu, e) from S/N and from T
 with the J&S and Lun deviations, and the g0 comparison at nu >= 0.5.
@@ -144,7 +146,7 @@ def plot(pts, path):
             ax[k].set_title(f"J&S alpha {lab} of the DEM")
             ax[k].set_xlabel(r"solid fraction $\nu$")
     ax[0].set_ylabel(r"$\alpha$")
-    ax[1].set_yscale("symlog", linthresh=1.0)
+    ax[1].set_yscale("log" if min(p[4] for p in pts) > 0 else "symlog")
     for a in ax:
         a.axhline(1.0, color="k", lw=0.6, ls="--")
         a.grid(alpha=0.3)
@@ -153,7 +155,37 @@ def plot(pts, path):
     fig.savefig(path, dpi=120)
 
 
+def fill_docs(doc, text):
+    """Replace the tables between the <!-- NAME ... --> / <!-- /NAME --> markers of ``doc``."""
+    import re
+    sec = {name.strip(): body.strip()
+           for name, body in re.findall(r"## (.*?)\n\n(.*?)(?=\n## |\Z)", text, re.S)}
+    m = {"HS_TABLE": sec["hard-sphere check"], "ALPHA_TABLE": sec["alpha(nu, e)"],
+         "G0_TABLE": sec["g0 at nu >= 0.45"]}
+    with open(doc) as f:
+        s = f.read()
+    for k, v in m.items():
+        s = re.sub(rf"(<!-- {k} \(scripts/dem_tables.py\) -->\n).*?(<!-- /{k} -->)",
+                   lambda mm: mm.group(1) + v + "\n" + mm.group(2), s, flags=re.S)
+    with open(doc, "w") as f:
+        f.write(s)
+
+
 def main(argv):
+    docs = None
+    if "--docs" in argv:
+        i = argv.index("--docs")
+        docs = argv[i + 1]
+        argv = argv[:i] + argv[i + 2:]
+    if docs:
+        import contextlib
+        import io
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            main(argv)
+        fill_docs(docs, buf.getvalue())
+        print(buf.getvalue())
+        return
     R = rows(argv[1] if len(argv) > 1 else "docs/dem_sweep.csv")
     print("## hard-sphere check\n")
     hard_sphere_table(R)
