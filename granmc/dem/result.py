@@ -20,10 +20,12 @@ __all__ = ["DemShear", "DemShearResult", "run_dem_shear", "SOFT_CONTACT_LIMIT",
 # issue's measured case; gives a largest sampled overlap of about 0.02-0.03 sigma)
 DEFAULT_STIFFNESS = 2.0e4
 # the mean overlap (over touching pairs, in sigma) above which a run warns
-# "soft-contact": at nu = 0.3, e = 0.9 a mean overlap of 0.006 (k_n = 2e4) gives a
-# pressure 2.6 % (4.7 SE) below that of the 5x stiffer run (mean overlap 0.0026),
-# while T and S/N agree within their SE (docs/dem.md, hard-sphere check).  The mean
-# is used, not the largest sampled overlap, which grows with N and run length.
+# "soft-contact".  At e = 0.9 the reduced pressure P_zz/T converges as k_n^{-1/2}
+# (as the overlaps do); extrapolated, it is low by about 4 % (nu = 0.3) and 10 %
+# (nu = 0.5) at mean overlap 0.006 (k_n = 2e4), 2 % and 4 % at 0.0025 (1e5); S/N
+# is low by 3-4 % at 2e4; T is stiffness-independent within SE (docs/dem.md,
+# hard-sphere check).  The mean is used, not the largest sampled overlap, which
+# grows with N and run length.
 SOFT_CONTACT_LIMIT = 0.004
 # v_ref = V_REF_FACTOR sqrt(T) for max_overlap: only exp(-4) ~ 2% of collisions
 # of a Maxwellian gas at T (normal speed density ~ g exp(-g^2/4T)) come faster
@@ -234,8 +236,8 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
     if ov_mean > SOFT_CONTACT_LIMIT:
         warnings.append(issue(WarningRecord(
             "soft-contact", f"mean overlap {ov_mean:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: the "
-                            "pressure of these soft spheres is a few % below the hard-sphere one "
-                            "(T and S/N are less sensitive; docs/dem.md); raise stiffness",
+                            "pressure of these soft spheres is several % below the hard-sphere one "
+                            "and S/N a few % (T is not affected; docs/dem.md); raise stiffness",
             value=ov_mean, limit=SOFT_CONTACT_LIMIT, where=dict(overlap_max=ov_max)), ValidityWarning, stacklevel=4))
     if abs(sslope.mean - 1.0) > max(0.02, 4 * sslope.stderr):
         warnings.append(issue(WarningRecord(
