@@ -135,7 +135,10 @@ class DemShearResult(Result):
     ``P`` is the 3x3 stress (kinetic + collisional), compressive positive
     (J&S and LAMMPS convention); ``P_kinetic`` and ``P_collisional`` its parts.
     All ``*_stderr`` are autocorrelation-corrected standard errors of the
-    steady-state mean (:mod:`granmc.dem.steady`).  ``series`` holds the raw
+    steady-state mean (:mod:`granmc.dem.steady`).  Measured against replicas
+    (docs/dem.md): the S/N SE is honest; the SEs of T and of the stresses are
+    too small in short runs of small systems (about 2x at N = 300, 1.3-1.4x
+    at N = 1000, strain 20); treat them as lower bounds.  ``series`` holds the raw
     block series of the run (not part of ``to_dict``), for re-analysis.
     """
 
