@@ -76,3 +76,35 @@ def test_mser_flags_a_trend_that_never_ends():
     x = np.linspace(10, 0, 500) + 0.01 * np.random.default_rng(1).standard_normal(500)
     d, ok = steady.mser_cut(x)
     assert not ok and d >= 0.9 * 250
+
+
+def synthetic_raw(n=2000, seed=0, T_transient=300.0, P_transient=30.0):
+    """Block series as the engine returns them, with known means: T = 1 and
+    P = diag(2, 2, 2) with P_xz = -0.5, after transients of different length."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n)
+    T = 1.0 + 2.0 * np.exp(-t / (T_transient / 5)) + 0.02 * ar1(n, 0.8, rng)
+    P_kin = np.zeros((n, 6))
+    P_col = np.zeros((n, 6))
+    P_kin[:, :3] = (0.5 * T)[:, None] + 0.01 * rng.standard_normal((n, 3))
+    P_col[:, :3] = 1.5 + 3.0 * np.exp(-t / (P_transient / 5))[:, None] + 0.02 * rng.standard_normal((n, 3))
+    P_col[:, 4] = -0.5 + 0.01 * rng.standard_normal(n)
+    P_col[:, 3] = P_col[:, 5] = 0.01 * rng.standard_normal(n)
+    return dict(P_kin=P_kin, P_col=P_col, T=T, overlap_max=np.full(n, 0.01),
+                overlap_mean=np.full(n, 0.001), contacts=np.full(n, 10.0),
+                profile_slope=1.0 + 0.001 * rng.standard_normal(n), T_snapshot=T.copy(),
+                strain=(t + 1) * 0.05, steps=n * 100, dt=1e-3, block_steps=100, box=10.0, seconds=1.0)
+
+
+def test_analyse_cuts_at_the_slowest_transient():
+    from granmc.dem import DemShear
+    from granmc.dem.result import analyse
+    raw = synthetic_raw()
+    r = analyse(DemShear(nu=0.3, e=0.9), raw)
+    # T's transient (2 exp(-t/60)) is the slowest; the cut follows it, not P's
+    d_T, _ = steady.mser_cut(raw["T"])
+    d_P, _ = steady.mser_cut((raw["P_kin"] + raw["P_col"])[:, 2])
+    assert d_T > d_P and r.steady["cut_block"] == max(d_T, d_P)
+    assert abs(r.T - 1.0) < 4 * r.T_stderr + 2e-3
+    assert abs(r.S_over_N - 0.25) < 4 * r.S_over_N_stderr + 1e-3
+    assert r.warnings == [] or all(w.code != "not-steady" for w in r.warnings)
