@@ -50,9 +50,8 @@ def lammps_module():
         except OSError as exc:      # pragma: no cover - a broken file; try the next
             errors.append(f"{path}: {exc}")
     try:
-        import lammps  # noqa: F401
-        from lammps import lammps as _cls  # the class; fails here if libmpi is missing
-        _cls.__name__
+        import lammps
+        from lammps import lammps as _cls  # noqa: F401  (loads liblammps: fails here without libmpi)
     except (ImportError, OSError) as exc:
         raise DemUnavailable(f"{INSTALL_HINT} ({type(exc).__name__}: {exc})") from None
     _MODULE = lammps
