@@ -51,7 +51,7 @@ def lammps_module():
             errors.append(f"{path}: {exc}")
     try:
         import lammps
-        from lammps import lammps as _cls  # noqa: F401  (loads liblammps: fails here without libmpi)
+        from lammps import lammps as _cls  # noqa: F401  (liblammps itself loads in new_lammps)
     except (ImportError, OSError) as exc:
         raise DemUnavailable(f"{INSTALL_HINT} ({type(exc).__name__}: {exc})") from None
     _MODULE = lammps
