@@ -14,7 +14,8 @@ Points, in this order:
 2. the grid nu = 0.10, 0.15, ..., 0.55 for e = 0.9, 0.8, 0.7, 0.95 (N = 1000,
    strain 30), interleaved: hard-sphere nu = 0.3, grid e = 0.9, hard-sphere
    nu = 0.5, then the other e;
-3. a third stiffness, 5e5 (strain 20), at nu = 0.5 and 0.3.
+3. a third stiffness, 5e5 (strain 20), at nu = 0.5 and 0.3;
+4. the e = 0.9 grid again at k_n = 1e5 (study "alpha-k1e5").
 """
 from __future__ import annotations
 
@@ -57,6 +58,10 @@ def points():
     # a third stiffness (x25), shorter: does the k_n^{-1/2} picture of the soft-sphere bias hold?
     for nu in (0.5, 0.3):
         yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=20.0, stiffness=5e5, seed=4)
+    # the e = 0.9 column again at k_n = 1e5: alpha with a 2.2x smaller soft-sphere bias
+    for i, nu in enumerate(NUS):
+        yield "alpha-k1e5", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_GRID, stiffness=1e5,
+                                     seed=30 + i)
 
 
 def key(study, c):
