@@ -107,6 +107,24 @@ def alpha_table(R):
     return out
 
 
+def stiff_alpha_table(R):
+    """alpha at e = 0.9 from the k_n = 2e4 grid and from the k_n = 1e5 rerun."""
+    a = {r["nu"]: r for r in R if r["study"] == "alpha" and r["e"] == 0.9}
+    b = {r["nu"]: r for r in R if r["study"] == "alpha-k1e5"}
+    print("| nu | S/N, k=2e4 | S/N, k=1e5 | alpha from S/N, 2e4 | alpha from S/N, 1e5 "
+          "| alpha from T, 2e4 | alpha from T, 1e5 |")
+    print("|---|---|---|---|---|---|---|")
+    for nu in sorted(b):
+        cells = []
+        for obs in ("S_over_N",):
+            for r in (a.get(nu), b[nu]):
+                cells.append(fmt(r[obs], r[obs + "_stderr"], 4) if r else "—")
+        for obs in ("S_over_N", "T"):
+            for r in (a.get(nu), b[nu]):
+                cells.append(fmt(*alpha_with_se(obs, r[obs], r[obs + "_stderr"], 0.9, nu), 2) if r else "—")
+        print(f"| {nu:.2f} | " + " | ".join(cells) + " |")
+
+
 def g0_table(R):
     """J&S pressure p = 2(1+e) rho_p nu^2 g0 T at the DEM's own T, against the DEM's
     collisional P_zz: a test of nu^2 g0 alone (J&S p is purely collisional)."""
@@ -161,7 +179,7 @@ def fill_docs(doc, text):
     sec = {name.strip(): body.strip()
            for name, body in re.findall(r"## (.*?)\n\n(.*?)(?=\n## |\Z)", text, re.S)}
     m = {"HS_TABLE": sec["hard-sphere check"], "ALPHA_TABLE": sec["alpha(nu, e)"],
-         "G0_TABLE": sec["g0 at nu >= 0.45"]}
+         "G0_TABLE": sec["g0 at nu >= 0.45"], "ALPHA_K_TABLE": sec["alpha at k_n = 1e5"]}
     with open(doc) as f:
         s = f.read()
     for k, v in m.items():
@@ -191,6 +209,8 @@ def main(argv):
     hard_sphere_table(R)
     print("\n## alpha(nu, e)\n")
     pts = alpha_table(R)
+    print("\n## alpha at k_n = 1e5\n")
+    stiff_alpha_table(R)
     print("\n## g0 at nu >= 0.45\n")
     g0_table(R)
     if len(argv) > 2 and pts:
