@@ -11,7 +11,13 @@ Layers (each imports only the ones before it):
 * :mod:`granmc.integrals`: rng -> samplers / RQMC -> :func:`estimate`, and the
   quadrature :func:`reference`;
 * :mod:`granmc.flow`: closure objects -> the shear solver;
+* :mod:`granmc.dem` (flow, theory and base only);
+* :mod:`granmc.scenes`: scene files, and the ``estimate``/``shear`` options
+  (:mod:`granmc.scenes.commands`);
+* :mod:`granmc.sweeps`: parameter sweeps;
 * :mod:`granmc.cli`: the command line.
+
+``tests/test_layers.py`` checks every import; this file is the one exception.
 """
 from .errors import (ConvergenceError, ConvergenceWarning, GranmcWarning, IgnoredInputWarning,
                      InputError, NegativeWeightWarning, ValidityWarning, WarningRecord)

@@ -1,7 +1,11 @@
 """Helpers shared by the ``granmc`` subcommands: the exit codes, the
 one-line-error parser, vector/matrix parsing, strict JSON output and the
 warnings/``--strict`` plumbing.  Imported by every subcommand module and by
-:mod:`granmc.cli`; it imports none of them.
+:mod:`granmc.cli`; it imports none of them.  The exit codes, :class:`Parser`,
+:class:`UsageError`, :func:`parse_vector`, :func:`parse_matrix` and
+:func:`add_strict` are defined in :mod:`granmc.scenes.commands` (with the
+``estimate``/``shear`` options, which the layers below the CLI need) and
+re-exported here.
 
 A subcommand that produces a result ``r`` (a :class:`granmc.results.Result`)
 does::
@@ -13,70 +17,25 @@ does::
 """
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import sys
 import warnings as _warnings
 
-
-from ..errors import InputError
 from ..results import jsonable
+# defined in the scenes layer, which needs them too (the commands' interface)
+from ..scenes.commands import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK,
+                               EXIT_STRICT, EXIT_USAGE, Parser, UsageError, add_strict,
+                               parse_matrix, parse_vector)
 
 __all__ = ["Parser", "parse_matrix", "parse_vector", "UsageError", "emit_json", "jsonable",
            "add_strict", "call_collecting", "print_warnings", "finish",
            "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED", "EXIT_STRICT", "EXIT_BUG",
            "EXIT_INTERRUPTED"]
 
-EXIT_OK = 0
-EXIT_USAGE = 2
-EXIT_NOT_CONVERGED = 3
-EXIT_STRICT = 4
-EXIT_BUG = 70
-EXIT_INTERRUPTED = 130
-
-
-class UsageError(InputError):
-    """Bad command-line input: printed as one line, exit status 2."""
-
-
-class Parser(argparse.ArgumentParser):
-    def error(self, message):  # argparse would print usage + exit 2; keep it one line
-        raise UsageError(message)
-
-
-def parse_vector(name: str, text: str) -> list[float]:
-    """``"0,0,0.1"`` -> [0.0, 0.0, 0.1]; exactly 3 finite numbers."""
-    parts = [p.strip() for p in str(text).split(",")]
-    try:
-        vals = [float(p) for p in parts]
-    except ValueError:
-        raise UsageError(f"{name} must be 3 comma-separated numbers like '0,0,0.1', got {text!r}") from None
-    if len(vals) != 3:
-        raise UsageError(f"{name} must have 3 components, got {len(vals)} in {text!r}")
-    if not all(math.isfinite(v) for v in vals):
-        raise UsageError(f"{name} must be finite, got {text!r}")
-    return vals
-
-
-def parse_matrix(name: str, text: str) -> list[list[float]]:
-    """``"0,0,0.2;0,0,0;0,0,0"`` -> 3x3 rows (L[i][j] = du_i/dx_j)."""
-    rows = [r for r in str(text).split(";")]
-    if len(rows) != 3:
-        raise UsageError(f"{name} must be 3 rows separated by ';' (a 3x3 matrix), got {len(rows)} rows in {text!r}")
-    return [parse_vector(f"{name} row {i + 1}", r) for i, r in enumerate(rows)]
-
 
 def emit_json(obj) -> None:
     """Print ``obj`` as strict JSON (non-finite floats become null)."""
     print(json.dumps(jsonable(obj), allow_nan=False))
-
-
-def add_strict(parser) -> None:
-    """Add ``--strict``: any warning of the result makes the command exit with
-    ``EXIT_STRICT`` (4), after the output has been printed."""
-    parser.add_argument("--strict", action="store_true",
-                        help=f"exit with status {EXIT_STRICT} if the result carries any warning")
 
 
 def call_collecting(fn, *args, **kwargs):

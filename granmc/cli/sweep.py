@@ -97,12 +97,7 @@ def _base_from(own, scene):
     if scene is not None:
         if own["base"] is not None:
             raise UsageError("give either a scene file or --base, not both")
-        if runners.scene_loader() is None:
-            try:
-                import granmc.scenes  # noqa: F401  (registers its loader and runners)
-            except ImportError:
-                pass
-        loader = runners.scene_loader()
+        loader = runners.scene_loader()      # runners.scene_base unless replaced
         if loader is None:
             raise UsageError("scene files need the scenes layer (granmc run, issue 9), "
                              "not in this granmc; use --base state or --base couette")

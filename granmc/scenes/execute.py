@@ -15,7 +15,6 @@ import warnings as _warnings
 from dataclasses import dataclass, field
 
 from ..errors import GranmcWarning, WarningRecord
-from .load import SceneError
 from .schema import (COUETTE_ACCURACY, COUETTE_KEYS, STATE_ACCURACY, STATE_KEYS, Kind,
                      check_couette_scene, check_state_scene, couette_command, get_kind,
                      make_state, register_kind, state_command)
@@ -179,32 +178,3 @@ register_kind(Kind("state", STATE_KEYS, {"accuracy": STATE_ACCURACY}, check_stat
 register_kind(Kind("couette", COUETTE_KEYS, {"accuracy": COUETTE_ACCURACY}, check_couette_scene,
                    couette_command, execute_couette,
                    "plane shear flow between plates, with or without gravity (granmc shear)"))
-
-
-# ------------------------------------------------------------------ granmc sweep SCENE.toml
-def sweep_base(path) -> tuple[str, dict]:
-    """``granmc sweep SCENE.toml``: the sweep's base kind and parameters of a scene
-    file -- the values of its equivalent command's flags (the sweep runners take
-    the flags of ``granmc estimate`` / ``granmc shear``)."""
-    from ..cli import build_parser
-    from ..sweeps import runners
-    from .load import load_resolved
-    sc = load_resolved(path)
-    kind = get_kind(sc["kind"])
-    if kind.command is None:
-        raise SceneError(str(path), "kind", f"scene kind {sc['kind']!r} has no command to sweep")
-    ns = build_parser().parse_args(kind.command(sc))
-    names = [n for n in runners.get(sc["kind"]).parameters() if "." not in n]
-    return sc["kind"], {n: getattr(ns, n) for n in names if hasattr(ns, n)}
-
-
-def _register_sweep_loader() -> None:
-    try:
-        from ..sweeps import runners
-    except ImportError:          # the sweeps layer is optional here
-        return
-    if runners.scene_loader() is None:
-        runners.register_scene_loader(sweep_base)
-
-
-_register_sweep_loader()

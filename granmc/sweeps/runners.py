@@ -24,7 +24,7 @@ Two runners are built in:
 
 * ``"state"``: a :class:`~granmc.theory.state.FlowState` exactly as
   ``granmc estimate`` takes it (its parameters are the ``estimate`` flags,
-  built by :func:`granmc.cli.estimate.state_from_args`), estimated by
+  built by :func:`granmc.scenes.commands.state_from_args`), estimated by
   :func:`granmc.integrals.estimator.estimate`;
 * ``"couette"``: plane Couette flow (section 7) as ``granmc shear`` takes it,
   solved by :func:`granmc.flow.shear.solve_couette` or
@@ -43,7 +43,7 @@ from ..results import OUTPUT_NAMES
 from .grid import COMPONENT_BASES, component_index, component_names
 
 __all__ = ["Param", "Runner", "StateRunner", "CouetteRunner", "register", "get", "kinds",
-           "register_scene_loader", "scene_loader", "META_COLUMNS", "warning_codes"]
+           "register_scene_loader", "scene_loader", "scene_base", "META_COLUMNS", "warning_codes"]
 
 #: columns every row ends with, after the runner's outputs
 META_COLUMNS = (("seed", int), ("samples", int), ("seconds", float), ("method", str),
@@ -94,7 +94,6 @@ class Runner:
 
 
 _RUNNERS: dict[str, Runner] = {}
-_SCENE_LOADER = None
 
 
 def register(kind: str, runner: Runner, *, replace: bool = False) -> Runner:
@@ -129,6 +128,27 @@ def scene_loader():
     return _SCENE_LOADER
 
 
+def scene_base(path) -> tuple[str, dict]:
+    """The built-in scene loader of ``granmc sweep SCENE.toml``: the sweep's base
+    kind and parameters of a scene file -- the values of its equivalent command's
+    flags (the ``state`` and ``couette`` runners take the flags of ``granmc
+    estimate`` / ``granmc shear``), parsed by
+    :func:`granmc.scenes.commands.command_parser` as ``granmc`` parses them."""
+    from ..scenes.commands import command_parser
+    from ..scenes.load import SceneError, load_resolved
+    from ..scenes.schema import get_kind
+    sc = load_resolved(path)
+    kind = get_kind(sc["kind"])
+    if kind.command is None:
+        raise SceneError(str(path), "kind", f"scene kind {sc['kind']!r} has no command to sweep")
+    ns = command_parser().parse_args(kind.command(sc))
+    names = [n for n in get(sc["kind"]).parameters() if "." not in n]
+    return sc["kind"], {n: getattr(ns, n) for n in names if hasattr(ns, n)}
+
+
+_SCENE_LOADER = scene_base     # the scenes layer (imported when a scene is swept)
+
+
 # --------------------------------------------------------------------------
 # helpers
 # --------------------------------------------------------------------------
@@ -160,7 +180,7 @@ def warning_codes(result, caught=()) -> str:
 def _params_from_cli(register_fn, skip) -> dict[str, Param]:
     """The parameters of a ``granmc`` subcommand, read from its own parser, so a
     sweep takes exactly the flags (names, types, defaults, choices) it does."""
-    from ..cli.common import Parser
+    from ..scenes.commands import Parser
     sub = Parser().add_subparsers(parser_class=Parser)
     register_fn(sub)
     (parser,) = sub.choices.values()
@@ -192,8 +212,8 @@ class StateRunner(Runner):
     kind = "state"
 
     def parameters(self) -> dict[str, Param]:
-        from ..cli.estimate import register as reg
-        ps = _params_from_cli(reg, skip={"seed", "threads", "json"})
+        from ..scenes.commands import add_estimate_parser
+        ps = _params_from_cli(add_estimate_parser, skip={"seed", "threads", "json"})
         for base in COMPONENT_BASES:
             for name in component_names(base):
                 ps[name] = Param(name, "--" + name.replace("_", "-", 1), float, None,
@@ -203,7 +223,7 @@ class StateRunner(Runner):
     def namespace(self, params: dict) -> argparse.Namespace:
         """The ``granmc estimate`` namespace of a point: the base flags, with the
         addressed gradient entries written into ``grad_u``/``grad_T``/``grad_nu``."""
-        from ..cli.common import UsageError, parse_matrix, parse_vector
+        from ..scenes.commands import UsageError, parse_matrix, parse_vector
         if getattr(self, "_defaults", None) is None:
             self._defaults = {n: p.default for n, p in self.parameters().items() if "." not in n}
         ns = argparse.Namespace(**{**self._defaults, **_resolved(params)})
@@ -230,7 +250,7 @@ class StateRunner(Runner):
         return ns
 
     def state(self, params: dict):
-        from ..cli.estimate import state_from_args
+        from ..scenes.commands import state_from_args
         return state_from_args(self.namespace(params))
 
     def validate(self, sweep) -> None:
@@ -267,7 +287,7 @@ class StateRunner(Runner):
     def run(self, point) -> dict:
         from ..integrals.estimator import estimate
         ns = self.namespace(point.params)
-        from ..cli.estimate import state_from_args
+        from ..scenes.commands import state_from_args
         st = state_from_args(ns)
         t0 = time.perf_counter()
         with warnings.catch_warnings(record=True) as caught:
@@ -308,30 +328,15 @@ class CouetteRunner(Runner):
     kind = "couette"
 
     def parameters(self) -> dict[str, Param]:
-        from ..cli.shear import register as reg
-        return _params_from_cli(reg, skip={"seed", "json", "plot"})
+        from ..scenes.commands import add_shear_parser
+        return _params_from_cli(add_shear_parser, skip={"seed", "json", "plot"})
 
     @staticmethod
     def solver_args(p: dict) -> tuple[str, dict]:
-        """(solver name, keyword arguments) of a point; InputError for bad combinations."""
-        gravity = p.get("gravity") is not None
-        common = dict(L=p["L"], U=p["U"], N=p["N"], points=p["points"])
-        if not gravity:
-            for k in ("rho_bar", "Q_bottom", "Q_top", "density"):
-                if p.get(k) is not None:
-                    raise InputError(f"--{k.replace('_', '-')} needs --gravity G")
-            if p.get("Q") is None:
-                raise InputError("--Q is required without --gravity")
-            return "solve_couette", dict(common, Q=p["Q"])
-        if p.get("Q") is not None and (p.get("Q_bottom") is not None or p.get("Q_top") is not None):
-            raise InputError("give either --Q (both plates) or --Q-bottom/--Q-top with --gravity")
-        qb = p["Q_bottom"] if p.get("Q_bottom") is not None else p.get("Q")
-        qt = p["Q_top"] if p.get("Q_top") is not None else p.get("Q")
-        if qb is None or qt is None:
-            raise InputError("--Q-bottom and --Q-top (or --Q) are required with --gravity")
-        return "solve_couette_gravity", dict(common, G=p["gravity"], Q_bottom=qb, Q_top=qt,
-                                             density=p.get("density") or "mean",
-                                             rho_bar=p.get("rho_bar"))
+        """(solver name, keyword arguments) of a point; InputError for bad combinations
+        (:func:`granmc.scenes.commands.shear_solver_args`, as ``granmc shear``)."""
+        from ..scenes.commands import shear_solver_args
+        return shear_solver_args(p)
 
     def validate(self, sweep) -> None:
         for name in ("e", "L", "U", "N"):
