@@ -105,7 +105,7 @@ def upward_imports() -> list[str]:
                 bad.append(f"{path.relative_to(ROOT.parent)}:{line}: imports {target}, in no layer")
             elif rank(theirs) > rank(mine):
                 bad.append(f"{path.relative_to(ROOT.parent)}:{line}: {mine} imports {target} ({theirs})")
-    return bad
+    return list(dict.fromkeys(bad))
 
 
 def test_every_module_is_in_a_layer():
