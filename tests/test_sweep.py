@@ -340,11 +340,30 @@ def test_couette_sweep_rows(tmp_path, capsys):
         else:
             res = solve_couette(make_closure("closed", float(r["e"]), 1.0), L=20, U=5, Q=0.01, N=1)
             assert float(r["S_over_N"]) == res.S_over_N and float(r["lambda"]) == res.lam
-            assert float(r["T_max"]) == res.T.max() and float(r["nu_min"]) == res.nu.min()
+            assert float(r["profile_T_max"]) == res.T.max() and float(r["profile_nu_min"]) == res.nu.min()
             assert r["S_over_N_stderr"] == "" and r["method"] == "closed" and r["error"] == ""
     assert sweep_cli("--base", "couette", "--e", "0.8", "--U", "1", "--L", "20", "--N", "1",
                      "--out", str(tmp_path / "x.csv"), "--quiet") == 2
     assert "--Q is required" in capsys.readouterr().err
+
+
+def test_couette_sweep_passes_g0_and_closure_options(tmp_path):
+    """--g0, --nu-max, --mfix-alpha reach every point's closure, as in granmc shear
+    (they were once recorded in the definition but not used)."""
+    from granmc.flow.closures import make_closure
+    from granmc.flow.shear import solve_couette
+    out = tmp_path / "g.csv"
+    assert sweep_cli("--base", "couette", "--e", "0.9", "--U", "1", "--L", "20", "--Q", "0.002",
+                     "--N", "1", "--closure", "lun-mfix", "--mfix-alpha", "1.3", "--g0", "lun-savage",
+                     "--nu-max", "0.6,0.62", "--out", str(out), "--workers", "1", "--quiet") == 0
+    rows = rows_of(out)
+    assert [r["nu_max"] for r in rows] == ["0.6", "0.62"]
+    for r in rows:
+        c = make_closure("lun-mfix", 0.9, g0="lun-savage", nu_max=float(r["nu_max"]), mfix_alpha=1.3)
+        res = solve_couette(c, L=20, U=1, Q=0.002, N=1)
+        assert float(r["S_over_N"]) == res.S_over_N
+        assert float(r["profile_nu_max"]) == res.nu.max() < float(r["nu_max"])
+    assert rows[0]["S_over_N"] != rows[1]["S_over_N"]
 
 
 def test_couette_mc_closure_has_stderr(tmp_path):

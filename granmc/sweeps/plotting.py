@@ -35,8 +35,10 @@ _SYMBOLS = {
     "Q_bottom": (r"$Q_{bottom}$", r"$m\,\tau^{-3}$"), "Q_top": (r"$Q_{top}$", r"$m\,\tau^{-3}$"),
     "gravity": (r"gravity $G$", r"$\sigma\,\tau^{-2}$"),
     "rho_bar": (r"mean density $\bar\rho$", r"$m\,\sigma^{-3}$"),
-    "nu_min": (r"$\nu_{min}$", None), "nu_max": (r"$\nu_{max}$", None),
-    "T_min": (r"$T_{min}$", r"$\sigma^2\tau^{-2}$"), "T_max": (r"$T_{max}$", r"$\sigma^2\tau^{-2}$"),
+    "profile_nu_min": (r"$\nu_{min}$ (profile)", None),
+    "profile_nu_max": (r"$\nu_{max}$ (profile)", None),
+    "profile_T_min": (r"$T_{min}$ (profile)", r"$\sigma^2\tau^{-2}$"),
+    "profile_T_max": (r"$T_{max}$ (profile)", r"$\sigma^2\tau^{-2}$"),
     "points": ("grid vertices", None), "mc_rtol": ("MC closure rtol", None),
 }
 

@@ -317,7 +317,8 @@ def _choices(sweep, name):
 # couette: granmc shear
 # --------------------------------------------------------------------------
 COUETTE_OUTPUTS = ("S_over_N", "S_over_N_stderr", "lambda", "lambda_stderr", "S", "S_stderr",
-                   "nu_min", "nu_max", "T_min", "T_max", "rho_bar", "iterations")
+                   "profile_nu_min", "profile_nu_max", "profile_T_min", "profile_T_max", "rho_bar",
+                   "iterations")
 
 
 class CouetteRunner(Runner):
@@ -342,14 +343,13 @@ class CouetteRunner(Runner):
         for name in ("e", "L", "U", "N"):
             if sweep.base.get(name) is None and name not in sweep.swept_names:
                 raise InputError(f"--{name} is required for a couette sweep")
-        from ..flow.closures import make_closure
         from ..theory.state import check_int, check_real
         for p in sweep.points():
             q = p.params
             self.solver_args(q)
             if q["closure"] != "mc":
-                make_closure(q["closure"], q["e"], q["alpha"])     # e, alpha ranges
-            else:
+                self.closure(q, None)             # e, alpha, g0, nu_max, mfix_alpha ranges
+            elif q.get("mc_rtol") is not None:
                 check_real("mc-rtol", q["mc_rtol"], lo=0.0, hi=0.5, lo_open=True)
             check_real("L", q["L"], lo=0.0, lo_open=True)
             check_real("N", q["N"], lo=0.0, lo_open=True)
@@ -364,20 +364,30 @@ class CouetteRunner(Runner):
             from ..theory.state import FlowState
             estimate(FlowState(nu=0.3, e=0.8), samples=1 << 16, seed=0)
 
+    @staticmethod
+    def closure(p: dict, seed):
+        """The point's closure, built exactly as ``granmc shear`` builds it
+        (:func:`granmc.scenes.commands.shear_closure`: g0, nu_max, mfix_alpha and
+        the MC options all reach it; the MC closure takes the point's seed)."""
+        from types import SimpleNamespace
+        from ..scenes.commands import shear_closure
+        q = {k: p.get(k) for k in ("closure", "e", "alpha", "g0", "nu_max", "mfix_alpha", "mc_rtol")}
+        q["mc_allow_unconverged"] = bool(p.get("mc_allow_unconverged"))
+        q["seed"] = seed if p["closure"] == "mc" else None
+        return shear_closure(SimpleNamespace(**q))
+
     def run(self, point) -> dict:
         from ..flow import shear
-        from ..flow.closures import make_closure
         p = point.params
         t0 = time.perf_counter()
         name, kw = self.solver_args(p)
         mc = p["closure"] == "mc"
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            closure = make_closure(p["closure"], p["e"], p["alpha"],
-                                   **(dict(rtol=p["mc_rtol"], seed=point.seed) if mc else {}))
+            closure = self.closure(p, point.seed)
             samples = closure.info["samples"] if mc else None
             try:
-                res = getattr(shear, name)(closure, **kw)
+                res = getattr(shear, name)(closure, **kw, path=p.get("path") or "auto")
             except (ConvergenceError, InputError) as exc:   # this point has no answer
                 why = getattr(exc, "reason", "input")
                 return dict(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
@@ -385,8 +395,8 @@ class CouetteRunner(Runner):
         se = res.stderr or {}
         row = dict(S_over_N=res.S_over_N, S_over_N_stderr=se.get("S_over_N"), S=res.S,
                    S_stderr=se.get("S"), iterations=res.iterations, rho_bar=res.rho_bar,
-                   nu_min=float(res.nu.min()), nu_max=float(res.nu.max()),
-                   T_min=float(res.T.min()), T_max=float(res.T.max()))
+                   profile_nu_min=float(res.nu.min()), profile_nu_max=float(res.nu.max()),
+                   profile_T_min=float(res.T.min()), profile_T_max=float(res.T.max()))
         row["lambda"], row["lambda_stderr"] = res.lam, se.get("lambda")
         row.update(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
                    warnings=warning_codes(res, caught))
