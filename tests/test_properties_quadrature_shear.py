@@ -1,0 +1,223 @@
+"""Property tests (hypothesis) of the quadrature reference and the shear solvers.
+
+Quadrature: finite numbers or InputError over the whole domain; the linear f2
+reproduces (40)-(42) to rounding; simple-shear symmetry zeros; exact T-scaling;
+(37) equals (38) without gradients.
+
+Shear (solve_couette, solve_couette_gravity): a ShearResult with finite
+profiles and T > 0 everywhere, or InputError / ConvergenceError; and exact
+properties of the discrete solution: the boundary data, the discrete global
+energy balance S dU = Q_b + Q_t + sum_i w_i gamma_i (the scheme is conservative,
+so it holds to the Newton tolerance), and the two scaling invariances of the
+gravity-free problem ((U, Q) -> (cU, cQ) gives T -> c^2 T; (N, Q) -> (cN, cQ)
+gives S -> cS with T unchanged).
+"""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+import granmc as g
+from granmc.errors import ConvergenceError, InputError
+
+pytestmark = [pytest.mark.property, pytest.mark.filterwarnings("ignore::RuntimeWarning")]
+
+
+def _settings(n):
+    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+def _logu(lo, hi):
+    return st.builds(lambda mant, ex: mant * 10.0 ** ex, st.floats(1.0, 9.99), st.integers(lo, hi - 1))
+
+
+signed = st.one_of(st.just(0.0), _logu(-300, 300), _logu(-300, 300).map(lambda x: -x),
+                   st.floats(-1, 1, allow_subnormal=False))
+vec3 = st.lists(signed, min_size=3, max_size=3)
+mat33 = st.lists(vec3, min_size=3, max_size=3)
+wide = st.builds(
+    lambda nu, e, alpha, T, sigma, m, gu, gT, gn: g.FlowState(nu=nu, e=e, alpha=alpha, T=T, sigma=sigma, m=m,
+                                                              grad_u=gu, grad_T=gT, grad_nu=gn),
+    st.floats(1e-6, 0.99), st.floats(0, 1), st.floats(0, 10), _logu(-100, 100), _logu(-30, 30),
+    _logu(-30, 30), mat33, vec3, vec3)
+
+
+def _flat(r):
+    return np.array([r.P[0, 0], r.P[1, 1], r.P[2, 2], r.P[0, 1], r.P[0, 2], r.P[1, 2], *r.q, r.gamma])
+
+
+@_settings(60)
+@given(s=wide, f2=st.sampled_from(["linear", "exact"]))
+def test_reference_whole_domain(s, f2):
+    try:
+        r = g.reference(s, f2=f2, order=6 if f2 == "linear" else 8)
+    except InputError as exc:
+        assert "\n" not in str(exc)
+        return
+    v = _flat(r)
+    assert np.all(np.isfinite(v)) and np.all(np.isfinite(r.P))
+    # rounding scale: terms of size (reduced gradient) x P cancel in the sums
+    R = 1.0 + float(np.abs(s.grad_u).max()) * s.sigma / math.sqrt(s.T) + float(np.abs(s.grad_T).max()) * s.sigma / s.T
+    np.testing.assert_allclose(r.P, r.P.T, rtol=0, atol=1e-13 * R * np.abs(r.P).max() + 1e-300)
+    for err in (r.error_P, r.error_q, r.error_gamma):
+        assert math.isfinite(err) and err >= 0
+    if f2 == "linear":
+        # the rule is exact for (38): equal to (40)-(42) up to rounding
+        cf = g.closed_form(s)
+        c = np.array([*(cf.P[i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))),
+                      *cf.q, cf.gamma])
+        sP = np.abs(cf.P).max()
+        sq = np.abs(cf.q).max() + 1e-300
+        tol = np.array([sP] * 6 + [max(sq, sP * math.sqrt(s.T))] * 3 + [abs(cf.gamma) + sP * math.sqrt(s.T) / s.sigma])
+        assert np.all(np.abs(v - c) <= 1e-12 * R * tol + 1e-300), (v, c)
+
+
+small = st.floats(-0.5, 0.5, allow_subnormal=False)
+reduced = st.builds(
+    lambda nu, e, alpha, T, Lam, tau: g.FlowState(nu=nu, e=e, alpha=alpha, T=T,
+                                                  grad_u=np.array(Lam) * math.sqrt(T),
+                                                  grad_T=np.array(tau) * T),
+    st.floats(0.01, 0.6), st.floats(0, 1), st.floats(0, 4), _logu(-4, 4),
+    st.lists(st.lists(small, min_size=3, max_size=3), min_size=3, max_size=3),
+    st.lists(small, min_size=3, max_size=3))
+
+
+@_settings(40)
+@given(s=reduced, j=st.integers(-5, 5), f2=st.sampled_from(["linear", "exact"]))
+def test_reference_temperature_scaling(s, j, f2):
+    c = 4.0 ** j
+    o = 6 if f2 == "linear" else 8
+    a = g.reference(s, f2=f2, order=o)
+    b = g.reference(s.replace(T=c * s.T, grad_u=2.0 ** j * s.grad_u, grad_T=c * s.grad_T), f2=f2, order=o)
+    rt = 1e-11
+    np.testing.assert_allclose(b.P, c * a.P, rtol=rt, atol=rt * c * np.abs(a.P).max())
+    np.testing.assert_allclose(b.q, c ** 1.5 * a.q, rtol=rt, atol=rt * c ** 1.5 * np.abs(a.P).max())
+    assert b.gamma == pytest.approx(c ** 1.5 * a.gamma, rel=rt, abs=rt * c ** 1.5 * np.abs(a.P).max())
+
+
+@_settings(40)
+@given(nu=st.floats(0.01, 0.6), e=st.floats(0, 1), alpha=st.floats(0, 4), T=_logu(-4, 4),
+       lam=st.floats(-0.5, 0.5), f2=st.sampled_from(["linear", "exact"]))
+def test_reference_simple_shear_symmetry(nu, e, alpha, T, lam, f2):
+    s = g.FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=lam * math.sqrt(T))
+    r = g.reference(s, f2=f2, order=6 if f2 == "linear" else 8)
+    sc = np.abs(r.P).max()
+    assert abs(r.P[0, 1]) <= 1e-13 * sc and abs(r.P[1, 2]) <= 1e-13 * sc
+    assert np.all(np.abs(r.q) <= 1e-13 * sc * math.sqrt(T))
+    if lam == 0:
+        ex = g.reference(s, f2="linear")
+        other = ex if f2 == "exact" else g.reference(s, f2="exact", order=8)
+        np.testing.assert_allclose(other.P, r.P, rtol=1e-12, atol=1e-13 * sc)
+
+
+# ------------------------------------------------------------------ shear
+pos = _logu(-3, 4)
+
+
+def _check_profile(r, L, U, N, points):
+    for a in (r.z, r.u, r.T, r.nu, r.q_z, r.P_zz):
+        assert a.shape == (points,) and np.all(np.isfinite(a))
+    assert np.all(r.T > 0)
+    assert np.all((r.nu > 0) & (r.nu < 1))
+    assert math.isfinite(r.S) and math.isfinite(r.S_over_N) and math.isfinite(r.lam)
+    assert r.S_over_N == pytest.approx(r.S / N, rel=1e-15)
+    assert r.z[0] == pytest.approx(r.z[-1] - L, rel=1e-12, abs=1e-12 * L)
+
+
+def _energy_balance(closure, r, dU, Qb, Qt):
+    sc = closure.scaling()
+    h = r.z[1] - r.z[0]
+    w = np.full(r.z.size, h)
+    w[0] = w[-1] = 0.5 * h
+    diss = float(np.dot(w, sc.g_hat * r.P_zz * np.sqrt(r.T)))
+    work = abs(r.S) * dU
+    return work, Qb + Qt + diss
+
+
+def _closure_or_skip(make):
+    try:
+        return make()
+    except InputError:
+        return None
+
+
+@_settings(80)
+@given(kind=st.sampled_from(["closed", "closed", "lun"]), e=st.floats(0, 1), alpha=st.floats(0, 4),
+       L=pos, U=st.one_of(st.just(0.0), st.floats(-50, 50)), Q=st.floats(-10, 10), N=pos,
+       points=st.integers(5, 41))
+def test_solve_couette_domain(kind, e, alpha, L, U, Q, N, points):
+    c = _closure_or_skip(lambda: g.LunClosure(e) if kind == "lun" else g.ClosedFormClosure(e, alpha))
+    if c is None:
+        return
+    try:
+        r = g.solve_couette(c, L=L, U=U, Q=Q, N=N, points=points)
+    except ConvergenceError as exc:
+        assert exc.reason in ("no_positive_solution", "max_iter", "singular", "no_descent",
+                              "under_resolved", "continuation", "packing")
+        return
+    _check_profile(r, L, U, N, points)
+    assert r.u[0] == pytest.approx(-U, rel=1e-8, abs=1e-12) and r.u[-1] == pytest.approx(U, rel=1e-8, abs=1e-12)
+    assert r.q_z[0] == -Q and r.q_z[-1] == Q
+    assert np.all(r.P_zz == N)
+    assert r.lam < math.pi ** 2
+    assert np.sign(r.S) == np.sign(U) or U == 0
+    work, out = _energy_balance(c, r, 2 * abs(U), Q, Q)
+    assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Q) + out))
+
+
+@_settings(40)
+@given(e=st.floats(0.05, 0.99), alpha=st.floats(0, 4), L=st.floats(1, 50), U=st.floats(0.1, 20),
+       Q=st.floats(-1, 1), N=st.floats(0.1, 10), c=st.floats(0.2, 5))
+def test_solve_couette_scaling_invariances(e, alpha, L, U, Q, N, c):
+    cl = g.ClosedFormClosure(e, alpha)
+    try:
+        a = g.solve_couette(cl, L=L, U=U, Q=Q, N=N, points=41)
+    except ConvergenceError:
+        return
+    b = g.solve_couette(cl, L=L, U=c * U, Q=c * Q, N=N, points=41)
+    np.testing.assert_allclose(b.T, c * c * a.T, rtol=1e-7)
+    assert b.S == pytest.approx(a.S, rel=1e-7)
+    d = g.solve_couette(cl, L=L, U=U, Q=c * Q, N=c * N, points=41)
+    np.testing.assert_allclose(d.T, a.T, rtol=1e-7)
+    assert d.S == pytest.approx(c * a.S, rel=1e-7)
+    assert d.S_over_N == pytest.approx(a.S_over_N, rel=1e-7)
+
+
+@_settings(40)
+@given(e=st.floats(0, 1), alpha=st.floats(0, 4), L=_logu(-1, 2), U=st.one_of(st.just(0.0), st.floats(-20, 20)),
+       Qb=st.floats(-5, 5), Qt=st.floats(-5, 5), N=_logu(-1, 3), G=_logu(-3, 1),
+       rho_frac=st.floats(0.0, 1.0, exclude_max=True), density=st.sampled_from(["mean", "mean", "mean", "full"]),
+       points=st.integers(5, 41))
+def test_solve_couette_gravity_domain(e, alpha, L, U, Qb, Qt, N, G, rho_frac, density, points):
+    c = g.ClosedFormClosure(e, alpha)
+    rho_bar = rho_frac * 6 / math.pi if density == "mean" else None
+    try:
+        r = g.solve_couette_gravity(c, L=L, U=U, N=N, G=G, Q_bottom=Qb, Q_top=Qt, density=density,
+                                    rho_bar=rho_bar, points=points)
+    except InputError as exc:
+        assert "\n" not in str(exc)
+        assert density == "mean" and N - rho_bar * G * L <= 0, str(exc)
+        return
+    except ConvergenceError as exc:
+        assert exc.reason in ("no_positive_solution", "max_iter", "singular", "no_descent",
+                              "under_resolved", "continuation", "packing")
+        return
+    _check_profile(r, L, U, N, points)
+    assert r.u[0] == 0.0 and r.u[-1] == pytest.approx(U, rel=1e-8, abs=1e-12)
+    assert r.q_z[0] == -Qb and r.q_z[-1] == Qt
+    assert r.P_zz[0] == pytest.approx(N, rel=1e-12)
+    assert np.all(r.P_zz > 0) and np.all(np.diff(r.P_zz) <= 1e-12 * N)   # pressure falls upwards
+    work, out = _energy_balance(c, r, abs(U), Qb, Qt)
+    assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Qb) + abs(Qt) + out))
+
+
+@pytest.mark.xfail(strict=True, raises=TypeError,
+                   reason="solve_couette_gravity with G = 0 and density='mean' takes the "
+                          "gravity-free branch _run_flat(mode='mean') with rho_bar=None: TypeError "
+                          "(flow/shear.py, being reworked by h2)")
+def test_gravity_solver_at_zero_gravity():
+    r = g.solve_couette_gravity(g.ClosedFormClosure(0.5), L=1.0, U=1.0, N=1.0, G=0.0, Q_bottom=0.0,
+                                Q_top=0.0, rho_bar=0.5, points=21)
+    assert np.all(r.T > 0)
