@@ -187,7 +187,7 @@ def test_solve_couette_scaling_invariances(e, alpha, L, U, Q, N, c):
 
 @_settings(40)
 @given(e=st.floats(0, 1), alpha=st.floats(0, 4), L=_logu(-1, 2), U=st.one_of(st.just(0.0), st.floats(-20, 20)),
-       Qb=st.floats(-5, 5), Qt=st.floats(-5, 5), N=_logu(-1, 3), G=_logu(-3, 1),
+       Qb=st.floats(-5, 5), Qt=st.floats(-5, 5), N=_logu(-1, 3), G=st.one_of(st.just(0.0), _logu(-3, 1)),
        rho_frac=st.floats(0.0, 1.0, exclude_max=True), density=st.sampled_from(["mean", "mean", "mean", "full"]),
        points=st.integers(5, 41))
 def test_solve_couette_gravity_domain(e, alpha, L, U, Qb, Qt, N, G, rho_frac, density, points):
@@ -213,10 +213,8 @@ def test_solve_couette_gravity_domain(e, alpha, L, U, Qb, Qt, N, G, rho_frac, de
     assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Qb) + abs(Qt) + out))
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason="solve_couette_gravity with G = 0 and density='mean' takes the "
-                          "gravity-free branch _run_flat(mode='mean') with rho_bar=None: TypeError "
-                          "(flow/shear.py, being reworked by h2)")
+# regression: G = 0 with density="mean" raised TypeError (rho_bar=None on the
+# gravity-free branch) until the h2 flow rework
 def test_gravity_solver_at_zero_gravity():
     r = g.solve_couette_gravity(g.ClosedFormClosure(0.5), L=1.0, U=1.0, N=1.0, G=0.0, Q_bottom=0.0,
                                 Q_top=0.0, rho_bar=0.5, points=21)
