@@ -248,3 +248,37 @@ def test_stderr_matches_spread_of_independent_seeds(sampler, n, nseed, band):
     assert np.all((ratio > band[0]) & (ratio < band[1])), ratio
     pooled = math.sqrt(np.mean(ratio ** 2))
     assert 0.85 < pooled < 1.15, pooled
+
+
+# ------------------------------------------------------------------ z-scores, exit codes
+@pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
+@pytest.mark.parametrize("sampler", ["plain", "tilted", "linear-response"])
+def test_z_scores_are_mc_minus_closed_over_se(sampler):
+    r = estimator.estimate(state("mixed"), samples=1 << 14, seed=21, sampler=sampler)
+    v, se, cf = r.flat()
+    z = np.array([*(np.asarray(r.z["P"])[i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))),
+                  *r.z["q"], r.z["gamma"]])
+    for i in range(10):
+        if se[i] > 0:
+            assert z[i] == pytest.approx((v[i] - cf[i]) / se[i], rel=1e-12, abs=1e-12)
+        else:
+            assert z[i] == 0.0 and v[i] == 0.0
+    assert np.any(np.abs(z) > 0.1)          # not trivially zero
+
+
+def test_bug_is_exit_70_bad_input_is_exit_2(monkeypatch):
+    from granmc import cli
+    from granmc.cli import estimate as cli_est
+
+    def boom(*a, **k):
+        raise ZeroDivisionError("planted")
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main(["estimate", "--nu", "2"]) == 2
+        monkeypatch.setattr(cli_est, "estimate", boom)
+        assert cli.main(["estimate", "--samples", "100"]) == 70
+        monkeypatch.setattr(cli_est, "estimate", lambda *a, **k: (_ for _ in ()).throw(ValueError("internal")))
+        assert cli.main(["estimate", "--samples", "100"]) == 70     # a bare ValueError is a bug, not bad input
+    lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
+    assert lines[0].startswith("granmc: error:") and "bug" in lines[1] and "bug" in lines[2]
