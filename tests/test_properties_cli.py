@@ -11,7 +11,9 @@ import json
 import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, strategies as st
+
+from test_properties_settings import prop_settings
 
 from granmc.cli import main
 
@@ -20,9 +22,7 @@ pytestmark = [pytest.mark.property, pytest.mark.filterwarnings("ignore::RuntimeW
 DOCUMENTED = {0, 2, 3, 4}
 
 
-def _settings(n):
-    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_settings = prop_settings
 
 
 def _run(argv):

@@ -21,7 +21,9 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, strategies as st
+
+from test_properties_settings import prop_settings
 from scipy import stats
 
 import granmc as g
@@ -40,9 +42,7 @@ K_RQMC = float(stats.t(15).isf(P_FALSE / 2))       # RQMC_SCRAMBLINGS = 16
 SYMMETRISED = ("symmetric", "tilted", "linear-response", "rqmc")
 
 
-def _settings(n):
-    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_settings = prop_settings
 
 
 def _k(sampler):

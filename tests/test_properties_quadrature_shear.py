@@ -16,7 +16,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import given, strategies as st
+
+from test_properties_settings import prop_settings
 
 import granmc as g
 from granmc.errors import ConvergenceError, InputError
@@ -24,9 +26,7 @@ from granmc.errors import ConvergenceError, InputError
 pytestmark = [pytest.mark.property, pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
-def _settings(n):
-    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_settings = prop_settings
 
 
 def _logu(lo, hi):

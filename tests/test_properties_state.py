@@ -15,7 +15,9 @@ import string
 import mpmath as mp
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import given, strategies as st
+
+from test_properties_settings import prop_settings
 
 import granmc as g
 from granmc.errors import InputError
@@ -23,9 +25,7 @@ from granmc.errors import InputError
 pytestmark = [pytest.mark.property, pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
-def _settings(n):
-    return settings(max_examples=n, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+_settings = prop_settings
 
 
 # ----------------------------------------------------------------- strategies
@@ -168,16 +168,26 @@ def _close(a, b, scale, rtol=1e-12):
 
 
 def _subnormal_intermediate(kw):
-    """True when a partial product of kappa (in the order closed_forms.kappa forms it)
-    is subnormal or outside float range: then (40)-(42) as coded lose digits
-    (test_closed_form_subnormal_density_precision)."""
-    nu, e, T, s, m = (mp.mpf(kw[k]) for k in ("nu", "e", "T", "sigma", "m"))
+    """True when a partial product of (40)-(42), in the order closed_forms forms
+    them, is subnormal or outside float range: then the closed forms as coded lose
+    digits silently (test_closed_form_subnormal_density_precision)."""
+    nu, e, al, T, s, m = (mp.mpf(kw[k]) for k in ("nu", "e", "alpha", "T", "sigma", "m"))
+    L = mp.matrix([[mp.mpf(x) for x in row] for row in kw["grad_u"]])
+    D = (L + L.T) / 2
+    trD = abs(D[0, 0] + D[1, 1] + D[2, 2])
     g0 = (1 - nu / 2) / (1 - nu) ** 3
     rho = m * 6 * nu / (mp.pi * s ** 3)
+    kap = 2 * rho * nu * g0 * s * (1 + e) * mp.sqrt(T / mp.pi)
+    mu = kap * (2 + al) / 5
+    g1 = kap * (1 - e) * (3 * mp.pi + 4 * al)
     parts = [s ** 3, m * 6 * nu, rho, 2 * rho * nu, 2 * rho * nu * g0, 2 * rho * nu * g0 * s,
-             2 * rho * nu * g0 * s * (1 + e), 2 * rho * nu * g0 * s * (1 + e) * mp.sqrt(T / mp.pi)]
-    lo, hi = mp.mpf(np.finfo(float).tiny), mp.mpf(np.finfo(float).max)
-    return not all(lo <= abs(x) <= hi for x in parts)
+             2 * rho * nu * g0 * s * (1 + e), kap, mp.sqrt(mp.pi) * kap, mp.sqrt(mp.pi) * kap * mp.sqrt(T),
+             mu, 6 * (1 - e) * kap, 6 * (1 - e) * kap * T, g1, g1 * mp.sqrt(T / mp.pi),
+             g1 * mp.sqrt(T / mp.pi) / (2 * s), g1 * mp.sqrt(T / mp.pi) / (2 * s) * trD, mu * trD]
+    parts += [mu * 2 * abs(D[i, j]) for i in range(3) for j in range(3)]
+    parts += [kap * abs(mp.mpf(x)) for x in kw["grad_T"]]
+    lo, hi = mp.mpf(np.finfo(float).tiny) * 2**53, mp.mpf(np.finfo(float).max)
+    return not all(x == 0 or lo <= abs(x) <= hi for x in parts)
 
 
 @_settings(300)
