@@ -66,7 +66,8 @@ MUTANTS = [
      "RNG: chunks of one call share a stream", None),
     ("M09", "granmc/integrals/rng.py", "xx = -_INV_R * math.log1p(-_uniform(s))",
      "xx = -0.5 * _INV_R * math.log1p(-_uniform(s))",
-     ["tests/test_rng.py"], "ziggurat: tail beyond R too short", None),
+     ["tests/test_rng.py", GUARDS + "::test_ziggurat_tail_is_the_normal_tail"],
+     "ziggurat: tail beyond R too short", None),
     ("M10", "granmc/integrals/rng.py", ">> np.uint64(11)) * (1.0 / 9007199254740992.0)",
      ">> np.uint64(12)) * (1.0 / 9007199254740992.0)",
      ["tests/test_rng.py"], "uniform: 52 bits on [0, 1/2)", None),
@@ -106,6 +107,10 @@ MUTANTS = [
      [GUARDS + "::test_cli_every_state_flag_arrives_in_inputs"], "CLI: --mass ignored", None),
     ("M23", "granmc/cli/__init__.py", "        return EXIT_BUG\n", "        return EXIT_USAGE\n",
      [GUARDS + "::test_bug_is_exit_70_bad_input_is_exit_2"], "CLI: a bug reported as bad input (exit 2)", None),
+    ("M24", "granmc/integrals/rng.py", "neg = (r & np.uint64(1)) != 0", "neg = (r & np.uint64(3)) == 3",
+     ["tests/test_rng.py"], "ziggurat: sign bit biased (3/4 positive)", None),
+    ("M25", "granmc/integrals/samplers.py", "s1 = math.sqrt(1.0 - 0.5 * kt)", "s1 = math.sqrt(1.0 + 0.5 * kt)",
+     ["tests/test_exact_f2.py"], "exact f2 (37): T at particle 1 on the wrong side", None),
 ]
 
 

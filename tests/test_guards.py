@@ -282,3 +282,19 @@ def test_bug_is_exit_70_bad_input_is_exit_2(monkeypatch):
         assert cli.main(["estimate", "--samples", "100"]) == 70     # a bare ValueError is a bug, not bad input
     lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
     assert lines[0].startswith("granmc: error:") and "bug" in lines[1] and "bug" in lines[2]
+
+
+def test_ziggurat_tail_is_the_normal_tail():
+    """The tail branch (|x| > R, ~2.6e-4 of the draws) has the distribution of
+    the normal tail: KS against the truncated normal on ~1000 tail draws, and
+    the mean excess E[|x| - R | |x| > R] = phi(R)/Q(R) - R within 5 SE.  A tail
+    shortened or stretched by any factor fails (the counts beyond 4.5 in
+    test_rng are too few to see it)."""
+    from scipy import stats
+    x = np.abs(rng.normal_array(17, 4_000_000))
+    t = x[x > rng._R]
+    assert t.size > 800
+    assert stats.kstest(t, stats.truncnorm(rng._R, np.inf).cdf).pvalue > 1e-6
+    excess = stats.norm.pdf(rng._R) / stats.norm.sf(rng._R) - rng._R
+    sd = stats.truncnorm(rng._R, np.inf).std()
+    assert abs((t - rng._R).mean() - excess) <= 5 * sd / math.sqrt(t.size)
