@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import granmc as g
-from granmc.integrals.estimator import SAMPLERS, NegativeWeightWarning, estimate
+from granmc.errors import NegativeWeightWarning
+from granmc.integrals.estimator import SAMPLERS, estimate
 from granmc.theory.f2 import pair_model
 from granmc.integrals.quadrature import reference
 
@@ -37,7 +38,7 @@ def _target(st, sampler):
     """What the MC must agree with: (40)-(42), or the quadrature of (37)."""
     if sampler == "exact":
         r = reference(st, f2="exact")
-        return np.array([*r.P[np.triu_indices(3)][[0, 3, 5, 1, 2, 4]], *r.q, r.gamma])
+        return r.flat()
     return flat_closed(g.closed_form(st))
 
 
