@@ -298,3 +298,21 @@ def test_ziggurat_tail_is_the_normal_tail():
     excess = stats.norm.pdf(rng._R) / stats.norm.sf(rng._R) - rng._R
     sd = stats.truncnorm(rng._R, np.inf).std()
     assert abs((t - rng._R).mean() - excess) <= 5 * sd / math.sqrt(t.size)
+
+
+# the pure stop rule (estimator.stop_rule), case by case
+@pytest.mark.parametrize("kw, want", [
+    (dict(n=1000, max_samples=10**6, rel=0.1000001, rtol=0.1), None),
+    (dict(n=1000, max_samples=10**6, rel=0.1, rtol=0.1), "rtol"),            # <= rtol stops
+    (dict(n=1000, max_samples=10**6, rel=0.0999999, rtol=0.1), "rtol"),
+    (dict(n=1000, max_samples=10**6, rel=0.15, rtol=0.1), None),             # 1.5 rtol goes on
+    (dict(n=1000, max_samples=10**6, rel=0.0, rtol=0.1), "rtol"),
+    (dict(n=10**6 - 1, max_samples=10**6, rel=0.5, rtol=0.1), "max_samples"),
+    (dict(n=10**6 - 2, max_samples=10**6, rel=0.5, rtol=0.1), None),
+    (dict(n=10**6, max_samples=10**6, rel=0.05, rtol=0.1), "rtol"),          # reached at the cap: converged
+    (dict(n=5000, max_samples=10**6, elapsed=0.99, budget=1.0), None),
+    (dict(n=5000, max_samples=10**6, elapsed=1.0, budget=1.0), "time_budget"),
+    (dict(n=10**6, max_samples=10**6, elapsed=0.5, budget=1.0), "max_samples"),
+])
+def test_stop_rule_function(kw, want):
+    assert estimator.stop_rule(**kw) == want
