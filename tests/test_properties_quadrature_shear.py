@@ -9,7 +9,7 @@ profiles and T > 0 everywhere, or InputError / ConvergenceError; and exact
 properties of the discrete solution: the boundary data, the discrete global
 energy balance S dU = Q_b + Q_t + sum_i w_i gamma_i (the scheme is conservative,
 so it holds to the Newton tolerance), and the two scaling invariances of the
-gravity-free problem ((U, Q) -> (cU, cQ) gives T -> c^2 T; (N, Q) -> (cN, cQ)
+gravity-free problem (scaling closures) ((U, Q) -> (cU, cQ) gives T -> c^2 T; (N, Q) -> (cN, cQ)
 gives S -> cS with T unchanged).
 """
 import math
@@ -121,17 +121,20 @@ def _check_profile(r, L, U, N, points):
         assert a.shape == (points,) and np.all(np.isfinite(a))
     assert np.all(r.T > 0)
     assert np.all((r.nu > 0) & (r.nu < 1))
-    assert math.isfinite(r.S) and math.isfinite(r.S_over_N) and math.isfinite(r.lam)
+    assert math.isfinite(r.S) and math.isfinite(r.S_over_N)
+    assert r.lam is None or math.isfinite(r.lam)        # None: closure without the scaling structure
+    assert isinstance(r.warnings, list)
     assert r.S_over_N == pytest.approx(r.S / N, rel=1e-15)
     assert r.z[0] == pytest.approx(r.z[-1] - L, rel=1e-12, abs=1e-12 * L)
 
 
 def _energy_balance(closure, r, dU, Qb, Qt):
-    sc = closure.scaling()
+    """(shear work, boundary fluxes + dissipation) of the discrete solution; the
+    dissipation from the closure's own gamma(nu, T) at the vertices."""
     h = r.z[1] - r.z[0]
     w = np.full(r.z.size, h)
     w[0] = w[-1] = 0.5 * h
-    diss = float(np.dot(w, sc.g_hat * r.P_zz * np.sqrt(r.T)))
+    diss = float(np.dot(w, closure.dissipation(r.nu, r.T)))
     work = abs(r.S) * dU
     return work, Qb + Qt + diss
 
@@ -160,8 +163,8 @@ def test_solve_couette_domain(kind, e, alpha, L, U, Q, N, points):
     _check_profile(r, L, U, N, points)
     assert r.u[0] == pytest.approx(-U, rel=1e-8, abs=1e-12) and r.u[-1] == pytest.approx(U, rel=1e-8, abs=1e-12)
     assert r.q_z[0] == -Q and r.q_z[-1] == Q
-    assert np.all(r.P_zz == N)
-    assert r.lam < math.pi ** 2
+    np.testing.assert_allclose(r.P_zz, N, rtol=1e-12)          # P_zz = N (59)
+    assert r.lam is None or r.lam < math.pi ** 2
     assert np.sign(r.S) == np.sign(U) or U == 0
     work, out = _energy_balance(c, r, 2 * abs(U), Q, Q)
     assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Q) + out))
