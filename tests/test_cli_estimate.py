@@ -149,9 +149,9 @@ def test_nonzero_q_agrees_with_its_closed_form(capsys):
 
 def test_json_always_has_warnings_and_text_mode_prints_them(capsys):
     from granmc.cli import main
-    d = _json_main(capsys, "--shear", "0.2", "--samples", "1e5")
+    d = _json_main(capsys, "--nu", "0.5", "--shear", "0.2", "--samples", "1e5")   # a valid state
     assert d["warnings"] == []
-    rc = main(["estimate", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5"])
+    rc = main(["estimate", "--nu", "0.5", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5"])
     out, err = capsys.readouterr()
     assert rc == 0 and "P_xz" in out
     assert err.startswith("granmc: warning [not-converged]: rtol 1e-06 not reached")
@@ -160,7 +160,7 @@ def test_json_always_has_warnings_and_text_mode_prints_them(capsys):
 def test_strict_exit_4_after_the_output(capsys):
     from granmc.cli import EXIT_STRICT, main
     assert EXIT_STRICT == 4
-    rc = main(["estimate", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5",
+    rc = main(["estimate", "--nu", "0.5", "--shear", "0.2", "--rtol", "1e-6", "--max-samples", "1e5",
                "--json", "--strict"])
     out, err = capsys.readouterr()
     assert rc == 4
@@ -170,8 +170,11 @@ def test_strict_exit_4_after_the_output(capsys):
     rc = main(["estimate", "--shear", "5", "--samples", "1e5", "--strict"])
     out, err = capsys.readouterr()
     assert rc == 4 and "P_xz" in out and "[negative-weight]" in err
-    rc = main(["estimate", "--shear", "0.2", "--samples", "1e5", "--strict"])
+    rc = main(["estimate", "--nu", "0.5", "--shear", "0.2", "--samples", "1e5", "--strict"])
     assert rc == 0
+    rc = main(["estimate", "--shear", "0.2", "--samples", "1e5", "--strict"])   # nu 0.3: dilute
+    out, err = capsys.readouterr()
+    assert rc == 4 and "[dilute]" in err
 
 
 @pytest.mark.parametrize("args, fragment", [
@@ -213,12 +216,12 @@ def test_bugs_are_not_bad_input(monkeypatch, capsys, exc, code):
 def test_closed_pipe_exits_quietly():
     # the literal shell pipeline ...
     p = subprocess.run(["bash", "-o", "pipefail", "-c",
-                        f"'{sys.executable}' -m granmc estimate --json --samples 1e5 | head -c 50"],
+                        f"'{sys.executable}' -m granmc estimate --nu 0.5 --json --samples 1e5 | head -c 50"],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0 and len(p.stdout) == 50 and p.stderr == "", p.stderr
     # ... and a reader that is gone before the first write (EPIPE for certain)
     for extra in (["--json"], []):
-        proc = subprocess.Popen([sys.executable, "-m", "granmc", "estimate", "--samples", "1e5",
+        proc = subprocess.Popen([sys.executable, "-m", "granmc", "estimate", "--nu", "0.5", "--samples", "1e5",
                                  *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         proc.stdout.close()
         err = proc.stderr.read().decode()

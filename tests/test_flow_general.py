@@ -14,6 +14,7 @@ from granmc.flow.newton import NewtonPolicy, newton
 from granmc.flow.problems import CouetteProblem
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.theory.g0 import G0_MODELS
+from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py
 
 FLAT = dict(L=20, U=1, Q=0.002, N=1)
 GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
@@ -197,7 +198,7 @@ def test_shear_result_protocol_and_json():
     r = solve_couette(_synthetic_mc(), points=51, **FLAT)
     d = r.to_dict()
     json.dumps(d, allow_nan=False)
-    assert d["warnings"] == [] and d["inputs"]["L"] == 20 and d["inputs"]["closure"] == "mc"
+    assert [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == [] and d["inputs"]["L"] == 20 and d["inputs"]["closure"] == "mc"
     comp = r.components()
     assert comp["S_over_N"][1] == r.stderr["S_over_N"] > 0
     assert not hasattr(r, "converged")
@@ -212,7 +213,7 @@ def test_unconverged_mc_closure_refused_unless_allowed():
     m = MCClosure.from_estimator(0.9, 1.0, rtol=1e-7, max_samples=2 ** 14, allow_unconverged=True)
     assert m.info["converged"] is False
     r = solve_couette(m, points=31, propagate=False, **FLAT)
-    assert r.warning_codes == ["not-converged"]
+    assert [c for c in r.warning_codes if c not in VALIDITY_CODES] == ["not-converged"]
     assert r.to_dict()["warnings"][0]["code"] == "not-converged"
 
 
@@ -278,7 +279,7 @@ def test_cli_coefficients_json(capsys):
     for k in ("pressure", "shear_viscosity", "conductivity", "dissipation", "second_viscosity",
               "bulk_viscosity"):
         assert d[k] == ref[k]
-    assert d["warnings"] == [] and d["inputs"]["nu"] == 0.3
+    assert [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == [] and d["inputs"]["nu"] == 0.3
     rc, out, err = _cli(["coefficients", "--closure", "closed", "--nu", "0.3", "--e", "0.9",
                          "--sigma", "2", "--mass", "3", "--T", "0.5", "--json"], capsys)
     from granmc.theory.closed_forms import transport_coefficients
@@ -321,7 +322,7 @@ def test_cli_shear_new_flags(capsys):
                          "--nu-max", "0.6", "--points", "41", "--json"], capsys)
     d = json.loads(out)
     assert rc == 0 and d["closure"] == "lun-mfix" and d["g0"] == "lun-savage"
-    assert max(d["nu"]) < 0.6 and d["inputs"]["nu_max"] == 0.6 and d["warnings"] == []
+    assert max(d["nu"]) < 0.6 and d["inputs"]["nu_max"] == 0.6 and [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == []
     ref = solve_couette_gravity(make_closure("lun-mfix", 0.9, g0="lun-savage", nu_max=0.6,
                                              mfix_alpha=1.2), points=41, **README_FULL)
     assert d["S_over_N"] == ref.S_over_N

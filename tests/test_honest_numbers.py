@@ -17,6 +17,13 @@ from granmc.errors import (ConvergenceWarning, IgnoredInputWarning, NegativeWeig
 from granmc.integrals import estimator as est
 from granmc.integrals.estimator import normal_equivalent_z, stop_rule
 from granmc.results import OUTPUT_NAMES, flatten
+from granmc.theory.validity import VALIDITY_CODES
+
+
+def _own(ws):
+    """The estimator's own records: the validity report (dense, dilute,
+    strong-gradient) is tested in tests/test_validity.py."""
+    return [w for w in ws if (w["code"] if isinstance(w, dict) else w.code) not in VALIDITY_CODES]
 
 from conftest import state
 
@@ -61,13 +68,13 @@ def test_rtol_reached_has_no_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error", g.GranmcWarning)
         r = g.estimate(state("shear"), rtol=2e-2, seed=3)
-    assert r.converged and r.warnings == [] and r.to_dict()["warnings"] == []
+    assert r.converged and _own(r.warnings) == [] and _own(r.to_dict()["warnings"]) == []
 
 
 def test_time_budget_stopped_by_max_samples():
     r = g.estimate(state("shear"), time_budget=60.0, max_samples=100_000, seed=3)
     assert r.stop_reason == "max_samples" and r.samples == 100_000
-    assert r.converged and r.warnings == []     # no accuracy target was missed
+    assert r.converged and _own(r.warnings) == []     # no accuracy target was missed
 
 
 # ----------------------------------------------------------------- other records
@@ -75,7 +82,7 @@ def test_negative_weight_record():
     st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=5.0)
     with pytest.warns(NegativeWeightWarning):
         r = g.estimate(st, samples=100_000, seed=1)
-    (rec,) = r.warnings
+    (rec,) = _own(r.warnings)
     assert rec.code == "negative-weight"
     assert rec.value == r.negative_weight_fraction and rec.limit == 1e-3
 
@@ -84,12 +91,12 @@ def test_grad_nu_with_linear_f2_is_reported():
     st = g.FlowState(0.3, 0.8, grad_nu=[0.0, 0.0, 0.2])
     with pytest.warns(IgnoredInputWarning, match="grad_nu"):
         r = g.estimate(st, samples=50_000, seed=1)
-    assert [w.code for w in r.warnings] == ["ignored-input"]
+    assert [w.code for w in _own(r.warnings)] == ["ignored-input"]
     # with the exact f2 it is used, and nothing is reported
     with warnings.catch_warnings():
         warnings.simplefilter("error", g.GranmcWarning)
         r2 = g.estimate(st, samples=50_000, seed=1, f2="exact")
-    assert r2.warnings == []
+    assert _own(r2.warnings) == []
 
 
 # ----------------------------------------------------------------- result protocol
@@ -100,7 +107,7 @@ def _check_protocol(r, stderr_is_none):
         assert np.isfinite(v)
         assert (se is None) if stderr_is_none else (np.isfinite(se) and se >= 0)
     d = r.to_dict()
-    assert d["warnings"] == [] and d["inputs"] == r.inputs
+    assert _own(d["warnings"]) == [] and d["inputs"] == r.inputs
     assert d["inputs"]["g0"] == "carnahan-starling"
     json.dumps(d, allow_nan=False)
     return comps

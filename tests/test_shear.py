@@ -8,6 +8,7 @@ import pytest
 from granmc.flow.closures import ClosedFormClosure, LunCollisionalClosure
 from granmc.flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
 from granmc import cli
+from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py
 
 E, ALPHA, L, U, N = 0.9, 1.0, 20.0, 1.0, 1.0
 CF = ClosedFormClosure(E, ALPHA)
@@ -47,7 +48,7 @@ def analytic_profiles(e, alpha, L, U, Q, N, z):
 def test_analytic_all_regimes(Q):
     r = solve_couette(CF, L=L, U=U, Q=Q, N=N, points=801)
     x, lam, T, u = analytic_profiles(E, ALPHA, L, U, Q, N, r.z)
-    assert np.all(r.T > 0) and r.warnings == []
+    assert np.all(r.T > 0) and [w for w in r.warnings if w.code not in VALIDITY_CODES] == []
     assert (lam > 0) == (Q > 0)
     assert r.S_over_N == pytest.approx(x, rel=1e-12)
     assert r.lam == pytest.approx(lam, rel=1e-9, abs=1e-12)
@@ -272,7 +273,7 @@ def test_cli_json_keys(capsys):
     for k in ("S", "N", "S_over_N", "lambda", "z", "u", "T", "nu", "q_z", "warnings",
               "iterations", "residual", "inputs", "closure", "g0", "path"):
         assert k in d
-    assert len(d["T"]) == 51 and d["warnings"] == [] and d["inputs"]["Q"] == 0.002
+    assert len(d["T"]) == 51 and [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == [] and d["inputs"]["Q"] == 0.002
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1",
                          "--gravity", "0.002", "--Q-bottom", "0.001", "--Q-top", "0.002",
                          "--density", "full", "--points", "51", "--json"], capsys)

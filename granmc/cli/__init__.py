@@ -26,7 +26,7 @@ __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import coefficients, estimate, plot, shear, sweep
+    from . import coefficients, estimate, plot, run, shear, sweep
     p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     estimate.register(sub)
@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     coefficients.register(sub)
     sweep.register(sub)
     plot.register(sub)
+    run.register(sub)
     return p
 
 

@@ -81,7 +81,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"granmc: coefficients: not converged: {exc}", file=sys.stderr)
         return EXIT_NOT_CONVERGED
     vals = coefficients(cl, args.nu, args.T, args.sigma, args.mass)
-    warns = [w.to_dict() for w in cl.warnings]
+    from ..theory.validity import check_fields
+    recs = list(cl.warnings) + check_fields(args.nu, args.T, args.e, closure=cl.name, g0=cl.g0)
+    warns = [w.to_dict() for w in recs]
     d = dict(closure=cl.name, g0=cl.g0.to_dict(), **vals,
              inputs=dict(closure=args.closure, nu=args.nu, e=args.e, alpha=cl.alpha, T=args.T,
                          sigma=args.sigma, mass=args.mass, g0=cl.g0.name, nu_max=cl.g0.nu_max,
@@ -95,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
             if k in vals:
                 se = f" +- {vals[k + '_stderr']:.3g}" if k + "_stderr" in vals else ""
                 print(f"{k:<17} {vals[k]:.12g}{se}")
-        for w in cl.warnings:
+        for w in recs:
             print(f"granmc: coefficients: warning [{w.code}]: {w.message}", file=sys.stderr)
     if args.strict and warns:
         return EXIT_STRICT

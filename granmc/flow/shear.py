@@ -35,6 +35,7 @@ from .closures import RHO_P, Closure, ClosureScaling
 from .newton import NewtonPolicy, max_log_T_jump, solve_flat, solve_gravity
 from .problems import CouetteProblem, ScalingCouetteProblem
 from ..errors import ConvergenceError, InputError
+from ..theory.validity import check_profile
 from ..results import Result
 from ..theory.state import check_int, check_real
 
@@ -215,7 +216,8 @@ def _finish(prob, x, it, res, policy, *, u0, t0, inputs):
                        closure=cl.name, g0=cl.g0.name,
                        path="scaling" if isinstance(prob, ScalingCouetteProblem) else "general",
                        seconds=time.perf_counter() - t0, inputs=inputs,
-                       warnings=list(cl.warnings))
+                       warnings=list(cl.warnings) + check_profile(
+                           prob.z, u, T, nu, e=cl.e, closure=cl.name, g0=cl.g0))
 
 
 def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy, branch):

@@ -45,15 +45,20 @@ from ..results import NOUT, OUTPUT_NAMES, Result, flatten, sym_to_tensor
 from ..theory.closed_forms import ClosedForm, closed_form
 from ..theory.f2 import PairModel, pair_model
 from ..theory.state import FlowState, check_int
+from ..theory.validity import check_state
+from .planning import SPLIT_SAMPLERS, plan_terms, resolve_method
 from .rng import chunk_states
 
-__all__ = ["estimate", "Estimate", "SAMPLERS", "CHUNK", "stop_rule", "normal_equivalent_z"]
+__all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "stop_rule",
+           "normal_equivalent_z"]
 
 CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
 DEFAULT_SAMPLER = "tilted"
 SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
+# what ``sampler=`` accepts: a sampler, or "auto" (granmc.integrals.planning.choose_sampler)
+SAMPLER_CHOICES = SAMPLERS + ("auto",)
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
@@ -262,10 +267,10 @@ class _RQMCAccumulator:
 
     order = RQMC_ORDER                # measured for P_xz, see granmc/integrals/qmc.py
 
-    def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS):
+    def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS, **terms):
         from .qmc import RQMCRun
         self.model, self.seed = model, seed
-        self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed)
+        self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed, **terms)
         self.negs = np.zeros(2)       # not tallied by the QMC kernel
 
     @property
@@ -281,15 +286,21 @@ class _RQMCAccumulator:
             raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
         self._run.extend(m)
         if self.negs[1] == 0:
-            # the QMC kernel does not tally negative weights; a short MC run of the
-            # same (tilted) sampler does, on streams disjoint from every MC run
-            st = chunk_states(self.seed, 1 << 50, 4)
-            _, _, negs = _s.run_chunks(st, np.full(4, 1 << 14), _s.KIND_SYMMETRIC, self.model,
-                                       tilt=True, count=True)
-            self.negs = negs.sum(axis=0)
+            # the QMC kernel does not tally negative weights
+            self.negs = _negative_tally(self.model, self.seed)
 
     def mean_se(self):
         return self._run.result()
+
+
+def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
+    """Negative-weight tally of the whole W from a short tilted MC run (4 x 2^14
+    samples) on streams disjoint from every MC run: for samplers or term plans
+    whose own runs do not draw every variable W needs."""
+    st = chunk_states(seed, 1 << 50, 4)
+    _, _, negs = _s.run_chunks(st, np.full(4, 1 << 14), _s.KIND_SYMMETRIC, model,
+                               tilt=True, count=True)
+    return negs.sum(axis=0)
 
 
 def _check_count(name, v, lo=1):
@@ -299,7 +310,7 @@ def _check_count(name, v, lo=1):
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
              time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
              seed: int = 0, threads: int | None = None, sampler: str | None = None,
-             f2: str = "linear", batch: int | None = None) -> Estimate:
+             f2: str = "linear", batch: int | None = None, outputs=None) -> Estimate:
     """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
 
     Parameters
@@ -323,8 +334,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     threads : int, optional
         numba threads for this call (default: all).  Does not change the
         numbers, and numba's thread count is restored on return.
-    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc"}, optional
-        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one.
+    sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc", "auto"}, optional
+        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one
+        (the command line's default is ``"auto"``).  ``"auto"`` picks the sampler
+        that reaches the accuracy asked fastest with a calibrated error bar
+        (:func:`granmc.integrals.planning.choose_sampler`), and its first batch.
         See :mod:`granmc.integrals.samplers`: ``tilted`` is ``symmetric`` with the
         relative speed drawn from g^4 exp(-g^2/4); ``linear-response`` estimates
         the isotropic, velocity-gradient and temperature-gradient parts of (38)
@@ -338,6 +352,11 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         ``sampler="plain"`` or the default.
     batch : int, optional
         First batch size for ``rtol``/``time_budget`` runs (default 2**18).
+    outputs : list of str, optional
+        Outputs to compute (names of :data:`granmc.results.OUTPUT_NAMES`, or
+        ``"P"``/``"q"``); default all.  Only the parts of W those outputs need
+        are computed (:func:`granmc.integrals.planning.plan_terms`), only they
+        enter the ``rtol`` stop rule, and the others are NaN.
 
     Returns
     -------
@@ -363,14 +382,14 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         raise TypeError("state must be a granmc.FlowState")
     if sampler is None:
         sampler = DEFAULT_SAMPLER if f2 == "linear" else "plain"
-    if sampler not in SAMPLERS:
-        raise InputError(f"sampler must be one of {SAMPLERS}, got {sampler!r}")
+    if sampler not in SAMPLER_CHOICES:
+        raise InputError(f"sampler must be one of {SAMPLER_CHOICES}, got {sampler!r}")
     modes = sum(x is not None for x in (samples, rtol, time_budget))
     if modes > 1:
         raise InputError("give at most one of samples, rtol, time_budget")
     samples = _check_count("samples", samples, lo=2)
     max_samples = _check_count("max_samples", max_samples, lo=2)
-    batch = _check_count("batch", batch, lo=2) or (1 << 18)
+    batch = _check_count("batch", batch, lo=2)
     if rtol is not None:
         rtol = float(rtol)
         if not (math.isfinite(rtol) and 0 < rtol < 1):
@@ -384,22 +403,39 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         samples = 1 << 22
 
     model = pair_model(state, f2)
+    if sampler == "auto":
+        method, _ = resolve_method(model, sampler, samples=samples, rtol=rtol,
+                                   time_budget=time_budget, outputs=outputs)
+        sampler = method.sampler
+        batch = method.batch if batch is None else batch
+    batch = batch or (1 << 18)
+    if f2 == "exact" and sampler != "plain":
+        raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
+    plan = plan_terms(model, sampler, outputs)
+    # a split run without the grad-T part cannot tally the whole W: a side run does
+    side_tally = (sampler in ("symmetric", "tilted", "linear-response")
+                  and model.has_temperature_gradient and not plan.use_T)
     records = []
     if f2 == "linear" and np.any(state.grad_nu != 0.0):
         records.append(issue(WarningRecord(
             "ignored-input", "grad_nu has no effect with the linear f2 (38): the density gradient "
             "drops out of it; use f2='exact' (37) for its effect"), IgnoredInputWarning))
     if f2 == "exact":
-        if sampler != "plain":
-            raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
         accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
     elif sampler == "linear-response":
-        accs = _linear_response_terms(model, seed)
+        accs = _linear_response_terms(model, seed, plan)
     elif sampler == "rqmc":
-        accs = [_RQMCAccumulator(model, seed)]
+        accs = [_RQMCAccumulator(model, seed, iso=plan.iso, use_L=plan.use_L, use_T=plan.use_T)]
+    elif sampler in SPLIT_SAMPLERS:
+        # the split is exact sample by sample: compute only the parts of W the
+        # requested outputs receive; without the grad-T part the run cannot
+        # tally the whole W, so a side run does
+        accs = [_Accumulator(model, _KIND[sampler], seed, 0,
+                             dict(_TERMS[sampler], iso=plan.iso, use_L=plan.use_L,
+                                  use_T=plan.use_T, count=not side_tally))]
     else:
         accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
-    nonzero = model.structural_nonzero()
+    nonzero = plan.active
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
 
     prev = set_threads(threads)       # scoped: restored in ``finally``
@@ -410,20 +446,25 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
             stop = "samples"
         else:
             stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0)
+        side = _negative_tally(model, seed) if side_tally else 0.0
     finally:
         set_threads(prev)
     seconds = time.perf_counter() - t0
 
     v, se = _combine(accs)
     v, se = v * scale, se * scale
+    v[~plan.requested] = np.nan        # not requested: not computed, never reported as a number
+    se[~plan.requested] = np.nan
     cf = closed_form(state)
-    if not (np.all(np.isfinite(v)) and np.all(np.isfinite(se)) and np.all(np.isfinite(_flat(cf)))):
+    req = plan.requested
+    if not (np.all(np.isfinite(v[req])) and np.all(np.isfinite(se[req]))
+            and np.all(np.isfinite(_flat(cf)))):
         raise InputError("the collision integrals overflow float64 for these inputs "
                          f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
                          f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
     rel = _max_rel(v, se, nonzero)
     n_total = sum(a.n for a in accs)
-    negs = sum(a.negs for a in accs)
+    negs = sum(a.negs for a in accs) + side
     if negs[1] == 0:
         raise InputError("no impending collision (k . c12 > 0) was sampled: at these gradients "
                          "f2 has (numerically) no collisions; the integrals are not defined")
@@ -440,6 +481,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
             "not-converged", f"rtol {rtol:g} not reached within max_samples {max_samples}: "
             f"max relative SE {rel:.3g} after {n_total} samples", value=rel, limit=rtol),
             ConvergenceWarning))
+    # the validity report of the state (granmc.theory.validity: dense, dilute, strong-gradient)
+    records += check_state(state, closure="closed", outputs=outputs, f2=f2)
     z_dof = RQMC_SCRAMBLINGS - 1 if sampler == "rqmc" else None
     z = normal_equivalent_z(_zscores(v, se, _flat(cf)), z_dof)
     return Estimate(
@@ -460,19 +503,24 @@ def _max_rel(v, se, nonzero):
     return float(np.max(r))
 
 
-def _linear_response_terms(model: PairModel, seed: int):
-    """One accumulator per non-zero term of W: isotropic, grad u, grad T.
+def _linear_response_terms(model: PairModel, seed: int, plan):
+    """One accumulator per term of W the plan needs: isotropic, grad u, grad T
+    (:func:`granmc.integrals.planning.plan_terms`).
 
     Each term uses its own block of chunk streams, so the terms are independent
     and their variances add."""
     # negative weights are tallied in one run only: the grad-T run if there is
-    # one (it draws xibar, which W needs), else the isotropic run
-    hasT = model.has_temperature_gradient
-    terms = [dict(iso=True, use_L=False, use_T=False, tilt=True, count=not hasT)]
-    if model.has_velocity_gradient:
+    # one (it draws xibar, which W needs), else the first run -- or, when the
+    # case has grad T but the plan drops that term, a side run (``estimate``)
+    terms = []
+    if plan.iso:
+        terms.append(dict(iso=True, use_L=False, use_T=False, tilt=True, count=False))
+    if plan.use_L:
         terms.append(dict(iso=False, use_L=True, use_T=False, tilt=True, count=False))
-    if hasT:
+    if plan.use_T:
         terms.append(dict(iso=False, use_L=False, use_T=True, tilt=True, count=True))
+    elif not model.has_temperature_gradient:
+        terms[0]["count"] = True
     return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
 
 
