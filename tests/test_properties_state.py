@@ -106,7 +106,7 @@ def test_flowstate_whole_domain(nu, e, alpha, T, sigma, m, grad_u, grad_T, grad_
 @pytest.mark.xfail(strict=True, raises=OverflowError,
                    reason="check_real/as_vector3 catch TypeError/ValueError but not the "
                           "OverflowError of float(int) for ints beyond 1.8e308 (theory/state.py, "
-                          "being reworked by h1): a stray exception, not InputError")
+                          "h1 rework: still present after its merge, reported): a stray exception, not InputError")
 def test_flowstate_huge_integer_is_input_error():
     with pytest.raises(InputError):
         g.FlowState(nu=0.3, e=0.5, T=10**400)
@@ -220,7 +220,7 @@ def test_closed_forms_whole_domain_against_mpmath(kw):
                    reason="sigma**3 overflows (sigma > 5.6e102: OverflowError) or underflows to 0 "
                           "(sigma < 1e-108: ZeroDivisionError) in closed_forms.kappa, f2.pair_model "
                           "and the quadrature; stray exceptions instead of InputError or a number "
-                          "(theory/, integrals/, being reworked by h1)")
+                          "(theory/, integrals/, h1 rework: still present after its merge, reported)")
 @pytest.mark.parametrize("kw", [dict(T=1e300, m=1e300, sigma=1e150),
                                 dict(T=1e-200, m=1e-200, sigma=1e-110)])
 def test_closed_form_extreme_sigma_is_input_error(kw):
@@ -234,7 +234,7 @@ def test_closed_form_extreme_sigma_is_input_error(kw):
 
 @pytest.mark.xfail(strict=True, reason="closed_forms.kappa forms rho = 6 m nu/(pi sigma^3) first; "
                    "when it is subnormal the closed forms keep 2-3 digits and are returned silently "
-                   "(theory/closed_forms.py, being reworked by h1)")
+                   "(theory/closed_forms.py, h1 rework: still present after its merge, reported)")
 def test_closed_form_subnormal_density_precision():
     kw = dict(nu=0.3, e=0.5, alpha=1.0, T=1e300, sigma=1e7, m=1e-300,
               grad_u=[[0.0] * 3] * 3, grad_T=[0.0] * 3, grad_nu=[0.0] * 3)
