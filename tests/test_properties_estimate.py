@@ -71,7 +71,10 @@ wide = st.builds(
 @given(kw=wide, sampler=st.sampled_from(SAMPLERS + (None,)), f2=st.sampled_from(["linear", "exact"]),
        n=st.integers(2, 3000), seed=seeds)
 def test_estimate_whole_domain(kw, sampler, f2, n, seed):
-    s = g.FlowState(**kw)
+    from test_properties_state import _make_state
+    s = _make_state(kw)         # None: a density outside float range, refused and checked there
+    if s is None:
+        return
     try:
         r = estimate(s, samples=n, seed=seed, sampler=sampler, f2=f2)
     except InputError as exc:

@@ -81,6 +81,9 @@ def test_flowstate_whole_domain(nu, e, alpha, T, sigma, m, grad_u, grad_T, grad_
     try:
         s = g.FlowState(**kw)
     except InputError as exc:
+        if not bad and "rescale the units" in str(exc):   # the documented density refusal
+            assert _density_out_of_range(kw) and "\n" not in str(exc), exc
+            return
         assert bad, f"valid input refused: {exc}"
         msg = str(exc)
         assert "\n" not in msg
@@ -103,15 +106,30 @@ def test_flowstate_whole_domain(nu, e, alpha, T, sigma, m, grad_u, grad_T, grad_
             np.testing.assert_array_equal(getattr(other, f), getattr(s, f))
 
 
-@pytest.mark.xfail(strict=True, raises=OverflowError,
-                   reason="check_real/as_vector3 catch TypeError/ValueError but not the "
-                          "OverflowError of float(int) for ints beyond 1.8e308 (theory/state.py, "
-                          "h1 rework: still present after its merge, reported): a stray exception, not InputError")
 def test_flowstate_huge_integer_is_input_error():
     with pytest.raises(InputError):
         g.FlowState(nu=0.3, e=0.5, T=10**400)
     with pytest.raises(InputError):
         g.FlowState(nu=0.3, e=0.5, grad_T=[10**400, 0, 0])
+
+
+def _density_out_of_range(kw) -> bool:
+    """Independent (mpmath) check of the documented refusal: n = 6 nu/(pi sigma^3)
+    or rho = m n, or sigma^3 itself, is not a normal float64."""
+    n = 6 * mp.mpf(kw["nu"]) / (mp.pi * mp.mpf(kw["sigma"]) ** 3)
+    lo, hi = mp.mpf("2.2250738585072014e-308"), mp.mpf("1.7976931348623157e308")
+    return any(not (lo < x < hi) for x in (n, n * mp.mpf(kw["m"]), mp.mpf(kw["sigma"]) ** 3))
+
+
+def _make_state(kw):
+    """FlowState(**kw), or None where it is refused because a density leaves float range."""
+    try:
+        return g.FlowState(**kw)
+    except InputError as exc:
+        if "rescale the units" not in str(exc):
+            raise
+        assert _density_out_of_range(kw), exc
+        return None
 
 
 # ------------------------------------------------------------ closed forms
@@ -194,7 +212,9 @@ def _subnormal_intermediate(kw):
 @given(kw=wide_state)
 def test_closed_forms_whole_domain_against_mpmath(kw):
     P, q, gam, Ps, qs, gs, kap, mu = _closed_mp(kw)
-    s = g.FlowState(**kw)
+    s = _make_state(kw)
+    if s is None:
+        return
     try:
         cf = g.closed_form(s)
     except InputError as exc:
@@ -216,28 +236,23 @@ def test_closed_forms_whole_domain_against_mpmath(kw):
         assert cf.gamma == 0.0
 
 
-@pytest.mark.xfail(strict=True, raises=(OverflowError, ZeroDivisionError),
-                   reason="sigma**3 overflows (sigma > 5.6e102: OverflowError) or underflows to 0 "
-                          "(sigma < 1e-108: ZeroDivisionError) in closed_forms.kappa, f2.pair_model "
-                          "and the quadrature; stray exceptions instead of InputError or a number "
-                          "(theory/, integrals/, h1 rework: still present after its merge, reported)")
 @pytest.mark.parametrize("kw", [dict(T=1e300, m=1e300, sigma=1e150),
                                 dict(T=1e-200, m=1e-200, sigma=1e-110)])
 def test_closed_form_extreme_sigma_is_input_error(kw):
-    s = g.FlowState(nu=0.3, e=0.5, **kw)
-    for f in (g.closed_form, g.reference, lambda x: g.estimate(x, samples=1000)):
-        try:
-            f(s)
-        except InputError:
-            pass
+    """sigma^3 beyond float range is refused when the state is made (it once gave
+    OverflowError / ZeroDivisionError in the closed forms, f2 and the quadrature)."""
+    with pytest.raises(InputError, match="rescale the units"):
+        g.FlowState(nu=0.3, e=0.5, **kw)
 
 
-@pytest.mark.xfail(strict=True, reason="closed_forms.kappa forms rho = 6 m nu/(pi sigma^3) first; "
-                   "when it is subnormal the closed forms keep 2-3 digits and are returned silently "
-                   "(theory/closed_forms.py, h1 rework: still present after its merge, reported)")
 def test_closed_form_subnormal_density_precision():
+    """A subnormal mass density (once returned with 2-3 digits, silently) is
+    refused; one just inside the normal range keeps full precision."""
     kw = dict(nu=0.3, e=0.5, alpha=1.0, T=1e300, sigma=1e7, m=1e-300,
               grad_u=[[0.0] * 3] * 3, grad_T=[0.0] * 3, grad_nu=[0.0] * 3)
+    with pytest.raises(InputError, match="mass density"):
+        g.FlowState(**kw)
+    kw.update(m=1e-280, T=1e280)
     P = _closed_mp(kw)[0]
     cf = g.closed_form(g.FlowState(**kw))
     assert float(abs(mp.mpf(cf.P[0, 0]) / P[0][0] - 1)) <= 1e-12

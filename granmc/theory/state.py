@@ -36,7 +36,7 @@ def check_real(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=Fal
     rng = f"{lb}{'-inf' if lo is None else _fmt(lo)}, {'inf' if hi is None else _fmt(hi)}{rb}"
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{name} must be a real number in {rng}, got {value!r}") from None
     if not math.isfinite(x):
         raise InputError(f"{name} must be finite and in {rng}, got {x}")
@@ -70,7 +70,7 @@ def as_matrix3(name: str, value) -> np.ndarray:
     """A finite 3x3 float array, or ``InputError`` naming ``name``."""
     try:
         a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{name} must be a 3x3 array of real numbers, got {value!r}") from None
     if a.shape != (3, 3):
         raise InputError(f"{name} must be 3x3, got shape {a.shape}")
@@ -83,13 +83,29 @@ def as_vector3(name: str, value) -> np.ndarray:
     """A finite length-3 float array, or ``InputError`` naming ``name``."""
     try:
         a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{name} must be 3 real numbers, got {value!r}") from None
     if a.shape != (3,):
         raise InputError(f"{name} must have 3 components, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise InputError(f"{name} must be finite, got {a.tolist()}")
     return a
+
+
+_LN_TINY = math.log(2.2250738585072014e-308)     # smallest normal float64
+_LN_HUGE = math.log(1.7976931348623157e308)
+
+
+def _check_densities(nu: float, sigma: float, m: float) -> None:
+    """Refuse sigma, m for which n = 6 nu/(pi sigma^3) or rho = m n is not a
+    normal float64: sigma^3 would overflow or underflow (a stray exception), and a
+    subnormal density keeps only a few digits (a silently imprecise result).
+    Checked in logarithms, so the check itself cannot overflow."""
+    ln_n = math.log(6.0 * nu / math.pi) - 3.0 * math.log(sigma)
+    for what, ln in (("number density 6 nu/(pi sigma^3)", ln_n), ("mass density m n", ln_n + math.log(m))):
+        if not (_LN_TINY < ln < _LN_HUGE) or not (_LN_TINY < 3.0 * math.log(sigma) < _LN_HUGE):
+            raise InputError(f"sigma={sigma:g}, m={m:g} (nu={nu:g}) put the {what} outside the normal "
+                             f"float64 range [2.2e-308, 1.8e308]; rescale the units")
 
 
 def number_density(nu: float, sigma: float = 1.0) -> float:
@@ -157,6 +173,7 @@ class FlowState:
         set_field(self, "T", check_real("T", self.T, lo=0.0, lo_open=True))
         set_field(self, "sigma", check_real("sigma", self.sigma, lo=0.0, lo_open=True))
         set_field(self, "m", check_real("m", self.m, lo=0.0, lo_open=True))
+        _check_densities(self.nu, self.sigma, self.m)
         model = get_g0(self.g0, nu_max)
         model.check(self.nu, "nu")            # nu < nu_max of the g0 model, message names it
         set_field(self, "g0", model)
