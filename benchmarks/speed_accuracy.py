@@ -9,7 +9,7 @@ Outputs
 -------
 * ``out/speed_accuracy.csv``: one row per (case, sampler, samples, component);
 * ``out/speed_accuracy.png``: relative error vs wall time, one panel per case
-  (needs matplotlib: ``pip install granmc[plot]``);
+  (needs matplotlib: ``pip install ".[plot]" from a clone``);
 * tables on stdout:
   - efficiency 1/(relative variance x seconds) for P_xz, P_zz, q_z, gamma,
     and its ratio to ``plain``;
@@ -162,7 +162,7 @@ def plot(rows, out):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        print("matplotlib not installed: no plot (pip install granmc[plot])")
+        print("matplotlib not installed: no plot (pip install ".[plot]" from a clone)")
         return
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     for ax, cname in zip(axes.flat, CASES):
