@@ -16,8 +16,8 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from granmc.dem import SOFT_CONTACT_LIMIT, G0Rescaled, closure_set, js_alpha_for, predict_shear  # noqa: E402
-from granmc.flow.closures import ClosedFormClosure  # noqa: E402
+from granmc.dem import SOFT_CONTACT_LIMIT, closure_set, js_alpha_for, predict_shear  # noqa: E402
+from granmc.flow.closures import make_closure  # noqa: E402
 from granmc.theory.g0 import G0_MODELS, get_g0  # noqa: E402
 
 
@@ -75,9 +75,9 @@ def alpha_table(R):
     pts = sorted((r for r in R if r["study"] == "alpha"), key=lambda r: (r["e"], r["nu"]))
     names = None
     print("| e | nu | T_DEM | S/N_DEM | alpha from S/N | alpha from T | z(alpha_SN - alpha_T) "
-          "| J&S(alpha=1) dev T / S/N / N | Lun dev T / S/N / N | kinetic share of P_zz "
-          "| S/N collisional part | warnings |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "| J&S(alpha=1) dev T / S/N / N | Lun dev T / S/N / N | Lun-collisional dev T / S/N / N "
+          "| kinetic share of P_zz | S/N collisional part | warnings |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     out = []
     for r in pts:
         nu, e = r["nu"], r["e"]
@@ -92,7 +92,7 @@ def alpha_table(R):
             devs[name] = ((p.T - r["T"]) / r["T"], (p.S_over_N - r["S_over_N"]) / r["S_over_N"],
                           (p.N - r["P_zz"]) / r["P_zz"])
         js = devs["closed(alpha=1)"]
-        lun = devs.get("lun", (math.nan,) * 3)
+        lun, lcol = devs["lun"], devs["lun-collisional"]
         kin = r["P_kin_zz"] / r["P_zz"]
         sn_col = -(r["P_xz"] - r["P_kin_xz"]) / (r["P_zz"] - r["P_kin_zz"])
         warn = [w for w in r["warnings"].split() if w != "soft-contact"]
@@ -101,6 +101,7 @@ def alpha_table(R):
         print(f"| {e:g} | {nu:.2f} | {fmt(r['T'], r['T_stderr'], 3)} | {fmt(r['S_over_N'], r['S_over_N_stderr'], 4)} "
               f"| {fmt(aS, aSse, 2)} | {fmt(aT, aTse, 2)} | {fmt(zc, None, 1)} "
               f"| {js[0]:+.0%} / {js[1]:+.0%} / {js[2]:+.0%} | {lun[0]:+.0%} / {lun[1]:+.0%} / {lun[2]:+.0%} "
+              f"| {lcol[0]:+.0%} / {lcol[1]:+.0%} / {lcol[2]:+.0%} "
               f"| {kin:.0%} | {sn_col:.3f} | {' '.join(warn)} |")
         out.append((e, nu, aS, aSse, aT, aTse))
     print(f"\n(closures compared: {', '.join(names or [])})")
@@ -128,7 +129,7 @@ def stiff_alpha_table(R):
 def g0_table(R):
     """J&S pressure p = 2(1+e) rho_p nu^2 g0 T at the DEM's own T, against the DEM's
     collisional P_zz: a test of nu^2 g0 alone (J&S p is purely collisional)."""
-    models = [get_g0(n) for n in G0_MODELS]
+    models = [get_g0(n) for n in G0_MODELS]     # every g0 model granmc has
     pts = sorted((r for r in R if r["nu"] >= 0.45), key=lambda r: (r["e"], r["nu"]))
     print("| e | nu | T_DEM | DEM collisional P_zz | "
           + " | ".join(f"p(nu, T_DEM), g0 = {m.name}" for m in models) + " |")
@@ -143,7 +144,7 @@ def g0_table(R):
         cells = []
         for m in models:
             try:
-                p = G0Rescaled(ClosedFormClosure(r["e"], 1.0), m).pressure(r["nu"], r["T"])
+                p = make_closure("closed", r["e"], 1.0, g0=m).pressure(r["nu"], r["T"])
                 cells.append(f"{p:.2f} ({(p - col) / col:+.0%})")
             except ValueError:
                 cells.append("past nu_max")

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from granmc.dem import G0Rescaled, js_alpha_for, predict_shear
+from granmc.dem import closure_set, js_alpha_for, predict_shear
 from granmc.errors import ConvergenceError
-from granmc.flow.closures import ClosedFormClosure, LunClosure, RHO_P, phi
+from granmc.flow.closures import ClosedFormClosure, LunCollisionalClosure, RHO_P, phi
 from granmc.theory.g0 import get_g0
 
 
@@ -23,11 +23,12 @@ def test_js_closed_form_homogeneous_shear(nu, e, alpha, gd):
 
 
 def test_lun_collisional_analytic():
-    c = LunClosure(0.8)
+    # mu = a_mu Phi T^1/2, gamma = a_g Phi T^3/2: T = a_mu gd^2 / a_g
+    c = LunCollisionalClosure(0.8)
     p = predict_shear(c, 0.4, 1.7)
-    T = c.c_mu * 1.7 ** 2 / c.c_g
+    T = c.a["a_mu"] * 1.7 ** 2 / c.a["a_g"]
     assert abs(p.T / T - 1) < 1e-12
-    assert abs(p.S / (c.c_mu * phi(0.4) * math.sqrt(T) * 1.7) - 1) < 1e-12
+    assert abs(p.S / (c.a["a_mu"] * phi(0.4) * math.sqrt(T) * 1.7) - 1) < 1e-12
 
 
 class ToyKinetic:
@@ -72,10 +73,25 @@ def test_alpha_inversion_round_trip(obs):
     assert math.isnan(js_alpha_for(obs, 1e-12, 0.85, 0.3))
 
 
-def test_g0_rescaled_changes_stress_level_not_T():
-    base = ClosedFormClosure(0.9, 1.0)
+def test_g0_changes_js_stress_level_not_T():
     ls = get_g0("lun-savage")
-    p0 = predict_shear(base, 0.5)
-    p1 = predict_shear(G0Rescaled(base, ls), 0.5)
+    p0 = predict_shear(closure_set(0.9, 1.0)["closed(alpha=1)"], 0.5)
+    p1 = predict_shear(closure_set(0.9, 1.0, g0="lun-savage")["closed(alpha=1)"], 0.5)
     assert abs(p1.T / p0.T - 1) < 1e-12
     assert abs(p1.N / p0.N - ls(0.5) / ((1 - 0.25) / 0.5 ** 3)) < 1e-12
+
+
+def test_closure_set_is_full_lun_and_its_collisional_part():
+    cs = closure_set(0.9, 0.5, g0="torquato")
+    assert set(cs) == {"closed(alpha=0.5)", "lun", "lun-collisional", "lun-mfix"}
+    nu, T = 0.3, 0.7
+    # the full Lun closure exceeds its collisional part by the kinetic (1/g0) terms
+    assert cs["lun"].pressure(nu, T) > cs["lun-collisional"].pressure(nu, T)
+    assert cs["lun"].shear_viscosity(nu, T) > cs["lun-collisional"].shear_viscosity(nu, T)
+    # every closure of the set uses the requested g0: p_col = 2(1+e) nu^2 g0 T (rho_p = 6/pi)
+    g = get_g0("torquato")(nu)
+    rho = 6 / math.pi
+    assert abs(cs["lun-collisional"].pressure(nu, T) / (2 * 1.9 * rho * nu ** 2 * g * T) - 1) < 1e-12
+    for c in cs.values():
+        p = predict_shear(c, nu)
+        assert p.T > 0 and 0 < p.S_over_N < 1

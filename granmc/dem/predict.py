@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 from ..errors import ConvergenceError, InputError
 from ..theory.state import check_real
 
-__all__ = ["ShearPrediction", "predict_shear", "G0Rescaled", "js_alpha_for"]
+__all__ = ["ShearPrediction", "predict_shear", "js_alpha_for"]
 
 
 @dataclass(frozen=True)
@@ -86,38 +86,6 @@ def predict_shear(closure, nu: float, shear_rate: float = 1.0, *, name: str | No
     S = float(closure.shear_viscosity(nu, T)) * gd
     N = float(closure.pressure(nu, T))
     return ShearPrediction(label, T, S, N)
-
-
-class G0Rescaled:
-    """A purely collisional closure evaluated with another g0 model.
-
-    Every coefficient of a collisional closure carries the factor nu^2 g0
-    (Carnahan-Starling in :mod:`granmc.flow.closures`); this wrapper
-    multiplies all four by g0_model(nu)/g0_CS(nu).  Not valid for closures
-    with kinetic (1/g0) parts.
-    """
-
-    def __init__(self, closure, g0_model):
-        from ..theory.g0 import g0 as g0_cs
-        self.base = closure
-        self.g0 = g0_model
-        self._cs = g0_cs
-        self.name = f"{getattr(closure, 'name', 'closure')}[g0={g0_model.name}]"
-
-    def _r(self, nu):
-        return self.g0(nu) / self._cs(nu)
-
-    def pressure(self, nu, T):
-        return self.base.pressure(nu, T) * self._r(nu)
-
-    def shear_viscosity(self, nu, T):
-        return self.base.shear_viscosity(nu, T) * self._r(nu)
-
-    def conductivity(self, nu, T):
-        return self.base.conductivity(nu, T) * self._r(nu)
-
-    def dissipation(self, nu, T):
-        return self.base.dissipation(nu, T) * self._r(nu)
 
 
 class _JSAlpha:

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError, ValidityWarning, WarningRecord, issue
 from ..results import Result
+from ..theory.g0 import get_g0
 from ..theory.state import check_int, check_real
 from . import steady
 from .contact import SpringDashpot
@@ -60,6 +61,11 @@ class DemShear:
         Seed of positions and initial velocities.
     alpha : float
         The J&S anisotropy used for the J&S prediction (default 1).
+    g0 : str
+        The g0 model of every closure prediction (default "carnahan-starling";
+        :func:`granmc.theory.g0.get_g0`).
+    nu_max : float, optional
+        Divergence of the ``lun-savage`` g0 (only with that model).
     dt_fraction : float
         Time step = contact time / dt_fraction (default 50, >= 10).
     block_strain : float
@@ -75,6 +81,8 @@ class DemShear:
     shear_rate: float = 1.0
     seed: int = 0
     alpha: float = 1.0
+    g0: str = "carnahan-starling"
+    nu_max: float | None = None
     dt_fraction: float = 50.0
     block_strain: float = 0.05
 
@@ -86,6 +94,7 @@ class DemShear:
         check_real("shear_rate", self.shear_rate, lo=0.0, lo_open=True)
         check_int("seed", self.seed, 0)
         check_real("alpha", self.alpha, lo=0.0)
+        self.g0_model().check(self.nu)     # refuses an unknown model, a stray nu_max, nu >= nu_max
         check_real("dt_fraction", self.dt_fraction, lo=10.0)
         check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
         if self.stiffness is not None and self.max_overlap is not None:
@@ -98,9 +107,14 @@ class DemShear:
             raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
                              f"got strain={self.strain:g}")
 
+    def g0_model(self):
+        """The g0 model object of this case."""
+        return get_g0(self.g0, self.nu_max)
+
     def js_temperature(self) -> float:
-        from ..flow.closures import ClosedFormClosure
-        return predict_shear(ClosedFormClosure(self.e, self.alpha), self.nu, self.shear_rate).T
+        from ..flow.closures import make_closure
+        clo = make_closure("closed", self.e, self.alpha, g0=self.g0, nu_max=self.nu_max)
+        return predict_shear(clo, self.nu, self.shear_rate).T
 
     def contact(self) -> SpringDashpot:
         """The spring-dashpot this case uses."""
@@ -114,17 +128,22 @@ class DemShear:
         return asdict(self)
 
 
-def closure_set(e: float, alpha: float) -> dict:
-    """The closures every DEM result is compared with: J&S closed forms at the
-    case's alpha and the Lun closures available in :mod:`granmc.flow.closures`."""
-    from ..flow import closures as C
+LUN_CLOSURES = ("lun", "lun-collisional", "lun-mfix")
 
-    out = {f"closed(alpha={alpha:g})": C.ClosedFormClosure(e, alpha)}
-    for name in ("lun", "lun-collisional", "lun-mfix"):
-        try:
-            out[name] = C.make_closure(name, e, alpha)
-        except InputError:
-            continue        # not provided by this version of granmc.flow.closures
+
+def closure_set(e: float, alpha: float, g0=None, nu_max: float | None = None) -> dict:
+    """The closures every DEM result is compared with, all with the same g0.
+
+    J&S closed forms (40)-(42) at ``alpha`` (key ``closed(alpha=...)``), the
+    full Lun et al. (1984) closure (``lun``: kinetic + collisional), its
+    collisional part (``lun-collisional``) and MFIX's variant (``lun-mfix``),
+    from :func:`granmc.flow.closures.make_closure`.
+    """
+    from ..flow.closures import make_closure
+
+    out = {f"closed(alpha={alpha:g})": make_closure("closed", e, alpha, g0=g0, nu_max=nu_max)}
+    for name in LUN_CLOSURES:
+        out[name] = make_closure(name, e, g0=g0, nu_max=nu_max)
     return out
 
 
@@ -252,7 +271,7 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
     gd = case.shear_rate
     S, N = -P[0, 2], P[2, 2]
     closures = {}
-    for name, clo in closure_set(case.e, case.alpha).items():
+    for name, clo in closure_set(case.e, case.alpha, case.g0, case.nu_max).items():
         try:
             p = predict_shear(clo, case.nu, gd, name=name)
         except ConvergenceError as exc:
