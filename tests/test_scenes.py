@@ -183,6 +183,8 @@ def test_every_example_scene_runs(path, capsys, tmp_path, monkeypatch):
     rc, out, err = run_cli(capsys, "run", str(path), "--json")
     if rc == 2 and "has no g0 models" in err:
         pytest.skip("needs the g0 models of issue 8 (merged separately)")
+    if rc == 2 and 'pip install ".[dem]"' in err:
+        pytest.skip("needs the dem extra (lammps)")
     assert rc == 0, err
     d = json.loads(out)
     assert set(RECORD) <= set(d)

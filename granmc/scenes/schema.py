@@ -113,7 +113,7 @@ class Kind:
 
 KINDS: dict[str, Kind] = {}
 # modules imported on the first lookup of an unregistered kind (they call register_kind)
-PLUGIN_MODULES: list[str] = []
+PLUGIN_MODULES: list[str] = ["granmc.scenes.dem"]
 
 
 def register_kind(kind: Kind, *, replace: bool = False) -> Kind:
