@@ -191,10 +191,10 @@ def sweep_base(path) -> tuple[str, dict]:
     from .load import load_resolved
     sc = load_resolved(path)
     kind = get_kind(sc["kind"])
-    if kind.command is None:
-        raise SceneError(str(path), "kind", f"scene kind {sc['kind']!r} has no command to sweep")
-    ns = build_parser().parse_args(kind.command(sc))
     names = [n for n in runners.get(sc["kind"]).parameters() if "." not in n]
+    if kind.command is None:     # no subcommand (dem-shear): the runner takes the scene's keys
+        return sc["kind"], {n: sc.get(n) for n in names}
+    ns = build_parser().parse_args(kind.command(sc))
     return sc["kind"], {n: getattr(ns, n) for n in names if hasattr(ns, n)}
 
 

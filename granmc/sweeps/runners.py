@@ -43,7 +43,7 @@ from ..results import OUTPUT_NAMES
 from .grid import COMPONENT_BASES, component_index, component_names
 
 __all__ = ["Param", "Runner", "StateRunner", "CouetteRunner", "register", "get", "kinds",
-           "register_scene_loader", "scene_loader", "META_COLUMNS", "warning_codes"]
+           "DemShearRunner", "register_scene_loader", "scene_loader", "META_COLUMNS", "warning_codes"]
 
 #: columns every row ends with, after the runner's outputs
 META_COLUMNS = (("seed", int), ("samples", int), ("seconds", float), ("method", str),
@@ -388,5 +388,83 @@ class CouetteRunner(Runner):
         return row
 
 
+# --------------------------------------------------------------------------
+# dem-shear: a LAMMPS homogeneous shear (granmc.dem)
+# --------------------------------------------------------------------------
+DEM_PARAMS = (("nu", float, None, "solid fraction", True), ("e", float, None, "restitution", True),
+              ("particles", int, 1000, "number of spheres", False),
+              ("strain", float, 200.0, "total shear strain", False),
+              ("stiffness", float, None, "k_n (default 2e4 shear_rate^2)", False),
+              ("max_overlap", float, None, "instead of stiffness: the largest binary overlap", False),
+              ("shear_rate", float, 1.0, "gamma_dot", False),
+              ("alpha", float, 1.0, "alpha of the J&S prediction", False),
+              ("g0", str, "carnahan-starling", "g0 model of the closure predictions", False),
+              ("nu_max", float, None, "divergence of g0 'lun-savage'", False),
+              ("dt_fraction", float, 50.0, "time step = contact time / dt_fraction", False),
+              ("block_strain", float, 0.05, "strain per averaging block", False))
+DEM_OBSERVABLES = ("T", "S", "N", "S_over_N")
+
+
+def _dem_label(name: str) -> str:
+    """Column prefix of a closure of :func:`granmc.dem.closure_set`."""
+    return "closed" if name.startswith("closed(") else name.replace("-", "_")
+
+
+class DemShearRunner(Runner):
+    """One LAMMPS homogeneous-shear run per point (:func:`granmc.dem.run_dem_shear`),
+    seeded by the point's seed.  Columns: the P components, T, S_over_N and the
+    pressure with their ``_stderr``, the overlaps, the effective sample count,
+    and per closure (``closed`` at the point's alpha, ``lun``,
+    ``lun_collisional``, ``lun_mfix``) the predicted T, S, N and S/N."""
+
+    kind = "dem-shear"
+
+    def parameters(self) -> dict[str, Param]:
+        from ..theory.g0 import G0_MODELS
+        return {n: Param(n, "--" + n.replace("_", "-"), t, d, tuple(G0_MODELS) if n == "g0" else None,
+                         h, req) for n, t, d, h, req in DEM_PARAMS}
+
+    def case(self, params: dict, seed: int = 0):
+        from ..dem import DemShear
+        kw = {n: params[n] for n, *_ in DEM_PARAMS if params.get(n) is not None}
+        for n in ("particles",):
+            if n in kw:
+                kw[n] = int(kw[n])
+        return DemShear(seed=int(seed) % (2 ** 31), **kw)
+
+    def validate(self, sweep) -> None:
+        for p in sweep.points():        # DemShear checks every key and combination
+            self.case(p.params)
+
+    def outputs(self, sweep):
+        from ..dem.result import _COMP, LUN_CLOSURES
+        cols = [f"P_{c}" for c in _COMP] + ["T", "S_over_N", "pressure"]
+        out = [(f"{c}{s}", float) for c in cols for s in ("", "_stderr")]
+        out += [(c, float) for c in ("overlap_max", "overlap_mean", "n_eff", "cut_strain")]
+        for name in ("closed",) + LUN_CLOSURES:
+            out += [(f"{_dem_label(name)}_{o}", float) for o in DEM_OBSERVABLES]
+        return out
+
+    def run(self, point) -> dict:
+        from ..dem import run_dem_shear
+        t0 = time.perf_counter()
+        case = self.case(point.params, point.seed)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = run_dem_shear(case)       # DemUnavailable propagates: no point can run
+        row = {}
+        for name, (v, se) in res.components().items():
+            row[name], row[name + "_stderr"] = v, se
+        row.update(overlap_max=res.overlap_max, overlap_mean=res.overlap_mean,
+                   n_eff=res.steady["n_eff"], cut_strain=res.steady["cut_strain"])
+        for name, block in res.closures.items():
+            for o in DEM_OBSERVABLES:
+                row[f"{_dem_label(name)}_{o}"] = block[o]["predicted"] if o in block else None
+        row.update(samples=int(res.run["steps"]), seconds=time.perf_counter() - t0, method="lammps",
+                   warnings=warning_codes(res, caught))
+        return row
+
+
 register("state", StateRunner())
 register("couette", CouetteRunner())
+register("dem-shear", DemShearRunner())
