@@ -5,7 +5,7 @@ import pathlib
 import pytest
 
 from granmc.cli import main
-from granmc.dem import INSTALL_HINT, DemUnavailable
+from granmc.dem import INSTALL_HINT, DemUnavailable, available
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "dem_shear.toml"
@@ -17,16 +17,7 @@ def run_cli(capsys, *argv):
     return rc, out, err
 
 
-def _have_lammps():
-    try:
-        from granmc.dem._lammps import lammps_module
-        lammps_module()
-        return True
-    except DemUnavailable:
-        return False
-
-
-needs_lammps = pytest.mark.skipif(not _have_lammps(), reason="needs the dem extra (lammps)")
+needs_lammps = pytest.mark.skipif(not available(), reason="needs the dem extra (lammps)")
 
 
 @pytest.fixture(scope="module")

@@ -4,6 +4,7 @@ import os
 import pytest
 
 from granmc.cli import main
+from granmc.dem import available
 from granmc.sweeps.store import read_rows
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -11,17 +12,7 @@ SCENE = os.path.join(ROOT, "scenes", "dem_shear.toml")
 TINY = ["--particles", "150", "--strain", "3"]
 
 
-def _have_lammps():
-    from granmc.dem import DemUnavailable
-    from granmc.dem._lammps import lammps_module
-    try:
-        lammps_module()
-        return True
-    except DemUnavailable:
-        return False
-
-
-pytestmark = pytest.mark.skipif(not _have_lammps(), reason="needs the dem extra (lammps)")
+pytestmark = pytest.mark.skipif(not available(), reason="needs the dem extra (lammps)")
 
 
 def no_seconds(rows):

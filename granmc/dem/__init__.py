@@ -12,13 +12,13 @@ Nothing here imports lammps until a run starts, so ``import granmc.dem``
 works without the extra; a run without it raises :class:`DemUnavailable`
 whose message is the install command.
 """
-from ._lammps import INSTALL_HINT, DemUnavailable
+from ._lammps import INSTALL_HINT, DemUnavailable, available
 from .contact import SpringDashpot, e_from_zeta, zeta_from_e
 from .check import hard_sphere_check, progress_bar
 from .predict import ShearPrediction, js_alpha_for, predict_shear
 from .result import (DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, DemShear, DemShearResult, closure_set,
                      run_dem_shear)
 
-__all__ = ["DemShear", "DemShearResult", "run_dem_shear", "DemUnavailable", "INSTALL_HINT",
+__all__ = ["DemShear", "DemShearResult", "run_dem_shear", "DemUnavailable", "INSTALL_HINT", "available",
            "SpringDashpot", "zeta_from_e", "e_from_zeta", "predict_shear", "ShearPrediction",
            "js_alpha_for", "closure_set", "hard_sphere_check", "progress_bar", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT"]

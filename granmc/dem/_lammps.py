@@ -14,7 +14,7 @@ import glob
 import os
 import sys
 
-__all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps"]
+__all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps", "available"]
 
 INSTALL_HINT = ('the DEM engine needs the "dem" extra: pip install ".[dem]" from a clone '
                 '(installs lammps and mpich)')
@@ -69,3 +69,12 @@ def new_lammps():
         lmp.close()
         raise DemUnavailable("this lammps build has no GRANULAR package; " + INSTALL_HINT)
     return lmp
+
+
+def available() -> bool:
+    """True when the ``lammps`` module (and its MPI runtime) imports."""
+    try:
+        lammps_module()
+        return True
+    except DemUnavailable:
+        return False
