@@ -53,7 +53,9 @@ def test_result_record(small):
     assert d["steady"]["blocks_used"] > 0 and d["steady"]["n_eff"] > 1
     assert d["run"]["steps"] > 0 and d["run"]["seconds"] > 0
     assert d["inputs"]["stiffness"] == 2e4 and d["inputs"]["nu"] == 0.3
-    assert set(d["closures"]) >= {"closed(alpha=1)", "lun"}
+    assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix"}
+    # the measured under-estimate of the T and stress SEs is stated on every result
+    assert "se-lower-bound" in {w["code"] for w in d["warnings"]}
     for name, block in d["closures"].items():
         for obs in ("T", "S", "N", "S_over_N"):
             c = block[obs]

@@ -45,7 +45,7 @@ def test_json_keys_and_closures(json_run):
         assert s["dem"] == d["S_over_N"] and s["predicted"] > 0
     # J&S at alpha = 1, e = 0.9: T = 3/(30 * 0.1) = 1 (gamma_dot = 1)
     assert abs(d["closures"]["closed(alpha=1)"]["T"]["predicted"] - 1.0) < 1e-9
-    assert {w["code"] for w in d["warnings"]} <= {"few-samples", "soft-contact", "not-steady"}
+    assert {w["code"] for w in d["warnings"]} <= {"few-samples", "soft-contact", "not-steady", "se-lower-bound"}
 
 
 @needs_lammps

@@ -253,6 +253,15 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
             "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
                            "are themselves uncertain; run a longer strain", value=n_eff, limit=10),
             ValidityWarning, stacklevel=4))
+    # measured, not modelled (benchmarks/dem_se_check.py, docs/dem.md): the replica
+    # scatter of T and of the stresses does not shrink with the averaging length
+    # within a run, so no within-run estimator can see it; S/N is unaffected
+    warnings.append(issue(WarningRecord(
+        "se-lower-bound", "the standard errors of T and of the stresses are lower bounds: independent "
+                          "replicas (seeds) scatter 1.7-2x more at N = 300 and 1.1-1.7x at N = 1000 "
+                          "(strain 20), by a run-to-run part that no within-run estimate sees; the S/N "
+                          "SE is honest (docs/dem.md); take T and stress SEs from replicas",
+        value=case.particles), ValidityWarning, stacklevel=4))
     ov_max = float(np.max(raw["overlap_max"][sl]))
     ov_mean = float(np.mean(raw["overlap_mean"][sl]))
     if ov_mean > SOFT_CONTACT_LIMIT:
