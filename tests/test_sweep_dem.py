@@ -44,6 +44,14 @@ def test_rows_have_dem_values_and_predictions(local):
         assert int(r["samples"]) > 0 and r["method"] == "lammps"
     # different points get different seeds (independent runs)
     assert rows[0]["seed"] != rows[1]["seed"]
+    # and the row is the run of that seed: rerun point 0 directly
+    from granmc.dem import DemShear, run_dem_shear
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = run_dem_shear(DemShear(nu=0.2, e=0.9, particles=150, strain=3,
+                                   seed=int(rows[0]["seed"]) % 2 ** 31))
+    assert float(rows[0]["T"]) == r.T and float(rows[0]["P_xz"]) == r.P[0, 2]
 
 
 def test_resume_and_dask_identical(local, tmp_path):
