@@ -443,33 +443,55 @@ def _fill_points(sv, shift, n, out):
                 q[j] ^= sv[j, c]
 
 
+@jit
+def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, out):
+    """Sum of the integrand over points i0..i1-1 of one scrambled Sobol' sequence
+    (direction numbers sv, shift), generated on the fly, into ``out``."""
+    d = sv.shape[0]
+    x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
+    c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
+    q = np.empty(d, dtype=np.int64)
+    u = np.empty(d)
+    acc = np.zeros(NOUT)
+    _sobol_block_start(sv, shift, i0, q)
+    for i in range(i0, i1):
+        for j in range(d):
+            u[j] = (q[j] + 0.5) * _SCALE
+        _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                     x1, x2, h, k, c1p, c2p, v)
+        for c in range(NOUT):
+            acc[c] += v[c]
+        if i + 1 < i1:
+            cz = _ctz(i + 1)
+            for j in range(d):
+                q[j] ^= sv[j, cz]
+    out[:] = acc
+
+
 @jit(parallel=True)
 def _sum_sobol(sv, shift, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
     """Per-block sums of the integrand over points start..n-1 of the scrambled
     Sobol' sequence (direction numbers sv, shift), generated on the fly."""
     nb = sums.shape[0]
-    d = sv.shape[0]
     for b in prange(nb):
-        x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
-        c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-        q = np.empty(d, dtype=np.int64)
-        u = np.empty(d)
-        acc = np.zeros(NOUT)
         i0 = start + b * BLOCK
-        i1 = min(n, i0 + BLOCK)
-        _sobol_block_start(sv, shift, i0, q)
-        for i in range(i0, i1):
-            for j in range(d):
-                u[j] = (q[j] + 0.5) * _SCALE
-            _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
-                         x1, x2, h, k, c1p, c2p, v)
-            for c in range(NOUT):
-                acc[c] += v[c]
-            if i + 1 < i1:
-                cz = _ctz(i + 1)
-                for j in range(d):
-                    q[j] ^= sv[j, cz]
-        sums[b, :] = acc
+        _sum_sobol_block(sv, shift, i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso, use_L,
+                         use_T, frame, sums[b])
+
+
+@jit(parallel=True)
+def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums3):
+    """:func:`_sum_sobol` for every scrambling r at once (sv3[r], shift2[r] ->
+    sums3[r]): one parallel loop over all (scrambling, block) pairs, so that small
+    extensions, with few blocks per scrambling, still fill every thread.  The
+    per-block sums are the same numbers as :func:`_sum_sobol` gives."""
+    ns, nb = sums3.shape[0], sums3.shape[1]
+    for t in prange(ns * nb):
+        r = t // nb
+        b = t - r * nb
+        i0 = start + b * BLOCK
+        _sum_sobol_block(sv3[r], shift2[r], i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso,
+                         use_L, use_T, frame, sums3[r, b])
 
 
 # ---------------------------------------------------------------- driver
@@ -584,6 +606,9 @@ class RQMCRun:
                       np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame])
         self._engines = [_sobol(self.d, self.seed, r) for r in range(self.n_scramble)]
         self._tables = [_tables(e) for e in self._engines] if self.in_kernel_points else None
+        if self.in_kernel_points:
+            self._sv3 = np.ascontiguousarray(np.stack([t[0] for t in self._tables]))
+            self._shift2 = np.ascontiguousarray(np.stack([t[1] for t in self._tables]))
         self.n = 0                                   # points per scrambling so far
         self._sums = np.zeros((self.n_scramble, NOUT))
 
@@ -597,12 +622,14 @@ class RQMCRun:
         if n <= self.n:
             return
         nb = -(-(n - self.n) // BLOCK)
+        if self.in_kernel_points:
+            sums3 = np.empty((self.n_scramble, nb, NOUT))
+            _sum_sobol_all(self._sv3, self._shift2, self.n, n, *self._args, sums3)
         for r in range(self.n_scramble):
-            sums = np.empty((nb, NOUT))
             if self.in_kernel_points:
-                sv, shift = self._tables[r]
-                _sum_sobol(sv, shift, self.n, n, *self._args, sums)
+                sums = sums3[r]
             else:
+                sums = np.empty((nb, NOUT))
                 pts = self._engines[r].random(n - self.n) + 0.5 * _SCALE
                 _sum_array(pts, *self._args, sums)
             for b in range(nb):                      # fixed order: thread-count independent
