@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             plot_profiles(res, args.plot)
         except ImportError:
-            raise UsageError("--plot needs matplotlib (pip install matplotlib)") from None
+            raise UsageError("--plot needs matplotlib: pip install \".[plot]\" from a clone") from None
     if args.json:
         emit_json(d)
     else:
