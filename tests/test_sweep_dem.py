@@ -42,6 +42,10 @@ def test_rows_have_dem_values_and_predictions(local):
         for c in ("lun", "lun_collisional", "lun_mfix"):
             assert float(r[f"{c}_T"]) > 0 and float(r[f"{c}_N"]) > 0
         assert int(r["samples"]) > 0 and r["method"] == "lammps"
+        # the scene's 4 replicas: between-replica SEs (t, 3 dof), within-run SEs beside them
+        assert int(r["replicas"]) == 4 and int(r["se_dof"]) == 3
+        for k in ("T", "S_over_N", "pressure"):
+            assert float(r[k + "_within_stderr"]) > 0
     # different points get different seeds (independent runs)
     assert rows[0]["seed"] != rows[1]["seed"]
     # and the row is the run of that seed: rerun point 0 directly
@@ -50,8 +54,10 @@ def test_rows_have_dem_values_and_predictions(local):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = run_dem_shear(DemShear(nu=0.2, e=0.9, particles=150, strain=3,
-                                   seed=int(rows[0]["seed"]) % 2 ** 31))
+                                   seed=int(rows[0]["seed"]) % 2 ** 31, replicas=4))
     assert float(rows[0]["T"]) == r.T and float(rows[0]["P_xz"]) == r.P[0, 2]
+    assert float(rows[0]["T_stderr"]) == r.T_stderr
+    assert float(rows[0]["T_within_stderr"]) == r.within_run_stderr["T"]
 
 
 def test_resume_and_dask_identical(local, tmp_path):

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..integrals.estimator import normal_equivalent_z
 from ..errors import ConvergenceError, InputError, ValidityWarning, WarningRecord, issue
 from ..results import Result
 from ..theory.g0 import get_g0
@@ -70,6 +71,14 @@ class DemShear:
         Time step = contact time / dt_fraction (default 50, >= 10).
     block_strain : float
         Strain per averaging block (default 0.05).
+    replicas : int
+        Independent LAMMPS runs R (>= 1, default 1).  Replica r is seeded by
+        ``numpy.random.SeedSequence(seed, spawn_key=(r,))`` (= the r-th child of
+        ``SeedSequence(seed).spawn``).  With R >= 2 every reported value is the
+        mean of the R replica means and its SE the between-replica standard
+        deviation / sqrt(R), Student t with R - 1 dof (``se_dof``): honest, as
+        it sees each run's own offset that within-run SEs miss (docs/dem.md).
+        With R = 1 the within-run SEs are reported (``se-lower-bound``).
     """
 
     nu: float
@@ -85,6 +94,7 @@ class DemShear:
     nu_max: float | None = None
     dt_fraction: float = 50.0
     block_strain: float = 0.05
+    replicas: int = 1
 
     def __post_init__(self):
         check_real("nu", self.nu, lo=0.0, hi=0.6, lo_open=True)
@@ -97,6 +107,7 @@ class DemShear:
         self.g0_model().check(self.nu)     # refuses an unknown model, a stray nu_max, nu >= nu_max
         check_real("dt_fraction", self.dt_fraction, lo=10.0)
         check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
+        check_int("replicas", self.replicas, 1)
         if self.stiffness is not None and self.max_overlap is not None:
             raise InputError("give stiffness or max_overlap, not both")
         if self.stiffness is not None:
@@ -126,6 +137,13 @@ class DemShear:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def replica_seeds(self) -> list:
+        """The SeedSequence of each replica: ``SeedSequence(seed).spawn(replicas)``, i.e.
+        replica r has ``spawn_key=(r,)``.  A single run (replicas = 1) uses ``seed`` itself."""
+        if self.replicas == 1:
+            return [self.seed]
+        return np.random.SeedSequence(self.seed).spawn(self.replicas)
 
 
 LUN_CLOSURES = ("lun", "lun-collisional", "lun-mfix")
@@ -182,6 +200,11 @@ class DemShearResult(Result):
     run: dict
     closures: dict
     warnings: list = field(default_factory=list)
+    replicas: int = 1
+    se_dof: int | None = None          # R - 1 when the SEs are between-replica (Student t)
+    replica_means: dict | None = None  # observable -> the R replica means (R >= 2)
+    within_run_stderr: dict | None = None  # observable -> within-run SE of the replica average
+    replica_results: list | None = field(default=None, repr=False, compare=False)
     series: dict | None = field(default=None, repr=False, compare=False)   # the raw block series
 
     @property
@@ -206,7 +229,9 @@ class DemShearResult(Result):
                     pressure=self.pressure, pressure_stderr=self.pressure_stderr,
                     overlap_max=self.overlap_max, overlap_mean=self.overlap_mean,
                     profile_slope=self.profile_slope, profile_slope_stderr=self.profile_slope_stderr,
-                    steady=self.steady, run=self.run, closures=self.closures)
+                    steady=self.steady, run=self.run, closures=self.closures,
+                    replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means,
+                    within_run_stderr=self.within_run_stderr)
 
 
 def _tensor(v6):
@@ -216,13 +241,31 @@ def _tensor(v6):
     return m
 
 
-def _compare(pred: float, dem: float, se: float) -> dict:
+def _compare(pred: float, dem: float, se: float, dof: int | None = None) -> dict:
+    # with between-replica SEs (pred - dem)/se is Student t with dof = R - 1: report its
+    # normal-equivalent, as rqmc estimates do, so every z reads on the N(0, 1) scale
+    t = (pred - dem) / se if se > 0 else math.nan
     return dict(predicted=pred, dem=dem, dem_stderr=se,
                 rel_dev=(pred - dem) / dem if dem != 0 else math.nan,
-                z=(pred - dem) / se if se > 0 else math.nan)
+                z=float(normal_equivalent_z(t, dof)), z_dof=dof)
 
 
-def analyse(case: DemShear, raw: dict) -> DemShearResult:
+def _closures(case: DemShear, T, T_se, P, Pse, SN, SN_se, dof=None) -> dict:
+    S, N = -P[0, 2], P[2, 2]
+    closures = {}
+    for name, clo in closure_set(case.e, case.alpha, case.g0, case.nu_max).items():
+        try:
+            p = predict_shear(clo, case.nu, case.shear_rate, name=name)
+        except ConvergenceError as exc:
+            closures[name] = dict(error=str(exc))
+            continue
+        closures[name] = dict(T=_compare(p.T, T, T_se, dof), S=_compare(p.S, S, Pse[0, 2], dof),
+                              N=_compare(p.N, N, Pse[2, 2], dof),
+                              S_over_N=_compare(p.S_over_N, SN, SN_se, dof))
+    return closures
+
+
+def analyse(case: DemShear, raw: dict, *, lower_bound_warning: bool = True) -> DemShearResult:
     """Steady-state detection, standard errors and closure comparison of one run."""
     warnings = []
     Ptot = raw["P_kin"] + raw["P_col"]
@@ -256,12 +299,13 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
     # measured, not modelled (benchmarks/dem_se_check.py, docs/dem.md): the replica
     # scatter of T and of the stresses does not shrink with the averaging length
     # within a run, so no within-run estimator can see it; S/N is unaffected
-    warnings.append(issue(WarningRecord(
-        "se-lower-bound", "the standard errors of T and of the stresses are lower bounds: independent "
-                          "replicas (seeds) scatter 1.7-2x more at N = 300 and 1.1-1.7x at N = 1000 "
-                          "(strain 20), by a run-to-run part that no within-run estimate sees; the S/N "
-                          "SE is honest (docs/dem.md); take T and stress SEs from replicas",
-        value=case.particles), ValidityWarning, stacklevel=4))
+    if lower_bound_warning:
+        warnings.append(issue(WarningRecord(
+            "se-lower-bound", "the standard errors of T and of the stresses are lower bounds: independent "
+                              "replicas (seeds) scatter 1.7-2x more at N = 300 and 1.1-1.7x at N = 1000 "
+                              "(strain 20), by a run-to-run part that no within-run estimate sees; the "
+                              "S/N SE is honest (docs/dem.md); run replicas >= 2 for honest SEs",
+            value=case.particles), ValidityWarning, stacklevel=4))
     ov_max = float(np.max(raw["overlap_max"][sl]))
     ov_mean = float(np.mean(raw["overlap_mean"][sl]))
     if ov_mean > SOFT_CONTACT_LIMIT:
@@ -277,19 +321,7 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
             value=sslope.mean, limit=1.0), ValidityWarning, stacklevel=4))
     P = _tensor([s.mean for s in stats_t])
     Pse = _tensor([s.stderr for s in stats_t])
-    gd = case.shear_rate
-    S, N = -P[0, 2], P[2, 2]
-    closures = {}
-    for name, clo in closure_set(case.e, case.alpha, case.g0, case.nu_max).items():
-        try:
-            p = predict_shear(clo, case.nu, gd, name=name)
-        except ConvergenceError as exc:
-            closures[name] = dict(error=str(exc))
-            continue
-        closures[name] = dict(T=_compare(p.T, sT.mean, sT.stderr),
-                              S=_compare(p.S, S, Pse[0, 2]),
-                              N=_compare(p.N, N, Pse[2, 2]),
-                              S_over_N=_compare(p.S_over_N, sSN.mean, sSN.stderr))
+    closures = _closures(case, sT.mean, sT.stderr, P, Pse, sSN.mean, sSN.stderr)
     steady_info = dict(rule="MSER on T, P_zz and P_xz; the latest cut", cut_block=cut,
                        cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
                        blocks_used=n - cut, n_eff=n_eff,
@@ -309,10 +341,85 @@ def analyse(case: DemShear, raw: dict) -> DemShearResult:
         steady=steady_info, run=run, closures=closures, warnings=warnings, series=raw)
 
 
+# observables combined over replicas: name -> (value of a replica result, its within-run SE)
+_SCALARS = ("T", "S_over_N", "pressure", "profile_slope")
+_TENSORS = ("P", "P_kinetic", "P_collisional")
+
+
+def combine_replicas(case: DemShear, reps: list) -> DemShearResult:
+    """The result of R >= 2 independent replicas (each analysed by :func:`analyse`).
+
+    Every value is the mean of the R replica means and its SE the sample standard
+    deviation of the replica means / sqrt(R), a Student t with R - 1 dof
+    (``se_dof``).  S/N is the mean of the per-replica ratios -P_xz/P_zz: each
+    ratio of time averages is biased by O(1/n_eff) relative (a few 1e-4 here, far
+    below its SE), and the mean of R unbiased-to-that-order, independent ratios
+    keeps the plain t interval; the ratio of the mean stresses would need a delta
+    method across replicas for the same O(1/n) gain.  ``within_run_stderr``
+    holds sqrt(sum se_r^2)/R of the within-run SEs, for comparison.
+    """
+    R = len(reps)
+
+    def stack(name):
+        return np.array([getattr(r, name) for r in reps], dtype=float)
+
+    def mean_se(a):
+        return a.mean(axis=0), a.std(axis=0, ddof=1) / math.sqrt(R)
+
+    def within(name):
+        return np.sqrt(np.sum(stack(name + "_stderr") ** 2, axis=0)) / R
+
+    vals, ses, means, wrs = {}, {}, {}, {}
+    for name in _SCALARS + _TENSORS:
+        a = stack(name)
+        vals[name], ses[name] = mean_se(a)
+        means[name] = a
+        wrs[name] = within(name)
+    dof = R - 1
+    P, Pse = vals["P"], ses["P"]
+    closures = _closures(case, float(vals["T"]), float(ses["T"]), P, Pse, float(vals["S_over_N"]),
+                         float(ses["S_over_N"]), dof)
+    warnings, seen = [], set()
+    for r in reps:
+        for w in r.warnings:
+            if w.code not in seen:
+                seen.add(w.code)
+                warnings.append(w)
+    steady_info = dict(rule=reps[0].steady["rule"] + f"; per replica, {R} replicas",
+                       cut_strain=max(r.steady["cut_strain"] for r in reps),
+                       blocks_used=sum(r.steady["blocks_used"] for r in reps),
+                       n_eff=sum(r.steady["n_eff"] for r in reps), replicas=[r.steady for r in reps])
+    run = dict(steps=sum(r.run["steps"] for r in reps), dt=reps[0].run["dt"],
+               block_steps=reps[0].run["block_steps"], box=reps[0].run["box"],
+               seconds=sum(r.run["seconds"] for r in reps),
+               contacts_mean=float(np.mean([r.run["contacts_mean"] for r in reps])),
+               seeds=[dict(entropy=case.seed, spawn_key=[k]) for k in range(R)])
+    ts = [r.run["T_snapshot"] for r in reps]
+    if all(t is not None for t in ts):
+        run["T_snapshot"], run["T_snapshot_stderr"] = (float(x) for x in mean_se(np.array(ts)))
+    f = {k: (float(v) if np.ndim(v) == 0 else v) for k, v in vals.items()}
+    g = {k: (float(v) if np.ndim(v) == 0 else v) for k, v in ses.items()}
+    return DemShearResult(
+        case=case, P=f["P"], P_stderr=g["P"], P_kinetic=f["P_kinetic"], P_kinetic_stderr=g["P_kinetic"],
+        P_collisional=f["P_collisional"], P_collisional_stderr=g["P_collisional"],
+        T=f["T"], T_stderr=g["T"], S_over_N=f["S_over_N"], S_over_N_stderr=g["S_over_N"],
+        pressure=f["pressure"], pressure_stderr=g["pressure"],
+        overlap_max=max(r.overlap_max for r in reps),
+        overlap_mean=float(np.mean([r.overlap_mean for r in reps])),
+        profile_slope=f["profile_slope"], profile_slope_stderr=g["profile_slope"],
+        steady=steady_info, run=run, closures=closures, warnings=warnings, replicas=R, se_dof=dof,
+        replica_means={k: v.tolist() for k, v in means.items()},
+        within_run_stderr={k: (float(v) if np.ndim(v) == 0 else v.tolist()) for k, v in wrs.items()},
+        replica_results=reps)
+
+
 def run_dem_shear(case: DemShear, progress=None) -> DemShearResult:
     """Run ``case`` with LAMMPS and analyse it.
 
-    ``progress(strain_done, strain_total)`` is called after every block.
+    With ``case.replicas`` = R >= 2, R independent runs seeded by
+    :meth:`DemShear.replica_seeds`, combined by :func:`combine_replicas`.
+    ``progress(strain_done, strain_total)`` is called after every block
+    (strain counted over all replicas).
     Raises :class:`~granmc.dem.DemUnavailable` (an ImportError) with the
     install command when lammps is missing.
     """
@@ -322,8 +429,17 @@ def run_dem_shear(case: DemShear, progress=None) -> DemShearResult:
         raise InputError(f"case must be a DemShear, got {type(case).__name__}")
     contact = case.contact()
     T0 = case.js_temperature()
-    raw = run_lammps_shear(nu=case.nu, n_particles=case.particles, contact=contact,
-                           shear_rate=case.shear_rate, strain=case.strain,
-                           dt_fraction=case.dt_fraction, T0=T0, seed=case.seed,
-                           block_strain=case.block_strain, progress=progress)
-    return analyse(case, raw)
+    R = case.replicas
+    reps = []
+    for r, seed in enumerate(case.replica_seeds()):
+        prog = None
+        if progress is not None:
+            prog = (lambda done, total, r=r: progress(r * total + done, R * total))
+        raw = run_lammps_shear(nu=case.nu, n_particles=case.particles, contact=contact,
+                               shear_rate=case.shear_rate, strain=case.strain,
+                               dt_fraction=case.dt_fraction, T0=T0, seed=seed,
+                               block_strain=case.block_strain, progress=prog)
+        reps.append(analyse(case, raw, lower_bound_warning=R == 1))
+    if R == 1:
+        return reps[0]
+    return combine_replicas(case, reps)

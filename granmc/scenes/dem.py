@@ -35,11 +35,13 @@ DEM_KEYS = {
     "dt_fraction": Key("dt_fraction", "float", 50.0, "time step = contact time / dt_fraction", lo=10.0),
     "block_strain": Key("block_strain", "float", 0.05, "strain per averaging block", lo=0.0,
                         lo_open=True),
+    "replicas": Key("replicas", "int", 4, "independent runs (seeds spawned from seed); the SEs are "
+                    "their scatter / sqrt(replicas), Student t with replicas - 1 dof", lo=1),
     "hard_sphere_check": Key("hard_sphere_check", "bool", False,
                              "also run x5 stiffness and 2N particles and compare (3 runs)"),
 }
 CASE_FIELDS = ("nu", "e", "particles", "strain", "stiffness", "max_overlap", "shear_rate", "seed",
-               "alpha", "g0", "nu_max", "dt_fraction", "block_strain")
+               "alpha", "g0", "nu_max", "dt_fraction", "block_strain", "replicas")
 
 
 def make_case(sc: dict):
@@ -83,7 +85,9 @@ def execute_dem_shear(sc: dict) -> SceneRun:
               "steady": d["steady"]["rule"], "g0": case.g0}
     computed = [{"name": "dem", "kind": "simulation",
                  "reason": f"{case.particles} spheres to strain {case.strain:g}: P, T, S/N with "
-                           "autocorrelation-corrected SEs after the MSER cut"},
+                           "autocorrelation-corrected SEs after the MSER cut" if case.replicas == 1 else
+                           f"{case.replicas} x {case.particles} spheres to strain {case.strain:g}: P, T, S/N "
+                           f"means of the replicas, SEs from their scatter (t, {case.replicas - 1} dof)"},
                 {"name": "closures", "kind": "prediction",
                  "reason": f"{', '.join(d['closures'])}: production = dissipation at nu = {case.nu:g}"}]
     skipped = []
@@ -107,6 +111,9 @@ def _text(res, d) -> str:
             ("steady", f"cut at strain {d['steady']['cut_strain']:.3g}, "
                        f"{d['steady']['n_eff']:.1f} effective samples"),
             ("run", f"{d['run']['steps']} steps, {d['run']['seconds']:.1f} s")]
+    if res.replicas > 1:
+        rows.append(("replicas", f"{res.replicas} independent runs: SE = scatter / sqrt({res.replicas}), "
+                                    f"t with {res.se_dof} dof; z normal-equivalent"))
     lines = [f"{a:<9} {b}" for a, b in rows]
     lines.append(f"\n{'closure':<18} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7} "
                  f"{'N':>9} {'dev':>7}")

@@ -420,7 +420,8 @@ DEM_PARAMS = (("nu", float, None, "solid fraction", True), ("e", float, None, "r
               ("g0", str, "carnahan-starling", "g0 model of the closure predictions", False),
               ("nu_max", float, None, "divergence of g0 'lun-savage'", False),
               ("dt_fraction", float, 50.0, "time step = contact time / dt_fraction", False),
-              ("block_strain", float, 0.05, "strain per averaging block", False))
+              ("block_strain", float, 0.05, "strain per averaging block", False),
+              ("replicas", int, 4, "independent runs; SEs from their scatter (t, replicas-1 dof)", False))
 DEM_OBSERVABLES = ("T", "S", "N", "S_over_N")
 
 
@@ -432,7 +433,9 @@ def _dem_label(name: str) -> str:
 class DemShearRunner(Runner):
     """One LAMMPS homogeneous-shear run per point (:func:`granmc.dem.run_dem_shear`),
     seeded by the point's seed.  Columns: the P components, T, S_over_N and the
-    pressure with their ``_stderr``, the overlaps, the effective sample count,
+    pressure with their ``_stderr`` (between-replica with ``replicas`` >= 2, Student t
+    with ``se_dof`` = replicas - 1; ``T_within_stderr``, ``S_over_N_within_stderr``
+    and ``pressure_within_stderr`` are the within-run SEs for comparison), the overlaps, the effective sample count,
     and per closure (``closed`` at the point's alpha, ``lun``,
     ``lun_collisional``, ``lun_mfix``) the predicted T, S, N and S/N."""
 
@@ -446,7 +449,7 @@ class DemShearRunner(Runner):
     def case(self, params: dict, seed: int = 0):
         from ..dem import DemShear
         kw = {n: params[n] for n, *_ in DEM_PARAMS if params.get(n) is not None}
-        for n in ("particles",):
+        for n in ("particles", "replicas"):
             if n in kw:
                 kw[n] = int(kw[n])
         return DemShear(seed=int(seed) % (2 ** 31), **kw)
@@ -459,7 +462,9 @@ class DemShearRunner(Runner):
         from ..dem.result import _COMP, LUN_CLOSURES
         cols = [f"P_{c}" for c in _COMP] + ["T", "S_over_N", "pressure"]
         out = [(f"{c}{s}", float) for c in cols for s in ("", "_stderr")]
+        out += [(f"{c}_within_stderr", float) for c in ("T", "S_over_N", "pressure")]
         out += [(c, float) for c in ("overlap_max", "overlap_mean", "n_eff", "cut_strain")]
+        out += [("replicas", int), ("se_dof", int)]
         for name in ("closed",) + LUN_CLOSURES:
             out += [(f"{_dem_label(name)}_{o}", float) for o in DEM_OBSERVABLES]
         return out
@@ -475,7 +480,11 @@ class DemShearRunner(Runner):
         for name, (v, se) in res.components().items():
             row[name], row[name + "_stderr"] = v, se
         row.update(overlap_max=res.overlap_max, overlap_mean=res.overlap_mean,
-                   n_eff=res.steady["n_eff"], cut_strain=res.steady["cut_strain"])
+                   n_eff=res.steady["n_eff"], cut_strain=res.steady["cut_strain"],
+                   replicas=res.replicas, se_dof=res.se_dof)
+        for c in ("T", "S_over_N", "pressure"):
+            row[f"{c}_within_stderr"] = (res.within_run_stderr[c] if res.within_run_stderr
+                                         else row[f"{c}_stderr"])
         for name, block in res.closures.items():
             for o in DEM_OBSERVABLES:
                 row[f"{_dem_label(name)}_{o}"] = block[o]["predicted"] if o in block else None
