@@ -45,7 +45,11 @@ def test_json_keys_and_closures(json_run):
         assert s["dem"] == d["S_over_N"] and s["predicted"] > 0
     # J&S at alpha = 1, e = 0.9: T = 3/(30 * 0.1) = 1 (gamma_dot = 1)
     assert abs(d["closures"]["closed(alpha=1)"]["T"]["predicted"] - 1.0) < 1e-9
-    assert {w["code"] for w in d["warnings"]} <= {"few-samples", "soft-contact", "not-steady", "se-lower-bound"}
+    assert {w["code"] for w in d["warnings"]} <= {"few-samples", "soft-contact", "not-steady"}
+    # the scene's 4 replicas: between-replica SEs, Student t with 3 dof, no se-lower-bound
+    assert d["scene"]["replicas"] == 4 and d["replicas"] == 4 and d["se_dof"] == 3
+    assert len(d["replica_means"]["T"]) == 4 and d["within_run_stderr"]["T"] > 0
+    assert d["closures"]["lun"]["T"]["z_dof"] == 3
 
 
 @needs_lammps
@@ -77,6 +81,7 @@ def test_g0_and_alpha_reach_the_predictions(tmp_path, monkeypatch, capsys):
     ('nu = 0.3\ne = 0.9\ng0 = "torquato"\nnu_max = 0.6', "nu_max"),
     ('nu = 0.3\ne = 0.9\nstrain = 0.2', "strain"),
     ('e = 0.9', "nu"),
+    ('nu = 0.3\ne = 0.9\nreplicas = 0', "replicas"),
 ])
 def test_bad_scene_one_line_exit_2(tmp_path, capsys, text, key):
     p = tmp_path / "bad.toml"
