@@ -67,6 +67,8 @@ def test_replicas_are_spawned_independent_streams(rep):
 
 def test_se_lower_bound_only_without_replicas(rep):
     assert "se-lower-bound" not in {w.code for w in rep.warnings}
+    codes = [w.code for w in rep.warnings]
+    assert len(codes) == len(set(codes)) and all(w.where["replicas"] <= R for w in rep.warnings)
     # R = 1 keeps it (also asserted in test_dem_shear.py)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import warnings as _warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -379,12 +380,17 @@ def combine_replicas(case: DemShear, reps: list) -> DemShearResult:
     P, Pse = vals["P"], ses["P"]
     closures = _closures(case, float(vals["T"]), float(ses["T"]), P, Pse, float(vals["S_over_N"]),
                          float(ses["S_over_N"]), dof)
-    warnings, seen = [], set()
+    # each code once, with the number of replicas that raised it (the first one's value)
+    warnings, firsts, counts = [], {}, {}
     for r in reps:
         for w in r.warnings:
-            if w.code not in seen:
-                seen.add(w.code)
-                warnings.append(w)
+            firsts.setdefault(w.code, w)
+            counts[w.code] = counts.get(w.code, 0) + 1
+    for code, w in firsts.items():
+        where = dict(w.where or {}, replicas=counts[code])
+        warnings.append(issue(WarningRecord(code, f"in {counts[code]} of {R} replicas: {w.message}",
+                                            value=w.value, limit=w.limit, where=where),
+                              ValidityWarning, stacklevel=4))
     steady_info = dict(rule=reps[0].steady["rule"] + f"; per replica, {R} replicas",
                        cut_strain=max(r.steady["cut_strain"] for r in reps),
                        blocks_used=sum(r.steady["blocks_used"] for r in reps),
@@ -439,7 +445,9 @@ def run_dem_shear(case: DemShear, progress=None) -> DemShearResult:
                                shear_rate=case.shear_rate, strain=case.strain,
                                dt_fraction=case.dt_fraction, T0=T0, seed=seed,
                                block_strain=case.block_strain, progress=prog)
-        reps.append(analyse(case, raw, lower_bound_warning=R == 1))
-    if R == 1:
-        return reps[0]
+        if R == 1:
+            return analyse(case, raw)
+        with _warnings.catch_warnings():     # issued once, merged, by combine_replicas
+            _warnings.simplefilter("ignore", ValidityWarning)
+            reps.append(analyse(case, raw, lower_bound_warning=False))
     return combine_replicas(case, reps)
