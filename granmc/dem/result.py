@@ -168,16 +168,20 @@ def closure_set(e: float, alpha: float, g0=None, nu_max: float | None = None) ->
 
 @dataclass
 class DemShearResult(Result):
-    """Stresses and temperature of one DEM run, with standard errors.
+    """Stresses and temperature of a DEM case, with standard errors.
 
     ``P`` is the 3x3 stress (kinetic + collisional), compressive positive
     (J&S and LAMMPS convention); ``P_kinetic`` and ``P_collisional`` its parts.
-    All ``*_stderr`` are autocorrelation-corrected standard errors of the
-    steady-state mean (:mod:`granmc.dem.steady`).  Measured against replicas
-    (docs/dem.md): the S/N SE is honest; the SEs of T and of the stresses are
-    too small in short runs of small systems (about 2x at N = 300, 1.3-1.4x
-    at N = 1000, strain 20); treat them as lower bounds.  ``series`` holds the raw
-    block series of the run (not part of ``to_dict``), for re-analysis.
+    With ``replicas`` = 1 all ``*_stderr`` are autocorrelation-corrected
+    within-run standard errors of the steady-state mean (:mod:`granmc.dem.steady`).
+    Measured against replicas (docs/dem.md): the S/N SE is honest; the SEs of T
+    and of the stresses are too small (about 2x at N = 300, 1.3-1.4x at
+    N = 1000, strain 20): lower bounds (warning ``se-lower-bound``).  With
+    ``replicas`` = R >= 2 (:func:`combine_replicas`) every value is the mean of
+    the R replica means and its SE the between-replica sd / sqrt(R), Student t
+    with ``se_dof`` = R - 1 (honest, measured); ``replica_means``,
+    ``within_run_stderr`` and ``replica_results`` keep the parts.  ``series``
+    holds the raw block series of a single run (not part of ``to_dict``).
     """
 
     case: DemShear
