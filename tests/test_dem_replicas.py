@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from granmc.dem import DemShear, available, run_dem_shear
+from granmc.dem import DemShear, run_dem_shear
 from granmc.errors import InputError
 
-pytestmark = pytest.mark.skipif(not available(), reason="needs the dem extra (lammps)")
 R = 3
 SEED = 4
 

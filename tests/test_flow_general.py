@@ -49,14 +49,12 @@ def test_scaling_and_general_paths_agree(kind, case):
     assert b.lam == pytest.approx(a.lam, rel=1e-9)
 
 
-@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("kind, cls", [("closed", "general"), ("lun", "general"),
+                                       ("closed", "scaling")])   # full Lun has no scaling structure
 @pytest.mark.parametrize("mode", ["none", "mean", "full"])
-@pytest.mark.parametrize("cls", ["general", "scaling"])
 def test_jacobian_matches_finite_differences(kind, mode, cls):
     """The analytic sparse Jacobian of each problem object, column by column."""
     from granmc.flow.problems import ScalingCouetteProblem
-    if cls == "scaling" and kind == "lun":
-        pytest.skip("no scaling structure")
     cl = make_closure(kind, 0.8, g0="lun-savage")
     Prob = CouetteProblem if cls == "general" else ScalingCouetteProblem
     prob = Prob(cl, gap=5.0, n=9, z0=0.0, dU=1.0, Qb=0.01, Qt=0.02, N=1.0,

@@ -8,7 +8,7 @@ import pytest
 from granmc.cli import main
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-mpl_image = pytest.importorskip("matplotlib.image")
+import matplotlib.image as mpl_image
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +78,6 @@ def test_missing_matplotlib_one_line_install_hint(state_csv, tmp_path):
 
 
 def test_plot_parquet(tmp_path):
-    pytest.importorskip("pyarrow")
     out = tmp_path / "s.parquet"
     assert main(["sweep", "--e", "0.5,0.7,0.9", "--shear", "0.1", "--samples", "20000", "--out", str(out),
                  "--workers", "1", "--quiet"]) == 0

@@ -145,8 +145,8 @@ gradient33 = st.lists(gradient3, min_size=3, max_size=3)
 nus = st.one_of(st.floats(1e-300, 1.0, exclude_max=True), st.sampled_from([1e-12, 0.5, 0.64, 0.99, 1 - 1e-12]))
 es = st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 1.0]))
 alphas = st.one_of(st.floats(0.0, 10.0), _logu(-300, 300), st.just(0.0))
-# sigma within 1e-100..1e100: beyond it sigma**3 itself leaves float range (see
-# test_closed_form_extreme_sigma_is_input_error, an xfail for that bug)
+# sigma within 1e-100..1e100: beyond it sigma**3 leaves float range and FlowState
+# refuses it (test_closed_form_extreme_sigma_is_input_error)
 wide_state = st.builds(
     lambda nu, e, alpha, T, sigma, m, gu, gT, gn: dict(nu=nu, e=e, alpha=alpha, T=T, sigma=sigma, m=m,
                                                        grad_u=gu, grad_T=gT, grad_nu=gn),

@@ -181,10 +181,6 @@ def test_strict_exit_4(tmp_path, capsys):
 def test_every_example_scene_runs(path, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                 # a plot path would land here
     rc, out, err = run_cli(capsys, "run", str(path), "--json")
-    if rc == 2 and "has no g0 models" in err:
-        pytest.skip("needs the g0 models of issue 8 (merged separately)")
-    if rc == 2 and 'pip install ".[dem]"' in err:
-        pytest.skip("needs the dem extra (lammps)")
     assert rc == 0, err
     d = json.loads(out)
     assert set(RECORD) <= set(d)
@@ -343,7 +339,6 @@ def test_not_converged_exit_3_with_json(tmp_path, capsys):
 
 
 def test_plot_key_writes_the_profile(tmp_path, capsys, monkeypatch):
-    pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)
     p = write(tmp_path, 'kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05\npoints = 41\n'
                         'plot = "profiles.png"')

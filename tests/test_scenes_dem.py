@@ -5,7 +5,7 @@ import pathlib
 import pytest
 
 from granmc.cli import main
-from granmc.dem import INSTALL_HINT, DemUnavailable, available
+from granmc.dem import INSTALL_HINT, DemUnavailable
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "dem_shear.toml"
@@ -17,7 +17,6 @@ def run_cli(capsys, *argv):
     return rc, out, err
 
 
-needs_lammps = pytest.mark.skipif(not available(), reason="needs the dem extra (lammps)")
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +29,6 @@ def json_run():
     return rc, json.loads(out.getvalue()), err.getvalue()
 
 
-@needs_lammps
 def test_json_keys_and_closures(json_run):
     rc, d, err = json_run
     assert rc == 0, err
@@ -52,7 +50,6 @@ def test_json_keys_and_closures(json_run):
     assert d["closures"]["lun"]["T"]["z_dof"] == 3
 
 
-@needs_lammps
 def test_text_table(capsys):
     rc, out, _ = run_cli(capsys, "run", str(SCENE))
     assert rc == 0

@@ -127,7 +127,7 @@ def test_row_reproduced_bit_for_bit_by_granmc_estimate(tmp_path, capsys):
 
 
 def test_workers_1_2_and_local_cluster_identical(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     sw = state_sweep()
     run_sweep(sw, str(tmp_path / "w1.csv"), workers=1, quiet=True)
     run_sweep(sw, str(tmp_path / "w2.csv"), workers=2, quiet=True)
@@ -309,7 +309,7 @@ def _zombie(pid):
 
 # ---------------------------------------------------------------- outputs, formats, CLI
 def test_parquet_output(tmp_path):
-    pq = pytest.importorskip("pyarrow.parquet")
+    import pyarrow.parquet as pq
     sw = state_sweep()
     out = tmp_path / "s.parquet"
     run_sweep(sw, str(out), workers=1, quiet=True)

@@ -4,7 +4,6 @@ import os
 import pytest
 
 from granmc.cli import main
-from granmc.dem import available
 from granmc.sweeps.store import read_rows
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -12,7 +11,6 @@ SCENE = os.path.join(ROOT, "scenes", "dem_shear.toml")
 TINY = ["--particles", "150", "--strain", "3"]
 
 
-pytestmark = pytest.mark.skipif(not available(), reason="needs the dem extra (lammps)")
 
 
 def no_seconds(rows):
@@ -65,7 +63,7 @@ def test_resume_and_dask_identical(local, tmp_path):
     assert rc == 0
     ref = no_seconds(read_rows(local)[1])
     assert len(ref) == 2
-    distributed = pytest.importorskip("distributed")
+    import distributed
     out = str(tmp_path / "dask.csv")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   protocol="tcp", host="127.0.0.1", dashboard_address=None) as cl:
