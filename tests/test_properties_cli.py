@@ -84,9 +84,9 @@ def estimate_argv(draw):
     return argv
 
 
-@_settings(120)
-@given(argv=estimate_argv())
-def test_cli_estimate_any_arguments(argv):
+def _run_checked(argv):
+    """Run the CLI; every exit status is a documented one, no traceback, and a
+    usage error (2) is one line on stderr with nothing on stdout."""
     rc, out, err = _run(argv)
     assert rc in DOCUMENTED, (argv, rc, err)
     assert "Traceback" not in err
@@ -94,6 +94,13 @@ def test_cli_estimate_any_arguments(argv):
         lines = [ln for ln in err.splitlines() if ln.strip()]
         assert len(lines) == 1 and lines[0].startswith("granmc: error:"), err
         assert out == ""
+    return rc, out, err
+
+
+@_settings(120)
+@given(argv=estimate_argv())
+def test_cli_estimate_any_arguments(argv):
+    rc, out, err = _run_checked(argv)
     if rc in (0, 4) and "--json" in argv:
         d = _strict(out)
         assert _finite_json({k: d[k] for k in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr")})
@@ -126,12 +133,7 @@ def shear_argv(draw):
 @_settings(120)
 @given(argv=shear_argv())
 def test_cli_shear_any_arguments(argv):
-    rc, out, err = _run(argv)
-    assert rc in DOCUMENTED, (argv, rc, err)
-    assert "Traceback" not in err
-    if rc == 2:
-        lines = [ln for ln in err.splitlines() if ln.strip()]
-        assert len(lines) == 1 and lines[0].startswith("granmc: error:"), err
+    rc, out, err = _run_checked(argv)
     if rc in (0, 4) and "--json" in argv:
         d = _strict(out)
         assert all(t is not None and t > 0 for t in d["T"])
