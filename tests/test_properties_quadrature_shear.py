@@ -139,21 +139,13 @@ def _energy_balance(closure, r, dU, Qb, Qt):
     return work, Qb + Qt + diss
 
 
-def _closure_or_skip(make):
-    try:
-        return make()
-    except InputError:
-        return None
-
-
 @_settings(80)
 @given(kind=st.sampled_from(["closed", "closed", "lun"]), e=st.floats(0, 1), alpha=st.floats(0, 4),
        L=pos, U=st.one_of(st.just(0.0), st.floats(-50, 50)), Q=st.floats(-10, 10), N=pos,
        points=st.integers(5, 41))
 def test_solve_couette_domain(kind, e, alpha, L, U, Q, N, points):
-    c = _closure_or_skip(lambda: g.LunClosure(e) if kind == "lun" else g.ClosedFormClosure(e, alpha))
-    if c is None:
-        return
+    # every e in [0, 1] and alpha >= 0 is a valid closure: no example is dropped
+    c = g.LunClosure(e) if kind == "lun" else g.ClosedFormClosure(e, alpha)
     try:
         r = g.solve_couette(c, L=L, U=U, Q=Q, N=N, points=points)
     except ConvergenceError as exc:
