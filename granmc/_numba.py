@@ -12,6 +12,19 @@ py-pde's ``backends/numba/utils.py::jit``).
   changed results in the last bits (gamma 1.0386470271060433 ->
   ...0435 for the same seed), because it lets LLVM reassociate sums.  A
   change of result for a few per cent is not worth it.
+* ``inline=True`` (numba's ``inline="always"``, IR-level inlining) only for the
+  small per-sample helpers that take arrays (x1, x2, k, v, Lam, ...) and sit
+  inside the sample loops.  A call to a jitted function that is *not* inlined
+  costs an atomic NRT incref and decref per array argument (numba inlines
+  ``NRT_incref`` itself before its reference-count pruning pass can see the
+  pair), and that is most of a sample: measured in one session on 2 cores, the
+  RQMC point went from 1.26 us to 0.48 us (1 thread, fixed points), the RQMC
+  kernel from 0.9 to 1.7 M points/s per thread and the tilted MC kernel from
+  2.8 to 3.1-3.5 M samples/s, bit-identical numbers.  The price is compile
+  time (first run, uncached: 24 s -> 37 s for the estimator's kernels), so it is
+  not used for the RNG (no measurable gain) nor for anything called directly
+  inside a ``prange`` (numba's parfor array analysis rejects inlined bodies
+  there).
 * ``error_model="numpy"``: a division by zero gives inf/NaN (IEEE) instead of a
   Python ``ZeroDivisionError`` check on every division.  Measured in one
   session: the tilted kernel went from 6.8 to 7.7 M samples/s on 1 thread and
@@ -30,10 +43,11 @@ __all__ = ["jit", "prange", "set_threads", "get_threads"]
 prange = numba.prange
 
 
-def jit(func=None, *, parallel: bool = False):
+def jit(func=None, *, parallel: bool = False, inline: bool = False):
     """numba ``njit`` with granmc's options (``cache=True``, no fastmath, numpy
-    error model)."""
-    opts = dict(cache=True, nogil=True, fastmath=False, parallel=parallel, error_model="numpy")
+    error model; ``inline="always"`` for ``inline=True``)."""
+    opts = dict(cache=True, nogil=True, fastmath=False, parallel=parallel, error_model="numpy",
+                inline="always" if inline else "never")
     if func is None:
         return lambda f: numba.njit(**opts)(f)
     return numba.njit(**opts)(func)

@@ -72,7 +72,7 @@ FOUR_PI = 4.0 * math.pi
 SQRT_PI = math.sqrt(math.pi)
 
 
-@jit
+@jit(inline=True)
 def _raw(x1, x2, k, e, c1p, c2p, out):
     """Collision integrands X (6), Y (3), Z from the post-collision velocities.
 
@@ -109,7 +109,7 @@ def _raw(x1, x2, k, e, c1p, c2p, out):
     return gn, d1, d2
 
 
-@jit
+@jit(inline=True)
 def _disk(rng):
     """A point uniform in the unit disk, by rejection (acceptance pi/4)."""
     while True:
@@ -120,7 +120,7 @@ def _disk(rng):
             return a, b, q
 
 
-@jit
+@jit(inline=True)
 def _uniform_direction(rng, k):
     """k uniform on the sphere (Marsaglia 1972): no trigonometric calls."""
     a, b, q = _disk(rng)
@@ -130,7 +130,7 @@ def _uniform_direction(rng, k):
     k[2] = 1.0 - 2.0 * q
 
 
-@jit
+@jit(inline=True)
 def _frame(h):
     """Orthonormal b1, b2 with (b1, b2, h) right-handed (Duff et al. 2017)."""
     sgn = 1.0 if h[2] >= 0.0 else -1.0
@@ -139,7 +139,7 @@ def _frame(h):
     return (1.0 + sgn * h[0] * h[0] * a, sgn * b, -sgn * h[0]), (b, sgn + h[1] * h[1] * a, -h[1])
 
 
-@jit
+@jit(inline=True)
 def _cosine_direction_rng(rng, h, k):
     """k with density (k.h)/pi on the hemisphere about h: a point uniform in the
     unit disk lifted onto the hemisphere (Malley's method), no trigonometry."""
@@ -150,7 +150,7 @@ def _cosine_direction_rng(rng, h, k):
         k[i] = c * h[i] + a * b1[i] + b * b2[i]
 
 
-@jit
+@jit(inline=True)
 def _cosine_direction(u1, u2, h, k):
     """k with density (k.h)/pi on the hemisphere about unit h, from two uniforms
     (cos theta = sqrt(u1), phi = 2 pi u2): a smooth map, for quasi-Monte Carlo."""
@@ -164,7 +164,7 @@ def _cosine_direction(u1, u2, h, k):
         k[i] = ct * h[i] + cp * b1[i] + sp * b2[i]
 
 
-@jit
+@jit(inline=True)
 def _set_pair(g, h, xb0, xb1, xb2, x1, x2):
     """x1, x2 = xibar +- g h / 2: the pair from its relative speed g, direction h
     and centre-of-mass velocity xibar."""
@@ -176,14 +176,14 @@ def _set_pair(g, h, xb0, xb1, xb2, x1, x2):
     x2[2] = xb2 - 0.5 * g * h[2]
 
 
-@jit
+@jit(inline=True)
 def _accumulate(vals, acc, acc2):
     for i in range(NOUT):
         acc[i] += vals[i]
         acc2[i] += vals[i] * vals[i]
 
 
-@jit
+@jit(inline=True)
 def _count(rate, w, negs):
     """Collision-rate-weighted tally of negative pair-distribution weights:
     negs[0] += rate [W < 0], negs[1] += rate, with ``rate`` the sample's share of
@@ -236,7 +236,7 @@ def _chunk_importance(rng, n, e, alpha, Lam, tau, use_L, use_T, acc, acc2, negs)
         _accumulate(v, acc, acc2)
 
 
-@jit
+@jit(inline=True)
 def _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v):
     """Group-averaged integrand of one importance sample (module docstring),
     written into ``v``."""

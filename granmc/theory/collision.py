@@ -22,7 +22,7 @@ from .._numba import jit
 __all__ = ["collide", "energy_change", "collide_kernel"]
 
 
-@jit
+@jit(inline=True)
 def collide_kernel(c1, c2, k, e, c1p, c2p):
     """Write the post-collision velocities (5)-(6) into ``c1p``, ``c2p``.
 

@@ -170,7 +170,7 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
                      scale_P=scales[0], scale_q=scales[1], scale_gamma=scales[2], g0=state.g0)
 
 
-@jit
+@jit(inline=True)
 def weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T):
     """W of eq (38) in reduced velocities (module docstring).
 
