@@ -174,6 +174,7 @@ class _Scripted:
     entry per check of the stop rule (after each batch)."""
 
     order = 0.5
+    max_growth = 5
 
     def __init__(self, rels):
         self.rels = list(rels)

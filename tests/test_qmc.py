@@ -102,12 +102,73 @@ def test_frames_agree(other):
 
 
 def test_chi5_inverse_matches_scipy():
+    """Both the Newton solver and the quintic table (no polish) to ~1e-14: the
+    table's upper half is solved from log(1 - Phi(z)), so it does not inherit
+    the rounding of Phi(z) near 1 (that cost 3e-4 at z > 5 before)."""
     from scipy.stats import chi
+    rng = np.random.default_rng(3)
     u = np.concatenate([10.0 ** -np.arange(1, 16), 1 - 10.0 ** -np.arange(1, 11),
-                        np.linspace(1e-4, 1 - 1e-4, 5001)])
+                        np.linspace(1e-4, 1 - 1e-4, 5001), rng.random(20000),
+                        (np.arange(0, 1 << 12) + 0.5) * 2.0**-12, [2.0**-31, 1 - 2.0**-31]])
     ref = chi(5).ppf(u)
     for fast in (False, True):
-        np.testing.assert_allclose(qmc.chi5_inv(u, fast=fast), ref, rtol=2e-12)
+        np.testing.assert_allclose(qmc.chi5_inv(u, fast=fast), ref, rtol=1e-14)
+
+
+@pytest.mark.parametrize("d", [5, 8, 10])
+def test_scrambled_tables_are_scipys(d):
+    """The direction numbers and shifts built without scipy's engine (LMS +
+    digital shift, granmc.integrals.qmc._scrambled_tables_all) are scipy's, bit
+    for bit, for every scrambling and for seeds small and large."""
+    for seed in (0, 5, 2**40 + 3):
+        sv3, shift2 = qmc._scrambled_tables_all(d, seed, 16)
+        for r in range(16):
+            sv, shift = qmc._tables(qmc._sobol(d, seed, r))
+            assert np.array_equal(sv3[r], sv) and np.array_equal(shift2[r], shift), (d, seed, r)
+
+
+NEG_STATES = {
+    "shear G=1": g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=1.0),
+    "grad_T=1": g.FlowState(nu=0.3, e=0.8, grad_T=[0.0, 0.0, 1.0]),
+    "mixed strong": g.FlowState(nu=0.3, e=0.8, grad_u=[[0.05, -0.04, 0.8], [0.07, -0.03, 0.01],
+                                                       [0.1, 0.02, 0.02]], grad_T=[0.3, 0.0, 0.5]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NEG_STATES))
+def test_rqmc_negative_weight_tally_matches_mc(name):
+    """The RQMC kernel tallies W < 0 over its own points; the fraction agrees
+    with the tilted MC kernel's tally (64 chunks, SE from their spread) where
+    it is a few per cent."""
+    from granmc.integrals import samplers
+    from granmc.integrals.rng import chunk_states
+    model = pair_model(NEG_STATES[name])
+    run = qmc.RQMCRun(model, n_scramble=16, seed=3)
+    run.extend(12)
+    t = run.negative_tally
+    fq = t[0] / t[1]
+    _, _, negs = samplers.run_chunks(chunk_states(7, 0, 64), np.full(64, 1 << 15),
+                                     samplers.KIND_SYMMETRIC, model, tilt=True, count=True)
+    fc = negs[:, 0] / negs[:, 1]
+    fm = negs[:, 0].sum() / negs[:, 1].sum()
+    se = fc.std(ddof=1) / math.sqrt(len(fc))
+    assert fm > 0.01
+    assert abs(fq - fm) <= 4.0 * se, (fq, fm, se)
+
+
+def test_rqmc_side_tally_only_without_xibar(monkeypatch):
+    """The estimator's rqmc path runs the tilted side tally only where its points
+    lack xibar (grad T present, its term not requested), and never otherwise."""
+    from granmc.integrals import estimator
+    calls = []
+    real = estimator._negative_tally
+    monkeypatch.setattr(estimator, "_negative_tally",
+                        lambda *a: calls.append(1) or real(*a))
+    st = STATES["mixed"]
+    r = estimator.estimate(st, samples=16 << 10, sampler="rqmc", seed=2)
+    assert calls == [] and r.negative_weight_fraction >= 0.0
+    r = estimator.estimate(st, samples=16 << 10, sampler="rqmc", seed=2, outputs=["P_xz"])
+    assert calls == [1] and r.negative_weight_fraction >= 0.0
 
 
 def test_threads_do_not_change_numbers():

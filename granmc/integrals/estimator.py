@@ -143,8 +143,9 @@ class Estimate(Result):
         (then ``warnings`` holds a ``not-converged`` record).
     negative_weight_fraction : float
         Fraction of the collisions (weighted by their rate (k.c12)_+) at which the
-        pair-distribution weight is negative (for ``rqmc`` from a side run of
-        2^16 tilted MC samples).
+        pair-distribution weight is negative (for ``rqmc`` tallied over every
+        QMC point, or from a side run of 2^16 tilted MC samples when the points
+        lack xibar).
     rel_stderr : float
         Largest SE/|estimate| over the components not zero by symmetry.
     warnings : list of WarningRecord
@@ -231,6 +232,7 @@ class _Accumulator:
     """Running sums for one integral (one sampler run, one set of W terms)."""
 
     order = 0.5                       # SE ~ N^-order
+    max_growth = 5                    # one adaptive step may grow the samples this much
 
     def __init__(self, model: PairModel, kind: int, seed: int, stream: int, terms: dict):
         self.model, self.kind, self.seed, self.terms = model, kind, seed, terms
@@ -266,12 +268,17 @@ class _RQMCAccumulator:
     scrambling to the smallest 2**m points that make at least n more in all."""
 
     order = RQMC_ORDER                # measured for P_xz, see granmc/integrals/qmc.py
+    # one doubling per adaptive step: an extension evaluates only the new points,
+    # so a step costs nothing the next one would not, while a predicted jump of
+    # two doublings overshot by 2x whenever the prediction from 2^12 points
+    # (order 1.0) landed just past a power of two (docs/performance.md)
+    max_growth = 2
 
     def __init__(self, model: PairModel, seed: int, n_scramble: int = RQMC_SCRAMBLINGS, **terms):
         from .qmc import RQMCRun
         self.model, self.seed = model, seed
         self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed, **terms)
-        self.negs = np.zeros(2)       # not tallied by the QMC kernel
+        self.negs = np.zeros(2)
 
     @property
     def n(self) -> int:
@@ -285,8 +292,11 @@ class _RQMCAccumulator:
         if m > M_MAX:
             raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
         self._run.extend(m)
-        if self.negs[1] == 0:
-            # the QMC kernel does not tally negative weights
+        tally = self._run.negative_tally
+        if tally is not None:
+            self.negs = tally
+        elif self.negs[1] == 0:
+            # the points lack xibar (grad T term not run): a side run tallies W
             self.negs = _negative_tally(self.model, self.seed)
 
     def mean_se(self):
@@ -589,7 +599,7 @@ def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):
         if rtol is not None:
             order = min(a.order for a in accs)
             want = n * (rel / rtol) ** (1.0 / order) * 1.05 if math.isfinite(rel) else 4 * n
-            nxt = int(min(max(want - n, n // 4, CHUNK), 4 * n))
+            nxt = int(min(max(want - n, n // 4, CHUNK), (min(a.max_growth for a in accs) - 1) * n))
         else:
             rate = n / max(elapsed, 1e-9)
             nxt = int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))

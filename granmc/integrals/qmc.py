@@ -36,17 +36,25 @@ against 4.5e-5, 1.05e-5, 1.06e-6 for "axis"; it costs ~1.5x more per point
 diagonal of P.
 
 Points.  For each of ``n_scramble`` independent randomizations, a scrambled
-Sobol' point set of 2**m points from ``scipy.stats.qmc.Sobol(d, scramble=True,
-rng=SeedSequence(seed, spawn_key=(r,)))`` -- the r-th child of
-``SeedSequence(seed)``, built afresh for every engine because scipy spawns from
-the seed sequence it is given and so mutates it (LMS + digital shift, 30 bits).  The points are generated *inside* the numba kernel from that
-object's scrambled direction numbers and shift, in scipy's own (Gray-code)
-order -- ``tests/test_qmc.py`` checks bit-equality with ``Sobol.random_base2`` --
-because scipy's generator (~40 ns per coordinate, single-threaded) would cost
-more than the integrand itself.  Coordinates are taken at the centre of their
-2**-30 cell, ``u = (int + 1/2) 2**-30``, so ``ndtri`` never sees 0 (the shift
-moves every point by 2**-31, far below any error of interest).  ``ndtri`` is
-Wichura's AS 241 (PPND16, relative error ~1e-16) in numba.
+Sobol' point set of 2**m points: the one of ``scipy.stats.qmc.Sobol(d,
+scramble=True, rng=SeedSequence(seed, spawn_key=(r,)))`` -- the r-th child of
+``SeedSequence(seed)`` (LMS + digital shift, 30 bits).  Its scrambled direction
+numbers and shift are built by :func:`_scrambled_tables_all` with scipy's own
+construction but without its engine objects (16 of those cost ~20 ms, a fifth
+of a 1e-3 run); ``tests/test_qmc.py`` checks them against scipy's engines bit
+for bit.  The points are generated *inside* the numba kernel from them, in
+scipy's own (Gray-code) order -- ``tests/test_qmc.py`` checks bit-equality with
+``Sobol.random_base2`` -- because scipy's generator (~40 ns per coordinate,
+single-threaded) would cost more than the integrand itself.  Coordinates are
+taken at the centre of their 2**-30 cell, ``u = (int + 1/2) 2**-30``, so
+``ndtri`` never sees 0 (the shift moves every point by 2**-31, far below any
+error of interest).  ``ndtri`` is Wichura's AS 241 (PPND16, relative error
+~1e-16) in numba.
+
+Negative weights.  With the whole model's variables in the point (always, but
+for a grad-T model run without its term), the kernel also tallies the
+collision-rate-weighted fraction of points with W < 0 (as the MC kernels), so
+no side run is needed.
 
 Estimate: the mean over scramblings of the per-scrambling point means, and
 ``stderr = std(ddof=1) / sqrt(n_scramble)`` (as :func:`scipy.integrate.qmc_quad`).
@@ -81,6 +89,7 @@ scramblings: 7.8e-6 in 5.4 s); Monte Carlo (tilted) would need ~2.5e10 samples.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -88,7 +97,7 @@ from scipy.stats import qmc as _qmc
 
 from ..errors import InputError
 from .._numba import jit, prange
-from ..theory.f2 import PairModel
+from ..theory.f2 import PairModel, weight_38_kernel
 from ..theory.state import check_int
 from ..results import NOUT
 from .samplers import _cosine_direction, _set_pair, _symmetric_value
@@ -100,6 +109,15 @@ BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
 FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
+# Sobol' coordinate of each variable of the spherical map (speed u0, h polar u1,
+# h azimuth u2, k polar u3, k azimuth u4): the contact direction about h takes
+# the best-distributed coordinates 0 and 1, the speed 2 and the direction h,
+# which the isotropic part of W does not depend on, the last two.  Chosen over
+# all 120 orders on 6 seeds, confirmed on 16 others and 3 states
+# (benchmarks/rqmc_dimension_order.py, docs/performance.md): 1.3-1.8x smaller
+# SE at the same points than the identity order.  Any order gives an unbiased
+# estimate with honest error bars; only the variance changes.
+SPHERICAL_DIMS = (2, 3, 4, 1, 0)
 _SQRT2 = math.sqrt(2.0)
 _SQRTH = math.sqrt(0.5)
 _TWO_PI = 2.0 * math.pi
@@ -156,7 +174,7 @@ def ndtri(p) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- directions
-@jit
+@jit(inline=True)
 def _axis_direction(u1, u2, h, k):
     """As :func:`granmc.integrals.samplers._cosine_direction`, frame built from the z axis:
     e1 = z x h / |z x h|, e2 = h x e1 (singular only at h = +-z)."""
@@ -211,20 +229,17 @@ def _chi5_cdf(r, upper):
 
 
 @jit
-def _chi5_inv(u):
-    """Inverse CDF of the chi distribution with 5 degrees of freedom, 0 < u < 1.
+def _chi5_solve(target, upper, z):
+    """r with log F(r) = target (``upper``: log(1 - F(r)) = target), F the chi_5
+    CDF, from the normal quantile z of the same probability.
 
-    F(r) = erf(r/sqrt 2) - sqrt(2/pi) r exp(-r^2/2) (1 + r^2/3) (the half-integer
-    incomplete gamma in closed form; its Kummer series below r = 1; the
-    complement with erfc for u >= 1/2).  Newton on log F = log u (log(1-F) in the
-    upper half), which converges fast in the power-law lower tail and the
-    Gaussian upper tail alike, from the Wilson-Hilferty start, safeguarded by a
-    shrinking bracket.  3-4 steps typically; accurate to ~1e-13 relative (checked
-    against scipy in ``tests/test_qmc.py``).
+    Newton on log F (log(1-F) in the upper half), which converges fast in the
+    power-law lower tail and the Gaussian upper tail alike, from the
+    Wilson-Hilferty start, safeguarded by a shrinking bracket.  3-4 steps
+    typically; accurate to ~1e-13 relative (checked against scipy in
+    ``tests/test_qmc.py``).  Taking the log-probability rather than u keeps the
+    upper tail exact where 1 - u would round (the table below is built so).
     """
-    upper = u >= 0.5
-    target = math.log1p(-u) if upper else math.log(u)
-    z = _ndtri(u)
     c = 1.0 - 2.0 / 45.0 + z * math.sqrt(2.0 / 45.0)
     r = math.sqrt(5.0 * c * c * c) if c > 0.05 else 0.5
     lo = 0.0
@@ -255,31 +270,50 @@ def _chi5_inv(u):
     return r
 
 
-# Hermite table of r(z) = chi5^{-1}(Phi(z)) on [-Z_TAB, Z_TAB]: r is smooth and
-# nearly linear in z, so a cubic per interval is good to ~1e-9, and one Newton
-# step of :func:`_chi5_inv`'s iteration polishes it to rounding.
+@jit
+def _chi5_inv(u):
+    """Inverse CDF of the chi distribution with 5 degrees of freedom, 0 < u < 1.
+
+    F(r) = erf(r/sqrt 2) - sqrt(2/pi) r exp(-r^2/2) (1 + r^2/3) (the half-integer
+    incomplete gamma in closed form; its Kummer series below r = 1; the
+    complement with erfc for u >= 1/2), solved by :func:`_chi5_solve`.
+    """
+    upper = u >= 0.5
+    return _chi5_solve(math.log1p(-u) if upper else math.log(u), upper, _ndtri(u))
+
+
+# Quintic Hermite table of r(z) = chi5^{-1}(Phi(z)) on [-Z_TAB, Z_TAB], with r,
+# dr/dz = phi(z)/f(r) and d2r/dz2 = (dr/dz)(-z - (4/r - r) dr/dz) at the nodes
+# (f the chi_5 density, f'/f = 4/r - r).  r is smooth and nearly linear in z,
+# so the interpolant is good to ~5e-15 relative (measured against _chi5_inv on
+# 2e5 random and 4e3 tail points; tests/test_qmc.py holds it to 1e-14 against
+# scipy) and needs no Newton polish (the cubic table it replaces did, at
+# ~110 ns of a ~160 ns call).  Nodes with z > 0 are solved from log(1 - Phi(z)) = log_ndtr(-z):
+# Phi(z) itself rounds there.  |z| <= 6.2 for every 30-bit Sobol' coordinate.
 _Z_TAB = 8.0
 _N_TAB = 2048
 
 
 def _build_chi5_table():
-    from scipy.special import ndtr
+    from scipy.special import log_ndtr
     z = np.linspace(-_Z_TAB, _Z_TAB, _N_TAB + 1)
-    u = ndtr(z)
-    r = np.array([_chi5_inv(x) for x in u])
+    upper = z > 0.0
+    target = np.where(upper, log_ndtr(-z), log_ndtr(z))
+    r = np.array([_chi5_solve(t, bool(up), zz) for t, up, zz in zip(target, upper, z)])
     pdf_r = _SQ2PI * r**4 * np.exp(-0.5 * r * r) / 3.0
-    drdz = np.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi) / pdf_r
-    return r, drdz
+    d1 = np.exp(-0.5 * z * z) / math.sqrt(2.0 * math.pi) / pdf_r
+    d2 = d1 * (-z - (4.0 / r - r) * d1)
+    return r, d1, d2
 
 
-_R_TAB, _DR_TAB = _build_chi5_table()
+_R_TAB, _D1_TAB, _D2_TAB = _build_chi5_table()
 _H_TAB = 2.0 * _Z_TAB / _N_TAB
 
 
 @jit
 def _chi5_inv_fast(u):
-    """chi5^{-1}(u) by the Hermite table in z = ndtri(u) plus one Newton step on
-    log F (log(1-F) for u >= 1/2); outside |z| < Z_TAB, the full iteration."""
+    """chi5^{-1}(u) by the quintic Hermite table in z = ndtri(u); outside
+    |z| < Z_TAB, the full iteration :func:`_chi5_inv`."""
     z = _ndtri(u)
     t = (z + _Z_TAB) / _H_TAB
     j = int(math.floor(t))
@@ -288,14 +322,15 @@ def _chi5_inv_fast(u):
     x = t - j
     x2 = x * x
     x3 = x2 * x
-    r = ((2.0 * x3 - 3.0 * x2 + 1.0) * _R_TAB[j] + (x3 - 2.0 * x2 + x) * _H_TAB * _DR_TAB[j]
-         + (-2.0 * x3 + 3.0 * x2) * _R_TAB[j + 1] + (x3 - x2) * _H_TAB * _DR_TAB[j + 1])
-    upper = u >= 0.5
-    F, pdf = _chi5_cdf(r, upper)
-    if F > 0.0 and pdf > 0.0:
-        target = math.log1p(-u) if upper else math.log(u)
-        r -= (math.log(F) - target) / ((-pdf if upper else pdf) / F)
-    return r
+    y = 1.0 - x
+    y2 = y * y
+    y3 = y2 * y
+    h = _H_TAB
+    # quintic Hermite basis in the symmetric form: node j weights in x, node j+1 in y = 1 - x
+    return (y3 * ((1.0 + 3.0 * x + 6.0 * x2) * _R_TAB[j] + x * (1.0 + 3.0 * x) * h * _D1_TAB[j]
+                  + 0.5 * x2 * h * h * _D2_TAB[j])
+            + x3 * ((1.0 + 3.0 * y + 6.0 * y2) * _R_TAB[j + 1] - y * (1.0 + 3.0 * y) * h * _D1_TAB[j + 1]
+                    + 0.5 * y2 * h * h * _D2_TAB[j + 1]))
 
 
 def chi5_inv(u, fast: bool = True) -> np.ndarray:
@@ -308,7 +343,7 @@ def chi5_inv(u, fast: bool = True) -> np.ndarray:
     return out
 
 
-@jit
+@jit(inline=True)
 def _pair_from_cube(u, j, g, h, use_T, x1, x2):
     """x1, x2 from g, h and, with grad T, xibar = sqrt(1/2) ndtri(u[j:j+3])."""
     if use_T:
@@ -318,7 +353,7 @@ def _pair_from_cube(u, j, g, h, use_T, x1, x2):
         _set_pair(g, h, 0.0, 0.0, 0.0, x1, x2)
 
 
-@jit
+@jit(inline=True)
 def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p, c2p, v):
     """The tilted-symmetric integrand on a smooth 5-dimensional parametrisation
     (plus 3 for xibar with grad T):
@@ -359,14 +394,18 @@ def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, 
     _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
     for i in range(NOUT):
         v[i] *= wt
+    return math.pi * g * wt
 
 
-@jit
+@jit(inline=True)
 def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, c1p, c2p, v):
-    """Tilted-symmetric integrand at one point u of the unit cube (module docstring)."""
+    """Tilted-symmetric integrand at one point u of the unit cube (module docstring),
+    into ``v``; leaves the pair and k in x1, x2, k and returns the point's share
+    of the collision rate, pi g times its weight (as the MC kernels'
+    :func:`granmc.integrals.samplers._count`)."""
     if frame == 2:
-        _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p, c2p, v)
-        return
+        return _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p,
+                                      c2p, v)
     n1 = _ndtri(u[0]); n2 = _ndtri(u[1]); n3 = _ndtri(u[2])
     n4 = _ndtri(u[3]); n5 = _ndtri(u[4])
     r3 = math.sqrt(n1 * n1 + n2 * n2 + n3 * n3)
@@ -382,23 +421,46 @@ def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, 
     _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
     for i in range(NOUT):
         v[i] *= wt
+    return math.pi * g * wt
+
+
+@jit
+def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L,
+                     has_T, out):
+    """Sums of the integrand over rows i0..i1-1 of ``pts`` into ``out[:NOUT]``
+    and, with ``count``, the negative-weight tally into ``out[NOUT:]`` (not
+    inlined: the parallel loop below must call a function, see granmc._numba)."""
+    x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
+    c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
+    acc = np.zeros(NOUT + 2)
+    for i in range(i0, i1):
+        rate = _point_value(pts[i], e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                            x1, x2, h, k, c1p, c2p, v)
+        for c in range(NOUT):
+            acc[c] += v[c]
+        if count:
+            _tally(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), acc)
+    out[:] = acc
 
 
 @jit(parallel=True)
-def _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
-    """Per-block sums of the integrand over the rows of ``pts`` (n, d) (uniforms)."""
+def _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T, sums):
+    """Per-block sums (and tallies) of the integrand over the rows of ``pts``
+    (n, d) (uniforms)."""
     nb = sums.shape[0]
     n = pts.shape[0]
     for b in prange(nb):
-        x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
-        c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-        acc = np.zeros(NOUT)
-        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
-            _point_value(pts[i], e, alpha, Lam, tau, iso, use_L, use_T, frame,
-                         x1, x2, h, k, c1p, c2p, v)
-            for c in range(NOUT):
-                acc[c] += v[c]
-        sums[b, :] = acc
+        _sum_array_block(pts, b * BLOCK, min(n, (b + 1) * BLOCK), e, alpha, Lam, tau, iso, use_L,
+                         use_T, frame, count, has_L, has_T, sums[b])
+
+
+@jit(inline=True)
+def _tally(rate, w, acc):
+    """acc[NOUT] += rate [W < 0], acc[NOUT + 1] += rate (as
+    :func:`granmc.integrals.samplers._count`)."""
+    if w < 0.0:
+        acc[NOUT] += rate
+    acc[NOUT + 1] += rate
 
 
 @jit
@@ -444,23 +506,30 @@ def _fill_points(sv, shift, n, out):
 
 
 @jit
-def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, out):
-    """Sum of the integrand over points i0..i1-1 of one scrambled Sobol' sequence
-    (direction numbers sv, shift), generated on the fly, into ``out``."""
+def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, count,
+                     has_L, has_T, out):
+    """Sums of the integrand over points i0..i1-1 of one scrambled Sobol'
+    sequence (direction numbers sv, shift), generated on the fly, into
+    ``out[:NOUT]``; with ``count``, the collision-rate-weighted tally of negative
+    weights W of the whole model (``has_L``, ``has_T``; as the MC kernels'
+    ``_count``) into ``out[NOUT:]``.  Every point is tallied: W is ~15 flops
+    next to a point's ~500 ns."""
     d = sv.shape[0]
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     q = np.empty(d, dtype=np.int64)
     u = np.empty(d)
-    acc = np.zeros(NOUT)
+    acc = np.zeros(NOUT + 2)
     _sobol_block_start(sv, shift, i0, q)
     for i in range(i0, i1):
         for j in range(d):
             u[j] = (q[j] + 0.5) * _SCALE
-        _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
-                     x1, x2, h, k, c1p, c2p, v)
+        rate = _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                            x1, x2, h, k, c1p, c2p, v)
         for c in range(NOUT):
             acc[c] += v[c]
+        if count:
+            _tally(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), acc)
         if i + 1 < i1:
             cz = _ctz(i + 1)
             for j in range(d):
@@ -469,18 +538,20 @@ def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, f
 
 
 @jit(parallel=True)
-def _sum_sobol(sv, shift, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums):
-    """Per-block sums of the integrand over points start..n-1 of the scrambled
-    Sobol' sequence (direction numbers sv, shift), generated on the fly."""
+def _sum_sobol(sv, shift, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L,
+               has_T, sums):
+    """Per-block sums (and tallies) of the integrand over points start..n-1 of the
+    scrambled Sobol' sequence (direction numbers sv, shift), generated on the fly."""
     nb = sums.shape[0]
     for b in prange(nb):
         i0 = start + b * BLOCK
         _sum_sobol_block(sv, shift, i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso, use_L,
-                         use_T, frame, sums[b])
+                         use_T, frame, count, has_L, has_T, sums[b])
 
 
 @jit(parallel=True)
-def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, sums3):
+def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count,
+                   has_L, has_T, sums3):
     """:func:`_sum_sobol` for every scrambling r at once (sv3[r], shift2[r] ->
     sums3[r]): one parallel loop over all (scrambling, block) pairs, so that small
     extensions, with few blocks per scrambling, still fill every thread.  The
@@ -491,7 +562,7 @@ def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T,
         b = t - r * nb
         i0 = start + b * BLOCK
         _sum_sobol_block(sv3[r], shift2[r], i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso,
-                         use_L, use_T, frame, sums3[r, b])
+                         use_L, use_T, frame, count, has_L, has_T, sums3[r, b])
 
 
 # ---------------------------------------------------------------- driver
@@ -520,9 +591,57 @@ def _tables(sob):
     return sv, shift
 
 
+@functools.lru_cache(maxsize=None)
+def _direction_bits(d: int) -> np.ndarray:
+    """The unscrambled direction numbers of scipy's Sobol' engine in dimension d
+    (Joe & Kuo), as bits: ``out[j, p, c]`` is bit p (most significant first) of
+    column c of dimension j, as float64 for the GF(2) products below (exact:
+    the sums are at most 30).  Read-only; cached, as scipy builds them anew for
+    every engine."""
+    sv = _qmc.Sobol(d, scramble=False)._sv.astype(np.int64)
+    bits = ((sv[:, None, :] >> (BITS - 1 - np.arange(BITS))[None, :, None]) & 1).astype(float)
+    bits.setflags(write=False)
+    return bits
+
+
+_POW = (np.int64(1) << (BITS - 1 - np.arange(BITS))).astype(np.int64)   # MSB-first place values
+_POW_LSB = np.int64(1) << np.arange(BITS, dtype=np.int64)
+
+
+def _scrambled_tables_all(d: int, seed: int, n_scramble: int):
+    """(sv3, shift2) of scramblings 0..n_scramble-1 of ``seed``: the numbers of
+    :func:`_tables` (``_sobol(d, seed, r)``) without building the scipy engines,
+    which cost ~1.4 ms each, mostly Python overhead.
+
+    The same construction as scipy's LMS + digital shift (Owen 2003): engine r
+    draws from ``Generator(PCG64(child))``, ``child`` the first spawn of the
+    seed sequence it is given (``SeedSequence(seed, spawn_key=(r, 0))``), first
+    the shift bits (d x 30, least significant first), then d random 30 x 30
+    lower-triangular bit matrices M (unit diagonal); each direction number's bit
+    vector (most significant first) becomes M v over GF(2).
+    ``tests/test_qmc.py`` checks bit-equality with scipy.
+    """
+    shifts = np.empty((n_scramble, d), dtype=np.int64)
+    ltm = np.empty((n_scramble, d, BITS, BITS))
+    for r in range(n_scramble):
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(r, 0))))
+        shifts[r] = rng.integers(2, size=(d, BITS), dtype=np.uint32).astype(np.int64) @ _POW_LSB
+        ltm[r] = np.tril(rng.integers(2, size=(d, BITS, BITS), dtype=np.uint32))
+    ltm[:, :, np.arange(BITS), np.arange(BITS)] = 1.0
+    w = (ltm @ _direction_bits(d)).astype(np.int64) & 1          # (n, d, p, c)
+    sv3 = np.einsum("rjpc,p->rjc", w, _POW)
+    return np.ascontiguousarray(sv3), np.ascontiguousarray(shifts)
+
+
+def _scrambled_tables(d: int, seed: int, r: int):
+    """(sv, shift) of scrambling r alone (:func:`_scrambled_tables_all`)."""
+    sv3, shifts = _scrambled_tables_all(d, seed, r + 1)
+    return sv3[r].copy(), shifts[r].copy()
+
+
 def sobol_points(d: int, m: int, seed: int, r: int = 0) -> np.ndarray:
     """The 2**m cell-centred points the kernel uses for scrambling r (tests)."""
-    sv, shift = _tables(_sobol(d, seed, r))
+    sv, shift = _scrambled_tables(d, seed, r)
     out = np.empty((1 << m, d))
     _fill_points(sv, shift, 1 << m, out)
     return out
@@ -580,8 +699,12 @@ class RQMCRun:
 
     Parameters are those of :func:`rqmc_integrals`.  ``extend(m)`` grows every
     scrambling to 2**m points; ``result()`` gives (mean, stderr) of the reduced
-    integrals; ``points`` counts the evaluations.  The same seed and the same
-    sequence of ``extend`` calls give identical numbers for any thread count.
+    integrals; ``points`` counts the evaluations; ``negative_tally`` is the
+    collision-rate-weighted tally (negative-weight part, all) of W of the whole
+    model over every point, or ``None`` where the points lack a variable W
+    needs (grad T present but its term not run: no xibar).  The same seed and
+    the same sequence of ``extend`` calls give identical numbers for any thread
+    count.
     """
 
     def __init__(self, model: PairModel, *, n_scramble: int, seed: int, iso: bool = True,
@@ -602,19 +725,31 @@ class RQMCRun:
         iso, use_L, use_T = bool(iso), bool(use_L), bool(use_T)
         self.d = rqmc_dimension(use_T, frame)
         self.in_kernel_points = bool(in_kernel_points)
+        has_L, has_T = bool(model.has_velocity_gradient), bool(model.has_temperature_gradient)
+        self._count = not (has_T and not use_T)
         self._args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
-                      np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame])
-        self._engines = [_sobol(self.d, self.seed, r) for r in range(self.n_scramble)]
-        self._tables = [_tables(e) for e in self._engines] if self.in_kernel_points else None
+                      np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame],
+                      self._count, has_L, has_T)
+        # variable j of the map reads Sobol' coordinate self._dims[j]
+        self._dims = np.array(SPHERICAL_DIMS + tuple(range(5, self.d)) if frame == "spherical"
+                              else range(self.d))
         if self.in_kernel_points:
-            self._sv3 = np.ascontiguousarray(np.stack([t[0] for t in self._tables]))
-            self._shift2 = np.ascontiguousarray(np.stack([t[1] for t in self._tables]))
+            sv3, shift2 = _scrambled_tables_all(self.d, self.seed, self.n_scramble)
+            self._sv3 = np.ascontiguousarray(sv3[:, self._dims, :])
+            self._shift2 = np.ascontiguousarray(shift2[:, self._dims])
+        else:
+            self._engines = [_sobol(self.d, self.seed, r) for r in range(self.n_scramble)]
         self.n = 0                                   # points per scrambling so far
         self._sums = np.zeros((self.n_scramble, NOUT))
+        self._negs = np.zeros(2)
 
     @property
     def points(self) -> int:
         return self.n_scramble * self.n
+
+    @property
+    def negative_tally(self) -> np.ndarray | None:
+        return self._negs.copy() if self._count else None
 
     def extend(self, m: int) -> None:
         m = check_int("m", m, M_MIN, M_MAX)
@@ -623,17 +758,19 @@ class RQMCRun:
             return
         nb = -(-(n - self.n) // BLOCK)
         if self.in_kernel_points:
-            sums3 = np.empty((self.n_scramble, nb, NOUT))
+            sums3 = np.empty((self.n_scramble, nb, NOUT + 2))
             _sum_sobol_all(self._sv3, self._shift2, self.n, n, *self._args, sums3)
         for r in range(self.n_scramble):
             if self.in_kernel_points:
                 sums = sums3[r]
             else:
-                sums = np.empty((nb, NOUT))
-                pts = self._engines[r].random(n - self.n) + 0.5 * _SCALE
+                sums = np.empty((nb, NOUT + 2))
+                pts = np.ascontiguousarray(self._engines[r].random(n - self.n)[:, self._dims]
+                                           + 0.5 * _SCALE)
                 _sum_array(pts, *self._args, sums)
             for b in range(nb):                      # fixed order: thread-count independent
-                self._sums[r] += sums[b]
+                self._sums[r] += sums[b, :NOUT]
+                self._negs += sums[b, NOUT:]
         self.n = n
 
     def result(self):
