@@ -2,6 +2,7 @@
 the scene/command equivalence, and every example scene in scenes/."""
 import json
 import pathlib
+import re
 
 import numpy as np
 import pytest
@@ -323,7 +324,12 @@ def test_readme_example_output_is_real(capsys):
     a = text.index(marker) + len(marker)
     shown = text[a:text.index("```\n", a)]
     rc, out, _ = run_cli(capsys, "run", str(ROOT / "scenes" / "couette_lambda_positive.toml"))
-    assert rc == 0 and out == shown
+    # the Newton residual is rounding noise (~1e-13) whose digits depend on the
+    # CPU's floating-point kernels: compare it as "below 1e-10", the rest exactly
+    pat = re.compile(r"residual ([0-9.e+-]+)\)")
+    for text_ in (out, shown):
+        assert float(pat.search(text_).group(1)) < 1e-10
+    assert rc == 0 and pat.sub("residual R)", out) == pat.sub("residual R)", shown)
 
 
 def test_not_converged_exit_3_with_json(tmp_path, capsys):

@@ -138,6 +138,18 @@ def test_profile_reports_the_worst_z():
     assert "dilute" not in codes(V.check_profile(z, u, T, nu4, e=0.8, closure="lun"))
 
 
+def test_worst_point_of_a_symmetric_profile_is_the_first():
+    """Mirror points that differ only by rounding are a tie: the first (lowest z)
+    is reported, whichever is larger in the last bit, so the report does not
+    flip between machines; a real difference (1e-9) still wins."""
+    z = np.array([-5.0, 0.0, 5.0])
+    for bump in (0.0, 4e-16, -4e-16):
+        v = np.array([1.03, 0.2, 1.03 * (1 + bump)])
+        assert V._worst(v, z) == (pytest.approx(1.03), {"z": -5.0})
+    assert V._worst(np.array([1.03, 0.2, 1.03 * (1 + 1e-9)]), z)[1] == {"z": 5.0}
+    assert V._worst(np.array([np.nan, 0.5, 0.5]), z)[1] == {"z": 0.0}
+
+
 def test_shear_result_profile_check():
     res = g.solve_couette(g.make_closure("closed", 0.9), L=20, U=1, Q=0.002, N=1)
     recs = V.check_shear_result(res, e=0.9, closure="closed")

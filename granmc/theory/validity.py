@@ -81,8 +81,14 @@ def _g0_model(g0, nu_max=None):
 
 
 def _worst(values, z):
-    i = int(np.nanargmax(values))
-    return float(np.asarray(values).reshape(-1)[i]), (None if z is None else {"z": float(np.asarray(z).reshape(-1)[i])})
+    """The largest value and where it is.  Values within 1e-12 (relative) of the
+    largest count as tied and the first of them is reported: on a symmetric
+    profile the two mirror points differ only by rounding, which would make the
+    reported z flip between machines."""
+    v = np.asarray(values, dtype=float).reshape(-1)
+    top = np.nanmax(v)
+    i = int(np.flatnonzero(v >= top - 1e-12 * abs(top))[0])
+    return float(v[i]), (None if z is None else {"z": float(np.asarray(z).reshape(-1)[i])})
 
 
 def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", g0=None,
