@@ -34,7 +34,9 @@ ARGS = ["estimate", "--nu", "0.3", "--e", "0.8", "--alpha", "1", "--T", "1", "--
 def run(seed: int):
     buf = io.StringIO()
     t = time.perf_counter()
-    with contextlib.redirect_stdout(buf):
+    # stderr carries the state's validity report (a `dilute` warning for the
+    # collisional closed forms here), the same for every seed
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
         rc = granmc_main(ARGS + ["--seed", str(seed)])
     dt = time.perf_counter() - t
     if rc != 0:

@@ -59,8 +59,8 @@ __all__ = ["TermPlan", "Method", "plan_terms", "choose_sampler", "parse_outputs"
 SPLIT_SAMPLERS = ("symmetric", "tilted", "linear-response", "rqmc")
 # rtol below which "auto" takes rqmc (measured crossover, docs/performance.md "The auto
 # method"); lower when the grad-T term is sampled (3 more dimensions, q_z converging ~N^-0.72)
-AUTO_RQMC_BELOW = 2e-3
-AUTO_RQMC_BELOW_T = 1e-3
+AUTO_RQMC_BELOW = 4e-3
+AUTO_RQMC_BELOW_T = 2e-3
 # first batches of the auto path: 16 scramblings x 2^12 points for rqmc (doubling from there
 # reaches 1e-3 on P_xz at 16 x 2^13 instead of overshooting to 16 x 2^14); one chunk for tilted
 AUTO_RQMC_FIRST = 16 << 12
@@ -279,8 +279,8 @@ def choose_sampler(sampler: str | None, *, f2: str = "linear", samples=None, rto
     * an ``rtol`` below :data:`AUTO_RQMC_BELOW` (:data:`AUTO_RQMC_BELOW_T` when the
       grad-T term is sampled, ``use_T``): ``rqmc``, fastest to the target on the
       measured cases, with its 16-scrambling SE calibrated (t, 15 dof);
-    * a looser ``rtol``: ``tilted``, whose first batch already meets it (rqmc's
-      fixed costs -- 16 point sets and the negative-weight side run -- dominate);
+    * a looser ``rtol``: ``tilted``, whose first batch of 2^15 samples already
+      meets it or nearly (rqmc's first 16 x 2^12 points cost more);
     * ``samples`` or ``time_budget``: ``tilted``, so that the count is an exact
       number of MC samples and the budget is filled in MC batches (rqmc would
       round up to 16 x 2^m points, doubling the last step).

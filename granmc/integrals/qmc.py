@@ -116,7 +116,8 @@ FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
 # all 120 orders on 6 seeds, confirmed on 16 others and 3 states
 # (benchmarks/rqmc_dimension_order.py, docs/performance.md): 1.3-1.8x smaller
 # SE at the same points than the identity order.  Any order gives an unbiased
-# estimate with honest error bars; only the variance changes.
+# estimate with honest error bars; only the variance changes.  Used for the
+# 5-dimensional map only (no grad-T term), see RQMCRun.
 SPHERICAL_DIMS = (2, 3, 4, 1, 0)
 _SQRT2 = math.sqrt(2.0)
 _SQRTH = math.sqrt(0.5)
@@ -730,8 +731,10 @@ class RQMCRun:
         self._args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
                       np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame],
                       self._count, has_L, has_T)
-        # variable j of the map reads Sobol' coordinate self._dims[j]
-        self._dims = np.array(SPHERICAL_DIMS + tuple(range(5, self.d)) if frame == "spherical"
+        # variable j of the map reads Sobol' coordinate self._dims[j]; with the
+        # grad-T term (8 dims, q_z the slowest component) the reordering did not
+        # help (12 seeds: 1.0-1.3x larger max rel SE), so it is kept in order there
+        self._dims = np.array(SPHERICAL_DIMS if (frame == "spherical" and self.d == 5)
                               else range(self.d))
         if self.in_kernel_points:
             sv3, shift2 = _scrambled_tables_all(self.d, self.seed, self.n_scramble)
