@@ -70,6 +70,18 @@ def test_points_are_scipys_sobol(d):
     np.testing.assert_array_equal(s1, s2)
 
 
+def test_spherical_order_reads_scipys_coordinates():
+    """The 5-dimensional map reads Sobol' coordinate SPHERICAL_DIMS[j] for its
+    variable j: the in-kernel points (tables permuted) equal scipy's points with
+    their columns permuted, bit for bit (the shift included)."""
+    assert sorted(qmc.SPHERICAL_DIMS) == list(range(5))
+    model = pair_model(SHEAR)
+    m1, s1, _ = qmc.rqmc_integrals(model, m=10, n_scramble=3, seed=8)
+    m2, s2, _ = qmc.rqmc_integrals(model, m=10, n_scramble=3, seed=8, in_kernel_points=False)
+    np.testing.assert_array_equal(m1, m2)
+    np.testing.assert_array_equal(s1, s2)
+
+
 @pytest.mark.parametrize("name", sorted(STATES))
 def test_against_closed_forms(name):
     state = STATES[name]

@@ -289,8 +289,9 @@ def _chi5_inv(u):
 # so the interpolant is good to ~5e-15 relative (measured against _chi5_inv on
 # 2e5 random and 4e3 tail points; tests/test_qmc.py holds it to 1e-14 against
 # scipy) and needs no Newton polish (the cubic table it replaces did, at
-# ~110 ns of a ~160 ns call).  Nodes with z > 0 are solved from log(1 - Phi(z)) = log_ndtr(-z):
-# Phi(z) itself rounds there.  |z| <= 6.2 for every 30-bit Sobol' coordinate.
+# ~110 ns of a ~160 ns call).  Nodes with z > 0 are solved from
+# log(1 - Phi(z)) = log_ndtr(-z): Phi(z) itself rounds there (the cubic table's
+# nodes did, 3e-4 off at z > 5).  |z| <= 6.2 for every 30-bit Sobol' coordinate.
 _Z_TAB = 8.0
 _N_TAB = 2048
 
