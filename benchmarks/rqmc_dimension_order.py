@@ -15,9 +15,11 @@ disjoint seeds, so that the choice is not fitted to the seeds it is judged on:
    points: the geometric-mean max relative SE and the fraction of seeds at or
    below 1e-3.
 
-``order[j]`` is the Sobol' coordinate of variable j (speed u0, h polar u1, h
-azimuth u2, k polar u3, k azimuth u4).  The points are scipy's
+``order[j]`` is the Sobol' coordinate of variable j (speed u0, k polar u1, k
+azimuth u2, polar u3 and azimuth u4 of h about k).  The points are scipy's
 (``qmc.sobol_points``), permuted; the integrand is the kernel's own.
+``--h-first`` evaluates the map as it was before, h first and k about h (the
+columns "h first" in docs/performance.md), for comparison.
 
 Usage: python benchmarks/rqmc_dimension_order.py [--search]
 """
@@ -25,11 +27,13 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 
 import numpy as np
 
 import granmc as g
 from granmc.integrals import qmc
+from granmc.integrals.samplers import _symmetric_value
 from granmc.results import NOUT
 from granmc.theory.f2 import pair_model
 from granmc._numba import jit
@@ -40,26 +44,56 @@ STATES = {
     "mixed grad u": g.FlowState(nu=0.3, e=0.8, grad_u=[[0.02, 0.01, 0.2], [0.0, -0.01, 0.03],
                                                        [0.05, 0.0, 0.0]]),
 }
-CANDIDATES = [(0, 1, 2, 3, 4), qmc.SPHERICAL_DIMS, (4, 3, 2, 1, 0), (1, 3, 4, 2, 0), (4, 0, 3, 1, 2)]
+CANDIDATES = [(0, 1, 2, 3, 4), qmc.SPHERICAL_DIMS, (2, 3, 4, 1, 0), (0, 1, 3, 2, 4), (1, 3, 4, 2, 0)]
 
 
 @jit
-def _values(pts, e, alpha, Lam, tau, out):
+def _point_h_first(u, e, alpha, Lam, tau, x1, x2, h, k, c1p, c2p, v):
+    """The spherical map as it was before k came first: h at (u1, u2), k about h
+    (otherwise the kernel's _point_value_spherical, for comparison only)."""
+    g = math.sqrt(2.0) * qmc._chi5_inv_fast(u[0])
+    sh, ch = qmc._sincospi(u[1])
+    sph, cph = qmc._sincospi(2.0 * u[2])
+    st, ct = qmc._sincospi(0.5 * u[3])
+    spk, cpk = qmc._sincospi(2.0 * u[4])
+    a = st * cpk
+    b = st * spk
+    wt = (6.0 / (g * g)) * (0.5 * math.pi * sh) * (math.pi * ct * st)
+    h[0] = sh * cph
+    h[1] = sh * sph
+    h[2] = ch
+    k[0] = ct * h[0] + a * ch * cph - b * sph
+    k[1] = ct * h[1] + a * ch * sph + b * cph
+    k[2] = ct * h[2] - a * sh
+    for i in range(3):
+        x1[i] = 0.5 * g * h[i]
+        x2[i] = -0.5 * g * h[i]
+    _symmetric_value(x1, x2, k, e, alpha, Lam, tau, True, True, False, c1p, c2p, v)
+    for i in range(NOUT):
+        v[i] *= wt
+
+
+@jit
+def _values(pts, e, alpha, Lam, tau, h_first, out):
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     for i in range(pts.shape[0]):
-        qmc._point_value(pts[i], e, alpha, Lam, tau, True, True, False, 2, x1, x2, h, k, c1p, c2p, v)
+        if h_first:
+            _point_h_first(pts[i], e, alpha, Lam, tau, x1, x2, h, k, c1p, c2p, v)
+        else:
+            qmc._point_value(pts[i], e, alpha, Lam, tau, True, True, False, 2, x1, x2, h, k, c1p,
+                             c2p, v)
         out[i, :] = v
 
 
-def max_rel_se(model, points, order, ms):
+def max_rel_se(model, points, order, ms, h_first=False):
     """{m: largest relative SE over the non-zero outputs at 16 x 2^m points}."""
     ests = {m: [] for m in ms}
     for pts in points:
         p = np.ascontiguousarray(pts[:, list(order)])
         v = np.empty((p.shape[0], NOUT))
         _values(p, float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam),
-                np.ascontiguousarray(model.tau), v)
+                np.ascontiguousarray(model.tau), h_first, v)
         for m in ms:
             ests[m].append(v[: 1 << m].mean(axis=0))
     out = {}
@@ -76,16 +110,17 @@ def _gmean(x):
     return float(np.exp(np.mean(np.log(x))))
 
 
-def search():
+def search(h_first=False):
     model = pair_model(STATES["simple shear"])
     seeds = range(1000, 1006)
     pts = {s: [qmc.sobol_points(5, 14, s, r) for r in range(16)] for s in seeds}
     rows = []
     for order in itertools.permutations(range(5)):
-        sc = [max_rel_se(model, pts[s], order, (13, 14)) for s in seeds]
+        sc = [max_rel_se(model, pts[s], order, (13, 14), h_first) for s in seeds]
         rows.append((_gmean([x[13] for x in sc]), _gmean([x[14] for x in sc]), order))
     rows.sort()
-    print("# search: simple shear, seeds 1000-1005, geometric-mean max rel SE")
+    print(f"# search ({'h first' if h_first else 'k first'}): simple shear, seeds 1000-1005, "
+          "geometric-mean max rel SE")
     print("| order | 16 x 2^13 | 16 x 2^14 |")
     print("|---|---|---|")
     for a, b, o in rows[:10]:
@@ -95,17 +130,18 @@ def search():
     print(f"| identity (rank {rank + 1} of 120) | {a:.2e} | {b:.2e} |")
 
 
-def validate():
+def validate(h_first=False):
     seeds = range(2000, 2016)
     ms = (12, 13, 14, 15)
     pts = {s: [qmc.sobol_points(5, 15, s, r) for r in range(16)] for s in seeds}
-    print("# validation: seeds 2000-2015; geometric-mean max rel SE (fraction of seeds <= 1e-3)")
+    print(f"# validation ({'h first' if h_first else 'k first'}): seeds 2000-2015; geometric-mean "
+          "max rel SE (fraction of seeds <= 1e-3)")
     print("| state | order | " + " | ".join(f"16 x 2^{m}" for m in ms) + " |")
     print("|---|---|" + "---|" * len(ms))
     for name, st in STATES.items():
         model = pair_model(st)
         for order in CANDIDATES:
-            sc = [max_rel_se(model, pts[s], order, ms) for s in seeds]
+            sc = [max_rel_se(model, pts[s], order, ms, h_first) for s in seeds]
             cells = [f"{_gmean([x[m] for x in sc]):.2e} ({np.mean([x[m] <= 1e-3 for x in sc]):.2f})"
                      for m in ms]
             tag = " (granmc)" if tuple(order) == tuple(qmc.SPHERICAL_DIMS) else ""
@@ -115,11 +151,12 @@ def validate():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--search", action="store_true", help="run the 120-order search (~3 min)")
+    ap.add_argument("--h-first", action="store_true", help="the map with h first, k about h")
     a = ap.parse_args()
     if a.search:
-        search()
+        search(a.h_first)
         print()
-    validate()
+    validate(a.h_first)
 
 
 if __name__ == "__main__":

@@ -40,6 +40,8 @@ PROP_E = "tests/test_properties_estimate.py"
 GUARDS = "tests/test_guards.py"
 
 # id, file, original, mutated, tests, what it models, line (only when needed)
+QMC = "granmc/integrals/qmc.py"
+TQMC = "tests/test_qmc.py"
 MUTANTS = [
     ("M01", "granmc/theory/collision.py", "j = 0.5 * (1.0 + e) * gn\n", "j = 0.5 * (1.0 + e * e) * gn\n",
      ["tests/test_collision.py", PROP_E + "::test_estimate_agrees_with_closed_forms"],
@@ -112,6 +114,32 @@ MUTANTS = [
      ["tests/test_rng.py"], "ziggurat: sign bit biased (3/4 positive)", None),
     ("M25", "granmc/integrals/samplers.py", "s1 = math.sqrt(1.0 - 0.5 * kt)", "s1 = math.sqrt(1.0 + 0.5 * kt)",
      ["tests/test_exact_f2.py"], "exact f2 (37): T at particle 1 on the wrong side", None),
+    # stop 7 (issue 9 speed work): the rqmc tables, chi5 table, sin/cos, tally, map, validity
+    ("M26", QMC, "spawn_key=(r, 0))))", "spawn_key=(r,))))", [TQMC],
+     "rqmc: scrambling drawn from the wrong child seed sequence", None),
+    ("M27", QMC, "m[:, :, np.arange(BITS), np.arange(BITS)] = 1.0",
+     "m[:, :, np.arange(BITS), np.arange(BITS)] = 0.0", [TQMC], "rqmc: LMS matrix singular", None),
+    ("M28", QMC, "+ 0.5 * x2 * h * h * _D2_TAB[j])", "+ 0.25 * x2 * h * h * _D2_TAB[j])", [TQMC],
+     "chi5 table: wrong quintic basis weight", None),
+    ("M29", QMC, "target = np.where(upper, log_ndtr(-z), log_ndtr(z))",
+     "target = np.where(upper, np.log1p(-np.exp(log_ndtr(z))), log_ndtr(z))", [TQMC],
+     "chi5 table: upper nodes from the rounded Phi(z)", None),
+    ("M30", QMC, "        acc[NOUT] += rate\n", "        acc[NOUT] += 1.0\n", [TQMC],
+     "rqmc tally: negative weights not rate-weighted", None),
+    ("M31", QMC, "self._count = not (has_T and not use_T)", "self._count = True", [TQMC],
+     "rqmc tally: W tallied without xibar", None),
+    ("M32", QMC, "self._shift2 = np.ascontiguousarray(shift2[:, self._dims])",
+     "self._shift2 = np.ascontiguousarray(shift2)", [TQMC],
+     "rqmc: direction numbers permuted, shift not", None),
+    ("M33", QMC, "self._negs += sums[b, NOUT:]", "self._negs = sums[b, NOUT:]", [TQMC],
+     "rqmc tally: only the last block counted", None),
+    ("M34", "granmc/theory/validity.py", "i = int(np.flatnonzero(v >= top - 1e-12 * abs(top))[0])",
+     "i = int(np.nanargmax(v))", ["tests/test_validity.py"],
+     "validity: mirror-point tie decided by rounding", None),
+    ("M35", QMC, "cos_v = -cos_v if ((n + 1) & 2) else cos_v", "cos_v = -cos_v if (n & 2) else cos_v",
+     [TQMC], "sincospi: cosine sign wrong in quadrants 1 and 3", None),
+    ("M36", QMC, "h[2] = ct * k[2] - a * sh", "h[2] = ct * k[2] + a * sh", [TQMC],
+     "spherical map: h about k in a wrong (non-orthonormal) frame", None),
 ]
 
 

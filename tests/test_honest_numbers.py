@@ -151,7 +151,9 @@ def test_normal_equivalent_z_mapping():
 def test_rqmc_z_are_normal_equivalents_with_unit_variance():
     st = state("shear")
     zs, ts = [], []
-    for seed in range(48):
+    # 128 seeds x 4 correlated components: the variance of 48 seeds scattered
+    # by +-0.15 (0.73 for seeds 0-47 of the k-first map, 0.91 over 200 seeds)
+    for seed in range(128):
         r = g.estimate(st, samples=16 * 2**6, seed=seed, sampler="rqmc")
         assert r.z_dof == 15 and r.to_dict()["z_dof"] == 15
         v, se, cf = r.flat()

@@ -127,6 +127,22 @@ def test_chi5_inverse_matches_scipy():
         np.testing.assert_allclose(qmc.chi5_inv(u, fast=fast), ref, rtol=1e-14)
 
 
+def test_sincospi_matches_mpmath():
+    """sin(pi x), cos(pi x) of the spherical map to rounding on [0, 2]: random
+    points, every multiple of 1/64 (quadrant edges and exact zeros included) and
+    Sobol'-cell centres; within 2.3e-16 absolute (numpy's sin(pi * x) is off by
+    up to 7e-16 there, from rounding pi x)."""
+    import mpmath
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.random(3000) * 2.0, np.arange(0, 129) / 64.0,
+                        (np.arange(0, 1 << 9) + 0.5) * 2.0**-8, [2.0**-31, 2.0 - 2.0**-31]])
+    s, c = qmc.sincospi(x)
+    rs = np.array([float(mpmath.sinpi(mpmath.mpf(float(v)))) for v in x])
+    rc = np.array([float(mpmath.cospi(mpmath.mpf(float(v)))) for v in x])
+    assert np.max(np.abs(s - rs)) <= 2.3e-16 and np.max(np.abs(c - rc)) <= 2.3e-16
+    assert np.all(s[x == 1.0] == 0.0) and np.all(c[x == 0.5] == 0.0)
+
+
 @pytest.mark.parametrize("d", [5, 8, 10])
 def test_scrambled_tables_are_scipys(d):
     """The direction numbers and shifts built without scipy's engine (LMS +

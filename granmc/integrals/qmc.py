@@ -6,9 +6,10 @@ function on the unit cube ``[0, 1)^d``.  Three parametrisations (``frame=``):
 
 ``"spherical"`` (default), d = 5 (+3 with grad T)
     g = sqrt(2) chi5^{-1}(u0) (inverse CDF of the chi distribution with 5
-    degrees of freedom, :func:`_chi5_inv_fast`); h at polar angle pi u1 and
-    azimuth 2 pi u2; k about h at polar angle (pi/2) u3, azimuth 2 pi u4, in the
-    frame (e_theta, e_phi) of h; the Jacobians are weights.  Every factor is a
+    degrees of freedom, :func:`_chi5_inv_fast`); the contact direction k at
+    polar angle pi u1 and azimuth 2 pi u2; h (the direction of xi12) about k at
+    polar angle (pi/2) u3, azimuth 2 pi u4, in the frame (e_theta, e_phi) of k;
+    the Jacobians are weights.  Every factor is a
     smooth function of u (angles, not cosines, so that no sqrt(1 - c^2) appears)
     and the frame is smooth in (u1, u2); only the unbounded speed tail as
     u0 -> 1 is left.  See :func:`_point_value_spherical`.
@@ -109,16 +110,17 @@ BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
 FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
-# Sobol' coordinate of each variable of the spherical map (speed u0, h polar u1,
-# h azimuth u2, k polar u3, k azimuth u4): the contact direction about h takes
-# the best-distributed coordinates 0 and 1, the speed 2 and the direction h,
-# which the isotropic part of W does not depend on, the last two.  Chosen over
-# all 120 orders on 6 seeds, confirmed on 16 others and 3 states
-# (benchmarks/rqmc_dimension_order.py, docs/performance.md): 1.3-1.8x smaller
-# SE at the same points than the identity order.  Any order gives an unbiased
-# estimate with honest error bars; only the variance changes.  Used for the
-# 5-dimensional map only (no grad-T term), see RQMCRun.
-SPHERICAL_DIMS = (2, 3, 4, 1, 0)
+# Sobol' coordinate of each variable of the spherical map (speed u0, k polar u1,
+# k azimuth u2, polar u3 and azimuth u4 of h about k): reversed.  Any order gives
+# an unbiased estimate with honest error bars; only the variance changes.  From
+# a search over all 120 orders (simple shear, 6 seeds) the five best were
+# compared on 48 other seeds and 3 states (benchmarks/rqmc_dimension_order.py,
+# docs/performance.md): this one was best or within 10 % of the best on each,
+# 1.0-1.6x smaller SE than the identity order at 16 x 2^12-2^13 points.  (The
+# larger gain, 1.8-4x, is from drawing k first, see _point_value_spherical.)  Used for
+# the 5-dimensional map only: with the grad-T term (8 dims) no order tried beat
+# the identity (12 seeds).
+SPHERICAL_DIMS = (4, 3, 2, 1, 0)
 _SQRT2 = math.sqrt(2.0)
 _SQRTH = math.sqrt(0.5)
 _TWO_PI = 2.0 * math.pi
@@ -172,6 +174,53 @@ def ndtri(p) -> np.ndarray:
     out = np.empty_like(p)
     _ndtri_array(p, out)
     return out
+
+
+# ---------------------------------------------------------------- sin, cos of pi x
+# Taylor coefficients of sin y and cos y: on |y| <= pi/4 the first omitted terms,
+# y^17/17! and y^18/18!, are below 7e-17 of the value, so these are good to
+# rounding (tests/test_qmc.py: within 2.3e-16 of mpmath's sinpi, cospi)
+_SIN3, _SIN5, _SIN7, _SIN9 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0
+_SIN11, _SIN13, _SIN15 = -1.0 / 39916800.0, 1.0 / 6227020800.0, -1.0 / 1307674368000.0
+_COS2, _COS4, _COS6, _COS8 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0
+_COS10, _COS12, _COS14, _COS16 = (-1.0 / 3628800.0, 1.0 / 479001600.0, -1.0 / 87178291200.0,
+                                  1.0 / 20922789888000.0)
+
+
+@jit
+def _sincospi(x):
+    """(sin(pi x), cos(pi x)) for 0 <= x <= 2, to rounding.
+
+    x = n/2 + r with n = round(2x) and |r| <= 1/4: the subtraction is exact
+    (Sterbenz), so the reduction adds no error (pi x itself would round), then
+    polynomials in y = pi r and the quadrant n mod 4.  ~4x cheaper than libm's
+    sin and cos here, which were ~45 % of an RQMC point (docs/performance.md).
+    """
+    n = int(math.floor(2.0 * x + 0.5))
+    y = math.pi * (x - 0.5 * n)
+    y2 = y * y
+    s = y + y * y2 * (_SIN3 + y2 * (_SIN5 + y2 * (_SIN7 + y2 * (_SIN9 + y2 * (
+        _SIN11 + y2 * (_SIN13 + y2 * _SIN15))))))
+    c = 1.0 + y2 * (_COS2 + y2 * (_COS4 + y2 * (_COS6 + y2 * (_COS8 + y2 * (_COS10 + y2 * (
+        _COS12 + y2 * (_COS14 + y2 * _COS16)))))))
+    # quadrant q = n mod 4: (s, c), (c, -s), (-s, -c), (-c, s), as selects and
+    # sign flips (exact) rather than branches, which the random quadrants mispredict
+    odd = (n & 1) == 1
+    sin_v = c if odd else s
+    cos_v = s if odd else c
+    sin_v = -sin_v if (n & 2) else sin_v
+    cos_v = -cos_v if ((n + 1) & 2) else cos_v
+    return sin_v, cos_v
+
+
+def sincospi(x) -> tuple:
+    """Vectorised :func:`_sincospi` (for tests)."""
+    x = np.ascontiguousarray(x, dtype=float)
+    s = np.empty_like(x)
+    c = np.empty_like(x)
+    for i in range(x.size):
+        s.flat[i], c.flat[i] = _sincospi(x.flat[i])
+    return s, c
 
 
 # ---------------------------------------------------------------- directions
@@ -361,37 +410,40 @@ def _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, 
     (plus 3 for xibar with grad T):
 
     * g = sqrt(2) chi5^{-1}(u0), tilt weight 6/g^2 (as the tilted sampler);
-    * h at polar angle pi u1 and azimuth 2 pi u2, weight (pi/2) sin(pi u1)
-      against the uniform sphere;
-    * k about h at polar angle (pi/2) u3 and azimuth 2 pi u4 in the frame
-      (e_theta, e_phi) of h, weight pi cos(theta_k) sin(theta_k) against the
-      cosine-weighted hemisphere the per-sample value assumes.
+    * the contact direction k at polar angle pi u1 and azimuth 2 pi u2, weight
+      (pi/2) sin(pi u1) against the uniform sphere;
+    * the direction h of xi12 about k at polar angle (pi/2) u3 and azimuth
+      2 pi u4 in the frame (e_theta, e_phi) of k, weight pi cos(theta) sin(theta)
+      against the cosine-weighted hemisphere about k.
 
+    The per-sample value assumes h uniform and k | h with density (k.h)/pi on
+    the hemisphere about h; that joint density, (k.h)_+ / (4 pi^2), is symmetric
+    in h and k, so k uniform and h | k cosine-weighted about k is the same
+    density.  Drawing k first in the lab frame gives the stress integrands
+    (~ k_i k_j) a lower effective dimension: at equal points the largest
+    relative SE is 1.8x smaller than with h first in simple shear and with a
+    mixed velocity gradient, 4x in dilatation, 2x with grad T (16 seeds each;
+    benchmarks/rqmc_dimension_order.py with and without --h-first,
+    docs/performance.md).
     Angles rather than cosines make every factor (sines included) a smooth
     function of u, and the frame (e_theta, e_phi) is smooth in (u1, u2): the only
     non-smoothness left is the unbounded speed tail as u0 -> 1.
     """
     g = _SQRT2 * _chi5_inv_fast(u[0])
-    th = math.pi * u[1]
-    ch = math.cos(th)
-    sh = math.sin(th)
-    ph = _TWO_PI * u[2]
-    cph = math.cos(ph)
-    sph = math.sin(ph)
-    tk = 0.5 * math.pi * u[3]
-    ct = math.cos(tk)
-    st = math.sin(tk)
-    pk = _TWO_PI * u[4]
-    a = st * math.cos(pk)
-    b = st * math.sin(pk)
+    sh, ch = _sincospi(u[1])
+    sph, cph = _sincospi(2.0 * u[2])
+    st, ct = _sincospi(0.5 * u[3])
+    spk, cpk = _sincospi(2.0 * u[4])
+    a = st * cpk
+    b = st * spk
     wt = (6.0 / (g * g)) * (0.5 * math.pi * sh) * (math.pi * ct * st)
-    h[0] = sh * cph
-    h[1] = sh * sph
-    h[2] = ch
-    # e_theta = (ch cph, ch sph, -sh), e_phi = (-sph, cph, 0)
-    k[0] = ct * h[0] + a * ch * cph - b * sph
-    k[1] = ct * h[1] + a * ch * sph + b * cph
-    k[2] = ct * h[2] - a * sh
+    k[0] = sh * cph
+    k[1] = sh * sph
+    k[2] = ch
+    # e_theta = (ch cph, ch sph, -sh), e_phi = (-sph, cph, 0) of k
+    h[0] = ct * k[0] + a * ch * cph - b * sph
+    h[1] = ct * k[1] + a * ch * sph + b * cph
+    h[2] = ct * k[2] - a * sh
     _pair_from_cube(u, 5, g, h, use_T, x1, x2)
     _symmetric_value(x1, x2, k, e, alpha, Lam, tau, iso, use_L, use_T, c1p, c2p, v)
     for i in range(NOUT):
@@ -623,15 +675,17 @@ def _scrambled_tables_all(d: int, seed: int, n_scramble: int):
     vector (most significant first) becomes M v over GF(2).
     ``tests/test_qmc.py`` checks bit-equality with scipy.
     """
-    shifts = np.empty((n_scramble, d), dtype=np.int64)
-    ltm = np.empty((n_scramble, d, BITS, BITS))
+    shift_bits = np.empty((n_scramble, d, BITS), dtype=np.uint32)
+    ltm = np.empty((n_scramble, d, BITS, BITS), dtype=np.uint32)
     for r in range(n_scramble):
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(r, 0))))
-        shifts[r] = rng.integers(2, size=(d, BITS), dtype=np.uint32).astype(np.int64) @ _POW_LSB
-        ltm[r] = np.tril(rng.integers(2, size=(d, BITS, BITS), dtype=np.uint32))
-    ltm[:, :, np.arange(BITS), np.arange(BITS)] = 1.0
-    w = (ltm @ _direction_bits(d)).astype(np.int64) & 1          # (n, d, p, c)
+        shift_bits[r] = rng.integers(2, size=(d, BITS), dtype=np.uint32)
+        ltm[r] = rng.integers(2, size=(d, BITS, BITS), dtype=np.uint32)
+    m = np.tril(ltm).astype(float)                                # stacked: tril of the last two axes
+    m[:, :, np.arange(BITS), np.arange(BITS)] = 1.0
+    w = (m @ _direction_bits(d)).astype(np.int64) & 1            # (n, d, p, c), bits of M v
     sv3 = np.einsum("rjpc,p->rjc", w, _POW)
+    shifts = shift_bits.astype(np.int64) @ _POW_LSB
     return np.ascontiguousarray(sv3), np.ascontiguousarray(shifts)
 
 
@@ -732,9 +786,8 @@ class RQMCRun:
         self._args = (float(model.e), float(model.alpha), np.ascontiguousarray(model.Lam, dtype=float),
                       np.ascontiguousarray(model.tau, dtype=float), iso, use_L, use_T, FRAMES[frame],
                       self._count, has_L, has_T)
-        # variable j of the map reads Sobol' coordinate self._dims[j]; with the
-        # grad-T term (8 dims, q_z the slowest component) the reordering did not
-        # help (12 seeds: 1.0-1.3x larger max rel SE), so it is kept in order there
+        # variable j of the map reads Sobol' coordinate self._dims[j] (the
+        # identity with the grad-T term, see SPHERICAL_DIMS)
         self._dims = np.array(SPHERICAL_DIMS if (frame == "spherical" and self.d == 5)
                               else range(self.d))
         if self.in_kernel_points:
