@@ -178,9 +178,13 @@ def test_auto_is_the_method_it_names_bit_for_bit():
     assert a.sampler == "rqmc" and a.converged
     assert np.array_equal(a.P, b.P) and np.array_equal(a.P_stderr, b.P_stderr) and a.samples == b.samples
     # q requested with grad T moves the crossover; q not requested gives back the 5-dim rqmc
-    mid = 0.5 * (AUTO_RQMC_BELOW_T + AUTO_RQMC_BELOW)
-    assert estimate(SHEAR_T, rtol=mid, seed=5, sampler="auto", max_samples=1 << 16).sampler == "tilted"
-    assert estimate(SHEAR_T, rtol=mid, seed=5, sampler="auto", outputs=["P_xz"]).sampler == "rqmc"
+    # with grad T: the 8-dim rqmc when q is requested, the 5-dim one when it is not
+    r8 = choose_sampler("auto", rtol=1e-3, use_T=True)
+    r5 = choose_sampler("auto", rtol=1e-3, use_T=False)
+    assert r8.sampler == r5.sampler == "rqmc" and "8-dim" in r8.reason and "5-dim" in r5.reason
+    loose = max(AUTO_RQMC_BELOW_T, AUTO_RQMC_BELOW)
+    assert estimate(SHEAR_T, rtol=loose, seed=5, sampler="auto", max_samples=1 << 16).sampler == "tilted"
+    assert estimate(SHEAR_T, rtol=1e-3, seed=5, sampler="auto", outputs=["P_xz"]).sampler == "rqmc"
 
 
 def test_quadrature_is_never_auto():

@@ -59,8 +59,8 @@ __all__ = ["TermPlan", "Method", "plan_terms", "choose_sampler", "parse_outputs"
 SPLIT_SAMPLERS = ("symmetric", "tilted", "linear-response", "rqmc")
 # rtol below which "auto" takes rqmc (measured crossover, docs/performance.md "The auto
 # method"); lower when the grad-T term is sampled (3 more dimensions, q_z converging ~N^-0.72)
-AUTO_RQMC_BELOW = 4e-3
-AUTO_RQMC_BELOW_T = 2e-3
+AUTO_RQMC_BELOW = 5e-3
+AUTO_RQMC_BELOW_T = 5e-3     # measured crossovers 4e-3 to 8e-3 with the grad-T term
 # first batches of the auto path: 16 scramblings x 2^12 points for rqmc (doubling from there
 # reaches 1e-3 on P_xz at 16 x 2^13 instead of overshooting to 16 x 2^14); one chunk for tilted
 AUTO_RQMC_FIRST = 16 << 12
