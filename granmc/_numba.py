@@ -21,7 +21,8 @@ py-pde's ``backends/numba/utils.py::jit``).
   RQMC point went from 1.26 us to 0.48 us (1 thread, fixed points), the RQMC
   kernel from 0.9 to 1.7 M points/s per thread and the tilted MC kernel from
   2.8 to 3.1-3.5 M samples/s, bit-identical numbers.  The price is compile
-  time (first run, uncached: 24 s -> 37 s for the estimator's kernels), so it is
+  time on the first, uncached run (measured with a fresh NUMBA_CACHE_DIR: the
+  first tilted estimate 19.5 -> 21.7 s, the first rqmc one 23.9 -> 32.3 s), so it is
   not used for the RNG (no measurable gain) nor for anything called directly
   inside a ``prange`` (numba's parfor array analysis rejects inlined bodies
   there).
