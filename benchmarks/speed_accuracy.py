@@ -162,7 +162,7 @@ def plot(rows, out):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        print("matplotlib not installed: no plot (pip install ".[plot]" from a clone)")
+        print('matplotlib not installed: no plot (pip install ".[plot]" from a clone)')
         return
     fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
     for ax, cname in zip(axes.flat, CASES):
