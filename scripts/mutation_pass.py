@@ -124,7 +124,7 @@ MUTANTS = [
     ("M29", QMC, "target = np.where(upper, log_ndtr(-z), log_ndtr(z))",
      "target = np.where(upper, np.log1p(-np.exp(log_ndtr(z))), log_ndtr(z))", [TQMC],
      "chi5 table: upper nodes from the rounded Phi(z)", None),
-    ("M30", QMC, "        acc[NOUT] += rate\n", "        acc[NOUT] += 1.0\n", [TQMC],
+    ("M30", QMC, "_count(rate, weight_38_kernel(", "_count(1.0, weight_38_kernel(", [TQMC],
      "rqmc tally: negative weights not rate-weighted", None),
     ("M31", QMC, "self._count = not (has_T and not use_T)", "self._count = True", [TQMC],
      "rqmc tally: W tallied without xibar", None),

@@ -101,7 +101,7 @@ from .._numba import jit, prange
 from ..theory.f2 import PairModel, weight_38_kernel
 from ..theory.state import check_int
 from ..results import NOUT
-from .samplers import _cosine_direction, _set_pair, _symmetric_value
+from .samplers import _cosine_direction, _count, _set_pair, _symmetric_value
 
 # ndtri, chi5_inv, sobol_points are test helpers, not public API
 __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_MIN", "M_MAX"]
@@ -478,6 +478,20 @@ def _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, 
     return math.pi * g * wt
 
 
+@jit(inline=True)
+def _add_point(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T,
+               x1, x2, h, k, c1p, c2p, v, acc, negs):
+    """Add the integrand at u to ``acc`` and, with ``count``, its
+    collision-rate-weighted tally of negative W of the whole model (``has_L``,
+    ``has_T``) to ``negs`` (:func:`granmc.integrals.samplers._count`).  Every
+    point is tallied: W is ~15 flops next to a point's ~400 ns."""
+    rate = _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, x1, x2, h, k, c1p, c2p, v)
+    for c in range(NOUT):
+        acc[c] += v[c]
+    if count:
+        _count(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
+
+
 @jit
 def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L,
                      has_T, out):
@@ -486,15 +500,13 @@ def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, 
     inlined: the parallel loop below must call a function, see granmc._numba)."""
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
-    acc = np.zeros(NOUT + 2)
+    acc = np.zeros(NOUT)
+    negs = np.zeros(2)
     for i in range(i0, i1):
-        rate = _point_value(pts[i], e, alpha, Lam, tau, iso, use_L, use_T, frame,
-                            x1, x2, h, k, c1p, c2p, v)
-        for c in range(NOUT):
-            acc[c] += v[c]
-        if count:
-            _tally(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), acc)
-    out[:] = acc
+        _add_point(pts[i], e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T,
+                   x1, x2, h, k, c1p, c2p, v, acc, negs)
+    out[:NOUT] = acc
+    out[NOUT:] = negs
 
 
 @jit(parallel=True)
@@ -506,15 +518,6 @@ def _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, 
     for b in prange(nb):
         _sum_array_block(pts, b * BLOCK, min(n, (b + 1) * BLOCK), e, alpha, Lam, tau, iso, use_L,
                          use_T, frame, count, has_L, has_T, sums[b])
-
-
-@jit(inline=True)
-def _tally(rate, w, acc):
-    """acc[NOUT] += rate [W < 0], acc[NOUT + 1] += rate (as
-    :func:`granmc.integrals.samplers._count`)."""
-    if w < 0.0:
-        acc[NOUT] += rate
-    acc[NOUT + 1] += rate
 
 
 @jit
@@ -564,52 +567,37 @@ def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, f
                      has_L, has_T, out):
     """Sums of the integrand over points i0..i1-1 of one scrambled Sobol'
     sequence (direction numbers sv, shift), generated on the fly, into
-    ``out[:NOUT]``; with ``count``, the collision-rate-weighted tally of negative
-    weights W of the whole model (``has_L``, ``has_T``; as the MC kernels'
-    ``_count``) into ``out[NOUT:]``.  Every point is tallied: W is ~15 flops
-    next to a point's ~500 ns."""
+    ``out[:NOUT]``; with ``count``, the negative-weight tally into ``out[NOUT:]``
+    (:func:`_add_point`)."""
     d = sv.shape[0]
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     q = np.empty(d, dtype=np.int64)
     u = np.empty(d)
-    acc = np.zeros(NOUT + 2)
+    acc = np.zeros(NOUT)
+    negs = np.zeros(2)
     _sobol_block_start(sv, shift, i0, q)
     for i in range(i0, i1):
         for j in range(d):
             u[j] = (q[j] + 0.5) * _SCALE
-        rate = _point_value(u, e, alpha, Lam, tau, iso, use_L, use_T, frame,
-                            x1, x2, h, k, c1p, c2p, v)
-        for c in range(NOUT):
-            acc[c] += v[c]
-        if count:
-            _tally(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), acc)
+        _add_point(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T,
+                   x1, x2, h, k, c1p, c2p, v, acc, negs)
         if i + 1 < i1:
             cz = _ctz(i + 1)
             for j in range(d):
                 q[j] ^= sv[j, cz]
-    out[:] = acc
-
-
-@jit(parallel=True)
-def _sum_sobol(sv, shift, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L,
-               has_T, sums):
-    """Per-block sums (and tallies) of the integrand over points start..n-1 of the
-    scrambled Sobol' sequence (direction numbers sv, shift), generated on the fly."""
-    nb = sums.shape[0]
-    for b in prange(nb):
-        i0 = start + b * BLOCK
-        _sum_sobol_block(sv, shift, i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso, use_L,
-                         use_T, frame, count, has_L, has_T, sums[b])
+    out[:NOUT] = acc
+    out[NOUT:] = negs
 
 
 @jit(parallel=True)
 def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count,
                    has_L, has_T, sums3):
-    """:func:`_sum_sobol` for every scrambling r at once (sv3[r], shift2[r] ->
-    sums3[r]): one parallel loop over all (scrambling, block) pairs, so that small
-    extensions, with few blocks per scrambling, still fill every thread.  The
-    per-block sums are the same numbers as :func:`_sum_sobol` gives."""
+    """Per-block sums (and tallies, :func:`_sum_sobol_block`) over points
+    start..n-1 of every scrambling r (sv3[r], shift2[r] -> sums3[r]): one
+    parallel loop over all (scrambling, block) pairs, so that small extensions,
+    with few blocks per scrambling, still fill every thread.  Blocks are fixed,
+    so the sums do not depend on the thread count."""
     ns, nb = sums3.shape[0], sums3.shape[1]
     for t in prange(ns * nb):
         r = t // nb
