@@ -19,7 +19,7 @@ nus = [float(a) for a in sys.argv[1:]] or [0.3, 0.5]
 print("| nu | run | N | k_n | T | S/N | P_zz | overlap max / mean | seconds |")
 print("|---|---|---|---|---|---|---|---|---|")
 for nu in nus:
-    out = hard_sphere_check(DemShear(nu=nu, e=0.9, particles=1000, strain=50, stiffness=2e4, seed=1))
+    out = hard_sphere_check(DemShear(replicas=1, nu=nu, e=0.9, particles=1000, strain=50, stiffness=2e4, seed=1))
     for name in ("base", "stiff", "large"):
         r = out[name]
         print(f"| {nu:g} | {name} | {r.case.particles} | {r.inputs['stiffness']:.0e} "

@@ -27,7 +27,7 @@ ses = {k: [] for k in vals}
 n_eff = []
 series = []
 for seed in range(R):
-    r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=N, strain=STRAIN, seed=seed))
+    r = run_dem_shear(DemShear(replicas=1, nu=0.3, e=0.9, particles=N, strain=STRAIN, seed=seed))
     for k, v, s in (("T", r.T, r.T_stderr), ("S_over_N", r.S_over_N, r.S_over_N_stderr),
                     ("P_zz", r.P[2, 2], r.P_stderr[2, 2])):
         vals[k].append(v)

@@ -26,7 +26,7 @@ import math
 import warnings as _warnings
 from dataclasses import dataclass
 
-__all__ = ["InputError", "ConvergenceError", "GranmcWarning", "ConvergenceWarning",
+__all__ = ["merge_warnings", "InputError", "ConvergenceError", "GranmcWarning", "ConvergenceWarning",
            "NegativeWeightWarning", "ValidityWarning", "IgnoredInputWarning",
            "WarningRecord", "issue"]
 
@@ -123,3 +123,14 @@ def issue(record: WarningRecord, category: type[GranmcWarning] = GranmcWarning,
     """Issue ``record`` as a Python warning of ``category`` and return it."""
     _warnings.warn(category(f"[{record.code}] {record.message}"), stacklevel=stacklevel)
     return record
+
+
+def merge_warnings(*lists) -> list:
+    """The warnings of several lists, each (code, message) once, in order."""
+    seen, out = set(), []
+    for lst in lists:
+        for w in lst:
+            if (w.code, w.message) not in seen:
+                seen.add((w.code, w.message))
+                out.append(w)
+    return out

@@ -10,7 +10,7 @@ import numpy as np
 
 __all__ = ["OUTPUT_NAMES", "NOUT", "P_INDEX", "flatten", "unflatten", "sym_to_tensor", "jsonable", "Result"]
 
-OUTPUT_NAMES = ("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz", "q_x", "q_y", "q_z", "gamma")
+from .names import OUTPUT_NAMES  # noqa: E402  (the words live in granmc.names)
 NOUT = len(OUTPUT_NAMES)
 # (i, j) of P for the first six entries
 P_INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
@@ -94,3 +94,77 @@ class Result:
         d["inputs"] = self.inputs
         d["warnings"] = [w.to_dict() for w in self.warnings]
         return jsonable(d)
+
+
+# --------------------------------------------------------------------------
+# A problem's run: the result plus its record
+# --------------------------------------------------------------------------
+from dataclasses import dataclass as _dataclass, field as _field  # noqa: E402
+
+
+@_dataclass
+class Run:
+    """What :meth:`granmc.problem.Problem.run` returns: the result and its record.
+
+    Attributes
+    ----------
+    kind : str
+        The problem kind (``"state"``, ``"couette"``, ...).
+    result : Result
+        The physics result (an Estimate, a ShearResult, a DEM result).
+    payload : dict
+        Its JSON object (``result.to_dict()`` plus anything the kind adds).
+    text : str
+        Its text table.
+    method, computed, skipped :
+        What was done and why, and what was skipped and why (each entry with
+        ``name`` and ``reason``): only what the case needs is computed.
+    warnings : list of WarningRecord
+        The result's warnings, with the validity report.
+    scene : dict
+        The resolved inputs (a scene dict).
+    command : list of str or None
+        The equivalent ``granmc`` command, for printing only.
+    """
+
+    kind: str
+    result: object
+    payload: dict
+    text: str
+    method: dict = _field(default_factory=dict)
+    computed: list = _field(default_factory=list)
+    skipped: list = _field(default_factory=list)
+    warnings: list = _field(default_factory=list)
+    scene: dict = _field(default_factory=dict)
+    command: list | None = None
+
+    def command_text(self) -> str | None:
+        if not self.command:
+            return None
+        import shlex
+        return "granmc " + shlex.join(self.command)
+
+    def record(self) -> dict:
+        return {"scene": self.scene, "method": self.method, "computed": self.computed,
+                "skipped": self.skipped, "warnings": [w.to_dict() for w in self.warnings],
+                "command": self.command_text()}
+
+    def to_dict(self, record: bool = True) -> dict:
+        """JSON-ready: the payload, plus the record when ``record``."""
+        d = dict(self.payload)
+        d["warnings"] = [w.to_dict() for w in self.warnings]
+        if record:
+            d.update(self.record())
+        return jsonable(d)
+
+    def record_text(self) -> str:
+        lines = [f"scene     kind {self.scene.get('kind', self.kind)}",
+                 "method    " + ", ".join(f"{k} {v}" for k, v in self.method.items() if v is not None)]
+        for title, entries in (("computed", self.computed), ("skipped", self.skipped)):
+            for i, e in enumerate(entries):
+                lines.append(f"{title if i == 0 else '':<9} {e['name']}: {e['reason']}")
+        lines.append(f"warnings  {len(self.warnings)}" + ("".join(f"\n          [{w.code}] {w.message}"
+                                                                for w in self.warnings)))
+        if self.command:
+            lines.append("command   " + self.command_text())
+        return "\n".join(lines)

@@ -38,14 +38,14 @@ NUS = tuple(round(0.10 + 0.05 * i, 2) for i in range(10))
 
 
 def hard_sphere(nu):
-    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=2e4, seed=1)
-    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=1e5, seed=2)
-    yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=2000, strain=STRAIN_HS, stiffness=2e4, seed=3)
+    yield "hard-sphere", DemShear(replicas=1, nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=2e4, seed=1)
+    yield "hard-sphere", DemShear(replicas=1, nu=nu, e=0.9, particles=1000, strain=STRAIN_HS, stiffness=1e5, seed=2)
+    yield "hard-sphere", DemShear(replicas=1, nu=nu, e=0.9, particles=2000, strain=STRAIN_HS, stiffness=2e4, seed=3)
 
 
 def grid(e):
     for i, nu in enumerate(NUS):
-        yield "alpha", DemShear(nu=nu, e=e, particles=1000, strain=STRAIN_GRID, stiffness=2e4, seed=10 + i)
+        yield "alpha", DemShear(replicas=1, nu=nu, e=e, particles=1000, strain=STRAIN_GRID, stiffness=2e4, seed=10 + i)
 
 
 def points():
@@ -57,10 +57,10 @@ def points():
         yield from grid(e)
     # a third stiffness (x25), shorter: does the k_n^{-1/2} picture of the soft-sphere bias hold?
     for nu in (0.5, 0.3):
-        yield "hard-sphere", DemShear(nu=nu, e=0.9, particles=1000, strain=20.0, stiffness=5e5, seed=4)
+        yield "hard-sphere", DemShear(replicas=1, nu=nu, e=0.9, particles=1000, strain=20.0, stiffness=5e5, seed=4)
     # the e = 0.9 column again at k_n = 1e5: alpha with a 2.2x smaller soft-sphere bias
     for i, nu in enumerate(NUS):
-        yield "alpha-k1e5", DemShear(nu=nu, e=0.9, particles=1000, strain=STRAIN_GRID, stiffness=1e5,
+        yield "alpha-k1e5", DemShear(replicas=1, nu=nu, e=0.9, particles=1000, strain=STRAIN_GRID, stiffness=1e5,
                                      seed=30 + i)
 
 

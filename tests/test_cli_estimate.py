@@ -62,18 +62,18 @@ def test_rtol_and_max_samples_reported():
     (["--T", "nan"], "T must be finite"),
     (["--nu", "inf"], "nu must be finite"),
     (["--alpha", "-1"], "alpha must be in [0, inf)"),
-    (["--grad-u", "1,2,3;4,5,6"], "--grad-u must be 3 rows"),
-    (["--grad-u", "1,2;3,4;5,6"], "--grad-u row 1 must have 3 components"),
-    (["--grad-u", "1,2,x;0,0,0;0,0,0"], "--grad-u row 1 must be 3 comma-separated numbers"),
+    (["--grad-u", "1,2,3;4,5,6"], "grad_u must be 3 rows"),
+    (["--grad-u", "1,2;3,4;5,6"], "grad_u must be 3 rows of 3 numbers"),
+    (["--grad-u", "1,2,x;0,0,0;0,0,0"], "grad_u must be a number, got 'x'"),
     (["--grad-u", "1,2,nan;0,0,0;0,0,0"], "must be finite"),
-    (["--grad-T", "1,2"], "--grad-T must have 3 components"),
-    (["--grad-T", "a,b,c"], "--grad-T must be 3 comma-separated numbers"),
+    (["--grad-T", "1,2"], "grad_T must be 3 numbers"),
+    (["--grad-T", "a,b,c"], "grad_T must be a number, got 'a'"),
     (["--samples", "0"], "samples must be an integer >= 2"),
     (["--rtol", "0"], "rtol must be in (0, 1)"),
     (["--seed", "-1"], "seed must be an integer >= 0"),
-    (["--shear", "0.1", "--grad-u", "0,0,0;0,0,0;0,0,0"], "either --grad-u or --shear"),
-    (["--sampler", "nope"], "invalid choice"),
-    (["--samples", "10", "--rtol", "0.1"], "not allowed with"),
+    (["--shear", "0.1", "--grad-u", "0,0,0;0,0,0;0,0,0"], "shear cannot be given together with grad_u"),
+    (["--sampler", "nope"], "sampler must be one of"),
+    (["--samples", "10", "--rtol", "0.1"], "give at most one of rtol, samples"),
 ])
 def test_bad_input_one_line_exit_2(args, fragment, capsys):
     from granmc.cli import main
@@ -178,13 +178,13 @@ def test_strict_exit_4_after_the_output(capsys):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--grad-nu", "0,0,0.1"], "--grad-nu has no effect with --f2 linear"),
+    (["--grad-nu", "0,0,0.1"], "grad_nu has no effect with f2 = linear"),
     (["--g0", "torquato", "--nu", "0.64"], "for g0 model 'torquato'"),
     (["--g0", "lun-savage", "--nu-max", "0.5", "--nu", "0.5"], "for g0 model 'lun-savage'"),
     (["--g0", "ma-ahmadi", "--nu-max", "0.6"], "nu_max applies only to g0 'lun-savage'"),
     (["--nu-max", "0.6"], "nu_max applies only to g0 'lun-savage'"),
     (["--g0", "lun-savage", "--nu-max", "1.5"], "nu_max must be in (0, 1)"),
-    (["--g0", "bogus"], "invalid choice"),
+    (["--g0", "bogus"], "g0 must be one of"),
 ])
 def test_g0_and_grad_nu_bad_input(args, fragment, capsys):
     from granmc.cli import main
@@ -197,12 +197,12 @@ def test_g0_and_grad_nu_bad_input(args, fragment, capsys):
 @pytest.mark.parametrize("exc, code", [(ZeroDivisionError("x"), 70), (ValueError("plain"), 70),
                                        (KeyError("k"), 70), (__import__("granmc").InputError("bad"), 2)])
 def test_bugs_are_not_bad_input(monkeypatch, capsys, exc, code):
-    import granmc.cli.estimate as ce
     from granmc.cli import main
+    from granmc.integrals.problem import StateProblem
 
     def boom(*a, **k):
         raise exc
-    monkeypatch.setattr(ce, "estimate", boom)
+    monkeypatch.setattr(StateProblem, "run", boom)
     rc = main(["estimate", "--samples", "1e4"])
     out, err = capsys.readouterr()
     lines = [l for l in err.splitlines() if l.strip()]

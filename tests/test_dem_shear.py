@@ -14,7 +14,7 @@ from granmc.errors import InputError, ValidityWarning
 def small():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ValidityWarning)   # few-samples is expected this short
-        return run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=4))
+        return run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=4, replicas=1))
 
 
 def test_stresses_and_temperature(small):
@@ -73,7 +73,7 @@ def test_result_record(small):
 @pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_soft_contact_warns():
     with pytest.warns(ValidityWarning, match="soft-contact"):
-        r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=300.0, seed=1))
+        r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=300.0, seed=1, replicas=1))
     assert "soft-contact" in r.warning_codes
     w = next(w for w in r.warnings if w.code == "soft-contact")
     assert w.value == r.overlap_mean and w.limit == SOFT_CONTACT_LIMIT
@@ -81,7 +81,7 @@ def test_soft_contact_warns():
 
 @pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_stiff_contact_does_not_warn():
-    r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=2e5, seed=1))
+    r = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, stiffness=2e5, seed=1, replicas=1))
     assert r.overlap_mean < SOFT_CONTACT_LIMIT and "soft-contact" not in r.warning_codes
 
 
@@ -107,7 +107,7 @@ def test_missing_extra_says_how_to_install():
     import sys
     code = ("import sys; sys.modules['lammps'] = None\n"
             "from granmc.dem import DemShear, DemUnavailable, run_dem_shear\n"
-            "try:\n    run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1))\n"
+            "try:\n    run_dem_shear(DemShear(nu=0.3, e=0.9, particles=100, strain=1, replicas=1))\n"
             "except DemUnavailable as exc:\n    print(exc)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert 'pip install ".[dem]"' in out.stdout and len(out.stdout.strip().splitlines()) == 1
@@ -116,7 +116,7 @@ def test_missing_extra_says_how_to_install():
 @pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_hard_sphere_check_record():
     from granmc.dem import hard_sphere_check
-    out = hard_sphere_check(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, seed=2))
+    out = hard_sphere_check(DemShear(nu=0.3, e=0.9, particles=100, strain=1.0, seed=2, replicas=1))
     assert out["stiff"].inputs["stiffness"] == 5 * out["base"].inputs["stiffness"]
     assert out["large"].case.particles == 200
     for blk in ("stiffness", "size"):

@@ -53,17 +53,20 @@ def test_defaults_are_the_cli_defaults():
     acc = sc["accuracy"]
     assert acc == {"samples": 1 << 22, "max_samples": 2_000_000_000, "sampler": "auto", "seed": 0}
     from granmc.cli import build_parser
-    a = build_parser().parse_args(["estimate"])
-    assert (a.nu, a.e, a.alpha, a.T, a.sigma, a.mass, a.f2, a.seed, a.max_samples, a.sampler) == (
-        0.3, 0.8, 1.0, 1.0, 1.0, 1.0, "linear", 0, 2e9, "auto")
+    from granmc.cli.args import problem_from_args
+    from granmc.flow.problem import ShearProblem
+    from granmc.integrals.problem import StateProblem
+    # the command line has no defaults of its own: an empty command line is the default scene
+    assert problem_from_args(build_parser().parse_args(["estimate"]), StateProblem).scene == sc
     c = resolve(loads('kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05'))
-    b = build_parser().parse_args(["shear", "--e", "0.9", "--L", "10", "--U", "1", "--N", "1"])
-    assert c["points"] == b.points and c["closure"] == b.closure == "closed"
+    b = problem_from_args(build_parser().parse_args(["shear", "--e", "0.9", "--L", "10", "--U", "1",
+                                                     "--Q", "0.001", "--N", "0.05"]), ShearProblem)
+    assert b.scene == c and c["points"] == 201 and c["closure"] == "closed"
     assert "accuracy" not in c                  # only for closure = "mc"
     m = resolve(loads('kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05\nclosure = "mc"'))
     # granmc shear's effective defaults for --closure mc (cli/shear.py: rtol 2e-3, seed 0)
     assert m["accuracy"] == {"rtol": 2e-3, "seed": 0, "allow_unconverged": False}
-    assert c["path"] == b.path == "auto" and "alpha" in c
+    assert c["path"] == "auto" and "alpha" in c
 
 
 def test_integer_literal_accepted_for_float_and_float_for_count():
@@ -97,7 +100,7 @@ BAD = [
     ('kind = "state"\n[accuracy]\nseed = 1.5', "accuracy.seed", "integer"),
     ('kind = "state"\n[accuracy]\nsamples = true', "accuracy.samples", "integer"),
     ('kind = "state"\n[accuracy]\nrtoll = 0.1', "accuracy.rtoll", "did you mean 'rtol'"),
-    ('kind = "state"\nrtol = 0.1', "rtol", "did you mean 'rtol'"),
+    ('kind = "state"\nrtol = 0.1', "rtol", "it belongs in [accuracy]"),
     ('kind = "state"\nseed = 1', "seed", "seed"),
     ('kind = "state"\naccuracy = 3', "accuracy", "must be a table"),
     ('kind = "state"\nf2 = "exact"\n[accuracy]\nsampler = "tilted"', "accuracy.sampler", "plain"),
@@ -215,18 +218,20 @@ def test_lambda_signs_of_the_examples(capsys):
 
 # ----------------------------------------------------------------- the registry
 def test_a_new_kind_registers_without_touching_the_others():
-    from granmc.scenes.execute import SceneRun
+    from granmc.problem import Problem
+    from granmc.results import Run
 
-    def run_echo(sc):
-        return SceneRun(scene=sc, payload={"twice": 2 * sc["x"]}, text="", method={}, computed=[],
-                        skipped=[])
+    class Echo(Problem):
+        def run(self):
+            return Run(kind="echo-test", result=None, payload={"twice": 2 * self.x}, text="",
+                       scene=self.scene)
 
-    def check(sc, fail, raw):
+    def check(sc, fail, given):
         if sc["x"] == 13:
             fail("x", "unlucky")
 
-    register_kind(Kind("echo-test", {"x": Key("x", "float", 1.0, lo=0.0)}, {}, check, None, run_echo),
-                  replace=True)
+    Echo.spec = Kind("echo-test", (Key("x", "float", 1.0, lo=0.0),), check=check, build=Echo)
+    register_kind(Echo.spec, replace=True)
     try:
         sc = resolve(loads('kind = "echo-test"\nx = 2'))
         assert execute(sc).to_dict()["twice"] == 4.0

@@ -199,7 +199,8 @@ def test_changed_definition_refused(tmp_path, capsys):
     assert sweep_cli("--e", "0.7,0.9", *BASE, "--out", str(other), "--quiet") == 2
     assert "not a granmc sweep file" in capsys.readouterr().err
     with pytest.raises(SweepMismatchError):
-        run_sweep(Sweep("state", state_sweep().base, [("e", [0.7, 0.9])], 0), out, quiet=True)
+        run_sweep(Sweep("state", {**state_sweep().base, "nu": 0.2}, [("e", [0.7, 0.9])], 0), out,
+                  quiet=True)
 
 
 def test_corrupt_or_duplicated_rows_refused(tmp_path):
@@ -344,7 +345,7 @@ def test_couette_sweep_rows(tmp_path, capsys):
             assert r["S_over_N_stderr"] == "" and r["method"] == "closed" and r["error"] == ""
     assert sweep_cli("--base", "couette", "--e", "0.8", "--U", "1", "--L", "20", "--N", "1",
                      "--out", str(tmp_path / "x.csv"), "--quiet") == 2
-    assert "--Q is required" in capsys.readouterr().err
+    assert "Q is required without gravity" in capsys.readouterr().err
 
 
 def test_couette_sweep_passes_g0_and_closure_options(tmp_path):
@@ -379,7 +380,7 @@ def test_couette_mc_closure_has_stderr(tmp_path):
 @pytest.mark.parametrize("args, msg", [
     (["--nu", "0.1:1.2:3"], "nu must be in"),
     (["--time-budget", "1"], "not reproducible"),
-    (["--shear", "0.1", "--grad-u.xz", "0.1,0.2"], "either --shear"),
+    (["--shear", "0.1", "--grad-u.xz", "0.1,0.2"], "either shear or grad_u.ij"),
     (["--L", "3"], "not a parameter of a state sweep"),
     (["--grad-u.xq", "1"], "not a parameter"),
     (["--nu", "0.1"], "--out"),

@@ -6,10 +6,14 @@ Exit status
 2  bad input (one line on stderr naming the parameter and its allowed range)
 3  a solver found no acceptable solution (``ConvergenceError``)
 4  ``--strict`` and the result carries at least one warning (the output is
-   printed first; the helpers are in :mod:`granmc.cli.common`)
+   printed first)
 70 an unexpected exception: a bug in granmc (one line on stderr saying so)
 130 interrupted
 A closed output pipe (``granmc ... | head``) ends the command quietly with 0.
+
+Every command's flags are generated from its problem's input specification
+(:mod:`granmc.cli.args`); ``--help`` and usage errors import neither numpy,
+numba, scipy nor matplotlib.
 """
 from __future__ import annotations
 
@@ -19,15 +23,18 @@ import sys
 
 from ..errors import ConvergenceError, InputError
 from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
-                     EXIT_USAGE, Parser, UsageError)
+                     EXIT_USAGE, Parser, UsageError, emit_json)
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
            "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
+VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_cli_common.py)
+
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import coefficients, estimate, plot, run, shear, sweep
+    from . import coefficients, estimate, listing, plot, run, shear, sweep
     p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
+    p.add_argument("--version", action="version", version=f"granmc {VERSION}")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     estimate.register(sub)
     shear.register(sub)
@@ -35,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.register(sub)
     plot.register(sub)
     run.register(sub)
+    listing.register(sub)
     return p
 
 
@@ -49,8 +57,23 @@ def _quiet_pipe() -> int:
     return EXIT_OK
 
 
+def _not_converged(exc, args) -> int:
+    if getattr(args, "json", False):       # the one not-converged JSON of every command
+        d = {"converged": False, "reason": exc.reason, "error": str(exc), "warnings": []}
+        sc = getattr(args, "scene_dict", None)
+        if sc is not None:
+            from ..scenes import get_kind
+            cmd = get_kind(sc["kind"]).command_line(sc)
+            import shlex
+            d.update(scene=sc, command="granmc " + shlex.join(cmd) if cmd else None)
+        emit_json(d)
+    print(f"granmc: {getattr(args, 'command', '')}: not converged: {exc}", file=sys.stderr)
+    return EXIT_NOT_CONVERGED
+
+
 def main(argv=None) -> int:
     parser = build_parser()
+    args = None
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
@@ -65,8 +88,7 @@ def main(argv=None) -> int:
         print(f"granmc: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except ConvergenceError as exc:
-        print(f"granmc: {getattr(args, 'command', '')}: not converged: {exc}", file=sys.stderr)
-        return EXIT_NOT_CONVERGED
+        return _not_converged(exc, args)
     except KeyboardInterrupt:
         print("granmc: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

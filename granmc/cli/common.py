@@ -1,53 +1,69 @@
 """Helpers shared by the ``granmc`` subcommands: the exit codes, the
-one-line-error parser, vector/matrix parsing, strict JSON output and the
-warnings/``--strict`` plumbing.  Imported by every subcommand module and by
-:mod:`granmc.cli`; it imports none of them.  The exit codes, :class:`Parser`,
-:class:`UsageError`, :func:`parse_vector`, :func:`parse_matrix` and
-:func:`add_strict` are defined in :mod:`granmc.scenes.commands` (with the
-``estimate``/``shear`` options, which the layers below the CLI need) and
-re-exported here.
+one-line-error parser, strict JSON output, and the one way a result is
+printed (:func:`emit`: the output, the warnings on stderr, ``--strict``).
 
-A subcommand that produces a result ``r`` (a :class:`granmc.results.Result`)
-does::
-
-    add_strict(parser)                     # in register(): adds --strict
-    r = call_collecting(compute, ...)      # Python warnings -> r.warnings only
-    emit_json(r.to_dict()) or print(...)   # the output first
-    return finish(r.warnings, args)        # stderr lines; EXIT_STRICT if --strict
+Imported by every subcommand module and by :mod:`granmc.cli`; it imports none
+of them, and nothing heavy (``granmc --help`` imports it).
 """
 from __future__ import annotations
 
+import argparse
+import difflib
 import json
 import sys
-import warnings as _warnings
 
-from ..results import jsonable
-# defined in the scenes layer, which needs them too (the commands' interface)
-from ..scenes.commands import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK,
-                               EXIT_STRICT, EXIT_USAGE, Parser, UsageError, add_strict,
-                               parse_matrix, parse_vector)
+from ..errors import InputError
 
-__all__ = ["Parser", "parse_matrix", "parse_vector", "UsageError", "emit_json", "jsonable",
-           "add_strict", "call_collecting", "print_warnings", "finish",
+__all__ = ["Parser", "UsageError", "emit_json", "emit", "print_warnings", "add_strict", "add_json",
            "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED", "EXIT_STRICT", "EXIT_BUG",
            "EXIT_INTERRUPTED"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_NOT_CONVERGED = 3
+EXIT_STRICT = 4
+EXIT_BUG = 70
+EXIT_INTERRUPTED = 130
+
+
+class UsageError(InputError):
+    """Bad command-line input: printed as one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors, and "did you mean" for a mistyped flag."""
+
+    def error(self, message):  # argparse would print usage + exit 2; keep it one line
+        if message.startswith("unrecognized arguments: "):
+            flags = [s for a in self._actions for s in a.option_strings]
+            bad = message.split(": ", 1)[1].split()
+            hints = []
+            for b in bad:
+                if b.startswith("-"):
+                    near = difflib.get_close_matches(b.split("=")[0], flags, n=1, cutoff=0.6)
+                    if near:
+                        hints.append(f"did you mean {near[0]}?")
+            if hints:
+                message += " (" + "; ".join(hints) + ")"
+        raise UsageError(message)
+
+
+def add_strict(parser) -> None:
+    """``--strict``: any warning makes the command exit with ``EXIT_STRICT``
+    (4), after the output has been printed."""
+    parser.add_argument("--strict", action="store_true",
+                        help=f"exit with status {EXIT_STRICT} if the result carries any warning")
+
+
+def add_json(parser) -> None:
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON object on stdout (warnings are in it, and on stderr)")
 
 
 def emit_json(obj) -> None:
     """Print ``obj`` as strict JSON (non-finite floats become null)."""
+    from ..results import jsonable
     print(json.dumps(jsonable(obj), allow_nan=False))
-
-
-def call_collecting(fn, *args, **kwargs):
-    """Call ``fn`` with granmc's Python warnings captured (they are also in the
-    result's ``warnings`` list, which is what the CLI reports).  Returns
-    ``(result, other)`` with ``other`` the messages of any non-granmc warning."""
-    from ..errors import GranmcWarning
-    with _warnings.catch_warnings(record=True) as caught:
-        _warnings.simplefilter("always")
-        result = fn(*args, **kwargs)
-    other = [str(w.message) for w in caught if not issubclass(w.category, GranmcWarning)]
-    return result, other
 
 
 def print_warnings(records, other=()) -> None:
@@ -58,10 +74,17 @@ def print_warnings(records, other=()) -> None:
         print(f"granmc: warning: {msg}", file=sys.stderr)
 
 
-def finish(records, args, other=()) -> int:
-    """Print the warnings to stderr and return the exit status: ``EXIT_STRICT``
-    if ``args.strict`` and there is at least one warning, else ``EXIT_OK``."""
-    print_warnings(records, other)
-    if getattr(args, "strict", False) and (records or other):
+def emit(run, args, *, record: bool = False) -> int:
+    """Print a :class:`granmc.results.Run` -- JSON with ``--json``, else its
+    table (and the record when ``record``) -- then its warnings on stderr
+    (always: the JSON holds them too), and return the exit status."""
+    if getattr(args, "json", False):
+        emit_json(run.to_dict(record=record))
+    else:
+        print(run.text)
+        if record:
+            print(run.record_text())
+    print_warnings(run.warnings)
+    if getattr(args, "strict", False) and run.warnings:
         return EXIT_STRICT
     return EXIT_OK

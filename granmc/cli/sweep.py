@@ -30,20 +30,17 @@ USAGE = ("usage: granmc sweep [SCENE.toml] [--base state|couette] [--PARAM SPEC 
 
 
 def register(sub) -> None:
-    p = sub.add_parser("sweep", add_help=False,
-                       help="parameter sweep of estimate/shear (or a scene), resumable, local or Dask")
     # The flags depend on the base kind (and on a scene file), so the sweep parses its
-    # own argument list: hand everything after "sweep" to run() untouched.
-    def collect(args=None, namespace=None):
-        ns = namespace if namespace is not None else argparse.Namespace()
-        ns.argv, ns.func = list(args or []), run
-        return ns, []
-    p.parse_known_args = collect
+    # own argument list (parse_sweep_args): everything after "sweep" reaches run().
+    p = sub.add_parser("sweep", add_help=False, prefix_chars="\0",
+                       help="parameter sweep of estimate/shear (or a scene), resumable, local or Dask")
+    p.add_argument("argv", nargs=argparse.REMAINDER)
+    p.set_defaults(func=run)
 
 
 def parse_sweep_args(argv: list[str]) -> tuple[dict, list[tuple[str, str]], str | None]:
     """Split argv into (own options, [(flag, SPEC), ...] in order, scene path)."""
-    own = {"out": None, "workers": None, "scheduler": None, "seed": "0", "base": None,
+    own = {"out": None, "workers": None, "scheduler": None, "seed": None, "base": None,
            "threads": None, "quiet": False, "help": False}
     pairs, scene, seen = [], None, set()
     i = 0
@@ -97,24 +94,16 @@ def _base_from(own, scene):
     if scene is not None:
         if own["base"] is not None:
             raise UsageError("give either a scene file or --base, not both")
-        loader = runners.scene_loader()      # runners.scene_base unless replaced
-        if loader is None:
-            raise UsageError("scene files need the scenes layer (granmc run, issue 9), "
-                             "not in this granmc; use --base state or --base couette")
         if not os.path.isfile(scene):
             raise UsageError(f"scene file {scene!r} not found")
-        kind, base = loader(scene)
+        kind, base, seed = runners.scene_base(scene)
+        if seed is not None and own["seed"] is None:
+            own["seed"] = str(seed)
         runner = runners.get(kind)
-        params = runner.parameters() or {
-            k: runners.Param(k, "--" + k, type(v) if isinstance(v, (int, float)) else str, v)
-            for k, v in base.items()}
-        return kind, runner, params, dict(base)
+        return kind, runner, runner.parameters(), dict(base)
     kind = own["base"] or "state"
     runner = runners.get(kind)
-    params = runner.parameters()
-    # unset gradient entries stay out of the definition (they change nothing)
-    return kind, runner, params, {n: p.default for n, p in params.items()
-                                  if not ("." in n and p.default is None)}
+    return kind, runner, runner.parameters(), {}
 
 
 def build_sweep(argv: list[str]):
@@ -142,7 +131,7 @@ def build_sweep(argv: list[str]):
             base.pop(p.name, None)
     if own["out"] is None:
         raise UsageError("--out FILE is required (CSV, or Parquet when it ends in .parquet)")
-    seed = _int("--seed", own["seed"], 0)
+    seed = _int("--seed", own["seed"] if own["seed"] is not None else "0", 0)
     return Sweep(kind, base, axes, seed), own
 
 

@@ -73,7 +73,7 @@ class DemShear:
     block_strain : float
         Strain per averaging block (default 0.05).
     replicas : int
-        Independent LAMMPS runs R (>= 1, default 1).  Replica r is seeded by
+        Independent LAMMPS runs R (>= 1, default 4).  Replica r is seeded by
         ``numpy.random.SeedSequence(seed, spawn_key=(r,))`` (= the r-th child of
         ``SeedSequence(seed).spawn``).  With R >= 2 every reported value is the
         mean of the R replica means and its SE the between-replica standard
@@ -95,26 +95,22 @@ class DemShear:
     nu_max: float | None = None
     dt_fraction: float = 50.0
     block_strain: float = 0.05
-    replicas: int = 1
+    replicas: int = 4
 
     def __post_init__(self):
-        check_real("nu", self.nu, lo=0.0, hi=0.6, lo_open=True)
-        check_real("e", self.e, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-        check_int("particles", self.particles, 50)
-        check_real("strain", self.strain, lo=0.0, lo_open=True)
-        check_real("shear_rate", self.shear_rate, lo=0.0, lo_open=True)
-        check_int("seed", self.seed, 0)
-        check_real("alpha", self.alpha, lo=0.0)
+        # the ranges are the inputs' own (granmc.dem.problem.DEM_INPUTS), written once
+        from .problem import DEM_INPUTS
+        for inp in DEM_INPUTS:
+            v = getattr(self, inp.dest, None)
+            if v is None or inp.type not in ("float", "int"):
+                continue
+            if inp.type == "int":
+                check_int(inp.dest, v, int(inp.lo))
+            else:
+                check_real(inp.dest, v, lo=inp.lo, hi=inp.hi, lo_open=inp.lo_open, hi_open=inp.hi_open)
         self.g0_model().check(self.nu)     # refuses an unknown model, a stray nu_max, nu >= nu_max
-        check_real("dt_fraction", self.dt_fraction, lo=10.0)
-        check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
-        check_int("replicas", self.replicas, 1)
         if self.stiffness is not None and self.max_overlap is not None:
             raise InputError("give stiffness or max_overlap, not both")
-        if self.stiffness is not None:
-            check_real("stiffness", self.stiffness, lo=0.0, lo_open=True)
-        if self.max_overlap is not None:
-            check_real("max_overlap", self.max_overlap, lo=0.0, hi=0.2, lo_open=True)
         if self.block_strain * 8 > self.strain:
             raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
                              f"got strain={self.strain:g}")

@@ -54,7 +54,7 @@ __all__ = ["RHO_P", "COEFFICIENT_NAMES", "Closure", "ScalingClosure", "ClosureSc
 RHO_P = 6.0 / math.pi   # particle material density in reduced units m = sigma = 1
 MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
 COEFFICIENT_NAMES = ("pressure", "shear_viscosity", "conductivity", "dissipation")
-CLOSURE_NAMES = ("closed", "mc", "lun", "lun-collisional", "lun-mfix")
+from ..names import CLOSURE_NAMES  # noqa: E402  (the words live in granmc.names)
 _CS = get_g0()
 
 

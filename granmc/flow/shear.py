@@ -42,7 +42,7 @@ from ..theory.state import check_int, check_real
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
            "lambda_parameter", "PATHS"]
 
-PATHS = ("auto", "scaling", "general")
+from ..names import PATHS  # noqa: E402  (the words live in granmc.names)
 
 
 @dataclass

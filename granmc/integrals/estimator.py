@@ -56,9 +56,8 @@ CHUNK = 1 << 15
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
 DEFAULT_SAMPLER = "tilted"
-SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
+from ..names import SAMPLERS, SAMPLER_CHOICES  # noqa: E402  (the words live in granmc.names)
 # what ``sampler=`` accepts: a sampler, or "auto" (granmc.integrals.planning.choose_sampler)
-SAMPLER_CHOICES = SAMPLERS + ("auto",)
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},

@@ -66,7 +66,7 @@ AUTO_RQMC_BELOW_T = 5e-3     # measured crossovers 4e-3 to 8e-3 with the grad-T 
 AUTO_RQMC_FIRST = 16 << 12
 AUTO_TILTED_FIRST = 1 << 15
 # names accepted in ``outputs`` besides OUTPUT_NAMES
-OUTPUT_ALIASES = {"P": OUTPUT_NAMES[:6], "q": OUTPUT_NAMES[6:9]}
+from ..names import OUTPUT_ALIASES  # noqa: E402  (the words live in granmc.names)
 
 _DIAG = (0, 1, 2, 9)            # P_xx, P_yy, P_zz, gamma
 _OFF = {3: (0, 1), 4: (0, 2), 5: (1, 2)}

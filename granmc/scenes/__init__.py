@@ -1,26 +1,20 @@
 """Scenes: a case written down as a TOML file, kept, shared and rerun.
 
 ``granmc run SCENE.toml`` (:mod:`granmc.cli.run`).  A scene's ``kind`` names
-what it describes; each kind is registered in :data:`KINDS` with its schema,
-its cross-key check, its equivalent command and its executor
-(:mod:`granmc.scenes.schema`).  :func:`load_resolved` reads and validates a
-file, :func:`dumps` writes the resolved scene back (``--dry-run``) and
-:func:`execute` runs it.
+a problem kind; its keys are that kind's input specification
+(:class:`granmc.spec.Spec`, registered in :data:`KINDS`).
+:func:`load_resolved` reads and validates a file, :func:`dumps` writes the
+resolved scene back (``--dry-run``), :func:`problem` builds the typed problem
+and :func:`execute` runs it.
 
-Adding a kind (e.g. in ``granmc/dem/scene.py``)::
-
-    from granmc.scenes import Key, Kind, SceneRun, register_kind, PLUGIN_MODULES
-    register_kind(Kind("dem-shear", keys={...}, tables={"accuracy": {...}},
-                       check=check_fn, command=None, execute=run_fn))
-
-with ``check_fn(resolved, fail, raw)`` calling ``fail(key, reason)`` on bad
-input and ``run_fn(resolved) -> SceneRun``; append the module name to
-:data:`PLUGIN_MODULES` so that it is imported when a scene names the kind.
+Adding a kind: define its :class:`~granmc.spec.Spec` (inputs, ``check``,
+``build`` returning a :class:`granmc.problem.Problem` whose ``run()`` returns
+a :class:`granmc.results.Run`) and call :func:`register_kind`.
 """
-from .schema import ABSENT, KINDS, PLUGIN_MODULES, REQUIRED, Key, Kind, get_kind, register_kind
-from .load import SceneError, dumps, load, load_resolved, loads, resolve
+from .schema import ABSENT, KINDS, PLUGIN_MODULES, REQUIRED, Key, Kind, get_kind, kind_names, register_kind
+from .load import SceneError, dumps, load, load_resolved, loads, problem, resolve
 from .execute import SceneRun, execute
 
 __all__ = ["Key", "Kind", "KINDS", "PLUGIN_MODULES", "REQUIRED", "ABSENT", "register_kind",
-           "get_kind", "SceneError", "load", "loads", "resolve", "load_resolved", "dumps",
-           "SceneRun", "execute"]
+           "get_kind", "kind_names", "SceneError", "load", "loads", "resolve", "load_resolved",
+           "dumps", "problem", "SceneRun", "execute"]

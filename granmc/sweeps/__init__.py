@@ -2,8 +2,8 @@
 durably and resumably, locally or on a Dask cluster (``granmc sweep``), and
 plotted (``granmc plot``).  See docs/sweeps.md."""
 from .grid import Point, Sweep, parse_spec, point_seed
-from .runners import Runner, register, register_scene_loader
+from .runners import Runner, register
 from .engine import run_sweep, SweepReport
 
 __all__ = ["Point", "Sweep", "parse_spec", "point_seed", "Runner", "register",
-           "register_scene_loader", "run_sweep", "SweepReport"]
+           "run_sweep", "SweepReport"]

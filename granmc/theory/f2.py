@@ -49,7 +49,7 @@ from .state import FlowState
 # weight_38_kernel: the jitted W the integrals layer calls; linear_weight: a test helper
 __all__ = ["PairModel", "pair_model", "F2_KINDS", "weight_38_kernel"]
 
-F2_KINDS = ("linear", "exact")
+from ..names import F2_KINDS  # noqa: E402  (the words live in granmc.names)
 MAX_REDUCED_GRADIENT = 1e100
 SQRT_PI = math.sqrt(math.pi)
 

@@ -41,6 +41,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..names import DEFAULT_G0, G0_NAMES
 
 __all__ = ["G0Model", "CarnahanStarling", "LunSavage", "Torquato", "MaAhmadi", "G0_MODELS",
            "DEFAULT_G0", "get_g0", "invert_increasing",
@@ -264,9 +265,8 @@ class MaAhmadi(G0Model):
         return dnum / d ** a + num * a * 3.0 * nu * nu / nm**3 / d ** (a + 1.0)
 
 
-G0_MODELS = {"carnahan-starling": CarnahanStarling, "lun-savage": LunSavage,
-             "torquato": Torquato, "ma-ahmadi": MaAhmadi}
-DEFAULT_G0 = "carnahan-starling"
+G0_MODELS = {m.name: m for m in (CarnahanStarling, LunSavage, Torquato, MaAhmadi)}
+assert tuple(G0_MODELS) == G0_NAMES, "granmc.names.G0_NAMES lists the models"
 
 
 def get_g0(model=None, nu_max: float | None = None) -> G0Model:

@@ -20,6 +20,7 @@ from dataclasses import InitVar, dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from . import inputs as _in
 from .g0 import DEFAULT_G0, G0Model, get_g0
 
 __all__ = ["FlowState", "check_real", "check_int", "as_matrix3", "as_vector3", "number_density"]
@@ -167,12 +168,10 @@ class FlowState:
 
     def __post_init__(self, nu_max):
         set_field = object.__setattr__       # the dataclass is frozen
-        set_field(self, "nu", check_real("nu", self.nu, lo=0.0, hi=1.0, lo_open=True, hi_open=True))
-        set_field(self, "e", check_real("e", self.e, lo=0.0, hi=1.0))
-        set_field(self, "alpha", check_real("alpha", self.alpha, lo=0.0))
-        set_field(self, "T", check_real("T", self.T, lo=0.0, lo_open=True))
-        set_field(self, "sigma", check_real("sigma", self.sigma, lo=0.0, lo_open=True))
-        set_field(self, "m", check_real("m", self.m, lo=0.0, lo_open=True))
+        # the ranges are the inputs' own (granmc.theory.inputs), written once
+        for name, inp in (("nu", _in.NU), ("e", _in.E), ("alpha", _in.ALPHA), ("T", _in.T),
+                          ("sigma", _in.SIGMA), ("m", _in.MASS)):
+            set_field(self, name, check_real(name, getattr(self, name), **_in.bounds(inp)))
         _check_densities(self.nu, self.sigma, self.m)
         model = get_g0(self.g0, nu_max)
         model.check(self.nu, "nu")            # nu < nu_max of the g0 model, message names it

@@ -149,7 +149,8 @@ def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", 
                 "dilute", f"streaming pressure rho T, which the collisional closure {closure!r} "
                           f"neglects, is {rmax:.3g} of the collisional pressure{where_txt(w)} "
                           f"(> {DILUTE_RATIO:g}, i.e. 1/(2(1+e) nu g0) > {DILUTE_RATIO:g}); "
-                          "use --closure lun (the full Lun et al. 1984 closure)",
+                          "the full Lun et al. (1984) closure includes it (closure = lun in "
+                          "granmc shear, granmc coefficients and couette scenes)",
                 value=rmax, limit=DILUTE_RATIO, where=w))
 
     # strong gradient: the worst ratio measure/limit over the measures present

@@ -1,56 +1,50 @@
-"""Scene kind ``dem-shear``: homogeneous simple shear simulated by LAMMPS
+"""The ``dem-shear`` problem: homogeneous simple shear simulated by LAMMPS
 (:mod:`granmc.dem`), with every closure's prediction beside it.
 
-Needs the ``dem`` extra; without it ``granmc run`` prints the install command
-on one line and exits 2.  There is no equivalent ``granmc`` subcommand (the
-scene is the interface), so ``command`` is None.
+:data:`DEM_SHEAR_SPEC` is the one definition of its inputs (the scene keys
+and the sweep parameters); :class:`granmc.dem.DemShear` validates with the
+same ranges.  There is no ``granmc`` subcommand: the scene is the interface.
+Pure Python at import.
 """
 from __future__ import annotations
 
-import warnings as _warnings
+from ..names import DEFAULT_G0, G0_NAMES
+from ..problem import Problem
+from ..spec import ABSENT, REQUIRED, Input, Spec
 
-from ..errors import GranmcWarning, InputError
-from .execute import SceneRun, _merge
-from .schema import ABSENT, REQUIRED, Key, Kind, _check_g0, _g0_names, register_kind
+__all__ = ["DEM_SHEAR_SPEC", "DemShearProblem", "DEM_INPUTS"]
 
-__all__ = ["DEM_KEYS", "make_case", "execute_dem_shear"]
-
-DEM_KEYS = {
-    "nu": Key("nu", "float", REQUIRED, "solid fraction", lo=0.0, hi=0.6, lo_open=True),
-    "e": Key("e", "float", REQUIRED, "restitution of a binary collision", lo=0.0, hi=1.0,
-             lo_open=True, hi_open=True),
-    "particles": Key("particles", "int", 1000, "number of spheres", lo=50),
-    "strain": Key("strain", "float", 200.0, "total shear strain shear_rate * t", lo=0.0, lo_open=True),
-    "stiffness": Key("stiffness", "float", ABSENT, "k_n, force per unit overlap (default 2e4 "
-                     "shear_rate^2)", lo=0.0, lo_open=True),
-    "max_overlap": Key("max_overlap", "float", ABSENT, "instead of stiffness: the largest binary "
-                       "overlap (sigma) at normal speed 4 sqrt(T_JS)", lo=0.0, hi=0.2, lo_open=True),
-    "shear_rate": Key("shear_rate", "float", 1.0, "gamma_dot", lo=0.0, lo_open=True),
-    "seed": Key("seed", "int", 0, "seed of positions and velocities", lo=0),
-    "alpha": Key("alpha", "float", 1.0, "anisotropy of the J&S prediction, eq (36)", lo=0.0),
-    "g0": Key("g0", "str", "carnahan-starling", "g0 model of every closure prediction",
-              choices=_g0_names),
-    "nu_max": Key("nu_max", "float", ABSENT, "divergence of g0 'lun-savage' (default 0.64)",
-                  lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-    "dt_fraction": Key("dt_fraction", "float", 50.0, "time step = contact time / dt_fraction", lo=10.0),
-    "block_strain": Key("block_strain", "float", 0.05, "strain per averaging block", lo=0.0,
-                        lo_open=True),
-    "replicas": Key("replicas", "int", 4, "independent runs (seeds spawned from seed); the SEs are "
-                    "their scatter / sqrt(replicas), Student t with replicas - 1 dof", lo=1),
-    "hard_sphere_check": Key("hard_sphere_check", "bool", False,
-                             "also run x5 stiffness and 2N particles and compare (3 runs)"),
-}
-CASE_FIELDS = ("nu", "e", "particles", "strain", "stiffness", "max_overlap", "shear_rate", "seed",
-               "alpha", "g0", "nu_max", "dt_fraction", "block_strain", "replicas")
+DEM_INPUTS = (
+    Input("nu", "float", REQUIRED, "solid fraction", lo=0.0, hi=0.6, lo_open=True),
+    Input("e", "float", REQUIRED, "restitution of a binary collision", lo=0.0, hi=1.0, lo_open=True,
+          hi_open=True),
+    Input("particles", "int", 1000, "number of spheres", lo=50),
+    Input("strain", "float", 200.0, "total shear strain shear_rate * t", lo=0.0, lo_open=True),
+    Input("stiffness", "float", ABSENT, "k_n, force per unit overlap (default 2e4 shear_rate^2)",
+          lo=0.0, lo_open=True),
+    Input("max_overlap", "float", ABSENT, "instead of stiffness: the largest binary overlap (sigma) "
+          "at normal speed 4 sqrt(T_JS)", lo=0.0, hi=0.2, lo_open=True),
+    Input("shear_rate", "float", 1.0, "gamma_dot", lo=0.0, lo_open=True, unit="1/time"),
+    Input("seed", "int", 0, "seed of positions and velocities (replica r: SeedSequence(seed).spawn)",
+          lo=0, sweep=False),
+    Input("alpha", "float", 1.0, "anisotropy of the J&S prediction, eq (36)", lo=0.0),
+    Input("g0", "str", DEFAULT_G0, "g0 model of every closure prediction", choices=G0_NAMES),
+    Input("nu_max", "float", ABSENT, "divergence of g0 'lun-savage' (default 0.64)", lo=0.0, hi=1.0,
+          lo_open=True, hi_open=True),
+    Input("dt_fraction", "float", 50.0, "time step = contact time / dt_fraction", lo=10.0),
+    Input("block_strain", "float", 0.05, "strain per averaging block", lo=0.0, lo_open=True),
+    Input("replicas", "int", 4, "independent runs (seeds spawned from seed); the SEs are their "
+          "scatter / sqrt(replicas), Student t with replicas - 1 dof", lo=1),
+    Input("hard_sphere_check", "bool", False, "also run x5 stiffness and 2N particles and compare "
+          "(3 runs)"),
+)
+#: the DemShear fields among the inputs (hard_sphere_check is the problem's)
+CASE_FIELDS = tuple(i.dest for i in DEM_INPUTS if i.dest != "hard_sphere_check")
 
 
-def make_case(sc: dict):
-    """The :class:`granmc.dem.DemShear` of a resolved scene."""
-    from ..dem import DemShear
-    return DemShear(**{k: sc[k] for k in CASE_FIELDS if k in sc})
-
-
-def check_dem_scene(sc, fail, raw) -> None:
+def check_dem(sc, fail, given) -> None:
+    from ..errors import InputError
+    from ..integrals.problem import _check_g0
     _check_g0(sc, fail)
     try:
         make_case(sc)
@@ -58,19 +52,44 @@ def check_dem_scene(sc, fail, raw) -> None:
         fail(None, str(exc))
 
 
-def execute_dem_shear(sc: dict) -> SceneRun:
+def make_case(sc: dict, seed: int | None = None):
+    """The :class:`granmc.dem.DemShear` of a resolved scene (``seed`` overrides)."""
+    from ..dem import DemShear
+    kw = {k: sc[k] for k in CASE_FIELDS if k in sc}
+    if seed is not None:
+        kw["seed"] = int(seed) % (2 ** 31)
+    return DemShear(**kw)
+
+
+class DemShearProblem(Problem):
+    """A LAMMPS homogeneous shear and the closures' predictions (:data:`DEM_SHEAR_SPEC`)."""
+
+    def case(self, seed: int | None = None):
+        return make_case(self.scene, seed)
+
+    def run(self, *, seed: int | None = None, progress=None):
+        return _run_dem_shear(self, seed, progress)
+
+
+def _run_dem_shear(problem, seed, progress):
     """Run the DEM case (and, on request, the hard-sphere check)."""
+    import warnings as _warnings
+    from ..errors import GranmcWarning, InputError
+    from ..errors import merge_warnings
+    from ..results import Run
     from ..dem import DemUnavailable, hard_sphere_check, progress_bar, run_dem_shear
-    case = make_case(sc)
+    sc = problem.scene
+    case = problem.case(seed)
+    progress = progress_bar() if progress is None else progress
     check = None
     with _warnings.catch_warnings():
         _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
         try:
             if sc["hard_sphere_check"]:
-                check = hard_sphere_check(case, progress=progress_bar())
+                check = hard_sphere_check(case, progress=progress)
                 res = check["base"]
             else:
-                res = run_dem_shear(case, progress_bar())
+                res = run_dem_shear(case, progress)
         except DemUnavailable as exc:     # one line with the install command, exit 2
             raise InputError(str(exc)) from None
     d = res.to_dict()
@@ -78,7 +97,7 @@ def execute_dem_shear(sc: dict) -> SceneRun:
     if check is not None:
         d["hard_sphere_check"] = {k: check[k] for k in ("stiffness", "size", "agree")}
         d["hard_sphere_check"]["runs"] = {k: check[k].to_dict() for k in ("stiff", "large")}
-        recs = _merge(recs, *(check[k].warnings for k in ("stiff", "large")))
+        recs = merge_warnings(recs, *(check[k].warnings for k in ("stiff", "large")))
     c = case.contact()
     method = {"engine": "LAMMPS (granular, Lees-Edwards: fix deform remap v)",
               "contact": f"linear spring-dashpot k_n = {c.stiffness:g}, restitution {case.e:g}",
@@ -97,8 +116,8 @@ def execute_dem_shear(sc: dict) -> SceneRun:
     else:
         computed.append({"name": "hard_sphere_check", "kind": "check",
                          "reason": f"x5 stiffness and 2N runs: agree = {check['agree']}"})
-    return SceneRun(scene=sc, payload=d, text=_text(res, d), method=method, computed=computed,
-                    skipped=skipped, warnings=recs, command=[], result=res)
+    return Run(kind="dem-shear", result=res, payload=d, text=_text(res, d), method=method,
+               computed=computed, skipped=skipped, warnings=recs, scene=sc, command=None)
 
 
 def _text(res, d) -> str:
@@ -133,5 +152,9 @@ def _text(res, d) -> str:
     return "\n".join(lines)
 
 
-register_kind(Kind("dem-shear", DEM_KEYS, {}, check_dem_scene, None, execute_dem_shear,
-                   "homogeneous simple shear simulated by LAMMPS (granmc.dem), next to every closure"))
+
+
+DEM_SHEAR_SPEC = Spec("dem-shear", DEM_INPUTS,
+                      help="homogeneous simple shear simulated by LAMMPS (granmc.dem), next to every "
+                           "closure", check=check_dem, build=lambda sc: DemShearProblem(sc))
+DemShearProblem.spec = DEM_SHEAR_SPEC

@@ -1,0 +1,274 @@
+"""The ``couette`` problem (plane shear flow, section 7) and the transport
+coefficients of a closure at one state, as typed problems.
+
+:data:`COUETTE_SPEC` is the one definition of the inputs of ``granmc
+shear``, of a ``kind = "couette"`` scene and of a ``couette`` sweep;
+:data:`COEFFICIENTS_SPEC` those of ``granmc coefficients`` (the closure
+inputs are the same :class:`~granmc.spec.Input` objects).  The closure is
+built in one place (:func:`build_closure`), the solver called in one place
+(:meth:`ShearProblem.solve`) and the table printed by one function
+(:func:`couette_text`).  Pure Python at import (no numpy): the command
+line's ``--help`` reads the specs.
+"""
+from __future__ import annotations
+
+from ..names import CLOSURE_NAMES, G0_NAMES, PATHS
+from ..problem import Problem
+from ..spec import ABSENT, REQUIRED, Input, Spec
+from ..theory import inputs as _state
+
+__all__ = ["COUETTE_SPEC", "COEFFICIENTS_SPEC", "ShearProblem", "CoefficientsProblem",
+           "MC_RTOL", "MFIX_ALPHA", "build_closure", "couette_text"]
+
+MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
+
+# ---------------------------------------------------------------- the closure's inputs
+CLOSURE = Input("closure", "str", "closed", "closed: JS83 (40)-(42); lun: full Lun et al. (1984); "
+                "lun-collisional: its collisional part; lun-mfix: MFIX's variant; mc: Monte Carlo "
+                "coefficients", choices=CLOSURE_NAMES)
+E = Input("e", "float", REQUIRED, "coefficient of restitution", lo=0.0, hi=1.0)
+ALPHA = Input("alpha", "float", ABSENT, "anisotropy alpha of closure closed|mc (default 1); the Lun "
+              "closures have none", lo=0.0)
+G0 = Input("g0", "str", _state.G0.default, "contact value g0(nu) of every coefficient",
+           choices=G0_NAMES)
+NU_MAX = _state.NU_MAX
+MFIX = Input("mfix_alpha", "float", ABSENT, f"MFIX ALPHA of the (2+A)/3 viscosity factor, closure "
+             f"lun-mfix only (default {MFIX_ALPHA:g}; A = 1 is the original theory)")
+_ACC = "accuracy"
+MC_RTOL = Input("rtol", "float", 2e-3, "estimator rtol of closure mc", lo=0.0, hi=0.5, lo_open=True,
+                table=_ACC, dest="mc_rtol")
+MC_SEED = Input("seed", "int", 0, "estimator seed of closure mc", lo=0, table=_ACC, sweep=False)
+MC_ALLOW = Input("allow_unconverged", "bool", False, "use MC coefficients that missed rtol (with a "
+                 "not-converged warning) instead of failing (exit 3)", table=_ACC,
+                 dest="mc_allow_unconverged")
+CLOSURE_INPUTS = (CLOSURE, E, ALPHA, G0, NU_MAX, MFIX)
+MC_INPUTS = (MC_RTOL, MC_SEED, MC_ALLOW)
+
+# ---------------------------------------------------------------- the Couette problem's own
+L = Input("L", "float", REQUIRED, "gap width", lo=0.0, lo_open=True, unit="sigma")
+U = Input("U", "float", REQUIRED, "wall speed: u(+-L/2) = +-U, or u(L) = U with gravity",
+          unit="sqrt(T) scale (reduced)")
+Q = Input("Q", "float", ABSENT, "energy flux out through each wall, q_z(+-L/2) = +-Q (required "
+          "without gravity)")
+N = Input("N", "float", REQUIRED, "normal stress (the bottom pressure with gravity)", lo=0.0,
+          lo_open=True)
+POINTS = Input("points", "int", 201, "grid vertices", lo=5, hi=1_000_001)
+PATH = Input("path", "str", "auto", "solver path (auto: scaling for closures of the form a Phi T^k)",
+             choices=PATHS)
+GRAVITY = Input("gravity", "float", ABSENT, "gravitational acceleration G (not set: no gravity)",
+                lo=0.0)
+RHO_BAR = Input("rho_bar", "float", ABSENT, "mean density, density = mean (eq 51)", lo=0.0,
+                lo_open=True)
+Q_BOTTOM = Input("Q_bottom", "float", ABSENT, "q_z(0) = -Q_bottom (gravity)")
+Q_TOP = Input("Q_top", "float", ABSENT, "q_z(L) = +Q_top (gravity)")
+DENSITY = Input("density", "str", ABSENT, "mean or full density (gravity; default mean)",
+                choices=("mean", "full"))
+PLOT = Input("plot", "str", ABSENT, "write the u, T, nu profiles to this PNG file", sweep=False)
+
+
+def check_closure(sc, fail, given) -> None:
+    """The closure's rules (shared by couette and coefficients)."""
+    from ..integrals.problem import _check_g0
+    lun = sc["closure"].startswith("lun")
+    if sc["closure"] != "mc":
+        mc = sorted(k for k in given if k.startswith(_ACC + "."))
+        if mc:
+            names = ", ".join(COUETTE_SPEC.by_key()[k].dest for k in mc)
+            fail(_ACC, f"{names} apply only to closure mc (the Monte Carlo closure), not "
+                       f"{sc['closure']!r}")
+        sc.pop(_ACC, None)
+    if lun and "alpha" in sc:
+        fail("alpha", f"is not an input of the Lun et al. (1984) closures (they have no alpha); "
+                      f"remove it for closure {sc['closure']!r}")
+    if not lun and "alpha" not in sc:
+        sc["alpha"] = 1.0
+    _check_g0(sc, fail)
+    if "mfix_alpha" in sc and sc["closure"] != "lun-mfix":
+        fail("mfix_alpha", f"applies only to closure lun-mfix, not {sc['closure']!r}")
+
+
+def check_couette(sc, fail, given) -> None:
+    """The Couette problem's rules: the closure's, then gravity, fluxes, density."""
+    check_closure(sc, fail, given)
+    if "gravity" not in sc:
+        for k in ("rho_bar", "Q_bottom", "Q_top", "density"):
+            if k in sc:
+                fail(k, "needs gravity")
+        if "Q" not in sc:
+            fail("Q", "is required without gravity")
+        return
+    if "Q" in sc:
+        if "Q_bottom" in sc or "Q_top" in sc:
+            fail("Q", "cannot be given with Q_bottom or Q_top (Q sets both plates)")
+        sc["Q_bottom"] = sc["Q_top"] = sc.pop("Q")
+    for k in ("Q_bottom", "Q_top"):
+        if k not in sc:
+            fail(k, "is required with gravity (or give Q for both plates)")
+    sc.setdefault("density", "mean")
+    if sc["density"] == "mean" and "rho_bar" not in sc:
+        fail("rho_bar", "is required with density mean (eq 51)")
+    if sc["density"] == "full" and "rho_bar" in sc:
+        fail("rho_bar", "is not an input with density full (rho_bar is reported)")
+
+
+def build_closure(sc: dict, *, seed: int | None = None):
+    """The closure of a resolved couette/coefficients scene (the one builder).
+    ``seed`` overrides the MC closure's seed (a sweep point's own seed)."""
+    from ..flow.closures import make_closure
+    kw = dict(g0=sc["g0"], nu_max=sc.get("nu_max"), mfix_alpha=sc.get("mfix_alpha"))
+    if sc["closure"] == "mc":
+        acc = sc["accuracy"]
+        kw.update(rtol=acc["rtol"], seed=acc["seed"] if seed is None else seed,
+                  allow_unconverged=acc["allow_unconverged"])
+    return make_closure(sc["closure"], sc["e"], sc.get("alpha"), **kw)
+
+
+def couette_text(res, d: dict) -> str:
+    """The text table of a :class:`~granmc.flow.shear.ShearResult`."""
+    lam = ("n/a (closure without scaling structure)" if res.lam is None else f"{res.lam:.10g}")
+    rows = [("closure", res.closure), ("S", f"{res.S:.10g}"), ("N", f"{res.N:.10g}"),
+            ("g0", res.g0),
+            ("S/N", f"{res.S_over_N:.10g}" + (f" +- {d['S_over_N_stderr']:.3g}"
+                                            if d.get("S_over_N_stderr") else "")),
+            ("lambda", lam),
+            ("T", f"min {res.T.min():.6g}  max {res.T.max():.6g}"),
+            ("nu", f"min {res.nu.min():.6g}  max {res.nu.max():.6g}")]
+    if res.rho_bar is not None:
+        rows.append(("rho_bar", f"{res.rho_bar:.10g}"))
+    rows.append(("solved", f"in {res.iterations} Newton iterations ({res.path} path, "
+                           f"residual {res.residual:.2e})"))
+    return "\n".join(f"{a:<9} {b}" for a, b in rows)
+
+
+class ShearProblem(Problem):
+    """Plane Couette flow between plates (:data:`COUETTE_SPEC`): section 7,
+    gravity-free (57)-(61) or with gravity (50)-(56)."""
+
+    def closure(self, *, seed: int | None = None):
+        return build_closure(self.scene, seed=seed)
+
+    def solve(self, closure=None, *, seed: int | None = None):
+        """The :class:`~granmc.flow.shear.ShearResult` (ConvergenceError when
+        there is none)."""
+        from ..flow.shear import solve_couette, solve_couette_gravity
+        sc = self.scene
+        closure = closure if closure is not None else self.closure(seed=seed)
+        if "gravity" in sc:
+            return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
+                                         Q_bottom=sc["Q_bottom"], Q_top=sc["Q_top"],
+                                         density=sc["density"], rho_bar=sc.get("rho_bar"),
+                                         points=sc["points"], path=sc["path"])
+        return solve_couette(closure, L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
+                             points=sc["points"], path=sc["path"])
+
+    def run(self, *, seed: int | None = None):
+        """Solve (and plot when ``plot`` is set); a :class:`granmc.results.Run`."""
+        import warnings as _warnings
+        from ..errors import GranmcWarning
+        from ..results import Run
+        sc = self.scene
+        if "plot" in sc:
+            from ..paths import check_output_path
+            check_output_path("plot", sc["plot"])
+        with _warnings.catch_warnings():
+            _warnings.simplefilter("ignore", GranmcWarning)   # they are in res.warnings
+            res = self.solve(seed=seed)
+        d = res.to_dict()
+        if "plot" in sc:
+            from ..flow.plotting import plot_profiles
+            plot_profiles(res, sc["plot"])
+        grav = "gravity" in sc
+        if grav:
+            problem = (f"gravity G = {sc['gravity']:g}, {sc['density']} density"
+                       + (" (eq 51, rho_bar given)" if sc["density"] == "mean" else
+                          " (local nu from P_zz, rho_bar reported)"))
+        else:
+            problem = "symmetric Couette flow without gravity, eqs (57)-(61) on [-L/2, L/2]"
+        method = {"problem": problem, "closure": sc["closure"], "g0": sc["g0"],
+                  "points": sc["points"], "path": res.path}
+        computed = [{"name": "closure", "kind": "coefficients",
+                     "reason": f"{sc['closure']}: p, mu, kappa, gamma at the {sc['points']} grid "
+                               "vertices, where the Newton solver needs them"}]
+        if sc["closure"] == "mc":
+            computed.append({"name": "mc-estimate", "kind": "coefficients",
+                             "reason": f"one estimator run per coefficient at rtol "
+                                       f"{sc['accuracy']['rtol']:g} (the T and nu scalings are exact)"})
+        skipped = [] if grav else [{"name": "gravity", "kind": "physics",
+                                    "reason": "gravity not given: the symmetric problem, P_zz = N "
+                                              "uniform"}]
+        return Run(kind="couette", result=res, payload=d, text=couette_text(res, d), method=method,
+                   computed=computed, skipped=skipped, warnings=list(res.warnings), scene=sc,
+                   command=self.spec.command_line(sc))
+
+
+COUETTE_SPEC = Spec(
+    "couette", (E, ALPHA, L, U, Q, N, POINTS, CLOSURE, G0, NU_MAX, MFIX, PATH, GRAVITY, RHO_BAR,
+                Q_BOTTOM, Q_TOP, DENSITY, PLOT) + MC_INPUTS,
+    help="plane shear flow between plates, with or without gravity (granmc shear)",
+    check=check_couette, build=lambda sc: ShearProblem(sc), command="shear")
+ShearProblem.spec = COUETTE_SPEC
+
+# ---------------------------------------------------------------- coefficients at one state
+_NU = Input("nu", "float", REQUIRED, "solid fraction, below the g0 model's divergence", lo=0.0,
+            hi=1.0, hi_open=True)
+_ORDER = ("pressure", "shear_viscosity", "conductivity", "dissipation", "second_viscosity",
+          "bulk_viscosity")
+
+
+def coefficient_values(closure, nu: float, T: float, sigma: float = 1.0, m: float = 1.0) -> dict:
+    """The coefficients of ``closure`` at (nu, T), with MC standard errors."""
+    vals = closure.coefficients(nu, T, sigma=sigma, m=m)
+    out = {k: vals[k] for k in _ORDER if k in vals}
+    if closure.name == "mc":
+        # the closure's constants are a_* = coefficient / (Phi T^k): relative errors carry over
+        keys = {"pressure": "a_p", "shear_viscosity": "a_mu", "conductivity": "a_k",
+                "dissipation": "a_g"}
+        for k, a in keys.items():
+            out[k + "_stderr"] = vals[k] * closure.stderr[a] / closure.a[a] if closure.a[a] else 0.0
+        lam_rel = closure.stderr["a_mu"] / closure.a["a_mu"]
+        for k in ("second_viscosity", "bulk_viscosity"):
+            if k in vals:
+                out[k + "_stderr"] = abs(vals[k]) * lam_rel
+    return out
+
+
+class CoefficientsProblem(Problem):
+    """The transport coefficients of a closure at one state (:data:`COEFFICIENTS_SPEC`)."""
+
+    def run(self):
+        from ..results import Run
+        from ..theory.validity import check_fields
+        sc = self.scene
+        cl = build_closure(sc)
+        vals = coefficient_values(cl, sc["nu"], sc["T"], sc["sigma"], sc["mass"])
+        recs = list(cl.warnings) + check_fields(sc["nu"], sc["T"], sc["e"], closure=cl.name, g0=cl.g0)
+        d = dict(closure=cl.name, g0=cl.g0.to_dict(), **vals,
+                 inputs=dict(closure=sc["closure"], nu=sc["nu"], e=sc["e"], alpha=cl.alpha,
+                             T=sc["T"], sigma=sc["sigma"], mass=sc["mass"], g0=cl.g0.name,
+                             nu_max=cl.g0.nu_max, mfix_alpha=getattr(cl, "mfix_alpha", None)))
+        lines = [f"closure           {cl.name}", f"g0                {cl.g0.name} (nu_max {cl.g0.nu_max:g})"]
+        for k in _ORDER:
+            if k in vals:
+                se = f" +- {vals[k + '_stderr']:.3g}" if k + "_stderr" in vals else ""
+                lines.append(f"{k:<17} {vals[k]:.12g}{se}")
+        return Run(kind="coefficients", result=cl, payload=d, text="\n".join(lines), warnings=recs,
+                   scene=sc, command=self.spec.command_line(sc))
+
+
+COEFFICIENTS_SPEC = Spec(
+    "coefficients", (Input("closure", "str", REQUIRED, CLOSURE.help, choices=CLOSURE_NAMES), _NU, E,
+                     ALPHA, _state.T, _state.SIGMA, _state.MASS, G0, NU_MAX, MFIX) + MC_INPUTS,
+    help="the transport coefficients of a closure at one state (granmc coefficients)",
+    check=lambda sc, fail, given: (check_closure(sc, fail, given),
+                                   _check_nu(sc, fail)),
+    build=lambda sc: CoefficientsProblem(sc), command="coefficients")
+CoefficientsProblem.spec = COEFFICIENTS_SPEC
+
+
+def _check_nu(sc, fail):
+    from ..errors import InputError
+    from ..theory.g0 import get_g0
+    try:
+        get_g0(sc["g0"], sc.get("nu_max")).check(sc["nu"], "nu")
+    except InputError as exc:
+        fail(None, str(exc))

@@ -1,0 +1,25 @@
+"""Output paths: refuse one that cannot be written before any work is done.
+
+Base layer.  Every command that writes a file (``--out``, ``--plot``, a
+scene's ``plot``) calls :func:`check_output_path` first, so a missing folder
+is bad input (exit 2, one line), never an internal error after the work.
+"""
+from __future__ import annotations
+
+import os
+
+from .errors import InputError
+
+__all__ = ["check_output_path"]
+
+
+def check_output_path(name: str, path) -> str:
+    """Return ``path`` if its folder exists and it is not a folder itself;
+    else raise :class:`~granmc.errors.InputError` naming ``name``."""
+    p = os.fspath(path)
+    d = os.path.dirname(os.path.abspath(p))
+    if not os.path.isdir(d):
+        raise InputError(f"{name} {p}: directory {d} does not exist")
+    if os.path.isdir(p):
+        raise InputError(f"{name} {p}: is a directory, not a file")
+    return p
