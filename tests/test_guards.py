@@ -134,7 +134,7 @@ def test_cli_grad_nu_arrives_in_inputs_with_the_exact_f2():
 
 
 def test_cli_run_flags_reach_the_estimator(monkeypatch):
-    from granmc.cli import estimate as cli_est
+    import granmc.integrals.estimator as cli_est   # StateProblem.run calls it
     calls = []
     real = cli_est.estimate
 
@@ -269,7 +269,7 @@ def test_z_scores_are_mc_minus_closed_over_se(sampler):
 
 def test_bug_is_exit_70_bad_input_is_exit_2(monkeypatch):
     from granmc import cli
-    from granmc.cli import estimate as cli_est
+    import granmc.integrals.estimator as cli_est   # StateProblem.run calls it
 
     def boom(*a, **k):
         raise ZeroDivisionError("planted")
