@@ -1,0 +1,667 @@
+"""The DEM shear cell: plane Couette flow of frictionless inelastic spheres
+between two bumpy walls (issue 17, section 3), its case, runner and result.
+
+Public API::
+
+    from granmc.dem.couette import DemCouette, run_dem_couette
+    case = DemCouette(nu_mean=0.3, e=0.9, e_wall=0.8, L=10, U=5, Lx=7, Ly=7, strain=30)
+    res = run_dem_couette(case)
+    res.S, res.S_stderr, res.S_over_N, res.profiles["T"], res.walls["bottom"]["slip"]
+    res.to_dict()
+
+The set-up is :mod:`granmc.dem.couette_engine`; the contact law, the time-step
+rule, MSER and the replica statistics are those of the homogeneous engine
+(:mod:`granmc.dem.contact`, :mod:`granmc.dem.steady`, :mod:`granmc.dem.result`).
+"""
+from __future__ import annotations
+
+import math
+import warnings as _warnings
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import InputError, ValidityWarning, WarningRecord, issue
+from ..results import Result
+from ..theory.state import check_int, check_real
+from . import steady
+from .contact import SpringDashpot
+from .couette_engine import (LATTICES, flow_sites, hole_radius, lattice_commensurate,
+                             lowest_centre_height)
+from .result import DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT
+
+__all__ = ["DemCouette", "DemCouetteResult", "run_dem_couette", "PASS_MARGIN", "LAYER_REL",
+           "ASYM_REL"]
+
+#: a spacing is refused when a flow sphere at the centre of a hole would overlap the
+#: wall spheres around it by less than this (sigma): soft contacts overlap by a few
+#: 0.01 sigma, so a smaller margin would let fast spheres squeeze through
+PASS_MARGIN = 0.05
+#: a bin's nu is "layered" when it departs from the 1-sigma moving average by more
+#: than LAYER_REL * (central nu) and by more than 4 SE
+LAYER_REL = 0.10
+#: mirror bins differ ("inhomogeneous") when |u(z) + u(-z)| > ASYM_REL * U, or
+#: |nu(z) - nu(-z)| > ASYM_REL * nu, and by more than 4 SE
+ASYM_REL = 0.10
+_COMP = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+
+@dataclass(frozen=True)
+class DemCouette:
+    """Plane Couette flow of frictionless inelastic spheres (sigma = m = 1) between bumpy walls.
+
+    Parameters
+    ----------
+    e : float
+        Flow-flow normal restitution, 0 < e < 1.
+    e_wall : float
+        Flow-wall normal restitution e_w, 0 < e_w <= 1 (the wall spheres are
+        immovable: infinite mass).
+    L : float
+        Gap between the wall-sphere centre planes (z = -L/2 and z = +L/2).
+    U : float
+        Wall speed: the bottom wall moves at -U, the top at +U in x (> 0).
+    Lx, Ly : float
+        Periodic lengths in x and y; commensurate with the wall lattice.
+    nu_mean : float, optional
+        Mean solid fraction N (pi/6) / (Lx Ly (L - wall_diameter)) (the volume
+        between the centre planes less one wall radius at each side); N is
+        rounded to the nearest integer (the exact value is ``nu_actual``).
+    particles : int, optional
+        Number of flow spheres N instead of ``nu_mean`` (give exactly one).
+    wall_diameter : float
+        sigma_w, in (0, 10].
+    wall_spacing : float
+        Lattice spacing s of the wall spheres (nearest-neighbour distance).
+    wall_lattice : str
+        ``"square"`` or ``"hexagonal"`` (triangular).
+    stiffness : float, optional
+        k_n of every contact; default ``DEFAULT_STIFFNESS * (2U/L)**2`` (the
+        homogeneous engine's default at the nominal shear rate).
+    strain : float
+        Nominal strain 2 U t / L of the run.
+    replicas : int
+        Independent runs R; seeds, SEs and Student-t dof as in ``DemShear``.
+    seed : int
+        Seed of the start positions and velocities.
+    dt_fraction : float
+        dt = t_c / dt_fraction, t_c the flow-flow contact time (>= 10).
+    block_strain : float
+        Nominal strain per averaging block.
+    bin_width : float
+        Width of the z bins of the profiles (the number of bins is L/bin_width rounded).
+    wall_band : float
+        The central region, where S and N are measured, is |z| <= (L - sigma_w)/2 - wall_band.
+    """
+
+    e: float
+    e_wall: float
+    L: float
+    U: float
+    Lx: float
+    Ly: float
+    nu_mean: float | None = None
+    particles: int | None = None
+    wall_diameter: float = 1.0
+    wall_spacing: float = 1.0
+    wall_lattice: str = "square"
+    stiffness: float | None = None
+    strain: float = 30.0
+    replicas: int = 1
+    seed: int = 0
+    dt_fraction: float = 50.0
+    block_strain: float = 0.1
+    bin_width: float = 0.25
+    wall_band: float = 2.0
+
+    def __post_init__(self):
+        check_real("e", self.e, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        check_real("e_wall", self.e_wall, lo=0.0, hi=1.0, lo_open=True)
+        check_real("U", self.U, lo=0.0, lo_open=True)
+        check_real("wall_diameter", self.wall_diameter, lo=0.0, hi=10.0, lo_open=True)
+        check_real("wall_spacing", self.wall_spacing, lo=0.0, lo_open=True)
+        if self.wall_lattice not in LATTICES:
+            raise InputError(f"wall_lattice must be one of {', '.join(LATTICES)}, got {self.wall_lattice!r}")
+        check_real("L", self.L, lo=0.0, lo_open=True)
+        check_real("Lx", self.Lx, lo=3.0)
+        check_real("Ly", self.Ly, lo=3.0)
+        check_real("strain", self.strain, lo=0.0, lo_open=True)
+        check_int("replicas", self.replicas, 1)
+        check_int("seed", self.seed, 0)
+        check_real("dt_fraction", self.dt_fraction, lo=10.0)
+        check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
+        check_real("bin_width", self.bin_width, lo=0.05, hi=2.0)
+        check_real("wall_band", self.wall_band, lo=0.0)
+        if self.stiffness is not None:
+            check_real("stiffness", self.stiffness, lo=0.0, lo_open=True)
+        if self.block_strain * 8 > self.strain:
+            raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
+                             f"got strain={self.strain:g}")
+        # the wall: no flow sphere may pass between wall spheres
+        reach = 0.5 * (1.0 + self.wall_diameter)
+        r = hole_radius(self.wall_spacing, self.wall_lattice)
+        if r > reach - PASS_MARGIN:
+            smax = (reach - PASS_MARGIN) * (math.sqrt(2.0) if self.wall_lattice == "square" else math.sqrt(3.0))
+            raise InputError(
+                f"wall_spacing={self.wall_spacing:g} lets a flow sphere pass between the wall spheres "
+                f"(hole radius {r:.3g} sigma against the contact distance {reach:.3g} sigma, margin "
+                f"{PASS_MARGIN:g}); wall_spacing must be in (0, {smax:.4g}] for a {self.wall_lattice} lattice "
+                f"of wall_diameter={self.wall_diameter:g}")
+        lattice_commensurate(self.Lx, self.Ly, self.wall_spacing, self.wall_lattice)
+        # the gap
+        if self.L - self.wall_diameter < 2.0:
+            raise InputError(f"L={self.L:g} is too narrow for the flow spheres: L must be at least "
+                             f"wall_diameter + 2 = {self.wall_diameter + 2:g} (two flow layers between the "
+                             "wall-sphere tops)")
+        if self.z_central < 0.5:
+            raise InputError(f"the central region is empty: L={self.L:g} needs L >= wall_diameter + "
+                             f"2 wall_band + 1 = {self.wall_diameter + 2 * self.wall_band + 1:g} "
+                             f"(or a smaller wall_band, now {self.wall_band:g})")
+        # the load
+        if (self.nu_mean is None) == (self.particles is None):
+            if self.nu_mean is None:
+                raise InputError("give nu_mean or particles (the number of flow spheres)")
+            raise InputError("give nu_mean or particles, not both: nu_mean fixes particles = "
+                             "nu_mean Lx Ly (L - wall_diameter) / (pi/6)")
+        if self.nu_mean is not None:
+            check_real("nu_mean", self.nu_mean, lo=0.0, hi=0.6, lo_open=True)
+        else:
+            check_int("particles", self.particles, 20)
+        if self.n_flow < 20:
+            raise InputError(f"nu_mean={self.nu_mean:g} gives {self.n_flow} flow spheres in this cell; "
+                             "at least 20 are needed (raise nu_mean, Lx, Ly or L)")
+        flow_sites(self.n_flow, self.Lx, self.Ly, self.L, self.wall_diameter, None)   # fits the start lattice
+
+    # -- derived ---------------------------------------------------------
+    @property
+    def flow_volume(self) -> float:
+        """Lx Ly (L - sigma_w): the volume of the nu_mean definition."""
+        return self.Lx * self.Ly * (self.L - self.wall_diameter)
+
+    @property
+    def n_flow(self) -> int:
+        """The number of flow spheres."""
+        if self.particles is not None:
+            return int(self.particles)
+        return int(round(self.nu_mean * self.flow_volume / (math.pi / 6.0)))
+
+    @property
+    def nu_actual(self) -> float:
+        """N (pi/6) / (Lx Ly (L - sigma_w)) with the integer N."""
+        return self.n_flow * math.pi / 6.0 / self.flow_volume
+
+    @property
+    def shear_rate(self) -> float:
+        """The nominal shear rate 2U/L."""
+        return 2.0 * self.U / self.L
+
+    @property
+    def z_central(self) -> float:
+        """Half-width of the central region."""
+        return 0.5 * (self.L - self.wall_diameter) - self.wall_band
+
+    @property
+    def n_bins(self) -> int:
+        return max(4, int(round(self.L / self.bin_width)))
+
+    @property
+    def h_min(self) -> float:
+        """Lowest height of a flow centre above a wall-centre plane."""
+        return lowest_centre_height(self.wall_diameter, self.wall_spacing, self.wall_lattice)
+
+    @property
+    def wall_layer(self) -> float:
+        """Height above a wall-centre plane below which a flow centre is in the wall layer
+        (one diameter above the lowest reachable height)."""
+        return self.h_min + 1.0
+
+    def contact(self) -> SpringDashpot:
+        """The flow-flow spring-dashpot (m_eff = 1/2)."""
+        k = self.stiffness if self.stiffness is not None else DEFAULT_STIFFNESS * self.shear_rate ** 2
+        return SpringDashpot(float(k), self.e)
+
+    def wall_contact(self) -> SpringDashpot:
+        """The flow-wall spring-dashpot: same k_n, tuned to e_w with m_eff = 1 (immovable wall)."""
+        return SpringDashpot(self.contact().stiffness, self.e_wall, mass=2.0)
+
+    def start_temperature(self) -> float:
+        """T of the start: J&S's homogeneous-shear T (alpha = 1) at the nominal rate,
+        (2 + 1) gamma_dot^2 / (30 (1 - e)); only shortens the transient."""
+        return 3.0 * self.shear_rate ** 2 / (30.0 * (1.0 - self.e))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def replica_seeds(self) -> list:
+        """As :meth:`granmc.dem.DemShear.replica_seeds`."""
+        if self.replicas == 1:
+            return [self.seed]
+        return np.random.SeedSequence(self.seed).spawn(self.replicas)
+
+
+# ---------------------------------------------------------------------------
+# statistics of one run
+# ---------------------------------------------------------------------------
+def _delta(f, X) -> tuple[float, float, float]:
+    """f(mean of the columns of X) with its SE by the delta method on the block series.
+
+    The linearised series y_t = grad f . (x_t - mean) carries the correlations of
+    the columns and the autocorrelation; SE = SE(mean y) (:func:`steady.mean_se`).
+    The gradient is by central differences.  Returns (value, stderr, n_eff).
+    """
+    X = np.asarray(X, float)
+    m = X.mean(axis=0)
+    val = float(f(m))
+    if not math.isfinite(val):
+        return math.nan, math.nan, math.nan
+    g = np.empty_like(m)
+    for i in range(m.size):
+        h = 1e-6 * max(abs(m[i]), float(np.std(X[:, i])), 1e-12)
+        a, b = m.copy(), m.copy()
+        a[i] += h
+        b[i] -= h
+        g[i] = (f(a) - f(b)) / (2 * h)
+    s = steady.mean_se((X - m) @ g)
+    return val, s.stderr, s.n_eff
+
+
+def _bin_T(c, a1, a2):
+    """T of a bin from the mean count c, the mean sums a1 (3) of v and a2 (3) of v_k^2."""
+    if c <= 0:
+        return math.nan
+    return float(np.sum(a2 / c - (a1 / c) ** 2)) / 3.0
+
+
+def _central_T_series(case, raw, sl=slice(None)):
+    """Per-block T of the central bins (pooled), for the steady-state cut only."""
+    zc = raw["z_bins"]
+    inside = np.abs(zc) <= case.z_central
+    c = raw["prof_count"][sl][:, inside]
+    p = raw["prof"][sl][:, inside, :]
+    var = (p[..., 3:6] - p[..., 0:3] ** 2).sum(-1) / 3.0
+    return (c * var).sum(-1) / c.sum(-1)
+
+
+def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
+    """One run -> (values, stderrs, info, warnings); values/stderrs map names to floats or arrays."""
+    warnings = []
+    A = case.Lx * case.Ly
+    Vc = A * 2.0 * case.z_central
+    mid = raw["mid"]
+    # central-region stress, compressive positive: P = (sum v v - sum W) / V_c
+    Pk_xz, Pk_zz = mid[:, 8] / Vc, mid[:, 6] / Vc
+    Pc_xz, Pc_zz = -mid[:, 14] / Vc, -mid[:, 12] / Vc
+    S_t, N_t = -(Pk_xz + Pc_xz), Pk_zz + Pc_zz
+    T_t = _central_T_series(case, raw)
+    cuts, oks = [], []
+    for series in (S_t, N_t, T_t):
+        d, ok = steady.mser_cut(series)
+        cuts.append(d)
+        oks.append(ok)
+    cut = max(cuts)
+    n = len(S_t)
+    if not all(oks):
+        warnings.append(WarningRecord(
+            "not-steady", "the MSER cut fell at the end of the searched first half of the run: "
+                          "the transient may not be over; run a longer strain", value=cut / n, limit=0.45))
+    sl = slice(cut, None)
+    val, se = {}, {}
+
+    def put(name, v, s):
+        val[name], se[name] = v, s
+
+    sS, sN = steady.mean_se(S_t[sl]), steady.mean_se(N_t[sl])
+    sSN = steady.ratio_se(S_t[sl], N_t[sl])
+    put("S", sS.mean, sS.stderr)
+    put("N", sN.mean, sN.stderr)
+    put("S_over_N", sSN.mean, sSN.stderr)
+    for name, s in (("S_kinetic", -Pk_xz), ("S_collisional", -Pc_xz), ("N_kinetic", Pk_zz),
+                    ("N_collisional", Pc_zz)):
+        m = steady.mean_se(s[sl])
+        put(name, m.mean, m.stderr)
+    # wall forces (force ON each wall's atoms): S = F_b,x / A = -F_t,x / A, N = -F_b,z / A = F_t,z / A
+    fb, ft = raw["force_bottom"][sl], raw["force_top"][sl]
+    Sw_t = (fb[:, 0] - ft[:, 0]) / (2 * A)
+    Nw_t = (ft[:, 2] - fb[:, 2]) / (2 * A)
+    for name, s in (("S_wall", Sw_t), ("N_wall", Nw_t)):
+        m = steady.mean_se(s)
+        put(name, m.mean, m.stderr)
+    r = steady.ratio_se(Sw_t, Nw_t)
+    put("S_over_N_wall", r.mean, r.stderr)
+    # profiles
+    cnt = raw["prof_count"][sl]
+    prof = raw["prof"][sl]
+    nb = cnt.shape[1]
+    Vb = A * raw["bin_width"]
+    sums = prof * cnt[..., None]          # mean sums per sample over the bin
+    occupied = cnt.mean(axis=0) > 0
+    prof_val = {k: np.full(nb, math.nan) for k in ("nu", "u", "T")}
+    prof_se = {k: np.full(nb, math.nan) for k in ("nu", "u", "T")}
+    for k in ("P_kinetic", "P_collisional"):
+        prof_val[k] = np.full((nb, 6), math.nan)
+        prof_se[k] = np.full((nb, 6), math.nan)
+    pair = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+    for b in range(nb):
+        m = steady.mean_se(cnt[:, b])
+        prof_val["nu"][b], prof_se["nu"][b] = m.mean * (math.pi / 6) / Vb, m.stderr * (math.pi / 6) / Vb
+        if not occupied[b]:
+            continue
+        X = np.column_stack([cnt[:, b], sums[:, b, :]])    # c, c vx, c vy, c vz, c vxx, ..., c W6
+        prof_val["u"][b], prof_se["u"][b], _ = _delta(lambda x: x[1] / x[0], X[:, :2])
+        prof_val["T"][b], prof_se["T"][b], _ = _delta(lambda x: _bin_T(x[0], x[1:4], x[4:7]), X[:, :7])
+        for k, (i, j) in enumerate(pair):
+            col = 4 + k                   # c v_i v_j in the order xx, yy, zz, xy, xz, yz
+
+            def pk(x, i=i, j=j, col=col):
+                return (x[col] - x[1 + i] * x[1 + j] / x[0]) / Vb
+            prof_val["P_kinetic"][b, k], prof_se["P_kinetic"][b, k], _ = _delta(pk, X[:, :10])
+            w = steady.mean_se(-X[:, 10 + k] / Vb)
+            prof_val["P_collisional"][b, k], prof_se["P_collisional"][b, k] = w.mean, w.stderr
+    for k in prof_val:
+        put("profile_" + k, prof_val[k], prof_se[k])
+    # central T and nu, pooled over the central bins
+    inside = np.flatnonzero(np.abs(raw["z_bins"]) <= case.z_central)
+    Xc = np.concatenate([cnt[:, inside]] + [sums[:, inside, q] for q in range(6)], axis=1)
+    k_in = len(inside)
+
+    def tc(x):
+        c = x[:k_in]
+        a = x[k_in:].reshape(6, k_in)
+        var = (a[3:6] / c - (a[0:3] / c) ** 2).sum(0) / 3.0
+        return float(np.sum(c * var) / np.sum(c))
+    v, s, _ = _delta(tc, Xc)
+    put("T_centre", v, s)
+    m = steady.mean_se(cnt[:, inside].sum(1) * (math.pi / 6) / (Vb * k_in))
+    put("nu_centre", m.mean, m.stderr)
+    # wall layers: slip = u_flow - u_wall, T, nu (the layer's thickness is 1 sigma of reachable centres)
+    for side, key, uw in (("bottom", "wall_bottom", -case.U), ("top", "wall_top", case.U)):
+        W = raw[key][sl]
+        v, s, _ = _delta(lambda x: x[1] / x[0] - uw, W[:, :2])
+        put(f"{side}_slip", v, s)
+        v, s, _ = _delta(lambda x: _bin_T(x[0], x[1:4], x[4:7]), W)
+        put(f"{side}_T", v, s)
+        m = steady.mean_se(W[:, 0] * (math.pi / 6) / A)
+        put(f"{side}_nu", m.mean, m.stderr)
+        F = raw["force_" + side][sl] / A
+        for comp, q in (("shear_stress", 0), ("normal_stress", 2)):
+            m = steady.mean_se(-F[:, q])          # the stress the wall exerts on the flow
+            put(f"{side}_{comp}", m.mean, m.stderr)
+    n_eff = min(sS.n_eff, sN.n_eff, sSN.n_eff)
+    if n_eff < 10:
+        warnings.append(WarningRecord(
+            "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
+                           "are themselves uncertain; run a longer strain", value=n_eff, limit=10))
+    ov_max = float(np.max(raw["overlap_max"][sl]))
+    ov_mean = float(np.mean(raw["overlap_mean"][sl]))
+    put("overlap_mean", ov_mean, math.nan)
+    put("overlap_max", ov_max, math.nan)
+    if ov_mean > SOFT_CONTACT_LIMIT:
+        warnings.append(WarningRecord(
+            "soft-contact", f"mean flow-flow overlap {ov_mean:.3g} sigma exceeds {SOFT_CONTACT_LIMIT:g} sigma: "
+                            "the stresses of these soft spheres are several % below the hard-sphere ones "
+                            "(docs/dem.md); raise stiffness", value=ov_mean, limit=SOFT_CONTACT_LIMIT,
+            where=dict(overlap_max=ov_max)))
+    info = dict(steady=dict(rule="MSER on the central S, N and T; the latest cut", cut_block=cut,
+                            cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
+                            blocks_used=n - cut, n_eff=n_eff,
+                            tau_blocks=dict(S=sS.tau, N=sN.tau, S_over_N=sSN.tau)),
+                run=dict(steps=int(raw["steps"]), dt=raw["dt"], block_steps=int(raw["block_steps"]),
+                         nevery=int(raw["nevery"]), seconds=raw["seconds"], n_flow=int(raw["n_flow"]),
+                         n_wall=int(raw["n_wall"]), contacts_mean=float(np.mean(raw["contacts"][sl]))))
+    return val, se, info, warnings
+
+
+# ---------------------------------------------------------------------------
+# the result
+# ---------------------------------------------------------------------------
+_SCALARS = ("S", "N", "S_over_N", "S_kinetic", "S_collisional", "N_kinetic", "N_collisional",
+            "S_wall", "N_wall", "S_over_N_wall", "T_centre", "nu_centre")
+_WALL_KEYS = ("slip", "T", "nu", "shear_stress", "normal_stress")
+_PROFILE_KEYS = ("nu", "u", "T", "P_kinetic", "P_collisional")
+
+
+@dataclass
+class DemCouetteResult(Result):
+    """The shear cell's stresses, profiles and wall states, with standard errors.
+
+    ``S``, ``N``, ``S_over_N``: the shear stress -P_xz, the normal stress P_zz
+    (compressive positive) and their ratio in the central region (volume
+    average of the kinetic + collisional stress), with ``*_stderr``;
+    ``S_wall``, ``N_wall``, ``S_over_N_wall``: the same from the mean force on
+    the two walls (equal to the central ones in a steady state: momentum
+    balance).  ``centre``: T, nu and the kinetic/collisional parts of S and N in
+    the central region.  ``profiles``: ``z`` (bin centres), ``nu``, ``u``,
+    ``T``, ``P_kinetic`` and ``P_collisional`` ((n_bins, 6), components xx, yy,
+    zz, xy, xz, yz, compressive positive), each with ``*_stderr``; the
+    collisional stress of a bin is the per-atom virial of its flow spheres, so
+    next to a wall it lacks the wall spheres' half of the flow-wall contacts.
+    ``walls``: ``bottom`` and ``top``, each with ``u_wall``, ``slip`` = u_flow
+    - u_wall, ``T`` and ``nu`` of the wall layer (the flow centres within one
+    diameter above the lowest reachable height ``z_range``), ``shear_stress``
+    and ``normal_stress`` (the force per area the wall exerts on the flow,
+    along x and z) and ``layered_band`` (distance from the wall-centre plane to
+    the farthest layered bin), with ``*_stderr``.  SEs: within-run
+    (autocorrelation-corrected) for one replica, between-replica sd/sqrt(R)
+    (Student t, ``se_dof`` = R - 1) for R >= 2, as in ``DemShearResult``.
+    """
+
+    case: DemCouette
+    S: float
+    S_stderr: float
+    N: float
+    N_stderr: float
+    S_over_N: float
+    S_over_N_stderr: float
+    S_wall: float
+    S_wall_stderr: float
+    N_wall: float
+    N_wall_stderr: float
+    S_over_N_wall: float
+    S_over_N_wall_stderr: float
+    centre: dict
+    profiles: dict
+    walls: dict
+    overlap_max: float
+    overlap_mean: float
+    steady: dict
+    run: dict
+    warnings: list = field(default_factory=list)
+    replicas: int = 1
+    se_dof: int | None = None
+    replica_means: dict | None = None
+    replica_results: list | None = field(default=None, repr=False, compare=False)
+    series: dict | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def inputs(self) -> dict:
+        d = self.case.to_dict()
+        c, w = self.case.contact(), self.case.wall_contact()
+        d.update(n_flow=self.case.n_flow, nu_actual=self.case.nu_actual, shear_rate=self.case.shear_rate,
+                 stiffness=c.stiffness, contact_time=c.contact_time, lammps_damp=c.lammps_damp,
+                 wall_contact_time=w.contact_time, wall_lammps_damp=w.lammps_damp,
+                 z_central=self.case.z_central, h_min=self.case.h_min)
+        return d
+
+    def components(self) -> dict:
+        out = {k: (getattr(self, k), getattr(self, k + "_stderr"))
+               for k in ("S", "N", "S_over_N", "S_wall", "N_wall", "S_over_N_wall")}
+        out["T_centre"] = (self.centre["T"], self.centre["T_stderr"])
+        for side in ("bottom", "top"):
+            for k in ("slip", "T", "nu"):
+                out[f"{side}_{k}"] = (self.walls[side][k], self.walls[side][k + "_stderr"])
+        return out
+
+    def _payload(self) -> dict:
+        return dict(S=self.S, S_stderr=self.S_stderr, N=self.N, N_stderr=self.N_stderr,
+                    S_over_N=self.S_over_N, S_over_N_stderr=self.S_over_N_stderr,
+                    S_wall=self.S_wall, S_wall_stderr=self.S_wall_stderr, N_wall=self.N_wall,
+                    N_wall_stderr=self.N_wall_stderr, S_over_N_wall=self.S_over_N_wall,
+                    S_over_N_wall_stderr=self.S_over_N_wall_stderr, centre=self.centre,
+                    profiles=self.profiles, walls=self.walls, overlap_max=self.overlap_max,
+                    overlap_mean=self.overlap_mean, steady=self.steady, run=self.run,
+                    replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means)
+
+
+def _layered_band(case, z, nu, nu_se, nu_c) -> dict:
+    """Distance from each wall-centre plane to the farthest bin whose nu departs from its
+    1-sigma moving average by more than max(LAYER_REL nu_c, 4 SE); 0 when none does."""
+    dz = z[1] - z[0]
+    w = max(3, int(round(1.0 / dz)) | 1)          # odd window of about one diameter
+    ok = np.isfinite(nu) & (nu > 0)
+    smooth = np.full_like(nu, math.nan)
+    h = w // 2
+    for i in range(len(nu)):
+        lo, hi = max(0, i - h), min(len(nu), i + h + 1)
+        sel = ok[lo:hi]
+        if ok[i] and sel.sum() == hi - lo:          # a full window of occupied bins
+            smooth[i] = nu[lo:hi].mean()
+    dev = np.abs(nu - smooth)
+    se = np.where(np.isfinite(nu_se), nu_se, 0.0) * math.sqrt(1.0 + 1.0 / w)
+    flag = np.isfinite(dev) & (dev > np.maximum(LAYER_REL * nu_c, 4.0 * se))
+    out = {}
+    for side, dist in (("bottom", z + 0.5 * case.L), ("top", 0.5 * case.L - z)):
+        near = dist <= 0.5 * case.L
+        d = dist[flag & near]
+        out[side] = float(d.max() + 0.5 * dz) if d.size else 0.0
+    return out
+
+
+def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, reps=None, series=None):
+    z = np.asarray(infos[0]["z_bins"])
+    prof = {"z": z}
+    for k in _PROFILE_KEYS:
+        prof[k] = np.asarray(val["profile_" + k])
+        prof[k + "_stderr"] = np.asarray(se["profile_" + k])
+    band = _layered_band(case, z, prof["nu"], prof["nu_stderr"], val["nu_centre"])
+    walls = {}
+    for side, uw, zr in (("bottom", -case.U, (-0.5 * case.L + case.h_min, -0.5 * case.L + case.wall_layer)),
+                         ("top", case.U, (0.5 * case.L - case.wall_layer, 0.5 * case.L - case.h_min))):
+        d = dict(u_wall=uw, z_range=list(zr), layered_band=band[side])
+        for k in _WALL_KEYS:
+            d[k], d[k + "_stderr"] = float(val[f"{side}_{k}"]), float(se[f"{side}_{k}"])
+        walls[side] = d
+    centre = {}
+    for k in ("T_centre", "nu_centre"):
+        centre[k.split("_")[0]], centre[k.split("_")[0] + "_stderr"] = float(val[k]), float(se[k])
+    for k in ("S_kinetic", "S_collisional", "N_kinetic", "N_collisional"):
+        centre[k], centre[k + "_stderr"] = float(val[k]), float(se[k])
+    centre["z_range"] = [-case.z_central, case.z_central]
+    # validity on the final profiles
+    edge = 0.5 * case.L - case.z_central
+    bmax = max(band.values())
+    if bmax > 0:
+        inside = bmax > edge
+        warnings.append(WarningRecord(
+            "layering", f"the solid fraction is layered up to {bmax:.2f} sigma from a wall-centre plane "
+                        + ("reaching into the central region (from " f"{edge:.2f} sigma): raise L or wall_band"
+                           if inside else "(outside the central region)")
+                        + "; kinetic theory does not describe the layered band",
+            value=bmax, limit=edge, where=dict(bottom=band["bottom"], top=band["top"])))
+    worst = None
+    u, use = prof["u"], prof["u_stderr"]
+    nu, nse = prof["nu"], prof["nu_stderr"]
+    nb = len(z)
+    for b in range(nb // 2):
+        m = nb - 1 - b
+        for name, dev, s, rel in (("u", u[b] + u[m], math.hypot(use[b], use[m]), ASYM_REL * case.U),
+                                  ("nu", nu[b] - nu[m], math.hypot(nse[b], nse[m]),
+                                   ASYM_REL * 0.5 * (nu[b] + nu[m]))):
+            if not (math.isfinite(dev) and math.isfinite(s)) or s <= 0:
+                continue
+            zz = abs(dev) / s
+            if abs(dev) > rel and zz > 4 and (worst is None or zz > worst[2]):
+                worst = (name, float(z[m]), zz, float(dev))
+    if worst is not None:
+        warnings.append(WarningRecord(
+            "inhomogeneous", f"the {worst[0]} profile is not {'anti' if worst[0] == 'u' else ''}symmetric about "
+                             f"the mid-plane at |z| = {worst[1]:.2f} ({worst[2]:.1f} SE): a shear band, a plug "
+                             "or clustering; the cell is not in plane Couette flow",
+            value=worst[3], limit=0.0, where=dict(z=worst[1], profile=worst[0])))
+    if R == 1:
+        warnings.append(WarningRecord(
+            "se-lower-bound", "the standard errors are within-run ones; in homogeneous shear they are "
+                              "lower bounds for T and the stresses (docs/dem.md); run replicas >= 2 for "
+                              "honest SEs", value=case.n_flow))
+    records = [issue(w, ValidityWarning, stacklevel=4) for w in warnings]
+    info0 = infos[0]
+    if R == 1:
+        steady_info, run = info0["steady"], info0["run"]
+    else:
+        steady_info = dict(rule=info0["steady"]["rule"] + f"; per replica, {R} replicas",
+                           cut_strain=max(i["steady"]["cut_strain"] for i in infos),
+                           blocks_used=sum(i["steady"]["blocks_used"] for i in infos),
+                           n_eff=sum(i["steady"]["n_eff"] for i in infos),
+                           replicas=[i["steady"] for i in infos])
+        run = dict(steps=sum(i["run"]["steps"] for i in infos), dt=info0["run"]["dt"],
+                   block_steps=info0["run"]["block_steps"], nevery=info0["run"]["nevery"],
+                   seconds=sum(i["run"]["seconds"] for i in infos), n_flow=info0["run"]["n_flow"],
+                   n_wall=info0["run"]["n_wall"],
+                   contacts_mean=float(np.mean([i["run"]["contacts_mean"] for i in infos])),
+                   seeds=[dict(entropy=case.seed, spawn_key=[k]) for k in range(R)])
+    f = float
+    return DemCouetteResult(
+        case=case, S=f(val["S"]), S_stderr=f(se["S"]), N=f(val["N"]), N_stderr=f(se["N"]),
+        S_over_N=f(val["S_over_N"]), S_over_N_stderr=f(se["S_over_N"]),
+        S_wall=f(val["S_wall"]), S_wall_stderr=f(se["S_wall"]), N_wall=f(val["N_wall"]),
+        N_wall_stderr=f(se["N_wall"]), S_over_N_wall=f(val["S_over_N_wall"]),
+        S_over_N_wall_stderr=f(se["S_over_N_wall"]), centre=centre, profiles=prof, walls=walls,
+        overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]), steady=steady_info, run=run,
+        warnings=records, replicas=R, se_dof=dof, replica_means=replica_means, replica_results=reps,
+        series=series)
+
+
+def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
+    """Run the shear cell ``case`` with LAMMPS and analyse it.
+
+    With ``case.replicas`` = R >= 2, R independent runs seeded by
+    :meth:`DemCouette.replica_seeds`; every value (profiles included) is the
+    mean of the R replica values and its SE the between-replica sd/sqrt(R)
+    (Student t with R - 1 dof, ``se_dof``).  Warnings of the single runs
+    (``not-steady``, ``few-samples``, ``soft-contact``) are merged, each code
+    once with ``where.replicas`` = the number of replicas that raised it;
+    ``layering``, ``inhomogeneous`` are judged on the final profiles.
+    ``progress(strain_done, strain_total)`` is called after every block.
+    Raises :class:`~granmc.dem.DemUnavailable` when lammps is missing.
+    """
+    from .couette_engine import run_lammps_couette
+
+    if not isinstance(case, DemCouette):
+        raise InputError(f"case must be a DemCouette, got {type(case).__name__}")
+    R = case.replicas
+    runs = []
+    for r, seed in enumerate(case.replica_seeds()):
+        prog = None
+        if progress is not None:
+            prog = (lambda done, total, r=r: progress(r * total + done, R * total))
+        raw = run_lammps_couette(
+            L=case.L, Lx=case.Lx, Ly=case.Ly, U=case.U, wall_diameter=case.wall_diameter,
+            spacing=case.wall_spacing, lattice=case.wall_lattice, n_flow=case.n_flow,
+            contact=case.contact(), wall_contact=case.wall_contact(), strain=case.strain,
+            dt_fraction=case.dt_fraction, T0=case.start_temperature(), seed=seed,
+            block_strain=case.block_strain, n_bins=case.n_bins, z_central=case.z_central,
+            wall_layer=case.wall_layer, progress=prog)
+        val, se, info, warns = _analyse(case, raw)
+        info["z_bins"] = raw["z_bins"]
+        runs.append((val, se, info, warns, raw))
+    if R == 1:
+        val, se, info, warns, raw = runs[0]
+        return _build(case, val, se, [info], list(warns), R=1, series=raw)
+    vals = {k: np.array([r[0][k] for r in runs], dtype=float) for k in runs[0][0]}
+    val = {k: v.mean(axis=0) for k, v in vals.items()}
+    se = {k: v.std(axis=0, ddof=1) / math.sqrt(R) for k, v in vals.items()}
+    se["overlap_mean"] = se["overlap_max"] = math.nan
+    val["overlap_max"] = float(vals["overlap_max"].max())
+    warnings, firsts, counts = [], {}, {}
+    for r in runs:
+        for w in r[3]:
+            firsts.setdefault(w.code, w)
+            counts[w.code] = counts.get(w.code, 0) + 1
+    for code, w in firsts.items():
+        warnings.append(WarningRecord(code, f"in {counts[code]} of {R} replicas: {w.message}", value=w.value,
+                                      limit=w.limit, where=dict(w.where or {}, replicas=counts[code])))
+    means = {k: vals[k].tolist() for k in _SCALARS}
+    reps = None
+    with _warnings.catch_warnings():     # the replicas' own records, without re-issuing them
+        _warnings.simplefilter("ignore", ValidityWarning)
+        reps = [_build(case, r[0], r[1], [r[2]], list(r[3]), R=1) for r in runs]
+    return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps)
