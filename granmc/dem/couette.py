@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import InputError, ValidityWarning, WarningRecord, issue
+from ..integrals.estimator import normal_equivalent_z
 from ..results import Result
 from ..theory.state import check_int, check_real
 from . import steady
@@ -255,8 +256,9 @@ def _delta(f, X) -> tuple[float, float, float]:
     if not math.isfinite(val):
         return math.nan, math.nan, math.nan
     g = np.empty_like(m)
+    sd = X.std(axis=0)
     for i in range(m.size):
-        h = 1e-6 * max(abs(m[i]), float(np.std(X[:, i])), 1e-12)
+        h = 1e-6 * max(abs(m[i]), sd[i], 1e-12)
         a, b = m.copy(), m.copy()
         a[i] += h
         b[i] -= h
@@ -293,8 +295,15 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
     Pc_xz, Pc_zz = -mid[:, 14] / Vc, -mid[:, 12] / Vc
     S_t, N_t = -(Pk_xz + Pc_xz), Pk_zz + Pc_zz
     T_t = _central_T_series(case, raw)
+    # wall forces (force ON each wall's atoms): S = F_b,x / A = -F_t,x / A, N = -F_b,z / A = F_t,z / A
+    fb, ft = raw["force_bottom"], raw["force_top"]
+    Sw_all = (fb[:, 0] - ft[:, 0]) / (2 * A)
+    Nw_all = (ft[:, 2] - fb[:, 2]) / (2 * A)
+    # the cut: the slowest transient is the velocity profile's (slip builds up over a
+    # momentum-diffusion time across the gap); while it lasts the central S exceeds the
+    # wall traction, so the wall series joins the central S, N and T
     cuts, oks = [], []
-    for series in (S_t, N_t, T_t):
+    for series in (S_t, N_t, T_t, Sw_all):
         d, ok = steady.mser_cut(series)
         cuts.append(d)
         oks.append(ok)
@@ -302,7 +311,7 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
     n = len(S_t)
     if not all(oks):
         warnings.append(WarningRecord(
-            "not-steady", "the MSER cut fell at the end of the searched first half of the run: "
+            "not-steady", "the MSER cut (central S, N, T and the wall traction) fell at the end of the searched first half of the run: "
                           "the transient may not be over; run a longer strain", value=cut / n, limit=0.45))
     sl = slice(cut, None)
     val, se = {}, {}
@@ -319,15 +328,16 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
                     ("N_collisional", Pc_zz)):
         m = steady.mean_se(s[sl])
         put(name, m.mean, m.stderr)
-    # wall forces (force ON each wall's atoms): S = F_b,x / A = -F_t,x / A, N = -F_b,z / A = F_t,z / A
-    fb, ft = raw["force_bottom"][sl], raw["force_top"][sl]
-    Sw_t = (fb[:, 0] - ft[:, 0]) / (2 * A)
-    Nw_t = (ft[:, 2] - fb[:, 2]) / (2 * A)
+    Sw_t, Nw_t = Sw_all[sl], Nw_all[sl]
     for name, s in (("S_wall", Sw_t), ("N_wall", Nw_t)):
         m = steady.mean_se(s)
         put(name, m.mean, m.stderr)
     r = steady.ratio_se(Sw_t, Nw_t)
     put("S_over_N_wall", r.mean, r.stderr)
+    # momentum balance: wall traction minus central stress, SE of the paired difference
+    for name, a, b in (("S", Sw_t, S_t[sl]), ("N", Nw_t, N_t[sl])):
+        m = steady.mean_se(a - b)
+        put(f"balance_{name}", m.mean, m.stderr)
     # profiles
     cnt = raw["prof_count"][sl]
     prof = raw["prof"][sl]
@@ -415,7 +425,7 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
 # the result
 # ---------------------------------------------------------------------------
 _SCALARS = ("S", "N", "S_over_N", "S_kinetic", "S_collisional", "N_kinetic", "N_collisional",
-            "S_wall", "N_wall", "S_over_N_wall", "T_centre", "nu_centre")
+            "S_wall", "N_wall", "S_over_N_wall", "T_centre", "nu_centre", "balance_S", "balance_N")
 _WALL_KEYS = ("slip", "T", "nu", "shear_stress", "normal_stress")
 _PROFILE_KEYS = ("nu", "u", "T", "P_kinetic", "P_collisional")
 
@@ -440,7 +450,10 @@ class DemCouetteResult(Result):
     diameter above the lowest reachable height ``z_range``), ``shear_stress``
     and ``normal_stress`` (the force per area the wall exerts on the flow,
     along x and z) and ``layered_band`` (distance from the wall-centre plane to
-    the farthest layered bin), with ``*_stderr``.  SEs: within-run
+    the farthest layered bin), with ``*_stderr``.  ``momentum_balance``: for S
+    and N, ``diff`` = wall value - central value with the SE of the paired
+    difference and ``z`` (0 within SE in a steady state; warning
+    ``momentum-imbalance`` when |z| > 4).  SEs: within-run
     (autocorrelation-corrected) for one replica, between-replica sd/sqrt(R)
     (Student t, ``se_dof`` = R - 1) for R >= 2, as in ``DemShearResult``.
     """
@@ -461,6 +474,7 @@ class DemCouetteResult(Result):
     centre: dict
     profiles: dict
     walls: dict
+    momentum_balance: dict
     overlap_max: float
     overlap_mean: float
     steady: dict
@@ -497,7 +511,8 @@ class DemCouetteResult(Result):
                     S_wall=self.S_wall, S_wall_stderr=self.S_wall_stderr, N_wall=self.N_wall,
                     N_wall_stderr=self.N_wall_stderr, S_over_N_wall=self.S_over_N_wall,
                     S_over_N_wall_stderr=self.S_over_N_wall_stderr, centre=self.centre,
-                    profiles=self.profiles, walls=self.walls, overlap_max=self.overlap_max,
+                    profiles=self.profiles, walls=self.walls, momentum_balance=self.momentum_balance,
+                    overlap_max=self.overlap_max,
                     overlap_mean=self.overlap_mean, steady=self.steady, run=self.run,
                     replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means)
 
@@ -546,6 +561,19 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
     for k in ("S_kinetic", "S_collisional", "N_kinetic", "N_collisional"):
         centre[k], centre[k + "_stderr"] = float(val[k]), float(se[k])
     centre["z_range"] = [-case.z_central, case.z_central]
+    balance = {}
+    for k in ("S", "N"):
+        d, s = float(val[f"balance_{k}"]), float(se[f"balance_{k}"])
+        # with R >= 2 the ratio is Student t with R - 1 dof: its normal-equivalent z
+        zb = float(normal_equivalent_z(d / s, dof)) if s > 0 else math.nan
+        balance[k] = dict(diff=d, stderr=s, z=zb, z_dof=dof)
+    worst_b = max(balance.items(), key=lambda kv: abs(kv[1]["z"]) if math.isfinite(kv[1]["z"]) else 0.0)
+    if math.isfinite(worst_b[1]["z"]) and abs(worst_b[1]["z"]) > 4:
+        warnings.append(WarningRecord(
+            "momentum-imbalance", f"the wall traction differs from the central {worst_b[0]} by "
+                                  f"{worst_b[1]['z']:.1f} SE: the flow is not steady (the velocity profile "
+                                  "is still relaxing); run a longer strain",
+            value=worst_b[1]["diff"], limit=0.0, where=dict(observable=worst_b[0])))
     # validity on the final profiles
     edge = 0.5 * case.L - case.z_central
     bmax = max(band.values())
@@ -605,7 +633,7 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
         S_wall=f(val["S_wall"]), S_wall_stderr=f(se["S_wall"]), N_wall=f(val["N_wall"]),
         N_wall_stderr=f(se["N_wall"]), S_over_N_wall=f(val["S_over_N_wall"]),
         S_over_N_wall_stderr=f(se["S_over_N_wall"]), centre=centre, profiles=prof, walls=walls,
-        overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]), steady=steady_info, run=run,
+        momentum_balance=balance, overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]), steady=steady_info, run=run,
         warnings=records, replicas=R, se_dof=dof, replica_means=replica_means, replica_results=reps,
         series=series)
 

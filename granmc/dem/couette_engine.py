@@ -52,6 +52,8 @@ Measurement, sampled every ``nevery`` steps and averaged over blocks:
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 import time
 
 import numpy as np
@@ -124,24 +126,39 @@ def wall_sites(Lx: float, Ly: float, spacing: float, lattice: str) -> np.ndarray
 
 
 def _start_lattice(Lx: float, Ly: float, zlo: float, zhi: float) -> np.ndarray:
-    """Sites of an fcc lattice, stretched to fit Lx x Ly periodically and
-    stacked from zlo to zhi, all nearest-neighbour distances >= START_SPACING."""
-    ac = START_SPACING * math.sqrt(2.0)          # cubic cell of the fcc with that nn distance
-    cx, cy = int(Lx // ac), int(Ly // ac)
-    if cx < 1 or cy < 1:
+    """Sites of a layered lattice fitting Lx x Ly periodically, stacked from zlo to zhi,
+    every nearest-neighbour distance >= d = START_SPACING.
+
+    Each layer is a centred rectangular lattice (cells ax x ay, two sites per cell,
+    ax, ay >= d, (ax^2 + ay^2)/4 >= d^2); successive layers are shifted by ax/2
+    and spaced h = sqrt(d^2 - (min(ax, ay)/2)^2) >= d/2 apart (fcc for ax = ay = d sqrt 2).
+    The cell counts (cx, cy) with the most sites are used.
+    """
+    d = START_SPACING
+    best = None
+    for cx in range(max(1, int(Lx // (2 * d))), int(Lx // d) + 1):
+        for cy in range(max(1, int(Ly // (2 * d))), int(Ly // d) + 1):
+            ax, ay = Lx / cx, Ly / cy
+            if ax < d or ay < d or ax * ax + ay * ay < 4 * d * d:
+                continue
+            h = max(math.sqrt(max(d * d - (min(ax, ay) / 2) ** 2, 0.0)), d / 2)
+            nlay = int(math.floor((zhi - zlo) / h)) + 1 if zhi >= zlo else 0
+            if best is None or 2 * cx * cy * nlay > best[0]:
+                best = (2 * cx * cy * nlay, cx, cy, h, nlay)
+    if best is None:
         return np.empty((0, 3))
+    _, cx, cy, h, nlay = best
     ax, ay = Lx / cx, Ly / cy
-    # layers a_z/2 apart; a_z >= ac keeps the inter-layer nn distance >= START_SPACING
-    nlay = int(math.floor((zhi - zlo) / (ac / 2.0))) + 1 if zhi >= zlo else 0
+    zlo = 0.5 * (zlo + zhi) - 0.5 * (nlay - 1) * h      # the stack centred between the walls
+    i, j = np.meshgrid(np.arange(cx), np.arange(cy), indexing="ij")
+    i, j = i.ravel(), j.ravel()
     sites = []
     for k in range(nlay):
-        z = zlo + k * ac / 2.0
         off = 0.5 * (k % 2)
-        for i in range(cx):
-            for j in range(cy):
-                sites.append(((i + off) * ax, j * ay, z))
-                sites.append(((i + 0.5 + off) * ax, (j + 0.5) * ay, z))
-    return np.asarray(sites, float).reshape(-1, 3)
+        z = np.full(i.size, zlo + k * h)
+        sites.append(np.column_stack([((i + off) % cx) * ax, j * ay, z]))
+        sites.append(np.column_stack([((i + 0.5 + off) % cx) * ax, (j + 0.5) * ay, z]))
+    return np.concatenate(sites)
 
 
 def flow_sites(n_flow: int, Lx: float, Ly: float, L: float, wall_diameter: float,
@@ -177,10 +194,11 @@ def _create_cell(lmp, *, L, Lx, Ly, U, wall_diameter, spacing, lattice, n_flow, 
     ws = wall_sites(Lx, Ly, spacing, lattice)
     nw = len(ws)
     x = flow_sites(n_flow, Lx, Ly, L, wall_diameter, rng)
-    c = rng.standard_normal((n_flow, 3)) * math.sqrt(T0)
-    c -= c.mean(axis=0)
-    v = c.copy()
+    v = rng.standard_normal((n_flow, 3)) * math.sqrt(T0)
     v[:, 0] += 2.0 * U * x[:, 2] / L
+    # zero total momentum: the randomly picked sites have a mean z != 0, and a net
+    # x momentum would decay only slowly through the walls, skewing u(z)
+    v -= v.mean(axis=0)
     zb = 0.5 * L + 0.5 * wall_diameter + 0.5
     for cmd in ["units lj", "atom_style sphere", "dimension 3", "boundary p p f",
                 "comm_modify vel yes", "atom_modify map array",
@@ -272,8 +290,7 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     below which a flow centre counts as in the wall layer.
     """
     from ._lammps import new_lammps
-    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_ARRAY, LMP_TYPE_SCALAR, \
-        LMP_TYPE_VECTOR
+    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR
 
     L, Lx, Ly, U, z_central, wall_layer = (float(a) for a in (L, Lx, Ly, U, z_central, wall_layer))
     rng = np.random.default_rng(seed)
@@ -287,6 +304,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     dz = L / n_bins
     skin = 0.3
 
+    tmp = tempfile.TemporaryDirectory(prefix="granmc-couette-")
+    prof_file = os.path.join(tmp.name, "profile.txt")
     lmp = new_lammps()
     t0 = time.perf_counter()
     try:
@@ -308,7 +327,10 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
                     "compute sa flow stress/atom NULL virial",
                     f"compute cb flow chunk/atom bin/1d z {-0.5 * L!r} {dz!r} "
                     f"bound z {-0.5 * L!r} {0.5 * L!r} discard yes units box",
-                    f"fix prof flow ave/chunk {avg} cb {' '.join(_PROF_VALUES)} norm all ave one",
+                    # written to a file (full precision) and read at the end: fetching
+                    # n_bins x 17 global values one by one cost 20 % of the run
+                    f"fix prof flow ave/chunk {avg} cb {' '.join(_PROF_VALUES)} norm all ave one "
+                    f"format \" %.17g\" file {prof_file}",
                     f"region mid block INF INF INF INF {-z_central!r} {z_central!r} units box",
                     f"region wlb block INF INF INF INF INF {zw!r} units box",
                     f"region wlt block INF INF INF INF {-zw!r} INF units box",
@@ -326,8 +348,6 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
                     "run 0 post no"]:
             lmp.command(cmd)
         nprof = len(_PROF_VALUES)
-        prof_count = np.empty((n_blocks, n_bins))
-        prof = np.empty((n_blocks, n_bins, nprof))
         mid = np.empty((n_blocks, len(_MID_VALUES)))
         wb = np.empty((n_blocks, len(_WALL_VALUES)))
         wt = np.empty((n_blocks, len(_WALL_VALUES)))
@@ -342,11 +362,6 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
 
         for b in range(n_blocks):
             lmp.command(f"run {block_steps} post no" if b == 0 else f"run {block_steps} pre no post no")
-            arr = np.array([[lmp.extract_fix("prof", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, i, j)
-                             for j in range(2 + nprof)] for i in range(n_bins)])
-            # columns: bin coordinate, Ncount, values
-            prof_count[b] = arr[:, 1]
-            prof[b] = arr[:, 2:]
             mid[b] = vec("amid", len(_MID_VALUES))
             wb[b] = vec("awb", len(_WALL_VALUES))
             wt[b] = vec("awt", len(_WALL_VALUES))
@@ -364,16 +379,41 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
         counted_end = _count(lmp, "flow")
         if counted_end != n_flow:
             raise RuntimeError(f"{n_flow - counted_end} flow spheres were lost during the run")
-        z_bins = np.array([lmp.extract_fix("prof", LMP_STYLE_GLOBAL, LMP_TYPE_ARRAY, i, 0)
-                           for i in range(n_bins)])
     finally:
         wall = time.perf_counter() - t0
         lmp.close()
+    arr = _read_chunk_file(prof_file, n_bins, 3 + nprof)
+    tmp.cleanup()
+    if arr.shape[0] != n_blocks:
+        raise RuntimeError(f"the profile file holds {arr.shape[0]} blocks, {n_blocks} were run")
+    # columns: chunk id, bin coordinate, Ncount, values
+    z_bins = arr[0, :, 1].copy()
+    prof_count = arr[:, :, 2].copy()
+    prof = arr[:, :, 3:].copy()
     return dict(prof_count=prof_count, prof=prof, mid=mid, wall_bottom=wb, wall_top=wt,
                 force_bottom=fb, force_top=ft, overlap_max=ov_max, overlap_mean=ov_mean, contacts=ncon,
                 strain=np.arange(1, n_blocks + 1) * block_steps / steps_per_strain, z_bins=z_bins,
                 steps=n_blocks * block_steps, dt=dt, block_steps=block_steps, nevery=nevery,
                 n_flow=counted, n_wall=2 * nw, seconds=wall, bin_width=dz)
+
+
+def _read_chunk_file(path: str, n_chunks: int, n_cols: int) -> np.ndarray:
+    """The blocks of a ``fix ave/chunk`` file: (n_blocks, n_chunks, n_cols) (comment lines
+    skipped; each block is a 'timestep n_chunks total_count' line and n_chunks rows)."""
+    rows = []
+    with open(path) as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.startswith("#")]
+    i = 0
+    while i < len(lines):
+        head = lines[i].split()
+        if len(head) != 3 or int(head[1]) != n_chunks:
+            raise RuntimeError(f"unexpected block header in {path}: {lines[i]!r}")
+        block = np.loadtxt(lines[i + 1: i + 1 + n_chunks], ndmin=2)
+        if block.shape != (n_chunks, n_cols):
+            raise RuntimeError(f"unexpected block shape {block.shape} in {path}")
+        rows.append(block)
+        i += 1 + n_chunks
+    return np.array(rows).reshape(-1, n_chunks, n_cols)
 
 
 def wall_restitution(e_wall: float, stiffness: float, *, U: float = 1.0, wall_diameter: float = 1.0,
