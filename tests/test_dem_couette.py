@@ -95,6 +95,7 @@ def test_every_flow_sphere_is_inserted(lattice, Ly, nu):
     (dict(particles=5), "particles must be an integer >= 20"),
     (dict(nu_mean=0.3, U=0.0), r"U must be in \(0, inf\)"),
     (dict(nu_mean=0.3, strain=0.5), "strain must be at least 8 blocks"),
+    (dict(nu_mean=0.6, L=3.5, wall_band=0.5), r"do not fit the start lattice.*nu_mean must be at most 0.513"),
 ])
 def test_bad_input(kw, msg):
     with pytest.raises(InputError, match=msg):
@@ -186,6 +187,13 @@ def test_result_record(small):
     assert abs(ce["N_kinetic"] + ce["N_collisional"] - r.N) < 1e-9
     assert abs(r.S / r.N - r.S_over_N) < 2 * r.S_over_N_stderr
     assert r.S > 0 and r.N > 0 and ce["T"] > 0 and 0.2 < ce["nu"] < 0.4
+    # two LAMMPS routes to the central collisional stress agree: the region sums
+    # (compute reduce/region) and the profile bins (fix ave/chunk) over |z| <= z_c
+    inside = np.abs(p["z"]) <= c.z_central
+    Vb, Vc = dz * c.Lx * c.Ly, 2 * c.z_central * c.Lx * c.Ly
+    assert inside.sum() * dz == pytest.approx(2 * c.z_central)
+    assert abs(ce["S_collisional"] + p["P_collisional"][inside, 4].sum() * Vb / Vc) < 1e-9 * r.S
+    assert abs(ce["N_collisional"] - p["P_collisional"][inside, 2].sum() * Vb / Vc) < 1e-9 * r.N
     d = r.to_dict()
     json.dumps(d, allow_nan=False)
     for k in ("S", "S_stderr", "N", "N_stderr", "S_over_N", "S_over_N_stderr", "S_wall", "N_wall",

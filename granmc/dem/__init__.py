@@ -8,6 +8,9 @@ Public API::
     res = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=1000, strain=200))
     res.to_dict()   # P, P_stderr, T, T_stderr, S_over_N, S_over_N_stderr, overlap_max, closures, ...
 
+The shear cell between bumpy walls (plane Couette flow): ``DemCouette``,
+``run_dem_couette`` (:mod:`granmc.dem.couette`).
+
 Nothing here imports lammps until a run starts, so ``import granmc.dem``
 works without the extra; a run without it raises :class:`DemUnavailable`
 whose message is the install command.
@@ -15,10 +18,12 @@ whose message is the install command.
 from ._lammps import INSTALL_HINT, DemUnavailable, available
 from .contact import SpringDashpot, e_from_zeta, zeta_from_e
 from .check import hard_sphere_check, progress_bar
+from .couette import DemCouette, DemCouetteResult, run_dem_couette
 from .predict import ShearPrediction, js_alpha_for, predict_shear
 from .result import (DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, DemShear, DemShearResult, closure_set,
                      run_dem_shear)
 
 __all__ = ["DemShear", "DemShearResult", "run_dem_shear", "DemUnavailable", "INSTALL_HINT", "available",
            "SpringDashpot", "zeta_from_e", "e_from_zeta", "predict_shear", "ShearPrediction",
-           "js_alpha_for", "closure_set", "hard_sphere_check", "progress_bar", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT"]
+           "js_alpha_for", "closure_set", "hard_sphere_check", "progress_bar", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT",
+           "DemCouette", "DemCouetteResult", "run_dem_couette"]
