@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+from granmc.dem.contact import e_from_zeta, zeta_from_e
 from granmc.dem.couette import DemCouette, run_dem_couette
 from granmc.dem.couette_engine import build_cell, hole_radius, lowest_centre_height, wall_restitution, wall_sites
 from granmc.errors import InputError, ValidityWarning
@@ -37,10 +38,11 @@ def test_moving_wall_sphere_restitution_production_step():
 
 def test_wall_of_flow_mass_is_not_a_wall():
     # the pitfall the set-up avoids: with the flow's mass, fix move still moves the wall
-    # sphere at U, but the contact sees the reduced mass 1/2 and the dashpot tuned for
-    # an immovable wall gives another restitution (0.8 -> 0.895)
+    # sphere at U (kinematically infinite mass), but the dashpot force DAMP m_eff v_n uses
+    # m_eff = 1/2: on the flow sphere (mass 1) the damping ratio is zeta_w / 2, so the
+    # restitution is e_from_zeta(zeta_from_e(e_w) / 2) ~ sqrt(e_w) (0.8 -> 0.8946)
     r = wall_restitution(0.8, 2e4, dt_fraction=200, phases=4, wall_mass=1.0)
-    assert np.all(r - 0.8 > 0.08)
+    assert np.all(np.abs(r - e_from_zeta(zeta_from_e(0.8) / 2)) < 1e-3) and np.all(r - 0.8 > 0.09)
 
 
 # ---------------------------------------------------------------------------
@@ -188,12 +190,13 @@ def test_result_record(small):
     assert abs(r.S / r.N - r.S_over_N) < 2 * r.S_over_N_stderr
     assert r.S > 0 and r.N > 0 and ce["T"] > 0 and 0.2 < ce["nu"] < 0.4
     # two LAMMPS routes to the central collisional stress agree: the region sums
-    # (compute reduce/region) and the profile bins (fix ave/chunk) over |z| <= z_c
+    # (compute reduce/region) and the profile bins (fix ave/chunk) over |z| <= z_c, to the
+    # rounding of ave/chunk's per-atom normalisation (a lost half or a lost atom is >= 1e-3)
     inside = np.abs(p["z"]) <= c.z_central
     Vb, Vc = dz * c.Lx * c.Ly, 2 * c.z_central * c.Lx * c.Ly
     assert inside.sum() * dz == pytest.approx(2 * c.z_central)
-    assert abs(ce["S_collisional"] + p["P_collisional"][inside, 4].sum() * Vb / Vc) < 1e-9 * r.S
-    assert abs(ce["N_collisional"] - p["P_collisional"][inside, 2].sum() * Vb / Vc) < 1e-9 * r.N
+    assert abs(ce["S_collisional"] + p["P_collisional"][inside, 4].sum() * Vb / Vc) < 1e-6 * r.S
+    assert abs(ce["N_collisional"] - p["P_collisional"][inside, 2].sum() * Vb / Vc) < 1e-6 * r.N
     d = r.to_dict()
     json.dumps(d, allow_nan=False)
     for k in ("S", "S_stderr", "N", "N_stderr", "S_over_N", "S_over_N_stderr", "S_wall", "N_wall",
