@@ -517,7 +517,7 @@ class DemCouetteResult(Result):
                     replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means)
 
 
-def _layered_band(case, z, nu, nu_se, nu_c) -> dict:
+def _layered_band(case, z, nu, nu_se, nu_c, k_se=4.0) -> dict:
     """Distance from each wall-centre plane to the farthest bin whose nu departs from its
     1-sigma moving average by more than max(LAYER_REL nu_c, 4 SE); 0 when none does."""
     dz = z[1] - z[0]
@@ -532,7 +532,7 @@ def _layered_band(case, z, nu, nu_se, nu_c) -> dict:
             smooth[i] = nu[lo:hi].mean()
     dev = np.abs(nu - smooth)
     se = np.where(np.isfinite(nu_se), nu_se, 0.0) * math.sqrt(1.0 + 1.0 / w)
-    flag = np.isfinite(dev) & (dev > np.maximum(LAYER_REL * nu_c, 4.0 * se))
+    flag = np.isfinite(dev) & (dev > np.maximum(LAYER_REL * nu_c, k_se * se))
     out = {}
     for side, dist in (("bottom", z + 0.5 * case.L), ("top", 0.5 * case.L - z)):
         near = dist <= 0.5 * case.L
@@ -541,13 +541,19 @@ def _layered_band(case, z, nu, nu_se, nu_c) -> dict:
     return out
 
 
-def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, reps=None, series=None):
+def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, reps=None, series=None,
+           within=None):
     z = np.asarray(infos[0]["z_bins"])
     prof = {"z": z}
     for k in _PROFILE_KEYS:
         prof[k] = np.asarray(val["profile_" + k])
         prof[k + "_stderr"] = np.asarray(se["profile_" + k])
-    band = _layered_band(case, z, prof["nu"], prof["nu_stderr"], val["nu_centre"])
+    # the SE scale of the profile screens: with R >= 2 the between-replica SE has only
+    # R - 1 dof (useless for a 4-SE test at R = 2), so the larger of it and the
+    # within-run SE of the replica mean is used
+    k_se = 4.0
+    scr = {k: np.fmax(prof[k + "_stderr"], within[k]) if within else prof[k + "_stderr"] for k in ("nu", "u")}
+    band = _layered_band(case, z, prof["nu"], scr["nu"], val["nu_centre"], k_se)
     walls = {}
     for side, uw, zr in (("bottom", -case.U, (-0.5 * case.L + case.h_min, -0.5 * case.L + case.wall_layer)),
                          ("top", case.U, (0.5 * case.L - case.wall_layer, 0.5 * case.L - case.h_min))):
@@ -586,8 +592,8 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
                         + "; kinetic theory does not describe the layered band",
             value=bmax, limit=edge, where=dict(bottom=band["bottom"], top=band["top"])))
     worst = None
-    u, use = prof["u"], prof["u_stderr"]
-    nu, nse = prof["nu"], prof["nu_stderr"]
+    u, use = prof["u"], scr["u"]
+    nu, nse = prof["nu"], scr["nu"]
     nb = len(z)
     for b in range(nb // 2):
         m = nb - 1 - b
@@ -597,7 +603,7 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
             if not (math.isfinite(dev) and math.isfinite(s)) or s <= 0:
                 continue
             zz = abs(dev) / s
-            if abs(dev) > rel and zz > 4 and (worst is None or zz > worst[2]):
+            if abs(dev) > rel and zz > k_se and (worst is None or zz > worst[2]):
                 worst = (name, float(z[m]), zz, float(dev))
     if worst is not None:
         warnings.append(WarningRecord(
@@ -692,4 +698,7 @@ def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
     with _warnings.catch_warnings():     # the replicas' own records, without re-issuing them
         _warnings.simplefilter("ignore", ValidityWarning)
         reps = [_build(case, r[0], r[1], [r[2]], list(r[3]), R=1) for r in runs]
-    return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps)
+    within = {k: np.sqrt(np.sum(np.array([r[1]["profile_" + k] for r in runs]) ** 2, axis=0)) / R
+              for k in ("nu", "u")}
+    return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps,
+                  within=within)
