@@ -215,7 +215,10 @@ def test_result_record(small):
 @pytest.mark.filterwarnings("ignore::granmc.errors.ValidityWarning")
 def test_replicas_combine():
     # two very short replicas: values are the replica means, SEs their sd / sqrt(R)
-    r = run_dem_couette(DemCouette(**SMALL, wall_band=1.5, strain=0.8, replicas=2, seed=2))
+    calls = []
+    r = run_dem_couette(DemCouette(**SMALL, wall_band=1.5, strain=0.8, replicas=2, seed=2),
+                        progress=lambda done, total: calls.append((done, total)))
+    assert calls[-1][1] == 1.6 and abs(calls[-1][0] - 1.6) < 0.05 and calls[0][0] < 0.8
     d = r.to_dict()
     assert d["replicas"] == 2 and d["se_dof"] == 1 and len(d["replica_means"]["S"]) == 2
     for k in ("S", "N", "S_wall"):
