@@ -20,6 +20,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from granmc.dem import DemShear, run_dem_shear  # noqa: E402
 from granmc.dem.couette import DemCouette, run_dem_couette  # noqa: E402
+from granmc.dem.couette_engine import wall_sites  # noqa: E402
 
 warnings.simplefilter("ignore")
 strain = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
@@ -45,8 +46,8 @@ for name, vals in rows.items():
     tot = statistics.median(v[1] for v in vals)
     steps, dt = vals[0][2], vals[0][3]
     n = couette.n_flow
-    other = 2 * len(__import__("granmc.dem.couette_engine", fromlist=["x"]).wall_sites(
-        couette.Lx, couette.Ly, couette.wall_spacing, couette.wall_lattice)) if "couette" in name else 0
+    other = (2 * len(wall_sites(couette.Lx, couette.Ly, couette.wall_spacing, couette.wall_lattice))
+             if "couette" in name else 0)
     per_step = 1e6 * tot / (n * steps)
     per_time = 1e3 * tot / (n * steps * dt)
     base = base or per_time

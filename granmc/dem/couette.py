@@ -44,7 +44,6 @@ LAYER_REL = 0.10
 #: mirror bins differ ("inhomogeneous") when |u(z) + u(-z)| > ASYM_REL * U, or
 #: |nu(z) - nu(-z)| > ASYM_REL * nu, and by more than 4 SE
 ASYM_REL = 0.10
-_COMP = ("xx", "yy", "zz", "xy", "xz", "yz")
 
 
 @dataclass(frozen=True)
@@ -311,8 +310,9 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
     n = len(S_t)
     if not all(oks):
         warnings.append(WarningRecord(
-            "not-steady", "the MSER cut (central S, N, T and the wall traction) fell at the end of the searched first half of the run: "
-                          "the transient may not be over; run a longer strain", value=cut / n, limit=0.45))
+            "not-steady", "the MSER cut (central S, N, T and the wall traction) fell at the end of the "
+                          "searched first half of the run: the transient may not be over; run a longer strain",
+            value=cut / n, limit=0.45))
     sl = slice(cut, None)
     val, se = {}, {}
 
@@ -411,7 +411,7 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
                             "the stresses of these soft spheres are several % below the hard-sphere ones "
                             "(docs/dem.md); raise stiffness", value=ov_mean, limit=SOFT_CONTACT_LIMIT,
             where=dict(overlap_max=ov_max)))
-    info = dict(steady=dict(rule="MSER on the central S, N and T; the latest cut", cut_block=cut,
+    info = dict(steady=dict(rule="MSER on the central S, N, T and the wall traction; the latest cut", cut_block=cut,
                             cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
                             blocks_used=n - cut, n_eff=n_eff,
                             tau_blocks=dict(S=sS.tau, N=sN.tau, S_over_N=sSN.tau)),
@@ -639,7 +639,8 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
         S_wall=f(val["S_wall"]), S_wall_stderr=f(se["S_wall"]), N_wall=f(val["N_wall"]),
         N_wall_stderr=f(se["N_wall"]), S_over_N_wall=f(val["S_over_N_wall"]),
         S_over_N_wall_stderr=f(se["S_over_N_wall"]), centre=centre, profiles=prof, walls=walls,
-        momentum_balance=balance, overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]), steady=steady_info, run=run,
+        momentum_balance=balance, overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]),
+        steady=steady_info, run=run,
         warnings=records, replicas=R, se_dof=dof, replica_means=replica_means, replica_results=reps,
         series=series)
 
