@@ -613,9 +613,10 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
             value=worst[3], limit=0.0, where=dict(z=worst[1], profile=worst[0])))
     if R == 1:
         warnings.append(WarningRecord(
-            "se-lower-bound", "the standard errors are within-run ones; in homogeneous shear they are "
-                              "lower bounds for T and the stresses (docs/dem.md); run replicas >= 2 for "
-                              "honest SEs", value=case.n_flow))
+            "se-lower-bound", "the standard errors are within-run ones: against 6 replicas (144 spheres, "
+                              "strain 20) those of N and of the wall slip were 1.7x and 2.1x too small, those "
+                              "of S and of the central T honest, that of S/N 2.4x too large (docs/dem.md); "
+                              "run replicas >= 2 for honest SEs", value=case.n_flow))
     records = [issue(w, ValidityWarning, stacklevel=4) for w in warnings]
     info0 = infos[0]
     if R == 1:
