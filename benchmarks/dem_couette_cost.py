@@ -26,8 +26,8 @@ warnings.simplefilter("ignore")
 strain = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
 repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 1
 couette = DemCouette(nu_mean=0.3, e=0.9, e_wall=0.8, L=10.0, U=5.0, Lx=7.0, Ly=7.0, strain=strain,
-                     stiffness=2e4, seed=1)
-homog = DemShear(nu=0.3, e=0.9, particles=couette.n_flow, strain=strain, stiffness=2e4, seed=1)
+                     stiffness=2e4, seed=1, replicas=1)
+homog = DemShear(nu=0.3, e=0.9, particles=couette.n_flow, strain=strain, stiffness=2e4, seed=1, replicas=1)
 rows = {"homogeneous (dem-shear)": [], "bumpy-wall cell (dem-couette)": []}
 for _ in range(repeats):
     for name, case, run in (("homogeneous (dem-shear)", homog, run_dem_shear),

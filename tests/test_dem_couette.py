@@ -111,6 +111,7 @@ def test_good_input_and_derived():
     assert c.wall_contact().m_eff == 1.0 and c.wall_contact().e == 0.8
     assert c.z_central == 2.5
     assert DemCouette(**BASE, particles=100).n_flow == 100
+    assert c.replicas == 4 and len(c.replica_seeds()) == 4
     DemCouette(**dict(BASE, e_wall=1.0), nu_mean=0.3)       # elastic walls are allowed
 
 
@@ -125,7 +126,7 @@ def small():
     # 144 flow spheres to strain 20 (about 20 s)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ValidityWarning)
-        return run_dem_couette(DemCouette(**SMALL, wall_band=1.5, strain=20, seed=5))
+        return run_dem_couette(DemCouette(**SMALL, wall_band=1.5, strain=20, seed=5, replicas=1))
 
 
 def _mirror(p, name, sign):

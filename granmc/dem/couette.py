@@ -81,7 +81,8 @@ class DemCouette:
     strain : float
         Nominal strain 2 U t / L of the run.
     replicas : int
-        Independent runs R; seeds, SEs and Student-t dof as in ``DemShear``.
+        Independent runs R (default 4: the within-run SEs of N and of the slip
+        are too small, docs/dem.md); seeds, SEs and Student-t dof as in ``DemShear``.
     seed : int
         Seed of the start positions and velocities.
     dt_fraction : float
@@ -107,7 +108,7 @@ class DemCouette:
     wall_lattice: str = "square"
     stiffness: float | None = None
     strain: float = 30.0
-    replicas: int = 1
+    replicas: int = 4
     seed: int = 0
     dt_fraction: float = 50.0
     block_strain: float = 0.1
