@@ -53,3 +53,13 @@ DESCRIPTIONS = {
         "lun-mfix": "MFIX's variant of Lun et al.: viscosity x (2 + ALPHA)/3",
     },
 }
+#: wall models of the Couette solver (granmc.flow.walls) and the bumpy walls' lattices
+WALL_NAMES = ("specified", "johnson-jackson", "bumpy")
+WALL_LATTICES = ("square", "hexagonal")
+DESCRIPTIONS["wall"] = {
+    "specified": "the seed's plates: u = +-U and the energy flux Q imposed (section 7)",
+    "johnson-jackson": "Johnson & Jackson (1987): slip stress and energy flux with specularity phi "
+                       "and wall restitution e_w (the MFIX/OpenFOAM wall)",
+    "bumpy": "a wall of fixed spheres: slip stress and energy flux as collision integrals with the "
+             "wall spheres (granmc.integrals.wall)",
+}

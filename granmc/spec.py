@@ -366,7 +366,8 @@ class Spec:
         """Validate a nested scene dict (``{key: v, table: {key: v}}``, without
         ``kind``) and fill in every default; run :attr:`check`.  Returns
         ``{"kind": kind, ...}`` in spec order."""
-        valid_top = [i.name for i in self.top()] + list(self.tables)
+        heads = list(dict.fromkeys(t.split(".")[0] for t in self.tables))
+        valid_top = [i.name for i in self.top()] + heads
         all_names = valid_top + [i.name for i in self.inputs if i.table]
         for k, v in raw.items():
             if k == "kind":
@@ -375,23 +376,28 @@ class Spec:
                 where = [i.table for i in self.inputs if i.table and i.name == k]
                 hint = (f" (it belongs in [{where[0]}])" if where else nearest(k, all_names))
                 fail(k, f"unknown key for kind {self.kind!r}{hint}")
-            if k in self.tables and not isinstance(v, dict):
+            if k in heads and not isinstance(v, dict):
                 fail(k, f"must be a table [{k}], got {_type_name(v)}")
-            if k not in self.tables and isinstance(v, dict):
+            if k not in heads and isinstance(v, dict):
                 fail(k, f"is a key, not a table [{k}]")
         for t in self.tables:
             names = [i.name for i in self.table(t)]
-            for k in raw.get(t, {}):
+            subs = [u[len(t) + 1:] for u in self.tables if u.startswith(t + ".")]
+            for k, v in _sub(raw, t).items():
+                if k in subs:
+                    if not isinstance(v, dict):
+                        fail(f"{t}.{k}", f"must be a table [{t}.{k}], got {_type_name(v)}")
+                    continue
                 if k not in names:
                     top = [i.name for i in self.top()]
                     hint = (" (it is a top-level key, not in a table)" if k in top
-                            else nearest(k, names))
+                            else nearest(k, names + subs))
                     fail(f"{t}.{k}", f"unknown key in [{t}]{hint}")
         out = {"kind": self.kind}
         given = set()
         for t in (None,) + self.tables:
-            src = raw if t is None else raw.get(t, {})
-            dst = out if t is None else out.setdefault(t, {})
+            src = raw if t is None else _sub(raw, t)
+            dst = out if t is None else _ensure(out, t)
             for inp in (self.top() if t is None else self.table(t)):
                 if inp.name in src:
                     dst[inp.name] = coerce(inp, src[inp.name], fail, text=text)
@@ -413,14 +419,14 @@ class Spec:
             if v is None:
                 continue
             inp = by[d]
-            (out if inp.table is None else out.setdefault(inp.table, {}))[inp.name] = v
+            (out if inp.table is None else _ensure(out, inp.table))[inp.name] = v
         return out
 
     def flatten(self, resolved: dict) -> dict:
         """A resolved scene dict -> ``{dest: value}`` (absent inputs left out)."""
         out = {}
         for inp in self.inputs:
-            src = resolved if inp.table is None else resolved.get(inp.table, {})
+            src = resolved if inp.table is None else _sub(resolved, inp.table)
             if inp.name in src:
                 out[inp.dest] = src[inp.name]
         return out
@@ -439,7 +445,7 @@ class Spec:
         lines = [f"# {h}" for h in header.splitlines()] if header else []
         lines.append(f"kind = {toml_value(resolved['kind'])}")
         for t in (None,) + self.tables:
-            values = resolved if t is None else resolved.get(t)
+            values = resolved if t is None else _sub(resolved, t, None)
             if values is None:
                 continue
             if t is not None:
@@ -479,6 +485,25 @@ class Spec:
             rows.append(f"| `{i.key}` | {flag} | {i.type} | {i.default_text()} | {allowed} | "
                         f"{i.help}{unit}{'' if i.sweep else ' (not swept)'} |")
         return "\n".join(rows)
+
+
+_EMPTY = object()
+
+
+def _sub(d: dict, table: str, missing=_EMPTY):
+    """The dict at a dotted table path (``"wall.bottom"``), or ``missing`` (an
+    empty dict unless given) when a part is absent."""
+    for part in table.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return {} if missing is _EMPTY else missing
+        d = d[part]
+    return d
+
+
+def _ensure(d: dict, table: str) -> dict:
+    for part in table.split("."):
+        d = d.setdefault(part, {})
+    return d
 
 
 def _cli_text(inp: Input, v) -> str:

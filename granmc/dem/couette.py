@@ -116,25 +116,18 @@ class DemCouette:
     wall_band: float = 2.0
 
     def __post_init__(self):
-        check_real("e", self.e, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-        check_real("e_wall", self.e_wall, lo=0.0, hi=1.0, lo_open=True)
-        check_real("U", self.U, lo=0.0, lo_open=True)
-        check_real("wall_diameter", self.wall_diameter, lo=0.0, hi=10.0, lo_open=True)
-        check_real("wall_spacing", self.wall_spacing, lo=0.0, lo_open=True)
-        if self.wall_lattice not in LATTICES:
-            raise InputError(f"wall_lattice must be one of {', '.join(LATTICES)}, got {self.wall_lattice!r}")
-        check_real("L", self.L, lo=0.0, lo_open=True)
-        check_real("Lx", self.Lx, lo=3.0)
-        check_real("Ly", self.Ly, lo=3.0)
-        check_real("strain", self.strain, lo=0.0, lo_open=True)
-        check_int("replicas", self.replicas, 1)
-        check_int("seed", self.seed, 0)
-        check_real("dt_fraction", self.dt_fraction, lo=10.0)
-        check_real("block_strain", self.block_strain, lo=0.0, lo_open=True)
-        check_real("bin_width", self.bin_width, lo=0.05, hi=2.0)
-        check_real("wall_band", self.wall_band, lo=0.0)
-        if self.stiffness is not None:
-            check_real("stiffness", self.stiffness, lo=0.0, lo_open=True)
+        # the ranges are the inputs' own (granmc.dem.problem.DEM_COUETTE_INPUTS), written once
+        from .problem import DEM_COUETTE_INPUTS
+        for inp in DEM_COUETTE_INPUTS:
+            v = getattr(self, inp.dest)
+            if v is None or inp.dest in ("nu_mean", "particles"):
+                continue              # checked below, with the one-of rule
+            if inp.type == "int":
+                check_int(inp.dest, v, int(inp.lo))
+            elif inp.type == "float":
+                check_real(inp.dest, v, lo=inp.lo, hi=inp.hi, lo_open=inp.lo_open, hi_open=inp.hi_open)
+            elif v not in inp.allowed():
+                raise InputError(f"{inp.dest} must be one of {', '.join(inp.allowed())}, got {v!r}")
         if self.block_strain * 8 > self.strain:
             raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
                              f"got strain={self.strain:g}")

@@ -23,7 +23,8 @@ KINDS: dict[str, Spec] = {}
 #: the built-in kinds: (module, spec name), imported on the first lookup
 PLUGIN_MODULES: list[tuple[str, str]] = [("granmc.integrals.problem", "STATE_SPEC"),
                                          ("granmc.flow.problem", "COUETTE_SPEC"),
-                                         ("granmc.dem.problem", "DEM_SHEAR_SPEC")]
+                                         ("granmc.dem.problem", "DEM_SHEAR_SPEC"),
+                                         ("granmc.dem.problem", "DEM_COUETTE_SPEC")]
 
 
 def register_kind(spec: Spec, *, replace: bool = False) -> Spec:
