@@ -1,0 +1,299 @@
+"""Wall models: the boundary conditions a wall imposes on the plane shear flow.
+
+Jenkins & Savage (1983, section 6) impose u and the energy flux at the plates
+(eqs 57-58).  A *wall model* replaces those data by the wall's response to the
+flow next to it.  The one interface (:class:`WallModel`):
+
+    ``response(nu, T, slip, closure) -> WallResponse``
+
+given, at the wall, the solid fraction ``nu``, the temperature ``T`` and the
+slip velocity ``slip = u_flow - u_wall`` (along x), and the closure (whose
+``closure.g0`` is the g0 model and ``closure.e`` the particle restitution),
+returns
+
+* ``shear_stress``: the x-traction the wall exerts on the flow (force per unit
+  wall area on the particles, along +x).  A dissipative wall opposes the
+  slip: ``shear_stress * slip <= 0``;
+* ``energy_flux``: the flux of fluctuation energy from the wall INTO the flow
+  (per unit wall area; negative when the wall takes energy out);
+* their partial derivatives with respect to ``nu``, ``T`` and ``slip`` (for
+  the Newton Jacobian of :mod:`granmc.flow.couette_walls`).
+
+Conventions (reduced units m = sigma = 1, rho_p = 6/pi; T = <C^2>/3 as in the
+paper): ``nu``, ``T`` and ``slip`` may be floats or numpy arrays that
+broadcast together; the response's fields then have the broadcast shape.
+The response must not depend on which wall (bottom or top) it is: the solver
+turns the traction and the flux into boundary conditions with the wall's
+outward normal (bottom: ``S = -shear_stress``, ``q_z = +energy_flux``; top:
+``S = +shear_stress``, ``q_z = -energy_flux``, where S = -P_xz and q_z are the
+flow's shear stress and fluctuation-energy flux).
+
+Models here
+-----------
+``specified``        :class:`SpecifiedWall`: today's imposed u (no slip) and flux Q.
+``johnson-jackson``  :class:`JohnsonJacksonWall`: Johnson & Jackson (1987), specularity
+                     phi and particle-wall restitution e_w (derivation in docs/walls.md).
+``bumpy``            a wall of fixed spheres (collision integrals; its own module, added
+                     to :data:`WALL_MODELS` by that module's author).
+
+A new model subclasses :class:`WallModel`, sets ``name``, implements
+``params()`` and ``response()``, may override ``check_gap(L)`` (refuse a gap
+its geometry cannot hold) and registers itself in :data:`WALL_MODELS`.
+:func:`finite_difference_response` checks any model's derivatives.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from ..errors import InputError
+from ..theory.state import check_real
+from .closures import RHO_P, Closure
+
+__all__ = ["WallResponse", "WallModel", "SpecifiedWall", "JohnsonJacksonWall", "WALL_MODELS",
+           "WALL_NAMES", "make_wall", "finite_difference_response", "JJ_SLIP_CONST",
+           "JJ_DISSIPATION_CONST", "jj_adiabatic_temperature", "RANDOM_CLOSE_PACKING"]
+
+#: pi sqrt(3) / 6: the Johnson & Jackson (1987) slip-stress constant (docs/walls.md)
+JJ_SLIP_CONST = math.pi * math.sqrt(3.0) / 6.0
+#: pi sqrt(3) / 4: the Johnson & Jackson (1987) wall-dissipation constant
+JJ_DISSIPATION_CONST = math.pi * math.sqrt(3.0) / 4.0
+#: the packing fraction JohnsonJacksonWall uses when the g0 model has no packing limit
+#: below 1 (Carnahan-Starling diverges at nu = 1, which is no packing of spheres)
+RANDOM_CLOSE_PACKING = 0.64
+
+
+def _arr(x):
+    return float(x) if np.ndim(x) == 0 else np.asarray(x, float)
+
+
+@dataclass
+class WallResponse:
+    """What a wall does to the flow next to it (see the module docstring).
+
+    Attributes
+    ----------
+    shear_stress : float or ndarray
+        x-traction of the wall on the flow (opposes the slip).
+    energy_flux : float or ndarray
+        Fluctuation-energy flux from the wall into the flow.
+    dshear_dnu, dshear_dT, dshear_dslip, dflux_dnu, dflux_dT, dflux_dslip :
+        Partial derivatives of the two at fixed other arguments.
+    stderr : dict
+        Standard errors of ``shear_stress`` and ``energy_flux`` where the
+        model carries one (Monte Carlo or tabulated models); empty otherwise.
+    """
+
+    shear_stress: float | np.ndarray
+    energy_flux: float | np.ndarray
+    dshear_dnu: float | np.ndarray = 0.0
+    dshear_dT: float | np.ndarray = 0.0
+    dshear_dslip: float | np.ndarray = 0.0
+    dflux_dnu: float | np.ndarray = 0.0
+    dflux_dT: float | np.ndarray = 0.0
+    dflux_dslip: float | np.ndarray = 0.0
+    stderr: dict = field(default_factory=dict)
+
+    DERIVATIVES = ("dshear_dnu", "dshear_dT", "dshear_dslip", "dflux_dnu", "dflux_dT", "dflux_dslip")
+
+
+class WallModel:
+    """Base class of every wall model (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        The model's name (``"specified"``, ``"johnson-jackson"``, ...).
+    imposes_velocity : bool
+        True for a wall that imposes u = u_wall (no slip; :class:`SpecifiedWall`):
+        the solver then sets slip = 0 and the traction is whatever the flow
+        needs (``response().shear_stress`` is NaN and is not used).
+    """
+
+    name = "wall"
+    imposes_velocity = False
+
+    def params(self) -> dict:
+        """The model's parameters (JSON-able), as the user gave them."""
+        raise NotImplementedError
+
+    def response(self, nu, T, slip, closure: Closure) -> WallResponse:
+        """The wall's traction and energy flux at the flow state (nu, T, slip)."""
+        raise NotImplementedError
+
+    def resolved_params(self, closure: Closure) -> dict:
+        """The parameters as used with ``closure`` (defaults filled in); by
+        default :meth:`params`."""
+        return self.params()
+
+    def check_gap(self, L: float) -> None:
+        """Raise InputError if the gap ``L`` cannot hold this wall's geometry
+        (default: any L > 0 is fine)."""
+
+    def to_dict(self) -> dict:
+        return {"model": self.name, **self.params()}
+
+    def __repr__(self):
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params().items())
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other):
+        return type(self) is type(other) and self.params() == other.params()
+
+    def __hash__(self):
+        return hash((type(self).__name__, tuple(sorted(self.params().items()))))
+
+
+class SpecifiedWall(WallModel):
+    """Today's wall (eqs 57-58): u = u_wall (no slip) and a prescribed flux.
+
+    Parameters
+    ----------
+    Q : float
+        Energy flux LEAVING the flow through this wall (the ``Q`` of
+        :func:`granmc.flow.shear.solve_couette`; Q < 0: energy enters).  The
+        response's ``energy_flux`` (into the flow) is ``-Q``.
+    """
+
+    name = "specified"
+    imposes_velocity = True
+
+    def __init__(self, Q: float = 0.0):
+        self.Q = check_real("Q", Q)
+
+    def params(self) -> dict:
+        return {"Q": self.Q}
+
+    def response(self, nu, T, slip, closure: Closure) -> WallResponse:
+        shape = np.broadcast(np.asarray(nu), np.asarray(T), np.asarray(slip)).shape
+        z = 0.0 if shape == () else np.zeros(shape)
+        return WallResponse(shear_stress=z + math.nan, energy_flux=z - self.Q,
+                            dshear_dnu=z, dshear_dT=z, dshear_dslip=z,
+                            dflux_dnu=z, dflux_dT=z, dflux_dslip=z)
+
+
+class JohnsonJacksonWall(WallModel):
+    """Johnson & Jackson (1987) wall, as MFIX and OpenFOAM write it for a wall at rest.
+
+    With F = rho_p nu g0(nu) T^{1/2} / nu_w (docs/walls.md derives both):
+
+    * shear_stress = -(pi sqrt(3)/6) phi F slip,
+    * energy_flux  =  (pi sqrt(3)/6) phi F slip^2 - (pi sqrt(3)/4) (1 - e_w^2) F T,
+
+    the slip work (all of it goes into fluctuations) minus the collisional
+    dissipation at the wall.  With no conduction at the wall (energy_flux = 0)
+    T = 2 phi slip^2 / (3 (1 - e_w^2)) (:func:`jj_adiabatic_temperature`).
+
+    Parameters
+    ----------
+    specularity : float
+        phi in [0, 1]: 0 a specular (frictionless) wall, 1 a diffuse one.
+    e_wall : float
+        Particle-wall restitution e_w in (0, 1].
+    nu_max : float, optional
+        nu_w, the packing fraction of the particles next to the wall (JJ's
+        nu_max; MFIX's 1 - EP_star, OpenFOAM's alphaMax).  Default: the g0
+        model's ``nu_max`` where it has a packing limit below 1 (lun-savage,
+        torquato, ma-ahmadi, the way MFIX and OpenFOAM use one value for both),
+        else :data:`RANDOM_CLOSE_PACKING` (Carnahan-Starling diverges at 1).
+        It must be in (0, 1].
+    """
+
+    name = "johnson-jackson"
+
+    def __init__(self, specularity: float, e_wall: float, nu_max: float | None = None):
+        self.specularity = check_real("specularity", specularity, lo=0.0, hi=1.0)
+        self.e_wall = check_real("e_wall", e_wall, lo=0.0, hi=1.0, lo_open=True)
+        self.nu_max = None if nu_max is None else check_real("nu_max", nu_max, lo=0.0, hi=1.0,
+                                                             lo_open=True)
+
+    def params(self) -> dict:
+        return {"specularity": self.specularity, "e_wall": self.e_wall, "nu_max": self.nu_max}
+
+    def wall_packing(self, closure: Closure) -> float:
+        """nu_w used with ``closure`` (see the class docstring)."""
+        if self.nu_max is not None:
+            return self.nu_max
+        nm = closure.g0.nu_max
+        return nm if nm < 1.0 else RANDOM_CLOSE_PACKING
+
+    def resolved_params(self, closure: Closure) -> dict:
+        return {"specularity": self.specularity, "e_wall": self.e_wall,
+                "nu_max": self.wall_packing(closure)}
+
+    def response(self, nu, T, slip, closure: Closure) -> WallResponse:
+        g0 = closure.g0
+        nu = g0.check(nu)
+        T = np.asarray(T, float)
+        slip = np.asarray(slip, float)
+        nw = self.wall_packing(closure)
+        g = g0._value(nu)
+        dg = g0._derivative(nu)
+        sT = np.sqrt(T)
+        F = RHO_P * nu * g * sT / nw                 # rho_p nu g0 T^{1/2} / nu_w
+        dF_dnu = RHO_P * (g + nu * dg) * sT / nw
+        a = JJ_SLIP_CONST * self.specularity
+        b = JJ_DISSIPATION_CONST * (1.0 - self.e_wall ** 2)
+        tau = -a * F * slip
+        work = a * F * slip * slip
+        diss = b * F * T
+        return WallResponse(
+            shear_stress=_arr(tau), energy_flux=_arr(work - diss),
+            dshear_dnu=_arr(-a * dF_dnu * slip), dshear_dT=_arr(0.5 * tau / T),
+            dshear_dslip=_arr(-a * F + 0.0 * slip),
+            dflux_dnu=_arr(dF_dnu * (a * slip * slip - b * T)),
+            dflux_dT=_arr(0.5 * work / T - 1.5 * diss / T),
+            dflux_dslip=_arr(2.0 * a * F * slip))
+
+
+def jj_adiabatic_temperature(specularity: float, e_wall: float, slip):
+    """T at a Johnson-Jackson wall with no conduction (energy_flux = 0):
+    T = 2 phi slip^2 / (3 (1 - e_w^2)) (infinite for e_w = 1 and phi slip != 0)."""
+    d = 3.0 * (1.0 - e_wall ** 2)
+    num = 2.0 * specularity * np.asarray(slip, float) ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _arr(num / d) if d > 0 else _arr(np.where(num > 0, np.inf, np.nan))
+
+
+#: name -> class; the bumpy-wall module adds ``"bumpy"``
+WALL_MODELS: dict = {"specified": SpecifiedWall, "johnson-jackson": JohnsonJacksonWall}
+WALL_NAMES = ("specified", "johnson-jackson", "bumpy")
+
+
+def make_wall(kind: str, **params) -> WallModel:
+    """A wall model from its name and parameters, e.g.
+    ``make_wall("johnson-jackson", specularity=0.5, e_wall=0.9)``."""
+    if kind == "bumpy" and kind not in WALL_MODELS:
+        try:
+            from . import bumpy  # noqa: F401  (registers itself in WALL_MODELS)
+        except ImportError:
+            pass
+    if kind not in WALL_MODELS:
+        raise InputError(f"wall must be one of {', '.join(WALL_NAMES)}; got {kind!r}")
+    try:
+        return WALL_MODELS[kind](**params)
+    except TypeError as exc:
+        raise InputError(f"wall {kind!r}: {exc}") from None
+
+
+def finite_difference_response(model: WallModel, nu: float, T: float, slip: float,
+                               closure: Closure, rel: float = 1e-5) -> WallResponse:
+    """The response with its six derivatives replaced by central differences
+    (steps ``rel`` times the argument's scale), to check a model's analytic
+    derivatives."""
+    base = model.response(nu, T, slip, closure)
+    hn = rel * min(nu, closure.g0.nu_max - nu)
+    hT = rel * T
+    hs = rel * max(abs(slip), 1.0)
+    out = {}
+    for arg, h in (("nu", hn), ("T", hT), ("slip", hs)):
+        kw = dict(nu=nu, T=T, slip=slip)
+        kw[arg] += h
+        p = model.response(closure=closure, **kw)
+        kw[arg] -= 2 * h
+        m = model.response(closure=closure, **kw)
+        out["dshear_d" + arg] = (p.shear_stress - m.shear_stress) / (2 * h)
+        out["dflux_d" + arg] = (p.energy_flux - m.energy_flux) / (2 * h)
+    return WallResponse(shear_stress=base.shear_stress, energy_flux=base.energy_flux, **out)
