@@ -61,7 +61,8 @@ __all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "
 
 CONTACT_FACTORS = ("contact-theorem", "g0")
 S_MAX = 16.0                 # |s_hat| covered by the table
-TABLE_DEGREE = 64            # Chebyshev degree in s_hat / S_MAX (even terms used)
+TABLE_DEGREE = 64            # first Chebyshev degree in s_hat / S_MAX (even terms used) ...
+TABLE_RTOL = 1e-11           # ... raised (x 1.5) until the checked error is below this
 _ORDER = 48                  # cap quadrature order (converged to ~1e-14, docs/walls_bumpy.md)
 
 
@@ -99,7 +100,7 @@ class WallTable:
 
     ``hx(s) = Sx(s)/s`` and ``D(s)`` on |s| <= ``s_max``, both even, as sums of
     T_{2k}(s/s_max).  ``max_rel_error`` is the largest relative deviation of
-    Sx and D (each relative to its own magnitude) from the quadrature,
+    Sx, D and Sz (each relative to its own magnitude) from the quadrature,
     measured at build time at 200 points between the nodes; ``seconds`` the
     build time (quadrature + fit + check).
     """
@@ -149,10 +150,24 @@ def _fit_even(f_of_s, s_max, deg):
 
 
 @lru_cache(maxsize=32)
-def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int = TABLE_DEGREE) -> WallTable:
-    """The table of ``geom`` (cached: built once per geometry and process)."""
-    t0 = time.perf_counter()
+def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int | None = None) -> WallTable:
+    """The table of ``geom`` (cached: built once per geometry and process).
 
+    With ``degree=None`` the degree starts at :data:`TABLE_DEGREE` and grows by
+    half until the checked error is below :data:`TABLE_RTOL` (larger caps
+    need more: sigma_w = 2, hexagonal, s = 2.4 takes 96); a given ``degree``
+    is used as it is."""
+    t0 = time.perf_counter()
+    degs = [degree] if degree is not None else [TABLE_DEGREE, 96, 144, 216]
+    for deg in degs:
+        c, err = _build(geom, s_max, deg)
+        if err <= TABLE_RTOL:
+            break
+    return WallTable(geometry=geom, s_max=float(s_max), cx=c["hx"], cd=c["D"], cz=c["Sz"],
+                     max_rel_error=float(err), seconds=time.perf_counter() - t0)
+
+
+def _build(geom, s_max, degree):
     def f(s):
         r = reduced_integrals(geom, s, _ORDER)
         # Sx/s is even and finite at 0 (the nodes avoid s = 0)
@@ -165,13 +180,14 @@ def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int = TABLE_DEG
     y = 2.0 * (sc / s_max) ** 2 - 1.0
     hx_fit = _cheb.chebval(y, c["hx"])
     D_fit = _cheb.chebval(y, c["D"])
+    Sz_fit = _cheb.chebval(y, c["Sz"])
     # Sx/s at s = 0 is -2 phi0 Mxx (the closed form of docs/walls_bumpy.md)
     pos = sc > 0
     ref_hx = np.where(pos, ref["Sx"] / np.where(pos, sc, 1.0), -2.0 * PHI0 * geom.moments()["Mxx"])
     err = max(np.max(np.abs(hx_fit - ref_hx) / np.abs(ref_hx)),
-              np.max(np.abs(D_fit - ref["D"]) / np.abs(ref["D"])))
-    return WallTable(geometry=geom, s_max=float(s_max), cx=c["hx"], cd=c["D"], cz=c["Sz"],
-                     max_rel_error=float(err), seconds=time.perf_counter() - t0)
+              np.max(np.abs(D_fit - ref["D"]) / np.abs(ref["D"])),
+              np.max(np.abs(Sz_fit - ref["Sz"]) / np.abs(ref["Sz"])))
+    return c, float(err)
 
 
 class BumpyWall(WallModel):
