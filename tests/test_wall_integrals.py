@@ -73,6 +73,10 @@ def test_cap_moments_closed_forms(geom):
     assert M["Mxx"] > 0 and M["Mxxz"] == pytest.approx(second / d ** 2, rel=1e-12)
     # 4- and 6-fold symmetry: isotropic second moment in the plane
     assert M["Myy"] == pytest.approx(M["Mxx"], rel=1e-12)
+    # the elementary closed forms of M0, Mxx, Mxxz
+    C = geom.closed_moments()
+    for k in ("M0", "Mz", "Mxx", "Mxxz"):
+        assert C[k] == pytest.approx(M[k], rel=1e-12), k
 
 
 def test_flat_wall_limit():

@@ -182,6 +182,31 @@ class WallGeometry:
     def to_dict(self) -> dict:
         return {"sigma_w": self.sigma_w, "spacing": self.spacing, "lattice": self.lattice}
 
+    def closed_moments(self) -> dict:
+        """The cap moments in elementary closed form (docs/walls_bumpy.md):
+        with h = pi/N, a = s/(2d), b^2 = 1 - a^2, t = sin h, w = tan h,
+
+        * I1 = asin(t/b) - a atan(a t / sqrt(b^2 - t^2)) = int_0^h n_z,min(psi) dpsi,
+        * I3 = I1 - (a^2 w/2) sqrt(b^2 - a^2 w^2) - (a b^2/2) asin(a w/b)
+          = int_0^h n_z,min(psi)^3 dpsi,
+        * M0 = (2N d^2/A)(h - I1), Mzz = (2N d^2/(3A))(h - I3),
+          Mxx = Myy = (M0 - Mzz)/2 (4- or 6-fold symmetry), Mz = 1,
+          Mxxz = <x^2>_cell/d^2 = s^2/(12 d^2) (square), 5 s^2/(72 d^2) (hexagonal).
+        """
+        N, a, d = self.nedge, self.a, self.d
+        h = math.pi / N
+        b2 = 1.0 - a * a
+        b = math.sqrt(b2)
+        t, w = math.sin(h), math.tan(h)
+        I1 = math.asin(t / b) - a * math.atan(a * t / math.sqrt(b2 - t * t))
+        I3 = I1 - 0.5 * a * a * w * math.sqrt(b2 - a * a * w * w) - 0.5 * a * b2 * math.asin(a * w / b)
+        k = 2.0 * N * d * d / self.cell_area
+        M0 = k * (h - I1)
+        Mzz = k * (h - I3) / 3.0
+        s2 = self.spacing ** 2 / d ** 2
+        return {"M0": M0, "Mz": 1.0, "Mxx": 0.5 * (M0 - Mzz), "Mzz": Mzz,
+                "Mxxz": s2 / 12.0 if self.lattice == "square" else 5.0 * s2 / 72.0}
+
     def moments(self, order: int = 48) -> dict:
         """Geometric moments of the cap per unit wall area, (1/A) int_cap f dS,
         for f = 1 (M0), n_z (Mz, = 1 exactly: the caps project onto the cells),
