@@ -94,6 +94,12 @@ def _eval_pair(cx, cd, x):
     return hx, dhx, D, dD
 
 
+@jit
+def _eval_pair_array(cx, cd, x, out):
+    for i in range(x.size):
+        out[0, i], out[1, i], out[2, i], out[3, i] = _eval_pair(cx, cd, x[i])
+
+
 @dataclass(frozen=True)
 class WallTable:
     """Chebyshev fit of the reduced wall integrals of one geometry.
@@ -121,13 +127,9 @@ class WallTable:
             hx, dhx = _clenshaw_even(self.cx, float(x))
             D, dD = _clenshaw_even(self.cd, float(x))
         else:
-            hx = np.empty(s.shape)
-            dhx = np.empty(s.shape)
-            D = np.empty(s.shape)
-            dD = np.empty(s.shape)
-            for i, xi in np.ndenumerate(x):
-                hx[i], dhx[i] = _clenshaw_even(self.cx, float(xi))
-                D[i], dD[i] = _clenshaw_even(self.cd, float(xi))
+            out = np.empty((4, x.size))
+            _eval_pair_array(self.cx, self.cd, np.ascontiguousarray(x, dtype=float).ravel(), out)
+            hx, dhx, D, dD = (o.reshape(s.shape) for o in out)
         dhx = dhx / self.s_max
         dD = dD / self.s_max
         return s * hx, hx + s * dhx, D, dD
