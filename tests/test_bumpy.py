@@ -37,6 +37,21 @@ def test_table_error_against_quadrature(w):
     np.testing.assert_allclose(tab.normal(s), ref["Sz"], rtol=1e-10)
 
 
+@pytest.mark.parametrize("w", WALLS, ids=repr)
+def test_outer_table_against_quadrature(w):
+    """Beyond S_MAX (slip many thermal speeds, T -> 0) the outer table holds too."""
+    rng = np.random.default_rng(6)
+    s = np.concatenate([S_MAX * 10 ** rng.uniform(0, 4, 30), [S_MAX * 1.0001, 1e7]])
+    s = s * rng.choice([-1, 1], s.size)
+    Sx, dSx, D, dD = w.table(s)
+    ref = reduced_integrals(w.geometry, s)
+    np.testing.assert_allclose(Sx, ref["Sx"], rtol=1e-10)
+    np.testing.assert_allclose(D, ref["D"], rtol=1e-10)
+    np.testing.assert_allclose(dSx, ref["dSx"], rtol=1e-8)
+    np.testing.assert_allclose(dD, -3 * ref["Sx"], rtol=1e-8)
+    np.testing.assert_allclose(w.table.normal(s), ref["Sz"], rtol=1e-10)
+
+
 def test_table_is_cached():
     a = BumpyWall(1.0, 1.0, 0.5)
     b = BumpyWall(1.0, 1.0, 0.99)
@@ -46,7 +61,7 @@ def test_table_is_cached():
 
 @pytest.mark.parametrize("w", WALLS, ids=repr)
 @pytest.mark.parametrize("nu, T, slip", [(0.3, 2.0, 0.8), (0.05, 0.3, -1.2), (0.45, 1.0, 0.01),
-                                         (0.2, 0.01, 2.0)])   # the last: s_hat = 20 > S_MAX
+                                         (0.2, 0.01, 2.0), (0.3, 1e-6, -3.0)])   # the last two beyond S_MAX
 def test_response_against_the_integrals(w, closure, nu, T, slip):
     """shear_stress = n_c T tau_x and energy_flux = n_c T^{3/2} (slip work -
     dissipation) with the quadrature's reduced integrals."""
@@ -63,7 +78,7 @@ def test_response_against_the_integrals(w, closure, nu, T, slip):
 
 @pytest.mark.parametrize("w", WALLS, ids=repr)
 @pytest.mark.parametrize("nu, T, slip", [(0.3, 2.0, 0.8), (0.1, 0.5, -0.3), (0.4, 1.0, 0.0),
-                                         (0.2, 0.01, 2.0)])
+                                         (0.2, 0.01, 2.0), (0.3, 1e-4, 1.0)])
 def test_derivatives_against_finite_differences(w, closure, nu, T, slip):
     r = w.response(nu, T, slip, closure)
     f = finite_difference_response(w, nu, T, slip, closure)

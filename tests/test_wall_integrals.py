@@ -153,11 +153,13 @@ def test_collision_rule_immovable_partner():
 # ------------------------------------------------------------------ quadrature
 @pytest.mark.parametrize("geom", GEOMS, ids=str)
 def test_quadrature_converged(geom):
-    s = np.array([0.0, 0.3, 1.7, 6.0, 20.0])
-    a = reduced_integrals(geom, s, 32)
+    s = np.array([0.0, 0.3, 1.7, 6.0, 20.0, 300.0, 1e4])
+    a = reduced_integrals(geom, s, 32)          # the default order
     b = reduced_integrals(geom, s, 64)
-    for k in ("Sz", "D", "R"):
+    for k in ("Sz", "D"):
         np.testing.assert_allclose(a[k], b[k], rtol=1e-10)
+    # the rate's boundary layer at n_x = 0 (width 1/s_hat) converges slowest: 2e-8 at s_hat = 300
+    np.testing.assert_allclose(a["R"], b["R"], rtol=1e-7)
     np.testing.assert_allclose(a["Sx"], b["Sx"], rtol=1e-10, atol=1e-15)
 
 

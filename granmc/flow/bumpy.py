@@ -12,13 +12,13 @@ n_c = n chi_w(nu),
 with Sx(s) = (1/A) int_cap n_x J2(-s n_x) dS and D(s) = (1/A) int_cap
 J3(-s n_x) dS.  These two functions of one variable depend on the geometry
 only (e_w enters through exact factors), so :class:`WallTable` fits them once
-per geometry -- Chebyshev interpolation of the quadrature on
-|s_hat| <= ``S_MAX`` (Sx/s_hat and D, both even, in even Chebyshev
-polynomials, so the shear flips sign exactly with the slip), with the
-measured maximum relative error stored in the table -- and
-:meth:`BumpyWall.response` costs a few microseconds of numpy plus a Clenshaw
-sum.  Beyond ``S_MAX`` (a slip 16 times the thermal speed) the response is
-computed by the quadrature itself (exact, ~1 ms), never clipped.
+per geometry -- Chebyshev interpolation of the quadrature on |s_hat| <= ``S_MAX``
+(Sx/s_hat, D, Sz, all even, in even Chebyshev polynomials, so the shear flips
+sign exactly with the slip) and, beyond, of Sx/s_hat^2, D/|s_hat|^3, Sz/s_hat^2
+in u = S_MAX/|s_hat| in (0, 1] (u = 0 is T -> 0), with the measured maximum
+relative error stored in the table -- and :meth:`BumpyWall.response` costs
+float arithmetic plus one jitted Clenshaw call for every real s_hat: nothing
+is clipped and the sampler or quadrature is never called in a solve.
 
 Contact factor chi_w (``contact=``):
 
@@ -52,25 +52,25 @@ from numpy.polynomial import chebyshev as _cheb
 
 from .._numba import jit
 from ..errors import InputError
-from ..integrals.wall import LATTICES, PHI0, WallGeometry, reduced_integrals
+from ..integrals.wall import LATTICES, ORDER, PHI0, WallGeometry, reduced_integrals
 from ..theory.state import check_real
 from .closures import RHO_P, Closure
 from .walls import JJ_SLIP_CONST, WALL_MODELS, WallModel, WallResponse
 
-__all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "TABLE_DEGREE"]
+__all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "TABLE_DEGREE",
+           "TABLE_RTOL"]
 
 CONTACT_FACTORS = ("contact-theorem", "g0")
-S_MAX = 16.0                 # |s_hat| covered by the table
-TABLE_DEGREE = 64            # first Chebyshev degree in s_hat / S_MAX (even terms used) ...
-TABLE_RTOL = 1e-11           # ... raised (x 1.5) until the checked error is below this
-_ORDER = 48                  # cap quadrature order (converged to ~1e-14, docs/walls_bumpy.md)
+S_MAX = 16.0                 # |s_hat| of the inner table; the outer one covers 1/|s_hat| <= 1/S_MAX
+TABLE_DEGREE = 64            # first Chebyshev degree of the inner table (even terms used) ...
+OUTER_DEGREE = 24            # ... and of the outer one ...
+TABLE_RTOL = 1e-11           # ... raised until the checked error is below this
+_ORDER = ORDER               # cap quadrature order (docs/walls_bumpy.md)
 
 
 @jit
-def _clenshaw_even(c, x):
-    """sum_k c_k T_{2k}(x) and its x-derivative (Clenshaw in T_k(y), y = 2x^2 - 1:
-    T_{2k}(x) = T_k(2x^2 - 1))."""
-    y = 2.0 * x * x - 1.0
+def _clenshaw(c, y):
+    """sum_k c_k T_k(y) and its y-derivative (Clenshaw)."""
     b1 = 0.0
     b2 = 0.0
     d1 = 0.0
@@ -81,34 +81,55 @@ def _clenshaw_even(c, x):
         bn = c[k] + 2.0 * y * b1 - b2
         b2, b1 = b1, bn
         d2, d1 = d1, dn
-    val = c[0] + y * b1 - b2
-    dval_dy = b1 + y * d1 - d2
-    return val, dval_dy * 4.0 * x
+    return c[0] + y * b1 - b2, b1 + y * d1 - d2
 
 
 @jit
-def _eval_pair(cx, cd, x):
-    """Both fitted functions and their derivatives in one call (one dispatch)."""
-    hx, dhx = _clenshaw_even(cx, x)
-    D, dD = _clenshaw_even(cd, x)
-    return hx, dhx, D, dD
+def _reduced_kernel(cx, cd, ox, od, s_max, s):
+    """(Sx, dSx/ds, D, dD/ds) at s from the two tables.
+
+    Inner, |s| <= s_max: Sx = s hx, D from even Chebyshev sums in x = s/s_max
+    (T_{2k}(x) = T_k(2x^2 - 1)).  Outer, |s| > s_max: u = s_max/|s|,
+    Sx = sign(s) s^2 gx(u), D = |s|^3 gD(u), Chebyshev in 2u - 1."""
+    a = abs(s)
+    if a <= s_max:
+        x = s / s_max
+        hx, dh = _clenshaw(cx, 2.0 * x * x - 1.0)
+        D, dD = _clenshaw(cd, 2.0 * x * x - 1.0)
+        # d/ds of f(2x^2 - 1) = f' 4 x / s_max
+        q = 4.0 * x / s_max
+        return s * hx, hx + s * dh * q, D, dD * q
+    u = s_max / a
+    gx, dgx = _clenshaw(ox, 2.0 * u - 1.0)
+    gD, dgD = _clenshaw(od, 2.0 * u - 1.0)
+    dgx *= 2.0                                # d/du
+    dgD *= 2.0
+    sg = 1.0 if s > 0 else -1.0
+    # du/ds = -u/s (s > 0): d(s^2 g)/ds = 2 s g - s_max g', d(s^3 g)/ds = 3 s^2 g - s_max s g'
+    Sx = sg * a * a * gx
+    dSx = 2.0 * a * gx - s_max * dgx
+    D = a * a * a * gD
+    dD = sg * (3.0 * a * a * gD - s_max * a * dgD)
+    return Sx, dSx, D, dD
 
 
 @jit
-def _eval_pair_array(cx, cd, x, out):
-    for i in range(x.size):
-        out[0, i], out[1, i], out[2, i], out[3, i] = _eval_pair(cx, cd, x[i])
+def _reduced_array(cx, cd, ox, od, s_max, s, out):
+    for i in range(s.size):
+        out[0, i], out[1, i], out[2, i], out[3, i] = _reduced_kernel(cx, cd, ox, od, s_max, s[i])
 
 
 @dataclass(frozen=True)
 class WallTable:
-    """Chebyshev fit of the reduced wall integrals of one geometry.
+    """Chebyshev fits of the reduced wall integrals of one geometry, for every s_hat.
 
-    ``hx(s) = Sx(s)/s`` and ``D(s)`` on |s| <= ``s_max``, both even, as sums of
-    T_{2k}(s/s_max).  ``max_rel_error`` is the largest relative deviation of
-    Sx, D and Sz (each relative to its own magnitude) from the quadrature,
-    measured at build time at 200 points between the nodes; ``seconds`` the
-    build time (quadrature + fit + check).
+    Inner table, |s| <= ``s_max``: hx(s) = Sx(s)/s, D(s), Sz(s), all even, as
+    sums of T_{2k}(s/s_max) (``cx``, ``cd``, ``cz``).  Outer table,
+    |s| > s_max: Sx/s^2, D/|s|^3, Sz/s^2 as Chebyshev series in 2u - 1,
+    u = s_max/|s| in (0, 1) (``ox``, ``od``, ``oz``; u = 0 is s_hat -> infinity,
+    where the three tend to finite limits).  ``max_rel_error`` is the largest
+    relative deviation of Sx, D and Sz from the quadrature, checked at build
+    time at points between the nodes of both tables; ``seconds`` the build time.
     """
 
     geometry: WallGeometry
@@ -116,80 +137,113 @@ class WallTable:
     cx: np.ndarray
     cd: np.ndarray
     cz: np.ndarray
+    ox: np.ndarray
+    od: np.ndarray
+    oz: np.ndarray
     max_rel_error: float
     seconds: float
 
     def __call__(self, s):
-        """(Sx, dSx/ds, D, dD/ds) at s (|s| <= s_max; scalar or array)."""
+        """(Sx, dSx/ds, D, dD/ds) at s (scalar or array, any real s)."""
         s = np.asarray(s, dtype=float)
-        x = s / self.s_max
         if s.ndim == 0:
-            hx, dhx = _clenshaw_even(self.cx, float(x))
-            D, dD = _clenshaw_even(self.cd, float(x))
-        else:
-            out = np.empty((4, x.size))
-            _eval_pair_array(self.cx, self.cd, np.ascontiguousarray(x, dtype=float).ravel(), out)
-            hx, dhx, D, dD = (o.reshape(s.shape) for o in out)
-        dhx = dhx / self.s_max
-        dD = dD / self.s_max
-        return s * hx, hx + s * dhx, D, dD
+            return _reduced_kernel(self.cx, self.cd, self.ox, self.od, self.s_max, float(s))
+        out = np.empty((4, s.size))
+        _reduced_array(self.cx, self.cd, self.ox, self.od, self.s_max,
+                       np.ascontiguousarray(s, dtype=float).ravel(), out)
+        return tuple(o.reshape(s.shape) for o in out)
 
     def normal(self, s):
         """Sz(s) (the normal traction per (1 + e_w) n_c T)."""
-        x = np.asarray(s, dtype=float) / self.s_max
-        return _cheb.chebval(2.0 * x * x - 1.0, self.cz)
+        s = np.asarray(s, dtype=float)
+        a = np.atleast_1d(np.abs(s))
+        out = np.empty(a.shape)
+        inner = a <= self.s_max
+        x = a[inner] / self.s_max
+        out[inner] = _cheb.chebval(2.0 * x * x - 1.0, self.cz)
+        ao = a[~inner]
+        out[~inner] = ao * ao * _cheb.chebval(2.0 * self.s_max / ao - 1.0, self.oz)
+        return float(out[0]) if s.ndim == 0 else out.reshape(s.shape)
 
 
-def _fit_even(f_of_s, s_max, deg):
-    """Coefficients c_k of sum_k c_k T_k(2x^2 - 1) interpolating the even
-    function f at the Chebyshev points of y = 2x^2 - 1 on [-1, 1]."""
+def _cheb_points(n):
+    return np.cos(np.pi * (np.arange(n) + 0.5) / n)
+
+
+def _fit_inner(geom, s_max, deg):
+    """Even functions of s at the Chebyshev points of y = 2 (s/s_max)^2 - 1."""
     n = deg // 2 + 1
-    k = np.arange(n)
-    y = np.cos(np.pi * (k + 0.5) / n)
-    x = np.sqrt(0.5 * (y + 1.0))            # x >= 0 with 2x^2 - 1 = y
-    vals = f_of_s(s_max * x)
-    return {key: _cheb.chebfit(y, v, n - 1) for key, v in vals.items()}
+    y = _cheb_points(n)
+    s = s_max * np.sqrt(0.5 * (y + 1.0))       # s > 0 with 2 (s/s_max)^2 - 1 = y
+    r = reduced_integrals(geom, s, _ORDER)
+    # Sx/s is even and finite at 0 (the nodes avoid s = 0)
+    return {k: _cheb.chebfit(y, v, n - 1) for k, v in
+            (("hx", r["Sx"] / s), ("D", r["D"]), ("Sz", r["Sz"]))}
 
 
-@lru_cache(maxsize=32)
-def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int | None = None) -> WallTable:
-    """The table of ``geom`` (cached: built once per geometry and process).
-
-    With ``degree=None`` the degree starts at :data:`TABLE_DEGREE` and grows by
-    half until the checked error is below :data:`TABLE_RTOL` (larger caps
-    need more: sigma_w = 2, hexagonal, s = 2.4 takes 96); a given ``degree``
-    is used as it is."""
-    t0 = time.perf_counter()
-    degs = [degree] if degree is not None else [TABLE_DEGREE, 96, 144, 216]
-    for deg in degs:
-        c, err = _build(geom, s_max, deg)
-        if err <= TABLE_RTOL:
-            break
-    return WallTable(geometry=geom, s_max=float(s_max), cx=c["hx"], cd=c["D"], cz=c["Sz"],
-                     max_rel_error=float(err), seconds=time.perf_counter() - t0)
+def _fit_outer(geom, s_max, deg):
+    t = _cheb_points(deg + 1)
+    u = 0.5 * (t + 1.0)
+    s = s_max / u
+    r = reduced_integrals(geom, s, _ORDER)
+    return {k: _cheb.chebfit(t, v, deg) for k, v in
+            (("gx", r["Sx"] / s**2), ("gD", r["D"] / s**3), ("gz", r["Sz"] / s**2))}
 
 
-def _build(geom, s_max, degree):
-    def f(s):
-        r = reduced_integrals(geom, s, _ORDER)
-        # Sx/s is even and finite at 0 (the nodes avoid s = 0)
-        return {"hx": r["Sx"] / s, "D": r["D"], "Sz": r["Sz"]}
+def _rel(a, b):
+    return float(np.max(np.abs(a - b) / np.abs(b)))
 
-    c = _fit_even(f, s_max, degree)
-    # check between the nodes, including s = 0 and s = s_max
+
+def _check(geom, s_max, c, o):
+    """Largest relative error of Sx, D, Sz of the fits against the quadrature,
+    at points between the nodes: 202 in [0, s_max], 60 in s_max / (0, 1]."""
     sc = np.concatenate([[0.0], np.linspace(0.0, s_max, 200)[1:] - 0.5 * s_max / 199, [s_max]])
     ref = reduced_integrals(geom, sc, _ORDER)
     y = 2.0 * (sc / s_max) ** 2 - 1.0
-    hx_fit = _cheb.chebval(y, c["hx"])
-    D_fit = _cheb.chebval(y, c["D"])
-    Sz_fit = _cheb.chebval(y, c["Sz"])
-    # Sx/s at s = 0 is -2 phi0 Mxx (the closed form of docs/walls_bumpy.md)
     pos = sc > 0
+    # Sx/s at s = 0 is -2 phi0 Mxx (the closed form of docs/walls_bumpy.md)
     ref_hx = np.where(pos, ref["Sx"] / np.where(pos, sc, 1.0), -2.0 * PHI0 * geom.moments()["Mxx"])
-    err = max(np.max(np.abs(hx_fit - ref_hx) / np.abs(ref_hx)),
-              np.max(np.abs(D_fit - ref["D"]) / np.abs(ref["D"])),
-              np.max(np.abs(Sz_fit - ref["Sz"]) / np.abs(ref["Sz"])))
-    return c, float(err)
+    err_in = max(_rel(_cheb.chebval(y, c["hx"]), ref_hx), _rel(_cheb.chebval(y, c["D"]), ref["D"]),
+                 _rel(_cheb.chebval(y, c["Sz"]), ref["Sz"]))
+    u = (np.arange(60) + 0.5) / 60
+    so = s_max / u
+    ref = reduced_integrals(geom, so, _ORDER)
+    t = 2.0 * u - 1.0
+    err_out = max(_rel(_cheb.chebval(t, o["gx"]) * so**2, ref["Sx"]),
+                  _rel(_cheb.chebval(t, o["gD"]) * so**3, ref["D"]),
+                  _rel(_cheb.chebval(t, o["gz"]) * so**2, ref["Sz"]))
+    return err_in, err_out
+
+
+@lru_cache(maxsize=32)
+def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int | None = None,
+               outer_degree: int | None = None) -> WallTable:
+    """The table of ``geom`` (cached: built once per geometry and process).
+
+    With ``degree=None`` the inner degree starts at :data:`TABLE_DEGREE` and
+    grows by half until its checked error is below :data:`TABLE_RTOL` (larger
+    caps need more: sigma_w = 2, hexagonal, s = 2.4 takes 96); likewise the
+    outer degree from ``OUTER_DEGREE``.  A given degree is used as it is."""
+    t0 = time.perf_counter()
+    ins = [degree] if degree is not None else [TABLE_DEGREE, 96, 144, 216]
+    outs = [outer_degree] if outer_degree is not None else [OUTER_DEGREE, 36, 54, 81]
+    i = j = 0
+    c, o = _fit_inner(geom, s_max, ins[0]), _fit_outer(geom, s_max, outs[0])
+    while True:
+        e_in, e_out = _check(geom, s_max, c, o)
+        grow_in = e_in > TABLE_RTOL and i + 1 < len(ins)
+        grow_out = e_out > TABLE_RTOL and j + 1 < len(outs)
+        if not (grow_in or grow_out):
+            break
+        if grow_in:
+            i += 1
+            c = _fit_inner(geom, s_max, ins[i])
+        if grow_out:
+            j += 1
+            o = _fit_outer(geom, s_max, outs[j])
+    return WallTable(geometry=geom, s_max=float(s_max), cx=c["hx"], cd=c["D"], cz=c["Sz"],
+                     ox=o["gx"], od=o["gD"], oz=o["gz"], max_rel_error=max(e_in, e_out),
+                     seconds=time.perf_counter() - t0)
 
 
 class BumpyWall(WallModel):
@@ -274,23 +328,6 @@ class BumpyWall(WallModel):
         return RHO_P * np.asarray(nu, float) * chi
 
     # ------------------------------------------------------------ the response
-    def _reduced(self, sh):
-        """(Sx, dSx, D, dD) at s_hat: the table inside S_MAX, quadrature outside."""
-        tab = self.table
-        sh = np.asarray(sh, dtype=float)
-        inside = np.abs(sh) <= tab.s_max
-        if np.all(inside):
-            return tab(sh)
-        out = [np.empty(sh.shape) for _ in range(4)]
-        if np.any(inside):
-            vals = tab(sh[inside])
-            for o, v in zip(out, vals):
-                o[inside] = v
-        r = reduced_integrals(self.geometry, sh[~inside], _ORDER)
-        for o, v in zip(out, (r["Sx"], r["dSx"], r["D"], -3.0 * r["Sx"])):
-            o[~inside] = v
-        return tuple(float(o) if sh.ndim == 0 else o for o in out)
-
     def response(self, nu, T, slip, closure: Closure) -> WallResponse:
         """Traction and energy flux of the wall at (nu, T, slip), with the six
         partial derivatives (analytic from the table's Chebyshev derivative)."""
@@ -307,7 +344,7 @@ class BumpyWall(WallModel):
         e = self.e_wall
         sT = np.sqrt(T)
         sh = slip / sT
-        Sx, dSx, D, dD = self._reduced(sh)
+        Sx, dSx, D, dD = self.table(sh)
         nc = RHO_P * nu * chi
         dnc = RHO_P * (chi + nu * dchi)
         a = 1.0 + e
@@ -316,8 +353,7 @@ class BumpyWall(WallModel):
         H = -a * sh * Sx - b * D                       # energy flux per n_c T^{3/2}
         dH = -a * (Sx + sh * dSx) - b * dD
         flux = nc * T * sT * H
-        tab = self.table
-        err = tab.max_rel_error if np.all(np.abs(sh) <= tab.s_max) else 1e-13
+        err = self.table.max_rel_error
         resp = WallResponse(
             shear_stress=_f(tau), energy_flux=_f(flux),
             dshear_dnu=_f(dnc * a * T * Sx), dshear_dT=_f(nc * a * (Sx - 0.5 * sh * dSx)),
@@ -348,16 +384,8 @@ class BumpyWall(WallModel):
         sT = math.sqrt(T)
         sh = slip / sT
         tab = self.table
-        if abs(sh) <= tab.s_max:
-            x = sh / tab.s_max
-            hx, dhx, D, dD = _eval_pair(tab.cx, tab.cd, x)
-            Sx = sh * hx
-            dSx = hx + sh * dhx / tab.s_max
-            dD = dD / tab.s_max
-            err = tab.max_rel_error
-        else:
-            Sx, dSx, D, dD = (float(v) for v in self._reduced(sh))
-            err = 1e-13
+        Sx, dSx, D, dD = _reduced_kernel(tab.cx, tab.cd, tab.ox, tab.od, tab.s_max, sh)
+        err = tab.max_rel_error
         e = self.e_wall
         nc = RHO_P * nu * chi
         dnc = RHO_P * (chi + nu * dchi)
@@ -382,10 +410,7 @@ class BumpyWall(WallModel):
         chi, _ = self.contact_factor(nu, closure)
         T = np.asarray(T, float)
         sh = np.asarray(slip, float) / np.sqrt(T)
-        if np.any(np.abs(sh) > self.table.s_max):
-            Sz = reduced_integrals(self.geometry, sh, _ORDER)["Sz"]
-        else:
-            Sz = self.table.normal(sh)
+        Sz = self.table.normal(sh)
         return _f(RHO_P * np.asarray(nu, float) * chi * T * (1.0 + self.e_wall) * Sz)
 
     def equivalent_specularity(self, nu, closure: Closure, nu_w: float) -> float:

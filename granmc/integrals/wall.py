@@ -76,7 +76,7 @@ from ..theory.state import check_int, check_real
 from .rng import _normal, _uniform, chunk_states
 
 __all__ = ["WallGeometry", "LATTICES", "WALL_OUTPUTS", "WallIntegrals", "wall_mc", "wall_quadrature",
-           "small_slip", "approach_moment", "reduced_integrals", "cap_nodes", "wall_collide"]
+           "small_slip", "approach_moment", "reduced_integrals", "cap_nodes", "wall_collide", "ORDER"]
 
 LATTICES = ("square", "hexagonal")
 _NEDGE = {"square": 4, "hexagonal": 6}
@@ -87,6 +87,8 @@ PHI0 = 1.0 / SQRT_2PI            # standard normal density at 0
 #: (n_c T^{3/2}), rate per (n_c T^{1/2})
 WALL_OUTPUTS = ("tau_x", "tau_y", "tau_z", "dissipation", "slip_work", "energy_flux", "rate")
 CHUNK = 1 << 15
+#: default cap-quadrature order (converged to ~1e-13 for s_hat up to 1e4, docs/walls_bumpy.md)
+ORDER = 32
 
 
 # --------------------------------------------------------------------------- geometry
@@ -207,11 +209,11 @@ class WallGeometry:
         return {"M0": M0, "Mz": 1.0, "Mxx": 0.5 * (M0 - Mzz), "Mzz": Mzz,
                 "Mxxz": s2 / 12.0 if self.lattice == "square" else 5.0 * s2 / 72.0}
 
-    def moments(self, order: int = 48) -> dict:
+    def moments(self, order: int = 32) -> dict:
         """Geometric moments of the cap per unit wall area, (1/A) int_cap f dS,
         for f = 1 (M0), n_z (Mz, = 1 exactly: the caps project onto the cells),
         n_x^2 (Mxx), n_x^4 (Mxxxx), n_x^2 n_z (Mxxz), n_x^6 (Mx6), by the cap
-        quadrature (spectral; 1e-15 at the default order)."""
+        quadrature (spectral; ~1e-15 at the default order)."""
         return dict(_moments(self, order))
 
 
@@ -228,8 +230,11 @@ def _cap_nodes_cached(geom: WallGeometry, order: int):
     N, d, a = geom.nedge, geom.d, geom.a
     h = math.pi / N
     x, wx = roots_legendre(order)
-    psi = h * x                                   # angle from the edge normal, in (-h, h)
-    wpsi = h * wx
+    # each edge wedge split at its normal (psi = 0), so that the lines phi = k pi/N --
+    # among them phi = +-pi/2, where n_x = 0 and the integrands have a boundary layer
+    # of width 1/s_hat at large slip -- are ends of Gauss-Legendre panels
+    psi = np.concatenate([0.5 * h * (x - 1.0), 0.5 * h * (x + 1.0)])
+    wpsi = np.concatenate([0.5 * h * wx, 0.5 * h * wx])
     r = a / np.cos(psi)                           # rim: sin(theta_max) = a / cos(psi)
     thmax = np.arcsin(r)
     tau = 0.5 * (x + 1.0)                         # theta = theta_max * tau
@@ -250,10 +255,11 @@ def _cap_nodes_cached(geom: WallGeometry, order: int):
     return out
 
 
-def cap_nodes(geom: WallGeometry, order: int = 48):
+def cap_nodes(geom: WallGeometry, order: int = ORDER):
     """Quadrature nodes on the exposed cap: (n_x, n_y, n_z, w) with
     sum w f(n) ~ (1/A) int_cap f dS.  Gauss-Legendre of ``order`` nodes in the
-    angle psi about each edge normal and in theta/theta_max(psi)."""
+    angle psi on each half of each edge wedge and ``order`` in
+    theta/theta_max(psi): 2 N order^2 nodes."""
     order = check_int("order", order, 2, 4096)
     return _cap_nodes_cached(geom, order)
 
@@ -277,7 +283,7 @@ def approach_moment(p: int, m):
     raise InputError(f"p must be in [0, 3], got {p}")
 
 
-def reduced_integrals(geom: WallGeometry, slip_hat, order: int = 48) -> dict:
+def reduced_integrals(geom: WallGeometry, slip_hat, order: int = ORDER) -> dict:
     """The e_w-free integrals, (1/A) int_cap ... dS, at s_hat (array ok):
 
     * ``Sx`` = int n_x J2, ``Sz`` = int n_z J2 (tractions tau = (1 + e_w) S),
@@ -357,7 +363,7 @@ def _check_common(slip_hat, e_w):
     return slip_hat, e_w
 
 
-def wall_quadrature(geom: WallGeometry, slip_hat: float, e_w: float, order: int = 48) -> WallIntegrals:
+def wall_quadrature(geom: WallGeometry, slip_hat: float, e_w: float, order: int = ORDER) -> WallIntegrals:
     """Deterministic route: closed-form velocity moments J_p and Gauss-Legendre
     over the caps (``order`` nodes per direction and edge wedge).  The error
     estimate is |value(order) - value(order // 2)|."""
