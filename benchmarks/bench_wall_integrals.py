@@ -8,7 +8,7 @@ ratios are comparable):
 2. cost of one ``response()`` call: BumpyWall with scalars (the solver's case),
    BumpyWall per element of a 100-element array, and for comparison the
    Johnson-Jackson and specified walls (scalars);
-3. the two integral routes: one quadrature evaluation (order 48) and the MC
+3. the two integral routes: one quadrature evaluation (default order 32) and the MC
    kernel's throughput (samples/s, 1 thread, after JIT warm-up).
 
 Usage: python benchmarks/bench_wall_integrals.py [--repeats 5]
@@ -44,7 +44,7 @@ def main():
     R = args.repeats
 
     print("1. table build (quadrature of the reduced integrals + Chebyshev fit + check)")
-    print(f"{'geometry':<34} {'build s':>8} {'degree':>7} {'max rel err':>12}")
+    print(f"{'geometry':<34} {'build s':>8} {'degree':>7} {'outer':>6} {'max rel err':>12}")
     for g in GEOMS:
         times = []
         for _ in range(R):
@@ -52,7 +52,8 @@ def main():
             t = wall_table(g)
             times.append(t.seconds)
         print(f"{g.lattice + f' sigma_w={g.sigma_w:g} s={g.spacing:g}':<34} "
-              f"{statistics.median(times):>8.3f} {2 * (t.cx.size - 1):>7d} {t.max_rel_error:>12.2e}")
+              f"{statistics.median(times):>8.3f} {2 * (t.cx.size - 1):>7d} {t.ox.size - 1:>6d} "
+              f"{t.max_rel_error:>12.2e}")
 
     cl = make_closure("lun", e=0.9)
     bw = BumpyWall(1.0, 1.0, 0.86)
@@ -64,7 +65,7 @@ def main():
     sl = np.linspace(-1.0, 1.0, 100)
     rows = [("bumpy, scalars", lambda: bw.response(0.3, 1.0, 0.5, cl), 1, 20000),
             ("bumpy, 100-array (per element)", lambda: bw.response(nu, T, sl, cl), 100, 200),
-            ("bumpy, scalar beyond the table", lambda: bw.response(0.3, 0.001, 1.0, cl), 1, 50),
+            ("bumpy, scalars, s_hat = 1000 (outer)", lambda: bw.response(0.3, 1e-6, 1.0, cl), 1, 20000),
             ("johnson-jackson, scalars", lambda: jj.response(0.3, 1.0, 0.5, cl), 1, 20000),
             ("specified, scalars", lambda: sp.response(0.3, 1.0, 0.5, cl), 1, 20000)]
     print("\n2. response() cost")
@@ -77,7 +78,7 @@ def main():
     g = GEOMS[0]
     wall_quadrature(g, 0.7, 0.9)
     q = statistics.median(per_call(lambda: wall_quadrature(g, 0.7, 0.9), 20) for _ in range(R))
-    print(f"quadrature (order 48 and 24 for the error): {q * 1e3:.2f} ms per call")
+    print(f"quadrature (default order and half of it for the error): {q * 1e3:.2f} ms per call")
     wall_mc(g, 0.7, 0.9, samples=1 << 15, threads=1)
     rates = [(1 << 22) / wall_mc(g, 0.7, 0.9, samples=1 << 22, seed=r, threads=1).seconds
              for r in range(R)]
