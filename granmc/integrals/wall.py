@@ -255,6 +255,20 @@ def _cap_nodes_cached(geom: WallGeometry, order: int):
     return out
 
 
+@lru_cache(maxsize=64)
+def _half_nodes_cached(geom: WallGeometry, order: int):
+    # y -> -y maps both lattices (a nearest-neighbour direction along x) and the
+    # panels onto themselves: for integrands of n_x, n_z only, the panels with
+    # n_y > 0 carry half of every integral (no node lies on n_y = 0: phi = 0, pi
+    # are panel ends)
+    nx, ny, nz, w = _cap_nodes_cached(geom, order)
+    keep = ny > 0
+    out = (nx[keep], nz[keep], 2.0 * w[keep])
+    for v in out:
+        v.setflags(write=False)
+    return out
+
+
 def cap_nodes(geom: WallGeometry, order: int = ORDER):
     """Quadrature nodes on the exposed cap: (n_x, n_y, n_z, w) with
     sum w f(n) ~ (1/A) int_cap f dS.  Gauss-Legendre of ``order`` nodes in the
@@ -292,7 +306,8 @@ def reduced_integrals(geom: WallGeometry, slip_hat, order: int = ORDER) -> dict:
     * ``dSx``, ``dSz``: their exact s_hat-derivatives, -2 int n_x^2 J1 and
       -2 int n_x n_z J1 (from J_p' = p J_{p-1}); dD/ds_hat = -3 Sx exactly.
     """
-    nx, _, nz, w = cap_nodes(geom, order)
+    order = check_int("order", order, 2, 4096)
+    nx, nz, w = _half_nodes_cached(geom, order)
     sh = np.atleast_1d(np.asarray(slip_hat, dtype=float))
     m = -sh[:, None] * nx[None, :]
     Phi = 0.5 * (1.0 + erf(m * (1.0 / math.sqrt(2.0))))
