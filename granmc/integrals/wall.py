@@ -52,10 +52,10 @@ Two routes:
   (:func:`granmc.integrals.rng.chunk_states`): thread-count independent, with
   standard errors;
 * :func:`wall_quadrature` -- the velocity moments in closed form and
-  Gauss-Legendre quadrature over the caps (Archimedes: dS = d^2 sin(theta)
-  dtheta dphi, split into the N edge wedges of the cell, theta scaled to the
-  wedge's rim), spectrally convergent; error estimate = difference to half the
-  order.
+  Gauss-Legendre quadrature over the caps (dS = d^2 sin(theta) dtheta dphi;
+  panels: the two halves of each of the N edge wedges of the cell, theta
+  scaled to the wedge's rim), spectrally convergent; error estimate =
+  difference to half the order.
 
 :func:`small_slip` gives the closed forms in the small-slip limit.
 """
