@@ -178,8 +178,10 @@ def test_bad_input(kw, word):
 
 
 def test_spacing_message_names_the_range():
-    with pytest.raises(InputError, match=r"wall_spacing must be in \(0, 1\.41421\)"):
+    with pytest.raises(InputError, match=r"wall_spacing must be in \(0, 1\.41421\) .*passes.*got 1\.5"):
         BumpyWall(1.0, 1.5, 0.9)
+    with pytest.raises(InputError, match=r"wall_spacing must be in \(0, 2\.59808\) for a hexagonal"):
+        BumpyWall(2.0, 2.6, 0.9, "hexagonal")
     # hexagonal admits up to sqrt(3) (1 + sigma_w)/2
     BumpyWall(1.0, 1.7, 0.9, "hexagonal")
 

@@ -52,7 +52,7 @@ from numpy.polynomial import chebyshev as _cheb
 
 from .._numba import jit
 from ..errors import InputError
-from ..integrals.wall import LATTICES, ORDER, PHI0, WallGeometry, reduced_integrals
+from ..integrals.wall import LATTICES, ORDER, PHI0, WallGeometry, check_spacing, reduced_integrals
 from ..theory.state import check_real
 from .closures import RHO_P, Closure
 from .walls import JJ_SLIP_CONST, WALL_MODELS, WallModel, WallResponse
@@ -278,8 +278,7 @@ class BumpyWall(WallModel):
         if contact not in CONTACT_FACTORS:
             raise InputError(f"contact must be one of {CONTACT_FACTORS}, got {contact!r}")
         sw = check_real("wall_diameter", wall_diameter, lo=0.0, lo_open=True)
-        smax = WallGeometry.spacing_max(sw, wall_lattice)
-        s = check_real("wall_spacing", wall_spacing, lo=0.0, hi=smax, lo_open=True, hi_open=True)
+        s = check_spacing("wall_spacing", wall_spacing, sw, wall_lattice)
         self.e_wall = check_real("e_wall", e_wall, lo=0.0, hi=1.0, lo_open=True)
         self.geometry = WallGeometry(sw, s, wall_lattice)
         self.contact = contact

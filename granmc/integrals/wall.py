@@ -76,7 +76,8 @@ from ..theory.state import check_int, check_real
 from .rng import _normal, _uniform, chunk_states
 
 __all__ = ["WallGeometry", "LATTICES", "WALL_OUTPUTS", "WallIntegrals", "wall_mc", "wall_quadrature",
-           "small_slip", "approach_moment", "reduced_integrals", "cap_nodes", "wall_collide", "ORDER"]
+           "small_slip", "approach_moment", "reduced_integrals", "cap_nodes", "wall_collide", "ORDER",
+           "check_spacing"]
 
 LATTICES = ("square", "hexagonal")
 _NEDGE = {"square": 4, "hexagonal": 6}
@@ -121,9 +122,7 @@ class WallGeometry:
             raise InputError(f"lattice must be one of {LATTICES}, got {self.lattice!r}")
         sw = check_real("sigma_w", self.sigma_w, lo=0.0, lo_open=True)
         object.__setattr__(self, "sigma_w", sw)
-        smax = self.spacing_max(sw, self.lattice)
-        s = check_real("spacing", self.spacing, lo=0.0, hi=smax, lo_open=True, hi_open=True)
-        object.__setattr__(self, "spacing", s)
+        object.__setattr__(self, "spacing", check_spacing("spacing", self.spacing, sw, self.lattice))
 
     @staticmethod
     def spacing_max(sigma_w: float, lattice: str) -> float:
@@ -215,6 +214,20 @@ class WallGeometry:
         n_x^2 (Mxx), n_x^4 (Mxxxx), n_x^2 n_z (Mxxz), n_x^6 (Mx6), by the cap
         quadrature (spectral; ~1e-15 at the default order)."""
         return dict(_moments(self, order))
+
+
+def check_spacing(name: str, spacing, sigma_w: float, lattice: str) -> float:
+    """``spacing`` as a float in (0, s_max(sigma_w, lattice)), or InputError
+    naming ``name``, the range and why (a flow sphere passes the wall)."""
+    smax = WallGeometry.spacing_max(sigma_w, lattice)
+    form = "(1 + sigma_w)/sqrt(2)" if lattice == "square" else "sqrt(3)(1 + sigma_w)/2"
+    try:
+        return check_real(name, spacing, lo=0.0, hi=smax, lo_open=True, hi_open=True)
+    except InputError as exc:
+        got = str(exc).rsplit(", got ", 1)[-1]
+        raise InputError(f"{name} must be in (0, {smax:g}) for a {lattice} wall of diameter "
+                         f"{sigma_w:g}: at {form} a flow sphere passes between the wall spheres; "
+                         f"got {got}") from None
 
 
 @lru_cache(maxsize=64)
