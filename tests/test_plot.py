@@ -37,8 +37,9 @@ def test_plot_axes_labels_and_lines(state_csv, tmp_path, monkeypatch):
     saved = {}
     monkeypatch.setattr(plt, "close", lambda fig: saved.setdefault("fig", fig))
     plotting.plot_sweep(str(state_csv), "nu", ["P_xz"], hue="e", out=str(tmp_path / "g.png"))
-    (ax,) = saved["fig"].axes
-    assert r"$\nu$" in ax.get_xlabel() and "$P_{xz}$" in ax.get_ylabel() and r"\sigma" in ax.get_ylabel()
+    ax, zax = saved["fig"].axes                       # the estimates, their z-scores under them
+    assert r"$\nu$" in zax.get_xlabel() and "SE" in zax.get_ylabel()
+    assert "$P_{xz}$" in ax.get_ylabel() and r"\sigma" in ax.get_ylabel()
     assert len(ax.lines) >= 2                         # a closed-form line per hue value
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert any("0.7" in t for t in labels) and any("closed form" in t for t in labels)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 from .common import UsageError
 
@@ -32,6 +33,7 @@ def run(a) -> int:
     from ..sweeps.plotting import plot_sweep
     if not os.path.isfile(a.sweep):
         raise UsageError(f"sweep file {a.sweep!r} not found")
-    out = plot_sweep(a.sweep, a.x, a.y, hue=a.hue, where=a.where, out=a.out)
+    out = plot_sweep(a.sweep, a.x, a.y, hue=a.hue, where=a.where, out=a.out,
+                     log=lambda line: print(f"granmc: plot: {line}", file=sys.stderr))
     print(out)
     return 0

@@ -2,10 +2,29 @@
 
 SPEC syntax (one per swept parameter)
 -------------------------------------
-``a:b:n``       n points from a to b, both ends included (``numpy.linspace``);
+``a:b:n``       n points from a to b, both ends included, evenly spaced;
 ``log:a:b:n``   n points from a to b, geometrically spaced (a, b > 0);
 ``a,b,c``       an explicit list (also of words, for a choice like ``--sampler``);
 ``a``           one value: a fixed parameter, not a grid axis.
+
+Values as written
+-----------------
+A range point is the *exact* value the SPEC denotes, rounded once to the
+nearest double: ``a + k (b - a)/(n - 1)`` in rational arithmetic from the
+decimal text of ``a`` and ``b`` (``a (b/a)^(k/(n-1))`` in 50-digit decimal
+arithmetic for ``log:``).  So ``0.1:0.2:3`` stores 0.15, not
+``numpy.linspace``'s 0.15000000000000002 (which rounds at each step), and
+``log:1e-3:1e3:7`` stores 0.01, not 0.009999999999999998: a point whose exact
+value is a short decimal is stored as that decimal, and ``--where nu=0.15``
+finds it.  A point with no short decimal (``0:1:4`` gives thirds) is the
+double nearest to it.  Rounding never merges two points: distinct exact values
+that would round to the same double are an :class:`~granmc.errors.InputError`.
+
+Sweep files written before this rule (``numpy.linspace`` and
+``numpy.geomspace`` values, until issue 18) still resume: :func:`legacy_digests`
+gives the definition digests such a file carries, and the store accepts them.
+The rows already there keep their old values (they differ from the new ones
+in the last bits only; ``granmc plot --where`` matches both).
 
 Gradient components
 -------------------
@@ -27,13 +46,15 @@ from __future__ import annotations
 
 import itertools
 import math
+from decimal import Decimal, localcontext
+from fractions import Fraction
 
 import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["parse_spec", "AXES", "component_names", "component_index", "product",
-           "point_seed", "grid_size"]
+__all__ = ["parse_spec", "range_values", "legacy_digests", "AXES", "component_names",
+           "component_index", "product", "point_seed", "grid_size"]
 
 AXES = "xyz"
 #: vector/matrix inputs whose entries can be addressed, with their rank
@@ -112,19 +133,96 @@ def parse_spec(name: str, text: str, kind: type = float, choices=None) -> list:
         n = int(n)
         if n == 1 and a != b:
             raise InputError(f"--{name}: a:b:1 needs a == b (one point), got {text!r}")
-        if log:
-            if a <= 0 or b <= 0:
-                raise InputError(f"--{name}: log:a:b:n needs a, b > 0, got {text!r}")
-            vals = np.geomspace(a, b, n)
-        else:
-            vals = np.linspace(a, b, n)
-        vals = [float(v) for v in vals]
+        if log and (a <= 0 or b <= 0):
+            raise InputError(f"--{name}: log:a:b:n needs a, b > 0, got {text!r}")
+        vals = range_values(name, parts[0].strip(), parts[1].strip(), n, log=log)
         if kind is int:
             if not all(v.is_integer() for v in vals):
                 raise InputError(f"--{name} must be an integer; {text!r} gives non-integral points")
             vals = [int(v) for v in vals]
         return _no_repeats(name, vals)
     return _no_repeats(name, [_number(name, p.strip(), kind) for p in text.split(",")])
+
+
+def _exact(text: str) -> Fraction:
+    """The exact rational value of a decimal number's text (``"0.1"`` -> 1/10)."""
+    try:
+        return Fraction(text)
+    except (ValueError, ZeroDivisionError):          # a spelling float() takes and Fraction not
+        return Fraction(float(text))
+
+
+def range_values(name: str, a: str, b: str, n: int, log: bool = False) -> list[float]:
+    """The points of ``a:b:n`` (or ``log:a:b:n``), each the double nearest to
+    its exact value (see "Values as written" in the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Parameter name, for error messages.
+    a, b : str
+        The endpoints as written (decimal text); both are points.
+    n : int
+        Number of points (>= 1; ``n = 1`` needs ``a == b``).
+    log : bool
+        Geometric spacing (``a, b > 0``).
+    """
+    fa, fb = _exact(a), _exact(b)
+    if n == 1:
+        return [float(fa)]
+    if not log:
+        step = (fb - fa) / (n - 1)
+        vals = [float(fa + k * step) for k in range(n)]   # Fraction -> float rounds once
+    else:
+        with localcontext() as ctx:
+            ctx.prec = 50
+            da = Decimal(fa.numerator) / Decimal(fa.denominator)
+            db = Decimal(fb.numerator) / Decimal(fb.denominator)
+            ratio = (db / da).ln()
+            vals = [float(da)] + [float(da * (ratio * k / (n - 1)).exp()) for k in range(1, n - 1)] \
+                + [float(db)]
+    if len(set(vals)) != n:
+        raise InputError(f"--{name}: {'log:' if log else ''}{a}:{b}:{n} has points closer than "
+                         f"the resolution of a double; use fewer points")
+    return vals
+
+
+def legacy_digests(definition: dict) -> set[str]:
+    """Definition digests that a sweep file written before the "values as
+    written" rule may carry for the sweep ``definition``.
+
+    Those files hold ``numpy.linspace``/``numpy.geomspace`` values; each float
+    axis of three or more points that one of them reproduces to within 1e-12
+    (relative), but not bit for bit, is replaced by it, in every combination.
+    The resulting digests name the same study (the same points up to the last
+    bits); the current digest is not among them.
+    """
+    axes = [(n, list(v)) for n, v in definition.get("axes", [])]
+    options = []
+    for _, v in axes:
+        alts = [v]
+        if len(v) >= 3 and all(isinstance(x, float) for x in v):
+            cands = [np.linspace(v[0], v[-1], len(v))]
+            if v[0] > 0 and v[-1] > 0:
+                cands.append(np.geomspace(v[0], v[-1], len(v)))
+            for c in cands:
+                c = [float(x) for x in c]
+                if c != v and c not in alts and all(
+                        abs(x - y) <= 1e-12 * max(abs(x), abs(y), 1e-300) for x, y in zip(c, v)):
+                    alts.append(c)
+        options.append(alts)
+    out = set()
+    for combo in itertools.islice(itertools.product(*options), 1, 257):   # the first is today's
+        d = dict(definition, axes=[[n, list(c)] for (n, _), c in zip(axes, combo)])
+        out.add(_digest(d))
+    return out
+
+
+def _digest(definition: dict) -> str:
+    import hashlib
+    import json
+    text = json.dumps(definition, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _no_repeats(name, vals):
@@ -214,10 +312,7 @@ class Sweep:
 
     @property
     def digest(self) -> str:
-        import hashlib
-        import json
-        text = json.dumps(self.definition(), sort_keys=True, separators=(",", ":"), allow_nan=False)
-        return hashlib.sha256(text.encode()).hexdigest()
+        return _digest(self.definition())
 
     def point(self, i: int, swept: dict | None = None) -> Point:
         if swept is None:

@@ -1,18 +1,24 @@
 """Plots of sweep files: estimates with error bars against a swept parameter,
-the closed form as a line, one line per value of a hue parameter.
+the closed form as a line, one colour per value of a hue parameter, and under
+each such panel the z-scores ``(MC - closed)/SE`` that show whether the two
+agree.
 
 Axis labels carry the paper's symbols and the units.  Units are reduced: mass
 m, diameter sigma and a time unit tau (the speed unit sigma/tau is set by T);
-``m = sigma = 1`` unless the sweep gave ``--sigma``/``--mass``.
+``m = sigma = 1`` unless the sweep gave ``--sigma``/``--mass``.  The title
+names every fixed input; points without a solution (an ``error`` row) are
+counted and marked on the x axis.
 """
 from __future__ import annotations
 
 import math
+import textwrap
 
 from ..errors import InputError
+from ..paths import check_output_path
 from .store import read_rows
 
-__all__ = ["plot_sweep", "label"]
+__all__ = ["plot_sweep", "label", "select_rows", "z_scores"]
 
 _AX = {"x": "x", "y": "y", "z": "z"}
 _STRESS = r"$m\,\sigma^{-1}\tau^{-2}$"
@@ -82,6 +88,11 @@ def _num(s):
         return s
 
 
+def _fmt(v) -> str:
+    v = _num(v)
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
 def _parse_where(where):
     out = {}
     for w in where or ():
@@ -92,20 +103,126 @@ def _parse_where(where):
     return out
 
 
+def _same(cell, want) -> bool:
+    """``--where`` equality: numbers to 1e-9 relative (so a file written before
+    grid values were rounded, holding 0.15000000000000002, matches 0.15),
+    words exactly."""
+    a, b = _num(cell), _num(want)
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isfinite(a) and math.isfinite(b)
+                          and abs(a - b) <= 1e-9 * max(abs(a), abs(b)))
+    return str(cell) == str(want)
+
+
+def select_rows(path: str, rows: list, where) -> tuple[list, list[str]]:
+    """Rows of ``path`` passing every ``--where NAME=VALUE`` filter, and one
+    line per filter saying what it matched.
+
+    Raises
+    ------
+    InputError
+        A filter names no column, or matches no row (the message lists the
+        values present), or the filters together match no row.
+    """
+    flt = _parse_where(where)
+    cols = list(rows[0]) if rows else []
+    notes = []
+    kept = rows
+    for k, v in flt.items():
+        if k not in cols:
+            raise InputError(f"--where {k}: not a column of {path}; columns: {', '.join(cols)}")
+        hit = [r for r in rows if _same(r[k], v)]
+        if not hit:
+            present = sorted({_num(r[k]) for r in rows}, key=lambda t: (str(type(t)), t))
+            shown = ", ".join(_fmt(t) for t in present[:12]) + (", ..." if len(present) > 12 else "")
+            raise InputError(f"--where {k}={v}: no row of {path} has {k} = {v} (values present: {shown})")
+        notes.append(f"--where {k}={v}: {len(hit)} of {len(rows)} rows")
+        kept = [r for r in kept if _same(r[k], v)]
+    if flt and not kept:
+        raise InputError(f"--where {' '.join(f'{k}={v}' for k, v in flt.items())}: each filter matches "
+                         f"rows of {path}, but no row matches them all")
+    if len(flt) > 1:
+        notes.append(f"together: {len(kept)} of {len(rows)} rows")
+    return kept, notes
+
+
+def z_scores(values, closed, stderr) -> list[float]:
+    """``(MC - closed)/SE`` per point; NaN where SE is missing, zero or not finite."""
+    out = []
+    for v, c, s in zip(values, closed, stderr):
+        ok = all(isinstance(t, float) and math.isfinite(t) for t in (v, c, s)) and s > 0
+        out.append((v - c) / s if ok else math.nan)
+    return out
+
+
+#: fixed inputs named in the title, in this order (base keys of the runners)
+_TITLE_KEYS = ("nu", "e", "alpha", "T", "shear", "grad_u", "grad_T", "grad_nu", "L", "U", "Q",
+               "Q_bottom", "Q_top", "N", "gravity", "density", "rho_bar", "closure", "g0", "nu_max",
+               "f2", "sigma", "mass")
+_TITLE_SYMBOL = {"nu": "ν", "e": "e", "alpha": "α", "T": "T", "shear": "∂u_x/∂z", "L": "L", "U": "U",
+                 "Q": "Q", "Q_bottom": "Q_bottom", "Q_top": "Q_top", "N": "N", "gravity": "G",
+                 "rho_bar": "ρ̄", "nu_max": "ν_max", "sigma": "σ", "mass": "m", "gamma": "γ",
+                 "S_over_N": "S/N", "lambda": "λ"}
+
+
+def _fixed_inputs(definition: dict, flt: dict, x: str, hue) -> list[str]:
+    base = definition.get("base", {})
+    swept = {n for n, _ in definition.get("axes", [])}
+    items = []
+    for k in _TITLE_KEYS:
+        if k in swept or k in (x, hue):
+            continue
+        v = base.get(k)
+        if v is None or (k.startswith("grad_") and str(v).replace(" ", "") in ("0,0,0", "0,0,0,0,0,0,0,0,0")):
+            continue
+        if k in ("sigma", "mass") and _num(v) == 1.0:
+            continue
+        items.append(f"{_TITLE_SYMBOL.get(k, k)} = {_fmt(v)}")
+    for k, v in flt.items():
+        items.append(f"{_TITLE_SYMBOL.get(k, k)} = {v}")
+    acc = []
+    if base.get("samples") is not None and base.get("rtol") is None:
+        acc.append(f"{_fmt(base['samples'])} samples per point")
+    if base.get("rtol") is not None:
+        acc.append(f"rtol {_fmt(base['rtol'])}")
+    if base.get("mc_rtol") is not None:
+        acc.append(f"MC closure rtol {_fmt(base['mc_rtol'])}")
+    return items + acc
+
+
 def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
-               out: str | None = None, title: str | None = None) -> str:
+               out: str | None = None, title: str | None = None, log=None) -> str:
     """Draw ``ys`` against ``x`` from the sweep file ``path`` into ``out`` (PNG).
 
-    Each output column ``Y`` is drawn with error bars from ``Y_stderr`` when
-    the file has one, and its closed form ``Y_closed`` as a line when it has
-    one; one colour per value of ``hue``.  Every other swept parameter must be
-    fixed by ``where`` (``["e=0.8", ...]``), so that no two points share an x.
+    Each output column ``Y`` is drawn with error bars (one standard error)
+    from ``Y_stderr`` when the file has one, and its closed form ``Y_closed``
+    as a line when it has one, with a panel of z-scores
+    ``(Y - Y_closed)/Y_stderr`` under it (bands at 1 and 2).  Without a closed
+    form the points are joined by lines.  One colour per value of ``hue``.
+    Every other swept parameter must be fixed by ``where``
+    (``["e=0.8", ...]``), so that no two points share an x.  Rows with an
+    error (no solution) are counted in the title and marked on the x axis.
+
+    Parameters
+    ----------
+    log : callable, optional
+        Called with one line per note (what each ``where`` filter matched, the
+        points without a solution); the CLI prints them on stderr.
 
     Returns
     -------
     str
         The figure path.
+
+    Raises
+    ------
+    InputError
+        ``out`` cannot be written (checked before any work), a column is
+        missing, a filter matches nothing, or no row is without an error.
     """
+    if out is None:
+        out = str(path).rsplit(".", 1)[0] + ".png"
+    check_output_path("--out", out)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -118,10 +235,7 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
         if c not in cols:
             raise InputError(f"{c!r} is not a column of {path}; columns: {', '.join(cols)}")
     flt = _parse_where(where)
-    for k, v in flt.items():
-        if k not in cols:
-            raise InputError(f"--where {k}: not a column of {path}")
-    rows = [r for r in rows if all(_num(r[k]) == _num(v) for k, v in flt.items())]
+    rows, notes = select_rows(path, rows, where)
     swept = [n for n, _ in definition.get("axes", [])]
     swept_cols = [n if n in cols else f"{n}_input" for n in swept]
     others = [c for c in swept_cols if c not in (x, hue) and c not in flt
@@ -129,40 +243,87 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     if others:
         raise InputError(f"the sweep also varies {', '.join(others)}: use one as --hue or fix it "
                          f"with --where NAME=VALUE")
+    failed = [r for r in rows if r.get("error")]
     groups: dict = {}
     for r in rows:
-        if r.get("error"):
-            continue
-        groups.setdefault(_num(r[hue]) if hue else None, []).append(r)
+        if not r.get("error"):
+            groups.setdefault(_num(r[hue]) if hue else None, []).append(r)
     if not groups:
-        raise InputError(f"{path}: no row without an error to plot")
-    fig, axes = plt.subplots(len(ys), 1, sharex=True, figsize=(6.4, 1.0 + 3.0 * len(ys)), squeeze=False)
+        first = failed[0]
+        raise InputError(f"{path}: every one of the {len(rows)} rows "
+                         f"{'matching --where ' if flt else ''}has an error (no solution), e.g. "
+                         f"point {first['point']}: {first['error']}")
+    if failed:
+        where_bad = ", ".join(f"{_short_plain(x)} = {_fmt(r[x])}"
+                              + (f" ({_short_plain(hue)} = {_fmt(r[hue])})" if hue else "")
+                              for r in failed[:6]) + (", ..." if len(failed) > 6 else "")
+        notes.append(f"no solution at {len(failed)} of {len(rows)} points: {where_bad}")
+    if log is not None:
+        for n in notes:
+            log(n)
+
+    has_se = {y: y + "_stderr" in cols and any(
+        isinstance(_num(r[y + "_stderr"]), float) and math.isfinite(_num(r[y + "_stderr"]))
+        and _num(r[y + "_stderr"]) > 0 for rs in groups.values() for r in rs) for y in ys}
+    has_closed = {y: y + "_closed" in cols for y in ys}
+    panels = []                                   # (kind, y)
+    for y in ys:
+        panels.append(("main", y))
+        if has_se[y] and has_closed[y]:
+            panels.append(("z", y))
+    ratios = [3.0 if k == "main" else 1.3 for k, _ in panels]
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False,
+                             figsize=(6.8, 1.3 + sum(ratios)), gridspec_kw={"height_ratios": ratios})
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    order = sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))
     xs_all = []
-    for ax, y in zip(axes[:, 0], ys):
-        closed = False
-        for k, (h, rs) in enumerate(sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))):
+    for ax, (kind, y) in zip(axes[:, 0], panels):
+        zmax, zn = 0.0, 0
+        for k, (h, rs) in enumerate(order):
             rs = sorted(rs, key=lambda r: _num(r[x]))
             xs = [_num(r[x]) for r in rs]
             xs_all += xs
             vs = [_num(r[y]) for r in rs]
-            se = [_num(r[y + "_stderr"]) for r in rs] if y + "_stderr" in cols else None
+            se = [_num(r[y + "_stderr"]) for r in rs] if has_se[y] else None
             c = colors[k % len(colors)]
-            tag = (f"{_short(hue)} = {h:g}" if isinstance(h, float) else f"{_short(hue)} = {h}") if hue else (
-                "MC ± SE")
-            have_se = se is not None and any(isinstance(s, float) and math.isfinite(s) for s in se)
-            ax.errorbar(xs, vs, yerr=se if have_se else None, fmt="o", ms=4, capsize=3, color=c,
-                        label=tag if hue or have_se else _short(y))
-            if y + "_closed" in cols:
-                ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.3)
-                closed = True
-        if closed:
-            ax.plot([], [], "-", color="0.4", lw=1.3, label="closed form (40)-(42)")
-            if hue:
-                ax.errorbar([], [], yerr=[], fmt="o", ms=4, capsize=3, color="0.4", label="MC ± SE")
-        ax.set_ylabel(label(y))
+            tag = f"{_short(hue)} = {_fmt(h)}" if hue else None
+            if kind == "z":
+                z = z_scores(vs, [_num(r[y + "_closed"]) for r in rs], se)
+                ax.plot(xs, z, "o-", ms=3.5, lw=0.8, color=c, zorder=3)
+                fz = [abs(t) for t in z if math.isfinite(t)]
+                zmax, zn = max([zmax, *fz]), zn + len(fz)
+                continue
+            if has_closed[y]:
+                ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.2, zorder=2,
+                        label=(f"{tag}: closed form (40)-(42)" if tag else "closed form (40)-(42)"))
+            # bars drawn above small open markers, with caps, so that an SE
+            # larger than the marker is seen; points joined when there is no
+            # closed-form line to guide the eye
+            ax.errorbar(xs, vs, yerr=se if has_se[y] else None, fmt="o" if has_closed[y] else "o-",
+                        ms=3.5, mfc="white", mew=1.0, lw=0.8, elinewidth=1.2, capsize=3.5,
+                        barsabove=True, color=c, zorder=3,
+                        label=(f"{tag}: MC ± 1 SE" if tag else "MC ± 1 SE") if has_se[y] else (
+                            tag or "solution"))
+        if kind == "z":
+            ax.axhspan(-2, 2, color="0.92", zorder=0)
+            ax.axhspan(-1, 1, color="0.84", zorder=0)
+            ax.axhline(0, color="0.3", lw=0.8, zorder=1)
+            lim = max(3.0, 1.15 * zmax)
+            ax.set_ylim(-lim, lim)
+            ax.set_ylabel("z = (MC − closed)/SE", fontsize=8)
+            ax.text(0.01, 0.95, f"{_short(y)}: max |z| = {zmax:.2g} over {zn} points "
+                    f"(shaded: |z| < 1, < 2)", transform=ax.transAxes, fontsize=7, va="top")
+        else:
+            ax.set_ylabel(label(y))
+            ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
+        if failed:
+            fx = [_num(r[x]) for r in failed]
+            ax.plot(fx, [0.03] * len(fx), "x", color="tab:red", ms=7, mew=1.6, clip_on=False,
+                    transform=ax.get_xaxis_transform(), zorder=4,
+                    label=f"no solution ({len(failed)})" if kind == "main" else None)
+            if kind == "main":
+                ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
     xa = axes[-1, 0]
     xa.set_xlabel(label(x))
     fx = [v for v in xs_all if isinstance(v, float) and math.isfinite(v)]
@@ -170,12 +331,24 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
         xa.set_xscale("log")
     base = definition.get("base", {})
     reduced = base.get("sigma", 1.0) in (1.0, None) and base.get("mass", 1.0) in (1.0, None)
-    fixed = ", ".join(f"{k}={v}" for k, v in flt.items())
-    fig.suptitle(title or (f"granmc sweep ({definition.get('kind')})" + (f": {fixed}" if fixed else "")
-                           + ("; reduced units m = σ = 1" if reduced else "")), fontsize=10)
+    if title is None:
+        what = ", ".join(_short_plain(y) for y in ys)
+        head = (f"granmc sweep ({definition.get('kind')}): {what} against {_short_plain(x)}"
+                + (f", one colour per {_short_plain(hue)}" if hue else ""))
+        fixed = _fixed_inputs(definition, flt, x, hue)
+        tail = ("fixed: " + ", ".join(fixed) if fixed else "") + (
+            "; reduced units m = σ = 1" if reduced else "")
+        lines = [head] + textwrap.wrap(tail, 95)
+        if failed:
+            lines.append(notes[-1])
+        title = "\n".join(lines)
+    fig.suptitle(title, fontsize=8.5)
     fig.tight_layout()
-    if out is None:
-        out = str(path).rsplit(".", 1)[0] + ".png"
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _short_plain(name: str) -> str:
+    """A column's symbol in plain text (for titles and notes)."""
+    return _TITLE_SYMBOL.get(name, name)
