@@ -1,8 +1,10 @@
 """granmc plot: a PNG from a sweep file, read back; the missing-matplotlib message."""
+import math
 import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from granmc.cli import main
@@ -85,3 +87,182 @@ def test_plot_parquet(tmp_path):
     fig = tmp_path / "p.png"
     assert main(["plot", str(out), "--x", "e", "--y", "gamma", "--out", str(fig)]) == 0
     assert mpl_image.imread(str(fig)).shape[0] > 100
+
+
+# ---------------------------------------------------------------- issue 18: readable figures
+def _keep_figure(monkeypatch):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    saved = {}
+    monkeypatch.setattr(plt, "close", lambda fig: saved.setdefault("fig", fig))
+    return saved
+
+
+def test_sweep_title_names_fixed_inputs_and_z_panel(state_csv, tmp_path, monkeypatch):
+    from granmc.sweeps import plotting
+    saved = _keep_figure(monkeypatch)
+    plotting.plot_sweep(str(state_csv), "nu", ["P_xz", "gamma"], where=["e=0.9"], out=str(tmp_path / "t.png"))
+    fig = saved["fig"]
+    title = fig._suptitle.get_text()
+    for s in ("α = 1", "T = 1", "∂u_x/∂z = 0.1", "e = 0.9", "20000 samples", "m = σ = 1"):
+        assert s in title, (s, title)
+    main_p, z_p, main_g, z_g = fig.axes                   # a z panel under each estimate
+    assert "SE" in z_p.get_ylabel() and "SE" in z_g.get_ylabel()
+    assert "max |z|" in z_p.texts[0].get_text()
+    # error bars above the markers, with caps (the errorbar containers)
+    bars = [c for c in main_p.containers if type(c).__name__ == "ErrorbarContainer"]
+    assert bars and all(c.has_yerr and len(c[1]) == 2 for c in bars)      # caps on both ends
+    # the z values drawn are (MC - closed)/SE of the file's rows
+    from granmc.sweeps.store import read_rows
+    rows = [r for r in read_rows(str(state_csv))[1] if r["e"] == "0.9"]
+    want = sorted((float(r["nu"]), (float(r["P_xz"]) - float(r["P_xz_closed"])) / float(r["P_xz_stderr"]))
+                  for r in rows)
+    line = z_p.lines[0]
+    got = sorted(zip(line.get_xdata(), line.get_ydata()))
+    assert np.allclose(got, want, rtol=1e-12)
+
+
+def test_z_scores():
+    from granmc.sweeps.plotting import z_scores
+    z = z_scores([1.0, 2.0, 3.0, 4.0], [0.5, 2.0, 3.0, math.nan], [0.25, 0.0, math.nan, 1.0])
+    assert z[0] == 2.0 and all(math.isnan(t) for t in z[1:])
+
+
+def test_couette_plot_counts_points_without_solution(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "c.csv"
+    assert main(["sweep", "--base", "couette", "--e", "0.7:1:4", "--alpha", "0,1", "--L", "20",
+                 "--U", "5", "--Q", "0", "--N", "1", "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    capsys.readouterr()
+    assert main(["plot", str(out), "--x", "e", "--y", "S_over_N", "--hue", "alpha",
+                 "--out", str(tmp_path / "c.png")]) == 0
+    err = capsys.readouterr().err
+    assert "no solution at 2 of 8 points: e = 1 (α = 0), e = 1 (α = 1)" in err
+    from granmc.sweeps import plotting
+    saved = _keep_figure(monkeypatch)
+    plotting.plot_sweep(str(out), "e", ["S_over_N"], hue="alpha", out=str(tmp_path / "d.png"))
+    (ax,) = saved["fig"].axes                              # no closed form: no z panel
+    assert "no solution at 2 of 8" in saved["fig"]._suptitle.get_text()
+    assert any("no solution (2)" in t.get_text() for t in ax.get_legend().get_texts())
+    joined = [ln for ln in ax.lines if ln.get_linestyle() == "-" and len(ln.get_xdata()) == 3]
+    assert len(joined) == 2                                # the solutions joined, one line per alpha
+    # every row without a solution: a message of its own, not "no row matched"
+    assert main(["plot", str(out), "--x", "alpha", "--y", "S_over_N", "--where", "e=1",
+                 "--out", str(tmp_path / "e.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "every one of the 2 rows matching --where has an error" in err and "\n" not in err
+
+
+def test_where_says_what_it_matched(state_csv, tmp_path, capsys):
+    assert main(["plot", str(state_csv), "--x", "nu", "--y", "P_xz", "--where", "e=0.9",
+                 "--out", str(tmp_path / "w.png")]) == 0
+    assert "--where e=0.9: 3 of 6 rows" in capsys.readouterr().err
+    assert main(["plot", str(state_csv), "--x", "e", "--y", "P_xz", "--where", "nu=0.25",
+                 "--out", str(tmp_path / "w.png")]) == 0
+    assert "--where nu=0.25: 2 of 6 rows" in capsys.readouterr().err
+    assert main(["plot", str(state_csv), "--x", "e", "--y", "P_xz", "--where", "nu=0.15",
+                 "--out", str(tmp_path / "w.png")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no row of" in err and "has nu = 0.15 (values present: 0.1, 0.25, 0.4)" in err and "\n" not in err
+
+
+def test_where_matches_a_rounded_grid_value(tmp_path, capsys):
+    """0.05:0.25:5 used to store 0.15000000000000002: --where nu=0.15 matched nothing."""
+    out = tmp_path / "r.csv"
+    assert main(["sweep", "--nu", "0.05:0.25:5", "--e", "0.8", "--shear", "0.1", "--samples", "5000",
+                 "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    from granmc.sweeps.store import read_rows
+    assert [r["nu"] for r in read_rows(str(out))[1]] == ["0.05", "0.1", "0.15", "0.2", "0.25"]
+    capsys.readouterr()
+    assert main(["plot", str(out), "--x", "nu", "--y", "gamma", "--where", "nu=0.15",
+                 "--out", str(tmp_path / "r.png")]) == 0
+    assert "--where nu=0.15: 1 of 5 rows" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("flag", ["--out"])
+def test_plot_missing_folder_is_input_error_exit_2(state_csv, tmp_path, capsys, flag):
+    bad = tmp_path / "nodir" / "x.png"
+    assert main(["plot", str(state_csv), "--x", "nu", "--y", "P_xz", "--hue", "e", flag, str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(f"--out {bad}: directory {bad.parent} does not exist") and "\n" not in err
+
+
+def test_output_path_checked_before_any_work(tmp_path, monkeypatch):
+    """plot_sweep and plot_profiles refuse a missing folder before they read
+    or import anything (a missing sweep file is not even opened)."""
+    import sys as _sys
+    from granmc.errors import InputError
+    from granmc.flow.plotting import plot_profiles
+    from granmc.sweeps.plotting import plot_sweep
+    monkeypatch.setitem(_sys.modules, "matplotlib", None)
+    with pytest.raises(InputError, match="directory .* does not exist"):
+        plot_sweep(str(tmp_path / "no.csv"), "nu", ["P_xz"], out=str(tmp_path / "nodir" / "x.png"))
+    with pytest.raises(InputError, match=r"^--plot .*: directory .* does not exist"):
+        plot_profiles(None, str(tmp_path / "nodir" / "s.png"))
+    with pytest.raises(InputError, match="is a directory"):
+        plot_profiles(None, str(tmp_path))
+
+
+def test_shear_plot_missing_folder_exit_2(tmp_path, capsys):
+    bad = tmp_path / "nodir" / "s.png"
+    assert main(["shear", "--e", "0.9", "--L", "10", "--U", "1", "--Q", "0.001", "--N", "0.05",
+                 "--points", "41", "--plot", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "does not exist" in err and "\n" not in err
+
+
+def _profile_fig(res, tmp_path, monkeypatch):
+    from granmc.flow.plotting import plot_profiles
+    saved = _keep_figure(monkeypatch)
+    plot_profiles(res, str(tmp_path / "p.png"))
+    return saved["fig"]
+
+
+def test_profile_labels_units_title_and_packing(tmp_path, monkeypatch):
+    from granmc.flow.closures import ClosedFormClosure
+    from granmc.flow.shear import solve_couette
+    res = solve_couette(ClosedFormClosure(0.9, 1.0), L=20, U=1, Q=0.002, N=1, points=81)
+    fig = _profile_fig(res, tmp_path, monkeypatch)
+    u, T, nu = fig.axes
+    assert r"[$\sigma$]" in u.get_ylabel() and r"$\sigma\,\tau^{-1}$" in u.get_xlabel()
+    assert r"$\sigma^2\tau^{-2}$" in T.get_xlabel() and "solid fraction" in nu.get_xlabel()
+    title = fig._suptitle.get_text()
+    assert "λ (61) = " in title and "lambda=" not in title
+    for s in ("closure 'closed'", "e = 0.9", "α = 1", "L = 20", "U = 1", "Q = 0.002", "N = 1", "m = σ = 1"):
+        assert s in title, s
+    assert res.nu.max() > 0.64                              # this case passes random close packing
+    assert any(ln.get_xdata()[0] == 0.64 for ln in nu.lines)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any("random close packing" in t for t in legend)
+    assert any("denser than random close packing" in t for t in legend)
+
+
+def test_profile_gravity_marks_g0_nu_max(tmp_path, monkeypatch):
+    from granmc.flow.closures import ClosedFormClosure
+    from granmc.flow.shear import solve_couette, solve_couette_gravity
+    g = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), L=20, U=1, N=1, G=0.002, Q_bottom=0.001,
+                              Q_top=0.002, density="full", points=81)
+    fig = _profile_fig(g, tmp_path, monkeypatch)
+    title = fig._suptitle.get_text()
+    assert "gravity" in title and "G = 0.002 (full density)" in title and "ρ̄ = " in title
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any("carnahan-starling diverges: ν_max = 1" in t for t in legend)   # nu reaches 0.88
+    # a dilute profile far from both limits marks neither
+    dil = solve_couette(ClosedFormClosure(0.9, 1.0), L=10, U=1, Q=0.001, N=0.05, points=41)
+    assert dil.nu.max() < 0.49
+    fig = _profile_fig(dil, tmp_path, monkeypatch)
+    assert not any("packing" in t.get_text() for t in fig.legends[0].get_texts())
+
+
+@pytest.mark.parametrize("nu_max, want", [(0.64, "random close packing ν = 0.64 = ν_max of g0 lun-savage"),
+                                          (0.63, "g0 lun-savage diverges: ν_max = 0.63")])
+def test_profile_marks_lun_savage_nu_max(tmp_path, monkeypatch, nu_max, want):
+    from granmc.flow.closures import make_closure
+    from granmc.flow.shear import solve_couette_gravity
+    lun = make_closure("lun", 0.9, g0="lun-savage", nu_max=nu_max)
+    g = solve_couette_gravity(lun, L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002,
+                              density="full", points=81)
+    fig = _profile_fig(g, tmp_path, monkeypatch)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert want in legend, legend
+    assert "closure 'lun' (Lun et al. (1984))" in fig._suptitle.get_text()

@@ -14,9 +14,9 @@ nearest double: ``a + k (b - a)/(n - 1)`` in rational arithmetic from the
 decimal text of ``a`` and ``b`` (``a (b/a)^(k/(n-1))`` in 50-digit decimal
 arithmetic for ``log:``).  So ``0.1:0.2:3`` stores 0.15, not
 ``numpy.linspace``'s 0.15000000000000002 (which rounds at each step), and
-``log:1e-3:1e3:7`` stores 0.01, not 0.009999999999999998: a point whose exact
-value is a short decimal is stored as that decimal, and ``--where nu=0.15``
-finds it.  A point with no short decimal (``0:1:4`` gives thirds) is the
+``log:2:32:5`` stores 8, not ``numpy.geomspace``'s 7.999999999999999: a point
+whose exact value is a short decimal is stored as that decimal, and
+``--where nu=0.15`` finds it.  A point with no short decimal (``0:1:4`` gives thirds) is the
 double nearest to it.  Rounding never merges two points: distinct exact values
 that would round to the same double are an :class:`~granmc.errors.InputError`.
 
