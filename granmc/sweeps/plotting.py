@@ -182,7 +182,9 @@ def _fixed_inputs(definition: dict, flt: dict, x: str, hue) -> list[str]:
         items.append(f"{_TITLE_SYMBOL.get(k, k)} = {v}")
     acc = []
     if base.get("samples") is not None and base.get("rtol") is None:
-        acc.append(f"{_fmt(base['samples'])} samples per point")
+        n = _num(base["samples"])
+        acc.append(f"{int(n):,} samples per point" if isinstance(n, float) and n.is_integer()
+                   else f"{_fmt(n)} samples per point")
     if base.get("rtol") is not None:
         acc.append(f"rtol {_fmt(base['rtol'])}")
     if base.get("mc_rtol") is not None:
@@ -315,6 +317,17 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
                     f"(shaded: |z| < 1, < 2)", transform=ax.transAxes, fontsize=7, va="top")
         else:
             ax.set_ylabel(label(y))
+            if has_se[y]:
+                # say so when every bar hides inside its marker (a legend
+                # entry, which never covers a point), rather than leave the
+                # reader wondering whether there are any
+                pairs = [(_num(r[y]), _num(r[y + "_stderr"])) for rs in groups.values() for r in rs]
+                pairs = [(v, e) for v, e in pairs if isinstance(v, float) and isinstance(e, float)
+                         and math.isfinite(v) and math.isfinite(e)]
+                lo, hi = ax.get_ylim()
+                if pairs and max(e for _, e in pairs) < 0.01 * (hi - lo):
+                    rel = max((e / abs(v) for v, e in pairs if v != 0), default=math.nan)
+                    ax.plot([], [], " ", label=f"bars smaller than markers: SE/|value| ≤ {100 * rel:.2g} %")
             ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
         if failed:
             fx = [_num(r[x]) for r in failed]
