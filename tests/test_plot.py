@@ -105,7 +105,7 @@ def test_sweep_title_names_fixed_inputs_and_z_panel(state_csv, tmp_path, monkeyp
     plotting.plot_sweep(str(state_csv), "nu", ["P_xz", "gamma"], where=["e=0.9"], out=str(tmp_path / "t.png"))
     fig = saved["fig"]
     title = fig._suptitle.get_text()
-    for s in ("α = 1", "T = 1", "∂u_x/∂z = 0.1", "e = 0.9", "20000 samples", "m = σ = 1"):
+    for s in ("α = 1", "T = 1", "∂u_x/∂z = 0.1", "e = 0.9", "20,000 samples per point", "m = σ = 1"):
         assert s in title, (s, title)
     main_p, z_p, main_g, z_g = fig.axes                   # a z panel under each estimate
     assert "SE" in z_p.get_ylabel() and "SE" in z_g.get_ylabel()

@@ -12,7 +12,6 @@ counted and marked on the x axis.
 from __future__ import annotations
 
 import math
-import textwrap
 
 from ..errors import InputError
 from ..paths import check_output_path
@@ -349,9 +348,9 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
         head = (f"granmc sweep ({definition.get('kind')}): {what} against {_short_plain(x)}"
                 + (f", one colour per {_short_plain(hue)}" if hue else ""))
         fixed = _fixed_inputs(definition, flt, x, hue)
-        tail = ("fixed: " + ", ".join(fixed) if fixed else "") + (
-            "; reduced units m = σ = 1" if reduced else "")
-        lines = [head] + textwrap.wrap(tail, 95)
+        items = ([f"fixed: {fixed[0]}", *fixed[1:]] if fixed else []) + (
+            ["reduced units m = σ = 1"] if reduced else [])
+        lines = [head] + _wrap_items(items, 95)
         if failed:
             lines.append(notes[-1])
         title = "\n".join(lines)
@@ -360,6 +359,19 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _wrap_items(items, width: int) -> list[str]:
+    """Lines of ``", "``-joined items, broken between items only."""
+    lines, cur = [], ""
+    for it in items:
+        nxt = f"{cur}, {it}" if cur else it
+        if cur and len(nxt) > width:
+            lines.append(cur + ",")
+            cur = it
+        else:
+            cur = nxt
+    return lines + ([cur] if cur else [])
 
 
 def _short_plain(name: str) -> str:
