@@ -2,7 +2,6 @@
 exact value rounded once, never two points merged; files written with the old
 numpy.linspace values still resume."""
 import math
-import os
 from decimal import Decimal
 from fractions import Fraction
 
@@ -135,3 +134,19 @@ def test_old_file_of_another_sweep_still_refused(tmp_path, capsys):
     out, _ = _old_file(tmp_path)
     rc = main(["sweep", "--e", "0.7:0.9:6", *COUETTE, "--out", str(out)])
     assert rc == 2 and "different sweep" in capsys.readouterr().err
+
+
+def test_old_unrounded_parquet_file_is_recognised(tmp_path):
+    pytest.importorskip("pyarrow")
+    from granmc.cli.sweep import build_sweep
+    out = tmp_path / "old.parquet"
+    new = build_sweep(["--e", "0.7:0.95:6", *COUETTE, "--out", str(out)])[0]
+    old = Sweep(new.kind, new.base, [(n, np.linspace(0.7, 0.95, 6).tolist() if n == "e" else v)
+                                     for n, v in new.axes], new.seed)
+    assert old.digest != new.digest
+    run_sweep(old, str(out), workers=1, quiet=True)
+    rep = run_sweep(new, str(out), workers=1, quiet=True)       # a rerun with today's values
+    assert (rep.skipped, rep.computed) == (12, 0)
+    other = Sweep(new.kind, dict(new.base, U=4.0), new.axes, new.seed)
+    with pytest.raises(SweepMismatchError):
+        run_sweep(other, str(out), workers=1, quiet=True)
