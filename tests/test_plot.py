@@ -266,3 +266,15 @@ def test_profile_marks_lun_savage_nu_max(tmp_path, monkeypatch, nu_max, want):
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert want in legend, legend
     assert "closure 'lun' (Lun et al. (1984))" in fig._suptitle.get_text()
+
+
+def test_profile_draws_propagated_se_band(tmp_path, monkeypatch):
+    from granmc.flow.closures import ClosedFormClosure
+    from granmc.flow.shear import solve_couette
+    res = solve_couette(ClosedFormClosure(0.9, 1.0), L=10, U=1, Q=0.001, N=0.05, points=41)
+    res.stderr = {"S_over_N": 0.001, "T": 0.05 * res.T, "u": 0.01 + 0 * res.u, "nu": 0.01 + 0 * res.nu}
+    fig = _profile_fig(res, tmp_path, monkeypatch)
+    assert all(len(a.collections) == 1 for a in fig.axes)           # one band per profile
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "± 1 SE (MC closure)" in legend and "S/N = " in fig._suptitle.get_text()
+    assert " ± 0.001" in fig._suptitle.get_text()
