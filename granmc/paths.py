@@ -1,9 +1,8 @@
-"""Output paths: the one check every command runs before it starts work.
+"""Output paths: refuse one that cannot be written before any work is done.
 
-An output file in a folder that does not exist (or a path that is a folder)
-is bad input, reported as one line naming the flag -- the same line for every
-command (``--out nodir/x.csv: directory /abs/nodir does not exist``), so the
-CLI exits with status 2 instead of failing at the end of a long run.
+Base layer.  Every command that writes a file (``--out``, ``--plot``, a
+scene's ``plot``) calls :func:`check_output_path` first, so a missing folder
+is bad input (exit 2, one line), never an internal error after the work.
 """
 from __future__ import annotations
 
@@ -14,30 +13,13 @@ from .errors import InputError
 __all__ = ["check_output_path"]
 
 
-def check_output_path(flag: str, path) -> str:
-    """Return ``path`` as a string if a file can be created there, else raise.
-
-    Parameters
-    ----------
-    flag : str
-        The flag or key that gave the path (``"--out"``, ``"--plot"``), named
-        in the message.
-    path : str or os.PathLike
-        The output file.
-
-    Raises
-    ------
-    InputError
-        The parent folder does not exist, is not writable, or ``path`` is a folder.
-    """
+def check_output_path(name: str, path) -> str:
+    """Return ``path`` if its folder exists and it is not a folder itself;
+    else raise :class:`~granmc.errors.InputError` naming ``name``."""
     p = os.fspath(path)
-    if not p:
-        raise InputError(f"{flag}: empty path")
     d = os.path.dirname(os.path.abspath(p))
     if not os.path.isdir(d):
-        raise InputError(f"{flag} {p}: directory {d} does not exist")
+        raise InputError(f"{name} {p}: directory {d} does not exist")
     if os.path.isdir(p):
-        raise InputError(f"{flag} {p}: is a directory, not a file")
-    if not os.access(d, os.W_OK):
-        raise InputError(f"{flag} {p}: directory {d} is not writable")
+        raise InputError(f"{name} {p}: is a directory, not a file")
     return p
