@@ -164,15 +164,40 @@ _TITLE_SYMBOL = {"nu": "ν", "e": "e", "alpha": "α", "T": "T", "shear": "∂u_x
                  "S_over_N": "S/N", "lambda": "λ"}
 
 
+def _all_zero(v) -> bool:
+    """A gradient given as text ``"0,0,0"`` or as nested lists, all zero."""
+    if isinstance(v, str):
+        parts = [t for t in v.replace(";", ",").replace("[", "").replace("]", "").split(",") if t.strip()]
+    elif isinstance(v, (list, tuple)):
+        parts = [t for row in v for t in (row if isinstance(row, (list, tuple)) else [row])]
+    else:
+        parts = [v]
+    try:
+        return all(float(t) == 0.0 for t in parts)
+    except (TypeError, ValueError):
+        return False
+
+
+def _defaults(kind) -> dict:
+    """Scalar defaults of a kind's inputs (a definition holds only what was given)."""
+    try:
+        from .runners import get
+        inputs = get(kind).spec.inputs
+    except Exception:                  # a kind without a spec (registered by a user), or none
+        return {}
+    return {i.dest: i.default for i in inputs
+            if isinstance(i.default, (int, float, str)) and not isinstance(i.default, bool)}
+
+
 def _fixed_inputs(definition: dict, flt: dict, x: str, hue) -> list[str]:
-    base = definition.get("base", {})
+    base = {**_defaults(definition.get("kind")), **definition.get("base", {})}
     swept = {n for n, _ in definition.get("axes", [])}
     items = []
     for k in _TITLE_KEYS:
         if k in swept or k in (x, hue):
             continue
         v = base.get(k)
-        if v is None or (k.startswith("grad_") and str(v).replace(" ", "") in ("0,0,0", "0,0,0,0,0,0,0,0,0")):
+        if v is None or (k.startswith("grad_") and _all_zero(v)):
             continue
         if k in ("sigma", "mass") and _num(v) == 1.0:
             continue
@@ -186,7 +211,7 @@ def _fixed_inputs(definition: dict, flt: dict, x: str, hue) -> list[str]:
                    else f"{_fmt(n)} samples per point")
     if base.get("rtol") is not None:
         acc.append(f"rtol {_fmt(base['rtol'])}")
-    if base.get("mc_rtol") is not None:
+    if base.get("mc_rtol") is not None and base.get("closure") == "mc":
         acc.append(f"MC closure rtol {_fmt(base['mc_rtol'])}")
     return items + acc
 
