@@ -165,9 +165,8 @@ def run(a) -> int:
     if sweep is None:
         print(_help(own))
         return 0
-    d = os.path.dirname(os.path.abspath(own["out"]))
-    if not os.path.isdir(d):
-        raise UsageError(f"--out {own['out']}: directory {d} does not exist")
+    from ..paths import check_output_path
+    check_output_path("--out", own["out"])
     workers = _int("--workers", own["workers"], 1) if own["workers"] is not None else None
     threads = _int("--threads", own["threads"], 1) if own["threads"] is not None else None
     try:

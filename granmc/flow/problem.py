@@ -176,7 +176,7 @@ class ShearProblem(Problem):
         d = res.to_dict()
         if "plot" in sc:
             from ..flow.plotting import plot_profiles
-            plot_profiles(res, sc["plot"])
+            plot_profiles(res, sc["plot"], flag="plot")
         grav = "gravity" in sc
         if grav:
             problem = (f"gravity G = {sc['gravity']:g}, {sc['density']} density"
