@@ -1,4 +1,4 @@
-"""Scene kind dem-shear (granmc.scenes.dem): granmc run on a small LAMMPS case."""
+"""Scene kind dem-shear (granmc.dem.problem): granmc run on a small LAMMPS case."""
 import json
 import pathlib
 
@@ -61,7 +61,7 @@ def test_g0_and_alpha_reach_the_predictions(tmp_path, monkeypatch, capsys):
     """The scene's g0 and alpha are the closures' (without running LAMMPS)."""
     from granmc.dem import closure_set
     from granmc.scenes import load_resolved
-    from granmc.scenes.dem import make_case
+    from granmc.dem.problem import make_case
     p = tmp_path / "s.toml"
     p.write_text('kind = "dem-shear"\nnu = 0.5\ne = 0.8\nalpha = 0.5\ng0 = "lun-savage"\n')
     sc = load_resolved(p)

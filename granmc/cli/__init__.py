@@ -71,11 +71,28 @@ def _not_converged(exc, args) -> int:
     return EXIT_NOT_CONVERGED
 
 
+def _unrecognized(parser, args, extra) -> str:
+    """``unrecognized arguments: ...`` with the nearest flag of the subcommand."""
+    import difflib
+    sub = next((a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None)
+    cmd = sub.choices.get(getattr(args, "command", None)) if sub else None
+    flags = [s for a in (cmd or parser)._actions for s in a.option_strings]
+    hints = []
+    for b in extra:
+        if b.startswith("-"):
+            near = difflib.get_close_matches(b.split("=")[0], flags, n=1, cutoff=0.6)
+            if near:
+                hints.append(f"did you mean {near[0]}?")
+    return "unrecognized arguments: " + " ".join(extra) + (f" ({'; '.join(hints)})" if hints else "")
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = None
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            raise UsageError(_unrecognized(parser, args, extra))
         if not getattr(args, "func", None):
             parser.print_help()
             return EXIT_USAGE

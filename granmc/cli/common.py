@@ -8,7 +8,6 @@ of them, and nothing heavy (``granmc --help`` imports it).
 from __future__ import annotations
 
 import argparse
-import difflib
 import json
 import sys
 
@@ -31,20 +30,10 @@ class UsageError(InputError):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors, and "did you mean" for a mistyped flag."""
+    """argparse with one-line errors (:func:`granmc.cli.main` adds "did you mean" for a
+    mistyped flag)."""
 
     def error(self, message):  # argparse would print usage + exit 2; keep it one line
-        if message.startswith("unrecognized arguments: "):
-            flags = [s for a in self._actions for s in a.option_strings]
-            bad = message.split(": ", 1)[1].split()
-            hints = []
-            for b in bad:
-                if b.startswith("-"):
-                    near = difflib.get_close_matches(b.split("=")[0], flags, n=1, cutoff=0.6)
-                    if near:
-                        hints.append(f"did you mean {near[0]}?")
-            if hints:
-                message += " (" + "; ".join(hints) + ")"
         raise UsageError(message)
 
 

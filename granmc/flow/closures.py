@@ -55,6 +55,8 @@ RHO_P = 6.0 / math.pi   # particle material density in reduced units m = sigma =
 MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
 COEFFICIENT_NAMES = ("pressure", "shear_viscosity", "conductivity", "dissipation")
 from ..names import CLOSURE_NAMES  # noqa: E402  (the words live in granmc.names)
+from .problem import MC_RTOL as _MC_RTOL  # noqa: E402  (the input, defined once)
+MC_RTOL_DEFAULT = _MC_RTOL.default
 _CS = get_g0()
 
 
@@ -577,7 +579,7 @@ class MCClosure(ScalingClosure):
         self.warnings = tuple(warnings)
 
     @classmethod
-    def from_estimator(cls, e: float, alpha: float = 1.0, *, rtol: float = 1e-3, seed: int = 0,
+    def from_estimator(cls, e: float, alpha: float = 1.0, *, rtol: float = MC_RTOL_DEFAULT, seed: int = 0,
                        samples: int | None = None, threads: int | None = None,
                        nu: float = 0.3, T: float = 1.0, shear_rate: float = 0.1,
                        grad_T: float = 0.1, g0=None, nu_max=None,
