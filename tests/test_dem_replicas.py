@@ -52,7 +52,7 @@ def test_replicas_are_spawned_independent_streams(rep):
     assert len(set(rep.replica_means["T"])) == R     # distinct runs
     # replica 1 is exactly the run seeded by SeedSequence(seed, spawn_key=(1,))
     from granmc.dem.engine import run_lammps_shear
-    from granmc.dem.result import analyse
+    from granmc.dem.analysis import analyse
     case = DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED)
     raw = run_lammps_shear(nu=0.3, n_particles=300, contact=case.contact(), shear_rate=1.0, strain=6,
                            dt_fraction=50.0, T0=case.js_temperature(),

@@ -20,8 +20,9 @@ from .contact import SpringDashpot, e_from_zeta, zeta_from_e
 from .check import hard_sphere_check, progress_bar
 from .couette import DemCouette, DemCouetteResult, run_dem_couette
 from .predict import ShearPrediction, js_alpha_for, predict_shear
-from .result import (DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, DemShear, DemShearResult, closure_set,
-                     run_dem_shear)
+from .analysis import DemShearResult
+from .case import DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, DemShear, closure_set
+from .run import run_dem_shear
 
 __all__ = ["DemShear", "DemShearResult", "run_dem_shear", "DemUnavailable", "INSTALL_HINT", "available",
            "SpringDashpot", "zeta_from_e", "e_from_zeta", "predict_shear", "ShearPrediction",

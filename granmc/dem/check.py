@@ -6,7 +6,8 @@ import dataclasses
 import math
 import sys
 
-from .result import DemShear, run_dem_shear
+from .case import DemShear
+from .run import run_dem_shear
 
 __all__ = ["hard_sphere_check", "progress_bar"]
 

@@ -29,7 +29,7 @@ from . import steady
 from .contact import SpringDashpot
 from .couette_engine import (LATTICES, flow_sites, hole_radius, lattice_commensurate,
                              lowest_centre_height)
-from .result import DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT
+from .case import DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT
 
 __all__ = ["DemCouette", "DemCouetteResult", "run_dem_couette", "PASS_MARGIN", "LAYER_REL",
            "ASYM_REL"]

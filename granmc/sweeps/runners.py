@@ -372,7 +372,8 @@ class DemShearRunner(ProblemRunner):
     problem = "granmc.dem.problem:DemShearProblem"
 
     def outputs(self, sweep):
-        from ..dem.result import _COMP, LUN_CLOSURES
+        from ..dem.analysis import _COMP
+        from ..dem.case import LUN_CLOSURES
         cols = [f"P_{c}" for c in _COMP] + ["T", "S_over_N", "pressure"]
         out = [(f"{c}{s}", float) for c in cols for s in ("", "_stderr")]
         out += [(f"{c}_within_stderr", float) for c in ("T", "S_over_N", "pressure")]
