@@ -53,7 +53,7 @@ def test_replicas_are_spawned_independent_streams(rep):
     # replica 1 is exactly the run seeded by SeedSequence(seed, spawn_key=(1,))
     from granmc.dem.engine import run_lammps_shear
     from granmc.dem.analysis import analyse
-    case = DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED)
+    case = DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED, replicas=1)
     raw = run_lammps_shear(nu=0.3, n_particles=300, contact=case.contact(), shear_rate=1.0, strain=6,
                            dt_fraction=50.0, T0=case.js_temperature(),
                            seed=np.random.SeedSequence(SEED, spawn_key=(1,)), block_strain=0.05)
@@ -61,7 +61,7 @@ def test_replicas_are_spawned_independent_streams(rep):
         warnings.simplefilter("ignore")
         one = analyse(case, raw)
     assert one.T == rep.replica_means["T"][1]
-    assert DemShear(nu=0.3, e=0.9, seed=SEED).replica_seeds() == [SEED]   # R = 1: the seed itself
+    assert DemShear(nu=0.3, e=0.9, seed=SEED, replicas=1).replica_seeds() == [SEED]   # R = 1: the seed itself
 
 
 def test_se_lower_bound_only_without_replicas(rep):
@@ -71,7 +71,7 @@ def test_se_lower_bound_only_without_replicas(rep):
     # R = 1 keeps it (also asserted in test_dem_shear.py)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        one = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED))
+        one = run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED, replicas=1))
     assert "se-lower-bound" in {w.code for w in one.warnings}
     assert one.se_dof is None and one.replicas == 1
 

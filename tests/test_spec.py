@@ -21,7 +21,7 @@ def _flags(command):
     return {s for a in sub.choices[command]._actions for s in a.option_strings}
 
 
-@pytest.mark.parametrize("kind", ["state", "couette", "dem-shear"])
+@pytest.mark.parametrize("kind", ["state", "couette", "dem-shear", "dem-couette"])
 def test_scene_keys_sweep_parameters_and_flags_are_one_set(kind):
     spec = get_kind(kind)
     keys = {i.key for i in spec.inputs}
@@ -56,7 +56,7 @@ def test_names_match_their_implementations():
     for cat, items in names.DESCRIPTIONS.items():
         assert set(items) == set({"g0": names.G0_NAMES, "f2": names.F2_KINDS,
                                   "sampler": names.SAMPLER_CHOICES,
-                                  "closure": names.CLOSURE_NAMES}[cat])
+                                  "closure": names.CLOSURE_NAMES, "wall": names.WALL_NAMES}[cat])
 
 
 def test_defaults_written_once():
@@ -136,6 +136,8 @@ def test_dry_run_round_trip_for_every_kind():
             raw.update(e=0.9, L=10.0, U=1.0, Q=0.0, N=1.0)
         if kind == "dem-shear":
             raw.update(nu=0.3, e=0.9)
+        if kind == "dem-couette":
+            raw.update(nu_mean=0.3, e=0.9, e_wall=0.8, L=10.0, U=1.0, Lx=6.0, Ly=6.0)
         sc = resolve(raw)
         import tomllib
         assert resolve(tomllib.loads(spec.dumps(sc))) == sc

@@ -407,6 +407,43 @@ class DemShearRunner(ProblemRunner):
         return row
 
 
+DEM_COUETTE_COLUMNS = ("S", "N", "S_over_N", "S_wall", "N_wall", "S_over_N_wall", "bottom_slip",
+                       "top_slip", "bottom_T", "top_T", "bottom_nu", "top_nu")
+
+
+class DemCouetteRunner(ProblemRunner):
+    """One LAMMPS shear cell per point (:func:`granmc.dem.run_dem_couette`), seeded
+    by the point's seed: S, N, S/N in the central region and from the wall forces,
+    the wall slip, T and nu, each with its ``_stderr``."""
+
+    kind = "dem-couette"
+    problem = "granmc.dem.problem:DemCouetteProblem"
+
+    def outputs(self, sweep):
+        return [(f"{c}{s}", float) for c in DEM_COUETTE_COLUMNS for s in ("", "_stderr")] + \
+            [("replicas", int)]
+
+    def run(self, point) -> dict:
+        from ..dem import run_dem_couette
+        t0 = time.perf_counter()
+        case = self.build(point.params).case(point.seed)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = run_dem_couette(case)
+        d = res.to_dict()
+        row = {}
+        for c in DEM_COUETTE_COLUMNS:
+            if c in d:
+                row[c], row[c + "_stderr"] = d[c], d[c + "_stderr"]
+            else:
+                side, k = c.split("_", 1)
+                row[c], row[c + "_stderr"] = d["walls"][side][k], d["walls"][side][k + "_stderr"]
+        row.update(replicas=res.replicas, samples=int(d["run"].get("steps", 0) or 0),
+                   seconds=time.perf_counter() - t0, method="lammps", warnings=warning_codes(res, caught))
+        return row
+
+
 register("state", StateRunner())
 register("couette", CouetteRunner())
 register("dem-shear", DemShearRunner())
+register("dem-couette", DemCouetteRunner())
