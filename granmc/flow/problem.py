@@ -12,7 +12,7 @@ line's ``--help`` reads the specs.
 """
 from __future__ import annotations
 
-from ..names import CLOSURE_NAMES, G0_NAMES, PATHS
+from ..names import CLOSURE_NAMES, G0_NAMES, PATHS, WALL_LATTICES, WALL_NAMES
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
 from ..theory import inputs as _state
@@ -50,8 +50,43 @@ U = Input("U", "float", REQUIRED, "wall speed: u(+-L/2) = +-U, or u(L) = U with 
           unit="sqrt(T) scale (reduced)")
 Q = Input("Q", "float", ABSENT, "energy flux out through each wall, q_z(+-L/2) = +-Q (required "
           "without gravity)")
-N = Input("N", "float", REQUIRED, "normal stress (the bottom pressure with gravity)", lo=0.0,
-          lo_open=True)
+N = Input("N", "float", ABSENT, "normal stress (the bottom pressure with gravity); pressure "
+          "control: give N or nu_mean", lo=0.0, lo_open=True)
+NU_MEAN = Input("nu_mean", "float", ABSENT, "volume control: the gap-averaged solid fraction (N is "
+                "then an output); physical walls only", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+BRANCHES = Input("branches", "str", "auto", "steady-state search: auto (uniform problems: every root; "
+                 "otherwise deflated Newton within ~3x a solve), all (search longer), none (one solve)",
+                 choices=("auto", "all", "none"))
+BRANCH = Input("branch", "int", ABSENT, "return steady state number BRANCH of the list in "
+               "'branches' (default: the stable one)", lo=0)
+
+
+def _wall_inputs(table, prefix, where):
+    """The inputs of one wall table ([wall], [wall.bottom], [wall.top])."""
+    d = (lambda n: f"{prefix}{n}") if prefix else (lambda n: n)
+    return (
+        Input("model", "str", "specified" if not prefix else ABSENT,
+              f"wall model {where}: specified (u and Q imposed), johnson-jackson, bumpy",
+              choices=WALL_NAMES, table=table, dest=d("wall")),
+        Input("specularity", "float", ABSENT, f"specularity phi of johnson-jackson {where}", lo=0.0,
+              hi=1.0, table=table, dest=d("specularity")),
+        Input("e_wall", "float", ABSENT, f"particle-wall restitution e_w {where} (johnson-jackson, "
+              "bumpy)", lo=0.0, hi=1.0, lo_open=True, table=table, dest=d("e_wall")),
+        Input("diameter", "float", ABSENT, f"wall-sphere diameter sigma_w of bumpy {where}", lo=0.0,
+              lo_open=True, table=table, dest=d("wall_diameter"), unit="sigma"),
+        Input("spacing", "float", ABSENT, f"wall-sphere spacing s of bumpy {where} (centre to "
+              "centre)", lo=0.0, lo_open=True, table=table, dest=d("wall_spacing"), unit="sigma"),
+        Input("lattice", "str", ABSENT, f"lattice of bumpy {where} (default square)",
+              choices=WALL_LATTICES, table=table, dest=d("wall_lattice")),
+    )
+
+
+WALL_INPUTS = (_wall_inputs("wall", "", "at both walls") + _wall_inputs("wall.bottom", "bottom_",
+               "at the bottom wall (overrides [wall])") + _wall_inputs("wall.top", "top_",
+               "at the top wall (overrides [wall])"))
+#: each wall model's required and allowed parameters (scene names)
+WALL_PARAMS = {"specified": ((), ()), "johnson-jackson": (("specularity", "e_wall"), ()),
+               "bumpy": (("e_wall", "diameter", "spacing"), ("lattice",))}
 POINTS = Input("points", "int", 201, "grid vertices", lo=5, hi=1_000_001)
 PATH = Input("path", "str", "auto", "solver path (auto: scaling for closures of the form a Phi T^k)",
              choices=PATHS)
@@ -87,9 +122,62 @@ def check_closure(sc, fail, given) -> None:
         fail("mfix_alpha", f"applies only to closure lun-mfix, not {sc['closure']!r}")
 
 
+def wall_settings(sc) -> dict:
+    """``{"bottom": (model, {param: value}), "top": ...}`` of a resolved scene:
+    [wall.bottom]/[wall.top] override [wall] key by key."""
+    base = sc.get("wall", {})
+    out = {}
+    for side in ("bottom", "top"):
+        own = base.get(side, {})
+        vals = {k: v for k, v in base.items() if k not in ("bottom", "top")}
+        if "model" in own and own["model"] != vals.get("model"):
+            vals = {"model": own["model"]}       # another model: inherit nothing
+        vals.update(own)
+        model = vals.pop("model", "specified")
+        out[side] = (model, vals)
+    return out
+
+
+def _check_walls(sc, fail, given) -> bool:
+    """The wall rules; True when both walls are ``specified`` (today's problem)."""
+    walls = wall_settings(sc)
+    for side, (model, vals) in walls.items():
+        need, extra = WALL_PARAMS[model]
+        table = "wall." + side if ("wall." + side + ".model") in given else "wall"
+        for k in vals:
+            if k not in need + extra:
+                fail(f"{table}.{k}" if f"{table}.{k}" in given else f"wall.{k}",
+                     f"is not a parameter of wall model {model!r} ({side} wall)")
+        for k in need:
+            if k not in vals:
+                fail(f"{table}.{k}", f"is required for wall model {model!r} ({side} wall)")
+    specified = all(m == "specified" for m, _ in walls.values())
+    if not specified:
+        if "gravity" in sc:
+            fail("gravity", "is not available with physical walls yet (wall johnson-jackson or bumpy)")
+        if "Q" in sc:
+            fail("Q", "is not an input with physical walls: the wall model gives the energy flux")
+        if ("N" in sc) == ("nu_mean" in sc):
+            fail("N", "give exactly one of N (pressure control) and nu_mean (volume control)")
+        if "branch" in sc:
+            fail("branch", "is not available with physical walls yet")
+    else:
+        if "nu_mean" in sc:
+            fail("nu_mean", "needs physical walls (wall johnson-jackson or bumpy); with specified "
+                            "walls give N")
+        if "N" not in sc:
+            fail("N", "is required (pressure control)")
+    if "branch" in sc and sc["branches"] == "none":
+        fail("branch", "needs branches auto or all")
+    return specified
+
+
 def check_couette(sc, fail, given) -> None:
-    """The Couette problem's rules: the closure's, then gravity, fluxes, density."""
+    """The Couette problem's rules: the closure's, the walls', then gravity,
+    fluxes, density."""
     check_closure(sc, fail, given)
+    if not _check_walls(sc, fail, given):
+        return
     if "gravity" not in sc:
         for k in ("rho_bar", "Q_bottom", "Q_top", "density"):
             if k in sc:
@@ -140,6 +228,11 @@ def couette_text(res, d: dict) -> str:
     return "\n".join(f"{a:<9} {b}" for a, b in rows)
 
 
+def _specified(sc):
+    from ..flow.walls import SpecifiedWall
+    return SpecifiedWall(sc.get("Q", 0.0))
+
+
 class ShearProblem(Problem):
     """Plane Couette flow between plates (:data:`COUETTE_SPEC`): section 7,
     gravity-free (57)-(61) or with gravity (50)-(56)."""
@@ -147,19 +240,37 @@ class ShearProblem(Problem):
     def closure(self, *, seed: int | None = None):
         return build_closure(self.scene, seed=seed)
 
+    def walls(self):
+        """``(bottom, top)`` wall-model objects, or None for specified walls."""
+        from ..flow.walls import make_wall
+        names = {"diameter": "wall_diameter", "spacing": "wall_spacing", "lattice": "wall_lattice"}
+        w = wall_settings(self.scene)
+        if all(m == "specified" for m, _ in w.values()):
+            return None
+        return tuple(make_wall(m, **{names.get(k, k): v for k, v in vals.items()})
+                     if m != "specified" else _specified(self.scene)
+                     for m, vals in (w["bottom"], w["top"]))
+
     def solve(self, closure=None, *, seed: int | None = None):
         """The :class:`~granmc.flow.shear.ShearResult` (ConvergenceError when
         there is none)."""
         from ..flow.shear import solve_couette, solve_couette_gravity
         sc = self.scene
         closure = closure if closure is not None else self.closure(seed=seed)
+        walls = self.walls()
+        if walls is not None:
+            from ..flow.couette_walls import solve_couette_walls
+            return solve_couette_walls(closure, L=sc["L"], U=sc["U"], bottom=walls[0], top=walls[1],
+                                       N=sc.get("N"), nu_mean=sc.get("nu_mean"),
+                                       points=sc["points"], path=sc["path"])
+        branch = dict(branches=sc["branches"], select=sc.get("branch"))
         if "gravity" in sc:
             return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
                                          Q_bottom=sc["Q_bottom"], Q_top=sc["Q_top"],
                                          density=sc["density"], rho_bar=sc.get("rho_bar"),
-                                         points=sc["points"], path=sc["path"])
+                                         points=sc["points"], path=sc["path"], **branch)
         return solve_couette(closure, L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
-                             points=sc["points"], path=sc["path"])
+                             points=sc["points"], path=sc["path"], **branch)
 
     def run(self, *, seed: int | None = None):
         """Solve (and plot when ``plot`` is set); a :class:`granmc.results.Run`."""
@@ -202,8 +313,8 @@ class ShearProblem(Problem):
 
 
 COUETTE_SPEC = Spec(
-    "couette", (E, ALPHA, L, U, Q, N, POINTS, CLOSURE, G0, NU_MAX, MFIX, PATH, GRAVITY, RHO_BAR,
-                Q_BOTTOM, Q_TOP, DENSITY, PLOT) + MC_INPUTS,
+    "couette", (E, ALPHA, L, U, Q, N, NU_MEAN, POINTS, CLOSURE, G0, NU_MAX, MFIX, PATH, GRAVITY,
+                RHO_BAR, Q_BOTTOM, Q_TOP, DENSITY, BRANCHES, BRANCH, PLOT) + MC_INPUTS + WALL_INPUTS,
     help="plane shear flow between plates, with or without gravity (granmc shear)",
     check=check_couette, build=lambda sc: ShearProblem(sc), command="shear")
 ShearProblem.spec = COUETTE_SPEC
