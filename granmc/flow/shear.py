@@ -79,6 +79,12 @@ class ShearResult(Result):
     warnings : list of WarningRecord
         E.g. ``not-converged`` from an MC closure used with
         ``allow_unconverged=True``.  Empty when all is well.
+    walls : dict or None
+        Wall models (:func:`granmc.flow.couette_walls.solve_couette_walls`):
+        ``{"bottom": {...}, "top": {...}}``, each with ``model``, its
+        parameters, ``slip``, ``T``, ``nu``, ``shear_stress``, ``energy_flux``.
+    nu_mean : float or None
+        Gap average of nu (trapezoidal), with wall models.
     """
 
     S: float
@@ -103,6 +109,8 @@ class ShearResult(Result):
     stderr: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    walls: dict | None = None
+    nu_mean: float | None = None
 
     def components(self) -> dict:
         se = self.stderr or {}
@@ -123,6 +131,8 @@ class ShearResult(Result):
             d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar)
         if self.stderr:
             d["stderr"] = {k: v for k, v in self.stderr.items() if k != "S_over_N"}
+        if self.walls is not None:
+            d.update(walls=self.walls, nu_mean=self.nu_mean)
         return d
 
 

@@ -1,0 +1,657 @@
+"""Plane Couette flow between physical walls (issue 17): walls that slip and heat.
+
+The gravity-free problem of :func:`granmc.flow.shear.solve_couette` (z in
+[-L/2, L/2], walls moving at -U (bottom) and +U (top) in x), with each wall's
+boundary conditions given by a wall model (:mod:`granmc.flow.walls`) instead of
+the imposed u = +-U and q_z = +-Q of eqs (57)-(58):
+
+* momentum: S = -P_xz is uniform (43); the momentum balance on the half cell
+  next to a wall makes the flow's traction equal to the wall's.  With the
+  outward normal n of the flow (n_z = -1 at the bottom, +1 at the top) the
+  traction of the wall on the flow is ``-P_xz n_z = S n_z``, so
+  ``tau_bottom(nu_0, T_0, s_b) = -S`` and ``tau_top(nu_n, T_n, s_t) = +S``,
+  where the slips ``s = u_flow - u_wall`` are unknowns and
+  ``int S/mu dz = u(L/2) - u(-L/2) = 2U + s_t - s_b`` (trapezoidal rule);
+* energy (45): the flux from the wall into the flow is ``-q.n = kappa dT/dn``,
+  i.e. ``kappa T'(-L/2) = -Q_in,bottom`` and ``kappa T'(L/2) = Q_in,top``,
+  which enter the half-cell balances exactly where the prescribed fluxes did
+  (second order, the scheme of :mod:`granmc.flow.problems`);
+* load: pressure control (N given, P_zz = N, eq 59) or volume control
+  (``nu_mean``, the trapezoidal gap average of nu, given; ln N an unknown).
+
+A wall that imposes the velocity (``SpecifiedWall``) sets its slip to zero.
+The discrete problem :class:`WallCouetteProblem` wraps the general-path
+:class:`~granmc.flow.problems.CouetteProblem` (whose rows it reuses, with the
+wall fluxes and the velocity jump set from the current iterate) and adds the
+slip, wall and volume rows and their Jacobian entries; the generic damped
+Newton of :mod:`granmc.flow.newton` solves it.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from .closures import RHO_P, Closure, dphi_dnu, phi
+from .newton import NewtonPolicy, max_log_T_jump, newton
+from .problems import CouetteProblem, ScalingCouetteProblem, _logit
+from .shear import ShearResult, _check_common, _finish, _with_stderr, solve_couette
+from .walls import SpecifiedWall, WallModel
+from ..errors import ConvergenceError, InputError
+from ..theory.state import check_real
+
+__all__ = ["WallCouetteProblem", "WallScalingCouetteProblem", "solve_couette_walls"]
+
+
+class _WallProblem:
+    """What both discretisations share: the slip, wall and volume rows, the
+    norms and the lumped start (see the module docstring).
+
+    Unknowns ``x = [core unknowns, s_b, s_t]`` plus ``ln N`` with volume
+    control, where the core unknowns are those of the wrapped problem of
+    :mod:`granmc.flow.problems` (``[ln T, s, S]`` or ``[ln T, S]``).  Rows:
+    the core rows (energy, pressure where the core has them, the velocity
+    jump), the bottom and top wall rows (``(tau_b + S)/N``, ``(tau_t - S)/N``,
+    or ``slip/U_ref`` for a wall that imposes the velocity), and
+    ``<nu> - nu_mean`` with volume control.
+    """
+
+    path = ""
+
+    def __init__(self, closure: Closure, *, gap: float, n: int, U: float, bottom: WallModel,
+                 top: WallModel, N: float | None = None, nu_mean: float | None = None,
+                 branch: str = "dense"):
+        self.closure = closure
+        self.gap, self.n, self.U = gap, n, U
+        self.bottom, self.top = bottom, top
+        self.N_given, self.nu_mean = N, nu_mean
+        self.volume = nu_mean is not None
+        self.branch = branch
+        self.core = self._make_core(N)
+        c = self.core
+        self.z, self.h, self.quad_w = c.z, c.h, c.quad_w
+        self.nu_max = closure.g0.nu_max
+        self.mode, self.gravity, self.rho_bar = "none", 0.0, None
+        self.N = 1.0 if N is None else N
+        self.Qb = self.Qt = 0.0            # set from the solution (read by shear._finish)
+        self.ncore = c.nunk
+        self.iS = c.nunk - 1               # S is the core's last unknown
+        self.nunk = self.ncore + 2 + (1 if self.volume else 0)
+        self.u_ref = abs(2.0 * U) if U != 0 else 1.0
+
+    def with_gap(self, gap):
+        return type(self)(self.closure, gap=gap, n=self.n, U=self.U, bottom=self.bottom,
+                          top=self.top, N=self.N_given, nu_mean=self.nu_mean, branch=self.branch)
+
+    # --- the interface of granmc.flow.newton ---------------------------------
+    def log_T(self, x):
+        return x[:self.n]
+
+    def N_of(self, x):
+        return math.exp(x[-1]) if self.volume else self.N_given
+
+    def _warm(self, nu0):
+        """Hook: a first guess of nu for problems that invert nu (scaling path)."""
+
+    def _set_core(self, x, rb, rt):
+        c = self.core
+        c.Qb, c.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
+        c.dU = 2.0 * self.U + x[self.ncore + 1] - x[self.ncore]
+        c.Pfix[:] = self.N_of(x)
+
+    def admissible(self, x):
+        if self.volume and not abs(x[-1]) < 700:
+            return False
+        return self._core_admissible(x)
+
+    def step_small(self, step, x, tol):
+        n, nc, iS = self.n, self.ncore, self.iS
+        S = x[iS]
+        ok = (np.max(np.abs(step[:iS])) < tol
+              and abs(step[iS]) <= tol * max(abs(S), 1e-12 * self.N_of(x))
+              and np.all(np.abs(step[nc:nc + 2]) <= tol * max(abs(self.U), np.max(np.abs(x[nc:nc + 2])),
+                                                              1e-300)))
+        return bool(ok and (not self.volume or abs(step[-1]) < tol))
+
+    def _rest(self, R):
+        rest = R[self.iS:].copy()         # velocity row, wall rows, volume row
+        rest[0] /= self.u_ref * self.GLOBAL_ROW_SCALE
+        if self.volume:
+            rest[-1] /= self.nu_mean * self.GLOBAL_ROW_SCALE
+        return rest
+
+    def scaled_norm(self, R, scale_e):
+        n = self.n
+        parts = [np.max(np.abs(R[:n]) / scale_e), np.max(np.abs(self._rest(R)))]
+        if self.iS > n:
+            parts.append(np.max(np.abs(R[n:self.iS])))
+        return float(max(parts))
+
+    def merit(self, R, scale_e):
+        n = self.n
+        return float(np.linalg.norm(np.concatenate([R[:n] / scale_e, R[n:self.iS], self._rest(R)])))
+
+    def wall_nu(self, x):
+        """nu at the two walls (array of 2) at the iterate x."""
+        raise NotImplementedError
+
+    def wall_responses(self, x):
+        """The two WallResponse objects at the iterate x."""
+        n, nc, cl = self.n, self.ncore, self.closure
+        T0, T1 = math.exp(x[0]), math.exp(x[n - 1])
+        nu = self.wall_nu(x)
+        rb = self.bottom.response(float(nu[0]), T0, float(x[nc]), cl)
+        rt = self.top.response(float(nu[1]), T1, float(x[nc + 1]), cl)
+        return rb, rt
+
+    def residual(self, x, jac=False):
+        nc, iS = self.ncore, self.iS
+        S = x[iS]
+        sb, st = x[nc], x[nc + 1]
+        N = self.N_of(x)
+        rb, rt = self.wall_responses(x)
+        self._set_core(x, rb, rt)
+        Rc, Jc, scale_e = self.core.residual(x[:nc], jac=jac)
+        extra = [sb / self.u_ref if self.bottom.imposes_velocity else (float(rb.shear_stress) + S) / N,
+                 st / self.u_ref if self.top.imposes_velocity else (float(rt.shear_stress) - S) / N]
+        nu = self.profile_nu(x) if self.volume else None
+        if self.volume:
+            extra.append(float(np.dot(self.quad_w, nu)) / self.gap - self.nu_mean)
+        R = np.concatenate([Rc, extra])
+        if not jac:
+            return self._scale_rows(R), None, scale_e
+        Jc = Jc.tocoo()
+        rows, cols, vals = [Jc.row], [Jc.col], [Jc.data]
+
+        def add(r, cc, v):
+            rows.append(np.atleast_1d(np.asarray(r, dtype=np.int64)))
+            cols.append(np.atleast_1d(np.asarray(cc, dtype=np.int64)))
+            vals.append(np.atleast_1d(np.asarray(v, dtype=float)))
+
+        self._wall_jacobian(x, R, rb, rt, N, nu, add)
+        rows, vals = np.concatenate(rows), np.concatenate(vals)
+        for r in self._global_rows():
+            vals[rows == r] *= self.GLOBAL_ROW_SCALE
+        J = sp.csc_matrix((vals, (rows, np.concatenate(cols))), shape=(self.nunk, self.nunk))
+        return self._scale_rows(R), J, scale_e
+
+    # The velocity-jump row (and the volume row) couple every vertex.  Their
+    # entries in the slip columns (+-1) are larger than the wall rows' there,
+    # so SuperLU's partial pivoting picked them early and filled the factors
+    # (|U| 14000 instead of 800 nonzeros at n = 201, 5x the solve time).
+    # Scaling these rows by 1e-3 leaves the Newton step unchanged (row
+    # scaling) and keeps the pivots local; the norms undo it (_rest).
+    GLOBAL_ROW_SCALE = 1e-3
+
+    def _global_rows(self):
+        return (self.iS, self.nunk - 1) if self.volume else (self.iS,)
+
+    def _scale_rows(self, R):
+        for r in self._global_rows():
+            R[r] *= self.GLOBAL_ROW_SCALE
+        return R
+
+    def _common_jacobian(self, x, R, rb, rt, N, dnu, add):
+        """Entries shared by both discretisations.  ``dnu[k]`` maps the
+        column index to d nu_wall/d x for the bottom (k=0) and top (k=1)
+        wall: a list of (column, derivative) pairs."""
+        n, nc, iS, h = self.n, self.ncore, self.iS, self.h
+        ib, it = nc, nc + 1
+        g = 2.0 / h                                  # the half cell's 1/(h/2)
+        T = (math.exp(x[0]), math.exp(x[n - 1]))
+        for k, (row, resp, scol) in enumerate(((0, rb, ib), (n - 1, rt, it))):
+            # energy rows 0 and n-1: + (2/h) Q_in of the wall
+            add(row, row, g * float(resp.dflux_dT) * T[k])
+            add(row, scol, g * float(resp.dflux_dslip))
+            for col, d in dnu[k]:
+                add(row, col, g * float(resp.dflux_dnu) * d)
+        add([iS, iS], [ib, it], [1.0, -1.0])        # velocity row: ... - (2U + s_t - s_b)
+        for k, (r, resp, wall, sign, tcol) in enumerate(((ib, rb, self.bottom, 1.0, 0),
+                                                         (it, rt, self.top, -1.0, n - 1))):
+            if wall.imposes_velocity:
+                add(r, r, 1.0 / self.u_ref)
+                continue
+            add([r, r, r], [tcol, iS, r],
+                np.array([float(resp.dshear_dT) * T[k], sign, float(resp.dshear_dslip)]) / N)
+            for col, d in dnu[k]:
+                add(r, col, float(resp.dshear_dnu) * d / N)
+            if self.volume:
+                add(r, nc + 2, -R[r])
+
+    # --- the lumped start -------------------------------------------------------
+    def _lumped_slips(self, nu, T, mu):
+        """For uniform states (arrays nu, T, mu), the S, s_b, s_t with
+        ``tau_b = -S``, ``tau_t = S`` and ``S gap/mu = 2U + s_t - s_b`` (a
+        vectorised Newton on the three equations; one step for linear walls)."""
+        m = T.shape[0]
+        cl, L = self.closure, self.gap
+        S = 2.0 * self.U * mu / L
+        sb = np.zeros(m)
+        st = np.zeros(m)
+        for _ in range(12):
+            A = np.zeros((m, 3, 3))
+            b = np.zeros((m, 3))
+            for row, wall, sl, sign in ((0, self.bottom, sb, 1.0), (1, self.top, st, -1.0)):
+                if wall.imposes_velocity:
+                    A[:, row, 1 + row] = 1.0
+                    b[:, row] = -sl
+                else:
+                    r = wall.response(nu, T, sl, cl)
+                    A[:, row, 0] = sign
+                    A[:, row, 1 + row] = r.dshear_dslip
+                    b[:, row] = -(r.shear_stress + sign * S)
+            A[:, 2, 0] = L / mu
+            A[:, 2, 1] = 1.0
+            A[:, 2, 2] = -1.0
+            b[:, 2] = -(S * L / mu - (2.0 * self.U + st - sb))
+            with np.errstate(all="ignore"):
+                d = np.linalg.solve(A, b[..., None])[..., 0]
+            S, sb, st = S + d[:, 0], sb + d[:, 1], st + d[:, 2]
+            if np.all(np.abs(d) <= 1e-13 * (np.abs(S) + abs(self.U))[:, None] + 1e-300):
+                break
+        return S, sb, st
+
+    def lumped_balance(self, nu, T):
+        """The uniform-state energy balance at the states (nu, T):
+        ``f = S^2 gap/mu + Q_in,b + Q_in,t - gap gamma``, and S, s_b, s_t."""
+        cl = self.closure
+        with np.errstate(all="ignore"):
+            mu = cl.shear_viscosity(nu, T)
+            gam = cl.dissipation(nu, T)
+            S, sb, st = self._lumped_slips(nu, T, mu)
+            qb = self.bottom.response(nu, T, sb, cl).energy_flux
+            qt = self.top.response(nu, T, st, cl).energy_flux
+            f = S * S * self.gap / mu + qb + qt - self.gap * gam
+        return f, S, sb, st
+
+    def _scan_states(self):
+        """Uniform states to scan, ordered by increasing T: with volume control
+        nu = nu_mean and a grid of T; with pressure control a grid of nu (T
+        from p(nu, T) = N, linear in T for every closure here), else of T."""
+        cl = self.closure
+        if self.volume:
+            T = np.exp(np.linspace(-40.0, 40.0, 81))
+            return np.full(T.shape, self.nu_mean), T
+        if (cl.T_EXPONENTS or {}).get("pressure") == 1.0:
+            s = np.linspace(24.0, -16.0, 81)           # logit of nu/nu_max: dense -> dilute
+            nu = self.nu_max / (1.0 + np.exp(-s))
+            nu = nu[nu < self.nu_max]
+            T = self.N_given / cl.pressure(nu, np.ones_like(nu))
+            return nu, T
+        T = np.exp(np.linspace(-40.0, 40.0, 161))
+        return cl.nu_from_pressure(np.full(T.shape, self.N_given), T), T
+
+    def lumped_start(self):
+        """The uniform state (nu, T, S, s_b, s_t) of the lumped balance: the
+        sign change of f at the lowest T for ``branch="dense"``, the highest
+        for ``"dilute"``, linearly interpolated in ln T; raises
+        ConvergenceError("no_positive_solution") when f has one sign at every
+        state of the scan."""
+        nu, T = self._scan_states()
+        f, S, sb, st = self.lumped_balance(nu, T)
+        ok = np.isfinite(f)
+        idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
+        if not len(idx):
+            fo = f[ok]
+            if len(fo) and np.all(fo < 0):
+                raise ConvergenceError(
+                    "no positive-temperature solution: at every uniform temperature the walls "
+                    "and the shear work supply less energy than the flow and the walls dissipate "
+                    f"(walls {self.bottom.name}/{self.top.name}, U = {self.U:g}); e.g. a wall "
+                    "without friction (specularity 0) cannot shear the flow",
+                    "no_positive_solution")
+            if len(fo) and np.all(fo > 0):
+                raise ConvergenceError(
+                    "no steady positive-temperature solution: at every temperature the energy "
+                    "input exceeds the dissipation (elastic particles and elastic walls, "
+                    "e = e_w = 1, cannot lose the shear work)", "no_positive_solution")
+            raise ConvergenceError("no uniform start: the lumped energy balance is not finite",
+                                   "no_positive_solution")
+        i = idx[0] if self.branch == "dense" else idx[-1]
+        t = f[i] / (f[i] - f[i + 1])
+
+        def lerp(a, log=False):
+            if log:
+                return math.exp(math.log(a[i]) + t * (math.log(a[i + 1]) - math.log(a[i])))
+            return float(a[i] + t * (a[i + 1] - a[i]))
+        T0 = lerp(T, log=True)
+        if self.volume:
+            nu0 = self.nu_mean
+        else:   # interpolated in the logit of nu (Newton makes it consistent with T0)
+            lg = _logit(nu, self.nu_max)
+            nu0 = float(self.nu_max / (1.0 + math.exp(-lerp(lg))))
+        return nu0, T0, lerp(S), lerp(sb), lerp(st)
+
+    def initial_guess(self):
+        nu0, T0, S0, sb0, st0 = self.lumped_start()
+        self._warm(nu0)
+        x = np.empty(self.nunk)
+        x[:self.ncore] = self._core_start(nu0, T0)
+        x[self.iS] = S0
+        x[self.ncore] = sb0
+        x[self.ncore + 1] = st0
+        if self.volume:
+            x[-1] = math.log(float(self.closure.pressure(np.array([nu0]), np.array([T0]))[0]))
+        return x
+
+
+class WallCouetteProblem(_WallProblem):
+    """General path (any closure): wraps :class:`~granmc.flow.problems.CouetteProblem`,
+    unknowns ``[ln T (n), s (n), S, s_b, s_t (, ln N)]``."""
+
+    path = "general"
+
+    def _make_core(self, N):
+        return CouetteProblem(self.closure, gap=self.gap, n=self.n, z0=-0.5 * self.gap,
+                              dU=2.0 * self.U, Qb=0.0, Qt=0.0, N=1.0 if N is None else N,
+                              branch=self.branch)
+
+    def nu_of_s(self, s):
+        return self.core.nu_of_s(s)
+
+    def fields(self, x):
+        return self.core.fields(x[:self.ncore])
+
+    def _core_admissible(self, x):
+        return self.core.admissible(x[:self.ncore])
+
+    def _core_start(self, nu0, T0):
+        n = self.n
+        return np.concatenate([np.full(n, math.log(T0)), np.full(n, float(_logit(nu0, self.nu_max))),
+                               [0.0]])
+
+    def wall_nu(self, x):
+        n = self.n
+        return self.nu_of_s(np.array([x[n], x[2 * n - 1]]))
+
+    def profile_nu(self, x):
+        return self.nu_of_s(x[self.n:2 * self.n])
+
+    def _wall_jacobian(self, x, R, rb, rt, N, nu, add):
+        n = self.n
+        nuw = self.wall_nu(x)
+        dnu_ds = nuw * (1.0 - nuw / self.nu_max)
+        self._common_jacobian(x, R, rb, rt, N, ([(n, dnu_ds[0])], [(2 * n - 1, dnu_ds[1])]), add)
+        if self.volume:
+            iN = self.ncore + 2
+            y = x[:n]
+            p = self.closure.pressure(nu, np.exp(y))
+            add(np.arange(n, 2 * n), np.full(n, iN), -p / N)
+            add(np.full(n, iN), np.arange(n, 2 * n), self.quad_w * nu * (1.0 - nu / self.nu_max) / self.gap)
+
+
+class WallScalingCouetteProblem(_WallProblem):
+    """Fast path for closures of the scaling form ``a Phi(nu) T^k``: wraps
+    :class:`~granmc.flow.problems.ScalingCouetteProblem` (P_zz = N uniform, nu
+    eliminated through ``Phi(nu) = N/(a_p T)``), unknowns
+    ``[ln T (n), S, s_b, s_t (, ln N)]``.  Same discrete solution as
+    :class:`WallCouetteProblem` (tested)."""
+
+    path = "scaling"
+
+    def _make_core(self, N):
+        self._nu_cache = {}
+        return ScalingCouetteProblem(self.closure, gap=self.gap, n=self.n, z0=-0.5 * self.gap,
+                                     dU=2.0 * self.U, Qb=0.0, Qt=0.0, N=1.0 if N is None else N,
+                                     branch=self.branch)
+
+    def _warm(self, nu0):
+        self._nu_cache = {(2,): np.full(2, nu0), (self.n,): np.full(self.n, nu0)}
+
+    def fields(self, x):
+        N = self.N_of(x)
+        self.core.Pfix[:] = N
+        T = np.exp(x[:self.n])
+        return dict(T=T, nu=self.profile_nu(x), P=np.full(self.n, N), S=float(x[self.iS]))
+
+    def _core_admissible(self, x):
+        return bool(np.all(np.isfinite(x[:self.n])))
+
+    def _core_start(self, nu0, T0):
+        return np.concatenate([np.full(self.n, math.log(T0)), [0.0]])
+
+    def _nu(self, N, y):
+        """nu with Phi(nu) = N/(a_p T): safeguarded Newton on ln Phi, warm-started
+        from the previous call (the generic inverter of :mod:`granmc.theory.g0`
+        costs ~10 ms per call here, more than the rest of a residual)."""
+        g0, nm = self.closure.g0, self.nu_max
+        target = np.log(N / (self.core.sc.a_p * np.exp(y)) / RHO_P)   # ln(nu^2 g0)
+        key = target.shape
+        nu = self._nu_cache.get(key)
+        if nu is None or not np.all(np.isfinite(nu)):
+            nu = g0.nu_from_nu2g0(np.exp(target))
+            self._nu_cache[key] = nu
+            return nu
+        nu = nu.copy()
+        lo = np.zeros_like(nu)
+        hi = np.full_like(nu, nm)
+        for _ in range(100):
+            g = g0._value(nu)
+            f = np.log(nu * nu * g) - target
+            lo = np.where(f < 0, nu, lo)
+            hi = np.where(f > 0, nu, hi)
+            step = f / (2.0 / nu + g0._derivative(nu) / g)
+            new = nu - step
+            bad = ~((new > lo) & (new < hi))
+            new = np.where(bad, 0.5 * (lo + hi), new)
+            done = (np.abs(new - nu) <= 4e-16 * nu) | (np.abs(f) <= 1e-15)
+            nu = np.where(done, nu, new)
+            if np.all(done):
+                break
+        else:
+            nu = g0.nu_from_nu2g0(np.exp(target))
+        self._nu_cache[key] = nu
+        return nu
+
+    def wall_nu(self, x):
+        return self._nu(self.N_of(x), np.array([x[0], x[self.n - 1]]))
+
+    def profile_nu(self, x):
+        return self._nu(self.N_of(x), x[:self.n])
+
+    def _rate(self, nu):
+        """d nu / d ln(N/T) at fixed ..., = Phi/Phi' (Phi(nu) = N/(a_p T))."""
+        g0 = self.closure.g0
+        return phi(nu, g0) / dphi_dnu(nu, g0)
+
+    def _wall_jacobian(self, x, R, rb, rt, N, nu, add):
+        n, nc, h = self.n, self.ncore, self.h
+        nuw = self.wall_nu(x)
+        r = self._rate(nuw)
+        dnu = [[(0, -r[0])], [(n - 1, -r[1])]]       # d nu/d ln T = -Phi/Phi'
+        if self.volume:
+            iN = nc + 2
+            dnu[0].append((iN, r[0]))                 # d nu/d ln N = +Phi/Phi'
+            dnu[1].append((iN, r[1]))
+        self._common_jacobian(x, R, rb, rt, N, dnu, add)
+        if not self.volume:
+            return
+        sc = self.core.sc
+        y, S = x[:n], x[self.iS]
+        w = np.exp(0.5 * y)
+        prod = S * S * w / (sc.mu_hat * N)
+        gam = sc.g_hat * N * w
+        b = np.zeros(n)
+        b[0] = 2.0 / h * float(rb.energy_flux)
+        b[-1] = 2.0 / h * float(rt.energy_flux)
+        Fpart = R[:n] - prod + gam - b               # the conduction part, proportional to N
+        add(np.arange(n), np.full(n, iN), Fpart - prod - gam)
+        add(self.iS, iN, -(R[self.iS] + self.core.dU))   # int S/mu ~ 1/N
+        rp = self._rate(nu)
+        add(np.full(n, iN), np.arange(n), -self.quad_w * rp / self.gap)
+        add(iN, iN, float(np.dot(self.quad_w, rp)) / self.gap)
+
+
+def _solve_walls(prob: WallCouetteProblem, policy: NewtonPolicy):
+    """Newton from the lumped start; if that fails, continuation in the gap
+    from a narrow gap (where the uniform start is nearly exact) up to L."""
+    x0 = prob.initial_guess()
+    try:
+        x, it, res = newton(prob, x0, policy)
+        if max_log_T_jump(prob, x) <= policy.log_T_jump_limit:
+            return x, it, res
+    except ConvergenceError as exc:
+        first = exc
+    else:
+        first = ConvergenceError("under-resolved", "under_resolved")
+    theta, dtheta = 0.0, 0.05
+    xc, total = None, 0
+    while theta < 1.0:
+        th = min(1.0, theta + dtheta) if xc is not None else 0.05
+        p = prob.with_gap(th * prob.gap)
+        try:
+            xn, it, res = newton(p, p.initial_guess() if xc is None else xc, policy)
+            if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
+                raise ConvergenceError("under-resolved", "under_resolved")
+        except ConvergenceError:
+            if xc is None:
+                raise ConvergenceError(
+                    f"no solution found: Newton failed from the uniform start ({first}) and at "
+                    f"a narrow gap", "no_positive_solution") from None
+            dtheta *= 0.5
+            if dtheta < policy.min_step:
+                T = np.exp(p.log_T(xc))
+                raise ConvergenceError(
+                    "no positive-temperature solution: continuing in the gap, the T > 0 branch "
+                    f"ends near L = {theta * prob.gap:.4g} (requested {prob.gap:g}; min T -> "
+                    f"{T.min():.3g})", "no_positive_solution", L_reached=theta * prob.gap) from None
+            continue
+        total += it
+        xc, theta = xn, th
+        dtheta = min(2.0 * dtheta, policy.max_step)
+    return xc, total, res
+
+
+def _wall_record(wall: WallModel, closure, resp, slip, T, nu, traction, flux) -> dict:
+    return {"model": wall.name, **wall.resolved_params(closure), "slip": float(slip), "T": float(T),
+            "nu": float(nu), "shear_stress": float(traction), "energy_flux": float(flux),
+            **({"stderr": dict(resp.stderr)} if resp is not None and resp.stderr else {})}
+
+
+def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallModel,
+                        top: WallModel | None = None, N: float | None = None,
+                        nu_mean: float | None = None, points: int = 201, tol: float = 1e-10,
+                        max_iter: int = 50, propagate: bool = True, path: str = "auto",
+                        policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
+    """Gravity-free plane Couette flow between wall models, z in [-L/2, L/2].
+
+    Parameters
+    ----------
+    closure : Closure
+        Any closure (:func:`granmc.flow.closures.make_closure`).
+    L, U : float
+        Gap (> 0) and wall speed: the bottom wall moves at -U, the top at +U.
+    bottom, top : WallModel
+        The walls' models (``top`` defaults to ``bottom``); e.g.
+        ``JohnsonJacksonWall(0.5, 0.9)`` or ``SpecifiedWall(Q)``.
+    N : float, optional
+        Pressure control: the normal stress P_zz = N (59).
+    nu_mean : float, optional
+        Volume control: the gap average of nu (trapezoidal), in (0, nu_max);
+        N is then an output.  Exactly one of ``N`` and ``nu_mean``.
+    points, tol, max_iter, propagate, policy, branch :
+        As :func:`granmc.flow.shear.solve_couette`.
+    path : {"auto", "scaling", "general"}
+        ``"scaling"`` (:class:`WallScalingCouetteProblem`) needs a closure of
+        the scaling form; ``"auto"`` picks it when the closure has the form.
+
+    Returns
+    -------
+    ShearResult
+        With ``walls = {"bottom": {...}, "top": {...}}`` (model, parameters,
+        slip, T, nu, shear_stress, energy_flux) and ``nu_mean``.  With two
+        ``SpecifiedWall`` of equal Q and pressure control this is
+        :func:`~granmc.flow.shear.solve_couette` bit for bit.
+
+    Raises
+    ------
+    InputError
+        Bad input (one line naming the parameter and its range).
+    ConvergenceError
+        ``"no_positive_solution"`` when no positive-temperature solution exists
+        (e.g. walls that cannot shear the flow), ``"packing"``, or no convergence.
+    """
+    if top is None:
+        top = bottom
+    for name, w in (("bottom", bottom), ("top", top)):
+        if not isinstance(w, WallModel):
+            raise InputError(f"{name} must be a granmc.flow.walls.WallModel, got {type(w).__name__}")
+    if (N is None) == (nu_mean is None):
+        raise InputError("give exactly one of N (pressure control) and nu_mean (volume control)"
+                         + ("; got both" if N is not None else "; got neither"))
+    if not isinstance(closure, Closure):
+        raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
+    if nu_mean is not None:
+        nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=closure.g0.nu_max, lo_open=True,
+                             hi_open=True)
+    gap, U, Nc, n, policy = _check_common(closure, L, U, 1.0 if N is None else N, points, tol,
+                                          max_iter, path, policy, branch)
+    N = None if N is None else Nc
+    bottom.check_gap(gap)
+    top.check_gap(gap)
+    t0 = time.perf_counter()
+    if (N is not None and isinstance(bottom, SpecifiedWall) and isinstance(top, SpecifiedWall)
+            and bottom.Q == top.Q):
+        # today's problem: the existing solver, bit for bit
+        r = solve_couette(closure, L=gap, U=U, Q=bottom.Q, N=N, points=n, tol=tol,
+                          max_iter=max_iter, propagate=propagate, path="auto", policy=policy,
+                          branch=branch)
+        r.walls = {"bottom": _wall_record(bottom, closure, None, 0.0, r.T[0], r.nu[0], -r.S, -bottom.Q),
+                   "top": _wall_record(top, closure, None, 0.0, r.T[-1], r.nu[-1], r.S, -top.Q)}
+        r.nu_mean = _gap_mean(r.z, r.nu)
+        r.inputs.update(bottom=bottom.to_dict(), top=top.to_dict(), nu_mean=None)
+        return r
+    inputs = dict(L=gap, U=U, N=N, nu_mean=nu_mean, points=n, branch=branch, closure=closure.name,
+                  e=closure.e, alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max,
+                  path=path, tol=policy.tol, max_iter=policy.max_iter,
+                  bottom=bottom.to_dict(), top=top.to_dict())
+    if path == "scaling" and closure.scaling() is None:
+        raise InputError(f"path='scaling' needs a closure of the form a Phi(nu) T^k; "
+                         f"{closure.name!r} is not (use path='general' or 'auto')")
+    scaling = path == "scaling" or (path == "auto" and closure.scaling() is not None)
+    Prob = WallScalingCouetteProblem if scaling else WallCouetteProblem
+    prob = Prob(closure, gap=gap, n=n, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean,
+                branch=branch)
+    try:
+        x, it, res = _solve_walls(prob, policy)
+    except ConvergenceError as exc:
+        xe = exc.details.get("x")
+        try:
+            with np.errstate(all="ignore"):
+                nu = None if xe is None else prob.profile_nu(xe)
+        except (InputError, ValueError):
+            nu = None
+        if nu is not None:
+            if np.max(nu) > prob.nu_max * (1.0 - 1e-6):
+                raise ConvergenceError(
+                    f"no solution below the packing limit: the iterate reached nu = "
+                    f"{np.max(nu):.6g} at the g0 model's divergence nu_max = {prob.nu_max:g} "
+                    f"({closure.g0.name}) ({exc})", "packing") from None
+        raise
+    rb, rt = prob.wall_responses(x)
+    prob.N = prob.N_of(x)
+    prob.Qb, prob.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
+    sb, st = float(x[prob.ncore]), float(x[prob.ncore + 1])
+    r = _finish(prob, x, it, res, policy, u0=-U + sb, t0=t0, inputs=inputs)
+    r.path = prob.path
+    S = r.S
+    r.walls = {
+        "bottom": _wall_record(bottom, closure, rb, sb, r.T[0], r.nu[0],
+                               -S if bottom.imposes_velocity else rb.shear_stress, rb.energy_flux),
+        "top": _wall_record(top, closure, rt, st, r.T[-1], r.nu[-1],
+                            S if top.imposes_velocity else rt.shear_stress, rt.energy_flux)}
+    r.nu_mean = _gap_mean(r.z, r.nu)
+    if propagate:
+        r = _with_stderr(closure, r, lambda c: solve_couette_walls(
+            c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
+            propagate=False, path=path, policy=policy, branch=branch))
+    r.seconds = time.perf_counter() - t0
+    return r
+
+
+def _gap_mean(z, f) -> float:
+    """Trapezoidal average of f over the gap (the nu_mean of volume control)."""
+    h = np.diff(z)
+    return float(np.sum(0.5 * h * (f[1:] + f[:-1])) / (z[-1] - z[0]))
