@@ -85,6 +85,10 @@ class _WallProblem:
         return type(self)(self.closure, gap=gap, n=self.n, U=self.U, bottom=self.bottom,
                           top=self.top, N=self.N_given, nu_mean=self.nu_mean, branch=self.branch)
 
+    def with_walls(self, bottom, top):
+        return type(self)(self.closure, gap=self.gap, n=self.n, U=self.U, bottom=bottom,
+                          top=top, N=self.N_given, nu_mean=self.nu_mean, branch=self.branch)
+
     # --- the interface of granmc.flow.newton ---------------------------------
     def log_T(self, x):
         return x[:self.n]
@@ -242,12 +246,16 @@ class _WallProblem:
                     A[:, row, 0] = sign
                     A[:, row, 1 + row] = r.dshear_dslip
                     b[:, row] = -(r.shear_stress + sign * S)
-            A[:, 2, 0] = L / mu
-            A[:, 2, 1] = 1.0
-            A[:, 2, 2] = -1.0
-            b[:, 2] = -(S * L / mu - (2.0 * self.U + st - sb))
+            # S - mu (2U + s_t - s_b)/gap = 0, scaled so that all rows are O(1)
+            A[:, 2, 0] = 1.0
+            A[:, 2, 1] = mu / L
+            A[:, 2, 2] = -mu / L
+            b[:, 2] = -(S - mu * (2.0 * self.U + st - sb) / L)
             with np.errstate(all="ignore"):
-                d = np.linalg.solve(A, b[..., None])[..., 0]
+                try:
+                    d = np.linalg.solve(A, b[..., None])[..., 0]
+                except np.linalg.LinAlgError:   # e.g. two frictionless walls: slips undetermined
+                    d = np.array([np.linalg.lstsq(A[k], b[k], rcond=None)[0] for k in range(m)])
             S, sb, st = S + d[:, 0], sb + d[:, 1], st + d[:, 2]
             if np.all(np.abs(d) <= 1e-13 * (np.abs(S) + abs(self.U))[:, None] + 1e-300):
                 break
@@ -285,14 +293,19 @@ class _WallProblem:
 
     def lumped_start(self):
         """The uniform state (nu, T, S, s_b, s_t) of the lumped balance: the
-        sign change of f at the lowest T for ``branch="dense"``, the highest
+        sign change of f from + to - (a stable balance; any sign change if
+        there is none) at the lowest T for ``branch="dense"``, the highest
         for ``"dilute"``, linearly interpolated in ln T; raises
         ConvergenceError("no_positive_solution") when f has one sign at every
         state of the scan."""
         nu, T = self._scan_states()
         f, S, sb, st = self.lumped_balance(nu, T)
         ok = np.isfinite(f)
-        idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
+        both = ok[:-1] & ok[1:]
+        # stable roots: the energy input exceeds the losses below, falls short above
+        idx = np.nonzero(both & (f[:-1] > 0) & (f[1:] <= 0))[0]
+        if not len(idx):
+            idx = np.nonzero(both & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
         if not len(idx):
             fo = f[ok]
             if len(fo) and np.all(fo < 0):
@@ -484,44 +497,71 @@ class WallScalingCouetteProblem(_WallProblem):
         add(iN, iN, float(np.dot(self.quad_w, rp)) / self.gap)
 
 
-def _solve_walls(prob: WallCouetteProblem, policy: NewtonPolicy):
-    """Newton from the lumped start; if that fails, continuation in the gap
-    from a narrow gap (where the uniform start is nearly exact) up to L."""
-    x0 = prob.initial_guess()
-    try:
-        x, it, res = newton(prob, x0, policy)
-        if max_log_T_jump(prob, x) <= policy.log_T_jump_limit:
-            return x, it, res
-    except ConvergenceError as exc:
-        first = exc
-    else:
-        first = ConvergenceError("under-resolved", "under_resolved")
-    theta, dtheta = 0.0, 0.05
-    xc, total = None, 0
+def _continue(make, theta0, policy, what):
+    """Continuation in a homotopy parameter theta from theta0 to 1:
+    ``make(theta)`` is the problem at theta; Newton from the lumped start at
+    theta0, then adaptive steps from the previous solution."""
+    theta, dtheta = theta0, 0.25 * (1.0 - theta0)
+    p = make(theta0)
+    xc, total, res = None, 0, None
+    xn, it, res = newton(p, p.initial_guess(), policy)
+    if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
+        raise ConvergenceError("under-resolved", "under_resolved")
+    xc, total = xn, it
     while theta < 1.0:
-        th = min(1.0, theta + dtheta) if xc is not None else 0.05
-        p = prob.with_gap(th * prob.gap)
+        th = min(1.0, theta + dtheta)
+        p = make(th)
         try:
-            xn, it, res = newton(p, p.initial_guess() if xc is None else xc, policy)
+            xn, it, res = newton(p, xc, policy)
             if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
                 raise ConvergenceError("under-resolved", "under_resolved")
         except ConvergenceError:
-            if xc is None:
-                raise ConvergenceError(
-                    f"no solution found: Newton failed from the uniform start ({first}) and at "
-                    f"a narrow gap", "no_positive_solution") from None
             dtheta *= 0.5
-            if dtheta < policy.min_step:
+            if dtheta < policy.min_step * (1.0 - theta0):
                 T = np.exp(p.log_T(xc))
                 raise ConvergenceError(
-                    "no positive-temperature solution: continuing in the gap, the T > 0 branch "
-                    f"ends near L = {theta * prob.gap:.4g} (requested {prob.gap:g}; min T -> "
-                    f"{T.min():.3g})", "no_positive_solution", L_reached=theta * prob.gap) from None
+                    f"no positive-temperature solution: continuing in {what}, the T > 0 branch "
+                    f"ends near {theta:.4g} of the way (min T -> {T.min():.3g})",
+                    "no_positive_solution", theta=theta) from None
             continue
         total += it
         xc, theta = xn, th
         dtheta = min(2.0 * dtheta, policy.max_step)
     return xc, total, res
+
+
+def _solve_walls(prob: _WallProblem, policy: NewtonPolicy):
+    """Newton from the lumped start; if that fails, continuation in the
+    prescribed fluxes of specified walls (from zero flux), then in the gap
+    (from a narrow gap, where the uniform start is nearly exact)."""
+    x0 = prob.initial_guess()
+    try:
+        x, it, res = newton(prob, x0, policy)
+        if max_log_T_jump(prob, x) <= policy.log_T_jump_limit:
+            return x, it, res
+        first = ConvergenceError("under-resolved", "under_resolved")
+    except ConvergenceError as exc:
+        first = exc
+
+    def scaled(wall, th):
+        return SpecifiedWall(th * wall.Q) if isinstance(wall, SpecifiedWall) else wall
+
+    tries = []
+    if any(isinstance(w, SpecifiedWall) and w.Q != 0 for w in (prob.bottom, prob.top)):
+        tries.append((lambda th: prob.with_walls(scaled(prob.bottom, th), scaled(prob.top, th)),
+                      0.0, "the specified wall fluxes"))
+    tries.append((lambda th: prob.with_gap(th * prob.gap), 0.05, "the gap"))
+    errors = [str(first)]
+    for make, th0, what in tries:
+        try:
+            return _continue(make, th0, policy, what)
+        except ConvergenceError as exc:
+            if exc.reason == "no_positive_solution" and "continuing" in str(exc):
+                raise
+            errors.append(f"{what}: {exc}")
+    raise ConvergenceError("no solution found: Newton failed from the uniform start and the "
+                           "continuations failed to start (" + "; ".join(errors) + ")",
+                           "no_positive_solution")
 
 
 def _wall_record(wall: WallModel, closure, resp, slip, T, nu, traction, flux) -> dict:
@@ -579,8 +619,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         if not isinstance(w, WallModel):
             raise InputError(f"{name} must be a granmc.flow.walls.WallModel, got {type(w).__name__}")
     if (N is None) == (nu_mean is None):
-        raise InputError("give exactly one of N (pressure control) and nu_mean (volume control)"
-                         + ("; got both" if N is not None else "; got neither"))
+        raise InputError("give exactly one of N and nu_mean (N: pressure control, nu_mean: "
+                         "volume control)" + ("; got both" if N is not None else "; got neither"))
     if not isinstance(closure, Closure):
         raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
     if nu_mean is not None:

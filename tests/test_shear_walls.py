@@ -1,0 +1,363 @@
+"""The Couette solver between wall models (granmc.flow.couette_walls, issue 17):
+the Jacobian, an independent ODE solution (scipy solve_bvp), second-order
+refinement, volume control, limits, symmetry, and specified walls bit for bit."""
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_bvp
+
+from granmc.errors import ConvergenceError, InputError
+from granmc.flow.closures import MCClosure, make_closure
+from granmc.flow.couette_walls import (WallCouetteProblem, WallScalingCouetteProblem,
+                                       _solve_walls, solve_couette_walls)
+from granmc.flow.newton import NewtonPolicy
+from granmc.flow.shear import solve_couette
+from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall
+
+JJ = JohnsonJacksonWall(0.5, 0.9)
+BASE = dict(L=10.0, U=1.0)
+
+
+def _synthetic_mc():
+    sc = make_closure("closed", 0.9).scaling()
+    se = {k: 0.01 * getattr(sc, k) for k in ("a_p", "a_mu", "a_k", "a_g")}
+    return MCClosure(0.9, 1.0, a_p=sc.a_p, a_mu=sc.a_mu, a_k=sc.a_k, a_g=sc.a_g, stderr=se)
+
+
+def closure(kind, e=0.9, **kw):
+    return _synthetic_mc() if kind == "mc" else make_closure(kind, e, **kw)
+
+
+# ---------------------------------------------------------------------------
+# an independent route: the BVP as ODEs, solved by scipy's collocation solver
+# ---------------------------------------------------------------------------
+def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
+    """Solve the same boundary-value problem written as first-order ODEs.
+
+    State (ln T, G, u[, m]) with G = kappa T' (so q_z = -G), u the velocity and
+    m = int nu dz (volume control); parameters S (and N).
+        (ln T)' = G/(kappa T),  G' = gamma - S^2/mu,  u' = S/mu,  m' = nu,
+    with nu from p(nu, T) = N.  Boundary conditions: the wall traction equals
+    -S (bottom) and +S (top) -- or u = -+U for a wall imposing the velocity --
+    and the flux into the flow kappa dT/dn_out equals the wall's energy flux:
+    G(-L/2) = -Q_in,b and G(L/2) = Q_in,t; m(-L/2) = 0, m(L/2) = nu_mean L.
+    ``start`` = (z, T, u, S, N): a first guess (the granmc solution perturbed).
+    """
+    vol = nu_mean is not None
+    zs, Ts, us, S0, N0 = start
+
+    def nu_of(T, Nv):
+        return cl.nu_from_pressure(np.full(np.shape(T), Nv), np.asarray(T))
+
+    def rhs(z, y, p):
+        S = p[0]
+        Nv = p[1] if vol else N
+        T = np.exp(y[0])
+        nu = nu_of(T, Nv)
+        mu, kap, gam = cl.shear_viscosity(nu, T), cl.conductivity(nu, T), cl.dissipation(nu, T)
+        out = [y[1] / (kap * T), gam - S * S / mu, S / mu]
+        if vol:
+            out.append(nu)
+        return np.vstack(out)
+
+    def bc(ya, yb, p):
+        S = p[0]
+        Nv = p[1] if vol else N
+        res = []
+        for y, wall, u_wall, sign in ((ya, bottom, -U, 1.0), (yb, top, U, -1.0)):
+            T = math.exp(y[0])
+            nu = float(nu_of(np.array([T]), Nv)[0])
+            slip = y[2] - u_wall
+            r = wall.response(nu, T, slip, cl)
+            res.append(slip if wall.imposes_velocity else r.shear_stress + sign * S)
+            # bottom: G = -Q_in; top: G = +Q_in
+            res.append(y[1] + sign * r.energy_flux)
+        if vol:
+            res += [ya[3], yb[3] - nu_mean * L]
+        return np.array(res)
+
+    z = np.linspace(-L / 2, L / 2, 41)
+    y0 = [np.interp(z, zs, np.log(Ts)), np.zeros_like(z), np.interp(z, zs, us)]
+    p0 = [S0]
+    if vol:
+        y0.append(nu_mean * (z + L / 2))
+        p0.append(N0)
+    sol = solve_bvp(rhs, bc, z, np.vstack(y0), p=np.array(p0), tol=1e-9, max_nodes=200000)
+    assert sol.success, sol.message
+    return sol
+
+
+def _bvp_T(sol, z):
+    y = sol.sol(z)
+    return np.exp(y[0]), y[2]
+
+
+def _start_of(r):
+    """The granmc solution, perturbed by 10 % in T, u, S and N (and no flux G):
+    solve_bvp must find the root of its own equations."""
+    bump = 1.0 + 0.1 * np.cos(math.pi * r.z / (r.z[-1] - r.z[0]))
+    return r.z, r.T * bump, 0.9 * r.u, 0.9 * r.S, 1.1 * r.N
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("load", [dict(N=0.05), dict(nu_mean=0.3)])
+@pytest.mark.parametrize("walls", ["symmetric", "asymmetric", "mixed"])
+def test_agrees_with_solve_bvp(kind, load, walls):
+    """The discrete solution against scipy's collocation solution of the ODE
+    formulation: the differences are the O(h^2) discretisation error."""
+    cl = closure(kind)
+    bottom, top = {"symmetric": (JJ, JJ),
+                   "asymmetric": (JohnsonJacksonWall(0.2, 0.8), JohnsonJacksonWall(0.9, 0.95)),
+                   "mixed": (SpecifiedWall(-0.002), JohnsonJacksonWall(0.3, 0.9))}[walls]
+    r = solve_couette_walls(cl, bottom=bottom, top=top, points=401, **BASE, **load)
+    sol = bvp_reference(cl, bottom=bottom, top=top, start=_start_of(r), **BASE, **load)
+    T, u = _bvp_T(sol, r.z)
+    assert np.max(np.abs(T / r.T - 1)) < 2e-4
+    assert np.max(np.abs(u - r.u)) < 2e-4 * BASE["U"]
+    assert r.S == pytest.approx(sol.p[0], rel=2e-4)
+    if "nu_mean" in load:
+        assert r.N == pytest.approx(sol.p[1], rel=2e-4)
+    assert r.walls["bottom"]["slip"] == pytest.approx(u[0] + BASE["U"], abs=2e-4)
+    assert r.walls["top"]["slip"] == pytest.approx(u[-1] - BASE["U"], abs=2e-4)
+
+
+# ---------------------------------------------------------------------------
+# the discrete problem
+# ---------------------------------------------------------------------------
+WALL_PAIRS = {"jj": (JohnsonJacksonWall(0.4, 0.8), JohnsonJacksonWall(0.7, 0.95)),
+              "mixed": (SpecifiedWall(-0.002), JohnsonJacksonWall(0.3, 0.9)),
+              "specified": (SpecifiedWall(0.0005), SpecifiedWall(-0.002))}
+
+
+@pytest.mark.parametrize("kind, Prob", [("closed", WallCouetteProblem), ("lun", WallCouetteProblem),
+                                        ("closed", WallScalingCouetteProblem),
+                                        ("mc", WallScalingCouetteProblem)])
+@pytest.mark.parametrize("pair", sorted(WALL_PAIRS))
+@pytest.mark.parametrize("load", [dict(N=1.0), dict(nu_mean=0.3)])
+def test_jacobian_matches_finite_differences(kind, Prob, pair, load):
+    """The analytic sparse Jacobian, column by column, at a non-uniform state."""
+    cl = closure(kind, 0.8, **({} if kind == "mc" else {"g0": "lun-savage"}))
+    bottom, top = WALL_PAIRS[pair]
+    p = Prob(cl, gap=5.0, n=9, U=0.7, bottom=bottom, top=top, **load)
+    rng = np.random.default_rng(1)
+    x = p.initial_guess()
+    x[:p.n] += 0.1 * rng.standard_normal(p.n)
+    if Prob is WallCouetteProblem:
+        x[p.n:2 * p.n] += 0.1 * rng.standard_normal(p.n)
+    x[p.ncore:p.ncore + 2] += 0.05 * rng.standard_normal(2)
+    x[p.iS] *= 1.1
+    R, J, _ = p.residual(x, jac=True)
+    J = J.toarray()
+    for j in range(p.nunk):
+        h = 1e-6 * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        col = (p.residual(xp)[0] - p.residual(xm)[0]) / (2 * h)
+        np.testing.assert_allclose(J[:, j], col, rtol=1e-5, atol=1e-7 * np.max(np.abs(col)) + 1e-12,
+                                   err_msg=f"column {j}")
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun-collisional", "mc"])
+@pytest.mark.parametrize("load", [dict(N=1.0), dict(nu_mean=0.3)])
+def test_scaling_and_general_paths_agree(kind, load):
+    cl = closure(kind)
+    a, b = (solve_couette_walls(cl, bottom=JohnsonJacksonWall(0.3, 0.8), top=JJ, points=81,
+                                path=path, propagate=False, **BASE, **load)
+            for path in ("scaling", "general"))
+    assert (a.path, b.path) == ("scaling", "general")
+    assert b.S_over_N == pytest.approx(a.S_over_N, rel=1e-10)
+    assert b.N == pytest.approx(a.N, rel=1e-10)
+    np.testing.assert_allclose(b.T, a.T, rtol=1e-9)
+    np.testing.assert_allclose(b.nu, a.nu, rtol=1e-9)
+    for w in ("bottom", "top"):
+        assert b.walls[w]["slip"] == pytest.approx(a.walls[w]["slip"], rel=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+def test_second_order_refinement(kind):
+    """Errors against a Richardson-extrapolated value fall by 4 per halving of h."""
+    cl = closure(kind)
+    out = [solve_couette_walls(cl, bottom=JohnsonJacksonWall(0.3, 0.85), top=JJ, N=0.05,
+                               points=m, **BASE) for m in (41, 81, 161, 321)]
+    for key in ("S", "slip_b", "T0"):
+        v = [r.S if key == "S" else r.walls["bottom"]["slip"] if key == "slip_b" else r.T[0]
+             for r in out]
+        d1, d2, d3 = v[0] - v[1], v[1] - v[2], v[2] - v[3]
+        assert d1 / d2 == pytest.approx(4.0, rel=0.05), key
+        assert d2 / d3 == pytest.approx(4.0, rel=0.03), key
+
+
+def test_specified_walls_are_todays_solver_bit_for_bit():
+    cl = make_closure("closed", 0.9)
+    for Q in (0.0, 0.002, -0.002):
+        a = solve_couette(cl, L=20, U=1, Q=Q, N=1.0, points=101)
+        b = solve_couette_walls(cl, L=20, U=1, bottom=SpecifiedWall(Q), N=1.0, points=101)
+        assert (a.S, a.S_over_N, a.lam, a.iterations) == (b.S, b.S_over_N, b.lam, b.iterations)
+        for k in ("z", "u", "T", "nu", "q_z", "P_zz"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
+        assert b.walls["bottom"]["slip"] == 0.0 and b.walls["top"]["energy_flux"] == -Q
+        assert b.walls["bottom"]["shear_stress"] == -a.S and b.walls["top"]["shear_stress"] == a.S
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+def test_wall_problem_reproduces_specified_solution(kind):
+    """The wall problem itself (not the delegation) with specified walls solves
+    today's equations: same solution as solve_couette to solver tolerance."""
+    cl = make_closure(kind, 0.9)
+    Q = 0.002
+    ref = solve_couette(cl, L=20, U=1, Q=Q, N=1.0, points=101, path="general")
+    p = WallCouetteProblem(cl, gap=20.0, n=101, U=1.0, bottom=SpecifiedWall(Q), top=SpecifiedWall(Q),
+                           N=1.0)
+    x, _, _ = _solve_walls(p, NewtonPolicy())
+    f = p.fields(x)
+    assert f["S"] == pytest.approx(ref.S, rel=1e-10)
+    np.testing.assert_allclose(f["T"], ref.T, rtol=1e-9)
+    assert x[p.ncore] == 0.0 or abs(x[p.ncore]) < 1e-14
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+def test_volume_control_consistent_with_pressure_control(kind):
+    cl = make_closure(kind, 0.9)
+    v = solve_couette_walls(cl, bottom=JJ, top=JohnsonJacksonWall(0.8, 0.95), nu_mean=0.35, **BASE)
+    assert v.nu_mean == pytest.approx(0.35, rel=1e-12)
+    p = solve_couette_walls(cl, bottom=JJ, top=JohnsonJacksonWall(0.8, 0.95), N=v.N, **BASE)
+    assert p.nu_mean == pytest.approx(0.35, rel=1e-9)
+    assert p.S == pytest.approx(v.S, rel=1e-9)
+    np.testing.assert_allclose(p.T, v.T, rtol=1e-8)
+
+
+@pytest.mark.parametrize("load", [dict(N=0.05), dict(nu_mean=0.3)])
+def test_symmetric_walls_give_symmetric_profiles(load):
+    r = solve_couette_walls(make_closure("lun", 0.9), bottom=JJ, **BASE, **load)
+    np.testing.assert_allclose(r.T, r.T[::-1], rtol=1e-10)
+    np.testing.assert_allclose(r.nu, r.nu[::-1], rtol=1e-10)
+    np.testing.assert_allclose(r.u, -r.u[::-1], atol=1e-10)
+    assert r.walls["bottom"]["slip"] == pytest.approx(-r.walls["top"]["slip"], rel=1e-10)
+    assert r.walls["bottom"]["shear_stress"] == pytest.approx(-r.S, rel=1e-12)
+    assert r.walls["top"]["shear_stress"] == pytest.approx(r.S, rel=1e-12)
+    # the traction opposes the slip, and u is continuous with the walls' slip
+    assert r.walls["bottom"]["slip"] > 0 and r.walls["top"]["slip"] < 0
+    assert r.u[0] == pytest.approx(-BASE["U"] + r.walls["bottom"]["slip"], abs=1e-12)
+    assert r.u[-1] == pytest.approx(BASE["U"] + r.walls["top"]["slip"], abs=1e-9)
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+def test_energy_balance_and_wall_fluxes(kind):
+    """sum(quad_w (S^2/mu - gamma)) + Q_in,b + Q_in,t = 0 (the half-cell rows
+    telescope); q_z at the walls is the walls' flux; the JJ wall values agree
+    with the model at the wall state."""
+    cl = make_closure(kind, 0.9)
+    top = JohnsonJacksonWall(0.8, 0.95)
+    r = solve_couette_walls(cl, bottom=JJ, top=top, nu_mean=0.3, **BASE)
+    w = np.full(len(r.z), r.z[1] - r.z[0])
+    w[0] = w[-1] = 0.5 * w[0]
+    prod = r.S ** 2 / cl.shear_viscosity(r.nu, r.T) - cl.dissipation(r.nu, r.T)
+    qb, qt = r.walls["bottom"]["energy_flux"], r.walls["top"]["energy_flux"]
+    assert np.dot(w, prod) + qb + qt == pytest.approx(0.0, abs=1e-10 * np.dot(w, np.abs(prod)))
+    assert r.q_z[0] == qb and r.q_z[-1] == -qt
+    for name, wall in (("bottom", JJ), ("top", top)):
+        rec = r.walls[name]
+        resp = wall.response(rec["nu"], rec["T"], rec["slip"], cl)
+        assert rec["shear_stress"] == pytest.approx(float(resp.shear_stress), rel=1e-12)
+        assert rec["energy_flux"] == pytest.approx(float(resp.energy_flux), rel=1e-12)
+        assert (rec["model"], rec["specularity"], rec["e_wall"]) == ("johnson-jackson",
+                                                                     wall.specularity, wall.e_wall)
+    json.dumps(r.to_dict())
+    assert set(r.to_dict()["walls"]) == {"bottom", "top"}
+
+
+def test_adiabatic_frictionless_wall_is_a_symmetry_plane():
+    """phi = 0, e_w = 1: no traction, no flux.  With a heated specified wall
+    below, the profile is half of the symmetric U = 0 solution of today's
+    solver (the discrete rows coincide), and e_w -> 1 converges to it."""
+    cl = make_closure("closed", 0.9)
+    Q, L = -0.002, 20.0
+    full = solve_couette(cl, L=L, U=0.0, Q=Q, N=1.0, points=201)
+    top = JohnsonJacksonWall(0.0, 1.0)
+    half = solve_couette_walls(cl, L=L / 2, U=1.0, bottom=SpecifiedWall(Q), top=top, N=1.0,
+                               points=101)
+    np.testing.assert_allclose(half.T, full.T[:101], rtol=1e-10)
+    assert half.S == 0.0 or abs(half.S) < 1e-12
+    assert half.walls["top"]["slip"] == pytest.approx(-2.0, rel=1e-9)    # the flow rests at -U
+    devs = []
+    for eps in (1e-3, 1e-4):
+        r = solve_couette_walls(cl, L=L / 2, U=1.0, bottom=SpecifiedWall(Q),
+                                top=JohnsonJacksonWall(0.0, 1.0 - eps), N=1.0, points=101)
+        devs.append(np.max(np.abs(r.T / half.T - 1)))
+    assert devs[0] / devs[1] == pytest.approx(10.0, rel=0.05)    # linear in 1 - e_w
+
+
+def test_small_specularity_limit():
+    """phi -> 0 at fixed nu_mean: the walls barely grip, the flow nearly rests
+    (slip -> U), T ~ phi U^2 and S ~ phi^{3/2} (docs/walls.md)."""
+    cl = make_closure("closed", 0.9)
+    rs = [solve_couette_walls(cl, bottom=JohnsonJacksonWall(phi, 0.9), nu_mean=0.3, **BASE)
+          for phi in (1e-4, 1e-5)]
+    deficit = [1.0 - r.walls["bottom"]["slip"] / BASE["U"] for r in rs]
+    assert deficit[1] < 1e-3 and deficit[0] / deficit[1] == pytest.approx(10.0, rel=0.01)
+    assert rs[0].S / rs[1].S == pytest.approx(10 ** 1.5, rel=0.01)
+    assert np.mean(rs[0].T) / np.mean(rs[1].T) == pytest.approx(10.0, rel=0.01)
+    assert rs[0].S_over_N / rs[1].S_over_N == pytest.approx(10 ** 0.5, rel=0.01)
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette_walls(cl, bottom=JohnsonJacksonWall(0.0, 0.9), nu_mean=0.3, **BASE)
+    assert ei.value.reason == "no_positive_solution" and "specularity 0" in str(ei.value)
+
+
+def test_no_positive_solution_reasons():
+    cl = make_closure("lun", 0.9)
+    with pytest.raises(ConvergenceError) as ei:          # no shear: nothing heats the flow
+        solve_couette_walls(cl, L=10, U=0.0, bottom=JJ, N=1.0)
+    assert ei.value.reason == "no_positive_solution"
+    with pytest.raises(ConvergenceError) as ei:          # e = e_w = 1 cannot lose the shear work
+        solve_couette_walls(make_closure("closed", 1.0), L=10, U=1.0,
+                            bottom=JohnsonJacksonWall(0.5, 1.0), N=1.0)
+    assert ei.value.reason == "no_positive_solution" and "e_w = 1" in str(ei.value)
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "mc"])
+@pytest.mark.parametrize("pair", sorted(WALL_PAIRS))
+def test_every_closure_with_every_wall_model(kind, pair):
+    bottom, top = WALL_PAIRS[pair]
+    for load in (dict(N=0.5), dict(nu_mean=0.25)):
+        r = solve_couette_walls(closure(kind), L=10, U=1, bottom=bottom, top=top, points=81,
+                                **load)
+        assert np.all(r.T > 0) and np.all(r.nu < closure(kind).g0.nu_max)
+        assert r.walls["bottom"]["model"] == bottom.name
+
+
+@pytest.mark.parametrize("g0name", ["carnahan-starling", "lun-savage", "torquato", "ma-ahmadi"])
+def test_every_g0_model(g0name):
+    cl = make_closure("lun", 0.9, g0=g0name)
+    r = solve_couette_walls(cl, L=10, U=1, bottom=JJ, nu_mean=0.3, points=81)
+    assert np.all(r.nu < cl.g0.nu_max)
+    nw = r.walls["bottom"]["nu_max"]
+    assert nw == (cl.g0.nu_max if cl.g0.nu_max < 1 else 0.64)
+
+
+def test_mc_closure_uncertainty_is_propagated():
+    r = solve_couette_walls(_synthetic_mc(), L=10, U=1, bottom=JJ, nu_mean=0.3, points=41)
+    assert r.stderr["S_over_N"] > 0 and r.stderr["T"].shape == r.T.shape
+
+
+@pytest.mark.parametrize("kw, name", [
+    (dict(N=1.0, nu_mean=0.3), "N and nu_mean"), (dict(), "N and nu_mean"),
+    (dict(nu_mean=0.0), "nu_mean"), (dict(nu_mean=1.0), "nu_mean"), (dict(nu_mean=-0.1), "nu_mean"),
+    (dict(N=-1.0), "N"), (dict(N=1.0, L=0.0), "L"), (dict(N=1.0, points=3), "points"),
+    (dict(N=1.0, bottom="johnson-jackson"), "bottom"), (dict(N=1.0, path="fast"), "path")])
+def test_bad_input(kw, name):
+    args = dict(L=10.0, U=1.0, bottom=JJ)
+    args.update(kw)
+    with pytest.raises(InputError) as ei:
+        solve_couette_walls(make_closure("closed", 0.9), **args)
+    assert name in str(ei.value) and "\n" not in str(ei.value)
+
+
+def test_nu_mean_range_follows_the_g0_model():
+    cl = make_closure("lun", 0.9, g0="lun-savage")
+    with pytest.raises(InputError, match=r"nu_mean must be in \(0, 0.64\)"):
+        solve_couette_walls(cl, L=10, U=1, bottom=JJ, nu_mean=0.64)
+    with pytest.raises(InputError, match="scaling"):
+        solve_couette_walls(cl, L=10, U=1, bottom=JJ, nu_mean=0.3, path="scaling")
