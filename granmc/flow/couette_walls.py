@@ -166,8 +166,7 @@ class _WallProblem:
         R = np.concatenate([Rc, extra])
         if not jac:
             return self._scale_rows(R), None, scale_e
-        Jc = Jc.tocoo()
-        rows, cols, vals = [Jc.row], [Jc.col], [Jc.data]
+        rows, cols, vals = [], [], []
 
         def add(r, cc, v):
             rows.append(np.atleast_1d(np.asarray(r, dtype=np.int64)))
@@ -178,7 +177,14 @@ class _WallProblem:
         rows, vals = np.concatenate(rows), np.concatenate(vals)
         for r in self._global_rows():
             vals[rows == r] *= self.GLOBAL_ROW_SCALE
-        J = sp.csc_matrix((vals, (rows, np.concatenate(cols))), shape=(self.nunk, self.nunk))
+        # the core's CSC matrix padded with empty columns, plus the new entries
+        # (cheaper than rebuilding the core's entries through COO)
+        Jc = Jc.tocsc()
+        data = Jc.data.copy()
+        data[Jc.indices == self.iS] *= self.GLOBAL_ROW_SCALE
+        indptr = np.concatenate([Jc.indptr, np.full(self.nunk - self.ncore, Jc.indptr[-1])])
+        J = (sp.csc_matrix((data, Jc.indices, indptr), shape=(self.nunk, self.nunk))
+             + sp.csc_matrix((vals, (rows, np.concatenate(cols))), shape=(self.nunk, self.nunk)))
         return self._scale_rows(R), J, scale_e
 
     # The velocity-jump row (and the volume row) couple every vertex.  Their
@@ -406,6 +412,7 @@ class WallScalingCouetteProblem(_WallProblem):
 
     def _make_core(self, N):
         self._nu_cache = {}
+        self._wall_nu_memo = None
         return ScalingCouetteProblem(self.closure, gap=self.gap, n=self.n, z0=-0.5 * self.gap,
                                      dU=2.0 * self.U, Qb=0.0, Qt=0.0, N=1.0 if N is None else N,
                                      branch=self.branch)
@@ -459,7 +466,10 @@ class WallScalingCouetteProblem(_WallProblem):
         return nu
 
     def wall_nu(self, x):
-        return self._nu(self.N_of(x), np.array([x[0], x[self.n - 1]]))
+        key = (self.N_of(x), x[0], x[self.n - 1])
+        if self._wall_nu_memo is None or self._wall_nu_memo[0] != key:   # once per residual
+            self._wall_nu_memo = (key, self._nu(key[0], np.array(key[1:])))
+        return self._wall_nu_memo[1]
 
     def profile_nu(self, x):
         return self._nu(self.N_of(x), x[:self.n])
