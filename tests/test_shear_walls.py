@@ -361,3 +361,30 @@ def test_nu_mean_range_follows_the_g0_model():
         solve_couette_walls(cl, L=10, U=1, bottom=JJ, nu_mean=0.64)
     with pytest.raises(InputError, match="scaling"):
         solve_couette_walls(cl, L=10, U=1, bottom=JJ, nu_mean=0.3, path="scaling")
+
+
+def test_mirror_and_reversal_symmetry():
+    """U -> -U reverses u, S and the slips; swapping the walls mirrors the profiles."""
+    cl = make_closure("lun", 0.9)
+    b, t = JohnsonJacksonWall(0.3, 0.8), JohnsonJacksonWall(0.8, 0.95)
+    a = solve_couette_walls(cl, L=10, U=1, bottom=b, top=t, N=0.05)
+    r = solve_couette_walls(cl, L=10, U=-1, bottom=b, top=t, N=0.05)
+    assert r.S == pytest.approx(-a.S, rel=1e-12)
+    np.testing.assert_allclose(r.T, a.T, rtol=1e-12)
+    np.testing.assert_allclose(r.u, -a.u, atol=1e-12)
+    m = solve_couette_walls(cl, L=10, U=1, bottom=t, top=b, N=0.05)
+    np.testing.assert_allclose(m.T[::-1], a.T, rtol=1e-10)
+    np.testing.assert_allclose(-m.u[::-1], a.u, atol=1e-10)
+    assert m.walls["top"]["slip"] == pytest.approx(-a.walls["bottom"]["slip"], rel=1e-10)
+
+
+def test_under_resolution_is_reported_as_such():
+    """A cosh profile with T from 4e-3 at the walls to 1e-15 in the centre:
+    101 points cannot resolve it (the error says so), 401 can."""
+    cl = make_closure("closed", 0.8)
+    kw = dict(L=40.0, U=1.0, bottom=JohnsonJacksonWall(0.01, 0.9), N=10.0)
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette_walls(cl, points=101, **kw)
+    assert ei.value.reason == "under_resolved" and "increase points" in str(ei.value)
+    r = solve_couette_walls(cl, points=401, **kw)
+    assert r.lam < 0 and r.T.min() < 1e-10 * r.T.max()

@@ -280,22 +280,39 @@ class _WallProblem:
             f = S * S * self.gap / mu + qb + qt - self.gap * gam
         return f, S, sb, st
 
-    def _scan_states(self):
-        """Uniform states to scan, ordered by increasing T: with volume control
-        nu = nu_mean and a grid of T; with pressure control a grid of nu (T
-        from p(nu, T) = N, linear in T for every closure here), else of T."""
+    def _scan_states(self, t=None):
+        """Uniform states to scan, ordered by increasing T, at the scan
+        parameters ``t`` (default: the whole range).  Volume control: nu =
+        nu_mean, t = ln T.  Pressure control: t = the logit of nu/nu_max
+        (decreasing: dense to dilute), T from p(nu, T) = N, linear in T for
+        every closure here; otherwise t = ln T and nu from the pressure.
+        Returns (t, nu, T)."""
         cl = self.closure
+        linear = (cl.T_EXPONENTS or {}).get("pressure") == 1.0
+        if t is None:
+            t = (np.linspace(-40.0, 40.0, 81) if self.volume else
+                 np.linspace(24.0, -16.0, 81) if linear else np.linspace(-40.0, 40.0, 161))
         if self.volume:
-            T = np.exp(np.linspace(-40.0, 40.0, 81))
-            return np.full(T.shape, self.nu_mean), T
-        if (cl.T_EXPONENTS or {}).get("pressure") == 1.0:
-            s = np.linspace(24.0, -16.0, 81)           # logit of nu/nu_max: dense -> dilute
-            nu = self.nu_max / (1.0 + np.exp(-s))
-            nu = nu[nu < self.nu_max]
-            T = self.N_given / cl.pressure(nu, np.ones_like(nu))
-            return nu, T
-        T = np.exp(np.linspace(-40.0, 40.0, 161))
-        return cl.nu_from_pressure(np.full(T.shape, self.N_given), T), T
+            T = np.exp(t)
+            return t, np.full(T.shape, self.nu_mean), T
+        if linear:
+            nu = self.nu_max / (1.0 + np.exp(-t))
+            keep = nu < self.nu_max
+            t, nu = t[keep], nu[keep]
+            return t, nu, self.N_given / cl.pressure(nu, np.ones_like(nu))
+        T = np.exp(t)
+        return t, cl.nu_from_pressure(np.full(T.shape, self.N_given), T), T
+
+    def _bracket(self, f):
+        ok = np.isfinite(f)
+        both = ok[:-1] & ok[1:]
+        # stable roots: the energy input exceeds the losses below, falls short above
+        idx = np.nonzero(both & (f[:-1] > 0) & (f[1:] <= 0))[0]
+        if not len(idx):
+            idx = np.nonzero(both & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
+        if not len(idx):
+            return None
+        return idx[0] if self.branch == "dense" else idx[-1]
 
     def lumped_start(self):
         """The uniform state (nu, T, S, s_b, s_t) of the lumped balance: the
@@ -304,15 +321,11 @@ class _WallProblem:
         for ``"dilute"``, linearly interpolated in ln T; raises
         ConvergenceError("no_positive_solution") when f has one sign at every
         state of the scan."""
-        nu, T = self._scan_states()
+        tt, nu, T = self._scan_states()
         f, S, sb, st = self.lumped_balance(nu, T)
-        ok = np.isfinite(f)
-        both = ok[:-1] & ok[1:]
-        # stable roots: the energy input exceeds the losses below, falls short above
-        idx = np.nonzero(both & (f[:-1] > 0) & (f[1:] <= 0))[0]
-        if not len(idx):
-            idx = np.nonzero(both & (np.sign(f[:-1]) != np.sign(f[1:])))[0]
-        if not len(idx):
+        i = self._bracket(f)
+        if i is None:
+            ok = np.isfinite(f)
             fo = f[ok]
             if len(fo) and np.all(fo < 0):
                 raise ConvergenceError(
@@ -328,7 +341,12 @@ class _WallProblem:
                     "e = e_w = 1, cannot lose the shear work)", "no_positive_solution")
             raise ConvergenceError("no uniform start: the lumped energy balance is not finite",
                                    "no_positive_solution")
-        i = idx[0] if self.branch == "dense" else idx[-1]
+        # refine inside the bracket (one more vectorised scan), then interpolate
+        tr, nur, Tr = self._scan_states(np.linspace(tt[i], tt[i + 1], 17))
+        fr, Sr, sbr, str_ = self.lumped_balance(nur, Tr)
+        j = self._bracket(fr)
+        if j is not None:
+            tt, nu, T, f, S, sb, st, i = tr, nur, Tr, fr, Sr, sbr, str_, j
         t = f[i] / (f[i] - f[i + 1])
 
         def lerp(a, log=False):
@@ -525,10 +543,16 @@ def _continue(make, theta0, policy, what):
             xn, it, res = newton(p, xc, policy)
             if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
                 raise ConvergenceError("under-resolved", "under_resolved")
-        except ConvergenceError:
+        except ConvergenceError as exc:
             dtheta *= 0.5
             if dtheta < policy.min_step * (1.0 - theta0):
                 T = np.exp(p.log_T(xc))
+                if exc.reason == "under_resolved":
+                    raise ConvergenceError(
+                        f"under-resolved: continuing in {what}, T changes by more than a factor "
+                        f"{math.exp(policy.log_T_jump_limit):.3g} between neighbouring grid points "
+                        f"beyond {theta:.4g} of the way (min T -> {T.min():.3g}); increase points",
+                        "under_resolved", theta=theta) from None
                 raise ConvergenceError(
                     f"no positive-temperature solution: continuing in {what}, the T > 0 branch "
                     f"ends near {theta:.4g} of the way (min T -> {T.min():.3g})",
@@ -566,12 +590,12 @@ def _solve_walls(prob: _WallProblem, policy: NewtonPolicy):
         try:
             return _continue(make, th0, policy, what)
         except ConvergenceError as exc:
-            if exc.reason == "no_positive_solution" and "continuing" in str(exc):
+            if "continuing" in str(exc):        # the continuation started: its verdict stands
                 raise
             errors.append(f"{what}: {exc}")
     raise ConvergenceError("no solution found: Newton failed from the uniform start and the "
                            "continuations failed to start (" + "; ".join(errors) + ")",
-                           "no_positive_solution")
+                           first.reason)
 
 
 def _wall_record(wall: WallModel, closure, resp, slip, T, nu, traction, flux) -> dict:
