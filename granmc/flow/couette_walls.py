@@ -670,7 +670,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
             and bottom.Q == top.Q):
         # today's problem: the existing solver, bit for bit
         r = solve_couette(closure, L=gap, U=U, Q=bottom.Q, N=N, points=n, tol=tol,
-                          max_iter=max_iter, propagate=propagate, path="auto", policy=policy,
+                          max_iter=max_iter, propagate=propagate, path=path, policy=policy,
                           branch=branch)
         r.walls = {"bottom": _wall_record(bottom, closure, None, 0.0, r.T[0], r.nu[0], -r.S, -bottom.Q),
                    "top": _wall_record(top, closure, None, 0.0, r.T[-1], r.nu[-1], r.S, -top.Q)}

@@ -143,7 +143,7 @@ class WallModel:
         return type(self) is type(other) and self.params() == other.params()
 
     def __hash__(self):
-        return hash((type(self).__name__, tuple(sorted(self.params().items()))))
+        return hash((type(self).__name__, repr(sorted(self.params().items()))))
 
 
 class SpecifiedWall(WallModel):
