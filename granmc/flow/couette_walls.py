@@ -336,9 +336,10 @@ class _WallProblem:
                     "no_positive_solution")
             if len(fo) and np.all(fo > 0):
                 raise ConvergenceError(
-                    "no steady positive-temperature solution: at every temperature the energy "
-                    "input exceeds the dissipation (elastic particles and elastic walls, "
-                    "e = e_w = 1, cannot lose the shear work)", "no_positive_solution")
+                    "no steady positive-temperature solution: at every uniform state scanned "
+                    f"(T from {np.min(T):.3g} to {np.max(T):.3g}) the shear work and the walls "
+                    "supply more energy than the flow and the walls dissipate (as with elastic "
+                    "particles and elastic walls, e = e_w = 1)", "no_positive_solution")
             raise ConvergenceError("no uniform start: the lumped energy balance is not finite",
                                    "no_positive_solution")
         # refine inside the bracket (one more vectorised scan), then interpolate
