@@ -44,7 +44,7 @@ its geometry cannot hold) and registers itself in :data:`WALL_MODELS`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
