@@ -20,11 +20,16 @@ the imposed u = +-U and q_z = +-Q of eqs (57)-(58):
   (``nu_mean``, the trapezoidal gap average of nu, given; ln N an unknown).
 
 A wall that imposes the velocity (``SpecifiedWall``) sets its slip to zero.
-The discrete problem :class:`WallCouetteProblem` wraps the general-path
-:class:`~granmc.flow.problems.CouetteProblem` (whose rows it reuses, with the
-wall fluxes and the velocity jump set from the current iterate) and adds the
-slip, wall and volume rows and their Jacobian entries; the generic damped
-Newton of :mod:`granmc.flow.newton` solves it.
+The discrete problems wrap those of :mod:`granmc.flow.problems`, whose rows
+they reuse with the wall fluxes, the velocity jump and N set from the current
+iterate, and add the slip, wall and volume rows and their Jacobian entries:
+:class:`WallCouetteProblem` (general path, any closure) wraps
+:class:`~granmc.flow.problems.CouetteProblem`; :class:`WallScalingCouetteProblem`
+(closures of the scaling form) wraps
+:class:`~granmc.flow.problems.ScalingCouetteProblem`.  The generic damped
+Newton of :mod:`granmc.flow.newton` solves them, from a uniform start of the
+lumped balance, with continuations in the specified walls' fluxes and in the
+gap as fallbacks.  Derivation, conventions and checks: ``docs/walls.md``.
 """
 from __future__ import annotations
 
