@@ -223,6 +223,20 @@ def couette_text(res, d: dict) -> str:
             ("nu", f"min {res.nu.min():.6g}  max {res.nu.max():.6g}")]
     if res.rho_bar is not None:
         rows.append(("rho_bar", f"{res.rho_bar:.10g}"))
+    if getattr(res, "walls", None):
+        if res.nu_mean is not None:
+            rows.append(("nu_mean", f"{res.nu_mean:.10g}"))
+        for side in ("bottom", "top"):
+            w = res.walls[side]
+            rows.append((side, f"{w['model']}: slip {w['slip']:.6g}  T {w['T']:.6g}  nu {w['nu']:.6g}  "
+                               f"shear_stress {w['shear_stress']:.6g}  energy_flux {w['energy_flux']:.6g}"))
+    if getattr(res, "branches", None):
+        nst = sum(b.stable for b in res.branches)
+        rows.append(("branches", f"{len(res.branches)} steady states, {nst} stable"))
+        for b in res.branches:
+            ev = b.leading_eigenvalue
+            rows.append(("", f"[{b.index}] S/N {b.S_over_N:.10g}  nu {b.nu_min:.4g}..{b.nu_max:.4g}  "
+                             f"{'stable' if b.stable else 'unstable'} (max Re {ev.real:.3g})  {b.found_by}"))
     rows.append(("solved", f"in {res.iterations} Newton iterations ({res.path} path, "
                            f"residual {res.residual:.2e})"))
     return "\n".join(f"{a:<9} {b}" for a, b in rows)

@@ -304,7 +304,8 @@ def _choices(sweep, name):
 
 COUETTE_OUTPUTS = ("S_over_N", "S_over_N_stderr", "lambda", "lambda_stderr", "S", "S_stderr",
                    "profile_nu_min", "profile_nu_max", "profile_T_min", "profile_T_max", "rho_bar",
-                   "iterations")
+                   "iterations",
+                   "branches", "stable_branches", "nu_mean_output", "N_output")
 
 
 
@@ -317,7 +318,8 @@ class CouetteRunner(ProblemRunner):
     problem = "granmc.flow.problem:ShearProblem"
 
     def outputs(self, sweep):
-        return [(c, int if c == "iterations" else float) for c in COUETTE_OUTPUTS]
+        return [(c, int if c in ("iterations", "branches", "stable_branches") else float)
+                for c in COUETTE_OUTPUTS]
 
     def warmup(self, sweep) -> None:
         if "mc" in _choices(sweep, "closure"):
@@ -345,6 +347,9 @@ class CouetteRunner(ProblemRunner):
                    profile_nu_min=float(res.nu.min()), profile_nu_max=float(res.nu.max()),
                    profile_T_min=float(res.T.min()), profile_T_max=float(res.T.max()))
         row["lambda"], row["lambda_stderr"] = res.lam, se.get("lambda")
+        brs = getattr(res, "branches", None) or []
+        row.update(branches=len(brs) if brs else None, stable_branches=sum(b.stable for b in brs) if brs else None,
+                   nu_mean_output=getattr(res, "nu_mean", None), N_output=res.N)
         row.update(samples=samples, seconds=time.perf_counter() - t0, method=closure.name,
                    warnings=warning_codes(res, caught))
         return row
