@@ -4,11 +4,11 @@ from __future__ import annotations
 
 __all__ = ["register", "run", "CATEGORIES"]
 
-CATEGORIES = ("closures", "g0", "samplers", "f2", "kinds")
+CATEGORIES = ("closures", "g0", "samplers", "f2", "walls", "kinds")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("list", help="list the closures, g0 models, samplers, f2 models, scene kinds",
+    p = sub.add_parser("list", help="list the closures, g0 models, samplers, f2 models, wall models, scene kinds",
                        description="What granmc offers, with a one-line description of each.")
     p.add_argument("what", nargs="?", choices=CATEGORIES, default=None,
                    help="one category (default: all)")
@@ -23,6 +23,8 @@ def _rows(what):
         return DESCRIPTIONS[what].items()
     if what == "samplers":
         return DESCRIPTIONS["sampler"].items()
+    if what == "walls":
+        return DESCRIPTIONS["wall"].items()
     from ..scenes.schema import get_kind, kind_names
     return [(k, get_kind(k).help) for k in kind_names()]
 

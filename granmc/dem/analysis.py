@@ -149,7 +149,7 @@ def analyse(case: DemShear, raw: dict, *, lower_bound_warning: bool = True) -> D
     n_eff = min(s.n_eff for s in (*stats_t[:3], stats_t[4], sT, sSN))
     if n_eff < 10:
         warnings.append(issue(WarningRecord(
-            "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
+            "few-samples", f"only {n_eff:.3g} effectively independent samples (fewer than 10): the standard errors "
                            "are themselves uncertain; run a longer strain", value=n_eff, limit=10),
             ValidityWarning, stacklevel=4))
     # measured, not modelled (benchmarks/dem_se_check.py, docs/dem.md): the replica

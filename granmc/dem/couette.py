@@ -393,7 +393,7 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
     n_eff = min(sS.n_eff, sN.n_eff, sSN.n_eff)
     if n_eff < 10:
         warnings.append(WarningRecord(
-            "few-samples", f"only {n_eff:.1f} effectively independent samples: the standard errors "
+            "few-samples", f"only {n_eff:.3g} effectively independent samples (fewer than 10): the standard errors "
                            "are themselves uncertain; run a longer strain", value=n_eff, limit=10))
     ov_max = float(np.max(raw["overlap_max"][sl]))
     ov_mean = float(np.mean(raw["overlap_mean"][sl]))
