@@ -32,17 +32,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .closures import RHO_P, Closure, ClosureScaling
-from .newton import NewtonPolicy, max_log_T_jump, solve_flat, solve_gravity
+from .newton import NewtonPolicy, max_log_T_jump, newton, solve_flat, solve_gravity
 from .problems import CouetteProblem, ScalingCouetteProblem
-from ..errors import ConvergenceError, InputError
+from . import branches as _br
+from ..errors import ConvergenceError, InputError, WarningRecord
 from ..theory.validity import check_profile
 from ..results import Result
 from ..theory.state import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
-           "lambda_parameter", "PATHS"]
+           "lambda_parameter", "PATHS", "BRANCH_MODES"]
 
 PATHS = ("auto", "scaling", "general")
+BRANCH_MODES = ("auto", "all", "none")
 
 
 @dataclass
@@ -78,7 +80,13 @@ class ShearResult(Result):
         The solver inputs.
     warnings : list of WarningRecord
         E.g. ``not-converged`` from an MC closure used with
-        ``allow_unconverged=True``.  Empty when all is well.
+        ``allow_unconverged=True``, ``multiple-steady-states``.  Empty when all
+        is well.
+    branches : list of Branch
+        Every steady state found (:mod:`granmc.flow.branches`), densest first,
+        with its stability; empty with ``branches="none"``.
+    branch_search : dict or None
+        What the branch search tried (starts, deflations, iterations).
     """
 
     S: float
@@ -103,6 +111,8 @@ class ShearResult(Result):
     stderr: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    branches: list = field(default_factory=list)
+    branch_search: dict | None = None
 
     def components(self) -> dict:
         se = self.stderr or {}
@@ -123,6 +133,9 @@ class ShearResult(Result):
             d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar)
         if self.stderr:
             d["stderr"] = {k: v for k, v in self.stderr.items() if k != "S_over_N"}
+        if self.branches:
+            d["branches"] = [b.to_dict() for b in self.branches]
+            d["branch_search"] = self.branch_search
         return d
 
 
@@ -240,6 +253,121 @@ def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy, branc
     return gap, U, N, pts, policy
 
 
+def _check_branch_args(branches, select, stability):
+    if branches not in BRANCH_MODES:
+        raise InputError(f"branches must be one of {', '.join(BRANCH_MODES)}, got {branches!r}")
+    if select is not None:
+        if branches == "none":
+            raise InputError("select needs branches='auto' or 'all' (got branches='none')")
+        select = check_int("select", select, 0, 10_000)
+    _br.check_search_args("auto", stability)
+    return select
+
+
+def _flip(r: ShearResult) -> ShearResult:
+    r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
+    return r
+
+
+def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, t0, inputs, flip):
+    """Find every steady state (:mod:`granmc.flow.branches`), test each for
+    stability, and pick one: branch ``select`` if given; else the solution of
+    the single solve (the ``branch`` start) if it is linearly stable; else the
+    densest (largest mean nu) linearly stable one.  Returns ``(result, x, general problem)``."""
+    ts = time.perf_counter()
+    inputs.update(branches=search, select=select, stability=control)
+    gen = prob if isinstance(prob, CouetteProblem) else CouetteProblem(closure, **prob.params())
+    f = prob.fields(x)
+    x_gen = x if gen is prob else _br._general_x(gen, f["T"], f["nu"], f["S"])
+    uniform = prob.gravity == 0.0 and prob.Qb == 0.0 and prob.Qt == 0.0
+    info = _br.BranchSearch(method="uniform root scan" if uniform else "deflated Newton",
+                            search=search)
+    entries = [[x_gen, r, "default solve"]]
+
+    def add(xn, label):
+        try:
+            xn, it, res = newton(gen, xn, policy)
+            info.newton_iterations += it
+            rn = _finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
+        except ConvergenceError:
+            info.candidates_rejected += 1
+            return
+        entries.append([xn, _flip(rn) if flip else rn, label])
+
+    if uniform:
+        roots = _br.uniform_roots(closure, prob.dU / prob.gap, prob.N)
+        info.uniform_scan_points = _br.UNIFORM_GRID
+        info.guarantee = ("every uniform root farther than 0.0175 in logit(nu/nu_max) from the "
+                          "next (a tangent double root is missed)")
+        for k, rt in enumerate(roots):
+            label = f"uniform root scan ({k + 1} of {len(roots)})"
+            if abs(float(np.mean(f["nu"])) - rt["nu"]) <= 1e-6 * rt["nu"] and \
+                    float(np.ptp(f["nu"])) <= 1e-9 * rt["nu"]:
+                entries[0][2] = "default solve = " + label
+                continue
+            xn = np.concatenate([np.full(gen.n, math.log(rt["T"])),
+                                 np.full(gen.n, float(_br._logit(rt["nu"], gen.nu_max))),
+                                 [rt["S"]]])
+            add(xn, label)
+    if not uniform or search == "all":
+        if not uniform:
+            info.guarantee = ("none: a deflation search is not a proof that no other steady "
+                              "state exists")
+        found = _br.search_branches(gen, [e[0] for e in entries], search=search, policy=policy,
+                                    info=info)
+        for xn, label in found:
+            add(xn, label)
+    blist = []
+    for xe, re_, label in entries:
+        st = _br.stability_on_grid(gen, xe, control=control, policy=policy, u0=u0)
+        blist.append((_br.make_branch(re_, st, label), xe))
+    blist.sort(key=lambda bx: -bx[0].nu_mean)
+    branches = [b for b, _ in blist]
+    for i, b in enumerate(branches):
+        b.index = i
+    info.seconds = time.perf_counter() - ts
+    nstab = sum(b.stable for b in branches)
+    if select is not None:
+        if select >= len(branches):
+            raise InputError(f"select must be in [0, {len(branches) - 1}] ({len(branches)} steady "
+                             f"state(s) found), got {select}")
+        pick = select
+    else:
+        stable = [i for i, b in enumerate(branches) if b.stable]
+        today = [i for i in stable if branches[i].result is r]
+        if not stable:
+            raise ConvergenceError(
+                f"no linearly stable steady state: {len(branches)} steady state(s) found, none "
+                f"stable under {control} control (largest Re s = " +
+                ", ".join(f"{b.leading_eigenvalue.real:.3g}" for b in branches) +
+                "); pass select=N to get branch N anyway", "no_stable_state",
+                branches=[b.to_dict() for b in branches], branch_objects=branches)
+        pick = today[0] if today else stable[0]
+    branches[pick].returned = True
+    out = branches[pick].result
+    out.branches = branches
+    out.branch_search = info.to_dict()
+    if len(branches) > 1:
+        rule = ("as selected" if select is not None else
+                "the single solve's, linearly stable" if branches[pick].result is r else
+                "the densest linearly stable one")
+        out.warnings = list(out.warnings) + [WarningRecord(
+            "multiple-steady-states",
+            f"{len(branches)} steady states found for these data, {nstab} linearly stable "
+            f"({control} control); returned branch {pick} ({rule}, mean nu = "
+            f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
+            value=len(branches), where={"stable": nstab, "returned": pick})]
+    return out, blist[pick][1], gen
+
+
+def _resolve_from(closure, gen, x, policy, *, u0, flip):
+    """A perturbed closure's solution on the branch of ``x`` (error propagation)."""
+    p = CouetteProblem(closure, **gen.params())
+    xn, it, res = newton(p, x, policy)
+    r = _finish(p, xn, it, res, policy, u0=u0, t0=time.perf_counter(), inputs={})
+    return _flip(r) if flip else r
+
+
 def _dissipates(closure) -> bool:
     return float(np.asarray(closure.dissipation(np.array([0.3 * closure.g0.nu_max]),
                                                 np.array([1.0])))[0]) > 0.0
@@ -269,7 +397,9 @@ def _with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
 def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                   points: int = 201, tol: float = 1e-10, max_iter: int = 50,
                   propagate: bool = True, path: str = "auto",
-                  policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
+                  policy: NewtonPolicy | None = None, branch: str = "dense",
+                  branches: str = "auto", select: int | None = None,
+                  stability: str = "volume") -> ShearResult:
     """Gravity-free plane Couette flow, eqs (57)-(61), on z in [-L/2, L/2].
 
     Boundary conditions u(+-L/2) = +-U (57) and q_z(+-L/2) = +-Q (58); the
@@ -304,6 +434,24 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         start of the iteration (:meth:`CouetteProblem.initial_guess`).
         Closures of the scaling form have a single uniform root, so both
         values give the same solution.
+    branches : {"auto", "all", "none"}
+        Look for every steady state (:mod:`granmc.flow.branches`) and test each
+        for linear stability (:mod:`granmc.flow.stability`).  ``"auto"``: the
+        uniform root scan where the problem is uniform (Q = 0 here), else a
+        deflated-Newton search costing at most ~3x the single solve; ``"all"``:
+        a longer search; ``"none"``: the single solve of the ``branch`` start
+        (the result before issue 16, bit for bit).  The result carries
+        ``branches`` (densest first) and, with more than one, a
+        ``multiple-steady-states`` warning.
+    select : int, optional
+        Return branch ``select`` of that list (stable or not).  By default:
+        the solution the single solve finds from the ``branch`` start if it is
+        linearly stable (so the default result is the one returned before
+        issue 16), else the densest linearly stable branch.
+    stability : {"volume", "pressure"}
+        Vertical control of the stability test: closed cell of fixed gap (mass
+        conserved), or the normal stress held with mass exchange
+        (:mod:`granmc.flow.stability`).
 
     Returns
     -------
@@ -315,9 +463,12 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         Bad input (message names the parameter and its range).
     ConvergenceError
         No positive-temperature solution (e.g. lambda >= pi^2), no solution below
-        the g0 model's packing limit (reason "packing"), or no convergence.
+        the g0 model's packing limit (reason "packing"), no convergence, or no
+        linearly stable steady state (reason "no_stable_state", with ``branches``
+        in its details; pass ``select`` to get one anyway).
     """
     gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
+    select = _check_branch_args(branches, select, stability)
     Q = check_real("Q", Q)
     t0 = time.perf_counter()
     dissipative = _dissipates(closure)
@@ -342,10 +493,18 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     r = _finish(prob, x, it, res, policy, u0=-abs(U), t0=t0, inputs=inputs)
     if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
-    if propagate:
+    if branches != "none":
+        r0 = r
+        r, xb, gen = _branch_select(closure, prob, x, r, search=branches, control=stability,
+                                    select=select, policy=policy, u0=-abs(U), t0=t0,
+                                    inputs=inputs, flip=U < 0)
+    if propagate and (branches == "none" or r is r0):
         r = _with_stderr(closure, r, lambda c: solve_couette(
             c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy,
-            branch=branch))
+            branch=branch, branches="none"))
+    elif propagate:
+        r = _with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=-abs(U),
+                                                             flip=U < 0))
     r.seconds = time.perf_counter() - t0
     return r
 
@@ -354,7 +513,9 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                           Q_bottom: float, Q_top: float, density: str = "mean",
                           rho_bar: float | None = None, points: int = 201, tol: float = 1e-10,
                           max_iter: int = 50, propagate: bool = True, path: str = "auto",
-                          policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
+                          policy: NewtonPolicy | None = None, branch: str = "dense",
+                          branches: str = "auto", select: int | None = None,
+                          stability: str = "volume") -> ShearResult:
     """Plane shear flow under gravity, eqs (50)-(56), on z in [0, L].
 
     u(0) = 0, u(L) = U; N = P_zz(0); q_z(0) = -Q_bottom, q_z(L) = +Q_top.
@@ -367,13 +528,16 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
         P_zz = p(nu, T); ``rho_bar`` must not be given and is reported.
     G : float
         Gravitational acceleration (>= 0).
-    Other parameters as :func:`solve_couette`.
+    Other parameters as :func:`solve_couette` (``branches``, ``select``,
+    ``stability`` included; with gravity the problem is never uniform, so
+    ``branches="auto"`` runs the deflated-Newton search).
 
     Raises
     ------
     InputError, ConvergenceError
     """
     gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
+    select = _check_branch_args(branches, select, stability)
     gravity = check_real("G", G, lo=0.0)
     Qb = check_real("Q_bottom", Q_bottom)
     Qt = check_real("Q_top", Q_top)
@@ -406,9 +570,18 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     r = _finish(prob, x, it, res, policy, u0=0.0, t0=t0, inputs=inputs)
     if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
-    if propagate:
+    if branches != "none":
+        r0 = r
+        r, xb, gen = _branch_select(closure, prob, x, r, search=branches, control=stability,
+                                    select=select, policy=policy, u0=0.0, t0=t0,
+                                    inputs=inputs, flip=U < 0)
+    if propagate and (branches == "none" or r is r0):
         r = _with_stderr(closure, r, lambda c: solve_couette_gravity(
             c, L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
-            rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy, branch=branch))
+            rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy, branch=branch,
+            branches="none"))
+    elif propagate:
+        r = _with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=0.0,
+                                                             flip=U < 0))
     r.seconds = time.perf_counter() - t0
     return r

@@ -1,0 +1,464 @@
+"""Every steady state of a plane-Couette problem, and which ones are stable (issue 16).
+
+Two searches, by problem type:
+
+* **Uniform problems** (no gravity, no wall flux: Q = 0).  A uniform profile
+  has zero conduction flux, so it solves the boundary-value problem exactly
+  when the scalar uniform-shear balance holds,
+
+      mu(nu, T) u'^2 = gamma(nu, T)   on   p(nu, T) = N,   u' = 2U/L,
+
+  (the energy equation (45) with T' = 0, the momentum equations (43), (44) with
+  P_xz, P_zz uniform).  :func:`uniform_roots` brackets every sign change of
+  (mu u'^2 - gamma)/(mu u'^2 + gamma) on a grid of ``UNIFORM_GRID`` points
+  uniform in s = logit(nu/nu_max) (nu from ~1e-17 nu_max to nu_max (1 - 1e-13))
+  and polishes each with :func:`scipy.optimize.brentq` to rounding.  It finds
+  every uniform root whose neighbours are farther apart than the grid spacing
+  (0.0175 in s); a double (tangent) root is missed.  Non-uniform solutions of
+  the same data are looked for only with ``search="all"`` (below).
+* **The general boundary-value problem.**  Deflated Newton (Farrell, Birkisson
+  & Funke, SIAM J. Sci. Comput. 37 (2015) A2026): Newton's method on
+  ``G(x) = m(x) F(x)`` with the deflation ``m(x) = prod_r (||x - r||^-2 + 1)``
+  over the solutions r already known, so that Newton is repelled from them.
+  The deflated step is the undeflated Newton step times
+  ``tau = 1 / (1 - grad(ln m) . dx)`` (Sherman-Morrison), so the existing
+  residual and Jacobian of :class:`~granmc.flow.problems.CouetteProblem` are
+  reused unchanged.  The norm is the RMS difference of ln T and of the logistic
+  variable s of nu plus the relative difference of S.  Starts: the lumped
+  uniform-T starts of every root of the lumped balance
+  (:meth:`CouetteProblem.initial_guess`, ``branch`` "dense" and "dilute");
+  ``search="all"`` adds uniform-T starts on a grid of 13 temperatures
+  (a factor e^1 apart around the known solution) and allows more deflations
+  and iterations.  The search runs on a coarse grid (``COARSE_POINTS``); a new
+  coarse solution is refined on the requested grid by Newton from its
+  interpolation.  **A deflation search is not a proof** that no other steady
+  state exists; what was tried is reported (``BranchSearch``).
+
+Every steady state found is then tested for linear stability
+(:mod:`granmc.flow.stability`) on the coarse grid (the steady state re-solved
+there), and the list is ordered densest first (largest mean nu).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.sparse.linalg import spsolve
+
+from .closures import Closure
+from .newton import NewtonPolicy, max_log_T_jump, newton
+from .problems import CouetteProblem, _logit
+from .stability import CONTROLS, Stability, stability_of_state
+from ..errors import ConvergenceError, InputError
+
+__all__ = ["Branch", "BranchSearch", "SEARCHES", "uniform_roots", "search_branches",
+           "find_steady_states", "COARSE_POINTS", "UNIFORM_GRID"]
+
+SEARCHES = ("auto", "all")
+COARSE_POINTS = 31      # grid of the deflation search and of the eigenproblem
+UNIFORM_GRID = 4001     # points of the uniform-root scan in s = logit(nu/nu_max)
+_S_RANGE = (-40.0, 30.0)
+
+
+@dataclass
+class Branch:
+    """One steady state (see :func:`find_steady_states`).
+
+    Attributes
+    ----------
+    S, N, S_over_N : float
+        Shear stress, normal stress, their ratio.
+    nu_min, nu_max, T_min, T_max : float
+        Profile extremes.
+    stable : bool
+        Linearly stable (every eigenvalue of the linearised balance laws has a
+        negative real part; :mod:`granmc.flow.stability`).
+    leading_eigenvalue : complex
+        Eigenvalue of largest real part.
+    leading_mode : str
+        Its dominant field and node count.
+    found_by : str
+        How it was found ("default solve", "uniform root scan", "deflated Newton
+        from the dilute lumped start", ...).
+    result : ShearResult
+        The full solution on the requested grid.
+    control : str
+        Vertical control of the stability test ("volume" or "pressure").
+    index : int
+        Position in the list (0 = densest).
+    """
+
+    S: float
+    N: float
+    S_over_N: float
+    nu_min: float
+    nu_max: float
+    T_min: float
+    T_max: float
+    stable: bool
+    leading_eigenvalue: complex
+    leading_mode: str
+    found_by: str
+    result: object = field(repr=False)
+    control: str = "volume"
+    index: int = 0
+    stability_points: int = 0
+    returned: bool = False
+
+    @property
+    def nu_mean(self) -> float:
+        r = self.result
+        return float(np.dot(_trap_w(r.z), r.nu) / (r.z[-1] - r.z[0]))
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "S": self.S, "N": self.N, "S_over_N": self.S_over_N,
+                "nu_min": self.nu_min, "nu_max": self.nu_max, "nu_mean": self.nu_mean,
+                "T_min": self.T_min, "T_max": self.T_max, "stable": self.stable,
+                "leading_eigenvalue_real": float(self.leading_eigenvalue.real),
+                "leading_eigenvalue_imag": float(self.leading_eigenvalue.imag),
+                "leading_mode": self.leading_mode, "found_by": self.found_by,
+                "control": self.control, "stability_points": self.stability_points,
+                "returned": self.returned}
+
+
+@dataclass
+class BranchSearch:
+    """What the search tried (reported in ``ShearResult.branch_search``)."""
+
+    method: str
+    search: str
+    uniform_scan_points: int = 0
+    starts: int = 0
+    deflated_runs: int = 0
+    newton_iterations: int = 0
+    candidates_rejected: int = 0
+    coarse_points: int = 0
+    seconds: float = 0.0
+    guarantee: str = ""
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _trap_w(z):
+    h = np.diff(z)
+    w = np.zeros(len(z))
+    w[:-1] += 0.5 * h
+    w[1:] += 0.5 * h
+    return w
+
+
+# --------------------------------------------------------------------------
+# Uniform problems
+# --------------------------------------------------------------------------
+def _T_on_isobar(closure: Closure, nu, N):
+    """T with p(nu, T) = N (vectorised).  p = p(nu, 1) T for every closure with
+    ``T_EXPONENTS["pressure"] == 1``; otherwise bisection in ln T."""
+    nu = np.asarray(nu, float)
+    ex = (closure.T_EXPONENTS or {}).get("pressure")
+    if ex is not None:
+        return (N / closure.pressure(nu, np.ones_like(nu))) ** (1.0 / ex)
+    lo, hi = np.full(nu.shape, -60.0), np.full(nu.shape, 60.0)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        big = closure.pressure(nu, np.exp(mid)) > N
+        hi = np.where(big, mid, hi)
+        lo = np.where(big, lo, mid)
+    return np.exp(0.5 * (lo + hi))
+
+
+def uniform_roots(closure: Closure, shear_rate: float, N: float, *,
+                  grid: int = UNIFORM_GRID) -> list[dict]:
+    """Every uniform steady state of plane shear at shear rate u' and normal stress N.
+
+    Roots of ``f = mu(nu, T) u'^2 - gamma(nu, T)`` along ``p(nu, T) = N``
+    (module docstring), bracketed on ``grid`` points in s = logit(nu/nu_max)
+    and polished with brentq to rounding.
+
+    Returns
+    -------
+    list of dict
+        ``nu, T, S = mu u', S_over_N`` and ``slope`` = sign of df/dnu at the
+        root (+1: heating minus dissipation goes from negative to positive as
+        nu grows), ordered by increasing nu.
+    """
+    nmax = closure.g0.nu_max
+    up = float(shear_rate)
+
+    def g(s):
+        s = np.atleast_1d(np.asarray(s, float))
+        nu = nmax / (1.0 + np.exp(-s))
+        with np.errstate(all="ignore"):
+            T = _T_on_isobar(closure, nu, N)
+            heat = closure.shear_viscosity(nu, T) * up * up
+            diss = closure.dissipation(nu, T)
+            return (heat - diss) / (heat + diss)
+
+    s = np.linspace(*_S_RANGE, grid)
+    f = g(s)
+    ok = np.isfinite(f)
+    idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
+    out = []
+    for i in idx:
+        r = brentq(lambda t: float(g(t)[0]), s[i], s[i + 1], xtol=1e-14, rtol=1e-15, maxiter=200)
+        nu = nmax / (1.0 + math.exp(-r))
+        T = float(_T_on_isobar(closure, np.array([nu]), N)[0])
+        S = float(closure.shear_viscosity(np.array([nu]), np.array([T]))[0]) * up
+        out.append(dict(nu=nu, T=T, s=r, S=S, S_over_N=S / N, slope=int(np.sign(f[i + 1] - f[i]))))
+    return out
+
+
+# --------------------------------------------------------------------------
+# Deflated Newton
+# --------------------------------------------------------------------------
+class _Deflation:
+    """m(x) = prod_r (d(x, r)^-p + shift) and grad ln m."""
+
+    def __init__(self, n, power=2.0, shift=1.0):
+        self.n, self.p, self.shift, self.roots = n, power, shift, []
+
+    def add(self, x):
+        self.roots.append(np.array(x, float))
+
+    def _w(self, r):
+        n = self.n
+        w = np.full(len(r), 1.0 / n)
+        w[-1] = 1.0 / max(r[-1] * r[-1], 1e-300)
+        return w
+
+    def distance(self, x, r):
+        return float(math.sqrt(np.sum(self._w(r) * (x - r) ** 2)))
+
+    def log_m_and_grad(self, x):
+        lm, grad = 0.0, np.zeros_like(x)
+        for r in self.roots:
+            w = self._w(r)
+            d = max(math.sqrt(np.sum(w * (x - r) ** 2)), 1e-300)
+            a = d ** (-self.p)
+            lm += math.log(a + self.shift)
+            # d ln(a + shift)/dx = -p d^{-p-1} (w (x - r)/d) / (a + shift)
+            grad += -self.p * a / (a + self.shift) * w * (x - r) / (d * d)
+        return lm, grad
+
+
+def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter: int):
+    """Damped deflated Newton; returns (x or None, iterations)."""
+    x = np.array(x0, float)
+    if not prob.admissible(x):
+        return None, 0
+    n = prob.n
+    R, J, se = prob.residual(x, jac=True)
+    for it in range(1, max_iter + 1):
+        res = prob.scaled_norm(R, se)
+        if res < policy.residual_converged:
+            return x, it - 1
+        try:
+            with np.errstate(all="ignore"):
+                dx = -spsolve(J, R)
+        except Exception:
+            return None, it
+        if not np.all(np.isfinite(dx)):
+            return None, it
+        lm, gl = defl.log_m_and_grad(x)
+        den = 1.0 - float(np.dot(gl, dx))
+        tau = 1.0 / den if abs(den) > 1e-12 else 1.0
+        step = tau * dx
+        big = np.max(np.abs(step[:n]))
+        t = min(1.0, policy.log_T_step_cap / big) if big > 0 else 1.0
+        f0 = math.exp(lm) * prob.merit(R, se)
+        accepted = False
+        for _ in range(policy.line_search_halvings):
+            xt = x + t * step
+            if prob.admissible(xt):
+                with np.errstate(all="ignore"):
+                    try:
+                        Rt, _, set_ = prob.residual(xt, jac=False)
+                    except ValueError:
+                        Rt = None
+                if Rt is not None and np.all(np.isfinite(Rt)):
+                    lmt, _ = defl.log_m_and_grad(xt)
+                    if (math.exp(lmt) * prob.merit(Rt, set_) < f0
+                            or prob.scaled_norm(Rt, set_) < policy.residual_accept):
+                        accepted = True
+                        break
+            t *= 0.5
+        if not accepted:
+            return None, it
+        x = xt
+        R, J, se = prob.residual(x, jac=True)
+    return None, max_iter
+
+
+def _general_x(prob: CouetteProblem, T, nu, S):
+    return np.concatenate([np.log(T), _logit(nu, prob.nu_max), [S]])
+
+
+def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: NewtonPolicy,
+                    coarse_points: int = COARSE_POINTS, info: BranchSearch | None = None) -> list:
+    """Deflated-Newton search for further solutions of ``gen`` (module docstring).
+
+    Parameters
+    ----------
+    gen : CouetteProblem
+        The problem on the requested grid.
+    known : list of ndarray
+        Solutions already known (unknown vectors of ``gen``).
+    search : {"auto", "all"}
+
+    Returns
+    -------
+    list of (x, found_by)
+        New solutions on the requested grid, each polished by Newton.
+    """
+    info = info or BranchSearch(method="deflated Newton", search=search)
+    nc = min(gen.n, coarse_points)
+    pc = gen.replace(n=nc) if nc < gen.n else gen
+    defl = _Deflation(pc.n)
+    for x in known:
+        xc = pc.interpolate(gen, x) if pc is not gen else x
+        try:
+            xc, it, _ = newton(pc, xc, policy)
+            info.newton_iterations += it
+        except ConvergenceError:
+            pass
+        defl.add(xc)
+    starts = []
+    for b in ("dense", "dilute"):
+        starts.append((f"the {b} lumped start", pc.replace(branch=b).initial_guess()))
+    max_iter, per_start = (25, 1) if search == "auto" else (60, 4)
+    if search == "all":
+        y_ref = np.mean(known[0][:gen.n]) if known else 0.0
+        x_ref = pc.interpolate(gen, known[0]) if known and pc is not gen else (
+            known[0] if known else starts[0][1])
+        for k in range(-6, 7):
+            x = x_ref.copy()
+            x[:pc.n] = y_ref + k
+            starts.append((f"a uniform start at T = {math.exp(y_ref + k):.3g}", x))
+    info.starts += len(starts)
+    info.coarse_points = pc.n
+    found = []
+    for label, x0 in starts:
+        for _ in range(per_start):
+            info.deflated_runs += 1
+            xs, it = _deflated_newton(pc, x0, defl, policy, max_iter)
+            info.newton_iterations += it
+            if xs is None:
+                break
+            try:
+                xs, it, _ = newton(pc, xs, policy)
+                info.newton_iterations += it
+            except ConvergenceError:
+                info.candidates_rejected += 1
+                break
+            if min((defl.distance(xs, r) for r in defl.roots), default=1.0) < 1e-6:
+                info.candidates_rejected += 1      # deflation failed to repel: a known root
+                break
+            defl.add(xs)
+            # refine on the requested grid
+            if pc is not gen:
+                try:
+                    xf, it, _ = newton(gen, gen.interpolate(pc, xs), policy)
+                    info.newton_iterations += it
+                except ConvergenceError:
+                    info.candidates_rejected += 1
+                    continue
+            else:
+                xf = xs
+            found.append((xf, f"deflated Newton from {label} ({len(defl.roots) - 1} deflated)"))
+    return found
+
+
+# --------------------------------------------------------------------------
+def stability_on_grid(gen: CouetteProblem, x, *, control: str, policy: NewtonPolicy,
+                      points: int = COARSE_POINTS, u0: float = 0.0) -> Stability:
+    """Linear stability of the solution x of ``gen``, on ``points`` vertices
+    (the steady state re-solved there by Newton from its interpolation; the
+    requested grid if that fails or is not coarser)."""
+    prob, xs = gen, x
+    # the coarsest grid of points, 2 points - 1, ... that resolves the profile
+    # (log-T jump within the solver's limit); the requested grid otherwise
+    n = points
+    while n < gen.n:
+        pc = gen.replace(n=n)
+        try:
+            xc, _, _ = newton(pc, pc.interpolate(gen, x), policy)
+            if max_log_T_jump(pc, xc) <= policy.log_T_jump_limit:
+                prob, xs = pc, xc
+                break
+        except ConvergenceError:
+            pass
+        n = 2 * n - 1
+    f = prob.fields(xs)
+    T, nu, S = f["T"], f["nu"], f["S"]
+    mu = prob.closure.shear_viscosity(nu, T)
+    up = S / mu
+    u = u0 + np.concatenate([[0.0], np.cumsum(0.5 * prob.h * (up[1:] + up[:-1]))])
+    P = np.asarray(f["P"], float) * np.ones(prob.n)
+    return stability_of_state(prob.closure, prob.z, nu, u, T, Qb=prob.Qb, Qt=prob.Qt, N=prob.N,
+                              gravity=prob.gravity, mode=prob.mode, rho_bar=prob.rho_bar,
+                              P_zz=P if prob.mode != "full" else None, control=control)
+
+
+def make_branch(result, st: Stability, found_by: str) -> Branch:
+    return Branch(S=result.S, N=result.N, S_over_N=result.S_over_N,
+                  nu_min=float(np.min(result.nu)), nu_max=float(np.max(result.nu)),
+                  T_min=float(np.min(result.T)), T_max=float(np.max(result.T)),
+                  stable=st.stable, leading_eigenvalue=st.leading_eigenvalue,
+                  leading_mode=st.leading_mode, found_by=found_by, result=result,
+                  control=st.control, stability_points=st.points)
+
+
+def check_search_args(search: str, control: str):
+    if search not in SEARCHES:
+        raise InputError(f"branches must be one of auto, all, none; got {search!r}")
+    if control not in CONTROLS:
+        raise InputError(f"stability must be one of {', '.join(CONTROLS)}; got {control!r}")
+
+
+def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: float | None = None,
+                       G: float = 0.0, Q_bottom: float | None = None, Q_top: float | None = None,
+                       density: str = "mean", rho_bar: float | None = None, points: int = 201,
+                       search: str = "auto", stability: str = "volume", path: str = "auto",
+                       policy: NewtonPolicy | None = None) -> list[Branch]:
+    """Every steady state found for a plane-Couette problem, with its stability.
+
+    Gravity-free (``G = 0``, give ``Q``): the problem of
+    :func:`~granmc.flow.shear.solve_couette`; with gravity (give ``Q_bottom``,
+    ``Q_top``, ``density``, ``rho_bar``): that of
+    :func:`~granmc.flow.shear.solve_couette_gravity`.
+
+    Parameters
+    ----------
+    search : {"auto", "all"}
+        ``"auto"``: the uniform root scan (uniform problems), or the deflated
+        Newton search from the lumped starts (at most 3x the single solve);
+        ``"all"``: more starts, deflations and iterations (module docstring).
+    stability : {"volume", "pressure"}
+        Vertical control of the stability test (:mod:`granmc.flow.stability`).
+
+    Returns
+    -------
+    list of Branch
+        Densest first; the one the solver would return has ``returned=True``.
+        A steady state that exists but is not linearly stable is listed too.
+    """
+    from . import shear
+
+    kw = dict(points=points, path=path, policy=policy, branches=search, stability=stability,
+              propagate=False)
+    try:
+        if G:
+            r = shear.solve_couette_gravity(closure, L=L, U=U, N=N, G=G, Q_bottom=Q_bottom,
+                                            Q_top=Q_top, density=density, rho_bar=rho_bar, **kw)
+        else:
+            if Q is None:
+                raise InputError("Q is required without gravity (G = 0)")
+            r = shear.solve_couette(closure, L=L, U=U, Q=Q, N=N, **kw)
+    except ConvergenceError as exc:
+        if exc.reason == "no_stable_state":
+            return exc.details["branch_objects"]
+        raise
+    return r.branches

@@ -1,0 +1,445 @@
+"""Linear stability of a steady plane-Couette state (issue 16).
+
+The time-dependent balance laws of the seed paper -- mass (26), momentum
+(27) and fluctuation energy (31) -- restricted to plane Couette geometry
+(every field a function of z and t only; velocity (u(z, t), 0, w(z, t))):
+
+* mass        d rho/dt + d(rho w)/dz = 0,                         rho = rho_p nu
+* x-momentum  rho (du/dt + w u_z) = d S/dz,                       S = -P_xz = mu u_z
+* z-momentum  rho dw/dt = -d P_zz/dz - rho G,                     P_zz = p - (zeta + 4 mu/3) w_z
+* energy      3/2 rho (dT/dt + w T_z) = S u_z - P_zz w_z + d(kappa T_z)/dz - gamma
+
+(zeta the bulk viscosity where the closure defines one, else 0; gamma at
+tr D = 0, the closures' (49)).  They are discretised on the vertex grid of the
+steady solver (:mod:`granmc.flow.problems`) so that a discrete steady state
+of :class:`~granmc.flow.problems.CouetteProblem` is an exact equilibrium of
+the semi-discrete system ``M(X) dX/dt = F(X)``:
+
+* nu, T at the vertices, cells of width h (h/2 at the walls);
+* w at the faces (w = 0 at the walls: impermeable), mass flux rho_f w_f with
+  rho_f the face mean;
+* u at the interior vertices (u = wall speed at the walls), face stress
+  S_f = mu_f (u_{i+1} - u_i)/h with mu_f the harmonic mean -- the steady
+  solver's trapezoid U = int S/mu dz is exactly this;
+* the vertex production S_i^2/mu_i with S_i the mean of the adjacent face
+  stresses (the steady solver's S^2/mu);
+* the conduction fluxes F_{i+1/2} = (c_i + c_{i+1})(w_{i+1} - w_i)/h of the
+  steady solver, the prescribed fluxes in the wall half cells;
+* z-momentum at the faces: (P_{i+1} - P_i)/h + rho_f G, the steady solver's
+  hydrostatic recursion (``"full"``), rho_bar G for the paper's mean-density
+  approximation (51), nothing for G = 0.
+
+Two controls of the vertical direction (``control``):
+
+``"volume"`` (default)
+    Both plates fixed and impermeable: mass is conserved, N is an outcome.
+    The state of a closed shear cell of gap L.  The linear system then has an
+    exact zero eigenvalue whose eigenvector changes the total mass (the
+    neighbouring steady state of another mass); it is not a motion of the
+    closed cell and is discarded (every other eigenvector carries no mass).
+``"pressure"``
+    The idealisation behind the one-line argument of issue 16: the normal
+    stress stays at its steady profile (P_zz = N, the hydrostatic profile, or
+    (51)) at every instant, the gap is fixed and material is exchanged with a
+    reservoir at that pressure (no mass equation, no w).  The pressure rows are
+    constraints (zero rows of the mass matrix: infinite eigenvalues, discarded).
+
+The Jacobian A = dF/dX at the steady state is computed by coloured central
+differences (the stencil reaches one vertex; colours five apart), and the
+generalised eigenproblem ``A v = s M v`` is solved densely
+(:func:`scipy.linalg.eig`).  Stable iff every kept eigenvalue has Re s < 0.
+The derivation and the checks are in ``docs/shear.md`` ("Steady states and
+their stability").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sps
+from scipy.sparse.linalg import eigs
+
+from .closures import RHO_P, Closure
+from ..errors import InputError
+
+__all__ = ["CONTROLS", "Stability", "TimeDependentCouette", "linear_stability",
+           "stability_of_state"]
+
+CONTROLS = ("volume", "pressure")
+
+# eigenvalues with |Re s| below this fraction of the spectral scale count as zero
+# (neither stable nor unstable): reported, and treated as not stable
+_ZERO_RTOL = 1e-12
+
+
+@dataclass
+class Stability:
+    """Outcome of :func:`linear_stability`.
+
+    Attributes
+    ----------
+    stable : bool
+        Every kept eigenvalue has Re s < 0.
+    leading_eigenvalue : complex
+        The kept eigenvalue of largest real part (units 1/time, reduced).
+    leading_mode : str
+        Which field dominates its eigenvector and how many nodes it has,
+        e.g. ``"T, 0 nodes, real"``.
+    eigenvalues : ndarray
+        Kept eigenvalues, largest real part first.
+    control : str
+        ``"volume"`` or ``"pressure"`` (module docstring).
+    points : int
+        Grid vertices of the eigenproblem.
+    discarded : int
+        Eigenvalues discarded (infinite ones of the constraint rows, the
+        mass mode of the volume control).
+    method : str
+        ``"dense"`` (every eigenvalue) or ``"sparse (k nearest 0)"``.
+    """
+
+    stable: bool
+    leading_eigenvalue: complex
+    leading_mode: str
+    eigenvalues: np.ndarray
+    control: str
+    points: int
+    discarded: int = 0
+    method: str = "dense"
+    vector: dict = field(default_factory=dict, repr=False)
+
+
+class TimeDependentCouette:
+    """The semi-discrete time-dependent Couette system ``M(X) dX/dt = F(X)``.
+
+    Parameters
+    ----------
+    closure : Closure
+    z : ndarray
+        Uniform vertex grid (the steady solution's).
+    u_bottom, u_top : float
+        Wall speeds.
+    Qb, Qt : float
+        Energy fluxes leaving through the bottom and the top wall.
+    N : float
+        Normal stress (at the bottom plate with gravity).
+    gravity, mode, rho_bar :
+        As :class:`~granmc.flow.problems.CouetteProblem`.
+    control : {"volume", "pressure"}
+    P_ref : ndarray, optional
+        Steady P_zz profile held by the ``"pressure"`` control.
+    """
+
+    def __init__(self, closure: Closure, z, *, u_bottom, u_top, Qb, Qt, N, gravity=0.0,
+                 mode="none", rho_bar=None, control="volume", P_ref=None):
+        if control not in CONTROLS:
+            raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
+        self.closure, self.control = closure, control
+        self.z = np.asarray(z, float)
+        self.n = n = len(self.z)
+        self.h = float(self.z[1] - self.z[0])
+        self.ub, self.ut, self.Qb, self.Qt, self.N = u_bottom, u_top, Qb, Qt, N
+        self.gravity, self.mode, self.rho_bar = gravity, mode, rho_bar
+        V = np.full(n, self.h)
+        V[0] = V[-1] = 0.5 * self.h
+        self.V = V
+        self.P_ref = None if P_ref is None else np.asarray(P_ref, float)
+        # blocks of X: nu (n), u (n-2 interior), [w (n-1) faces,] T (n)
+        sizes = [("nu", n), ("u", n - 2)] + ([("w", n - 1)] if control == "volume" else []) + [("T", n)]
+        self.blocks, off = {}, 0
+        for name, m in sizes:
+            self.blocks[name] = slice(off, off + m)
+            off += m
+        self.size = off
+        pos = np.empty(off, int)
+        for name, m in sizes:
+            pos[self.blocks[name]] = np.arange(m) + (1 if name == "u" else 0)
+        self.pos = pos      # vertex position of each unknown and of each equation row
+
+    # ------------------------------------------------------------------
+    def pack(self, nu, u, T, w=None):
+        parts = [np.asarray(nu, float), np.asarray(u, float)[1:-1]]
+        if self.control == "volume":
+            parts.append(np.zeros(self.n - 1) if w is None else np.asarray(w, float))
+        parts.append(np.asarray(T, float))
+        return np.concatenate(parts)
+
+    def unpack(self, X):
+        b = self.blocks
+        u = np.concatenate([[self.ub], X[b["u"]], [self.ut]])
+        w = X[b["w"]] if "w" in b else np.zeros(self.n - 1)
+        return X[b["nu"]], u, w, X[b["T"]]
+
+    def mass_diagonal(self, X):
+        """Diagonal of M(X): cell volume (mass), rho V (x-momentum), rho_f (z-momentum,
+        per unit face length h), 3/2 rho V (energy); zero on the constraint rows."""
+        nu, _, _, _ = self.unpack(X)
+        rho = RHO_P * nu
+        b, m = self.blocks, np.empty(self.size)
+        m[b["nu"]] = self.V if self.control == "volume" else 0.0
+        m[b["u"]] = (rho * self.V)[1:-1]
+        if "w" in b:
+            m[b["w"]] = 0.5 * (rho[1:] + rho[:-1]) * self.h
+        m[b["T"]] = 1.5 * rho * self.V
+        return m
+
+    def rhs(self, X):
+        """F(X), the right-hand side of M dX/dt = F (integrated over each cell)."""
+        cl, n, h, V = self.closure, self.n, self.h, self.V
+        nu, u, w, T = self.unpack(X)
+        rho = RHO_P * nu
+        sT = np.sqrt(T)
+        mu = cl.shear_viscosity(nu, T)
+        kap = cl.conductivity(nu, T)
+        gam = cl.dissipation(nu, T)
+        p = cl.pressure(nu, T)
+        rho_f = 0.5 * (rho[1:] + rho[:-1])
+        # x-momentum: face stresses with the harmonic-mean viscosity
+        mu_f = 2.0 / (1.0 / mu[1:] + 1.0 / mu[:-1])
+        S_f = mu_f * (u[1:] - u[:-1]) / h
+        S_v = np.empty(n)
+        S_v[1:-1] = 0.5 * (S_f[1:] + S_f[:-1])
+        S_v[0], S_v[-1] = S_f[0], S_f[-1]
+        # vertical velocity: vertex mean and divergence (w = 0 at the walls)
+        w_v = np.empty(n)
+        w_v[1:-1] = 0.5 * (w[1:] + w[:-1])
+        w_v[0] = w_v[-1] = 0.0
+        # d w/dz over each cell: (w_{i+1/2} - w_{i-1/2}) / V_i, wall half cells included
+        wz = (np.concatenate([w, [0.0]]) - np.concatenate([[0.0], w])) / V
+        visc = cl.bulk_viscosity(nu, T)
+        nvisc = (0.0 if visc is None else visc) + 4.0 / 3.0 * mu
+        Pzz = p - nvisc * wz
+        # energy: conduction exactly as the steady solver
+        c = kap * sT
+        Fq = (c[:-1] + c[1:]) * (sT[1:] - sT[:-1]) / h
+        cond = np.empty(n)
+        cond[1:-1] = Fq[1:] - Fq[:-1]
+        cond[0] = Fq[0] - self.Qb
+        cond[-1] = -self.Qt - Fq[-1]
+        Tz = np.zeros(n)
+        Tz[1:-1] = (T[2:] - T[:-2]) / (2 * h)
+        uz = np.zeros(n)
+        uz[1:-1] = (u[2:] - u[:-2]) / (2 * h)
+        out = np.empty(self.size)
+        b = self.blocks
+        out[b["T"]] = cond + V * (S_v * S_v / mu - gam - Pzz * wz - 1.5 * rho * w_v * Tz)
+        out[b["u"]] = S_f[1:] - S_f[:-1] - (V * rho * w_v * uz)[1:-1]
+        if self.control == "volume":
+            J = rho_f * w
+            Jw = np.concatenate([[0.0], J, [0.0]])
+            out[b["nu"]] = -(Jw[1:] - Jw[:-1]) / RHO_P
+            G = self.gravity
+            body = (self.rho_bar if self.mode == "mean" else rho_f) * G
+            out[b["w"]] = -(Pzz[1:] - Pzz[:-1]) - h * body
+        else:
+            if self.mode == "full":
+                r = np.empty(n)
+                r[0] = (p[0] - self.N) / self.N
+                r[1:] = (p[1:] - p[:-1] + h * self.gravity * rho_f) / self.N
+                out[b["nu"]] = r
+            else:
+                out[b["nu"]] = p / self.P_ref - 1.0
+        return out
+
+    # ------------------------------------------------------------------
+    def scales(self, X):
+        nu, u, w, T = self.unpack(X)
+        U = max(abs(self.ub), abs(self.ut), 1e-3)
+        b, s = self.blocks, np.empty(self.size)
+        s[b["nu"]] = nu
+        s[b["u"]] = U
+        if "w" in b:
+            s[b["w"]] = np.sqrt(0.5 * (T[1:] + T[:-1]))
+        s[b["T"]] = T
+        return s
+
+    def jacobian(self, X, rel_step=1e-6, sparse=False):
+        """dF/dX by central differences, coloured: the stencil of every row reaches
+        one vertex (tested against :meth:`jacobian_dense_fd`), so unknowns three
+        vertices apart are perturbed together."""
+        X = np.asarray(X, float)
+        step = rel_step * self.scales(X)
+        A = np.zeros((self.size, self.size)) if not sparse else None
+        ri, ci, vv = [], [], []
+        ncol, reach = 3, 1
+        for name, sl in self.blocks.items():
+            idx = np.arange(sl.start, sl.stop)
+            for c in range(ncol):
+                cols = idx[self.pos[idx] % ncol == c]
+                if not len(cols):
+                    continue
+                Xp, Xm = X.copy(), X.copy()
+                Xp[cols] += step[cols]
+                Xm[cols] -= step[cols]
+                dF = self.rhs(Xp) - self.rhs(Xm)
+                for j in cols:
+                    rows = np.nonzero(np.abs(self.pos - self.pos[j]) <= reach)[0]
+                    if sparse:
+                        ri.append(rows); ci.append(np.full(len(rows), j))
+                        vv.append(dF[rows] / (2.0 * step[j]))
+                    else:
+                        A[rows, j] = dF[rows] / (2.0 * step[j])
+        if sparse:
+            return sps.csc_matrix((np.concatenate(vv), (np.concatenate(ri), np.concatenate(ci))),
+                                  shape=(self.size, self.size))
+        return A
+
+    def jacobian_dense_fd(self, X, rel_step=1e-6):
+        """Uncoloured central differences (a check of :meth:`jacobian`)."""
+        X = np.asarray(X, float)
+        step = rel_step * self.scales(X)
+        A = np.zeros((self.size, self.size))
+        for j in range(self.size):
+            Xp, Xm = X.copy(), X.copy()
+            Xp[j] += step[j]
+            Xm[j] -= step[j]
+            A[:, j] = (self.rhs(Xp) - self.rhs(Xm)) / (2.0 * step[j])
+        return A
+
+    # ------------------------------------------------------------------
+    def describe(self, X, v, s) -> str:
+        """Dominant field of eigenvector v (each block scaled) and its node count."""
+        sc = self.scales(X)
+        vr = v / sc
+        best, amp = None, -1.0
+        for name, sl in self.blocks.items():
+            a = float(np.max(np.abs(vr[sl])))
+            if a > amp:
+                best, amp = name, a
+        seg = vr[self.blocks[best]]
+        k = int(np.argmax(np.abs(seg)))
+        re = np.real(seg * np.conj(seg[k]) / abs(seg[k]))    # phase-aligned real part
+        sig = re[np.abs(re) > 1e-3 * np.max(np.abs(re))]
+        nodes = int(np.sum(np.sign(sig[1:]) != np.sign(sig[:-1])))
+        kind = "real" if abs(s.imag) <= 1e-9 * max(abs(s), 1e-300) else "oscillatory"
+        return f"{best}, {nodes} node{'s' if nodes != 1 else ''}, {kind}"
+
+
+def _mass_content(tdc: TimeDependentCouette, v) -> float:
+    """|sum V dnu| / sum V |dnu| of an eigenvector (1 for a uniform nu change)."""
+    dn = v[tdc.blocks["nu"]]
+    den = float(np.sum(tdc.V * np.abs(dn)))
+    return abs(complex(np.sum(tdc.V * dn))) / den if den > 0 else 0.0
+
+
+DENSE_MAX = 1000
+SPARSE_K = 16
+
+
+def _sparse_stability(tdc, X, control):
+    A = tdc.jacobian(X, sparse=True)
+    m = tdc.mass_diagonal(X)
+    pos = m > 0
+    d = np.abs(A.diagonal())
+    spec = float(np.max(d[pos] / m[pos])) if np.any(pos) else 1.0
+    sigma = 1e-7 * spec        # A itself is singular (the mass mode) for the volume control
+    k = min(SPARSE_K, tdc.size - 2)
+    s, vecs = eigs(A, k=k, M=sps.diags(m).tocsc(), sigma=sigma, which="LM")
+    keep = np.isfinite(s)
+    discarded = 0
+    if control == "volume":
+        for j in np.nonzero(keep)[0]:
+            if abs(s[j]) < 1e-8 * spec and _mass_content(tdc, vecs[:, j]) > 1e-6:
+                keep[j] = False
+                discarded += 1
+    ks = np.nonzero(keep)[0]
+    order = ks[np.argsort(-s[ks].real)]
+    lead = order[0]
+    s0 = complex(s[lead])
+    return Stability(stable=bool(s0.real < -_ZERO_RTOL * spec), leading_eigenvalue=s0,
+                     leading_mode=tdc.describe(X, vecs[:, lead], s0), eigenvalues=s[order],
+                     control=control, points=tdc.n, discarded=discarded,
+                     vector={"X": X, "v": vecs[:, lead]}, method=f"sparse ({k} nearest 0)")
+
+
+def _eigvec(A, M, s0, scale):
+    """Right eigenvector of A v = s0 M v by inverse iteration (s0 known to rounding)."""
+    shift = complex(s0) + 1e-9 * max(scale, 1e-300) * (1 + 1j)
+    K = A.astype(complex) - shift * M
+    lu = sla.lu_factor(K, check_finite=False)
+    v = np.ones(A.shape[0], complex) + 0.1j * np.arange(A.shape[0]) / A.shape[0]
+    for _ in range(3):
+        v = sla.lu_solve(lu, M @ v, check_finite=False)
+        v /= np.linalg.norm(v)
+    return v
+
+
+def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
+                       rho_bar=None, P_zz=None, control="volume",
+                       method: str = "auto") -> Stability:
+    """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
+
+    The fields must be a discrete steady state of the steady solver on that
+    grid (u the trapezoid integral of S/mu, as :class:`ShearResult` has it).
+
+    ``method``: ``"dense"`` computes every eigenvalue (LAPACK); ``"sparse"``
+    the ``SPARSE_K`` nearest zero (ARPACK shift-invert), assuming the rightmost
+    is among them -- true for the diffusive spectra met here, not proved;
+    ``"auto"``: dense up to ``DENSE_MAX`` unknowns.
+    """
+    tdc = TimeDependentCouette(closure, z, u_bottom=float(u[0]), u_top=float(u[-1]), Qb=Qb, Qt=Qt,
+                               N=N, gravity=gravity, mode=mode, rho_bar=rho_bar, control=control,
+                               P_ref=P_zz)
+    X = tdc.pack(nu, u, T)
+    if method == "auto":
+        method = "dense" if tdc.size <= DENSE_MAX else "sparse"
+    if method == "sparse":
+        return _sparse_stability(tdc, X, control)
+    A = tdc.jacobian(X)
+    m = tdc.mass_diagonal(X)
+    Md = np.diag(m)
+    if control == "volume":
+        # M is diagonal and positive: a standard eigenproblem of M^{-1} A
+        s = sla.eigvals(A / m[:, None])
+        keep = np.isfinite(s)
+    else:
+        s = sla.eigvals(A, Md)
+        keep = np.isfinite(s)
+        # constraint rows give infinite eigenvalues; LAPACK may return them as huge
+        # finite numbers: drop anything beyond 1e8 x the largest finite M^-1 A scale
+        scale = np.max(np.abs(A[m > 0][:, m > 0] / m[m > 0][:, None])) if np.any(m > 0) else 1.0
+        keep &= np.abs(np.where(np.isfinite(s), s, 0.0)) < 1e8 * max(scale, 1e-300)
+    discarded = int(np.sum(~keep))
+    spec = float(np.max(np.abs(s[keep]))) if np.any(keep) else 1.0
+    if control == "volume":
+        # the mass mode: |s| ~ 0 with an eigenvector that carries mass; every
+        # other eigenvector conserves it (sum_i V_i dnu_i = 0 since s != 0)
+        cand = [k for k in np.nonzero(keep)[0] if abs(s[k]) < 1e-8 * spec]
+        for k in cand:
+            if _mass_content(tdc, _eigvec(A, Md, s[k], spec)) > 1e-6:
+                keep[k] = False
+                discarded += 1
+    ks = np.nonzero(keep)[0]
+    order = ks[np.argsort(-s[ks].real)]
+    lead = order[0]
+    s0 = complex(s[lead])
+    stable = bool(s0.real < -_ZERO_RTOL * spec)
+    return Stability(stable=stable, leading_eigenvalue=s0,
+                     leading_mode=tdc.describe(X, v0 := _eigvec(A, Md, s0, spec), s0),
+                     eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,
+                     vector={"X": X, "v": v0})
+
+
+def linear_stability(result, closure: Closure, *, control: str = "volume") -> Stability:
+    """Linear stability of a :class:`~granmc.flow.shear.ShearResult` (on its own grid).
+
+    Parameters
+    ----------
+    result : ShearResult
+        A steady state (any path; the fields are what matter).
+    closure : Closure
+        The closure it was solved with.
+    control : {"volume", "pressure"}
+        Vertical control (module docstring).
+    """
+    inp = result.inputs
+    if result.gravity:
+        Qb, Qt = inp["Q_bottom"], inp["Q_top"]
+    else:
+        Qb = Qt = inp["Q"]
+    mode = result.density or "none"
+    return stability_of_state(closure, result.z, result.nu, result.u, result.T, Qb=Qb, Qt=Qt,
+                              N=result.N, gravity=result.gravity, mode=mode,
+                              rho_bar=result.rho_bar, P_zz=result.P_zz, control=control)
