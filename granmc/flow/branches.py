@@ -86,7 +86,7 @@ class Branch:
     result : ShearResult
         The full solution on the requested grid.
     control : str
-        Vertical control of the stability test ("volume" or "pressure").
+        Vertical control of the stability test ("pressure" or "volume").
     index : int
         Position in the list (0 = densest).
     """
@@ -103,7 +103,7 @@ class Branch:
     leading_mode: str
     found_by: str
     result: object = field(repr=False)
-    control: str = "volume"
+    control: str = "pressure"
     index: int = 0
     stability_points: int = 0
     returned: bool = False
@@ -326,8 +326,11 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             pass
         defl.add(xc)
     starts = []
-    for b in ("dense", "dilute"):
-        starts.append((f"the {b} lumped start", pc.replace(branch=b).initial_guess()))
+    # the lumped starts of the gravity-free problem (same unknowns for every mode;
+    # the hydrostatic start of the full density costs n pressure inversions)
+    flat = pc.replace(gravity=0.0, mode="none", rho_bar=None) if pc.mode == "full" else pc
+    for br in ("dense", "dilute"):
+        starts.append((f"the {br} lumped start", flat.replace(branch=br).initial_guess()))
     max_iter, per_start = (25, 1) if search == "auto" else (60, 4)
     if search == "all":
         y_ref = np.mean(known[0][:gen.n]) if known else 0.0
@@ -421,7 +424,7 @@ def check_search_args(search: str, control: str):
 def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: float | None = None,
                        G: float = 0.0, Q_bottom: float | None = None, Q_top: float | None = None,
                        density: str = "mean", rho_bar: float | None = None, points: int = 201,
-                       search: str = "auto", stability: str = "volume", path: str = "auto",
+                       search: str = "auto", stability: str = "pressure", path: str = "auto",
                        policy: NewtonPolicy | None = None) -> list[Branch]:
     """Every steady state found for a plane-Couette problem, with its stability.
 
@@ -436,7 +439,7 @@ def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: flo
         ``"auto"``: the uniform root scan (uniform problems), or the deflated
         Newton search from the lumped starts (at most 3x the single solve);
         ``"all"``: more starts, deflations and iterations (module docstring).
-    stability : {"volume", "pressure"}
+    stability : {"pressure", "volume"}
         Vertical control of the stability test (:mod:`granmc.flow.stability`).
 
     Returns

@@ -269,11 +269,13 @@ def _flip(r: ShearResult) -> ShearResult:
     return r
 
 
-def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, t0, inputs, flip):
+def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, t0, inputs, flip,
+                   keep_start=False):
     """Find every steady state (:mod:`granmc.flow.branches`), test each for
-    stability, and pick one: branch ``select`` if given; else the solution of
-    the single solve (the ``branch`` start) if it is linearly stable; else the
-    densest (largest mean nu) linearly stable one.  Returns ``(result, x, general problem)``."""
+    stability, and pick one: branch ``select`` if given; else, with an
+    explicit ``branch`` start (``keep_start``), the single solve's solution
+    (stable or not); else the single solve's solution if it is linearly
+    stable; else the densest (largest mean nu) linearly stable one.  Returns ``(result, x, general problem)``."""
     ts = time.perf_counter()
     inputs.update(branches=search, select=select, stability=control)
     gen = prob if isinstance(prob, CouetteProblem) else CouetteProblem(closure, **prob.params())
@@ -327,6 +329,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
         b.index = i
     info.seconds = time.perf_counter() - ts
     nstab = sum(b.stable for b in branches)
+    start = next(i for i, b in enumerate(branches) if b.result is r)
+    if select is None and keep_start:
+        select = start
     if select is not None:
         if select >= len(branches):
             raise InputError(f"select must be in [0, {len(branches) - 1}] ({len(branches)} steady "
@@ -348,7 +353,8 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
     out.branches = branches
     out.branch_search = info.to_dict()
     if len(branches) > 1:
-        rule = ("as selected" if select is not None else
+        rule = ("the explicit branch start's" if keep_start and pick == start else
+                "as selected" if select is not None else
                 "the single solve's, linearly stable" if branches[pick].result is r else
                 "the densest linearly stable one")
         out.warnings = list(out.warnings) + [WarningRecord(
@@ -357,6 +363,13 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
             f"({control} control); returned branch {pick} ({rule}, mean nu = "
             f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
             value=len(branches), where={"stable": nstab, "returned": pick})]
+    if not branches[pick].stable:
+        out.warnings = list(out.warnings) + [WarningRecord(
+            "unstable-steady-state",
+            f"the returned steady state is not linearly stable ({control} control): leading "
+            f"eigenvalue {branches[pick].leading_eigenvalue.real:.4g} "
+            f"{branches[pick].leading_eigenvalue.imag:+.4g}i ({branches[pick].leading_mode})",
+            value=branches[pick].leading_eigenvalue.real, limit=0.0)]
     return out, blist[pick][1], gen
 
 
@@ -397,9 +410,9 @@ def _with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
 def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                   points: int = 201, tol: float = 1e-10, max_iter: int = 50,
                   propagate: bool = True, path: str = "auto",
-                  policy: NewtonPolicy | None = None, branch: str = "dense",
+                  policy: NewtonPolicy | None = None, branch: str | None = None,
                   branches: str = "auto", select: int | None = None,
-                  stability: str = "volume") -> ShearResult:
+                  stability: str = "pressure") -> ShearResult:
     """Gravity-free plane Couette flow, eqs (57)-(61), on z in [-L/2, L/2].
 
     Boundary conditions u(+-L/2) = +-U (57) and q_z(+-L/2) = +-Q (58); the
@@ -428,12 +441,13 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         Solver path (module docstring).
     policy : NewtonPolicy, optional
         The full numerical policy (overrides ``tol`` and ``max_iter``).
-    branch : {"dense", "dilute"}
-        With a closure that has streaming terms (``lun``, ``lun-mfix``) one N
+    branch : {"dense", "dilute"}, optional
+        Default ``"dense"``.  With a closure that has streaming terms (``lun``, ``lun-mfix``) one N
         can admit a dense, cold and a dilute, hot solution; this picks the
         start of the iteration (:meth:`CouetteProblem.initial_guess`).
         Closures of the scaling form have a single uniform root, so both
-        values give the same solution.
+        values give the same solution.  Given explicitly, the solution from
+        that start is returned (stable or not; see ``branches``).
     branches : {"auto", "all", "none"}
         Look for every steady state (:mod:`granmc.flow.branches`) and test each
         for linear stability (:mod:`granmc.flow.stability`).  ``"auto"``: the
@@ -448,10 +462,12 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         the solution the single solve finds from the ``branch`` start if it is
         linearly stable (so the default result is the one returned before
         issue 16), else the densest linearly stable branch.
-    stability : {"volume", "pressure"}
-        Vertical control of the stability test: closed cell of fixed gap (mass
-        conserved), or the normal stress held with mass exchange
-        (:mod:`granmc.flow.stability`).
+    stability : {"pressure", "volume"}
+        Vertical control of the stability test (:mod:`granmc.flow.stability`):
+        ``"pressure"`` (default) holds every datum of the problem (L, U, Q, N)
+        fixed, the material exchanging mass with a reservoir at the normal
+        stress; ``"volume"`` is the closed cell of fixed gap (mass conserved,
+        N free).
 
     Returns
     -------
@@ -467,6 +483,8 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         linearly stable steady state (reason "no_stable_state", with ``branches``
         in its details; pass ``select`` to get one anyway).
     """
+    explicit = branch is not None
+    branch = "dense" if branch is None else branch
     gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     select = _check_branch_args(branches, select, stability)
     Q = check_real("Q", Q)
@@ -497,7 +515,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         r0 = r
         r, xb, gen = _branch_select(closure, prob, x, r, search=branches, control=stability,
                                     select=select, policy=policy, u0=-abs(U), t0=t0,
-                                    inputs=inputs, flip=U < 0)
+                                    inputs=inputs, flip=U < 0, keep_start=explicit)
     if propagate and (branches == "none" or r is r0):
         r = _with_stderr(closure, r, lambda c: solve_couette(
             c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy,
@@ -513,9 +531,9 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                           Q_bottom: float, Q_top: float, density: str = "mean",
                           rho_bar: float | None = None, points: int = 201, tol: float = 1e-10,
                           max_iter: int = 50, propagate: bool = True, path: str = "auto",
-                          policy: NewtonPolicy | None = None, branch: str = "dense",
+                          policy: NewtonPolicy | None = None, branch: str | None = None,
                           branches: str = "auto", select: int | None = None,
-                          stability: str = "volume") -> ShearResult:
+                          stability: str = "pressure") -> ShearResult:
     """Plane shear flow under gravity, eqs (50)-(56), on z in [0, L].
 
     u(0) = 0, u(L) = U; N = P_zz(0); q_z(0) = -Q_bottom, q_z(L) = +Q_top.
@@ -536,6 +554,8 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     ------
     InputError, ConvergenceError
     """
+    explicit = branch is not None
+    branch = "dense" if branch is None else branch
     gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     select = _check_branch_args(branches, select, stability)
     gravity = check_real("G", G, lo=0.0)
@@ -574,7 +594,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
         r0 = r
         r, xb, gen = _branch_select(closure, prob, x, r, search=branches, control=stability,
                                     select=select, policy=policy, u0=0.0, t0=t0,
-                                    inputs=inputs, flip=U < 0)
+                                    inputs=inputs, flip=U < 0, keep_start=explicit)
     if propagate and (branches == "none" or r is r0):
         r = _with_stderr(closure, r, lambda c: solve_couette_gravity(
             c, L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,

@@ -31,18 +31,23 @@ the semi-discrete system ``M(X) dX/dt = F(X)``:
 
 Two controls of the vertical direction (``control``):
 
-``"volume"`` (default)
+``"pressure"`` (default)
+    Every datum of the steady problem held fixed: the gap L, the wall speeds,
+    the wall fluxes and the normal stress, which stays at its steady profile
+    (P_zz = N, the hydrostatic profile, or (51)) at every instant; material is
+    exchanged with a reservoir at that pressure (no mass equation, no w).  The
+    pressure rows are constraints (zero rows of the mass matrix: infinite
+    eigenvalues, discarded).  The one-line argument of issue 16 is the
+    uniform mode of this system.
+``"volume"``
     Both plates fixed and impermeable: mass is conserved, N is an outcome.
     The state of a closed shear cell of gap L.  The linear system then has an
     exact zero eigenvalue whose eigenvector changes the total mass (the
     neighbouring steady state of another mass); it is not a motion of the
     closed cell and is discarded (every other eigenvector carries no mass).
-``"pressure"``
-    The idealisation behind the one-line argument of issue 16: the normal
-    stress stays at its steady profile (P_zz = N, the hydrostatic profile, or
-    (51)) at every instant, the gap is fixed and material is exchanged with a
-    reservoir at that pressure (no mass equation, no w).  The pressure rows are
-    constraints (zero rows of the mass matrix: infinite eigenvalues, discarded).
+
+Not modelled: a load-controlled lid (N fixed and mass conserved, the gap
+free), the tr D term of gamma, the kinetic-theory wall conditions.
 
 The Jacobian A = dF/dX at the steady state is computed by coloured central
 differences (the stencil reaches one vertex; colours five apart), and the
@@ -67,7 +72,7 @@ from ..errors import InputError
 __all__ = ["CONTROLS", "Stability", "TimeDependentCouette", "linear_stability",
            "stability_of_state"]
 
-CONTROLS = ("volume", "pressure")
+CONTROLS = ("pressure", "volume")
 
 # eigenvalues with |Re s| below this fraction of the spectral scale count as zero
 # (neither stable nor unstable): reported, and treated as not stable
@@ -90,7 +95,7 @@ class Stability:
     eigenvalues : ndarray
         Kept eigenvalues, largest real part first.
     control : str
-        ``"volume"`` or ``"pressure"`` (module docstring).
+        ``"pressure"`` or ``"volume"`` (module docstring).
     points : int
         Grid vertices of the eigenproblem.
     discarded : int
@@ -127,13 +132,13 @@ class TimeDependentCouette:
         Normal stress (at the bottom plate with gravity).
     gravity, mode, rho_bar :
         As :class:`~granmc.flow.problems.CouetteProblem`.
-    control : {"volume", "pressure"}
+    control : {"pressure", "volume"}
     P_ref : ndarray, optional
         Steady P_zz profile held by the ``"pressure"`` control.
     """
 
     def __init__(self, closure: Closure, z, *, u_bottom, u_top, Qb, Qt, N, gravity=0.0,
-                 mode="none", rho_bar=None, control="volume", P_ref=None):
+                 mode="none", rho_bar=None, control="pressure", P_ref=None):
         if control not in CONTROLS:
             raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
         self.closure, self.control = closure, control
@@ -367,7 +372,7 @@ def _eigvec(A, M, s0, scale):
 
 
 def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
-                       rho_bar=None, P_zz=None, control="volume",
+                       rho_bar=None, P_zz=None, control="pressure",
                        method: str = "auto") -> Stability:
     """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
 
@@ -422,7 +427,7 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                      vector={"X": X, "v": v0})
 
 
-def linear_stability(result, closure: Closure, *, control: str = "volume") -> Stability:
+def linear_stability(result, closure: Closure, *, control: str = "pressure") -> Stability:
     """Linear stability of a :class:`~granmc.flow.shear.ShearResult` (on its own grid).
 
     Parameters
@@ -431,7 +436,7 @@ def linear_stability(result, closure: Closure, *, control: str = "volume") -> St
         A steady state (any path; the fields are what matter).
     closure : Closure
         The closure it was solved with.
-    control : {"volume", "pressure"}
+    control : {"pressure", "volume"}
         Vertical control (module docstring).
     """
     inp = result.inputs

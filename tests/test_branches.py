@@ -1,0 +1,158 @@
+"""Every steady state of a Couette problem (issue 16): the uniform root scan, the
+deflated-Newton search, the branch list and selection in solve_couette(_gravity)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import fsolve
+
+from granmc.errors import ConvergenceError, InputError
+from granmc.flow.branches import find_steady_states, uniform_roots
+from granmc.flow.closures import ClosedFormClosure, make_closure
+from granmc.flow.shear import solve_couette, solve_couette_gravity
+
+# issue 16's table: e, u' = 2U/L, N, (nu, S/N) dilute, (nu, S/N) dense, as printed
+TABLE = [(0.95, 0.4, 2.0, (0.0225, 0.2346), (0.4268, 0.2055)),
+         (0.99, 0.4, 40.0, (0.0053, 0.1101), (0.5914, 0.0962)),
+         (0.9, 0.1, 1.0, (0.0014, 0.3439), (0.7276, 0.3025))]   # printed 0.3024: see docs/errata.md
+GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+
+
+def _independent_root(cl, up, N, nu0):
+    """(nu, T, S/N) from a 2-D Newton (fsolve) on ln(mu u'^2/gamma) = 0, ln(p/N) = 0
+    in (ln nu, ln T): no grid, no bracketing, no isobar elimination."""
+    T0 = N / float(cl.pressure(np.array([nu0]), np.array([1.0]))[0])
+
+    def F(v):
+        nu, T = np.exp(v)
+        nu, T = np.array([nu]), np.array([T])
+        return [math.log(cl.shear_viscosity(nu, T)[0] * up * up / cl.dissipation(nu, T)[0]),
+                math.log(cl.pressure(nu, T)[0] / N)]
+
+    v, info, ier, msg = fsolve(F, [math.log(nu0), math.log(T0)], xtol=1e-14, full_output=True)
+    assert ier == 1, msg
+    nu, T = np.exp(v)
+    return nu, T, float(cl.shear_viscosity(np.array([nu]), np.array([T]))[0]) * up / N
+
+
+@pytest.mark.parametrize("e, up, N, dil, den", TABLE)
+def test_issue_table_both_branches(e, up, N, dil, den):
+    cl = make_closure("lun", e)
+    L = 10.0
+    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    assert len(r.branches) == 2
+    dense, dilute = r.branches                       # densest first
+    for b, (nu_p, sn_p) in ((dilute, dil), (dense, den)):
+        nu, T, sn = _independent_root(cl, up, N, nu_p)
+        assert b.S_over_N == pytest.approx(sn, abs=1e-8)
+        assert b.nu_min == pytest.approx(nu, rel=1e-8) and b.nu_max == pytest.approx(nu, rel=1e-8)
+        assert b.T_min == pytest.approx(T, rel=1e-8)
+        assert round(nu, 4) == nu_p and round(sn, 4) == sn_p      # the issue's digits
+        assert isinstance(b.stable, bool)
+    # the default (pressure) control: the dense root stable, the dilute one not
+    assert dense.stable and not dilute.stable
+    assert dilute.leading_mode.startswith("T, 0 nodes") and dilute.leading_eigenvalue.real > 0
+    # returned: the dense root, which the single solve finds too
+    assert dense.returned and not dilute.returned and r.S_over_N == dense.S_over_N
+    w = [x for x in r.warnings if x.code == "multiple-steady-states"]
+    assert len(w) == 1 and w[0].value == 2 and w[0].where == {"stable": 1, "returned": 0}
+    assert "2 steady states" in w[0].message and "1 linearly stable" in w[0].message
+    d = r.to_dict()
+    assert [b["stable"] for b in d["branches"]] == [True, False]
+    assert d["branches"][1]["leading_eigenvalue_real"] > 0
+    assert d["branch_search"]["uniform_scan_points"] > 1000
+
+
+def test_uniform_roots_slopes_and_scaling_closure():
+    roots = uniform_roots(make_closure("lun", 0.95), 0.4, 2.0)
+    assert [x["slope"] for x in roots] == [-1, 1]         # + to - (dilute), - to + (dense)
+    # a closure of the scaling form has exactly one uniform root, (61) with lambda = 0
+    cf = ClosedFormClosure(0.9, 1.0)
+    roots = uniform_roots(cf, 0.1, 1.0)
+    assert len(roots) == 1
+    assert roots[0]["S_over_N"] == pytest.approx(math.sqrt(6 * 0.1 * 3 / (5 * math.pi)), rel=1e-12)
+
+
+def test_branches_none_is_the_single_solve():
+    """branches='none' is the code path before issue 16; the default returns the same
+    numbers (the single solve's solution is stable here) plus the branch list."""
+    cl = make_closure("lun", 0.95)
+    a = solve_couette(cl, L=10, U=2, Q=0, N=2, points=101, branches="none")
+    b = solve_couette(cl, L=10, U=2, Q=0, N=2, points=101)
+    for k in ("z", "u", "T", "nu", "q_z", "P_zz"):
+        assert np.array_equal(getattr(a, k), getattr(b, k))
+    assert a.S == b.S and a.iterations == b.iterations and a.residual == b.residual
+    da = a.to_dict()
+    assert "branches" not in da and "branch_search" not in da and "branches" not in da["inputs"]
+    assert a.branches == [] and "multiple-steady-states" not in a.warning_codes
+    with pytest.raises(InputError, match="select"):
+        solve_couette(cl, L=10, U=2, Q=0, N=2, branches="none", select=0)
+    with pytest.raises(InputError, match="branches"):
+        solve_couette(cl, L=10, U=2, Q=0, N=2, branches="every")
+    with pytest.raises(InputError, match="stability"):
+        solve_couette(cl, L=10, U=2, Q=0, N=2, stability="load")
+
+
+def test_select_and_explicit_start():
+    cl = make_closure("lun", 0.95)
+    kw = dict(L=10, U=2, Q=0, N=2, points=51)
+    r = solve_couette(cl, select=1, **kw)
+    assert r.nu.max() < 0.03 and r.branches[1].returned
+    assert "unstable-steady-state" in r.warning_codes
+    # an explicit branch start returns that start's solution, stable or not (as before)
+    d = solve_couette(cl, branch="dilute", **kw)
+    assert d.S_over_N == pytest.approx(0.2346226707, abs=1e-9)
+    assert "unstable-steady-state" in d.warning_codes
+    with pytest.raises(InputError, match=r"select must be in \[0, 1\]"):
+        solve_couette(cl, select=2, **kw)
+    # U < 0: every branch mirrored
+    m = solve_couette(cl, L=10, U=-2, Q=0, N=2, points=51)
+    assert [b.S_over_N for b in m.branches] == pytest.approx([-b.S_over_N for b in r.branches])
+
+
+def test_no_stable_state_raises():
+    """e = 1 with prescribed wall fluxes in a closed cell: the shear work grows with T
+    (mu ~ T^1/2 at fixed nu), the loss through the walls does not -- unstable."""
+    el = ClosedFormClosure(1.0, 1.0)
+    kw = dict(L=20, U=1, Q=0.002, N=1, points=41)
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette(el, stability="volume", **kw)
+    assert ei.value.reason == "no_stable_state"
+    assert ei.value.details["branches"][0]["stable"] is False
+    r = solve_couette(el, stability="volume", select=0, **kw)
+    assert "unstable-steady-state" in r.warning_codes
+    assert find_steady_states(el, stability="volume", **kw)[0].stable is False
+    # at constant pressure the same state is stable (heating T up lowers nu and mu)
+    assert solve_couette(el, **kw).branches[0].stable
+
+
+@pytest.mark.slow
+def test_deflation_finds_the_dilute_bvp_branch():
+    """Q != 0, Lun: the dense start gives one solution, deflated Newton finds the
+    dilute one (the same as the dilute start of the single solve)."""
+    cl = make_closure("lun", 0.9)
+    kw = dict(L=20, U=1, Q=3e-5, N=0.03, points=101)
+    brs = find_steady_states(cl, **kw)
+    assert len(brs) >= 2
+    dil = solve_couette(cl, branch="dilute", branches="none", **kw)
+    den = solve_couette(cl, branches="none", **kw)
+    sn = [b.S_over_N for b in brs]
+    assert min(abs(s - dil.S_over_N) for s in sn) < 1e-8
+    assert min(abs(s - den.S_over_N) for s in sn) < 1e-12
+    found = [b for b in brs if abs(b.S_over_N - dil.S_over_N) < 1e-8][0]
+    assert found.found_by.startswith("deflated Newton")
+    assert brs[0].returned and brs[0].S_over_N == den.S_over_N
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("density", ["full", "mean"])
+def test_seed_gravity_problem_returns_todays_solution(kind, density):
+    cl = make_closure(kind, 0.9)
+    kw = dict(GRAV, density=density, rho_bar=0.8 if density == "mean" else None, points=101)
+    today = solve_couette_gravity(cl, branches="none", **kw)
+    r = solve_couette_gravity(cl, **kw)
+    assert r.branches and r.S_over_N == today.S_over_N and np.array_equal(r.T, today.T)
+    assert [b.returned for b in r.branches].count(True) == 1
+    assert r.branch_search["deflated_runs"] >= 2
+    assert all(b.stable for b in r.branches if b.returned)
