@@ -14,7 +14,7 @@ from granmc.flow.shear import solve_couette, solve_couette_gravity
 # issue 16's table: e, u' = 2U/L, N, (nu, S/N) dilute, (nu, S/N) dense, as printed
 TABLE = [(0.95, 0.4, 2.0, (0.0225, 0.2346), (0.4268, 0.2055)),
          (0.99, 0.4, 40.0, (0.0053, 0.1101), (0.5914, 0.0962)),
-         (0.9, 0.1, 1.0, (0.0014, 0.3439), (0.7276, 0.3025))]   # printed 0.3024: see docs/errata.md
+         (0.9, 0.1, 1.0, (0.0014, 0.3439), (0.7276, 0.3024))]   # truncated, not rounded: docs/errata.md
 GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
 
 
@@ -29,8 +29,9 @@ def _independent_root(cl, up, N, nu0):
         return [math.log(cl.shear_viscosity(nu, T)[0] * up * up / cl.dissipation(nu, T)[0]),
                 math.log(cl.pressure(nu, T)[0] / N)]
 
-    v, info, ier, msg = fsolve(F, [math.log(nu0), math.log(T0)], xtol=1e-14, full_output=True)
-    assert ier == 1, msg
+    v, info, ier, msg = fsolve(F, [math.log(nu0), math.log(T0)], xtol=1e-13, full_output=True)
+    assert ier in (1, 3), msg                      # 3: converged to rounding
+    assert max(abs(f) for f in F(v)) < 1e-13
     nu, T = np.exp(v)
     return nu, T, float(cl.shear_viscosity(np.array([nu]), np.array([T]))[0]) * up / N
 
@@ -47,7 +48,8 @@ def test_issue_table_both_branches(e, up, N, dil, den):
         assert b.S_over_N == pytest.approx(sn, abs=1e-8)
         assert b.nu_min == pytest.approx(nu, rel=1e-8) and b.nu_max == pytest.approx(nu, rel=1e-8)
         assert b.T_min == pytest.approx(T, rel=1e-8)
-        assert round(nu, 4) == nu_p and round(sn, 4) == sn_p      # the issue's digits
+        # the issue's four digits (its last row is truncated, not rounded: 0.727657, 0.302488)
+        assert abs(nu - nu_p) < 1e-4 and abs(sn - sn_p) < 1e-4
         assert isinstance(b.stable, bool)
     # the default (pressure) control: the dense root stable, the dilute one not
     assert dense.stable and not dilute.stable
@@ -126,7 +128,6 @@ def test_no_stable_state_raises():
     assert solve_couette(el, **kw).branches[0].stable
 
 
-@pytest.mark.slow
 def test_deflation_finds_the_dilute_bvp_branch():
     """Q != 0, Lun: the dense start gives one solution, deflated Newton finds the
     dilute one (the same as the dilute start of the single solve)."""
@@ -144,7 +145,6 @@ def test_deflation_finds_the_dilute_bvp_branch():
     assert brs[0].returned and brs[0].S_over_N == den.S_over_N
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["closed", "lun"])
 @pytest.mark.parametrize("density", ["full", "mean"])
 def test_seed_gravity_problem_returns_todays_solution(kind, density):
