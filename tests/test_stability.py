@@ -1,0 +1,154 @@
+"""Linear stability of steady Couette states (granmc.flow.stability): the
+discretisation against the steady solver, the coloured Jacobian, the uniform
+modes in closed form, a planted unstable state, and the leading eigenvalue
+against a direct implicit time integration of the nonlinear system."""
+import math
+
+import numpy as np
+import pytest
+
+from granmc.flow.closures import RHO_P, make_closure
+from granmc.flow.newton import newton
+from granmc.flow.problems import CouetteProblem
+from granmc.flow.shear import solve_couette, solve_couette_gravity
+from granmc.flow.stability import TimeDependentCouette, linear_stability
+
+GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+
+
+def _tdc(r, cl, control):
+    inp = r.inputs
+    Qb, Qt = (inp["Q_bottom"], inp["Q_top"]) if r.gravity else (inp["Q"], inp["Q"])
+    return TimeDependentCouette(cl, r.z, u_bottom=r.u[0], u_top=r.u[-1], Qb=Qb, Qt=Qt, N=r.N,
+                                gravity=r.gravity, mode=r.density or "none", rho_bar=r.rho_bar,
+                                control=control, P_ref=r.P_zz if r.density != "full" else None)
+
+
+def _cases():
+    lun = make_closure("lun", 0.9)
+    yield "flat", lun, solve_couette(lun, L=20, U=1, Q=0.002, N=1, points=21, branches="none")
+    yield "full", lun, solve_couette_gravity(lun, density="full", points=21, branches="none", **GRAV)
+    cf = make_closure("closed", 0.9)
+    yield "mean", cf, solve_couette_gravity(cf, density="mean", rho_bar=0.8, points=21,
+                                            branches="none", **GRAV)
+
+
+@pytest.mark.parametrize("control", ["pressure", "volume"])
+def test_steady_state_is_an_equilibrium_and_coloured_jacobian_is_exact(control):
+    """F(X0) = 0 to rounding for the steady solver's solution (same discretisation),
+    and the coloured Jacobian equals the column-by-column one."""
+    for name, cl, r in _cases():
+        tdc = _tdc(r, cl, control)
+        X = tdc.pack(r.nu, r.u, r.T)
+        F = tdc.rhs(X)
+        scale = np.max(np.abs(tdc.mass_diagonal(X))) * max(np.max(r.T), 1.0)
+        assert np.max(np.abs(F)) < 1e-10 * scale, name
+        A = tdc.jacobian(X)
+        B = tdc.jacobian_dense_fd(X)
+        assert np.array_equal(A, B), name
+        assert np.allclose(tdc.jacobian(X, sparse=True).toarray(), A, rtol=0, atol=0), name
+
+
+def _uniform(e, L, U, N, branch, points=21):
+    cl = make_closure("lun", e)
+    return cl, solve_couette(cl, L=L, U=U, Q=0.0, N=N, points=points, branch=branch,
+                             branches="none")
+
+
+@pytest.mark.parametrize("e, L, U, N", [(0.95, 10, 2, 2), (0.99, 10, 2, 40), (0.9, 10, 0.5, 1)])
+def test_uniform_modes_in_closed_form(e, L, U, N):
+    """Pressure control: the uniform mode obeys 3/2 rho dT/dt = f(nu(T), T) along the
+    isobar, s = (df/dT)|_p / (3/2 rho); volume control: nu is fixed, s = (f_T)|_nu/(3/2 rho)
+    = -gamma/(3/2 rho T) at a root.  Both against the eigenvalues."""
+    up = 2 * U / L
+    for branch in ("dense", "dilute"):
+        cl, r = _uniform(e, L, U, N, branch)
+        nu, T = r.nu[0], r.T[0]
+        rho = RHO_P * nu
+
+        def f_on_isobar(T_):
+            nu_ = cl.nu_from_pressure(np.array([float(N)]), np.array([T_]))
+            return float(cl.shear_viscosity(nu_, T_)[0] * up ** 2 - cl.dissipation(nu_, T_)[0])
+
+        d = 1e-5 * T
+        s_p = (f_on_isobar(T + d) - f_on_isobar(T - d)) / (2 * d) / (1.5 * rho)
+        s_v = -float(cl.dissipation(np.array([nu]), T)[0]) / (1.5 * rho * T)
+        ev_p = linear_stability(r, cl, control="pressure").eigenvalues
+        ev_v = linear_stability(r, cl, control="volume").eigenvalues
+        assert np.min(np.abs(ev_p - s_p)) < 1e-7 * abs(s_p)
+        assert np.min(np.abs(ev_v - s_v)) < 1e-7 * abs(s_v)
+        # the one-line argument: stable iff f goes from - to + as nu grows, i.e. df/dT < 0
+        if branch == "dilute":
+            assert s_p > 0 and ev_p[0] == pytest.approx(s_p, rel=1e-7)
+
+
+def test_planted_unstable_state_is_called_unstable():
+    """Newton started at the dilute uniform root converges there (it is a steady state);
+    the eigenvalue test calls it unstable (pressure control), the dense one stable."""
+    cl = make_closure("lun", 0.95)
+    prob = CouetteProblem(cl, gap=10.0, n=21, z0=-5.0, dU=4.0, Qb=0.0, Qt=0.0, N=2.0)
+    nu0, T0 = 0.02248, 42.6                       # near the dilute root (issue 16)
+    x0 = np.concatenate([np.full(21, math.log(T0)),
+                         np.full(21, math.log(nu0 / (1 - nu0))), [0.47]])
+    x, it, res = newton(prob, x0)
+    f = prob.fields(x)
+    assert abs(f["nu"][0] - 0.0224809) < 1e-6 and np.ptp(f["nu"]) < 1e-12
+    r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=21, branch="dilute", branches="none")
+    assert np.allclose(r.nu, f["nu"], rtol=1e-9)
+    st = linear_stability(r, cl)
+    assert not st.stable and st.leading_eigenvalue.real > 0.05
+    r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=21, branches="none")
+    assert linear_stability(r, cl).stable
+
+
+def _implicit_euler(tdc, X0, dX, dt, steps, A):
+    """Backward Euler on the nonlinear M(X) dX/dt = F(X), Newton with the frozen
+    matrix M0/dt - A; returns ||X_k - X0|| (scaled) at every step."""
+    M0 = tdc.mass_diagonal(X0)
+    K = np.diag(M0) / dt - A
+    lu = __import__("scipy.linalg", fromlist=["lu_factor"]).lu_factor(K)
+    from scipy.linalg import lu_solve
+    sc = tdc.scales(X0)
+    X = X0 + dX
+    out = []
+    for _ in range(steps):
+        Xn = X.copy()
+        for _ in range(20):
+            G = tdc.mass_diagonal(Xn) * (Xn - X) / dt - tdc.rhs(Xn)
+            delta = lu_solve(lu, -G)
+            Xn += delta
+            if np.max(np.abs(delta / sc)) < 1e-15:
+                break
+        X = Xn
+        out.append(np.linalg.norm((X - X0) / sc))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("control, branch", [("pressure", "dilute"), ("pressure", "dense"),
+                                             ("volume", "dense")])
+def test_leading_eigenvalue_matches_time_integration(control, branch):
+    """Growth (dilute, pressure control) or decay rate of a small random perturbation
+    under backward Euler of the nonlinear system against Re s of the leading eigenvalue
+    (backward Euler's rate for s is -ln(1 - s dt)/dt)."""
+    cl, r = _uniform(0.95, 10, 2, 2, branch, points=21)
+    tdc = _tdc(r, cl, control)
+    X0 = tdc.pack(r.nu, r.u, r.T)
+    st = linear_stability(r, cl, control=control)
+    s = st.leading_eigenvalue
+    assert abs(s.imag) < 1e-12
+    gap = st.eigenvalues[0].real - max(e.real for e in st.eigenvalues[1:])
+    rng = np.random.default_rng(1)
+    dX = 1e-7 * tdc.scales(X0) * rng.standard_normal(tdc.size)
+    if control == "pressure":
+        dX[tdc.blocks["nu"]] = 0.0          # start on the constraint manifold (nearly)
+    else:                                   # no mass change: no component along the mass mode
+        dn = dX[tdc.blocks["nu"]]
+        dX[tdc.blocks["nu"]] = dn - np.dot(tdc.V, dn) / tdc.V.sum()
+    dt = 0.05
+    t_end = 12.0 / gap                      # the second mode has decayed by e^-12 relative
+    steps = int(t_end / dt)
+    norms = _implicit_euler(tdc, X0, dX, dt, steps, tdc.jacobian(X0))
+    k0 = steps // 2
+    rate = math.log(norms[-1] / norms[k0]) / ((steps - 1 - k0) * dt)
+    expected = -math.log(1 - s.real * dt) / dt
+    assert rate == pytest.approx(expected, rel=2e-3), (rate, expected, s)
