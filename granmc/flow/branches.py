@@ -24,9 +24,10 @@ Two searches, by problem type:
   ``tau = 1 / (1 - grad(ln m) . dx)`` (Sherman-Morrison), so the existing
   residual and Jacobian of :class:`~granmc.flow.problems.CouetteProblem` are
   reused unchanged.  The norm is the RMS difference of ln T and of the logistic
-  variable s of nu plus the relative difference of S.  Starts: the lumped
-  uniform-T starts of every root of the lumped balance
-  (:meth:`CouetteProblem.initial_guess`, ``branch`` "dense" and "dilute");
+  variable s of nu plus the relative difference of S.  Starts: a uniform
+  state at every root of the lumped balance of
+  :meth:`CouetteProblem.initial_guess` (scanned along the isobar in nu, so
+  both its "dense" and "dilute" roots and any other);
   ``search="all"`` adds uniform-T starts on a grid of 13 temperatures
   (a factor e^1 apart around the known solution) and allows more deflations
   and iterations.  The search runs on a coarse grid (``COARSE_POINTS``); a new
@@ -296,6 +297,32 @@ def _general_x(prob: CouetteProblem, T, nu, S):
     return np.concatenate([np.log(T), _logit(nu, prob.nu_max), [S]])
 
 
+def _lumped_starts(prob: CouetteProblem, grid: int = 801) -> list:
+    """Uniform starts at every root of the lumped balance of
+    :meth:`CouetteProblem.initial_guess`, dU^2 mu/L - (Qb + Qt) - L gamma = 0 at
+    the mean pressure, scanned in s = logit(nu/nu_max) along the isobar (no
+    pressure inversion: T = Pm/p(nu, 1) where p ~ T)."""
+    cl, gap, Pm = prob.closure, prob.gap, prob.mean_pressure()
+    s = np.linspace(*_S_RANGE, grid)
+    nu = prob.nu_max / (1.0 + np.exp(-s))
+    with np.errstate(all="ignore"):
+        T = _T_on_isobar(cl, nu, Pm)
+        mu = cl.shear_viscosity(nu, T)
+        f = prob.dU ** 2 * mu / gap - (prob.Qb + prob.Qt) - gap * cl.dissipation(nu, T)
+    ok = np.isfinite(f) & np.isfinite(T) & (T > 0)
+    idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
+    out = []
+    for k, i in enumerate(idx[::-1]):           # densest first
+        t = f[i] / (f[i] - f[i + 1])
+        si = s[i] + t * (s[i + 1] - s[i])
+        Ti = math.exp(math.log(T[i]) + t * (math.log(T[i + 1]) - math.log(T[i])))
+        nui = prob.nu_max / (1.0 + math.exp(-si))
+        S = prob.dU * float(cl.shear_viscosity(np.array([nui]), np.array([Ti]))[0]) / gap
+        x = np.concatenate([np.full(prob.n, math.log(Ti)), np.full(prob.n, si), [S]])
+        out.append((f"lumped start {k + 1} of {len(idx)} (nu = {nui:.3g})", x))
+    return out
+
+
 def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: NewtonPolicy,
                     coarse_points: int = COARSE_POINTS, info: BranchSearch | None = None) -> list:
     """Deflated-Newton search for further solutions of ``gen`` (module docstring).
@@ -326,12 +353,8 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             pass
         defl.add(xc)
     starts = []
-    # the lumped starts of the gravity-free problem (same unknowns for every mode;
-    # the hydrostatic start of the full density costs n pressure inversions)
-    flat = pc.replace(gravity=0.0, mode="none", rho_bar=None) if pc.mode == "full" else pc
-    for br in ("dense", "dilute"):
-        starts.append((f"the {br} lumped start", flat.replace(branch=br).initial_guess()))
-    max_iter, per_start = (25, 1) if search == "auto" else (60, 4)
+    starts += _lumped_starts(pc)
+    max_iter, per_start = (15, 1) if search == "auto" else (60, 4)
     if search == "all":
         y_ref = np.mean(known[0][:gen.n]) if known else 0.0
         x_ref = pc.interpolate(gen, known[0]) if known and pc is not gen else (

@@ -1,0 +1,60 @@
+"""Cost of the branch search and stability test (issue 16) against the single solve.
+
+Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_branches.py
+
+For each case: the median time (of REPS) of ``branches="none"`` (the single
+solve, as before issue 16), of ``"auto"`` (the default) and of ``"all"``, and
+the ratios, all measured in this one run.  The issue's budget: auto/none <= 3
+for the boundary-value problem.  Prints the number of branches found too.
+"""
+import statistics
+import sys
+import time
+
+from granmc.flow.closures import make_closure
+from granmc.flow.shear import solve_couette, solve_couette_gravity
+
+REPS = int(sys.argv[1]) if len(sys.argv) > 1 else 5
+GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+
+CASES = [
+    ("lun e=0.95 uniform (issue 16)", lambda **k: solve_couette(make_closure("lun", 0.95), L=10, U=2,
+                                                                  Q=0, N=2, **k)),
+    ("lun e=0.9 flat Q=0.002", lambda **k: solve_couette(make_closure("lun", 0.9), L=20, U=1,
+                                                          Q=0.002, N=1, **k)),
+    ("lun e=0.9 flat dilute N=0.03", lambda **k: solve_couette(make_closure("lun", 0.9), L=20, U=1,
+                                                                Q=3e-5, N=0.03, **k)),
+    ("closed gravity mean", lambda **k: solve_couette_gravity(make_closure("closed", 0.9),
+                                                              density="mean", rho_bar=0.8,
+                                                              **GRAV, **k)),
+    ("closed gravity full", lambda **k: solve_couette_gravity(make_closure("closed", 0.9),
+                                                              density="full", **GRAV, **k)),
+    ("lun gravity full", lambda **k: solve_couette_gravity(make_closure("lun", 0.9),
+                                                           density="full", **GRAV, **k)),
+]
+
+
+def med(fn, reps):
+    ts, r = [], None
+    for _ in range(reps):
+        t = time.perf_counter()
+        r = fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts), r
+
+
+def main():
+    print(f"# branch search cost, points = 201, median of {REPS} (all 'all' of 1)")
+    print(f"{'case':32s} {'none s':>8s} {'auto s':>8s} {'all s':>8s} {'auto/none':>9s} "
+          f"{'all/none':>9s} {'branches':>8s} {'stable':>6s}")
+    for name, fn in CASES:
+        fn(branches="none")          # warm-up (numba, caches)
+        t0, _ = med(lambda: fn(branches="none"), REPS)
+        t1, r = med(lambda: fn(branches="auto", select=0), REPS)
+        t2, ra = med(lambda: fn(branches="all", select=0), 1)
+        print(f"{name:32s} {t0:8.3f} {t1:8.3f} {t2:8.3f} {t1 / t0:9.2f} {t2 / t0:9.2f} "
+              f"{len(ra.branches):8d} {sum(b.stable for b in ra.branches):6d}")
+
+
+if __name__ == "__main__":
+    main()
