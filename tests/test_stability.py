@@ -124,8 +124,9 @@ def _implicit_euler(tdc, X0, dX, dt, steps, A):
     return np.array(out)
 
 
-@pytest.mark.parametrize("control, branch", [("pressure", "dilute"), ("pressure", "dense"),
-                                             ("volume", "dense")])
+@pytest.mark.parametrize("control, branch", [
+    ("pressure", "dilute"), ("pressure", "dense"),
+    pytest.param("volume", "dense", marks=pytest.mark.slow)])
 def test_leading_eigenvalue_matches_time_integration(control, branch):
     """Growth (dilute, pressure control) or decay rate of a small random perturbation
     under backward Euler of the nonlinear system against Re s of the leading eigenvalue
@@ -144,11 +145,11 @@ def test_leading_eigenvalue_matches_time_integration(control, branch):
     else:                                   # no mass change: no component along the mass mode
         dn = dX[tdc.blocks["nu"]]
         dX[tdc.blocks["nu"]] = dn - np.dot(tdc.V, dn) / tdc.V.sum()
-    dt = 0.05
-    t_end = 12.0 / gap                      # the second mode has decayed by e^-12 relative
+    dt = 0.1
+    t_end = 18.0 / gap                      # the second mode has decayed by e^-9 relative at t_end/2
     steps = int(t_end / dt)
     norms = _implicit_euler(tdc, X0, dX, dt, steps, tdc.jacobian(X0))
     k0 = steps // 2
     rate = math.log(norms[-1] / norms[k0]) / ((steps - 1 - k0) * dt)
     expected = -math.log(1 - s.real * dt) / dt
-    assert rate == pytest.approx(expected, rel=2e-3), (rate, expected, s)
+    assert rate == pytest.approx(expected, rel=1e-4), (rate, expected, s)   # measured: 3e-6
