@@ -173,3 +173,15 @@ def test_deflation_repels_newton_from_a_known_root():
     d.add(x1)
     xs, it = _deflated_newton(p, x0, d, DEFAULT_POLICY, 60)
     assert xs is not None and p.fields(xs)["nu"].mean() == pytest.approx(0.0224809, rel=1e-5)
+
+
+def test_several_stable_returns_the_single_solves_state():
+    """Volume control: both uniform roots of the table's first row are stable; the one
+    returned is the single solve's (the dense root), as before issue 16."""
+    cl = make_closure("lun", 0.95)
+    r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=51, stability="volume")
+    assert [b.stable for b in r.branches] == [True, True]
+    today = solve_couette(cl, L=10, U=2, Q=0, N=2, points=51, branches="none")
+    assert r.branches[0].returned and r.S_over_N == today.S_over_N
+    w = [x for x in r.warnings if x.code == "multiple-steady-states"][0]
+    assert w.where == {"stable": 2, "returned": 0} and "single solve" in w.message
