@@ -139,9 +139,16 @@ class BranchSearch:
     coarse_points: int = 0
     seconds: float = 0.0
     guarantee: str = ""
+    rejected: list = field(default_factory=list)
+
+    def reject(self, what: str):
+        self.candidates_rejected += 1
+        self.rejected.append(what)
 
     def to_dict(self) -> dict:
-        return dict(self.__dict__)
+        d = dict(self.__dict__)
+        d["rejected"] = list(self.rejected)
+        return d
 
 
 def _trap_w(z):
@@ -376,11 +383,11 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             try:
                 xs, it, _ = newton(pc, xs, policy)
                 info.newton_iterations += it
-            except ConvergenceError:
-                info.candidates_rejected += 1
+            except ConvergenceError as exc:
+                info.reject(f"{label}: coarse polish failed ({exc.reason})")
                 break
             if min((defl.distance(xs, r) for r in defl.roots), default=1.0) < 1e-6:
-                info.candidates_rejected += 1      # deflation failed to repel: a known root
+                info.reject(f"{label}: converged to a known solution")
                 break
             defl.add(xs)
             # refine on the requested grid
@@ -388,8 +395,11 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
                 try:
                     xf, it, _ = newton(gen, gen.interpolate(pc, xs), policy)
                     info.newton_iterations += it
-                except ConvergenceError:
-                    info.candidates_rejected += 1
+                except ConvergenceError as exc:
+                    fc = pc.fields(xs)
+                    info.reject(f"{label}: a solution on {pc.n} points (nu {fc['nu'].min():.3g}"
+                                f"-{fc['nu'].max():.3g}, T {fc['T'].min():.3g}-{fc['T'].max():.3g}) "
+                                f"that Newton does not converge on {gen.n} points ({exc.reason})")
                     continue
             else:
                 xf = xs

@@ -291,8 +291,8 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
             xn, it, res = newton(gen, xn, policy)
             info.newton_iterations += it
             rn = _finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
-        except ConvergenceError:
-            info.candidates_rejected += 1
+        except ConvergenceError as exc:
+            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
             return
         entries.append([xn, _flip(rn) if flip else rn, label])
 
