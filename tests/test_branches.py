@@ -154,7 +154,7 @@ def test_seed_gravity_problem_returns_todays_solution(kind, density):
     r = solve_couette_gravity(cl, **kw)
     assert r.branches and r.S_over_N == today.S_over_N and np.array_equal(r.T, today.T)
     assert [b.returned for b in r.branches].count(True) == 1
-    assert r.branch_search["deflated_runs"] >= 1
+    assert r.branch_search["starts"] >= 1 and r.branch_search["method"] == "deflated Newton"
     assert all(b.stable for b in r.branches if b.returned)
 
 

@@ -28,9 +28,13 @@ Two searches, by problem type:
   state at every root of the lumped balance of
   :meth:`CouetteProblem.initial_guess` (scanned along the isobar in nu, so
   both its "dense" and "dilute" roots and any other);
-  ``search="all"`` adds uniform-T starts on a grid of 13 temperatures
-  (a factor e^1 apart around the known solution) and allows more deflations
-  and iterations.  The search runs on a coarse grid (``COARSE_POINTS``); a new
+  ``search="auto"`` skips a start that lies within ``AUTO_SKIP_DISTANCE`` of a
+  known solution (Newton from it would only return that solution, and the
+  deflated iteration from there is the expensive exploratory one) and allows
+  one deflated run of at most 15 iterations per start; ``search="all"`` runs
+  from every start and adds uniform-T starts on a grid of 13 temperatures
+  (a factor e^1 apart around the known solution), up to 4 deflations per
+  start, 60 iterations each.  The search runs on a coarse grid (``COARSE_POINTS``); a new
   coarse solution is refined on the requested grid by Newton from its
   interpolation.  **A deflation search is not a proof** that no other steady
   state exists; what was tried is reported (``BranchSearch``).
@@ -62,6 +66,7 @@ SEARCHES = ("auto", "all")
 COARSE_POINTS = 31      # grid of the deflation search and of the eigenproblem
 UNIFORM_GRID = 4001     # points of the uniform-root scan in s = logit(nu/nu_max)
 _S_RANGE = (-40.0, 30.0)
+AUTO_SKIP_DISTANCE = 0.3   # "auto" skips a start this close (deflation norm) to a known solution
 
 
 @dataclass
@@ -374,6 +379,9 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
     info.coarse_points = pc.n
     found = []
     for label, x0 in starts:
+        if search == "auto" and min((defl.distance(x0, r) for r in defl.roots),
+                                    default=1.0) < AUTO_SKIP_DISTANCE:
+            continue     # auto: this start already lies by a known solution
         for _ in range(per_start):
             info.deflated_runs += 1
             xs, it = _deflated_newton(pc, x0, defl, policy, max_iter)

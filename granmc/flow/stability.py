@@ -213,9 +213,11 @@ class TimeDependentCouette:
         w_v[0] = w_v[-1] = 0.0
         # d w/dz over each cell: (w_{i+1/2} - w_{i-1/2}) / V_i, wall half cells included
         wz = (np.concatenate([w, [0.0]]) - np.concatenate([[0.0], w])) / V
-        visc = cl.bulk_viscosity(nu, T)
-        nvisc = (0.0 if visc is None else visc) + 4.0 / 3.0 * mu
-        Pzz = p - nvisc * wz
+        if self.control == "volume":
+            visc = cl.bulk_viscosity(nu, T)
+            Pzz = p - ((0.0 if visc is None else visc) + 4.0 / 3.0 * mu) * wz
+        else:
+            Pzz = p                  # w = 0: no viscous normal stress, no compression work
         # energy: conduction exactly as the steady solver
         c = kap * sT
         Fq = (c[:-1] + c[1:]) * (sT[1:] - sT[:-1]) / h
