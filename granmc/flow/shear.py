@@ -43,7 +43,7 @@ from ..theory.state import check_int, check_real
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
            "lambda_parameter", "PATHS", "BRANCH_MODES"]
 
-PATHS = ("auto", "scaling", "general")
+from ..names import PATHS  # noqa: E402  (the words live in granmc.names)
 BRANCH_MODES = ("auto", "all", "none")
 
 
@@ -82,6 +82,12 @@ class ShearResult(Result):
         E.g. ``not-converged`` from an MC closure used with
         ``allow_unconverged=True``, ``multiple-steady-states``.  Empty when all
         is well.
+    walls : dict or None
+        Wall models (:func:`granmc.flow.couette_walls.solve_couette_walls`):
+        ``{"bottom": {...}, "top": {...}}``, each with ``model``, its
+        parameters, ``slip``, ``T``, ``nu``, ``shear_stress``, ``energy_flux``.
+    nu_mean : float or None
+        Gap average of nu (trapezoidal), with wall models.
     branches : list of Branch
         Every steady state found (:mod:`granmc.flow.branches`), densest first,
         with its stability; empty with ``branches="none"``.
@@ -111,6 +117,8 @@ class ShearResult(Result):
     stderr: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
+    walls: dict | None = None
+    nu_mean: float | None = None
     branches: list = field(default_factory=list)
     branch_search: dict | None = None
 
@@ -133,6 +141,8 @@ class ShearResult(Result):
             d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar)
         if self.stderr:
             d["stderr"] = {k: v for k, v in self.stderr.items() if k != "S_over_N"}
+        if self.walls is not None:
+            d.update(walls=self.walls, nu_mean=self.nu_mean)
         if self.branches:
             d["branches"] = [b.to_dict() for b in self.branches]
             d["branch_search"] = self.branch_search

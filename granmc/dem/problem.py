@@ -1,0 +1,282 @@
+"""The ``dem-shear`` problem: homogeneous simple shear simulated by LAMMPS
+(:mod:`granmc.dem`), with every closure's prediction beside it.
+
+:data:`DEM_SHEAR_SPEC` is the one definition of its inputs (the scene keys
+and the sweep parameters); :class:`granmc.dem.DemShear` validates with the
+same ranges.  There is no ``granmc`` subcommand: the scene is the interface.
+Pure Python at import.
+"""
+from __future__ import annotations
+
+from ..names import DEFAULT_G0, G0_NAMES, WALL_LATTICES
+from ..problem import Problem
+from ..spec import ABSENT, REQUIRED, Input, Spec
+
+__all__ = ["DEM_SHEAR_SPEC", "DemShearProblem", "DEM_INPUTS", "DEM_COUETTE_SPEC", "DemCouetteProblem",
+           "DEM_COUETTE_INPUTS"]
+
+DEM_INPUTS = (
+    Input("nu", "float", REQUIRED, "solid fraction", lo=0.0, hi=0.6, lo_open=True),
+    Input("e", "float", REQUIRED, "restitution of a binary collision", lo=0.0, hi=1.0, lo_open=True,
+          hi_open=True),
+    Input("particles", "int", 1000, "number of spheres", lo=50),
+    Input("strain", "float", 200.0, "total shear strain shear_rate * t", lo=0.0, lo_open=True),
+    Input("stiffness", "float", ABSENT, "k_n, force per unit overlap (default 2e4 shear_rate^2)",
+          lo=0.0, lo_open=True),
+    Input("max_overlap", "float", ABSENT, "instead of stiffness: the largest binary overlap (sigma) "
+          "at normal speed 4 sqrt(T_JS)", lo=0.0, hi=0.2, lo_open=True),
+    Input("shear_rate", "float", 1.0, "gamma_dot", lo=0.0, lo_open=True, unit="1/time"),
+    Input("seed", "int", 0, "seed of positions and velocities (replica r: SeedSequence(seed).spawn)",
+          lo=0, sweep=False),
+    Input("alpha", "float", 1.0, "anisotropy of the J&S prediction, eq (36)", lo=0.0),
+    Input("g0", "str", DEFAULT_G0, "g0 model of every closure prediction", choices=G0_NAMES),
+    Input("nu_max", "float", ABSENT, "divergence of g0 'lun-savage' (default 0.64)", lo=0.0, hi=1.0,
+          lo_open=True, hi_open=True),
+    Input("dt_fraction", "float", 50.0, "time step = contact time / dt_fraction", lo=10.0),
+    Input("block_strain", "float", 0.05, "strain per averaging block", lo=0.0, lo_open=True),
+    Input("replicas", "int", 4, "independent runs (seeds spawned from seed); the SEs are their "
+          "scatter / sqrt(replicas), Student t with replicas - 1 dof", lo=1),
+    Input("hard_sphere_check", "bool", False, "also run x5 stiffness and 2N particles and compare "
+          "(3 runs)"),
+)
+#: the DemShear fields among the inputs (hard_sphere_check is the problem's)
+CASE_FIELDS = tuple(i.dest for i in DEM_INPUTS if i.dest != "hard_sphere_check")
+
+
+def check_dem(sc, fail, given) -> None:
+    from ..errors import InputError
+    from ..integrals.problem import _check_g0
+    _check_g0(sc, fail)
+    try:
+        make_case(sc)
+    except InputError as exc:
+        fail(None, str(exc))
+
+
+def make_case(sc: dict, seed: int | None = None):
+    """The :class:`granmc.dem.DemShear` of a resolved scene (``seed`` overrides)."""
+    from ..dem import DemShear
+    kw = {k: sc[k] for k in CASE_FIELDS if k in sc}
+    if seed is not None:
+        kw["seed"] = int(seed) % (2 ** 31)
+    return DemShear(**kw)
+
+
+class DemShearProblem(Problem):
+    """A LAMMPS homogeneous shear and the closures' predictions (:data:`DEM_SHEAR_SPEC`)."""
+
+    def case(self, seed: int | None = None):
+        return make_case(self.scene, seed)
+
+    def run(self, *, seed: int | None = None, progress=None):
+        return _run_dem_shear(self, seed, progress)
+
+
+def _run_dem_shear(problem, seed, progress):
+    """Run the DEM case (and, on request, the hard-sphere check)."""
+    import warnings as _warnings
+    from ..errors import GranmcWarning, InputError
+    from ..errors import merge_warnings
+    from ..results import Run
+    from ..dem import DemUnavailable, hard_sphere_check, progress_bar, run_dem_shear
+    sc = problem.scene
+    case = problem.case(seed)
+    progress = progress_bar() if progress is None else progress
+    check = None
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
+        try:
+            if sc["hard_sphere_check"]:
+                check = hard_sphere_check(case, progress=progress)
+                res = check["base"]
+            else:
+                res = run_dem_shear(case, progress)
+        except DemUnavailable as exc:     # one line with the install command, exit 2
+            raise InputError(str(exc)) from None
+    d = res.to_dict()
+    recs = list(res.warnings)
+    if check is not None:
+        d["hard_sphere_check"] = {k: check[k] for k in ("stiffness", "size", "agree")}
+        d["hard_sphere_check"]["runs"] = {k: check[k].to_dict() for k in ("stiff", "large")}
+        recs = merge_warnings(recs, *(check[k].warnings for k in ("stiff", "large")))
+    c = case.contact()
+    method = {"engine": "LAMMPS (granular, Lees-Edwards: fix deform remap v)",
+              "contact": f"linear spring-dashpot k_n = {c.stiffness:g}, restitution {case.e:g}",
+              "steady": d["steady"]["rule"], "g0": case.g0}
+    computed = [{"name": "dem", "kind": "simulation",
+                 "reason": f"{case.particles} spheres to strain {case.strain:g}: P, T, S/N with "
+                           "autocorrelation-corrected SEs after the MSER cut" if case.replicas == 1 else
+                           f"{case.replicas} x {case.particles} spheres to strain {case.strain:g}: P, T, S/N "
+                           f"means of the replicas, SEs from their scatter (t, {case.replicas - 1} dof)"},
+                {"name": "closures", "kind": "prediction",
+                 "reason": f"{', '.join(d['closures'])}: production = dissipation at nu = {case.nu:g}"}]
+    skipped = []
+    if check is None:
+        skipped.append({"name": "hard_sphere_check", "kind": "check",
+                        "reason": "not requested (hard_sphere_check = true runs x5 stiffness and 2N)"})
+    else:
+        computed.append({"name": "hard_sphere_check", "kind": "check",
+                         "reason": f"x5 stiffness and 2N runs: agree = {check['agree']}"})
+    return Run(kind="dem-shear", result=res, payload=d, text=_text(res, d), method=method,
+               computed=computed, skipped=skipped, warnings=recs, scene=sc, command=None)
+
+
+def _text(res, d) -> str:
+    rows = [("T", f"{res.T:.6g} +- {res.T_stderr:.2g}"),
+            ("S/N", f"{res.S_over_N:.6g} +- {res.S_over_N_stderr:.2g}"),
+            ("pressure", f"{res.pressure:.6g} +- {res.pressure_stderr:.2g}"),
+            ("P_xz", f"{res.P[0, 2]:.6g} +- {res.P_stderr[0, 2]:.2g}"),
+            ("P_zz", f"{res.P[2, 2]:.6g} +- {res.P_stderr[2, 2]:.2g} (kinetic {res.P_kinetic[2, 2]:.4g})"),
+            ("overlap", f"max {res.overlap_max:.3g}  mean {res.overlap_mean:.3g} sigma"),
+            ("steady", f"cut at strain {d['steady']['cut_strain']:.3g}, "
+                       f"{d['steady']['n_eff']:.1f} effective samples"),
+            ("run", f"{d['run']['steps']} steps, {d['run']['seconds']:.1f} s")]
+    if res.replicas > 1:
+        rows.append(("replicas", f"{res.replicas} independent runs: SE = scatter / sqrt({res.replicas}), "
+                                    f"t with {res.se_dof} dof; z normal-equivalent"))
+    lines = [f"{a:<9} {b}" for a, b in rows]
+    lines.append(f"\n{'closure':<18} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7} "
+                 f"{'N':>9} {'dev':>7}")
+    for name, c in d["closures"].items():
+        if "error" in c:
+            lines.append(f"{name:<18} {c['error']}")
+            continue
+        t, s, n = c["T"], c["S_over_N"], c["N"]
+        lines.append(f"{name:<18} {t['predicted']:9.4g} {t['rel_dev']:+7.1%} {s['predicted']:8.4f} "
+                     f"{s['rel_dev']:+7.1%} {s['z']:+7.1f} {n['predicted']:9.4g} {n['rel_dev']:+7.1%}")
+    if "hard_sphere_check" in d:
+        hs = d["hard_sphere_check"]
+        lines.append(f"\nhard-sphere check (agree = {hs['agree']}): relative difference (z)")
+        for blk in ("stiffness", "size"):
+            lines.append(f"  {blk:<9} " + "  ".join(f"{o} {v['rel_diff']:+.1%} ({v['z']:+.1f})"
+                                                   for o, v in hs[blk].items()))
+    return "\n".join(lines)
+
+
+
+
+DEM_SHEAR_SPEC = Spec("dem-shear", DEM_INPUTS,
+                      help="homogeneous simple shear simulated by LAMMPS (granmc.dem), next to every "
+                           "closure", check=check_dem, build=lambda sc: DemShearProblem(sc))
+DemShearProblem.spec = DEM_SHEAR_SPEC
+
+
+# ---------------------------------------------------------------- dem-couette
+DEM_COUETTE_INPUTS = (
+    Input("nu_mean", "float", ABSENT, "mean solid fraction N_flow (pi/6) / (Lx Ly (L - wall_diameter)) "
+          "(or give particles)", lo=0.0, hi=0.6, lo_open=True),
+    Input("particles", "int", ABSENT, "number of flow spheres (or give nu_mean)", lo=20),
+    Input("e", "float", REQUIRED, "restitution of a flow-flow collision", lo=0.0, hi=1.0, lo_open=True,
+          hi_open=True),
+    Input("e_wall", "float", REQUIRED, "restitution of a flow-wall collision (infinitely massive wall "
+          "spheres)", lo=0.0, hi=1.0, lo_open=True),
+    Input("L", "float", REQUIRED, "gap between the wall spheres' centre planes", lo=0.0, lo_open=True,
+          unit="sigma"),
+    Input("U", "float", REQUIRED, "wall speed: the walls move at +-U in x", lo=0.0, lo_open=True),
+    Input("Lx", "float", REQUIRED, "periodic length in x (commensurate with the wall lattice)", lo=3.0,
+          unit="sigma"),
+    Input("Ly", "float", REQUIRED, "periodic length in y (commensurate with the wall lattice)", lo=3.0,
+          unit="sigma"),
+    Input("wall_diameter", "float", 1.0, "wall-sphere diameter sigma_w", lo=0.0, hi=10.0, lo_open=True,
+          unit="sigma"),
+    Input("wall_spacing", "float", 1.0, "centre-to-centre spacing of the wall spheres", lo=0.0,
+          lo_open=True, unit="sigma"),
+    Input("wall_lattice", "str", "square", "lattice of the wall spheres", choices=WALL_LATTICES),
+    Input("stiffness", "float", ABSENT, "k_n, force per unit overlap (default 2e4 (2U/L)^2)", lo=0.0,
+          lo_open=True),
+    Input("strain", "float", 30.0, "nominal strain 2 U t / L", lo=0.0, lo_open=True),
+    Input("replicas", "int", 4, "independent runs (seeds spawned from seed); SEs from their scatter",
+          lo=1),
+    Input("seed", "int", 0, "seed of positions and velocities", lo=0, sweep=False),
+    Input("dt_fraction", "float", 50.0, "time step = contact time / dt_fraction", lo=10.0),
+    Input("block_strain", "float", 0.1, "nominal strain per averaging block", lo=0.0, lo_open=True),
+    Input("bin_width", "float", 0.25, "width of the z bins of the profiles", lo=0.05, hi=2.0,
+          unit="sigma"),
+    Input("wall_band", "float", 2.0, "the central region is |z| <= (L - wall_diameter)/2 - wall_band",
+          lo=0.0, unit="sigma"),
+)
+
+
+def make_couette_case(sc: dict, seed: int | None = None):
+    """The :class:`granmc.dem.DemCouette` of a resolved scene (``seed`` overrides)."""
+    from ..dem import DemCouette
+    kw = {i.dest: sc[i.dest] for i in DEM_COUETTE_INPUTS if i.dest in sc}
+    if seed is not None:
+        kw["seed"] = int(seed) % (2 ** 31)
+    return DemCouette(**kw)
+
+
+def check_dem_couette(sc, fail, given) -> None:
+    from ..errors import InputError
+    try:
+        make_couette_case(sc)
+    except InputError as exc:
+        fail(None, str(exc))
+
+
+class DemCouetteProblem(Problem):
+    """A LAMMPS shear cell between bumpy walls (:data:`DEM_COUETTE_SPEC`)."""
+
+    def case(self, seed: int | None = None):
+        return make_couette_case(self.scene, seed)
+
+    def run(self, *, seed: int | None = None, progress=None):
+        import warnings as _warnings
+        from ..dem import DemUnavailable, run_dem_couette
+        from ..errors import GranmcWarning, InputError
+        from ..results import Run
+        case = self.case(seed)
+        with _warnings.catch_warnings():
+            _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
+            try:
+                res = run_dem_couette(case, progress)
+            except DemUnavailable as exc:     # one line with the install command, exit 2
+                raise InputError(str(exc)) from None
+        d = res.to_dict()
+        predictions = {}
+        try:
+            from ..dem.couette_predict import predict_cell
+            predictions = predict_cell(case, res)
+            d["predictions"] = predictions
+        except ImportError:
+            pass
+        method = {"engine": "LAMMPS (granular, walls of fixed spheres moved at +-U, mass 1e12)",
+                  "contact": f"linear spring-dashpot, e {case.e:g}, e_wall {case.e_wall:g}",
+                  "walls": f"{case.wall_lattice} lattice, spacing {case.wall_spacing:g}, diameter "
+                           f"{case.wall_diameter:g}"}
+        computed = [{"name": "dem", "kind": "simulation",
+                     "reason": f"{case.replicas} x {case.n_flow} flow spheres to strain {case.strain:g}: "
+                               "S, N, S/N in the central region, profiles, wall slip and temperature"}]
+        if predictions:
+            computed.append({"name": "predictions", "kind": "prediction",
+                             "reason": f"{', '.join(predictions)}: the granmc Couette solution of "
+                                       "the same cell"})
+        return Run(kind="dem-couette", result=res, payload=d, text=_couette_cell_text(res, d),
+                   method=method, computed=computed, warnings=list(res.warnings), scene=self.scene)
+
+
+def _couette_cell_text(res, d) -> str:
+    def pm(v, se):
+        return f"{v:.6g} +- {se:.2g}"
+    rows = [("S", pm(d["S"], d["S_stderr"])), ("N", pm(d["N"], d["N_stderr"])),
+            ("S/N", pm(d["S_over_N"], d["S_over_N_stderr"])),
+            ("S wall", pm(d["S_wall"], d["S_wall_stderr"]))]
+    for side in ("bottom", "top"):
+        w = d["walls"][side]
+        rows.append((f"{side}", f"slip {pm(w['slip'], w['slip_stderr'])}  T {pm(w['T'], w['T_stderr'])}"
+                                f"  nu {pm(w['nu'], w['nu_stderr'])}"))
+    lines = [f"{a:<9} {b}" for a, b in rows]
+    for key, p in (d.get("predictions") or {}).items():
+        if "error" in p:
+            lines.append(f"{key:<24} {p['error']}")
+            continue
+        s = p["S_over_N"]
+        lines.append(f"{key:<24} S/N {s['predicted']:.4f} ({s['rel_dev']:+.1%})")
+    return "\n".join(lines)
+
+
+DEM_COUETTE_SPEC = Spec("dem-couette", DEM_COUETTE_INPUTS,
+                        help="plane Couette flow between bumpy walls simulated by LAMMPS, next to the "
+                             "granmc Couette solution of the same cell",
+                        check=check_dem_couette, build=lambda sc: DemCouetteProblem(sc))
+DemCouetteProblem.spec = DEM_COUETTE_SPEC

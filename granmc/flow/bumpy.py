@@ -1,0 +1,438 @@
+"""The ``bumpy`` wall: one layer of fixed spheres (issue 17, section 1).
+
+The wall's traction and energy flux are the collision integrals of
+:mod:`granmc.integrals.wall` (derivation: docs/walls_bumpy.md).  With
+n = rho_p nu (rho_p = 6/pi), s_hat = slip / sqrt(T) and the contact density
+n_c = n chi_w(nu),
+
+    shear_stress = n_c T (1 + e_w) Sx(s_hat)                     (opposes the slip)
+    energy_flux  = n_c T^{3/2} [-(1 + e_w) s_hat Sx(s_hat) - (1 - e_w^2) D(s_hat)/2]
+                 = slip work - dissipation at the wall,
+
+with Sx(s) = (1/A) int_cap n_x J2(-s n_x) dS and D(s) = (1/A) int_cap
+J3(-s n_x) dS.  These two functions of one variable depend on the geometry
+only (e_w enters through exact factors), so :class:`WallTable` fits them once
+per geometry -- Chebyshev interpolation of the quadrature on |s_hat| <= ``S_MAX``
+(Sx/s_hat, D, Sz, all even, in even Chebyshev polynomials, so the shear flips
+sign exactly with the slip) and, beyond, of Sx/s_hat^2, D/|s_hat|^3, Sz/s_hat^2
+in u = S_MAX/|s_hat| in (0, 1] (u = 0 is T -> 0), with the measured maximum
+relative error stored in the table -- and :meth:`BumpyWall.response` costs
+float arithmetic plus one jitted Clenshaw call for every real s_hat: nothing
+is clipped and the sampler or quadrature is never called in a solve.
+
+Contact factor chi_w (``contact=``):
+
+``"contact-theorem"`` (default)
+    chi_w = 1 + 4 nu g0(nu), i.e. n_c = p/T with the elastic hard-sphere
+    pressure p = n T (1 + 4 nu g0) of the flow's g0 model.  For an elastic
+    flow at rest against ANY impermeable wall of fixed spheres the wall's
+    normal force per unit area is the pressure, and by
+    :mod:`granmc.integrals.wall` it is (1/A) int_cap n_c T n_z dS, whose
+    n_z-weighted mean contact density is therefore exactly p/T (the contact
+    theorem; the caps project onto the cells, (1/A) int n_z dS = 1).  It
+    tends to n as nu -> 0.
+``"g0"``
+    chi_w = g0(nu), the contact value of two flow spheres (the choice of
+    Jenkins & Richman 1986 and Richman 1988, who treat a wall sphere as a
+    flow sphere).  It is smaller than the contact theorem's by a factor
+    g0/(1 + 4 nu g0) (0.53 at nu = 0.4).
+
+Both are stated per wall, use only ``closure.g0`` and have analytic
+nu-derivatives; the DEM shear cell measures the density at contact to decide.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.polynomial import chebyshev as _cheb
+
+from .._numba import jit
+from ..errors import InputError
+from ..integrals.wall import LATTICES, ORDER, PHI0, WallGeometry, check_spacing, reduced_integrals
+from ..theory.state import check_real
+from .closures import RHO_P, Closure
+from .walls import JJ_SLIP_CONST, WALL_MODELS, WallModel, WallResponse
+
+__all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "TABLE_DEGREE",
+           "TABLE_RTOL"]
+
+CONTACT_FACTORS = ("contact-theorem", "g0")
+S_MAX = 16.0                 # |s_hat| of the inner table; the outer one covers 1/|s_hat| <= 1/S_MAX
+TABLE_DEGREE = 64            # first Chebyshev degree of the inner table (even terms used) ...
+OUTER_DEGREE = 24            # ... and of the outer one ...
+TABLE_RTOL = 1e-11           # ... raised until the checked error is below this
+_ORDER = ORDER               # cap quadrature order (docs/walls_bumpy.md)
+
+
+@jit
+def _clenshaw(c, y):
+    """sum_k c_k T_k(y) and its y-derivative (Clenshaw)."""
+    b1 = 0.0
+    b2 = 0.0
+    d1 = 0.0
+    d2 = 0.0
+    for k in range(c.size - 1, 0, -1):
+        # derivative recurrence of Clenshaw: d_k = 2 b_{k+1} + 2 y d_{k+1} - d_{k+2}
+        dn = 2.0 * b1 + 2.0 * y * d1 - d2
+        bn = c[k] + 2.0 * y * b1 - b2
+        b2, b1 = b1, bn
+        d2, d1 = d1, dn
+    return c[0] + y * b1 - b2, b1 + y * d1 - d2
+
+
+@jit
+def _reduced_kernel(cx, cd, ox, od, s_max, s):
+    """(Sx, dSx/ds, D, dD/ds) at s from the two tables.
+
+    Inner, |s| <= s_max: Sx = s hx, D from even Chebyshev sums in x = s/s_max
+    (T_{2k}(x) = T_k(2x^2 - 1)).  Outer, |s| > s_max: u = s_max/|s|,
+    Sx = sign(s) s^2 gx(u), D = |s|^3 gD(u), Chebyshev in 2u - 1."""
+    a = abs(s)
+    if a <= s_max:
+        x = s / s_max
+        hx, dh = _clenshaw(cx, 2.0 * x * x - 1.0)
+        D, dD = _clenshaw(cd, 2.0 * x * x - 1.0)
+        # d/ds of f(2x^2 - 1) = f' 4 x / s_max
+        q = 4.0 * x / s_max
+        return s * hx, hx + s * dh * q, D, dD * q
+    u = s_max / a
+    gx, dgx = _clenshaw(ox, 2.0 * u - 1.0)
+    gD, dgD = _clenshaw(od, 2.0 * u - 1.0)
+    dgx *= 2.0                                # d/du
+    dgD *= 2.0
+    sg = 1.0 if s > 0 else -1.0
+    # du/ds = -u/s (s > 0): d(s^2 g)/ds = 2 s g - s_max g', d(s^3 g)/ds = 3 s^2 g - s_max s g'
+    Sx = sg * a * a * gx
+    dSx = 2.0 * a * gx - s_max * dgx
+    D = a * a * a * gD
+    dD = sg * (3.0 * a * a * gD - s_max * a * dgD)
+    return Sx, dSx, D, dD
+
+
+@jit
+def _reduced_array(cx, cd, ox, od, s_max, s, out):
+    for i in range(s.size):
+        out[0, i], out[1, i], out[2, i], out[3, i] = _reduced_kernel(cx, cd, ox, od, s_max, s[i])
+
+
+@dataclass(frozen=True)
+class WallTable:
+    """Chebyshev fits of the reduced wall integrals of one geometry, for every s_hat.
+
+    Inner table, |s| <= ``s_max``: hx(s) = Sx(s)/s, D(s), Sz(s), all even, as
+    sums of T_{2k}(s/s_max) (``cx``, ``cd``, ``cz``).  Outer table,
+    |s| > s_max: Sx/s^2, D/|s|^3, Sz/s^2 as Chebyshev series in 2u - 1,
+    u = s_max/|s| in (0, 1) (``ox``, ``od``, ``oz``; u = 0 is s_hat -> infinity,
+    where the three tend to finite limits).  ``max_rel_error`` is the largest
+    relative deviation of Sx, D and Sz from the quadrature, checked at build
+    time at points between the nodes of both tables; ``seconds`` the build time.
+    """
+
+    geometry: WallGeometry
+    s_max: float
+    cx: np.ndarray
+    cd: np.ndarray
+    cz: np.ndarray
+    ox: np.ndarray
+    od: np.ndarray
+    oz: np.ndarray
+    max_rel_error: float
+    seconds: float
+
+    def __call__(self, s):
+        """(Sx, dSx/ds, D, dD/ds) at s (scalar or array, any real s)."""
+        s = np.asarray(s, dtype=float)
+        if s.ndim == 0:
+            return _reduced_kernel(self.cx, self.cd, self.ox, self.od, self.s_max, float(s))
+        out = np.empty((4, s.size))
+        _reduced_array(self.cx, self.cd, self.ox, self.od, self.s_max,
+                       np.ascontiguousarray(s, dtype=float).ravel(), out)
+        return tuple(o.reshape(s.shape) for o in out)
+
+    def normal(self, s):
+        """Sz(s) (the normal traction per (1 + e_w) n_c T)."""
+        s = np.asarray(s, dtype=float)
+        a = np.atleast_1d(np.abs(s))
+        out = np.empty(a.shape)
+        inner = a <= self.s_max
+        x = a[inner] / self.s_max
+        out[inner] = _cheb.chebval(2.0 * x * x - 1.0, self.cz)
+        ao = a[~inner]
+        out[~inner] = ao * ao * _cheb.chebval(2.0 * self.s_max / ao - 1.0, self.oz)
+        return float(out[0]) if s.ndim == 0 else out.reshape(s.shape)
+
+
+def _cheb_points(n):
+    return np.cos(np.pi * (np.arange(n) + 0.5) / n)
+
+
+def _fit_inner(geom, s_max, deg):
+    """Even functions of s at the Chebyshev points of y = 2 (s/s_max)^2 - 1."""
+    n = deg // 2 + 1
+    y = _cheb_points(n)
+    s = s_max * np.sqrt(0.5 * (y + 1.0))       # s > 0 with 2 (s/s_max)^2 - 1 = y
+    r = reduced_integrals(geom, s, _ORDER)
+    # Sx/s is even and finite at 0 (the nodes avoid s = 0)
+    return {k: _cheb.chebfit(y, v, n - 1) for k, v in
+            (("hx", r["Sx"] / s), ("D", r["D"]), ("Sz", r["Sz"]))}
+
+
+def _fit_outer(geom, s_max, deg):
+    t = _cheb_points(deg + 1)
+    u = 0.5 * (t + 1.0)
+    s = s_max / u
+    r = reduced_integrals(geom, s, _ORDER)
+    return {k: _cheb.chebfit(t, v, deg) for k, v in
+            (("gx", r["Sx"] / s**2), ("gD", r["D"] / s**3), ("gz", r["Sz"] / s**2))}
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def _check(geom, s_max, c, o):
+    """Largest relative error of Sx, D, Sz of the fits against the quadrature,
+    at points between the nodes: 202 in [0, s_max], 60 in s_max / (0, 1]."""
+    sc = np.concatenate([[0.0], np.linspace(0.0, s_max, 200)[1:] - 0.5 * s_max / 199, [s_max]])
+    ref = reduced_integrals(geom, sc, _ORDER)
+    y = 2.0 * (sc / s_max) ** 2 - 1.0
+    pos = sc > 0
+    # Sx/s at s = 0 is -2 phi0 Mxx (the closed form of docs/walls_bumpy.md)
+    ref_hx = np.where(pos, ref["Sx"] / np.where(pos, sc, 1.0), -2.0 * PHI0 * geom.moments()["Mxx"])
+    err_in = max(_rel(_cheb.chebval(y, c["hx"]), ref_hx), _rel(_cheb.chebval(y, c["D"]), ref["D"]),
+                 _rel(_cheb.chebval(y, c["Sz"]), ref["Sz"]))
+    u = (np.arange(60) + 0.5) / 60
+    so = s_max / u
+    ref = reduced_integrals(geom, so, _ORDER)
+    t = 2.0 * u - 1.0
+    err_out = max(_rel(_cheb.chebval(t, o["gx"]) * so**2, ref["Sx"]),
+                  _rel(_cheb.chebval(t, o["gD"]) * so**3, ref["D"]),
+                  _rel(_cheb.chebval(t, o["gz"]) * so**2, ref["Sz"]))
+    return err_in, err_out
+
+
+@lru_cache(maxsize=32)
+def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int | None = None,
+               outer_degree: int | None = None) -> WallTable:
+    """The table of ``geom`` (cached: built once per geometry and process).
+
+    With ``degree=None`` the inner degree starts at :data:`TABLE_DEGREE` and
+    grows by half until its checked error is below :data:`TABLE_RTOL` (larger
+    caps need more: sigma_w = 2, hexagonal, s = 2.4 takes 96); likewise the
+    outer degree from ``OUTER_DEGREE``.  A given degree is used as it is."""
+    t0 = time.perf_counter()
+    ins = [degree] if degree is not None else [TABLE_DEGREE, 96, 144, 216]
+    outs = [outer_degree] if outer_degree is not None else [OUTER_DEGREE, 36, 54, 81]
+    i = j = 0
+    c, o = _fit_inner(geom, s_max, ins[0]), _fit_outer(geom, s_max, outs[0])
+    while True:
+        e_in, e_out = _check(geom, s_max, c, o)
+        grow_in = e_in > TABLE_RTOL and i + 1 < len(ins)
+        grow_out = e_out > TABLE_RTOL and j + 1 < len(outs)
+        if not (grow_in or grow_out):
+            break
+        if grow_in:
+            i += 1
+            c = _fit_inner(geom, s_max, ins[i])
+        if grow_out:
+            j += 1
+            o = _fit_outer(geom, s_max, outs[j])
+    return WallTable(geometry=geom, s_max=float(s_max), cx=c["hx"], cd=c["D"], cz=c["Sz"],
+                     ox=o["gx"], od=o["gD"], oz=o["gz"], max_rel_error=max(e_in, e_out),
+                     seconds=time.perf_counter() - t0)
+
+
+class BumpyWall(WallModel):
+    """A wall of fixed spheres (the ``bumpy`` model of issue 17).
+
+    Parameters
+    ----------
+    wall_diameter : float
+        sigma_w > 0 (flow spheres have diameter 1).
+    wall_spacing : float
+        Centre-to-centre distance s of neighbouring wall spheres, in
+        (0, s_max) with s_max = (1 + sigma_w)/sqrt(2) (square) or
+        sqrt(3)(1 + sigma_w)/2 (hexagonal): at s_max a flow sphere passes.
+    e_wall : float
+        Flow-wall restitution e_w in (0, 1].
+    wall_lattice : {"square", "hexagonal"}
+    contact : {"contact-theorem", "g0"}
+        The contact factor chi_w (module docstring).
+
+    Notes
+    -----
+    The table (:func:`wall_table`) is built on the first response for the
+    geometry and cached for the process.
+    """
+
+    name = "bumpy"
+
+    def __init__(self, wall_diameter: float, wall_spacing: float, e_wall: float,
+                 wall_lattice: str = "square", contact: str = "contact-theorem"):
+        if wall_lattice not in LATTICES:
+            raise InputError(f"wall_lattice must be one of {LATTICES}, got {wall_lattice!r}")
+        if contact not in CONTACT_FACTORS:
+            raise InputError(f"contact must be one of {CONTACT_FACTORS}, got {contact!r}")
+        sw = check_real("wall_diameter", wall_diameter, lo=0.0, lo_open=True)
+        s = check_spacing("wall_spacing", wall_spacing, sw, wall_lattice)
+        self.e_wall = check_real("e_wall", e_wall, lo=0.0, hi=1.0, lo_open=True)
+        self.geometry = WallGeometry(sw, s, wall_lattice)
+        self.contact = contact
+
+    @property
+    def wall_diameter(self) -> float:
+        return self.geometry.sigma_w
+
+    @property
+    def wall_spacing(self) -> float:
+        return self.geometry.spacing
+
+    @property
+    def wall_lattice(self) -> str:
+        return self.geometry.lattice
+
+    def params(self) -> dict:
+        return {"wall_diameter": self.wall_diameter, "wall_spacing": self.wall_spacing,
+                "e_wall": self.e_wall, "wall_lattice": self.wall_lattice, "contact": self.contact}
+
+    def check_gap(self, L: float) -> None:
+        """The gap between the planes of wall-sphere centres must exceed
+        1 + sigma_w: the tops of the two walls' contact spheres, else no
+        flow sphere fits between the walls' spheres."""
+        check_real("L", L, lo=1.0 + self.wall_diameter, lo_open=True)
+
+    @property
+    def table(self) -> WallTable:
+        return wall_table(self.geometry)
+
+    # ------------------------------------------------------------ contact factor
+    def contact_factor(self, nu, closure: Closure):
+        """(chi_w, d chi_w / d nu) at nu: n_c = rho_p nu chi_w."""
+        g0 = closure.g0
+        nu = g0.check(nu)
+        g = g0._value(nu)
+        dg = g0._derivative(nu)
+        if self.contact == "g0":
+            return g, dg
+        return 1.0 + 4.0 * nu * g, 4.0 * (g + nu * dg)
+
+    def contact_density(self, nu, closure: Closure):
+        """n_c = rho_p nu chi_w: the number density of flow centres at contact
+        with the caps that the model assumes (for the DEM comparison)."""
+        chi, _ = self.contact_factor(nu, closure)
+        return RHO_P * np.asarray(nu, float) * chi
+
+    # ------------------------------------------------------------ the response
+    def response(self, nu, T, slip, closure: Closure) -> WallResponse:
+        """Traction and energy flux of the wall at (nu, T, slip), with the six
+        partial derivatives (analytic from the table's Chebyshev derivative)."""
+        if _scalar(nu) and _scalar(T) and _scalar(slip):
+            return self._response_scalar(float(nu), float(T), float(slip), closure)
+        chi, dchi = self.contact_factor(nu, closure)
+        nu = np.asarray(nu, float)
+        T = np.asarray(T, float)
+        slip = np.asarray(slip, float)
+        if np.any(~np.isfinite(T)) or np.any(T <= 0):
+            raise InputError(f"T must be > 0 at a bumpy wall, got {np.min(T):g}")
+        if np.any(~np.isfinite(slip)):
+            raise InputError("slip must be finite")
+        e = self.e_wall
+        sT = np.sqrt(T)
+        sh = slip / sT
+        Sx, dSx, D, dD = self.table(sh)
+        nc = RHO_P * nu * chi
+        dnc = RHO_P * (chi + nu * dchi)
+        a = 1.0 + e
+        b = 0.5 * (1.0 - e * e)
+        tau = nc * a * T * Sx
+        H = -a * sh * Sx - b * D                       # energy flux per n_c T^{3/2}
+        dH = -a * (Sx + sh * dSx) - b * dD
+        flux = nc * T * sT * H
+        err = self.table.max_rel_error
+        resp = WallResponse(
+            shear_stress=_f(tau), energy_flux=_f(flux),
+            dshear_dnu=_f(dnc * a * T * Sx), dshear_dT=_f(nc * a * (Sx - 0.5 * sh * dSx)),
+            dshear_dslip=_f(nc * a * sT * dSx),
+            dflux_dnu=_f(dnc * T * sT * H), dflux_dT=_f(nc * sT * (1.5 * H - 0.5 * sh * dH)),
+            dflux_dslip=_f(nc * T * dH),
+            # a bound from the table's fit (slip work and dissipation separately), not an SE
+            stderr={"shear_stress": _f(err * np.abs(tau)),
+                    "energy_flux": _f(err * nc * T * sT * (np.abs(a * sh * Sx) + np.abs(b * D)))})
+        return resp
+
+    def _response_scalar(self, nu: float, T: float, slip: float, closure: Closure) -> WallResponse:
+        """:meth:`response` for floats (the solver's case): the same formulas
+        in scalar arithmetic, a few microseconds."""
+        g0 = closure.g0
+        if not (0.0 <= nu < g0.nu_max):
+            g0.check(nu)                                  # raises the InputError
+        if not (T > 0.0 and math.isfinite(T)):
+            raise InputError(f"T must be > 0 at a bumpy wall, got {T:g}")
+        if not math.isfinite(slip):
+            raise InputError("slip must be finite")
+        g = float(g0._value(nu))
+        dg = float(g0._derivative(nu))
+        if self.contact == "g0":
+            chi, dchi = g, dg
+        else:
+            chi, dchi = 1.0 + 4.0 * nu * g, 4.0 * (g + nu * dg)
+        sT = math.sqrt(T)
+        sh = slip / sT
+        tab = self.table
+        Sx, dSx, D, dD = _reduced_kernel(tab.cx, tab.cd, tab.ox, tab.od, tab.s_max, sh)
+        err = tab.max_rel_error
+        e = self.e_wall
+        nc = RHO_P * nu * chi
+        dnc = RHO_P * (chi + nu * dchi)
+        a = 1.0 + e
+        b = 0.5 * (1.0 - e * e)
+        H = -a * sh * Sx - b * D
+        dH = -a * (Sx + sh * dSx) - b * dD
+        T32 = T * sT
+        tau = nc * a * T * Sx
+        return WallResponse(
+            shear_stress=tau, energy_flux=nc * T32 * H,
+            dshear_dnu=dnc * a * T * Sx, dshear_dT=nc * a * (Sx - 0.5 * sh * dSx),
+            dshear_dslip=nc * a * sT * dSx,
+            dflux_dnu=dnc * T32 * H, dflux_dT=nc * sT * (1.5 * H - 0.5 * sh * dH),
+            dflux_dslip=nc * T * dH,
+            stderr={"shear_stress": err * abs(tau),
+                    "energy_flux": err * nc * T32 * (abs(a * sh * Sx) + abs(b * D))})
+
+    def normal_stress(self, nu, T, slip, closure: Closure):
+        """The normal traction the wall exerts on the flow (along +z for the
+        bottom wall): n_c T (1 + e_w) Sz(s_hat)."""
+        chi, _ = self.contact_factor(nu, closure)
+        T = np.asarray(T, float)
+        sh = np.asarray(slip, float) / np.sqrt(T)
+        Sz = self.table.normal(sh)
+        return _f(RHO_P * np.asarray(nu, float) * chi * T * (1.0 + self.e_wall) * Sz)
+
+    def equivalent_specularity(self, nu, closure: Closure, nu_w: float) -> float:
+        """The Johnson-Jackson specularity phi whose slip stress equals this
+        wall's at small slip: -(pi sqrt(3)/6) phi rho_p nu g0 sqrt(T) u_s/nu_w
+        = -(1 + e_w) n_c sqrt(T) u_s 2 phi0 Mxx (docs/walls_bumpy.md), i.e.
+        phi = 2 phi0 (1 + e_w) Mxx nu_w chi_w / (JJ_SLIP_CONST g0)."""
+        chi, _ = self.contact_factor(nu, closure)
+        Mxx = self.geometry.moments()["Mxx"]
+        return _f(2.0 * PHI0 * (1.0 + self.e_wall) * Mxx * nu_w * chi
+                  / (JJ_SLIP_CONST * closure.g0(nu)))
+
+
+_SCALARS = (float, int, np.floating, np.integer)
+
+
+def _scalar(x) -> bool:
+    # isinstance, not np.ndim: np.ndim costs microseconds, the solver's hot path is scalars
+    return isinstance(x, _SCALARS) and not isinstance(x, bool)
+
+
+def _f(x):
+    return float(x) if np.ndim(x) == 0 else np.asarray(x, float)
+
+
+WALL_MODELS["bumpy"] = BumpyWall
