@@ -46,7 +46,6 @@ there), and the list is ordered densest first (largest mean nu).
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np

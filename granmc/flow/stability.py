@@ -58,7 +58,6 @@ their stability").
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
