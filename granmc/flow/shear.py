@@ -18,6 +18,12 @@ Jacobian), hand it to the generic Newton iteration and continuation
   with the mean density, but 0.20-0.25 with the full density, where the
   scaling path pays for inverting nu(P, T) at every residual.
 
+Every steady state (issue 16): with ``branches="auto"`` (default) or ``"all"``
+the solvers also look for the other steady states of the same data
+(:mod:`granmc.flow.branches`), test each for linear stability
+(:mod:`granmc.flow.stability`), list them in ``result.branches`` and return a
+stable one; ``branches="none"`` is the single solve.
+
 A closure's own uncertainty (``closure.perturbations()``, e.g. the Monte
 Carlo closure) is propagated by re-solving at +-1 stderr of each input.
 Failure raises :class:`~granmc.errors.ConvergenceError`; no profile ever has
