@@ -151,5 +151,9 @@ if __name__ == "__main__":
         with open(DATA) as f:
             ref = json.load(f)
         res = compute()
-        bad = [k for k in ref if ref[k] != res.get(k)]
+        def same(a, b):          # every recorded number back; new keys may be added
+            if "table" in a:
+                return a == b
+            return a["rc"] == b["rc"] and all(b["numbers"].get(k) == v for k, v in a["numbers"].items())
+        bad = [k for k in ref if not same(ref[k], res[k])]
         print("all identical" if not bad else f"differ: {bad}")

@@ -60,8 +60,9 @@ def test_bad_wall_input_is_one_line_exit_2(capsys):
 def test_specified_walls_are_todays_solver_bit_for_bit():
     from granmc.flow.closures import make_closure
     from granmc.flow.shear import solve_couette
-    r = ShearProblem.from_values(**BASE, Q=0.001, N=0.05, points=41).run().result
-    ref = solve_couette(make_closure("closed", 0.9), L=20.0, U=1.0, Q=0.001, N=0.05, points=41)
+    r = ShearProblem.from_values(e=0.9, L=10.0, U=1.0, Q=0.001, N=0.05, points=41,
+                                 branches="none").run().result
+    ref = solve_couette(make_closure("closed", 0.9), L=10.0, U=1.0, Q=0.001, N=0.05, points=41)
     assert r.S_over_N == ref.S_over_N and (r.T == ref.T).all() and (r.nu == ref.nu).all()
 
 
