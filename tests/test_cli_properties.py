@@ -13,7 +13,7 @@ import math
 import pytest
 from hypothesis import given, strategies as st
 
-from test_properties_settings import prop_settings
+from conftest import prop_settings
 
 from granmc.cli import main
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from test_properties_settings import prop_settings
+from conftest import prop_settings
 
 import granmc as g
 from granmc.errors import InputError
