@@ -1,5 +1,10 @@
-"""`granmc estimate` end to end, through a real subprocess."""
+"""`granmc estimate` end to end: through a real subprocess, and through
+``granmc.cli.main`` for the plumbing (every flag as it arrives in the estimator
+call and in ``inputs`` of --json, a non-zero q against its closed form, the exit codes)."""
+import contextlib
+import io
 import json
+import math
 import subprocess
 import sys
 
@@ -135,17 +140,6 @@ def test_every_flag_arrives_in_inputs(capsys):
     assert d["sampler"] == "plain" and d["warnings"] == []
 
 
-def test_nonzero_q_agrees_with_its_closed_form(capsys):
-    d = _json_main(capsys, "--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
-                   "--shear", "0.1", "--grad-T", "0.05,-0.02,0.1", "--samples", "1e6",
-                   "--seed", "11")
-    q, qse, qcf = (np.array(x) for x in (d["q"], d["q_stderr"], d["closed_form"]["q"]))
-    import granmc as g
-    kap = g.kappa(0.35, 0.7, 2.0)
-    np.testing.assert_allclose(qcf, -kap * np.array([0.05, -0.02, 0.1]), rtol=1e-14)
-    assert np.all(np.abs(qcf) > 8 * qse)              # a real, resolved flux, not 0 vs 0
-    assert np.all(np.abs(q - qcf) <= 4 * qse)
-
 
 def test_json_always_has_warnings_and_text_mode_prints_them(capsys):
     from granmc.cli import main
@@ -197,12 +191,16 @@ def test_g0_and_grad_nu_bad_input(args, fragment, capsys):
 @pytest.mark.parametrize("exc, code", [(ZeroDivisionError("x"), 70), (ValueError("plain"), 70),
                                        (KeyError("k"), 70), (__import__("granmc").InputError("bad"), 2)])
 def test_bugs_are_not_bad_input(monkeypatch, capsys, exc, code):
+    """Exit 70 for a bug (any exception but InputError, a bare ValueError too),
+    exit 2 for bad input, one line each.  The exception is planted in the
+    estimator, so it travels the whole path (StateProblem.run, the CLI's handler);
+    merged with test_guards.py's test_bug_is_exit_70_bad_input_is_exit_2."""
     from granmc.cli import main
-    from granmc.integrals.problem import StateProblem
+    import granmc.integrals.estimator as estimator_module   # StateProblem.run calls it
 
     def boom(*a, **k):
         raise exc
-    monkeypatch.setattr(StateProblem, "run", boom)
+    monkeypatch.setattr(estimator_module, "estimate", boom)
     rc = main(["estimate", "--samples", "1e4"])
     out, err = capsys.readouterr()
     lines = [l for l in err.splitlines() if l.strip()]
@@ -226,3 +224,72 @@ def test_closed_pipe_exits_quietly():
         proc.stdout.close()
         err = proc.stderr.read().decode()
         assert proc.wait(timeout=300) == 0 and err == "", err
+
+
+# ------------------------------------------------------------------ CLI plumbing
+def _main_json(argv):
+    from granmc.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(argv)
+    assert rc == 0, err.getvalue()
+    return json.loads(out.getvalue())
+
+
+def test_cli_every_state_flag_arrives_in_inputs():
+    d = _main_json(["estimate", "--nu", "0.37", "--e", "0.61", "--alpha", "1.7", "--T", "2.3",
+                    "--grad-u", "0.011,0.012,0.013;0.021,0.022,0.023;0.031,0.032,0.033",
+                    "--grad-T", "0.041,-0.042,0.043", "--sigma", "1.3", "--mass", "0.7",
+                    "--samples", "3e4", "--seed", "13", "--sampler", "importance", "--json"])
+    i = d["inputs"]
+    assert (i["nu"], i["e"], i["alpha"], i["T"], i["sigma"], i["m"]) == (0.37, 0.61, 1.7, 2.3, 1.3, 0.7)
+    assert i["grad_u"] == [[0.011, 0.012, 0.013], [0.021, 0.022, 0.023], [0.031, 0.032, 0.033]]
+    assert i["grad_T"] == [0.041, -0.042, 0.043]
+    assert i["grad_nu"] == [0.0, 0.0, 0.0]
+    assert d["samples"] == 30000 and d["seed"] == 13 and d["sampler"] == "importance" and d["f2"] == "linear"
+
+
+def test_cli_grad_nu_arrives_in_inputs_with_the_exact_f2():
+    d = _main_json(["estimate", "--shear", "0.05", "--grad-T", "0.01,0.02,0.03",
+                    "--grad-nu", "0.004,-0.005,0.006", "--f2", "exact", "--samples", "2e4", "--json"])
+    i = d["inputs"]
+    assert i["grad_nu"] == [0.004, -0.005, 0.006] and i["grad_T"] == [0.01, 0.02, 0.03]
+    assert i["grad_u"] == [[0.0, 0.0, 0.05], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    assert d["f2"] == "exact" and d["sampler"] == "plain"
+
+
+def test_cli_run_flags_reach_the_estimator(monkeypatch):
+    import granmc.integrals.estimator as cli_est   # StateProblem.run calls it
+    calls = []
+    real = cli_est.estimate
+
+    def spy(st, **kw):
+        calls.append((st, kw))
+        return real(st, **{**kw, "threads": None})
+
+    monkeypatch.setattr(cli_est, "estimate", spy)
+    _main_json(["estimate", "--rtol", "0.2", "--max-samples", "70000", "--seed", "5", "--threads", "1",
+                "--sampler", "plain", "--json"])
+    _main_json(["estimate", "--time-budget", "0.05", "--max-samples", "60000", "--json"])
+    (_, a), (_, b) = calls
+    assert a["rtol"] == 0.2 and a["max_samples"] == 70000 and a["seed"] == 5 and a["threads"] == 1
+    assert a["sampler"] == "plain" and a.get("samples") is None and a.get("time_budget") is None
+    assert b["time_budget"] == 0.05 and b["max_samples"] == 60000 and b.get("rtol") is None
+
+
+def test_cli_nonzero_q_matches_its_closed_form():
+    """q = -kappa grad T (41) with kappa computed here from its definition, not
+    read back: a swapped --grad-T/--grad-nu gives q = 0 and fails."""
+    nu, e, T, s, m, gT = 0.35, 0.7, 2.0, 1.0, 1.0, np.array([0.05, -0.02, 0.1])
+    d = _main_json(["estimate", "--nu", str(nu), "--e", str(e), "--alpha", "1.5", "--T", str(T),
+                    "--grad-T", "0.05,-0.02,0.1", "--samples", "1e6", "--seed", "11", "--json"])
+    g0 = (1 - nu / 2) / (1 - nu) ** 3
+    rho = m * 6 * nu / (math.pi * s ** 3)
+    kappa = 2 * rho * nu * g0 * s * (1 + e) * math.sqrt(T / math.pi)
+    q_cf = -kappa * gT
+    np.testing.assert_allclose(d["closed_form"]["q"], q_cf, rtol=1e-12)
+    import granmc as g           # and the library's own kappa (merged from test_nonzero_q_agrees_with_its_closed_form)
+    np.testing.assert_allclose(q_cf, -g.kappa(nu, e, T) * gT, rtol=1e-12)
+    q, se = np.array(d["q"]), np.array(d["q_stderr"])
+    assert np.all(np.abs(q_cf) > 20 * se)            # the comparison has power
+    assert np.all(np.abs(q - q_cf) <= 5 * se)

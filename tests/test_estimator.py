@@ -13,6 +13,17 @@ from granmc.theory.f2 import linear_weight, pair_model
 from granmc.results import flatten
 
 from conftest import flat_closed, state
+from granmc.integrals import estimator
+from granmc.integrals import rng
+import json
+import warnings
+import numba
+from granmc.errors import ConvergenceWarning
+from granmc.errors import IgnoredInputWarning
+from granmc.errors import NegativeWeightWarning
+from granmc.integrals import estimator as est
+from granmc.integrals.estimator import normal_equivalent_z
+from granmc.theory.validity import VALIDITY_CODES
 
 K = 4.0  # |MC - exact| <= K SE, every component
 SAMPLES = {"plain": 1_500_000, "importance": 1_000_000, "symmetric": 1_000_000, "tilted": 1_000_000,
@@ -262,3 +273,264 @@ def test_every_sampler_agrees_with_quadrature_reference(sampler):
             assert v[i] == 0 and abs(rv[i]) < 1e-13 * abs(rv[0]), name
         else:
             assert abs(v[i] - rv[i]) <= K * se[i], (name, v[i], rv[i], se[i])
+
+
+def _capture_states(monkeypatch):
+    seen = []
+    real = samplers.run_chunks
+
+    def spy(states, counts, *a, **kw):
+        seen.append((states.copy(), np.array(counts)))
+        return real(states, counts, *a, **kw)
+
+    monkeypatch.setattr(samplers, "run_chunks", spy)
+    return seen
+
+
+def test_estimate_streams_distinct_across_batches_and_terms(monkeypatch):
+    seen = _capture_states(monkeypatch)
+    seed = 77
+    r = estimator.estimate(state("mixed"), rtol=1e-6, max_samples=9 * estimator.CHUNK + 5, seed=seed,
+                           sampler="linear-response", batch=2 * estimator.CHUNK)
+    assert r.stop_reason == "max_samples"
+    rows = [tuple(x) for states, _ in seen for x in states.tolist()]
+    assert len(seen) >= 4 and len(rows) == len(set(rows)), "a chunk stream was used twice"
+    # every state is a SeedSequence(seed, spawn_key=(j,)) child
+    valid = {}
+    for states, _ in seen:
+        for x in states:
+            valid[tuple(x.tolist())] = True
+    allowed = set()
+    for base in (0, 1 << 40, 2 << 40, 1 << 50):
+        for j in range(64):
+            allowed.add(tuple(np.random.SeedSequence(seed, spawn_key=(base + j,))
+                              .generate_state(4, np.uint64).tolist()))
+    assert set(valid) <= allowed
+    assert sum(int(c.sum()) for _, c in seen) == r.samples
+
+
+def test_plain_estimate_continues_the_stream_sequence(monkeypatch):
+    """Batch k of an adaptive run starts at the chunk index where batch k-1 ended."""
+    seen = _capture_states(monkeypatch)
+    estimator.estimate(state("shear"), rtol=1e-7, max_samples=5 * estimator.CHUNK, seed=3,
+                       sampler="tilted", batch=estimator.CHUNK)
+    got = np.concatenate([s for s, _ in seen])
+    np.testing.assert_array_equal(got, rng.chunk_states(3, 0, got.shape[0]))
+
+
+# ------------------------------------------------------------------ rtol stop rule
+class _Scripted:
+    """Accumulator whose mean is 1 and whose relative SE follows a script: one
+    entry per check of the stop rule (after each batch)."""
+
+    order = 0.5
+    max_growth = 5
+
+    def __init__(self, rels):
+        self.rels = list(rels)
+        self.n = 0
+        self.k = -1
+        self.negs = np.array([0.0, 1.0])
+
+    def run(self, n):
+        self.n += n
+        self.k += 1
+
+    def mean_se(self):
+        rel = self.rels[min(self.k, len(self.rels) - 1)]
+        return np.ones(10), np.full(10, rel)
+
+
+def _stop(monkeypatch, rels, rtol, max_samples=10**9):
+    acc = _Scripted(rels)
+    monkeypatch.setattr(estimator, "_Accumulator", lambda *a, **k: acc)
+    r = estimator.estimate(state("mixed"), rtol=rtol, max_samples=max_samples, sampler="plain",
+                           batch=1000)
+    return r, acc
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+@pytest.mark.parametrize("rels, stop_at", [
+    ([0.5, 0.15, 0.1001, 0.0999], 3),       # stops at the first check with rel <= rtol
+    ([0.05], 0),
+    ([0.3, 0.19, 0.11, 0.101, 0.09, 0.01], 4),
+])
+def test_rtol_stop_rule(monkeypatch, rels, stop_at):
+    r, acc = _stop(monkeypatch, rels, 0.1)
+    assert r.stop_reason == "rtol" and r.converged
+    assert acc.k == stop_at, f"stopped after check {acc.k}, expected {stop_at}"
+    assert r.rel_stderr <= 0.1
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+def test_rtol_not_reached_reports_max_samples(monkeypatch):
+    r, acc = _stop(monkeypatch, [0.5, 0.4, 0.3, 0.2, 0.15, 0.12, 0.11], 0.1, max_samples=20_000)
+    assert r.stop_reason == "max_samples" and not r.converged
+    assert acc.n == 20_000 and r.rel_stderr > 0.1
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
+@pytest.mark.parametrize("sampler, n, nseed, band", [
+    ("plain", 1 << 13, 100, (0.75, 1.3)), ("tilted", 1 << 12, 100, (0.75, 1.3)),
+    ("rqmc", 1 << 12, 50, (0.7, 1.4)), ("linear-response", 1 << 13, 100, (0.75, 1.3))])
+def test_stderr_matches_spread_of_independent_seeds(sampler, n, nseed, band):
+    """sample SD over nseed seeds / RMS of the reported SE, per component: a
+    bloated (x1.5) or shrunken (x0.67) SE fails.  The SD of 100 values has
+    relative sampling error 1/sqrt(2 x 99) = 7%; the per-component band
+    [0.75, 1.3] is -3.5/+4.2 sigma of it and the pooled band [0.85, 1.15] about
+    +-5 sigma (~10 components).  rqmc (170 ms a run) uses 50 seeds (10%) and
+    [0.7, 1.4].  Measured ratios: 0.87-1.21, pooled 0.99-1.07.  Seeds fixed:
+    deterministic."""
+    NSEED = nseed
+    st = state("mixed")
+    vals, ses = [], []
+    for k in range(NSEED):
+        r = estimator.estimate(st, samples=n, seed=50_000 + k, sampler=sampler)
+        v, se, _ = r.flat()
+        vals.append(v)
+        ses.append(se)
+    vals, ses = np.array(vals), np.array(ses)
+    keep = ses.min(axis=0) > 0
+    assert keep.sum() >= 6
+    ratio = vals[:, keep].std(axis=0, ddof=1) / np.sqrt(np.mean(ses[:, keep] ** 2, axis=0))
+    assert np.all((ratio > band[0]) & (ratio < band[1])), ratio
+    pooled = math.sqrt(np.mean(ratio ** 2))
+    assert 0.85 < pooled < 1.15, pooled
+
+
+# ------------------------------------------------------------------ z-scores, exit codes
+@pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
+@pytest.mark.parametrize("sampler", ["plain", "tilted", "linear-response"])
+def test_z_scores_are_mc_minus_closed_over_se(sampler):
+    r = estimator.estimate(state("mixed"), samples=1 << 14, seed=21, sampler=sampler)
+    v, se, cf = r.flat()
+    z = np.array([*(np.asarray(r.z["P"])[i, j] for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))),
+                  *r.z["q"], r.z["gamma"]])
+    for i in range(10):
+        if se[i] > 0:
+            assert z[i] == pytest.approx((v[i] - cf[i]) / se[i], rel=1e-12, abs=1e-12)
+        else:
+            assert z[i] == 0.0 and v[i] == 0.0
+    assert np.any(np.abs(z) > 0.1)          # not trivially zero
+
+
+# the pure stop rule (estimator.stop_rule), case by case
+@pytest.mark.parametrize("kw, want", [
+    (dict(n=1000, max_samples=10**6, rel=0.1000001, rtol=0.1), None),
+    (dict(n=1000, max_samples=10**6, rel=0.1, rtol=0.1), "rtol"),            # <= rtol stops
+    (dict(n=1000, max_samples=10**6, rel=0.0999999, rtol=0.1), "rtol"),
+    (dict(n=1000, max_samples=10**6, rel=0.15, rtol=0.1), None),             # 1.5 rtol goes on
+    (dict(n=1000, max_samples=10**6, rel=0.0, rtol=0.1), "rtol"),
+    (dict(n=10**6 - 1, max_samples=10**6, rel=0.5, rtol=0.1), "max_samples"),
+    (dict(n=10**6 - 2, max_samples=10**6, rel=0.5, rtol=0.1), None),
+    (dict(n=10**6, max_samples=10**6, rel=0.05, rtol=0.1), "rtol"),          # reached at the cap: converged
+    (dict(n=5000, max_samples=10**6, elapsed=0.99, budget=1.0), None),
+    (dict(n=5000, max_samples=10**6, elapsed=1.0, budget=1.0), "time_budget"),
+    (dict(n=10**6, max_samples=10**6, elapsed=0.5, budget=1.0), "max_samples"),   # a capped time-budget run says so
+    # merged from tests/test_honest_numbers.py (issue 7, section 1): the boundary at rtol,
+    # slack above it (a rule that stopped at 2 rtol fails), the cap and the budget
+    *[(dict(n=10_000, max_samples=10**9, rel=f * 1e-3, rtol=1e-3), "rtol") for f in (0.5, 1.0)],
+    *[(dict(n=10_000, max_samples=10**9, rel=f * 1e-3, rtol=1e-3), None)
+      for f in (1.0 + 1e-12, 1.01, 1.5, 1.99, 2.0)],
+    (dict(n=10**6, max_samples=10**6, rel=0.1, rtol=1e-3), "max_samples"),
+    (dict(n=10**6 - 1, max_samples=10**6, rel=0.1, rtol=1e-3), "max_samples"),    # < 2 left
+    (dict(n=10**6 - 2, max_samples=10**6, rel=0.1, rtol=1e-3), None),
+    (dict(n=10**6, max_samples=10**6, rel=1e-4, rtol=1e-3), "rtol"),               # reached wins
+    (dict(n=100, max_samples=10**6, elapsed=1.0, budget=1.0), "time_budget"),
+    (dict(n=100, max_samples=10**6, elapsed=0.5, budget=1.0), None),
+])
+def test_stop_rule_function(kw, want):
+    assert estimator.stop_rule(**kw) == want
+
+
+def _own(ws):
+    """The estimator's own records: the validity report (dense, dilute,
+    strong-gradient) is tested in tests/test_validity.py."""
+    return [w for w in ws if (w["code"] if isinstance(w, dict) else w.code) not in VALIDITY_CODES]
+
+
+# ----------------------------------------------------------------- not converged
+def test_rtol_not_reached_warns_and_records():
+    with pytest.warns(ConvergenceWarning, match="not-converged"):
+        r = g.estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3)
+    assert not r.converged and r.stop_reason == "max_samples"
+    (rec,) = [w for w in r.warnings if w.code == "not-converged"]
+    assert rec.value == r.rel_stderr and rec.limit == 1e-5
+    d = r.to_dict()
+    (wd,) = [w for w in d["warnings"] if w["code"] == "not-converged"]
+    assert wd["value"] == r.rel_stderr and wd["limit"] == 1e-5 and wd["message"]
+    json.dumps(d, allow_nan=False)
+
+
+def test_rtol_reached_has_no_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", g.GranmcWarning)
+        r = g.estimate(state("shear"), rtol=2e-2, seed=3)
+    assert r.converged and _own(r.warnings) == [] and _own(r.to_dict()["warnings"]) == []
+
+
+def test_time_budget_stopped_by_max_samples():
+    r = g.estimate(state("shear"), time_budget=60.0, max_samples=100_000, seed=3)
+    assert r.stop_reason == "max_samples" and r.samples == 100_000
+    assert r.converged and _own(r.warnings) == []     # no accuracy target was missed
+
+
+# ----------------------------------------------------------------- other records
+def test_negative_weight_record():
+    st = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=5.0)
+    with pytest.warns(NegativeWeightWarning):
+        r = g.estimate(st, samples=100_000, seed=1)
+    (rec,) = _own(r.warnings)
+    assert rec.code == "negative-weight"
+    assert rec.value == r.negative_weight_fraction and rec.limit == 1e-3
+
+
+def test_grad_nu_with_linear_f2_is_reported():
+    st = g.FlowState(0.3, 0.8, grad_nu=[0.0, 0.0, 0.2])
+    with pytest.warns(IgnoredInputWarning, match="grad_nu"):
+        r = g.estimate(st, samples=50_000, seed=1)
+    assert [w.code for w in _own(r.warnings)] == ["ignored-input"]
+    # with the exact f2 it is used, and nothing is reported
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", g.GranmcWarning)
+        r2 = g.estimate(st, samples=50_000, seed=1, f2="exact")
+    assert _own(r2.warnings) == []
+
+
+# ----------------------------------------------------------------- rqmc z
+def test_normal_equivalent_z_mapping():
+    t = np.linspace(-12, 12, 2001)
+    z = normal_equivalent_z(t, 15)
+    assert np.all(np.diff(z) > 0)                       # monotone
+    np.testing.assert_array_equal(np.sign(z), np.sign(t))
+    assert np.all(np.abs(z[t != 0]) < np.abs(t[t != 0]))    # t_15 tails are heavier
+    np.testing.assert_allclose(normal_equivalent_z(t, 10**8), t, atol=1e-5)
+    np.testing.assert_allclose(normal_equivalent_z(t[np.abs(t) < 3], 10**8), t[np.abs(t) < 3], atol=1e-7)
+    np.testing.assert_array_equal(normal_equivalent_z(t, None), t)
+    assert normal_equivalent_z(np.inf, 15) == np.inf and normal_equivalent_z(-np.inf, 15) == -np.inf
+    # one value by hand: P(t_15 > 2.131) = 0.025 -> z = 1.95996
+    assert float(normal_equivalent_z(2.131449545559323, 15)) == pytest.approx(1.959964, abs=1e-5)
+
+
+# ----------------------------------------------------------------- threads
+def test_threads_are_restored():
+    n_all = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(n_all)
+    g.estimate(state("shear"), samples=50_000, seed=1, threads=1)
+    assert numba.get_num_threads() == n_all
+    g.estimate(state("shear"), rtol=5e-2, seed=1, threads=1)
+    assert numba.get_num_threads() == n_all
+
+
+def test_threads_are_restored_after_an_error(monkeypatch):
+    n_all = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(n_all)
+    seen = []
+
+    def boom(*a, **k):
+        seen.append(numba.get_num_threads())
+        raise RuntimeError("boom")
+    monkeypatch.setattr(est._s, "run_chunks", boom)
+    with pytest.raises(RuntimeError, match="boom"):
+        g.estimate(state("shear"), samples=50_000, seed=1, threads=1)
+    assert seen == [1] and numba.get_num_threads() == n_all

@@ -13,6 +13,8 @@ from granmc.theory.closed_forms import closed_form
 from granmc.theory.f2 import pair_model
 from granmc.integrals.quadrature import reference
 from granmc.results import flatten
+from granmc.integrals.estimator import normal_equivalent_z
+from conftest import state
 
 SHEAR = g.FlowState.simple_shear(0.3, 0.8, 1.0, 1.0, G=0.2)
 
@@ -267,3 +269,24 @@ def test_error_falls_faster_than_mc(frame, comp, bound):
           for m in ms]
     order = -np.polyfit(ms * math.log(2.0), np.log(sd), 1)[0]
     assert order > bound, order
+
+
+def test_rqmc_z_are_normal_equivalents_with_unit_variance():
+    st = state("shear")
+    zs, ts = [], []
+    # 128 seeds x 4 correlated components: the variance of 48 seeds scattered
+    # by +-0.15 (0.73 for seeds 0-47 of the k-first map, 0.91 over 200 seeds)
+    for seed in range(128):
+        r = g.estimate(st, samples=16 * 2**6, seed=seed, sampler="rqmc")
+        assert r.z_dof == 15 and r.to_dict()["z_dof"] == 15
+        v, se, cf = r.flat()
+        zflat = flatten(r.z["P"], r.z["q"], r.z["gamma"])
+        for i in (0, 2, 4, 9):                          # P_xx, P_zz, P_xz, gamma
+            zs.append(zflat[i])
+            ts.append((v[i] - cf[i]) / se[i])
+    zs, ts = np.array(zs), np.array(ts)
+    np.testing.assert_allclose(zs, normal_equivalent_z(ts, 15), rtol=1e-12)
+    assert 0.75 < np.var(zs) < 1.3, np.var(zs)
+    # and MC z stay raw (asymptotically normal)
+    r = g.estimate(st, samples=50_000, seed=1)
+    assert r.z_dof is None
