@@ -293,3 +293,49 @@ def test_cli_nonzero_q_matches_its_closed_form():
     q, se = np.array(d["q"]), np.array(d["q_stderr"])
     assert np.all(np.abs(q_cf) > 20 * se)            # the comparison has power
     assert np.all(np.abs(q - q_cf) <= 5 * se)
+
+
+def _cli(*args):
+    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args, "--samples", "20000",
+                        "--json"], capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def _numbers(x):
+    if isinstance(x, dict):
+        for v in x.values():
+            yield from _numbers(v)
+    elif isinstance(x, list):
+        for v in x:
+            yield from _numbers(v)
+    else:
+        yield x
+
+
+def _check_cli(rc, out, err, name):
+    if rc == 0:
+        d = json.loads(out)
+        for key in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr", "closed_form", "z"):
+            vals = list(_numbers(d[key]))
+            assert all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals), (key, vals)
+    else:
+        assert rc == 2, (rc, err)
+        assert out == ""
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
+
+
+@pytest.mark.parametrize("args, name", [
+    (("--shear", "1e6"), "grad"),
+    (("--shear", "1e300"), "grad_u"),
+    (("--T", "1e-12", "--grad-u", "1,1,1;1,1,1;1,1,1"), "grad_u"),
+    (("--grad-T", "1e300,0,0"), "grad_T"),
+    (("--nu", "0.999999", "--e", "1"), "nu"),
+    (("--T", "1e-12", "--grad-T", "1,0,0", "--f2", "exact"), "grad_T"),
+])
+def test_cli_extremes(args, name):
+    _check_cli(*_cli(*args), name)
+
+
+def test_cli_huge_temperature():
+    _check_cli(*_cli("--T", "1e250"), "T")

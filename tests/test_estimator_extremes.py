@@ -1,14 +1,12 @@
 """Extreme inputs: e -> 1 and e = 0, very dilute and very dense, T from 1e-12 to
 1e12 (scaling laws to rounding), enormous gradients (finite or a ValueError
-naming the parameter, never inf/NaN or another exception), the CLI at the same
-extremes, and every sampler where it makes sense.
+naming the parameter, never inf/NaN or another exception), and every sampler where it makes sense
+(the CLI at the same extremes: tests/test_cli.py).
 
 Tolerances come from the estimator's own standard errors: |MC - exact| <= 4 SE.
 (The bugs these tests found were fixed; see the git history of this file.)"""
 import json
 import math
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -165,24 +163,6 @@ def test_huge_temperature_is_finite_or_valueerror(T):
         _all_finite(r)
 
 
-def test_closed_form_huge_temperature():
-    """Where (40)-(42) overflow float64 they refuse with a ValueError naming T."""
-    with pytest.raises(ValueError, match="T="):
-        g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
-
-
-@pytest.mark.parametrize("T", [1e-200, 1e200])
-def test_reference_quadrature_extreme_temperature(T):
-    st = g.FlowState(nu=0.3, e=0.8, T=T)
-    for f2 in ("linear", "exact"):
-        try:
-            r = reference(st, f2=f2)
-        except ValueError as exc:
-            assert "T" in str(exc)
-        else:
-            assert np.all(np.isfinite(r.P)) and math.isfinite(r.gamma)
-
-
 # ------------------------------------------------------------ enormous gradients
 
 HUGE = [
@@ -246,51 +226,3 @@ def test_large_temperature_gradient_warns_negative_weight(sampler):
     with pytest.warns(NegativeWeightWarning):
         r = _est(st, sampler, samples=50_000)
     assert r.negative_weight_fraction > 0.1
-
-
-# ------------------------------------------------------------------------ CLI
-
-def _cli(*args):
-    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args, "--samples", "20000",
-                        "--json"], capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
-
-
-def _numbers(x):
-    if isinstance(x, dict):
-        for v in x.values():
-            yield from _numbers(v)
-    elif isinstance(x, list):
-        for v in x:
-            yield from _numbers(v)
-    else:
-        yield x
-
-
-def _check_cli(rc, out, err, name):
-    if rc == 0:
-        d = json.loads(out)
-        for key in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr", "closed_form", "z"):
-            vals = list(_numbers(d[key]))
-            assert all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals), (key, vals)
-    else:
-        assert rc == 2, (rc, err)
-        assert out == ""
-        lines = err.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
-
-
-@pytest.mark.parametrize("args, name", [
-    (("--shear", "1e6"), "grad"),
-    (("--shear", "1e300"), "grad_u"),
-    (("--T", "1e-12", "--grad-u", "1,1,1;1,1,1;1,1,1"), "grad_u"),
-    (("--grad-T", "1e300,0,0"), "grad_T"),
-    (("--nu", "0.999999", "--e", "1"), "nu"),
-    (("--T", "1e-12", "--grad-T", "1,0,0", "--f2", "exact"), "grad_T"),
-])
-def test_cli_extremes(args, name):
-    _check_cli(*_cli(*args), name)
-
-
-def test_cli_huge_temperature():
-    _check_cli(*_cli("--T", "1e250"), "T")

@@ -12,6 +12,7 @@ import pytest
 from granmc.theory.closed_forms import closed_form, kappa, transport_coefficients
 from granmc.theory.state import FlowState
 from granmc.integrals.quadrature import DEFAULT_ORDER, QuadratureResult, half_range_rule, reference
+import granmc as g
 
 # (nu, e, alpha, T, sigma, m): includes e = 0, e = 1, T = 1e-8 and T = 1e8
 STATES = [
@@ -237,3 +238,15 @@ def test_validation_errors():
     reference(st.replace(grad_nu=[1.2, 0.0, 0.0]), f2="exact", order=4)  # allowed (n1 = 0)
     # the linear model has no such restriction
     reference(st.replace(grad_T=[0.0, 80.0, 0.0], grad_nu=[5.0, 0, 0]))
+
+
+@pytest.mark.parametrize("T", [1e-200, 1e200])
+def test_reference_quadrature_extreme_temperature(T):
+    st = g.FlowState(nu=0.3, e=0.8, T=T)
+    for f2 in ("linear", "exact"):
+        try:
+            r = reference(st, f2=f2)
+        except ValueError as exc:
+            assert "T" in str(exc)
+        else:
+            assert np.all(np.isfinite(r.P)) and math.isfinite(r.gamma)

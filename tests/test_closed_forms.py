@@ -108,3 +108,9 @@ def test_bulk_and_volume_viscosity_from_the_integrals():
     se = np.mean(np.diag(r.P_stderr)) / 0.3
     assert abs(zeta_mc - tc.volume_viscosity) <= 4 * se
     assert abs(zeta_mc - tc.bulk_viscosity) > 8 * se
+
+
+def test_closed_form_huge_temperature():
+    """Where (40)-(42) overflow float64 they refuse with a ValueError naming T."""
+    with pytest.raises(ValueError, match="T="):
+        g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
