@@ -51,3 +51,52 @@ def prop_settings(max_examples: int):
         kw["phases"] = (Phase.explicit, Phase.reuse, Phase.generate)
     return settings(max_examples=max_examples, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much], **kw)
+
+
+# ---------------------------------------------------------------- numba warm-up
+def _warm_numba():
+    """Compile (or load from numba's cache) every kernel family the suite uses,
+    once, with tiny runs: the samplers of the estimator (each sampler, both f2
+    models, every linear-response term), rqmc, the RNG, the collision rule and,
+    where present, the bumpy-wall integrals and table kernels.  Without it the
+    compilation/cache load (~95 s uncached, several s cached) is charged to
+    whichever test first touches a kernel (issue 15, item 5)."""
+    import warnings
+
+    import numpy as np
+
+    from granmc.integrals import estimator, rng
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in ("mixed", "shear"):
+            st = state(name)
+            for sampler in estimator.SAMPLERS:
+                n = 16 * 2 ** 6 if sampler == "rqmc" else 4096
+                estimator.estimate(st, samples=n, seed=0, sampler=sampler, threads=1)
+            estimator.estimate(st, samples=4096, seed=0, f2="exact", threads=1)
+        rng.normal_array(1, 16)
+        rng.uniform_array(1, 16) if hasattr(rng, "uniform_array") else None
+        try:
+            from granmc.theory.collision import collide_kernel
+            c = np.zeros(3)
+            collide_kernel(c, np.ones(3), np.array([0.0, 0.0, 1.0]), 0.9, np.zeros(3), np.zeros(3))
+        except (ImportError, TypeError):      # signature of a kernel that moved: no warm-up, no failure
+            pass
+        try:
+            from granmc.integrals.wall import WallGeometry, wall_mc
+            wall_mc(WallGeometry(1.0, 1.0, "square"), 0.1, 0.9, samples=1 << 12)
+        except (ImportError, TypeError):
+            pass
+        try:
+            from granmc.flow.bumpy import BumpyWall
+            BumpyWall(1.0, 1.0, 0.86).table(np.array([0.1]))
+        except (ImportError, TypeError):
+            pass
+
+
+@pytest.fixture(scope="session", autouse=True)
+def numba_warm_up():
+    """Session-scoped: the kernels are compiled/loaded before the first test."""
+    _warm_numba()
+    yield
