@@ -18,6 +18,7 @@ def run(*args):
     return p.returncode, p.stdout, p.stderr
 
 
+@pytest.mark.slow
 def test_json_keys_and_agreement():
     rc, out, err = run("--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
                        "--grad-u", "0.02,-0.05,0.3;0.01,0.04,0;-0.1,0.02,-0.03",
@@ -38,6 +39,7 @@ def test_json_keys_and_agreement():
     assert abs(d["gamma"] - d["closed_form"]["gamma"]) <= 4 * d["gamma_stderr"]
 
 
+@pytest.mark.slow
 def test_shear_shorthand_and_table():
     rc, out, err = run("--nu", "0.3", "--e", "0.8", "--alpha", "1", "--shear", "0.2",
                        "--samples", "200000")
@@ -48,6 +50,7 @@ def test_shear_shorthand_and_table():
     assert out.splitlines()[:-1] == out2.splitlines()[:-1]  # same numbers; last line has seconds
 
 
+@pytest.mark.slow
 def test_rtol_and_max_samples_reported():
     rc, out, err = run("--shear", "0.2", "--rtol", "1e-6", "--max-samples", "100000", "--json")
     assert rc == 0
@@ -211,6 +214,7 @@ def test_bugs_are_not_bad_input(monkeypatch, capsys, exc, code):
         assert lines[0] == "granmc: error: bad"
 
 
+@pytest.mark.slow
 def test_closed_pipe_exits_quietly():
     # the literal shell pipeline ...
     p = subprocess.run(["bash", "-o", "pipefail", "-c",
@@ -277,6 +281,7 @@ def test_cli_run_flags_reach_the_estimator(monkeypatch):
     assert b["time_budget"] == 0.05 and b["max_samples"] == 60000 and b.get("rtol") is None
 
 
+@pytest.mark.slow
 def test_cli_nonzero_q_matches_its_closed_form():
     """q = -kappa grad T (41) with kappa computed here from its definition, not
     read back: a swapped --grad-T/--grad-nu gives q = 0 and fails."""
@@ -325,6 +330,7 @@ def _check_cli(rc, out, err, name):
         assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, name", [
     (("--shear", "1e6"), "grad"),
     (("--shear", "1e300"), "grad_u"),
@@ -337,5 +343,6 @@ def test_cli_extremes(args, name):
     _check_cli(*_cli(*args), name)
 
 
+@pytest.mark.slow
 def test_cli_huge_temperature():
     _check_cli(*_cli("--T", "1e250"), "T")

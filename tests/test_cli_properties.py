@@ -97,6 +97,7 @@ def _run_checked(argv):
     return rc, out, err
 
 
+@pytest.mark.slow
 @_settings(120)
 @given(argv=estimate_argv())
 def test_cli_estimate_any_arguments(argv):
@@ -130,6 +131,7 @@ def shear_argv(draw):
     return argv
 
 
+@pytest.mark.slow
 @_settings(120)
 @given(argv=shear_argv())
 def test_cli_shear_any_arguments(argv):

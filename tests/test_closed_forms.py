@@ -80,6 +80,7 @@ def test_nu_inverse_keeps_converged_points():
 
 
 # ------------------------------------------------------------ bulk viscosity (issue 7, section 5)
+@pytest.mark.slow
 def test_bulk_and_volume_viscosity_from_the_integrals():
     """tr(P)/3 = p - zeta tr D with zeta = kappa (2+alpha)/3, the usual bulk
     viscosity; (42)'s coefficient of (tr D) I is lambda = kappa (2+alpha)/5

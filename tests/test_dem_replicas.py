@@ -20,6 +20,7 @@ def rep():
         return run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED, replicas=R))
 
 
+@pytest.mark.slow
 def test_value_is_mean_and_se_is_sd_over_sqrt_r(rep):
     reps = rep.replica_results
     assert len(reps) == R and rep.replicas == R and rep.se_dof == R - 1
@@ -64,6 +65,7 @@ def test_replicas_are_spawned_independent_streams(rep):
     assert DemShear(nu=0.3, e=0.9, seed=SEED, replicas=1).replica_seeds() == [SEED]   # R = 1: the seed itself
 
 
+@pytest.mark.slow
 def test_se_lower_bound_only_without_replicas(rep):
     assert "se-lower-bound" not in {w.code for w in rep.warnings}
     codes = [w.code for w in rep.warnings]

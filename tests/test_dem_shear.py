@@ -17,6 +17,7 @@ def small():
         return run_dem_shear(DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=4, replicas=1))
 
 
+@pytest.mark.slow
 def test_stresses_and_temperature(small):
     r = small
     assert r.T > 0 and math.isfinite(r.T_stderr) and r.T_stderr > 0
@@ -102,6 +103,7 @@ def test_max_overlap_sets_stiffness():
     assert abs(c.max_overlap(4.0) - 0.01) < 1e-12
 
 
+@pytest.mark.slow
 def test_missing_extra_says_how_to_install():
     import subprocess
     import sys

@@ -73,6 +73,7 @@ def test_wrong_closed_form_is_detected():
     assert abs(r.P[0, 2] - wrong) > K * r.P_stderr[0, 2]
 
 
+@pytest.mark.slow
 @_NEAR_THRESHOLD
 def test_calibration_z_scores():
     """Across independent seeds the z-scores are standard normal (mean, variance)."""
@@ -225,6 +226,7 @@ def test_state_validation(kw, match):
         g.FlowState(**base)
 
 
+@pytest.mark.slow
 def test_direction_samplers_moments():
     """Uniform sphere and cosine-weighted hemisphere: unit norm and exact moments."""
     import numba
@@ -287,6 +289,7 @@ def _capture_states(monkeypatch):
     return seen
 
 
+@pytest.mark.slow
 def test_estimate_streams_distinct_across_batches_and_terms(monkeypatch):
     seen = _capture_states(monkeypatch)
     seed = 77
@@ -369,6 +372,7 @@ def test_rtol_not_reached_reports_max_samples(monkeypatch):
     assert acc.n == 20_000 and r.rel_stderr > 0.1
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::granmc.errors.NegativeWeightWarning")
 @pytest.mark.parametrize("sampler, n, nseed, band", [
     ("plain", 1 << 13, 100, (0.75, 1.3)), ("tilted", 1 << 12, 100, (0.75, 1.3)),

@@ -63,6 +63,7 @@ def _all_finite(r):
 
 # --------------------------------------------------------------------- e -> 1
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", ALL)
 def test_gamma_near_elastic_keeps_its_relative_error(sampler):
     """The kernels factor (1 - e^2) out of gamma exactly: at e = 1 - 1e-12 gamma is
@@ -94,6 +95,7 @@ def test_elastic_gamma_is_exactly_zero(sampler):
     _agree(r, _target(st, sampler))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sampler", ALL)
 def test_perfectly_inelastic(sampler):
     st = g.FlowState(**{**MIXED, "e": 0.0})
@@ -104,6 +106,7 @@ def test_perfectly_inelastic(sampler):
 
 # ----------------------------------------------------------- dilute and dense
 
+@pytest.mark.slow
 @pytest.mark.parametrize("nu", [1e-6, 0.6, 0.64, 0.7, 0.9, 0.99, 1 - 1e-9])
 @pytest.mark.parametrize("sampler", ["symmetric", "tilted", "linear-response", "exact"])
 def test_dilute_and_dense(nu, sampler):
@@ -120,6 +123,7 @@ def test_dilute_and_dense(nu, sampler):
 
 # ------------------------------------------------------------ temperature scaling
 
+@pytest.mark.slow
 @pytest.mark.parametrize("T", [1e-12, 1e12, 1e-100, 1e100])
 @pytest.mark.parametrize("sampler", ALL)
 def test_temperature_scaling_is_exact(T, sampler):

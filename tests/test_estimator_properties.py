@@ -67,6 +67,7 @@ wide = st.builds(
     _logu(-300, 300), mat33, vec3, vec3)
 
 
+@pytest.mark.slow
 @_settings(150)
 @given(kw=wide, sampler=st.sampled_from(SAMPLERS + (None,)), f2=st.sampled_from(["linear", "exact"]),
        n=st.integers(2, 3000), seed=seeds)
@@ -122,6 +123,7 @@ def _assert_agrees(r, k):
         assert abs(v[i] - cf[i]) <= k * se[i] + 1e-12 * scale, (i, v[i], cf[i], se[i], r.sampler)
 
 
+@pytest.mark.slow
 @_settings(150)
 @given(s=moderate, sampler=st.sampled_from(SAMPLERS), seed=seeds)
 def test_estimate_agrees_with_closed_forms(s, sampler, seed):
@@ -130,6 +132,7 @@ def test_estimate_agrees_with_closed_forms(s, sampler, seed):
     _assert_agrees(r, _k(sampler))
 
 
+@pytest.mark.slow
 @_settings(60)
 @given(s=moderate, seed=seeds, use_nu=st.booleans())
 def test_exact_f2_finite_and_close_to_linear(s, seed, use_nu):
@@ -147,6 +150,7 @@ def test_exact_f2_finite_and_close_to_linear(s, seed, use_nu):
     assert np.all(np.abs(v - cf) <= K_MC * se + 0.5 * scale)
 
 
+@pytest.mark.slow
 @_settings(60)
 @given(s=moderate, sampler=st.sampled_from(SAMPLERS + ("exact",)), j=st.integers(-6, 6), seed=seeds)
 def test_estimate_exact_temperature_scaling(s, sampler, j, seed):
@@ -166,6 +170,7 @@ def test_estimate_exact_temperature_scaling(s, sampler, j, seed):
     assert a.samples == b.samples
 
 
+@pytest.mark.slow
 @_settings(60)
 @given(nu=st.floats(0.01, 0.6), e=st.floats(0, 1), alpha=st.floats(0, 4), T=_logu(-3, 3),
        lam=st.floats(-0.5, 0.5), sampler=st.sampled_from(SAMPLERS + ("exact",)), seed=seeds)

@@ -47,6 +47,7 @@ def _flat_ref(r):
     return r.flat()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(EXACT_CASES))
 def test_exact_mc_matches_exact_quadrature(name):
     st = g.FlowState(**EXACT_CASES[name])
@@ -135,6 +136,7 @@ def _negative_fraction_shear(G, alpha, n=4000):
     return float(np.sum(rate * neg) / np.sum(rate))
 
 
+@pytest.mark.slow
 def test_negative_weight_fraction_and_warning_exact():
     """The weight of (37) is (1 - (k.dlnn)^2/4)(1 - (alpha/sqrt(pi)) k.Lam k): for
     simple shear it is negative iff k_x k_z > sqrt(pi)/(alpha G), possible only
@@ -195,6 +197,7 @@ def test_exact_range_errors(kw, match):
     assert np.all(np.isfinite(r.flat()[0]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kw", [
     dict(T=1.0, grad_T=[0.0, 0.0, 1.999]), dict(nu=0.3, grad_nu=[0.0, 0.0, 0.6]),
     dict(nu=0.3, sigma=2.0, grad_nu=[0.0, 0.3, 0.0]),
@@ -235,6 +238,7 @@ def test_exact_rtol_converges_for_pure_shear():
     assert r.converged and r.stop_reason == "rtol"
 
 
+@pytest.mark.slow
 def test_weight_codings_agree_pointwise():
     rng = np.random.default_rng(20261214)
     for case in range(20):

@@ -27,6 +27,7 @@ def _synthetic_mc(g0=None):
     return MCClosure(0.9, 1.0, a_p=sc.a_p, a_mu=sc.a_mu, a_k=sc.a_k, a_g=sc.a_g, stderr=se, g0=g0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["closed", "lun-collisional", "mc"])
 @pytest.mark.parametrize("case", ["flat", "mean", "full"])
 def test_scaling_and_general_paths_agree(kind, case):
@@ -49,6 +50,7 @@ def test_scaling_and_general_paths_agree(kind, case):
     assert b.lam == pytest.approx(a.lam, rel=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, cls", [("closed", "general"), ("lun", "general"),
                                        ("closed", "scaling")])   # full Lun has no scaling structure
 @pytest.mark.parametrize("mode", ["none", "mean", "full"])
@@ -90,6 +92,7 @@ def test_scaling_path_refuses_a_general_closure():
         solve_couette(make_closure("lun", 0.9), path="scaling", **FLAT)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("g0name", sorted(G0_MODELS))
 @pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "mc"])
 def test_every_g0_with_every_closure_below_nu_max(kind, g0name):
@@ -105,6 +108,7 @@ def test_every_g0_with_every_closure_below_nu_max(kind, g0name):
         np.testing.assert_allclose(cl.pressure(r.nu, r.T), r.P_zz, rtol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["closed", "lun", "lun-mfix"])
 @pytest.mark.parametrize("g0name", ["lun-savage", "torquato", "ma-ahmadi"])
 def test_readme_dense_full_density_example_stays_below_packing(kind, g0name):
@@ -140,6 +144,7 @@ def test_packing_error_when_nu_reaches_nu_max():
     assert ei.value.reason == "packing"
 
 
+@pytest.mark.slow
 def test_lun_second_order_grid_convergence_flat_and_gravity():
     cl = make_closure("lun", 0.9)
     for solve in (lambda n: solve_couette(cl, points=n, **FLAT),
@@ -150,6 +155,7 @@ def test_lun_second_order_grid_convergence_flat_and_gravity():
         assert all(1.9 < p < 2.1 for p in orders), orders
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["lun", "lun-mfix", "closed"])
 def test_energy_balance_to_rounding(kind):
     """2 S U = 2 Q + int gamma dz (trapezoid) holds exactly for the discrete solution."""
@@ -164,6 +170,7 @@ def test_energy_balance_to_rounding(kind):
     assert g.S * 1.0 == pytest.approx(0.001 + 0.002 + integ, rel=1e-11)
 
 
+@pytest.mark.slow
 def test_dilute_regime_converges():
     """Mean nu ~ 0.05, where streaming dominates: the dilute branch."""
     cl = make_closure("lun", 0.9)
@@ -313,6 +320,7 @@ def test_cli_coefficients_bad_input(argv, capsys):
     assert rc == 2 and err.startswith("granmc: error:") and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_cli_shear_new_flags(capsys):
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1", "--gravity",
                          "0.002", "--Q-bottom", "0.001", "--Q-top", "0.002", "--density", "full",
@@ -344,6 +352,7 @@ def test_cli_shear_strict_and_warnings_to_stderr(capsys, monkeypatch):
     assert rc == 4 and json.loads(out)["warnings"][0]["code"] == "not-converged"
 
 
+@pytest.mark.slow
 def test_cli_shear_json_closed_pipe_exits_quietly():
     cmd = (f"{sys.executable} -m granmc shear --e 0.9 --L 20 --U 1 --Q 0.002 --N 1 --points 4001 "
            "--json | head -c 50")

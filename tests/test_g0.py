@@ -140,6 +140,7 @@ def test_scale_factors_closed_forms_and_quadrature_use_the_model(name, nu_max):
     assert ref.inputs["g0"] == name
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name, nu_max", MODELS, ids=IDS)
 @pytest.mark.parametrize("sampler", ["plain", "tilted", "linear-response", "rqmc"])
 def test_mc_against_closed_forms_for_every_g0(name, nu_max, sampler):
@@ -156,6 +157,7 @@ def test_mc_against_closed_forms_for_every_g0(name, nu_max, sampler):
         assert abs(cs.P[2, 2] - cf[2]) > 10 * se[2]
 
 
+@pytest.mark.slow
 def test_exact_f2_uses_the_model():
     st = g.FlowState(nu=0.5, e=0.75, T=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]],
                      grad_nu=[0, 0, 0.1], g0="ma-ahmadi")

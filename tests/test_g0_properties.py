@@ -43,6 +43,7 @@ NU_MAX = {"carnahan-starling": 1.0, "lun-savage": 0.64, "torquato": 0.64, "ma-ah
 models = st.sampled_from(sorted(NU_MAX))
 
 
+@pytest.mark.slow
 @prop_settings(200)
 @given(name=models, nu=st.one_of(st.floats(-0.1, 1.1), st.sampled_from([0.49, 0.64, 0.64356, 0.6399])),
        lun_max=st.one_of(st.none(), st.floats(0.3, 0.74)))
@@ -66,6 +67,7 @@ def test_state_g0_range_and_closed_forms(name, nu, lun_max):
     assert a.gamma == pytest.approx(ratio * b.gamma, rel=1e-12)
 
 
+@pytest.mark.slow
 @prop_settings(40)
 @given(name=models, frac=st.floats(0.01, 0.99), seed=st.integers(0, 2**32),
        sampler=st.sampled_from(["plain", "tilted", "linear-response"]))

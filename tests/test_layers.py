@@ -114,6 +114,7 @@ def test_every_module_is_in_a_layer():
     assert not unmapped, f"modules in no layer (add them to LAYERS): {unmapped}"
 
 
+@pytest.mark.slow
 def test_nothing_imports_upward():
     bad = upward_imports()
     assert not bad, "upward imports:\n" + "\n".join(bad)

@@ -44,6 +44,7 @@ NUS = (0.02, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6)
 ES = (0.6, 0.7, 0.8, 0.9, 0.95, 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, ALPHA", [("lun", 1.0), ("lun-mfix", 1.6)])
 @pytest.mark.parametrize("g0name", ["carnahan-starling", "lun-savage"])
 def test_matches_mfix_lun_1984_to_rounding(kind, ALPHA, g0name):

@@ -135,6 +135,7 @@ def test_skipped_isotropic_term_keeps_P_xz_bits():
     assert a.negative_weight_fraction == b.negative_weight_fraction
 
 
+@pytest.mark.slow
 def test_unrequested_outputs_do_not_drive_the_stop_rule():
     a = estimate(SHEAR_T, rtol=3e-3, seed=2, sampler="tilted", outputs=["P_zz"])
     b = estimate(SHEAR_T, rtol=3e-3, seed=2, sampler="tilted")

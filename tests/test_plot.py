@@ -21,6 +21,7 @@ def state_csv(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_plot_writes_png(state_csv, tmp_path, capsys):
     fig = tmp_path / "f.png"
     assert main(["plot", str(state_csv), "--x", "nu", "--y", "P_xz", "--y", "gamma", "--hue", "e",
@@ -31,6 +32,7 @@ def test_plot_writes_png(state_csv, tmp_path, capsys):
     assert img.std() > 0.01                           # not a blank canvas
 
 
+@pytest.mark.slow
 def test_plot_axes_labels_and_lines(state_csv, tmp_path, monkeypatch):
     import matplotlib
     matplotlib.use("Agg")
@@ -47,6 +49,7 @@ def test_plot_axes_labels_and_lines(state_csv, tmp_path, monkeypatch):
     assert any("0.7" in t for t in labels) and any("closed form" in t for t in labels)
 
 
+@pytest.mark.slow
 def test_plot_couette_s_over_n(tmp_path):
     out = tmp_path / "c.csv"
     assert main(["sweep", "--base", "couette", "--e", "0.7:0.95:4", "--alpha", "0,1", "--L", "20",
@@ -67,11 +70,13 @@ def test_plot_bad_input(state_csv, tmp_path, capsys, args, msg):
     assert msg in err and "\n" not in err
 
 
+@pytest.mark.slow
 def test_plot_where_fixes_a_parameter(state_csv, tmp_path):
     assert main(["plot", str(state_csv), "--x", "nu", "--y", "P_xz", "--where", "e=0.9",
                  "--out", str(tmp_path / "w.png")]) == 0
 
 
+@pytest.mark.slow
 def test_missing_matplotlib_one_line_install_hint(state_csv, tmp_path):
     code = ("import sys; sys.modules['matplotlib'] = None; from granmc.cli import main; "
             f"sys.exit(main(['plot', {str(state_csv)!r}, '--x', 'nu', '--y', 'P_xz', '--hue', 'e']))")
@@ -80,6 +85,7 @@ def test_missing_matplotlib_one_line_install_hint(state_csv, tmp_path):
     assert r.stderr.strip().count("\n") == 0 and 'pip install ".[plot]"' in r.stderr
 
 
+@pytest.mark.slow
 def test_plot_parquet(tmp_path):
     out = tmp_path / "s.parquet"
     assert main(["sweep", "--e", "0.5,0.7,0.9", "--shear", "0.1", "--samples", "20000", "--out", str(out),

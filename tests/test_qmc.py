@@ -58,6 +58,7 @@ def test_ndtri_matches_scipy():
     assert np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < 1e-14
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d", [7, 10])
 def test_points_are_scipys_sobol(d):
     """The in-kernel generator reproduces Sobol.random_base2 bit for bit (plus the
@@ -165,6 +166,7 @@ NEG_STATES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(NEG_STATES))
 def test_rqmc_negative_weight_tally_matches_mc(name):
     """The RQMC kernel tallies W < 0 over its own points; the fraction agrees
@@ -235,6 +237,7 @@ def test_exact_model_rejected():
         qmc.rqmc_integrals(pair_model(SHEAR, "exact"), m=8, n_scramble=2, seed=0)
 
 
+@pytest.mark.slow
 def test_stderr_calibration():
     """z-scores over many seeds: mean ~ 0, variance ~ 1 (Student t with
     n_scramble - 1 = 7 degrees of freedom: var 7/5)."""
@@ -252,6 +255,7 @@ def test_stderr_calibration():
     assert 0.6 < zs.var() / var_t < 1.5
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("frame, comp, bound", [("axis", 4, 0.65), ("spherical", 4, 0.75),
                                                 ("spherical", 2, 1.05)])
 def test_error_falls_faster_than_mc(frame, comp, bound):
@@ -271,6 +275,7 @@ def test_error_falls_faster_than_mc(frame, comp, bound):
     assert order > bound, order
 
 
+@pytest.mark.slow
 def test_rqmc_z_are_normal_equivalents_with_unit_variance():
     st = state("shear")
     zs, ts = [], []

@@ -127,6 +127,7 @@ def test_equilibrium_values():
     assert res.gamma == pytest.approx(6 * (1 - st.e) * k * st.T / st.sigma**2, rel=1e-14)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("f2", ["linear", "exact"])
 def test_antisymmetric_part_of_grad_u_does_not_contribute(f2):
     W = np.array([[0.0, 0.9, -0.4], [-0.9, 0.0, 0.7], [0.4, -0.7, 0.0]])   # rotation
@@ -153,6 +154,7 @@ def _mixed_unit():
     return L / np.linalg.norm(L), gT / np.linalg.norm(gT), gn / np.linalg.norm(gn)
 
 
+@pytest.mark.slow
 def test_exact_equals_linear_without_gradients():
     st = FlowState(nu=0.5, e=0.9, alpha=0.7, T=0.3)
     ex, li = reference(st, f2="exact"), reference(st)
@@ -160,6 +162,7 @@ def test_exact_equals_linear_without_gradients():
     assert abs(ex.gamma - li.gamma) < 1e-14 * li.gamma
 
 
+@pytest.mark.slow
 def test_exact_minus_linear_is_second_order_in_the_gradients():
     L, gT, gn = _mixed_unit()
     base = dict(nu=0.4, e=0.7, alpha=1.2, T=1.3, sigma=1.1, m=0.9)
@@ -184,6 +187,7 @@ def test_exact_minus_linear_is_second_order_in_the_gradients():
     assert 1e-3 < d[0, 0] / (eps[0] ** 2 * p) < 10
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("strength", [0.3, 1.0])
 def test_exact_model_converges_in_order(strength):
     L, gT, gn = _mixed_unit()

@@ -41,6 +41,7 @@ def _flat(r):
     return np.array([r.P[0, 0], r.P[1, 1], r.P[2, 2], r.P[0, 1], r.P[0, 2], r.P[1, 2], *r.q, r.gamma])
 
 
+@pytest.mark.slow
 @_settings(60)
 @given(s=wide, f2=st.sampled_from(["linear", "exact"]))
 def test_reference_whole_domain(s, f2):
@@ -77,6 +78,7 @@ reduced = st.builds(
     st.lists(small, min_size=3, max_size=3))
 
 
+@pytest.mark.slow
 @_settings(40)
 @given(s=reduced, j=st.integers(-5, 5), f2=st.sampled_from(["linear", "exact"]))
 def test_reference_temperature_scaling(s, j, f2):
@@ -90,6 +92,7 @@ def test_reference_temperature_scaling(s, j, f2):
     assert b.gamma == pytest.approx(c ** 1.5 * a.gamma, rel=rt, abs=rt * c ** 1.5 * np.abs(a.P).max())
 
 
+@pytest.mark.slow
 @_settings(40)
 @given(nu=st.floats(0.01, 0.6), e=st.floats(0, 1), alpha=st.floats(0, 4), T=_logu(-4, 4),
        lam=st.floats(-0.5, 0.5), f2=st.sampled_from(["linear", "exact"]))

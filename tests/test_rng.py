@@ -103,6 +103,7 @@ def test_each_chunk_runs_its_own_stream():
         np.testing.assert_array_equal(one[0], sums[j])
 
 
+@pytest.mark.slow
 def test_ziggurat_tail_is_the_normal_tail():
     """The tail branch (|x| > R, ~2.6e-4 of the draws) has the distribution of
     the normal tail: KS against the truncated normal on ~1000 tail draws, and

@@ -181,6 +181,7 @@ def test_strict_exit_4(tmp_path, capsys):
     assert rc == 0 and json.loads(out)["warnings"] == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENES, ids=[p.name for p in SCENES])
 def test_every_example_scene_runs(path, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                 # a plot path would land here
@@ -278,6 +279,7 @@ def _toml(d):
     return "\n".join(top) + "\n" + "\n".join(tabs) + "\n"
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(state_scenes())
 def test_property_dry_run_round_trip_same_result(raw):
@@ -337,6 +339,7 @@ def test_readme_example_output_is_real(capsys):
     assert rc == 0 and pat.sub("residual R)", out) == pat.sub("residual R)", shown)
 
 
+@pytest.mark.slow
 def test_not_converged_exit_3_with_json(tmp_path, capsys):
     p = write(tmp_path, 'kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.0005\nN = 0.05\nclosure = "lun"')
     rc, out, err = run_cli(capsys, "run", str(p), "--json")
@@ -349,6 +352,7 @@ def test_not_converged_exit_3_with_json(tmp_path, capsys):
         {k: d[k] for k in ("converged", "reason", "error", "warnings")}
 
 
+@pytest.mark.slow
 def test_plot_key_writes_the_profile(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     p = write(tmp_path, 'kind = "couette"\ne = 0.9\nL = 10\nU = 1\nQ = 0.001\nN = 0.05\npoints = 41\n'

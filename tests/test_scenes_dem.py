@@ -29,6 +29,7 @@ def json_run():
     return rc, json.loads(out.getvalue()), err.getvalue()
 
 
+@pytest.mark.slow
 def test_json_keys_and_closures(json_run):
     rc, d, err = json_run
     assert rc == 0, err
@@ -50,6 +51,7 @@ def test_json_keys_and_closures(json_run):
     assert d["closures"]["lun"]["T"]["z_dof"] == 3
 
 
+@pytest.mark.slow
 def test_text_table(capsys):
     rc, out, _ = run_cli(capsys, "run", str(SCENE))
     assert rc == 0

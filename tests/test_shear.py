@@ -123,6 +123,7 @@ def test_lambda_to_zero_continuous_both_sides():
         assert np.max(np.abs(T / res[1].T - 1)) < 1e-5
 
 
+@pytest.mark.slow
 def test_no_positive_solution_near_pi_squared():
     # (66) + (61): lambda = pi^2 at Q* below
     x = math.sqrt((3 * (1 - E) + math.pi ** 2 / L ** 2) / (5 * math.pi / 6))
@@ -177,6 +178,7 @@ def test_gravity_bad_inputs():
         solve_couette_gravity(CF, L=L, U=U, N=N, G=-1.0, Q_bottom=0, Q_top=0, rho_bar=1.0)
 
 
+@pytest.mark.slow
 def test_bessel_mean_density_vs_mpmath():
     """Mean-density problem (51): w = A K_{i mu}(s) + B Re I_{i mu}(s), eqs (54)-(56)."""
     import mpmath as mp   # in the test extra
@@ -300,12 +302,14 @@ def test_cli_bad_input_exit2(argv, capsys):
     assert err.startswith("granmc: error:") and err.count("\n") == 1 and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_cli_nonconvergence_reported(capsys):
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--Q", "0.1", "--N", "1"],
                         capsys)
     assert rc == 3 and "not converged" in err and "positive-temperature" in err
 
 
+@pytest.mark.slow
 def test_grid_sequencing_gives_the_same_solution(monkeypatch):
     """The gravity continuation runs on a coarse grid and one Newton solve finishes
     on the fine one; forcing the continuation onto the fine grid must give the

@@ -55,6 +55,7 @@ def _energy_balance(closure, r, dU, Qb, Qt):
     return work, Qb + Qt + diss
 
 
+@pytest.mark.slow
 @_settings(80)
 @given(kind=st.sampled_from(["closed", "closed", "lun"]), e=st.floats(0, 1), alpha=st.floats(0, 4),
        L=pos, U=st.one_of(st.just(0.0), st.floats(-50, 50)), Q=st.floats(-10, 10), N=pos,
@@ -78,6 +79,7 @@ def test_solve_couette_domain(kind, e, alpha, L, U, Q, N, points):
     assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Q) + out))
 
 
+@pytest.mark.slow
 @_settings(40)
 @given(e=st.floats(0.05, 0.99), alpha=st.floats(0, 4), L=st.floats(1, 50), U=st.floats(0.1, 20),
        Q=st.floats(-1, 1), N=st.floats(0.1, 10), c=st.floats(0.2, 5))
@@ -96,6 +98,7 @@ def test_solve_couette_scaling_invariances(e, alpha, L, U, Q, N, c):
     assert d.S_over_N == pytest.approx(a.S_over_N, rel=1e-7)
 
 
+@pytest.mark.slow
 @_settings(40)
 @given(e=st.floats(0, 1), alpha=st.floats(0, 4), L=_logu(-1, 2), U=st.one_of(st.just(0.0), st.floats(-20, 20)),
        Qb=st.floats(-5, 5), Qt=st.floats(-5, 5), N=_logu(-1, 3), G=st.one_of(st.just(0.0), _logu(-3, 1)),

@@ -69,6 +69,7 @@ def _valid_array(x, shape):
     return a.shape == shape and bool(np.all(np.isfinite(a)))
 
 
+@pytest.mark.slow
 @_settings(400)
 @given(nu=scalar, e=scalar, alpha=scalar, T=scalar, sigma=scalar, m=scalar,
        grad_u=matrix3, grad_T=array3, grad_nu=array3)
@@ -208,6 +209,7 @@ def _subnormal_intermediate(kw):
     return not all(x == 0 or lo <= abs(x) <= hi for x in parts)
 
 
+@pytest.mark.slow
 @_settings(300)
 @given(kw=wide_state)
 def test_closed_forms_whole_domain_against_mpmath(kw):
@@ -265,6 +267,7 @@ moderate_state = st.builds(
     st.lists(st.floats(-2, 2), min_size=3, max_size=3))
 
 
+@pytest.mark.slow
 @_settings(200)
 @given(kw=moderate_state, j=st.integers(-8, 8), G=st.floats(-5, 5), W=st.floats(-5, 5))
 def test_closed_forms_scaling_and_symmetry(kw, j, G, W):

@@ -126,6 +126,7 @@ def test_row_reproduced_bit_for_bit_by_granmc_estimate(tmp_path, capsys):
     assert rows[0]["q_z"] != "0.0"         # the grad_T.z entry reached the state
 
 
+@pytest.mark.slow
 def test_workers_1_2_and_local_cluster_identical(tmp_path):
     import distributed
     sw = state_sweep()
@@ -258,6 +259,7 @@ def _children(pid):
     return kids
 
 
+@pytest.mark.slow
 def test_kill_9_at_random_moments(tmp_path):
     """kill -9 a real `granmc sweep` several times; every point ends up exactly once."""
     out = tmp_path / "k.csv"
@@ -309,6 +311,7 @@ def _zombie(pid):
 
 
 # ---------------------------------------------------------------- outputs, formats, CLI
+@pytest.mark.slow
 def test_parquet_output(tmp_path):
     import pyarrow.parquet as pq
     sw = state_sweep()
@@ -367,6 +370,7 @@ def test_couette_sweep_passes_g0_and_closure_options(tmp_path):
     assert rows[0]["S_over_N"] != rows[1]["S_over_N"]
 
 
+@pytest.mark.slow
 def test_couette_mc_closure_has_stderr(tmp_path):
     out = tmp_path / "m.csv"
     assert sweep_cli("--base", "couette", "--closure", "mc", "--mc-rtol", "0.05", "--e", "0.8,0.9",
@@ -398,6 +402,7 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, args, msg):
     assert not (tmp_path / "s.csv").exists()
 
 
+@pytest.mark.slow
 def test_progress_off_when_not_a_tty_and_quiet(tmp_path):
     args = [sys.executable, "-m", "granmc", "sweep", "--e", "0.7,0.9", *BASE, "--workers", "1"]
     r = subprocess.run(args + ["--out", str(tmp_path / "a.csv")], cwd=ROOT, capture_output=True,
@@ -463,6 +468,7 @@ def test_point_specific_input_error_is_an_error_row(tmp_path, capsys):
     assert "e must be in [0, 1]" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_progress_bar_on_a_terminal(tmp_path):
     import fcntl
     import pty

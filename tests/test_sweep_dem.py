@@ -25,6 +25,7 @@ def local(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_rows_have_dem_values_and_predictions(local):
     rows = read_rows(local)[1]
     assert [float(r["nu"]) for r in rows] == [0.2, 0.3]
@@ -58,6 +59,7 @@ def test_rows_have_dem_values_and_predictions(local):
     assert float(rows[0]["T_within_stderr"]) == r.within_run_stderr["T"]
 
 
+@pytest.mark.slow
 def test_resume_and_dask_identical(local, tmp_path):
     rc = main(["sweep", SCENE, "--nu", "0.2,0.3", *TINY, "--out", local, "--workers", "1", "--quiet"])
     assert rc == 0

@@ -102,6 +102,7 @@ def _dep(st):
     return max(rel), dq
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("L,limit", [(np.array([[0, 0, 1.0], [0, 0, 0], [0, 0, 0]]), V.STRONG_SHEAR),
                                      (np.eye(3) / np.sqrt(3), V.STRONG_GENERAL)])
 def test_thresholds_are_the_one_percent_points(L, limit):
@@ -110,6 +111,7 @@ def test_thresholds_are_the_one_percent_points(L, limit):
     assert lo < 0.0101 and hi > 0.0099 and lo < hi
 
 
+@pytest.mark.slow
 def test_q_threshold_independent_of_grad_T():
     for tau in (0.05, 0.5, 1.5):
         _, lo = _dep(shear(nu=0.3, G=0.97 * V.STRONG_SHEAR_Q).replace(grad_T=[0, 0, tau]))
