@@ -420,7 +420,7 @@ class LunClosure(Closure):
       75 sqrt(T/pi)/64, the Chapman-Enskog conductivity (Chapman & Cowling 10.21);
     * conductivity
       kappa = kappa*/g0 [ (1 + 12/5 eta x)(1 + 12/5 eta^2 (4 eta - 3) x)
-                          + 64/(25 pi) (41 - 33 eta) eta^2 x^2 ]   (Lun et al. 1984 eq 36);
+      + 64/(25 pi) (41 - 33 eta) eta^2 x^2 ]   (Lun et al. 1984 eq 36);
     * dissipation (tr D = 0) gamma = 48 eta (1 - eta) rho_p nu x T^{3/2}/sqrt(pi)
       = 12 (1 - e^2) rho_p nu^2 g0 T^{3/2}/sqrt(pi) (Lun et al. 1984 eq 37; = JS83 49);
     * bulk viscosity zeta = eta mu_b (isotropic stress -P per unit tr D);
@@ -432,9 +432,7 @@ class LunClosure(Closure):
     that routine, against the Chapman-Enskog dilute values, and against
     :class:`LunCollisionalClosure` in the dense limit.
 
-    MFIX's factor
-    -------------
-    MFIX multiplies the whole shear viscosity by ``c_v = (2 + ALPHA)/3`` with
+    MFIX's factor: MFIX multiplies the whole shear viscosity by ``c_v = (2 + ALPHA)/3`` with
     its ``ALPHA = 1.6`` by default (an empirical correction; ``ALPHA = 1``,
     c_v = 1, recovers the original theory).  ``mfix_alpha`` sets it: ``None``
     gives the original Lun closure (``name = "lun"``), a value the MFIX

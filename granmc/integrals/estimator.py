@@ -146,7 +146,7 @@ class Estimate(Result):
         QMC point, or from a side run of 2^16 tilted MC samples when the points
         lack xibar).
     rel_stderr : float
-        Largest SE/|estimate| over the components not zero by symmetry.
+        Largest ``SE/|estimate|`` over the components not zero by symmetry.
     warnings : list of WarningRecord
         Empty when all is well (module docstring lists the codes).
     z_dof : int or None
@@ -332,7 +332,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         may be given; with none, ``samples = 2**22``.
     rtol : float, optional
         Sample batch by batch until every component that is not zero by
-        symmetry has SE/|estimate| <= rtol, or ``max_samples`` is reached
+        symmetry has ``SE/|estimate| <= rtol``, or ``max_samples`` is reached
         (then ``converged`` is False and ``stop_reason == "max_samples"``).
     time_budget : float, optional
         Sample batch by batch for about this many seconds.
