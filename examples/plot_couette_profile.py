@@ -5,14 +5,15 @@ A Couette profile: velocity, temperature and solid fraction
 The gravity-free plane Couette flow of section 7 (eqs 57-61), solved by
 :func:`granmc.solve_couette` with the closed-form closure of Jenkins & Savage
 (:class:`granmc.ClosedFormClosure`), at e = 0.9, alpha = 1: plates at
-z = ±L/2 = ±10 moving at ±U = ±1, wall energy flux Q = 0.002, pressure N = 1.
+z = ±L/2 = ±5 moving at ±U = ±1, wall energy flux Q = 0.001, pressure N = 0.05
+(the case of ``scenes/couette_lambda_positive.toml``).
 """
 import matplotlib.pyplot as plt
 
 import granmc
 
 closure = granmc.ClosedFormClosure(0.9, 1.0)
-r = granmc.solve_couette(closure, L=20, U=1, Q=0.002, N=1, points=201)
+r = granmc.solve_couette(closure, L=10, U=1, Q=0.001, N=0.05, points=201)
 
 fig, axes = plt.subplots(1, 3, figsize=(9, 3.6), sharey=True)
 for ax, values, label in zip(axes, (r.u, r.T, r.nu),
@@ -23,4 +24,5 @@ for ax, values, label in zip(axes, (r.u, r.T, r.nu),
 axes[0].set_ylabel("z (σ)")
 fig.suptitle(f"plane Couette flow, J&S83 closed forms: S/N = {r.S_over_N:.4f}, λ = {r.lam:.3f}")
 fig.tight_layout()
-print(f"S/N = {r.S_over_N:.4f}")
+print(f"S/N = {r.S_over_N:.4f}, nu from {r.nu.min():.3f} to {r.nu.max():.3f}")
+print("warnings:", [w.code for w in r.warnings])
