@@ -1,4 +1,5 @@
-"""Every ```python block of every docs/*.md runs as written (issue 18).
+"""Every ```python block of every docs page (docs/**/*.md) and of README.md
+runs as written (issues 18, 19).
 
 A block is run in a fresh namespace, in a temporary working directory, with
 the sweep-runner registry restored afterwards.  A block that is genuinely slow
@@ -14,9 +15,9 @@ compile (a fast test), so a template that raises SyntaxError cannot come back.
 
 The README's output example is checked by
 ``tests/test_scenes.py::test_readme_example_output_is_real``, with the same
-idea (the text between fences, compared with a real run); to run the README's
-``python`` blocks too, add ``README.md`` to :data:`DOC_FILES` once they carry
-their markers.
+idea (the text between fences, compared with a real run).  Generated pages
+(docs/_build, the gallery sphinx-gallery writes) are not sources and are left
+out.
 """
 from __future__ import annotations
 
@@ -26,7 +27,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-DOC_FILES = sorted((ROOT / "docs").glob("*.md"))
+_GENERATED_DIRS = ("_build", "gallery")
+DOC_FILES = [ROOT / "README.md"] + sorted(
+    p for p in (ROOT / "docs").rglob("*.md")
+    if not set(p.relative_to(ROOT / "docs").parts[:-1]) & set(_GENERATED_DIRS))
 MARKER = re.compile(r"^<!--\s*docs-test:\s*(.*?)\s*-->\s*$")
 KNOWN_MARKS = {"slow", "lammps"}
 
@@ -67,7 +71,8 @@ BLOCKS = _blocks()
 
 def test_blocks_found_and_markers_known():
     names = {p.values[0] for p in BLOCKS}
-    assert {"docs/sweeps.md", "docs/shear.md", "docs/dem.md"} <= names
+    assert {"docs/sweeps.md", "docs/shear.md", "docs/dem.md", "docs/tutorial.md",
+            "docs/howto/closure.md"} <= names
     for p in BLOCKS:
         rel, line, marks, _ = p.values
         assert marks <= KNOWN_MARKS, f"{rel}:{line}: unknown docs-test marks {marks - KNOWN_MARKS}"
