@@ -49,6 +49,8 @@ def _is_flat_numbers(d: dict) -> bool:
 
 
 def _describe(v) -> str:
+    if isinstance(v, list) and not v:
+        return "array (empty in this run)"
     if isinstance(v, list):
         shape, x = [], v
         while isinstance(x, list):
