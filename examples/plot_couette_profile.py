@@ -6,7 +6,10 @@ The gravity-free plane Couette flow of section 7 (eqs 57-61), solved by
 :func:`granmc.solve_couette` with the closed-form closure of Jenkins & Savage
 (:class:`granmc.ClosedFormClosure`), at e = 0.9, alpha = 1: plates at
 z = ±L/2 = ±5 moving at ±U = ±1, wall energy flux Q = 0.001, pressure N = 0.05
-(the case of ``scenes/couette_lambda_positive.toml``).
+(the case of ``scenes/couette_lambda_positive.toml``).  The result's validity
+report says ``dilute`` (the streaming stress this collisional closure neglects
+is large at nu ~ 0.3) and ``strong-gradient``: a picture of the solver, not of
+a flow the closed forms describe well (see the warnings printed below).
 """
 import matplotlib.pyplot as plt
 
