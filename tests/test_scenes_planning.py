@@ -190,3 +190,14 @@ def test_auto_is_the_method_it_names_bit_for_bit():
 def test_quadrature_is_never_auto():
     from granmc.integrals.estimator import SAMPLERS
     assert "quadrature" not in SAMPLERS
+
+
+def test_plan_exact_f2_lists_what_plain_really_estimates():
+    """(37) has only the plain sampler, which estimates the zero-by-symmetry outputs
+    as noise about 0: they are computed, not skipped (the record matches the table)."""
+    from granmc.theory.state import FlowState
+    st = FlowState(nu=0.4, e=0.8, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]], grad_nu=[0, 0, 0.2])
+    p = plan_terms(pair_model(st, "exact"), "plain")
+    comp, sk = names(p.computed), names(p.skipped)
+    assert "P_xy" in comp and "noise about 0" in comp["P_xy"] and "P_xy" not in sk
+    assert sk["grad_T"].startswith("grad_T is zero")

@@ -157,7 +157,7 @@ def plan_terms(model, sampler: str, outputs=None) -> TermPlan:
             skip.append(_entry(name, "output", "not requested"))
         elif not nz[i]:
             why = ("zero by symmetry" if name != "gamma" else "zero: e = 1 (elastic, no dissipation)")
-            if model.kind == "linear" and sampler not in SPLIT_SAMPLERS:
+            if model.kind == "exact" or sampler not in SPLIT_SAMPLERS:   # estimated anyway
                 comp.append(_entry(name, "output", f"{why}; the {sampler} sampler estimates it "
                                                    "as noise about 0"))
             else:
