@@ -19,17 +19,57 @@ Layers (each imports only the ones before it):
 
 ``tests/test_layers.py`` checks every import; this file is the one exception.
 """
-from .errors import (ConvergenceError, ConvergenceWarning, GranmcWarning, IgnoredInputWarning,
-                     InputError, NegativeWeightWarning, ValidityWarning, WarningRecord)
-from .results import OUTPUT_NAMES
-from .theory.state import FlowState
-from .theory.g0 import g0
-from .theory.closed_forms import closed_form, transport_coefficients, kappa, ClosedForm, TransportCoefficients
-from .integrals.estimator import estimate, Estimate, SAMPLERS
-from .integrals.quadrature import reference, QuadratureResult
-from .flow.closures import (CLOSURE_NAMES, ClosedFormClosure, LunClosure, LunCollisionalClosure,
-                            MCClosure, make_closure)
-from .flow.shear import ShearResult, solve_couette, solve_couette_gravity
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+# Lazy public names (PEP 562): ``import granmc`` loads none of numba, scipy or
+# the kernels; a name is imported from its module the first time it is used,
+# then cached in this module's namespace.  (issue 18: the CLI's start-up.)
+_LAZY = {
+    **dict.fromkeys(("ConvergenceError", "ConvergenceWarning", "GranmcWarning",
+                     "IgnoredInputWarning", "InputError", "NegativeWeightWarning",
+                     "ValidityWarning", "WarningRecord"), ".errors"),
+    "OUTPUT_NAMES": ".results",
+    "FlowState": ".theory.state",
+    "g0": ".theory.g0",
+    **dict.fromkeys(("closed_form", "transport_coefficients", "kappa", "ClosedForm",
+                     "TransportCoefficients"), ".theory.closed_forms"),
+    **dict.fromkeys(("estimate", "Estimate", "SAMPLERS"), ".integrals.estimator"),
+    **dict.fromkeys(("reference", "QuadratureResult"), ".integrals.quadrature"),
+    **dict.fromkeys(("CLOSURE_NAMES", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure",
+                     "MCClosure", "make_closure"), ".flow.closures"),
+    **dict.fromkeys(("ShearResult", "solve_couette", "solve_couette_gravity"), ".flow.shear"),
+}
+
+if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
+    from .errors import (ConvergenceError, ConvergenceWarning, GranmcWarning, IgnoredInputWarning,
+                         InputError, NegativeWeightWarning, ValidityWarning, WarningRecord)
+    from .results import OUTPUT_NAMES
+    from .theory.state import FlowState
+    from .theory.g0 import g0
+    from .theory.closed_forms import (closed_form, transport_coefficients, kappa, ClosedForm,
+                                      TransportCoefficients)
+    from .integrals.estimator import estimate, Estimate, SAMPLERS
+    from .integrals.quadrature import reference, QuadratureResult
+    from .flow.closures import (CLOSURE_NAMES, ClosedFormClosure, LunClosure,
+                                LunCollisionalClosure, MCClosure, make_closure)
+    from .flow.shear import ShearResult, solve_couette, solve_couette_gravity
+
+
+def __getattr__(name: str):
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'granmc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
 
 __version__ = "0.2.0.dev0"
 __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",

@@ -35,11 +35,17 @@ py-pde's ``backends/numba/utils.py::jit``).
 """
 from __future__ import annotations
 
+import threading
+import time
+from typing import Callable
+
 import numba
+from numba.core import event as _event
 
 from .errors import InputError
 
-__all__ = ["jit", "prange", "set_threads", "get_threads"]
+__all__ = ["jit", "prange", "set_threads", "get_threads", "compile_seconds",
+           "set_compile_callback", "COMPILE_NOTICE"]
 
 prange = numba.prange
 
@@ -66,4 +72,66 @@ def set_threads(n: int | None) -> int:
             raise InputError(
                 f"threads must be in [1, {numba.config.NUMBA_NUM_THREADS}], got {n}")
         numba.set_num_threads(int(n))
+    return prev
+
+
+# ---------------------------------------------------------------- compilation
+# numba broadcasts a "numba:compile" event around every compilation that is not
+# served from its cache (numba.core.dispatcher: the event is raised after the
+# cache lookup fails), nested for the callees a kernel compiles.  One listener,
+# registered at import, times the outermost ones: ``compile_seconds()`` is the
+# process's total, and the estimator reports the part spent inside a call as
+# ``Estimate.compile_seconds`` (issue 18: compilation reported apart).
+
+COMPILE_NOTICE = "granmc: compiling kernels, first run only"
+
+
+class _CompileListener(_event.Listener):
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.depth = 0
+        self.t0 = 0.0
+        self.total = 0.0
+        self.callback: Callable[[str], None] | None = None
+
+    def on_start(self, event):
+        with self.lock:
+            self.depth += 1
+            outer = self.depth == 1
+            if outer:
+                self.t0 = time.perf_counter()
+        if outer and self.callback is not None:
+            disp = (event.data or {}).get("dispatcher")
+            self.callback(getattr(getattr(disp, "py_func", None), "__qualname__", "?"))
+
+    def on_end(self, event):
+        with self.lock:
+            self.depth -= 1
+            if self.depth == 0:
+                self.total += time.perf_counter() - self.t0
+
+    def seconds(self) -> float:
+        with self.lock:
+            running = time.perf_counter() - self.t0 if self.depth > 0 else 0.0
+            return self.total + running
+
+
+_COMPILE = _CompileListener()
+_event.register("numba:compile", _COMPILE)
+
+
+def compile_seconds() -> float:
+    """Seconds this process has spent compiling numba kernels so far (cache
+    loads excluded: they are not compilations).  Differences of it time the
+    compilation inside a call."""
+    return _COMPILE.seconds()
+
+
+def set_compile_callback(callback: Callable[[str], None] | None):
+    """Call ``callback(name)`` when numba starts an (outermost) compilation, with
+    the name of the function compiled; ``None`` switches it off.  Process-wide;
+    returns the previous callback.  The command line sets one that prints
+    :data:`COMPILE_NOTICE` on stderr once; the library itself never prints."""
+    prev = _COMPILE.callback
+    _COMPILE.callback = callback
     return prev

@@ -31,14 +31,15 @@ so every reported z reads on the same N(0, 1) scale; ``Estimate.z_dof`` says 15
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
-from scipy import stats as _stats
 
 from . import samplers as _s
-from .._numba import set_threads
+from .._numba import compile_seconds, get_threads, set_threads
 from ..errors import (ConvergenceWarning, IgnoredInputWarning, InputError, NegativeWeightWarning,
                       WarningRecord, issue)
 from ..results import NOUT, OUTPUT_NAMES, Result, flatten, sym_to_tensor
@@ -49,13 +50,20 @@ from ..theory.validity import check_state
 from .planning import SPLIT_SAMPLERS, plan_terms, resolve_method
 from .rng import chunk_states
 
-__all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "stop_rule",
-           "normal_equivalent_z"]
+__all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "GROUP_CHUNKS",
+           "PROGRESS_DELAY", "stop_rule", "normal_equivalent_z"]
 
 CHUNK = 1 << 15
+# chunks per kernel call: a long run is a sequence of calls that return to
+# Python in between (Ctrl-C is honoured there, progress is reported there),
+# ~0.1-0.5 s each on one thread; at least 4 per thread so every thread is busy.
+# The numbers do not depend on it (chunk j's stream and the summation order are
+# fixed), tests/test_estimate_bitident.py
+GROUP_CHUNKS = 32
+THREAD_CHUNKS = 4
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
-DEFAULT_SAMPLER = "tilted"
+DEFAULT_SAMPLER = "auto"
 SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
 # what ``sampler=`` accepts: a sampler, or "auto" (granmc.integrals.planning.choose_sampler)
 SAMPLER_CHOICES = SAMPLERS + ("auto",)
@@ -102,8 +110,12 @@ def normal_equivalent_z(t, dof: int | None):
     t = np.asarray(t, dtype=float)
     if dof is None:
         return t
+    # scipy.special, not scipy.stats (~1 s to import): t.sf(x, dof) is
+    # stdtr(dof, -x) and norm.isf(p) is -ndtri(p) in scipy.stats itself
+    # (tests/test_startup.py checks the identity against scipy.stats)
+    from scipy.special import ndtri, stdtr
     with np.errstate(invalid="ignore"):
-        z = np.sign(t) * _stats.norm.isf(_stats.t.sf(np.abs(t), dof))
+        z = np.sign(t) * (0.0 - ndtri(stdtr(dof, -np.abs(t))))
     return np.where(t == 0, 0.0, z)
 
 
@@ -134,7 +146,13 @@ class Estimate(Result):
         both has z = 0.
     samples : int
         Samples used (for the linear-response sampler: summed over its terms).
-    seed, seconds, sampler, f2 : as used.
+    seed, sampler, f2 : as used.
+    seconds : float
+        Wall time of the sampling, without ``compile_seconds``.
+    compile_seconds : float
+        Time numba spent compiling kernels during the call (0 when every kernel
+        was already compiled or loaded from numba's cache; the first run on a
+        machine compiles them once).
     stop_reason : str
         ``"samples"``, ``"rtol"``, ``"time_budget"`` or ``"max_samples"`` (the
         cap was hit first; for an ``rtol`` run the target was *not* reached).
@@ -175,6 +193,7 @@ class Estimate(Result):
     state: FlowState = field(repr=False)
     warnings: list = field(default_factory=list)
     z_dof: int | None = None
+    compile_seconds: float = 0.0
 
     @property
     def inputs(self) -> dict:
@@ -198,7 +217,9 @@ class Estimate(Result):
         for name, a, b, c, zz in zip(OUTPUT_NAMES, v, se, cf, z):
             lines.append(f"{name:<10} {a:>14.7g} {b:>11.3g} {c:>14.7g} {zz:>7.2f}")
         lines.append(f"samples {self.samples}  sampler {self.sampler}  f2 {self.f2}  seed {self.seed}  "
-                     f"seconds {self.seconds:.3f}  stop {self.stop_reason}  "
+                     f"seconds {self.seconds:.3f}"
+                     + (f" (+ compile {self.compile_seconds:.1f})" if self.compile_seconds else "")
+                     + f"  stop {self.stop_reason}  "
                      f"max rel SE {self.rel_stderr:.3g}  negative-weight fraction "
                      f"{self.negative_weight_fraction:.3g}")
         return "\n".join(lines)
@@ -213,6 +234,7 @@ class Estimate(Result):
             "z": {"P": np.asarray(self.z["P"]).tolist(), "q": np.asarray(self.z["q"]).tolist(),
                   "gamma": self.z["gamma"]},
             "samples": self.samples, "seed": self.seed, "seconds": self.seconds,
+            "compile_seconds": self.compile_seconds,
             "sampler": self.sampler, "f2": self.f2, "stop_reason": self.stop_reason,
             "converged": self.converged, "rel_stderr": self.rel_stderr,
             "negative_weight_fraction": self.negative_weight_fraction,
@@ -242,17 +264,24 @@ class _Accumulator:
         self.sum = np.zeros(NOUT)
         self.sum2 = np.zeros(NOUT)
         self.negs = np.zeros(2)       # collision-rate-weighted (W < 0, all)
+        self.tick = None              # tick(samples) after every kernel call (progress)
 
     def run(self, nsamples: int) -> None:
         nch = -(-nsamples // CHUNK)
         counts = np.full(nch, CHUNK, dtype=np.int64)
         counts[-1] = nsamples - CHUNK * (nch - 1)
-        states = chunk_states(self.seed, self.stream + self.nchunks, nch)
-        sums, sqs, negs = _s.run_chunks(states, counts, self.kind, self.model, **self.terms)
-        for j in range(nch):          # fixed order: thread-count independent
-            self.sum += sums[j]
-            self.sum2 += sqs[j]
-            self.negs += negs[j]
+        group = max(GROUP_CHUNKS, THREAD_CHUNKS * get_threads())
+        for g0 in range(0, nch, group):   # one kernel call per group: returns to Python
+            g1 = min(nch, g0 + group)
+            states = chunk_states(self.seed, self.stream + self.nchunks + g0, g1 - g0)
+            sums, sqs, negs = _s.run_chunks(states, counts[g0:g1], self.kind, self.model,
+                                            **self.terms)
+            for j in range(g1 - g0):      # fixed order: thread-count independent
+                self.sum += sums[j]
+                self.sum2 += sqs[j]
+                self.negs += negs[j]
+            if self.tick is not None:
+                self.tick(int(counts[g0:g1].sum()))
         self.nchunks += nch
         self.n += nsamples
 
@@ -279,6 +308,7 @@ class _RQMCAccumulator:
         self.model, self.seed = model, seed
         self._run = RQMCRun(model, n_scramble=n_scramble, seed=seed, **terms)
         self.negs = np.zeros(2)
+        self.tick = None
 
     @property
     def n(self) -> int:
@@ -291,7 +321,7 @@ class _RQMCAccumulator:
         m = max(M_MIN, math.ceil(math.log2(want / ns)))
         if m > M_MAX:
             raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
-        self._run.extend(m)
+        self._run.extend(m, tick=self.tick)
         tally = self._run.negative_tally
         if tally is not None:
             self.negs = tally
@@ -301,6 +331,43 @@ class _RQMCAccumulator:
 
     def mean_se(self):
         return self._run.result()
+
+
+PROGRESS_DELAY = 2.0     # seconds of sampling before a progress bar appears
+
+
+class _Progress:
+    """Progress of one estimate: a tqdm bar on a terminal's stderr (``progress=True``),
+    a callable ``progress(done, total)``, or nothing.  The bar is created at the
+    first tick (after any compilation, so its rate is the sampling rate) and
+    shown only after :data:`PROGRESS_DELAY` s: short runs print nothing."""
+
+    def __init__(self, progress, total: int | None):
+        self.done, self.total = 0, total
+        self.fn = progress if callable(progress) else None
+        self.want_bar = (progress is True and hasattr(sys.stderr, "isatty")
+                         and sys.stderr.isatty())
+        self.bar = None
+
+    def tick(self, n: int) -> None:
+        self.done += n
+        if self.want_bar:
+            if self.bar is None:
+                from tqdm import tqdm
+                self.bar = tqdm(total=self.total, initial=self.done - n, unit="sample",
+                                unit_scale=True, delay=PROGRESS_DELAY, file=sys.stderr,
+                                leave=False, desc="granmc estimate", dynamic_ncols=True)
+            self.bar.update(n)
+        if self.fn is not None:
+            self.fn(self.done, self.total)
+
+    def note(self, rel, rtol) -> None:
+        if self.bar is not None and rel is not None and rtol is not None:
+            self.bar.set_postfix_str(f"max rel SE {rel:.2g} -> {rtol:g}", refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
@@ -320,7 +387,8 @@ def _check_count(name, v, lo=1):
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
              time_budget: float | None = None, max_samples: int = DEFAULT_MAX_SAMPLES,
              seed: int = 0, threads: int | None = None, sampler: str | None = None,
-             f2: str = "linear", batch: int | None = None, outputs=None) -> Estimate:
+             f2: str = "linear", batch: int | None = None, outputs=None,
+             progress: bool | Callable[[int, int | None], None] = False) -> Estimate:
     """Monte Carlo estimate of P (28), q (30) and gamma (32) for ``state``.
 
     Parameters
@@ -345,8 +413,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         numba threads for this call (default: all).  Does not change the
         numbers, and numba's thread count is restored on return.
     sampler : {"plain", "importance", "symmetric", "tilted", "linear-response", "rqmc", "auto"}, optional
-        Default ``"tilted"`` for the linear f2, ``"plain"`` for the exact one
-        (the command line's default is ``"auto"``).  ``"auto"`` picks the sampler
+        Default ``"auto"``, as on the command line.  ``"auto"`` picks the sampler
         that reaches the accuracy asked fastest with a calibrated error bar
         (:func:`granmc.integrals.planning.choose_sampler`), and its first batch.
         See :mod:`granmc.integrals.samplers`: ``tilted`` is ``symmetric`` with the
@@ -367,6 +434,12 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         ``"P"``/``"q"``); default all.  Only the parts of W those outputs need
         are computed (:func:`granmc.integrals.planning.plan_terms`), only they
         enter the ``rtol`` stop rule, and the others are NaN.
+    progress : bool or callable, optional
+        ``True``: a progress bar (tqdm) on stderr, only if stderr is a terminal
+        and only once the sampling has run for :data:`PROGRESS_DELAY` seconds.
+        A callable is called as ``progress(done, total)`` after every kernel
+        call (samples so far; the fixed sample count, or ``None`` for ``rtol``
+        and ``time_budget`` runs).  Default off.
 
     Returns
     -------
@@ -385,13 +458,21 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 
     Notes
     -----
+    A long run is cut into kernel calls of :data:`GROUP_CHUNKS` chunks (rqmc:
+    ``granmc.integrals.qmc.GROUP_POINTS`` points) that return to Python in
+    between, so Ctrl-C (``KeyboardInterrupt``) stops it within about a second;
+    the cut changes no number.  Kernel compilation (first run on a machine) is
+    timed apart in ``compile_seconds``; :func:`granmc._numba.set_compile_callback`
+    announces it.
+
     g0 is the model ``state.g0`` carries; it enters through the scale factors
     of :func:`~granmc.theory.f2.pair_model` and the closed forms alike.
     """
     if not isinstance(state, FlowState):
         raise TypeError("state must be a granmc.FlowState")
+    c_start = compile_seconds()
     if sampler is None:
-        sampler = DEFAULT_SAMPLER if f2 == "linear" else "plain"
+        sampler = DEFAULT_SAMPLER
     if sampler not in SAMPLER_CHOICES:
         raise InputError(f"sampler must be one of {SAMPLER_CHOICES}, got {sampler!r}")
     modes = sum(x is not None for x in (samples, rtol, time_budget))
@@ -448,18 +529,26 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     nonzero = plan.active
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
 
+    bar = _Progress(progress, samples)
+    for a in accs:
+        a.tick = bar.tick
     prev = set_threads(threads)       # scoped: restored in ``finally``
+    c0 = compile_seconds()
     t0 = time.perf_counter()
     try:
         if samples is not None:
             _allocate_and_run(accs, samples, None)
             stop = "samples"
         else:
-            stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0)
+            stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0,
+                             bar, c0)
         side = _negative_tally(model, seed) if side_tally else 0.0
     finally:
         set_threads(prev)
-    seconds = time.perf_counter() - t0
+        bar.close()
+    c1 = compile_seconds()
+    # compilation is reported apart: it happens once per machine, not per run
+    seconds = max(time.perf_counter() - t0 - (c1 - c0), 0.0)
 
     v, se = _combine(accs)
     v, se = v * scale, se * scale
@@ -501,7 +590,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         closed_form=cf, z={"P": sym_to_tensor(z[:6]), "q": z[6:9], "gamma": float(z[9])},
         samples=int(n_total), seed=seed, seconds=seconds, sampler=sampler, f2=f2,
         stop_reason=stop, converged=converged, negative_weight_fraction=negfrac,
-        rel_stderr=rel, state=state, warnings=records, z_dof=z_dof)
+        rel_stderr=rel, state=state, warnings=records, z_dof=z_dof,
+        compile_seconds=c1 - c_start)
 
 
 def _max_rel(v, se, nonzero):
@@ -584,15 +674,18 @@ def _allocate_and_run(accs, total, pilot):
             a.run(int(n))
 
 
-def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0):
-    """Sample batch by batch until :func:`stop_rule` says stop; return its reason."""
+def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0, bar=None, c0=None):
+    """Sample batch by batch until :func:`stop_rule` says stop; return its reason.
+    ``elapsed`` excludes compilation (``c0``: :func:`compile_seconds` at ``t0``)."""
     _allocate_and_run(accs, min(batch, max_samples), None)
     while True:
         v, se = _combine(accs)
         v, se = v * scale, se * scale
         n = sum(a.n for a in accs)
-        elapsed = time.perf_counter() - t0
+        elapsed = time.perf_counter() - t0 - (0.0 if c0 is None else compile_seconds() - c0)
         rel = _max_rel(v, se, nonzero) if rtol is not None else None
+        if bar is not None:
+            bar.note(rel, rtol)
         reason = stop_rule(n, max_samples, rel=rel, rtol=rtol, elapsed=elapsed, budget=budget)
         if reason is not None:
             return reason

@@ -94,7 +94,6 @@ import functools
 import math
 
 import numpy as np
-from scipy.stats import qmc as _qmc
 
 from ..errors import InputError
 from .._numba import jit, prange
@@ -104,11 +103,15 @@ from ..results import NOUT
 from .samplers import _cosine_direction, _count, _set_pair, _symmetric_value
 
 # ndtri, chi5_inv, sobol_points are test helpers, not public API
-__all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_MIN", "M_MAX"]
+__all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_MIN", "M_MAX",
+           "GROUP_POINTS"]
 
 BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
+# points per kernel call of RQMCRun.extend (all scramblings together): ~0.3-1 s
+# on one thread, so that a run returns to Python, and Ctrl-C is honoured, often
+GROUP_POINTS = 1 << 20
 FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
 # Sobol' coordinate of each variable of the spherical map (speed u0, k polar u1,
 # k azimuth u2, polar u3 and azimuth u4 of h about k): reversed.  Any order gives
@@ -621,6 +624,7 @@ def _child(seed: int, r: int) -> np.random.SeedSequence:
 
 def _sobol(d: int, seed: int, r: int):
     """The scrambled Sobol' engine of scrambling ``r`` of ``seed``."""
+    from scipy.stats import qmc as _qmc   # ~1 s to import: only for this slow path
     sob = _qmc.Sobol(d, scramble=True, rng=_child(seed, r))
     if sob.bits != BITS:  # pragma: no cover - scipy's default has been 30 since 1.7
         raise RuntimeError(f"scipy Sobol' uses {sob.bits} bits, granmc.integrals.qmc assumes {BITS}")
@@ -633,6 +637,35 @@ def _tables(sob):
     return sv, shift
 
 
+def _joe_kuo(d: int) -> np.ndarray:
+    """scipy's unscrambled Sobol' direction numbers ``Sobol(d, scramble=False)._sv``
+    (int64, (d, BITS)), built as scipy's ``_sobol.initialize_v`` does from the
+    Joe & Kuo (2008) table it ships (``scipy/stats/_sobol_direction_numbers.npz``)
+    -- read directly, because importing ``scipy.stats`` costs ~1 s, ten times an
+    rqmc run to 1e-3.  ``tests/test_startup.py`` checks equality with scipy."""
+    import importlib.util
+    import os
+    spec = importlib.util.find_spec("scipy")
+    path = os.path.join(os.path.dirname(spec.origin), "stats", "_sobol_direction_numbers.npz")
+    with np.load(path) as tab:
+        poly, vinit = tab["poly"][:d], tab["vinit"][:d]
+    v = np.zeros((d, BITS), dtype=np.int64)
+    v[0, :] = 1
+    for j in range(1, d):
+        p = int(poly[j])
+        m = p.bit_length() - 1
+        v[j, :m] = vinit[j, :m]
+        for i in range(m, BITS):
+            newv = int(v[j, i - m])
+            pow2 = 1
+            for k in range(m):
+                pow2 <<= 1
+                if (p >> (m - 1 - k)) & 1:
+                    newv ^= pow2 * int(v[j, i - k - 1])
+            v[j, i] = newv
+    return v << (BITS - 1 - np.arange(BITS, dtype=np.int64))[None, :]
+
+
 @functools.lru_cache(maxsize=None)
 def _direction_bits(d: int) -> np.ndarray:
     """The unscrambled direction numbers of scipy's Sobol' engine in dimension d
@@ -640,7 +673,7 @@ def _direction_bits(d: int) -> np.ndarray:
     column c of dimension j, as float64 for the GF(2) products below (exact:
     the sums are at most 30).  Read-only; cached, as scipy builds them anew for
     every engine."""
-    sv = _qmc.Sobol(d, scramble=False)._sv.astype(np.int64)
+    sv = _joe_kuo(d)
     bits = ((sv[:, None, :] >> (BITS - 1 - np.arange(BITS))[None, :, None]) & 1).astype(float)
     bits.setflags(write=False)
     return bits
@@ -796,7 +829,12 @@ class RQMCRun:
     def negative_tally(self) -> np.ndarray | None:
         return self._negs.copy() if self._count else None
 
-    def extend(self, m: int) -> None:
+    def extend(self, m: int, tick=None) -> None:
+        """Grow every scrambling to 2**m points.  The kernel runs in pieces of
+        about :data:`GROUP_POINTS` points that return to Python in between (so
+        Ctrl-C stops it within about a second); ``tick(points)`` is called after
+        each piece.  The pieces are whole blocks, summed in the same order
+        as in one call: the numbers do not depend on the piece size."""
         m = check_int("m", m, M_MIN, M_MAX)
         n = 1 << m
         if n <= self.n:
@@ -804,7 +842,15 @@ class RQMCRun:
         nb = -(-(n - self.n) // BLOCK)
         if self.in_kernel_points:
             sums3 = np.empty((self.n_scramble, nb, NOUT + 2))
-            _sum_sobol_all(self._sv3, self._shift2, self.n, n, *self._args, sums3)
+            step = max(1, GROUP_POINTS // (self.n_scramble * BLOCK))
+            for b0 in range(0, nb, step):
+                b1 = min(nb, b0 + step)
+                part = np.empty((self.n_scramble, b1 - b0, NOUT + 2))
+                lo, hi = self.n + b0 * BLOCK, min(n, self.n + b1 * BLOCK)
+                _sum_sobol_all(self._sv3, self._shift2, lo, hi, *self._args, part)
+                sums3[:, b0:b1] = part
+                if tick is not None:
+                    tick(self.n_scramble * (hi - lo))
         for r in range(self.n_scramble):
             if self.in_kernel_points:
                 sums = sums3[r]
@@ -813,6 +859,8 @@ class RQMCRun:
                 pts = np.ascontiguousarray(self._engines[r].random(n - self.n)[:, self._dims]
                                            + 0.5 * _SCALE)
                 _sum_array(pts, *self._args, sums)
+                if tick is not None:
+                    tick(n - self.n)
             for b in range(nb):                      # fixed order: thread-count independent
                 self._sums[r] += sums[b, :NOUT]
                 self._negs += sums[b, NOUT:]
