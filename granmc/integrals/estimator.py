@@ -56,10 +56,11 @@ __all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "GROU
 CHUNK = 1 << 15
 # chunks per kernel call: a long run is a sequence of calls that return to
 # Python in between (Ctrl-C is honoured there, progress is reported there),
-# ~0.1-0.5 s each on one thread; at least 4 per thread so every thread is busy.
+# ~0.1 s each on one thread (2^18 tilted samples), 0.3 s on a loaded machine;
+# at least 4 chunks per thread so every thread is busy.
 # The numbers do not depend on it (chunk j's stream and the summation order are
 # fixed), tests/test_estimate_bitident.py
-GROUP_CHUNKS = 32
+GROUP_CHUNKS = 8
 THREAD_CHUNKS = 4
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md

@@ -109,9 +109,9 @@ __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_
 BITS = 30
 BLOCK = 1 << 12            # points per parallel block (fixed: thread-count independence)
 M_MIN, M_MAX = 4, 26
-# points per kernel call of RQMCRun.extend (all scramblings together): ~0.3-1 s
+# points per kernel call of RQMCRun.extend (all scramblings together): ~0.05-0.1 s
 # on one thread, so that a run returns to Python, and Ctrl-C is honoured, often
-GROUP_POINTS = 1 << 20
+GROUP_POINTS = 1 << 17
 FRAMES = {"spherical": 2, "axis": 1, "duff": 0}
 # Sobol' coordinate of each variable of the spherical map (speed u0, k polar u1,
 # k azimuth u2, polar u3 and azimuth u4 of h about k): reversed.  Any order gives

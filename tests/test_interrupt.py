@@ -1,0 +1,113 @@
+"""Ctrl-C stops a long estimate within about a second (issue 18).
+
+Real processes: a subprocess runs an estimate far too large to finish
+(10^9-10^10 samples), gets SIGINT a few seconds into the sampling, and must
+stop: ``KeyboardInterrupt`` out of ``estimate`` within 1 s, status 130 within
+2 s plus what the interpreter needs to exit after loading numba (measured here:
+1.2-1.9 s on a loaded 2-core machine for a process that only runs a trivial
+numba function, none of it granmc's).  Before the runs were cut into
+kernel calls (granmc.integrals.estimator.GROUP_CHUNKS) the numba kernel held
+the process to the end: ~2 minutes for 10^9 tilted samples on 2 cores.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import granmc as g
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = dict(os.environ, PYTHONPATH=str(ROOT))
+STATE = "dict(nu=0.3, e=0.8, alpha=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]])"
+# the library: KeyboardInterrupt out of estimate, mapped to 130 as a shell does
+SCRIPT = f"""
+import sys, time, granmc as g
+def tick(done, total, _seen=[]):
+    if not _seen:
+        _seen.append(1); print("sampling", flush=True)
+try:
+    g.estimate(g.FlowState(**{STATE}), {{kw}}, progress=tick)
+except KeyboardInterrupt:
+    print("caught", time.time(), flush=True)
+    sys.exit(130)
+sys.exit(0)
+"""
+BASELINE = """
+import time, numba
+@numba.njit
+def f(x):
+    return x + 1
+f(1)
+print("end", time.time(), flush=True)
+"""
+
+
+def _interrupt(cmd, wait_for_line: bool, after: float = 3.0):
+    """(status, seconds from SIGINT to the "caught" line or None, to exit)."""
+    p = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    try:
+        if wait_for_line:
+            line = p.stdout.readline()          # the first progress tick: sampling has begun
+            assert line.strip() == "sampling", (line, p.stderr.read())
+        time.sleep(after)
+        assert p.poll() is None, "finished before the interrupt: the run is not large enough"
+        t0 = time.time()
+        p.send_signal(signal.SIGINT)
+        caught = p.stdout.readline() if wait_for_line else ""
+        rc = p.wait(timeout=60)
+        dt = time.time() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+    tc = float(caught.split()[1]) - t0 if caught.startswith("caught") else None
+    return rc, tc, dt
+
+
+@pytest.fixture(scope="module")
+def exit_seconds():
+    """Seconds a process that has loaded numba needs to exit (the baseline)."""
+    out = []
+    for _ in range(2):
+        p = subprocess.run([sys.executable, "-c", BASELINE], capture_output=True, text=True,
+                           env=ENV, check=True)
+        out.append(time.time() - float(p.stdout.split()[1]))
+    return max(out)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def warm_cache():
+    # compile (or load) the kernels in numba's cache first, so the subprocesses
+    # start sampling at once
+    st = g.FlowState(nu=0.3, e=0.8, alpha=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]])
+    for s in ("tilted", "plain", "rqmc"):
+        g.estimate(st, sampler=s, samples=1 << 16)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kw", ["sampler='tilted', samples=10**10",
+                                "sampler='plain', samples=10**10",
+                                "sampler='linear-response', samples=10**10",
+                                "sampler='rqmc', rtol=1e-9, max_samples=16 << 26",
+                                "sampler='tilted', rtol=1e-9"])
+def test_library_estimate_stops_on_sigint(kw, exit_seconds):
+    rc, tc, dt = _interrupt([sys.executable, "-c", SCRIPT.replace("{kw}", kw)], True)
+    assert rc == 130
+    assert tc is not None and tc < 1.0, f"KeyboardInterrupt {tc} s after SIGINT"
+    assert dt < 2.0 + exit_seconds, f"exited {dt:.2f} s after SIGINT (exit alone {exit_seconds:.2f})"
+
+
+@pytest.mark.slow
+def test_cli_estimate_stops_on_sigint(exit_seconds):
+    # the issue's command (``granmc estimate ... --samples 1e9``), 7 s in
+    cmd = [sys.executable, "-m", "granmc", "estimate", "--nu", "0.3", "--e", "0.8", "--shear", "0.2",
+           "--samples", "1e9"]
+    rc, _, dt = _interrupt(cmd, wait_for_line=False, after=7.0)
+    assert rc == 130
+    assert dt < 2.0 + exit_seconds, f"exited {dt:.2f} s after SIGINT (exit alone {exit_seconds:.2f})"
