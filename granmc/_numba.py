@@ -44,7 +44,7 @@ from numba.core import event as _event
 
 from .errors import InputError
 
-__all__ = ["jit", "prange", "set_threads", "get_threads", "compile_seconds",
+__all__ = ["jit", "prange", "set_threads", "get_threads", "parallel_for", "compile_seconds",
            "set_compile_callback", "COMPILE_NOTICE"]
 
 prange = numba.prange
@@ -58,6 +58,39 @@ def jit(func=None, *, parallel: bool = False, inline: bool = False):
     if func is None:
         return lambda f: numba.njit(**opts)(f)
     return numba.njit(**opts)(func)
+
+
+_POOLS: dict = {}
+
+
+def parallel_for(fn: Callable[[int], None], n: int, threads: int | None = None) -> None:
+    """Run ``fn(0) .. fn(n-1)`` on ``threads`` threads (default :func:`get_threads`).
+
+    The kernels are ``nogil``, so Python threads run them in parallel; each task
+    writes its own rows, so the results do not depend on the thread count or
+    order.  This replaces numba's ``parallel=True``/``prange`` drivers, whose
+    parfor compilation cost a quarter of the first run (docs/performance.md,
+    "Compilation"), and needs no numba threading layer at load.  On an exception
+    (Ctrl-C in the waiting main thread included) the tasks not yet started are
+    cancelled and the exception propagates.
+    """
+    threads = get_threads() if threads is None else int(threads)
+    if threads <= 1 or n <= 1:
+        for i in range(n):
+            fn(i)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+    pool = _POOLS.get(threads)
+    if pool is None:
+        pool = _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="granmc")
+    futures = [pool.submit(fn, i) for i in range(n)]
+    try:
+        for f in futures:
+            f.result()
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
 
 
 def get_threads() -> int:

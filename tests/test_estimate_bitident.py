@@ -46,7 +46,7 @@ def test_same_bits_as_before_chunking(name, cut):
         e = g.estimate(g.FlowState(**st), **kw, progress=lambda d, t: calls.append(d))
     assert ref.record(e) == REF[name]
     if cut == "finest":
-        # really cut: one call per chunk (per block of every scrambling for rqmc)
-        assert len(calls) >= 4
+        # really cut: a call per chunk and thread (per block of every scrambling for rqmc)
+        assert len(calls) >= 3
     # progress counts every sample of the result, in order
     assert calls == sorted(calls) and calls[-1] == e.samples

@@ -61,7 +61,7 @@ Estimate: the mean over scramblings of the per-scrambling point means, and
 ``stderr = std(ddof=1) / sqrt(n_scramble)`` (as :func:`scipy.integrate.qmc_quad`).
 
 Determinism.  Each point set is cut into fixed blocks of ``BLOCK`` points; the
-blocks run in parallel (``prange``), each summed serially, and block sums are
+blocks run in parallel (:func:`granmc._numba.parallel_for`), each summed serially, and block sums are
 added in block order afterwards, so a seed gives bit-identical numbers for any
 thread count.
 
@@ -96,7 +96,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from .._numba import jit, prange
+from .._numba import get_threads, jit, parallel_for
 from ..theory.f2 import PairModel, weight_38_kernel
 from ..theory.state import check_int
 from ..results import NOUT
@@ -512,15 +512,16 @@ def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, 
     out[NOUT:] = negs
 
 
-@jit(parallel=True)
 def _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T, sums):
     """Per-block sums (and tallies) of the integrand over the rows of ``pts``
-    (n, d) (uniforms)."""
-    nb = sums.shape[0]
+    (n, d) (uniforms), the blocks in parallel (:func:`granmc._numba.parallel_for`)."""
     n = pts.shape[0]
-    for b in prange(nb):
+
+    def block(b):
         _sum_array_block(pts, b * BLOCK, min(n, (b + 1) * BLOCK), e, alpha, Lam, tau, iso, use_L,
                          use_T, frame, count, has_L, has_T, sums[b])
+
+    parallel_for(block, sums.shape[0])
 
 
 @jit
@@ -593,21 +594,37 @@ def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, f
     out[NOUT:] = negs
 
 
-@jit(parallel=True)
-def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count,
-                   has_L, has_T, sums3):
-    """Per-block sums (and tallies, :func:`_sum_sobol_block`) over points
-    start..n-1 of every scrambling r (sv3[r], shift2[r] -> sums3[r]): one
-    parallel loop over all (scrambling, block) pairs, so that small extensions,
-    with few blocks per scrambling, still fill every thread.  Blocks are fixed,
-    so the sums do not depend on the thread count."""
-    ns, nb = sums3.shape[0], sums3.shape[1]
-    for t in prange(ns * nb):
+@jit
+def _sum_sobol_tasks(sv3, shift2, start, n, t0, t1, e, alpha, Lam, tau, iso, use_L, use_T, frame,
+                     count, has_L, has_T, sums3):
+    """Tasks t0..t1-1 of :func:`_sum_sobol_all`, serially: task t is block
+    b = t mod nb of scrambling r = t // nb."""
+    nb = sums3.shape[1]
+    for t in range(t0, t1):
         r = t // nb
         b = t - r * nb
         i0 = start + b * BLOCK
         _sum_sobol_block(sv3[r], shift2[r], i0, min(n, i0 + BLOCK), e, alpha, Lam, tau, iso,
                          use_L, use_T, frame, count, has_L, has_T, sums3[r, b])
+
+
+def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T, frame, count,
+                   has_L, has_T, sums3):
+    """Per-block sums (and tallies, :func:`_sum_sobol_block`) over points
+    start..n-1 of every scrambling r (sv3[r], shift2[r] -> sums3[r]): the
+    (scrambling, block) pairs are one task list, cut into 4 contiguous pieces
+    per thread (:func:`granmc._numba.parallel_for`), so that small extensions,
+    with few blocks per scrambling, still fill every thread.  Every block is
+    summed on its own, so the sums do not depend on the thread count."""
+    ntask = sums3.shape[0] * sums3.shape[1]
+    npiece = min(ntask, 4 * get_threads())
+    cuts = [ntask * i // npiece for i in range(npiece + 1)]
+
+    def piece(i):
+        _sum_sobol_tasks(sv3, shift2, start, n, cuts[i], cuts[i + 1], e, alpha, Lam, tau, iso,
+                         use_L, use_T, frame, count, has_L, has_T, sums3)
+
+    parallel_for(piece, npiece)
 
 
 # ---------------------------------------------------------------- driver

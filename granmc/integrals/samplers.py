@@ -55,7 +55,7 @@ import math
 
 import numpy as np
 
-from .._numba import jit, prange
+from .._numba import jit, parallel_for
 from ..results import NOUT, OUTPUT_NAMES, P_INDEX
 from ..theory.collision import collide_kernel
 from ..theory.f2 import weight_38_kernel
@@ -370,32 +370,11 @@ def _chunk_exact(rng, n, e, alpha, Lam, tau, dlnn, acc, acc2, negs):
         _accumulate(v, acc, acc2)
 
 
-@jit(parallel=True)
-def _run_chunks(states, counts, kind, e, alpha, Lam, tau, dlnn, iso, use_L, use_T, tilt, count,
-                has_L, has_T, sums, sqs, negs):
-    for j in prange(states.shape[0]):
-        rng = states[j].copy()
-        acc = np.zeros(NOUT)
-        acc2 = np.zeros(NOUT)
-        ng = np.zeros(2)
-        if kind == KIND_PLAIN:
-            _chunk_plain(rng, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
-        elif kind == KIND_IMPORTANCE:
-            _chunk_importance(rng, counts[j], e, alpha, Lam, tau, use_L, use_T, acc, acc2, ng)
-        elif kind == KIND_SYMMETRIC:
-            _chunk_symmetric(rng, counts[j], e, alpha, Lam, tau, iso, use_L, use_T, tilt, count,
-                             has_L, has_T, acc, acc2, ng)
-        else:
-            _chunk_exact(rng, counts[j], e, alpha, Lam, tau, dlnn, acc, acc2, ng)
-        sums[j, :] = acc
-        sqs[j, :] = acc2
-        negs[j, :] = ng
-
-
 def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso: bool = True,
                use_L: bool | None = None, use_T: bool | None = None, tilt: bool = False,
                count: bool = True):
-    """Run the kernel ``kind`` on independent chunks in parallel.
+    """Run the kernel ``kind`` on independent chunks in parallel
+    (:func:`granmc._numba.parallel_for`, numba's thread count).
 
     Parameters
     ----------
@@ -434,7 +413,26 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
     sums = np.zeros((nch, NOUT))
     sqs = np.zeros((nch, NOUT))
     negs = np.zeros((nch, 2))
-    _run_chunks(states, np.ascontiguousarray(counts, dtype=np.int64), int(kind), float(model.e),
-                float(model.alpha), model.Lam, model.tau, model.dlnn, bool(iso), bool(use_L),
-                bool(use_T), bool(tilt), bool(count), has_L, has_T, sums, sqs, negs)
+    counts = np.ascontiguousarray(counts, dtype=np.int64)
+    e, alpha = float(model.e), float(model.alpha)
+    # the kernel of this sampler alone (only it is compiled on a first run), on
+    # the chunks in parallel (granmc._numba.parallel_for); chunk j draws from
+    # states[j] and writes row j, as the prange driver it replaces did
+    if kind == KIND_PLAIN:
+        kern, args = _chunk_plain, (e, alpha, model.Lam, model.tau, bool(use_L), bool(use_T))
+    elif kind == KIND_IMPORTANCE:
+        kern, args = _chunk_importance, (e, alpha, model.Lam, model.tau, bool(use_L), bool(use_T))
+    elif kind == KIND_SYMMETRIC:
+        kern, args = _chunk_symmetric, (e, alpha, model.Lam, model.tau, bool(iso), bool(use_L),
+                                        bool(use_T), bool(tilt), bool(count), bool(has_L),
+                                        bool(has_T))
+    elif kind == KIND_EXACT:
+        kern, args = _chunk_exact, (e, alpha, model.Lam, model.tau, model.dlnn)
+    else:
+        raise ValueError(f"unknown sampler kind {kind!r}")
+
+    def chunk(j):
+        kern(states[j].copy(), counts[j], *args, sums[j], sqs[j], negs[j])
+
+    parallel_for(chunk, nch)
     return sums, sqs, negs
