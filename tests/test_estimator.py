@@ -111,7 +111,7 @@ def test_rtol_stops_when_reached():
 
 def test_rtol_reports_max_samples():
     with pytest.warns(g.ConvergenceWarning):
-        r = estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3)
+        r = estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3, sampler="tilted")
     assert r.stop_reason == "max_samples" and not r.converged
     assert r.samples == 200_000 and r.rel_stderr > 1e-5
 

@@ -1,0 +1,180 @@
+"""Start-up, compilation reporting, progress and the default sampler (issue 18).
+
+* ``import granmc`` loads no numba, scipy, matplotlib or tqdm (a lazy package,
+  PEP 562), yet every name of ``granmc.__all__`` is there and is the object of
+  its module;
+* the estimate path never imports ``scipy.stats`` (~1 s), ``scipy.sparse``,
+  ``scipy.optimize`` or matplotlib: the two things it took from scipy.stats are
+  replaced by scipy.special and scipy's own direction-number table, checked
+  here against scipy.stats bit for bit;
+* ``compile_seconds`` is reported apart from ``seconds`` and announced by the
+  compile callback of :mod:`granmc._numba`;
+* ``progress``; ``sampler="auto"`` is the default in Python as on the CLI.
+
+Timings (the 0.3 s and 1.5x targets) are benchmarks, not tests:
+``benchmarks/startup.py``, recorded in docs/performance.md.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("numba", "scipy", "matplotlib", "tqdm", "llvmlite")
+
+
+def _modules_after(code: str) -> list[str]:
+    out = subprocess.run([sys.executable, "-c", code + "\nimport sys, json\n"
+                          "print(json.dumps(sorted(sys.modules)))"], cwd=ROOT, check=True,
+                         capture_output=True, text=True)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_import_granmc_loads_nothing_heavy():
+    mods = _modules_after("import granmc")
+    heavy = sorted({m.split(".")[0] for m in mods} & set(HEAVY))
+    assert heavy == [], f"import granmc loaded {heavy}"
+    assert [m for m in mods if m.startswith("granmc")] == ["granmc"]
+
+
+def test_estimate_path_skips_heavy_scipy():
+    mods = _modules_after("import granmc as g\n"
+                          "g.estimate(g.FlowState(nu=0.3, e=0.8), samples=1 << 12)\n"
+                          "g.estimate(g.FlowState(nu=0.3, e=0.8, grad_u=[[0, 0, 0.2], [0] * 3,"
+                          " [0] * 3]), rtol=1e-3)")
+    bad = [m for m in mods if m in ("scipy.stats", "scipy.sparse", "scipy.optimize", "matplotlib")]
+    assert bad == []
+    assert "granmc.integrals.qmc" in mods     # the second run was rqmc
+
+
+def test_every_public_name_resolves():
+    import importlib
+    import granmc
+    for name in granmc.__all__:
+        obj = getattr(granmc, name)
+        if name == "__version__":
+            continue
+        mod = importlib.import_module(granmc._LAZY[name], "granmc")
+        assert obj is getattr(mod, name)
+    assert set(granmc.__all__) <= set(dir(granmc))
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        granmc.nope
+    ns = {}
+    exec("from granmc import *", ns)
+    assert set(granmc.__all__) <= set(ns)
+
+
+def test_normal_equivalent_z_is_scipy_stats():
+    from scipy import stats
+    from granmc.integrals.estimator import normal_equivalent_z
+    t = np.concatenate([np.linspace(-40, 40, 8001), [np.inf, -np.inf, 0.0, 1e-300, -1e300]])
+    ref = np.sign(t) * stats.norm.isf(stats.t.sf(np.abs(t), 15))
+    ref = np.where(t == 0, 0.0, ref)
+    got = normal_equivalent_z(t, 15)
+    assert got.tobytes() == ref.tobytes()
+
+
+@pytest.mark.parametrize("d", [1, 2, 5, 8, 10, 21])
+def test_direction_numbers_are_scipys(d):
+    from scipy.stats import qmc as sp_qmc
+    from granmc.integrals.qmc import _joe_kuo
+    np.testing.assert_array_equal(_joe_kuo(d), sp_qmc.Sobol(d, scramble=False)._sv.astype(np.int64))
+
+
+def test_compile_listener_times_and_announces():
+    import numba
+    from granmc import _numba
+
+    names = []
+    cb = names.append
+    prev = _numba.set_compile_callback(cb)
+    try:
+        c0 = _numba.compile_seconds()
+
+        @numba.njit          # not cached: compiled here
+        def _fresh(x):
+            return 2 * x + 1
+
+        assert _fresh(3) == 7
+        c1 = _numba.compile_seconds()
+        _fresh(4)            # compiled already: no event
+        c2 = _numba.compile_seconds()
+    finally:
+        assert _numba.set_compile_callback(prev) is cb
+    assert c1 > c0 and c2 == c1
+    assert names == [_fresh.py_func.__qualname__]
+
+
+def test_estimate_reports_compilation_apart(monkeypatch):
+    """seconds excludes what the listener timed as compilation inside the call."""
+    import granmc as g
+    from granmc.integrals import estimator
+    clock = iter([0.0, 0.0] + [7.5] * 100)   # 7.5 s of "compilation" during the run
+    monkeypatch.setattr(estimator, "compile_seconds", lambda: next(clock))
+    st = g.FlowState(nu=0.3, e=0.8)
+    r = g.estimate(st, samples=1 << 14, sampler="tilted")
+    assert r.compile_seconds == 7.5
+    assert r.seconds == 0.0                  # the real run took < 7.5 s: clipped at 0
+    d = r.to_dict()
+    assert d["compile_seconds"] == 7.5 and "compile" in r.table()
+    monkeypatch.undo()
+    r2 = g.estimate(st, samples=1 << 14, sampler="tilted")
+    assert r2.compile_seconds == 0.0 and r2.seconds > 0
+    assert json.loads(json.dumps(r2.to_dict()))["compile_seconds"] == 0.0
+
+
+def test_progress_callable_and_quiet_bar(capsys):
+    import granmc as g
+    seen = []
+    r = g.estimate(g.FlowState(nu=0.3, e=0.8), samples=20 * (1 << 15) + 3, sampler="tilted",
+                   progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (r.samples, r.samples) and len(seen) >= 2
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    # progress=True with stderr not a terminal (pytest captures it): nothing printed
+    g.estimate(g.FlowState(nu=0.3, e=0.8), samples=1 << 16, sampler="tilted", progress=True)
+    assert capsys.readouterr().err == ""
+
+
+def test_progress_bar_on_a_terminal(monkeypatch):
+    import io
+    import granmc as g
+    from granmc.integrals import estimator
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    err = Tty()
+    monkeypatch.setattr(sys, "stderr", err)
+    monkeypatch.setattr(estimator, "PROGRESS_DELAY", 0.0)
+    g.estimate(g.FlowState(nu=0.3, e=0.8), samples=20 * (1 << 15), sampler="tilted",
+               progress=True)
+    assert "granmc estimate" in err.getvalue() and "sample" in err.getvalue()
+
+
+def test_default_sampler_is_auto():
+    import granmc as g
+    from granmc.integrals.estimator import DEFAULT_SAMPLER
+    from granmc.integrals.planning import choose_sampler
+    assert DEFAULT_SAMPLER == "auto"
+    st = g.FlowState(nu=0.3, e=0.8, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = g.estimate(st, rtol=1e-3)
+    assert r.sampler == choose_sampler("auto", rtol=1e-3).sampler == "rqmc"
+    assert g.estimate(st, samples=1 << 14).sampler == "tilted"
+    assert g.estimate(st, samples=1 << 14, f2="exact").sampler == "plain"
+
+
+def test_tqdm_is_a_core_dependency():
+    try:
+        import tomllib
+    except ModuleNotFoundError:      # pragma: no cover - Python 3.10
+        import tomli as tomllib
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    assert any(d.replace(" ", "").startswith("tqdm") for d in deps)
