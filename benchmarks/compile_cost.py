@@ -54,7 +54,7 @@ import granmc as g
 from granmc.integrals.estimator import estimate
 st_full = g.FlowState(nu=0.3, e=0.8, alpha=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]],
                       grad_T=[0, 0, 0.1])
-kw = {"default": dict(), "rqmc": dict(rtol=1e-3), "plain": dict(sampler="plain", samples=1 << 16),
+kw = {"default": dict(), "rqmc": dict(sampler="rqmc", rtol=1e-3), "plain": dict(sampler="plain", samples=1 << 16),
       "exact": dict(sampler="plain", f2="exact", samples=1 << 16)}[case]
 st = st_full if case != "exact" else g.FlowState(nu=0.3, e=0.8, alpha=1.0,
                                                  grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0]])
@@ -75,15 +75,16 @@ rates = []
 for _ in range(3):
     r = estimate(st, **rkw)
     rates.append(r.samples / r.seconds)
-print(json.dumps(dict(compile=e.compile_seconds, seconds=e.seconds, wall=wall, sampler=e.sampler,
+top = sum(own.values())   # all own times = the outermost compilations' total
+print(json.dumps(dict(compile=getattr(e, "compile_seconds", top), seconds=e.seconds, wall=wall, sampler=e.sampler,
                       rate=statistics.median(rates), own=sorted(own.items(), key=lambda x: -x[1]))))
 '''
 
 
-def run(inline: str, case: str) -> dict:
+def run(inline: str, case: str, root: Path = ROOT) -> dict:
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(ROOT))
-        out = subprocess.run([sys.executable, "-c", CHILD, inline, case], env=env, cwd=ROOT,
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(root))
+        out = subprocess.run([sys.executable, "-c", CHILD, inline, case], env=env, cwd=root,
                              capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -93,15 +94,21 @@ def main(argv=None):
     ap.add_argument("--cases", default="default,rqmc,plain,exact")
     ap.add_argument("--inline", default="keep,off")
     ap.add_argument("--top", type=int, default=5)
+    ap.add_argument("--root", action="append", default=None,
+                    help="checkout(s) to measure (default: this one); give several for an A/B "
+                         "in one run, e.g. --root /path/to/old --root .")
     a = ap.parse_args(argv)
-    print(f"{'case':<8} {'inline':<6} {'sampler':<8} {'compile s':>9} {'sample s':>9} "
+    roots = [Path(r).resolve() for r in (a.root or [ROOT])]
+    print(f"{'checkout':<10} {'case':<8} {'inline':<6} {'sampler':<8} {'compile s':>9} {'sample s':>9} "
           f"{'first call s':>12} {'rate /s (1 thr)':>16}  largest own compile times (s)")
     for case in a.cases.split(","):
         for inl in a.inline.split(","):
-            r = run(inl, case)
-            top = ", ".join(f"{n} {t:.2f}" for n, t in r["own"][:a.top])
-            print(f"{case:<8} {inl:<6} {r['sampler']:<8} {r['compile']:>9.2f} {r['seconds']:>9.2f} "
-                  f"{r['wall']:>12.2f} {r['rate']:>16.3g}  {top}", flush=True)
+            for root in roots:
+                r = run(inl, case, root)
+                top = ", ".join(f"{n} {t:.2f}" for n, t in r["own"][:a.top])
+                print(f"{root.name[:10]:<10} {case:<8} {inl:<6} {r['sampler']:<8} "
+                      f"{r['compile']:>9.2f} {r['seconds']:>9.2f} {r['wall']:>12.2f} "
+                      f"{r['rate']:>16.3g}  {top}", flush=True)
 
 
 if __name__ == "__main__":

@@ -5,8 +5,13 @@ parallelism and fastmath are chosen here and nowhere else (the pattern of
 py-pde's ``backends/numba/utils.py::jit``).
 
 * ``cache=True`` everywhere: the kernels are compiled once per machine.
-* ``parallel=True`` only for the chunk drivers that loop over independent RNG
-  streams with ``prange``; the per-sample kernels stay serial.
+* No ``parallel=True``: the chunks (independent RNG streams) and RQMC blocks
+  run on Python threads (:func:`parallel_for`) calling the serial ``nogil``
+  kernels.  numba's ``prange`` drivers cost a quarter to a third of the first
+  run's compilation (their parfor passes, and LLVM re-optimising the inlined
+  kernel inside the driver) and needed every kernel of a driver compiled
+  together (docs/performance.md, "Compilation and start-up").  ``parallel``
+  is kept as an option of :func:`jit` for code that wants it.
 * ``fastmath`` is off.  Measured once, single-threaded, after warm-up: plain
   kernel 11.0 -> 11.9 M samples/s (+8%), tilted 6.3 -> 6.5 (+3%); and it
   changed results in the last bits (gamma 1.0386470271060433 ->
@@ -25,7 +30,10 @@ py-pde's ``backends/numba/utils.py::jit``).
   first tilted estimate 19.5 -> 21.7 s, the first rqmc one 23.9 -> 32.3 s), so it is
   not used for the RNG (no measurable gain) nor for anything called directly
   inside a ``prange`` (numba's parfor array analysis rejects inlined bodies
-  there).
+  there).  Re-measured for issue 18 with one kernel per sampler and no
+  ``prange`` drivers (docs/performance.md, "Compilation and start-up"):
+  inlining now makes the first compile *shorter*, not longer (fewer functions
+  through numba's pipeline), as well as every run faster, so it stays.
 * ``error_model="numpy"``: a division by zero gives inf/NaN (IEEE) instead of a
   Python ``ZeroDivisionError`` check on every division.  Measured in one
   session: the tilted kernel went from 6.8 to 7.7 M samples/s on 1 thread and
