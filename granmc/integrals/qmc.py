@@ -495,21 +495,6 @@ def _add_point(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, ha
         _count(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
 
 
-@jit(inline=True)
-def _add_point_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, count, has_L, has_T,
-                         x1, x2, h, k, c1p, c2p, v, acc, negs):
-    """:func:`_add_point` for the spherical map alone: the in-kernel-point
-    kernel then holds one inlined copy of the integrand, not two (the 7-dim
-    maps' copy was a third of the rqmc path's first compilation,
-    docs/performance.md "Compilation and start-up")."""
-    rate = _point_value_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, x1, x2, h, k, c1p,
-                                  c2p, v)
-    for c in range(NOUT):
-        acc[c] += v[c]
-    if count:
-        _count(rate, weight_38_kernel(x1, x2, k, Lam, tau, alpha, has_L, has_T), negs)
-
-
 @jit
 def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L,
                      has_T, out):
@@ -567,17 +552,16 @@ def _sobol_block_start(sv, shift, i0, q):
 
 
 @jit
-def _fill_points(sv, shift, i0, n, out):
-    """Points i0..i0+n-1 of the scrambled Sobol' sequence, cell-centred: the
-    points of :func:`_sum_sobol_block`, as an array (tests, and the 7-dim maps)."""
+def _fill_points(sv, shift, n, out):
+    """Points 0..n-1 of the scrambled Sobol' sequence, cell-centred (for tests)."""
     d = sv.shape[0]
     q = np.empty(d, dtype=np.int64)
-    _sobol_block_start(sv, shift, i0, q)
+    _sobol_block_start(sv, shift, 0, q)
     for i in range(n):
         for j in range(d):
             out[i, j] = (q[j] + 0.5) * _SCALE
         if i + 1 < n:
-            c = _ctz(i0 + i + 1)
+            c = _ctz(i + 1)
             for j in range(d):
                 q[j] ^= sv[j, c]
 
@@ -588,8 +572,7 @@ def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, f
     """Sums of the integrand over points i0..i1-1 of one scrambled Sobol'
     sequence (direction numbers sv, shift), generated on the fly, into
     ``out[:NOUT]``; with ``count``, the negative-weight tally into ``out[NOUT:]``
-    (:func:`_add_point`).  Spherical map only (``frame`` is not read):
-    :func:`_sum_sobol_all` sends the 7-dim maps through :func:`_sum_array`."""
+    (:func:`_add_point`)."""
     d = sv.shape[0]
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
@@ -601,8 +584,8 @@ def _sum_sobol_block(sv, shift, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, f
     for i in range(i0, i1):
         for j in range(d):
             u[j] = (q[j] + 0.5) * _SCALE
-        _add_point_spherical(u, e, alpha, Lam, tau, iso, use_L, use_T, count, has_L, has_T,
-                             x1, x2, h, k, c1p, c2p, v, acc, negs)
+        _add_point(u, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T,
+                   x1, x2, h, k, c1p, c2p, v, acc, negs)
         if i + 1 < i1:
             cz = _ctz(i + 1)
             for j in range(d):
@@ -632,18 +615,7 @@ def _sum_sobol_all(sv3, shift2, start, n, e, alpha, Lam, tau, iso, use_L, use_T,
     (scrambling, block) pairs are one task list, cut into 4 contiguous pieces
     per thread (:func:`granmc._numba.parallel_for`), so that small extensions,
     with few blocks per scrambling, still fill every thread.  Every block is
-    summed on its own, so the sums do not depend on the thread count.
-
-    The 7-dim maps ("axis", "duff") get the same points as an array
-    (:func:`_fill_points`) and the same per-block sums from :func:`_sum_array`,
-    so that the in-kernel kernel compiles the spherical map alone."""
-    if frame != FRAMES["spherical"]:
-        for r in range(sums3.shape[0]):
-            pts = np.empty((n - start, sv3.shape[1]))
-            _fill_points(sv3[r], shift2[r], start, n - start, pts)
-            _sum_array(pts, e, alpha, Lam, tau, iso, use_L, use_T, frame, count, has_L, has_T,
-                       sums3[r])
-        return
+    summed on its own, so the sums do not depend on the thread count."""
     ntask = sums3.shape[0] * sums3.shape[1]
     npiece = min(ntask, 4 * get_threads())
     cuts = [ntask * i // npiece for i in range(npiece + 1)]
@@ -765,7 +737,7 @@ def sobol_points(d: int, m: int, seed: int, r: int = 0) -> np.ndarray:
     """The 2**m cell-centred points the kernel uses for scrambling r (tests)."""
     sv, shift = _scrambled_tables(d, seed, r)
     out = np.empty((1 << m, d))
-    _fill_points(sv, shift, 0, 1 << m, out)
+    _fill_points(sv, shift, 1 << m, out)
     return out
 
 
