@@ -5,8 +5,13 @@ parallelism and fastmath are chosen here and nowhere else (the pattern of
 py-pde's ``backends/numba/utils.py::jit``).
 
 * ``cache=True`` everywhere: the kernels are compiled once per machine.
-* ``parallel=True`` only for the chunk drivers that loop over independent RNG
-  streams with ``prange``; the per-sample kernels stay serial.
+* No ``parallel=True``: the chunks (independent RNG streams) and RQMC blocks
+  run on Python threads (:func:`parallel_for`) calling the serial ``nogil``
+  kernels.  numba's ``prange`` drivers cost a quarter to a third of the first
+  run's compilation (their parfor passes, and LLVM re-optimising the inlined
+  kernel inside the driver) and needed every kernel of a driver compiled
+  together (docs/performance.md, "Compilation and start-up").  ``parallel``
+  is kept as an option of :func:`jit` for code that wants it.
 * ``fastmath`` is off.  Measured once, single-threaded, after warm-up: plain
   kernel 11.0 -> 11.9 M samples/s (+8%), tilted 6.3 -> 6.5 (+3%); and it
   changed results in the last bits (gamma 1.0386470271060433 ->
@@ -25,7 +30,10 @@ py-pde's ``backends/numba/utils.py::jit``).
   first tilted estimate 19.5 -> 21.7 s, the first rqmc one 23.9 -> 32.3 s), so it is
   not used for the RNG (no measurable gain) nor for anything called directly
   inside a ``prange`` (numba's parfor array analysis rejects inlined bodies
-  there).
+  there).  Re-measured for issue 18 with one kernel per sampler and no
+  ``prange`` drivers (docs/performance.md, "Compilation and start-up"):
+  inlining now makes the first compile *shorter*, not longer (fewer functions
+  through numba's pipeline), as well as every run faster, so it stays.
 * ``error_model="numpy"``: a division by zero gives inf/NaN (IEEE) instead of a
   Python ``ZeroDivisionError`` check on every division.  Measured in one
   session: the tilted kernel went from 6.8 to 7.7 M samples/s on 1 thread and
@@ -35,11 +43,17 @@ py-pde's ``backends/numba/utils.py::jit``).
 """
 from __future__ import annotations
 
+import threading
+import time
+from typing import Callable
+
 import numba
+from numba.core import event as _event
 
 from .errors import InputError
 
-__all__ = ["jit", "prange", "set_threads", "get_threads"]
+__all__ = ["jit", "prange", "set_threads", "get_threads", "parallel_for", "compile_seconds",
+           "set_compile_callback", "COMPILE_NOTICE"]
 
 prange = numba.prange
 
@@ -54,6 +68,39 @@ def jit(func=None, *, parallel: bool = False, inline: bool = False):
     return numba.njit(**opts)(func)
 
 
+_POOLS: dict = {}
+
+
+def parallel_for(fn: Callable[[int], None], n: int, threads: int | None = None) -> None:
+    """Run ``fn(0) .. fn(n-1)`` on ``threads`` threads (default :func:`get_threads`).
+
+    The kernels are ``nogil``, so Python threads run them in parallel; each task
+    writes its own rows, so the results do not depend on the thread count or
+    order.  This replaces numba's ``parallel=True``/``prange`` drivers, whose
+    parfor compilation cost a quarter of the first run (docs/performance.md,
+    "Compilation"), and needs no numba threading layer at load.  On an exception
+    (Ctrl-C in the waiting main thread included) the tasks not yet started are
+    cancelled and the exception propagates.
+    """
+    threads = get_threads() if threads is None else int(threads)
+    if threads <= 1 or n <= 1:
+        for i in range(n):
+            fn(i)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+    pool = _POOLS.get(threads)
+    if pool is None:
+        pool = _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="granmc")
+    futures = [pool.submit(fn, i) for i in range(n)]
+    try:
+        for f in futures:
+            f.result()
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        raise
+
+
 def get_threads() -> int:
     return int(numba.get_num_threads())
 
@@ -66,4 +113,66 @@ def set_threads(n: int | None) -> int:
             raise InputError(
                 f"threads must be in [1, {numba.config.NUMBA_NUM_THREADS}], got {n}")
         numba.set_num_threads(int(n))
+    return prev
+
+
+# ---------------------------------------------------------------- compilation
+# numba broadcasts a "numba:compile" event around every compilation that is not
+# served from its cache (numba.core.dispatcher: the event is raised after the
+# cache lookup fails), nested for the callees a kernel compiles.  One listener,
+# registered at import, times the outermost ones: ``compile_seconds()`` is the
+# process's total, and the estimator reports the part spent inside a call as
+# ``Estimate.compile_seconds`` (issue 18: compilation reported apart).
+
+COMPILE_NOTICE = "granmc: compiling kernels, first run only"
+
+
+class _CompileListener(_event.Listener):
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.depth = 0
+        self.t0 = 0.0
+        self.total = 0.0
+        self.callback: Callable[[str], None] | None = None
+
+    def on_start(self, event):
+        with self.lock:
+            self.depth += 1
+            outer = self.depth == 1
+            if outer:
+                self.t0 = time.perf_counter()
+        if outer and self.callback is not None:
+            disp = (event.data or {}).get("dispatcher")
+            self.callback(getattr(getattr(disp, "py_func", None), "__qualname__", "?"))
+
+    def on_end(self, event):
+        with self.lock:
+            self.depth -= 1
+            if self.depth == 0:
+                self.total += time.perf_counter() - self.t0
+
+    def seconds(self) -> float:
+        with self.lock:
+            running = time.perf_counter() - self.t0 if self.depth > 0 else 0.0
+            return self.total + running
+
+
+_COMPILE = _CompileListener()
+_event.register("numba:compile", _COMPILE)
+
+
+def compile_seconds() -> float:
+    """Seconds this process has spent compiling numba kernels so far (cache
+    loads excluded: they are not compilations).  Differences of it time the
+    compilation inside a call."""
+    return _COMPILE.seconds()
+
+
+def set_compile_callback(callback: Callable[[str], None] | None):
+    """Call ``callback(name)`` when numba starts an (outermost) compilation, with
+    the name of the function compiled; ``None`` switches it off.  Process-wide;
+    returns the previous callback.  The command line sets one that prints
+    :data:`COMPILE_NOTICE` on stderr once; the library itself never prints."""
+    prev = _COMPILE.callback
+    _COMPILE.callback = callback
     return prev
