@@ -456,7 +456,7 @@ def _own(ws):
 # ----------------------------------------------------------------- not converged
 def test_rtol_not_reached_warns_and_records():
     with pytest.warns(ConvergenceWarning, match="not-converged"):
-        r = g.estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3)
+        r = g.estimate(state("mixed"), rtol=1e-5, max_samples=200_000, seed=3, sampler="tilted")
     assert not r.converged and r.stop_reason == "max_samples"
     (rec,) = [w for w in r.warnings if w.code == "not-converged"]
     assert rec.value == r.rel_stderr and rec.limit == 1e-5
