@@ -112,6 +112,7 @@ def test_select_and_explicit_start():
     assert [b.S_over_N for b in m.branches] == pytest.approx([-b.S_over_N for b in r.branches])
 
 
+@pytest.mark.slow
 def test_no_stable_state_raises():
     """e = 1 with prescribed wall fluxes in a closed cell: the shear work grows with T
     (mu ~ T^1/2 at fixed nu), the loss through the walls does not -- unstable."""

@@ -22,6 +22,7 @@ def closure():
     return make_closure("lun", e=0.9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("w", WALLS, ids=repr)
 def test_table_error_against_quadrature(w):
     """The stated error holds at points the build did not use (random s_hat)."""
@@ -111,6 +112,7 @@ def test_slip_reversal_flips_the_shear_only(closure):
         assert w.response(0.3, 1.5, 0.0, closure).shear_stress == 0.0
 
 
+@pytest.mark.slow
 def test_response_against_mc(closure):
     """The whole chain once against the collision Monte Carlo."""
     w = WALLS[2]

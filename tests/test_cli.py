@@ -94,6 +94,7 @@ def test_bad_input_one_line_exit_2(args, fragment, capsys):
     assert fragment in lines[0], lines[0]
 
 
+@pytest.mark.slow
 def test_bad_input_subprocess_has_no_traceback():
     rc, out, err = run("--nu", "1.5", "--json")
     assert rc == 2 and out == ""

@@ -44,6 +44,7 @@ def test_value_is_mean_and_se_is_sd_over_sqrt_r(rep):
     assert d["replicas"] == R and d["se_dof"] == R - 1 and len(d["replica_means"]["T"]) == R
 
 
+@pytest.mark.slow
 def test_replicas_are_spawned_independent_streams(rep):
     seeds = DemShear(nu=0.3, e=0.9, seed=SEED, replicas=R).replica_seeds()
     assert [s.spawn_key for s in seeds] == [(r,) for r in range(R)]

@@ -84,6 +84,7 @@ def test_block_compiles(rel, line, marks, code):
     compile(code, f"{rel}:{line}", "exec")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rel, line, marks, code", BLOCKS)
 def test_block_runs(rel, line, marks, code, tmp_path, monkeypatch):
     if "lammps" in marks:

@@ -12,6 +12,7 @@ from granmc.theory.closed_forms import kappa
 from granmc.integrals.estimator import estimate
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("nu, e, alpha, T, G", [(0.3, 0.9, 1.0, 1.0, 0.1), (0.5, 0.6, 2.5, 0.3, 0.05)])
 def test_eq50_shear_stress_factor_is_one_fifth(nu, e, alpha, T, G):
     """(46): P_xz = -(1/5) kappa (2+alpha) u', so S = -P_xz = (1/5) kappa (2+alpha) u';

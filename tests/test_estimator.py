@@ -57,6 +57,7 @@ def test_mc_matches_closed_forms(case_name, sampler):
     assert r.stop_reason == "samples" and r.converged
 
 
+@pytest.mark.slow
 def test_tight_mixed_case_all_components():
     """A stringent check: 2e7 samples, SE ~ 1e-4 relative, on the full mixed case."""
     r = estimate(state("mixed"), samples=20_000_000, seed=99)
@@ -65,6 +66,7 @@ def test_tight_mixed_case_all_components():
     assert np.max(np.where(se > 0, se / np.abs(cf + 1e-300), 0)) < 2e-3
 
 
+@pytest.mark.slow
 def test_wrong_closed_form_is_detected():
     """The test has power: a 2% error in the shear viscosity would be caught."""
     st = state("shear")
@@ -148,6 +150,7 @@ def test_result_carries_everything():
         assert key in d
 
 
+@pytest.mark.slow
 def test_symmetrization_equals_explicit_group_average():
     """The closed-form reflection average of the symmetric sampler equals the
     explicit average over the 16 group elements (8 reflections x exchange)."""

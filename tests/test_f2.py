@@ -78,6 +78,7 @@ def _mixed_direction(s):
                        grad_T=s * np.array([0.5, 0.0, -1.0]), grad_nu=s * np.array([0.2, 0.1, 0.3]))
 
 
+@pytest.mark.slow
 def test_exact_tends_to_linear_quadratically():
     """(37) - (38) = O(grad^2): halving every gradient divides the difference by
     4 + O(grad) (measured ratios 4.01-4.07 at 0.01 -> 0.005, except P_xy whose
@@ -163,6 +164,7 @@ def test_negative_weight_fraction_and_warning_exact():
     assert r.negative_weight_fraction == 0.0
 
 
+@pytest.mark.slow
 def test_large_shear_exact_mc_matches_quadrature_beyond_positivity():
     """Even where (37) has negative weight (G = 5) the MC still estimates the same
     integral as the quadrature."""
@@ -219,6 +221,7 @@ def test_exact_rejects_other_samplers(sampler):
         estimate(g.FlowState(**EXACT_CASES["mixed"]), samples=1000, f2="exact", sampler=sampler)
 
 
+@pytest.mark.slow
 def test_pure_temperature_gradient_exact_equals_linear():
     """Finding: with grad T alone (37) equals (38) exactly (to rounding) for every
     allowed sigma|grad T|/T < 2: the relative velocity has variance T1 + T2 = 2T
@@ -229,6 +232,7 @@ def test_pure_temperature_gradient_exact_equals_linear():
                                    rtol=1e-11, atol=1e-13)
 
 
+@pytest.mark.slow
 def test_exact_rtol_converges_for_pure_shear():
     """q (and P_xy, P_yz) of (37) vanish by symmetry in pure shear, so an rtol run
     must not wait for them (structural_nonzero)."""

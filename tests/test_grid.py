@@ -113,6 +113,7 @@ def _old_file(tmp_path, spec_e="0.7:0.95:6", drop=3):
     return out, old
 
 
+@pytest.mark.slow
 def test_old_unrounded_file_resumes(tmp_path, capsys):
     out, old = _old_file(tmp_path)
     before = read_rows(str(out))[1]
@@ -136,6 +137,7 @@ def test_old_file_of_another_sweep_still_refused(tmp_path, capsys):
     assert rc == 2 and "different sweep" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_old_unrounded_parquet_file_is_recognised(tmp_path):
     pytest.importorskip("pyarrow")
     from granmc.cli.sweep import build_sweep

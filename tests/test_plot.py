@@ -105,6 +105,7 @@ def _keep_figure(monkeypatch):
     return saved
 
 
+@pytest.mark.slow
 def test_sweep_title_names_fixed_inputs_and_z_panel(state_csv, tmp_path, monkeypatch):
     from granmc.sweeps import plotting
     saved = _keep_figure(monkeypatch)
@@ -135,6 +136,7 @@ def test_z_scores():
     assert z[0] == 2.0 and all(math.isnan(t) for t in z[1:])
 
 
+@pytest.mark.slow
 def test_couette_plot_counts_points_without_solution(tmp_path, capsys, monkeypatch):
     out = tmp_path / "c.csv"
     assert main(["sweep", "--base", "couette", "--e", "0.7:1:4", "--alpha", "0,1", "--L", "20",
@@ -243,6 +245,7 @@ def test_profile_labels_units_title_and_packing(tmp_path, monkeypatch):
     assert any("denser than random close packing" in t for t in legend)
 
 
+@pytest.mark.slow
 def test_profile_gravity_marks_g0_nu_max(tmp_path, monkeypatch):
     from granmc.flow.closures import ClosedFormClosure
     from granmc.flow.shear import solve_couette, solve_couette_gravity
@@ -260,6 +263,7 @@ def test_profile_gravity_marks_g0_nu_max(tmp_path, monkeypatch):
     assert not any("packing" in t.get_text() for t in fig.legends[0].get_texts())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("nu_max, want", [(0.64, "random close packing ν = 0.64 = ν_max of g0 lun-savage"),
                                           (0.63, "g0 lun-savage diverges: ν_max = 0.63")])
 def test_profile_marks_lun_savage_nu_max(tmp_path, monkeypatch, nu_max, want):

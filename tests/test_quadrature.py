@@ -244,6 +244,7 @@ def test_validation_errors():
     reference(st.replace(grad_T=[0.0, 80.0, 0.0], grad_nu=[5.0, 0, 0]))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("T", [1e-200, 1e200])
 def test_reference_quadrature_extreme_temperature(T):
     st = g.FlowState(nu=0.3, e=0.8, T=T)

@@ -87,6 +87,7 @@ def test_homogeneous_62_63_table():
     assert rows[0][2] == pytest.approx(0.338514, rel=1e-5)   # e = 0.9, alpha = 1
 
 
+@pytest.mark.slow
 def test_second_order_grid_convergence():
     Q = 0.02
     errs = []

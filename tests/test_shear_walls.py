@@ -101,6 +101,7 @@ def _start_of(r):
     return r.z, r.T * bump, 0.9 * r.u, 0.9 * r.S, 1.1 * r.N
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["closed", "lun"])
 @pytest.mark.parametrize("load", [dict(N=0.05), dict(nu_mean=0.3)])
 @pytest.mark.parametrize("walls", ["symmetric", "asymmetric", "mixed"])
