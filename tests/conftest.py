@@ -57,7 +57,7 @@ def prop_settings(max_examples: int):
 def _warm_numba():
     """Compile (or load from numba's cache) every kernel family the suite uses,
     once, with tiny runs: the samplers of the estimator (each sampler, both f2
-    models, every linear-response term), rqmc, the RNG, the collision rule and,
+    models, every linear-response term), rqmc (both point paths), the RNG, the collision rule and,
     where present, the bumpy-wall integrals and table kernels.  Without it the
     compilation/cache load (~95 s uncached, several s cached) is charged to
     whichever test first touches a kernel (issue 15, item 5)."""
@@ -75,6 +75,9 @@ def _warm_numba():
                 n = 16 * 2 ** 6 if sampler == "rqmc" else 4096
                 estimator.estimate(st, samples=n, seed=0, sampler=sampler, threads=1)
             estimator.estimate(st, samples=4096, seed=0, f2="exact", threads=1)
+        from granmc.integrals import qmc              # the scipy-points path of the RQMC tests
+        from granmc.theory.f2 import pair_model
+        qmc.rqmc_integrals(pair_model(state("shear")), m=4, n_scramble=2, seed=0, in_kernel_points=False)
         rng.normal_array(1, 16)
         rng.uniform_array(1, 16) if hasattr(rng, "uniform_array") else None
         try:
