@@ -99,7 +99,11 @@ def _warm_numba():
 
 
 @pytest.fixture(scope="session", autouse=True)
-def numba_warm_up():
-    """Session-scoped: the kernels are compiled/loaded before the first test."""
-    _warm_numba()
+def numba_warm_up(request):
+    """Session-scoped: the kernels are compiled/loaded before the first test of
+    a tier run.  A run of a few tests (fewer than 100 selected, e.g. one file or
+    ``-k``) skips it: there it would cost ~10 s of cache loads for kernels the
+    run may not use, and those tests load what they need themselves."""
+    if len(request.session.items) >= 100:
+        _warm_numba()
     yield
