@@ -43,6 +43,7 @@ py-pde's ``backends/numba/utils.py::jit``).
 """
 from __future__ import annotations
 
+from . import hooks as _hooks
 import threading
 import time
 from typing import Callable
@@ -124,7 +125,7 @@ def set_threads(n: int | None) -> int:
 # process's total, and the estimator reports the part spent inside a call as
 # ``Estimate.compile_seconds`` (issue 18: compilation reported apart).
 
-COMPILE_NOTICE = "granmc: compiling kernels, first run only"
+COMPILE_NOTICE = _hooks.COMPILE_NOTICE
 
 
 class _CompileListener(_event.Listener):
@@ -133,7 +134,6 @@ class _CompileListener(_event.Listener):
         self.depth = 0
         self.t0 = 0.0
         self.total = 0.0
-        self.callback: Callable[[str], None] | None = None
 
     def on_start(self, event):
         with self.lock:
@@ -141,9 +141,10 @@ class _CompileListener(_event.Listener):
             outer = self.depth == 1
             if outer:
                 self.t0 = time.perf_counter()
-        if outer and self.callback is not None:
+        cb = _hooks.compile_callback
+        if outer and cb is not None:
             disp = (event.data or {}).get("dispatcher")
-            self.callback(getattr(getattr(disp, "py_func", None), "__qualname__", "?"))
+            cb(getattr(getattr(disp, "py_func", None), "__qualname__", "?"))
 
     def on_end(self, event):
         with self.lock:
@@ -173,6 +174,6 @@ def set_compile_callback(callback: Callable[[str], None] | None):
     the name of the function compiled; ``None`` switches it off.  Process-wide;
     returns the previous callback.  The command line sets one that prints
     :data:`COMPILE_NOTICE` on stderr once; the library itself never prints."""
-    prev = _COMPILE.callback
-    _COMPILE.callback = callback
+    prev = _hooks.compile_callback
+    _hooks.compile_callback = callback
     return prev

@@ -174,6 +174,6 @@ def test_help_and_usage_errors_import_nothing_heavy():
             "for argv in (['--help'], ['estimate', '--help'], ['shear', '--help'], ['estimate', '--sheer', '1']):\n"
             "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
             "bad = [m for m in ('numpy', 'numba', 'scipy', 'matplotlib') if m in sys.modules]\n"
-            "print(','.join(bad))\n")
+            "print('HEAVY:' + ','.join(bad))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert out.stdout.strip().splitlines()[-1] == "", out.stdout + out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "HEAVY:", out.stderr

@@ -57,6 +57,19 @@ def _quiet_pipe() -> int:
     return EXIT_OK
 
 
+def _compile_notice_on() -> None:
+    """One stderr line the first time numba compiles in this process (the
+    library itself never prints; granmc._numba.set_compile_callback)."""
+    from .. import hooks
+    said = []
+
+    def notice(name):
+        if not said:
+            said.append(name)
+            print(hooks.COMPILE_NOTICE, file=sys.stderr, flush=True)
+    hooks.compile_callback = notice
+
+
 def _not_converged(exc, args) -> int:
     if getattr(args, "json", False):       # the one not-converged JSON of every command
         d = {"converged": False, "reason": exc.reason, "error": str(exc), "warnings": []}
@@ -96,6 +109,7 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return EXIT_USAGE
+        _compile_notice_on()
         rc = int(args.func(args) or 0)
         sys.stdout.flush()
         return rc

@@ -22,4 +22,5 @@ def register(sub) -> None:
 
 def run(a) -> int:
     from ..integrals.problem import StateProblem
-    return emit(problem_from_args(a, StateProblem).run(), a)
+    # progress on stderr, only on a terminal and only for a run of more than a few seconds
+    return emit(problem_from_args(a, StateProblem).run(progress=True), a)

@@ -31,4 +31,6 @@ def run(a) -> int:
                                           "`granmc run` on this file gives the same result"))
         return 0
     a.scene_dict = sc          # for the not-converged JSON
-    return emit(problem(sc).run(), a, record=True)
+    pr = problem(sc)
+    run = pr.run(progress=True) if sc["kind"] == "state" else pr.run()   # progress: terminals only
+    return emit(run, a, record=True)

@@ -624,7 +624,10 @@ class MCClosure(ScalingClosure):
         rest = FlowState(nu=nu, e=e, alpha=alpha, T=T, g0=g0_model)
         shear = FlowState.simple_shear(nu, e, alpha=alpha, T=T, G=shear_rate, g0=g0_model)
         cond = FlowState(nu=nu, e=e, alpha=alpha, T=T, grad_T=[0.0, 0.0, grad_T], g0=g0_model)
-        runs = [estimate(st, seed=sd, **kw) for st, sd in zip((rest, rest, shear, cond), seeds)]
+        # tilted MC: the perturbation factors assume normal (not t-distributed) SEs, and
+        # the numbers stay those of 0.2.0.dev0 (the estimator's own default is auto)
+        runs = [estimate(st, seed=sd, sampler="tilted", **kw)
+                for st, sd in zip((rest, rest, shear, cond), seeds)]
         rp, rg, rm, rk = runs
         F = RHO_P * g0_model.nu2g0(rest.nu)
         sT = math.sqrt(rest.T)
