@@ -130,7 +130,7 @@ def test_every_flag_arrives_in_inputs(capsys):
     assert d["inputs"] == {"nu": 0.35, "e": 0.7, "alpha": 1.5, "T": 2.0,
                            "grad_u": [[0.02, -0.05, 0.3], [0.01, 0.04, 0.0], [-0.1, 0.02, -0.03]],
                            "grad_T": [0.05, -0.02, 0.1], "grad_nu": [0.01, 0.02, -0.03],
-                           "sigma": 1.1, "m": 0.9, "g0": "lun-savage", "nu_max": 0.6}
+                           "sigma": 1.1, "mass": 0.9, "g0": "lun-savage", "nu_max": 0.6}
     assert d["f2"] == "exact" and d["seed"] == 11 and d["samples"] == 20_000
     assert d["sampler"] == "plain" and d["warnings"] == []
 

@@ -117,7 +117,7 @@ def test_cli_every_state_flag_arrives_in_inputs():
                     "--grad-T", "0.041,-0.042,0.043", "--sigma", "1.3", "--mass", "0.7",
                     "--samples", "3e4", "--seed", "13", "--sampler", "importance", "--json"])
     i = d["inputs"]
-    assert (i["nu"], i["e"], i["alpha"], i["T"], i["sigma"], i["m"]) == (0.37, 0.61, 1.7, 2.3, 1.3, 0.7)
+    assert (i["nu"], i["e"], i["alpha"], i["T"], i["sigma"], i["mass"]) == (0.37, 0.61, 1.7, 2.3, 1.3, 0.7)
     assert i["grad_u"] == [[0.011, 0.012, 0.013], [0.021, 0.022, 0.023], [0.031, 0.032, 0.033]]
     assert i["grad_T"] == [0.041, -0.042, 0.043]
     assert i["grad_nu"] == [0.0, 0.0, 0.0]

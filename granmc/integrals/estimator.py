@@ -197,7 +197,10 @@ class Estimate(Result):
 
     @property
     def inputs(self) -> dict:
-        return self.state.as_dict()
+        """The state's inputs, named as the flags and scene keys (``mass``, not ``m``)."""
+        d = self.state.as_dict()
+        d["mass"] = d.pop("m")
+        return d
 
     def components(self) -> dict:
         v, se, _ = self.flat()
@@ -215,6 +218,9 @@ class Estimate(Result):
         z = normal_equivalent_z(_zscores(v, se, cf), self.z_dof)
         lines = [f"{'component':<10} {'MC estimate':>14} {'+- SE':>11} {'closed form':>14} {'z':>7}"]
         for name, a, b, c, zz in zip(OUTPUT_NAMES, v, se, cf, z):
+            if np.isnan(a) and np.isnan(b):       # an output the run was not asked for
+                lines.append(f"{name:<10} {'not requested':>26} {c:>14.7g} {'':>7}")
+                continue
             lines.append(f"{name:<10} {a:>14.7g} {b:>11.3g} {c:>14.7g} {zz:>7.2f}")
         lines.append(f"samples {self.samples}  sampler {self.sampler}  f2 {self.f2}  seed {self.seed}  "
                      f"seconds {self.seconds:.3f}"
@@ -314,11 +320,20 @@ class _RQMCAccumulator:
     def n(self) -> int:
         return self._run.points
 
-    def run(self, nsamples: int) -> None:
-        from .qmc import M_MAX, M_MIN
+    def _m_after(self, nsamples: int) -> int:
+        from .qmc import M_MIN
         ns = self._run.n_scramble
         want = max(self.n + nsamples, ns << M_MIN)
-        m = max(M_MIN, math.ceil(math.log2(want / ns)))
+        return max(M_MIN, math.ceil(math.log2(want / ns)))
+
+    def points_after(self, nsamples: int) -> int:
+        """The point count after :meth:`run` (``nsamples``): 16 x 2^m."""
+        return self._run.n_scramble << self._m_after(nsamples)
+
+    def run(self, nsamples: int) -> None:
+        from .qmc import M_MAX
+        ns = self._run.n_scramble
+        m = self._m_after(nsamples)
         if m > M_MAX:
             raise InputError(f"rqmc: more than {ns} x 2^{M_MAX} points requested")
         self._run.extend(m, tick=self.tick)
@@ -696,4 +711,7 @@ def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0, bar=No
         else:
             rate = n / max(elapsed, 1e-9)
             nxt = int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))
-        _allocate_and_run(accs, min(nxt, max_samples - n), True)
+        step = min(nxt, max_samples - n)
+        if any(a.points_after(step) > max_samples for a in accs if hasattr(a, "points_after")):
+            return "max_samples"        # rqmc's next 2^m would pass the cap: honour the cap
+        _allocate_and_run(accs, step, True)
