@@ -5,15 +5,17 @@ Reduced units m = sigma = 1 unless given; see :mod:`granmc.theory.state`.
 
 Layers (each imports only the ones before it):
 
-* base: :mod:`granmc.errors`, :mod:`granmc.results`, :mod:`granmc._numba`;
+* base: :mod:`granmc.errors`, :mod:`granmc.results`, :mod:`granmc._numba`,
+  :mod:`granmc.names`, the input specification :mod:`granmc.spec` and the typed
+  problems :mod:`granmc.problem`;
 * :mod:`granmc.theory`: :class:`FlowState` -> g0 -> collision rule -> f2 ->
   closed forms (40)-(42);
 * :mod:`granmc.integrals`: rng -> samplers / RQMC -> :func:`estimate`, and the
   quadrature :func:`reference`;
-* :mod:`granmc.flow`: closure objects -> the shear solver;
-* :mod:`granmc.dem` (flow, theory and base only);
-* :mod:`granmc.scenes`: scene files, and the ``estimate``/``shear`` options
-  (:mod:`granmc.scenes.commands`);
+* :mod:`granmc.flow`: closure objects, wall models -> the shear solvers, their
+  steady states and stability;
+* :mod:`granmc.dem`: LAMMPS cross-checks (homogeneous shear, the shear cell);
+* :mod:`granmc.scenes`: scene files (each kind is a problem's spec);
 * :mod:`granmc.sweeps`: parameter sweeps;
 * :mod:`granmc.cli`: the command line.
 
@@ -41,6 +43,13 @@ _LAZY = {
     **dict.fromkeys(("CLOSURE_NAMES", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure",
                      "MCClosure", "make_closure"), ".flow.closures"),
     **dict.fromkeys(("ShearResult", "solve_couette", "solve_couette_gravity"), ".flow.shear"),
+    **dict.fromkeys(("Input", "Spec"), ".spec"),
+    "Run": ".results",
+    "StateProblem": ".integrals.problem",
+    **dict.fromkeys(("ShearProblem", "CoefficientsProblem"), ".flow.problem"),
+    "make_wall": ".flow.walls",
+    "solve_couette_walls": ".flow.couette_walls",
+    "find_steady_states": ".flow.branches",
 }
 
 if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
@@ -56,6 +65,13 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .flow.closures import (CLOSURE_NAMES, ClosedFormClosure, LunClosure,
                                 LunCollisionalClosure, MCClosure, make_closure)
     from .flow.shear import ShearResult, solve_couette, solve_couette_gravity
+    from .spec import Input, Spec
+    from .results import Run
+    from .integrals.problem import StateProblem
+    from .flow.problem import ShearProblem, CoefficientsProblem
+    from .flow.walls import make_wall
+    from .flow.couette_walls import solve_couette_walls
+    from .flow.branches import find_steady_states
 
 
 def __getattr__(name: str):
@@ -78,4 +94,6 @@ __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", 
            "make_closure", "CLOSURE_NAMES",
            "ShearResult", "solve_couette", "solve_couette_gravity", "ConvergenceError",
            "InputError", "GranmcWarning", "ConvergenceWarning", "NegativeWeightWarning",
-           "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES", "__version__"]
+           "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES",
+           "Input", "Spec", "Run", "StateProblem", "ShearProblem", "CoefficientsProblem",
+           "make_wall", "solve_couette_walls", "find_steady_states", "__version__"]
