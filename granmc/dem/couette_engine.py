@@ -290,7 +290,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     below which a flow centre counts as in the wall layer.
     """
     from ._lammps import new_lammps
-    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+    from .engine import read_overlaps
 
     L, Lx, Ly, U, z_central, wall_layer = (float(a) for a in (L, Lx, Ly, U, z_central, wall_layer))
     rng = np.random.default_rng(seed)
@@ -367,13 +368,7 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
             wt[b] = vec("awt", len(_WALL_VALUES))
             fb[b] = vec("afb", 3)
             ft[b] = vec("aft", 3)
-            nloc = lmp.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS) or 0
-            ncon[b] = nloc
-            if nloc > 0:
-                ov_max[b] = 1.0 - lmp.extract_compute("dmin", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-                ov_mean[b] = 1.0 - lmp.extract_compute("dave", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-            else:
-                ov_max[b] = ov_mean[b] = 0.0
+            ncon[b], ov_max[b], ov_mean[b] = read_overlaps(lmp)
             if progress is not None:
                 progress((b + 1) * block_steps / steps_per_strain, strain)
         counted_end = _count(lmp, "flow")

@@ -75,6 +75,17 @@ def _contact_cmds(contact: SpringDashpot):
     ]
 
 
+def read_overlaps(lmp) -> tuple[int, float, float]:
+    """(touching pairs, largest overlap, mean overlap) of the current step, in
+    sigma, from the computes ``pl`` (pair/local) and ``dmin``/``dave``."""
+    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR
+    nloc = lmp.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS) or 0
+    if nloc == 0:
+        return 0, 0.0, 0.0
+    return (nloc, 1.0 - lmp.extract_compute("dmin", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR),
+            1.0 - lmp.extract_compute("dave", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR))
+
+
 def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, shear_rate: float,
                      strain: float, dt_fraction: float, T0: float, seed: int,
                      block_strain: float = 0.05, progress=None) -> dict:
@@ -132,7 +143,7 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
             "thermo_modify temp tdef lost error",
             "run 0 post no",
         ])
-        from lammps import LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR, LMP_TYPE_VECTOR, LMP_SIZE_ROWS
+        from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
         P_kin = np.empty((n_blocks, 6))
         P_col = np.empty((n_blocks, 6))
         ov_max = np.empty(n_blocks)
@@ -147,13 +158,7 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
             vals = [lmp.extract_fix("avg", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i) for i in range(12)]
             P_col[b] = vals[:6]
             P_kin[b] = np.asarray(vals[6:12]) / V
-            nloc = lmp.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS) or 0
-            ncon[b] = nloc
-            if nloc > 0:
-                ov_max[b] = 1.0 - lmp.extract_compute("dmin", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-                ov_mean[b] = 1.0 - lmp.extract_compute("dave", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)
-            else:
-                ov_max[b] = ov_mean[b] = 0.0
+            ncon[b], ov_max[b], ov_mean[b] = read_overlaps(lmp)
             # mean velocity profile: least-squares slope of v_x on z (positions unwrapped to the box)
             xs = lmp.numpy.extract_atom("x")[:n_particles]
             vs = lmp.numpy.extract_atom("v")[:n_particles]
