@@ -7,7 +7,8 @@ that first call, and the kernels with the largest *own* compile time (numba's
 "numba:compile" events, nested: a kernel's own time excludes the callees it
 compiled).  Then the run-time rate after warm-up (samples or points per second,
 1 thread, median of 3), for the trade of ``jit(inline=True)``: compile once per
-machine against the speed of every later run.
+machine against the speed of every later run; and at 2 threads (the Python
+thread driver against numba's prange, in an A/B across checkouts).
 
 Cases: ``default`` = the README's command with the fixed default sample count
 (tilted, 2^22 samples, shear + grad T); ``rqmc`` = ``rtol=1e-3`` (rqmc);
@@ -75,9 +76,14 @@ rates = []
 for _ in range(3):
     r = estimate(st, **rkw)
     rates.append(r.samples / r.seconds)
+rates2 = []
+numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+for _ in range(3):
+    r = estimate(st, **rkw)
+    rates2.append(r.samples / r.seconds)
 top = sum(own.values())   # all own times = the outermost compilations' total
 print(json.dumps(dict(compile=getattr(e, "compile_seconds", top), seconds=e.seconds, wall=wall, sampler=e.sampler,
-                      rate=statistics.median(rates), own=sorted(own.items(), key=lambda x: -x[1]))))
+                      rate=statistics.median(rates), rate2=statistics.median(rates2), own=sorted(own.items(), key=lambda x: -x[1]))))
 '''
 
 
@@ -100,7 +106,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     roots = [Path(r).resolve() for r in (a.root or [ROOT])]
     print(f"{'checkout':<10} {'case':<8} {'inline':<6} {'sampler':<8} {'compile s':>9} {'sample s':>9} "
-          f"{'first call s':>12} {'rate /s (1 thr)':>16}  largest own compile times (s)")
+          f"{'first call s':>12} {'rate /s (1 thr)':>16} {'(2 thr)':>9}  largest own compile times (s)")
     for case in a.cases.split(","):
         for inl in a.inline.split(","):
             for root in roots:
@@ -108,7 +114,7 @@ def main(argv=None):
                 top = ", ".join(f"{n} {t:.2f}" for n, t in r["own"][:a.top])
                 print(f"{root.name[:10]:<10} {case:<8} {inl:<6} {r['sampler']:<8} "
                       f"{r['compile']:>9.2f} {r['seconds']:>9.2f} {r['wall']:>12.2f} "
-                      f"{r['rate']:>16.3g}  {top}", flush=True)
+                      f"{r['rate']:>16.3g} {r['rate2']:>9.3g}  {top}", flush=True)
 
 
 if __name__ == "__main__":
