@@ -12,6 +12,7 @@ the process to the end: ~2 minutes for 10^9 tilted samples on 2 cores.
 from __future__ import annotations
 
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -54,7 +55,11 @@ def _interrupt(cmd, wait_for_line: bool, after: float = 3.0):
                          text=True)
     try:
         if wait_for_line:
-            line = p.stdout.readline()          # the first progress tick: sampling has begun
+            # the first progress tick: sampling has begun, and a kernel call has
+            # returned to Python (a run that never returns never ticks)
+            ready, _, _ = select.select([p.stdout], [], [], 120)
+            assert ready, "no progress tick within 120 s: the run does not return to Python"
+            line = p.stdout.readline()
             assert line.strip() == "sampling", (line, p.stderr.read())
         time.sleep(after)
         assert p.poll() is None, "finished before the interrupt: the run is not large enough"
