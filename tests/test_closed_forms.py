@@ -80,6 +80,7 @@ def test_nu_inverse_keeps_converged_points():
 
 
 # ------------------------------------------------------------ bulk viscosity (issue 7, section 5)
+@pytest.mark.slow
 def test_bulk_and_volume_viscosity_from_the_integrals():
     """tr(P)/3 = p - zeta tr D with zeta = kappa (2+alpha)/3, the usual bulk
     viscosity; (42)'s coefficient of (tr D) I is lambda = kappa (2+alpha)/5
@@ -108,3 +109,9 @@ def test_bulk_and_volume_viscosity_from_the_integrals():
     se = np.mean(np.diag(r.P_stderr)) / 0.3
     assert abs(zeta_mc - tc.volume_viscosity) <= 4 * se
     assert abs(zeta_mc - tc.bulk_viscosity) > 8 * se
+
+
+def test_closed_form_huge_temperature():
+    """Where (40)-(42) overflow float64 they refuse with a ValueError naming T."""
+    with pytest.raises(ValueError, match="T="):
+        g.closed_form(g.FlowState(nu=0.3, e=0.8, T=1e250))
