@@ -40,6 +40,8 @@ PROP_E = "tests/test_estimator_properties.py"
 
 # id, file, original, mutated, tests, what it models, line (only when needed)
 QMC = "granmc/integrals/qmc.py"
+SOBOL = "granmc/integrals/sobol.py"       # split from qmc.py (issue 15)
+SPECIAL = "granmc/integrals/special.py"
 TQMC = "tests/test_qmc.py"
 MUTANTS = [
     ("M01", "granmc/theory/collision.py", "j = 0.5 * (1.0 + e) * gn\n", "j = 0.5 * (1.0 + e * e) * gn\n",
@@ -72,7 +74,7 @@ MUTANTS = [
     ("M10", "granmc/integrals/rng.py", ">> np.uint64(11)) * (1.0 / 9007199254740992.0)",
      ">> np.uint64(12)) * (1.0 / 9007199254740992.0)",
      ["tests/test_rng.py"], "uniform: 52 bits on [0, 1/2)", None),
-    ("M11", "granmc/integrals/qmc.py", "return np.random.SeedSequence(seed, spawn_key=(r,))",
+    ("M11", SOBOL, "return np.random.SeedSequence(seed, spawn_key=(r,))",
      "return np.random.SeedSequence(seed, spawn_key=(0,))",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"],
      "RQMC: every scrambling the same stream", None),
@@ -114,13 +116,13 @@ MUTANTS = [
     ("M25", "granmc/integrals/samplers.py", "s1 = math.sqrt(1.0 - 0.5 * kt)", "s1 = math.sqrt(1.0 + 0.5 * kt)",
      ["tests/test_f2.py"], "exact f2 (37): T at particle 1 on the wrong side", None),
     # stop 7 (issue 9 speed work): the rqmc tables, chi5 table, sin/cos, tally, map, validity
-    ("M26", QMC, "spawn_key=(r, 0))))", "spawn_key=(r,))))", [TQMC],
+    ("M26", SOBOL, "spawn_key=(r, 0))))", "spawn_key=(r,))))", [TQMC],
      "rqmc: scrambling drawn from the wrong child seed sequence", None),
-    ("M27", QMC, "m[:, :, np.arange(BITS), np.arange(BITS)] = 1.0",
+    ("M27", SOBOL, "m[:, :, np.arange(BITS), np.arange(BITS)] = 1.0",
      "m[:, :, np.arange(BITS), np.arange(BITS)] = 0.0", [TQMC], "rqmc: LMS matrix singular", None),
-    ("M28", QMC, "+ 0.5 * x2 * h * h * _D2_TAB[j])", "+ 0.25 * x2 * h * h * _D2_TAB[j])", [TQMC],
+    ("M28", SPECIAL, "+ 0.5 * x2 * h * h * _D2_TAB[j])", "+ 0.25 * x2 * h * h * _D2_TAB[j])", [TQMC],
      "chi5 table: wrong quintic basis weight", None),
-    ("M29", QMC, "target = np.where(upper, log_ndtr(-z), log_ndtr(z))",
+    ("M29", SPECIAL, "target = np.where(upper, log_ndtr(-z), log_ndtr(z))",
      "target = np.where(upper, np.log1p(-np.exp(log_ndtr(z))), log_ndtr(z))", [TQMC],
      "chi5 table: upper nodes from the rounded Phi(z)", None),
     ("M30", QMC, "_count(rate, weight_38_kernel(", "_count(1.0, weight_38_kernel(", [TQMC],
@@ -135,7 +137,7 @@ MUTANTS = [
     ("M34", "granmc/theory/validity.py", "i = int(np.flatnonzero(v >= top - 1e-12 * abs(top))[0])",
      "i = int(np.nanargmax(v))", ["tests/test_validity.py"],
      "validity: mirror-point tie decided by rounding", None),
-    ("M35", QMC, "cos_v = -cos_v if ((n + 1) & 2) else cos_v", "cos_v = -cos_v if (n & 2) else cos_v",
+    ("M35", SPECIAL, "cos_v = -cos_v if ((n + 1) & 2) else cos_v", "cos_v = -cos_v if (n & 2) else cos_v",
      [TQMC], "sincospi: cosine sign wrong in quadrants 1 and 3", None),
     ("M36", QMC, "h[2] = ct * k[2] - a * sh", "h[2] = ct * k[2] + a * sh", [TQMC],
      "spherical map: h about k in a wrong (non-orthonormal) frame", None),
