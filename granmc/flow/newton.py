@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.linalg import spsolve
 
 from ..errors import ConvergenceError
 
@@ -84,6 +83,7 @@ def newton(problem, x0, policy: NewtonPolicy = DEFAULT_POLICY):
     Raises :class:`ConvergenceError` with reason ``"singular"``,
     ``"no_descent"`` or ``"max_iter"``.
     """
+    from scipy.sparse.linalg import spsolve   # here, not at import: scipy.sparse is ~0.3 s
     x = np.array(x0, dtype=float)
     R, J, se = problem.residual(x, jac=True)
     res = problem.scaled_norm(R, se)

@@ -36,7 +36,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.sparse as sp
 
 from .closures import RHO_P, Closure, dphi_dnu, nu_from_phi
 from ..errors import ConvergenceError
@@ -253,6 +252,7 @@ class ScalingCouetteProblem(_Base):
             add(n + k, n + k - 1, -1.0 + c * dnu_dP[:-1])
             add(n + k, k, c * dnu_dy[1:])
             add(n + k, k - 1, c * dnu_dy[:-1])
+        import scipy.sparse as sp    # here, not at import (~0.3 s)
         J = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(self.nunk, self.nunk))
         return R, J, scale_e
@@ -427,6 +427,7 @@ class CouetteProblem(_Base):
         else:
             add(n + ii, ii, py / self.Pfix)
             add(n + ii, n + ii, ps / self.Pfix)
+        import scipy.sparse as sp    # here, not at import (~0.3 s)
         J = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(self.nunk, self.nunk))
         return R, J, scale_e
