@@ -53,7 +53,7 @@ from numba.core import event as _event
 from .errors import InputError
 
 __all__ = ["jit", "prange", "set_threads", "get_threads", "parallel_for", "compile_seconds",
-           "set_compile_callback", "COMPILE_NOTICE"]
+           "set_compile_callback", "print_compile_notice", "COMPILE_NOTICE"]
 
 prange = numba.prange
 
@@ -176,3 +176,17 @@ def set_compile_callback(callback: Callable[[str], None] | None):
     prev = _COMPILE.callback
     _COMPILE.callback = callback
     return prev
+
+
+def print_compile_notice(stream=None) -> Callable[[str], None]:
+    """A compile callback that prints :data:`COMPILE_NOTICE` once, on ``stream``
+    (default: ``sys.stderr`` at the time of printing), for
+    ``set_compile_callback(print_compile_notice())``."""
+    done = []
+
+    def notice(name: str) -> None:
+        if not done:
+            done.append(name)
+            import sys
+            print(COMPILE_NOTICE, file=stream or sys.stderr, flush=True)
+    return notice

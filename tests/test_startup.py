@@ -111,6 +111,17 @@ def test_compile_listener_times_and_announces():
     assert names == [_fresh.py_func.__qualname__]
 
 
+def test_compile_notice_prints_once():
+    import io
+    from granmc import _numba
+    out = io.StringIO()
+    cb = _numba.print_compile_notice(out)
+    cb("a")
+    cb("b")
+    assert out.getvalue() == _numba.COMPILE_NOTICE + "\n"
+    assert _numba.COMPILE_NOTICE == "granmc: compiling kernels, first run only"
+
+
 def test_estimate_reports_compilation_apart(monkeypatch):
     """seconds excludes what the listener timed as compilation inside the call."""
     import granmc as g

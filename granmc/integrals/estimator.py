@@ -7,7 +7,7 @@ forms (40)-(42) and the z-score of every component.
 
 Randomness: one ``seed`` in; the run is cut into chunks of ``CHUNK`` samples and
 chunk ``j`` draws from its own stream (:func:`granmc.integrals.rng.chunk_states`).  Chunks
-are summed in index order after the parallel loop, so a seed gives bit-identical
+are summed in index order after the parallel run, so a seed gives bit-identical
 numbers for any thread count.
 
 Warnings.  Every :class:`Estimate` has a ``warnings`` list of

@@ -500,7 +500,7 @@ def _sum_array_block(pts, i0, i1, e, alpha, Lam, tau, iso, use_L, use_T, frame, 
                      has_T, out):
     """Sums of the integrand over rows i0..i1-1 of ``pts`` into ``out[:NOUT]``
     and, with ``count``, the negative-weight tally into ``out[NOUT:]`` (not
-    inlined: the parallel loop below must call a function, see granmc._numba)."""
+    inlined: one block is one task of granmc._numba.parallel_for)."""
     x1 = np.empty(3); x2 = np.empty(3); h = np.empty(3); k = np.empty(3)
     c1p = np.empty(3); c2p = np.empty(3); v = np.empty(NOUT)
     acc = np.zeros(NOUT)
