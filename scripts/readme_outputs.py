@@ -1,0 +1,45 @@
+"""Regenerate the output blocks of README.md: every ``granmc ...`` line in a
+code block that is followed by an output block is run from the repository
+root, and the output block is replaced by what it printed (stdout; the run
+example also names its stderr lines in the text).  Timings change from run to
+run; every other number is the code's.
+
+    python scripts/readme_outputs.py            # rewrite README.md in place
+"""
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+README = os.path.join(ROOT, "README.md")
+BLOCK = re.compile(r"```\n(granmc [^\n]*|[^\n]*\.venv/bin/granmc [^\n]*)\n```\n\n```\n(.*?)```\n", re.S)
+
+
+def run(line: str) -> str:
+    cmd = line.split(" && ")[-1].replace(".venv/bin/granmc", "granmc")
+    argv = [sys.executable, "-m", "granmc", *cmd.split()[1:]]
+    with tempfile.TemporaryDirectory() as d:      # files a command writes land here
+        for name in os.listdir(ROOT):
+            if not name.startswith("."):
+                os.symlink(os.path.join(ROOT, name), os.path.join(d, name))
+        out = subprocess.run(argv, capture_output=True, text=True, cwd=d,
+                             env={**os.environ, "PYTHONPATH": ROOT})
+    text = out.stdout if out.stdout.strip() else out.stderr
+    return "\n".join(ln for ln in text.splitlines() if not ln.startswith("granmc: compiling")) + "\n"
+
+
+def main() -> None:
+    with open(README) as f:
+        text = f.read()
+    text = BLOCK.sub(lambda m: f"```\n{m.group(1)}\n```\n\n```\n{run(m.group(1))}```\n", text)
+    with open(README, "w") as f:
+        f.write(text)
+    print(f"rewrote {README}")
+
+
+if __name__ == "__main__":
+    main()
