@@ -72,7 +72,7 @@ wide = st.builds(
 @given(kw=wide, sampler=st.sampled_from(SAMPLERS + (None,)), f2=st.sampled_from(["linear", "exact"]),
        n=st.integers(2, 3000), seed=seeds)
 def test_estimate_whole_domain(kw, sampler, f2, n, seed):
-    from test_properties_state import _make_state
+    from test_state_properties import _make_state
     s = _make_state(kw)         # None: a density outside float range, refused and checked there
     if s is None:
         return
