@@ -186,3 +186,18 @@ def test_several_stable_returns_the_single_solves_state():
     assert r.branches[0].returned and r.S_over_N == today.S_over_N
     w = [x for x in r.warnings if x.code == "multiple-steady-states"][0]
     assert w.where == {"stable": 2, "returned": 0} and "single solve" in w.message
+
+
+def test_neutral_state_is_returned_with_a_warning_not_refused():
+    """e -> 1 with no wall flux: the temperature level is free, the leading
+    eigenvalue is zero to rounding.  The solver returns that state with a
+    marginal-stability warning (it used to be refused as 'no stable state',
+    found by the domain property test)."""
+    from granmc.flow.closures import make_closure
+    from granmc.flow.shear import solve_couette
+    r = solve_couette(make_closure("closed", 0.9999999999999999, 0.0), L=10.0, U=1.0, Q=0.0, N=1.0,
+                      points=5)
+    codes = [w.code for w in r.warnings]
+    assert "marginal-stability" in codes and "unstable-steady-state" not in codes
+    b = r.branches[0]
+    assert b.marginal and not b.stable and b.to_dict()["marginal"] is True

@@ -110,6 +110,7 @@ class Branch:
     result: object = field(repr=False)
     control: str = "pressure"
     index: int = 0
+    marginal: bool = False
     stability_points: int = 0
     returned: bool = False
 
@@ -121,7 +122,7 @@ class Branch:
     def to_dict(self) -> dict:
         return {"index": self.index, "S": self.S, "N": self.N, "S_over_N": self.S_over_N,
                 "nu_min": self.nu_min, "nu_max": self.nu_max, "nu_mean": self.nu_mean,
-                "T_min": self.T_min, "T_max": self.T_max, "stable": self.stable,
+                "T_min": self.T_min, "T_max": self.T_max, "stable": self.stable, "marginal": self.marginal,
                 "leading_eigenvalue_real": float(self.leading_eigenvalue.real),
                 "leading_eigenvalue_imag": float(self.leading_eigenvalue.imag),
                 "leading_mode": self.leading_mode, "found_by": self.found_by,
@@ -451,7 +452,8 @@ def make_branch(result, st: Stability, found_by: str) -> Branch:
                   T_min=float(np.min(result.T)), T_max=float(np.max(result.T)),
                   stable=st.stable, leading_eigenvalue=st.leading_eigenvalue,
                   leading_mode=st.leading_mode, found_by=found_by, result=result,
-                  control=st.control, stability_points=st.points)
+                  control=st.control, stability_points=st.points,
+                  marginal=getattr(st, "marginal", False))
 
 
 def check_search_args(search: str, control: str):

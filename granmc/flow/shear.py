@@ -356,6 +356,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
     else:
         stable = [i for i, b in enumerate(branches) if b.stable]
         today = [i for i in stable if branches[i].result is r]
+        if not stable:      # a neutral state (Re s zero to rounding) is returned, with a warning
+            stable = [i for i, b in enumerate(branches) if b.marginal]
+            today = [i for i in stable if branches[i].result is r]
         if not stable:
             raise ConvergenceError(
                 f"no linearly stable steady state: {len(branches)} steady state(s) found, none "
@@ -379,7 +382,14 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
             f"({control} control); returned branch {pick} ({rule}, mean nu = "
             f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
             value=len(branches), where={"stable": nstab, "returned": pick})]
-    if not branches[pick].stable:
+    if not branches[pick].stable and branches[pick].marginal:
+        out.warnings = list(out.warnings) + [WarningRecord(
+            "marginal-stability",
+            f"the returned steady state is neutrally stable ({control} control): the leading "
+            f"eigenvalue {branches[pick].leading_eigenvalue.real:.3g} is zero to rounding "
+            f"({branches[pick].leading_mode}); a small change of the data decides",
+            value=branches[pick].leading_eigenvalue.real, limit=0.0)]
+    elif not branches[pick].stable:
         out.warnings = list(out.warnings) + [WarningRecord(
             "unstable-steady-state",
             f"the returned steady state is not linearly stable ({control} control): leading "

@@ -76,6 +76,7 @@ CONTROLS = ("pressure", "volume")
 # eigenvalues with |Re s| below this fraction of the spectral scale count as zero
 # (neither stable nor unstable): reported, and treated as not stable
 _ZERO_RTOL = 1e-12
+_MARGINAL_RTOL = 1e-9
 
 
 @dataclass
@@ -113,6 +114,7 @@ class Stability:
     discarded: int = 0
     method: str = "dense"
     vector: dict = field(default_factory=dict, repr=False)
+    marginal: bool = False      # not stable, but the leading Re s is zero to rounding
 
 
 class TimeDependentCouette:
@@ -422,7 +424,10 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     lead = order[0]
     s0 = complex(s[lead])
     stable = bool(s0.real < -_ZERO_RTOL * spec)
-    return Stability(stable=stable, leading_eigenvalue=s0,
+    # |Re s| within 1e-9 of the spectral scale: neutral to the discretisation's
+    # rounding (e -> 1 with no wall flux: the temperature level is free)
+    marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * spec)
+    return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
                      leading_mode=tdc.describe(X, v0 := _eigvec(A, Md, s0, spec), s0),
                      eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,
                      vector={"X": X, "v": v0})
