@@ -28,8 +28,11 @@ def run(line: str) -> str:
                 os.symlink(os.path.join(ROOT, name), os.path.join(d, name))
         out = subprocess.run(argv, capture_output=True, text=True, cwd=d,
                              env={**os.environ, "PYTHONPATH": ROOT})
-    text = out.stdout if out.stdout.strip() else out.stderr
-    return "\n".join(ln for ln in text.splitlines() if not ln.startswith("granmc: compiling")) + "\n"
+    err = [ln for ln in out.stderr.splitlines() if not ln.startswith("granmc: compiling")]
+    if not out.stdout.strip():
+        return "\n".join(err) + "\n"
+    warn = [ln for ln in err if ln.startswith("granmc: warning")]   # shown after stdout
+    return out.stdout + "".join(ln + "\n" for ln in warn)
 
 
 def main() -> None:
