@@ -24,6 +24,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from conftest import prop_settings
+from test_state_properties import _make_state   # at import time: a module defining @given tests may not be imported inside one
 from scipy import stats
 
 import granmc as g
@@ -72,7 +73,6 @@ wide = st.builds(
 @given(kw=wide, sampler=st.sampled_from(SAMPLERS + (None,)), f2=st.sampled_from(["linear", "exact"]),
        n=st.integers(2, 3000), seed=seeds)
 def test_estimate_whole_domain(kw, sampler, f2, n, seed):
-    from test_state_properties import _make_state
     s = _make_state(kw)         # None: a density outside float range, refused and checked there
     if s is None:
         return
