@@ -177,3 +177,11 @@ def test_help_and_usage_errors_import_nothing_heavy():
             "print('HEAVY:' + ','.join(bad))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.stdout.strip().splitlines()[-1] == "HEAVY:", out.stderr
+
+
+def test_version_flag_is_the_package_version(capsys):
+    import granmc
+    from granmc.cli import main
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"granmc {granmc.__version__}"

@@ -28,7 +28,7 @@ from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK, EX
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
            "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
-VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_cli_common.py)
+VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_spec.py)
 
 
 def build_parser() -> argparse.ArgumentParser:

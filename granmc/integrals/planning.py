@@ -25,7 +25,7 @@ On the samplers where this split holds sample by sample (``symmetric``,
 ``tilted``, ``linear-response``, ``rqmc``) a part that is not needed is never
 computed (the kernels' ``iso``/``use_L``/``use_T`` flags); a skipped part gives
 bit for bit the numbers of a computed part that is exactly zero
-(``tests/test_scenes_planning.py``).  Dropping the grad-T part also drops the
+(``tests/test_planning.py``).  Dropping the grad-T part also drops the
 three xibar draws (and three RQMC dimensions).  On ``plain`` and ``importance``
 W is one factor of every output, so only parts whose gradient is zero are
 dropped.  For (37) the gradients enter as factors and shifts of the Maxwellians;

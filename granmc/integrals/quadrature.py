@@ -87,7 +87,7 @@ Two routes on purpose.  W of (38) is coded here (:func:`_weight_38`, physical
 velocities, numpy) independently of the MC/RQMC kernels' coding
 (:func:`granmc.theory.f2.weight_38_kernel`, reduced velocities, numba); and the
 exact (37) weight and Maxwellian shifts are coded here independently of
-``granmc.integrals.samplers._chunk_exact``.  ``tests/test_two_routes.py``
+``granmc.integrals.samplers._chunk_exact``.  ``tests/test_f2.py``
 checks that the two W codings agree pointwise, and the MC-vs-quadrature tests
 check the integrals.
 

@@ -177,7 +177,7 @@ def weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T):
     The MC and RQMC kernels use this coding.  :mod:`granmc.integrals.quadrature`
     codes W again, independently, in physical velocities (its ``_weight_38``):
     two routes on purpose, so that a slip in one shows up as a disagreement
-    with the other (``tests/test_two_routes.py`` compares them pointwise).
+    with the other (``tests/test_f2.py`` compares them pointwise).
     """
     w = 1.0
     if use_L:
