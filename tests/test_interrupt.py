@@ -49,10 +49,17 @@ print("end", time.time(), flush=True)
 """
 
 
+def _default_sigint():
+    # a child of a job started in the background without job control inherits
+    # SIGINT ignored (POSIX), and Python then installs no KeyboardInterrupt
+    # handler: give the child the default disposition, as a terminal would
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(cmd, wait_for_line: bool, after: float = 3.0):
     """(status, seconds from SIGINT to the "caught" line or None, to exit)."""
     p = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True, preexec_fn=_default_sigint)
     try:
         if wait_for_line:
             # the first progress tick: sampling has begun, and a kernel call has
@@ -65,7 +72,11 @@ def _interrupt(cmd, wait_for_line: bool, after: float = 3.0):
         assert p.poll() is None, "finished before the interrupt: the run is not large enough"
         t0 = time.time()
         p.send_signal(signal.SIGINT)
-        caught = p.stdout.readline() if wait_for_line else ""
+        caught = ""
+        if wait_for_line:
+            ready, _, _ = select.select([p.stdout], [], [], 60)
+            assert ready, "no 'caught' line within 60 s of SIGINT: the run ignored the interrupt"
+            caught = p.stdout.readline()
         rc = p.wait(timeout=60)
         dt = time.time() - t0
     finally:
