@@ -39,9 +39,16 @@ ROWS = [
 ]
 
 
+# A user's Python writes bytecode (pip also compiles it at install), so the
+# children may: with PYTHONDONTWRITEBYTECODE set, as in some sandboxes, granmc's
+# own modules are compiled from source in every process (~0.1 s here).
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+ENV["PYTHONPATH"] = str(ROOT)
+
+
 def wall(cmd) -> float:
     t0 = time.perf_counter()
-    subprocess.run(cmd, cwd=ROOT, env=dict(os.environ, PYTHONPATH=str(ROOT)), check=True,
+    subprocess.run(cmd, cwd=ROOT, env=ENV, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - t0
 

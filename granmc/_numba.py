@@ -61,12 +61,55 @@ prange = numba.prange
 
 def jit(func=None, *, parallel: bool = False, inline: bool = False):
     """numba ``njit`` with granmc's options (``cache=True``, no fastmath, numpy
-    error model; ``inline="always"`` for ``inline=True``)."""
+    error model; ``inline="always"`` for ``inline=True``), loaded from numba's
+    cache by :func:`_fast_cache_load`."""
     opts = dict(cache=True, nogil=True, fastmath=False, parallel=parallel, error_model="numpy",
                 inline="always" if inline else "never")
     if func is None:
-        return lambda f: numba.njit(**opts)(f)
-    return numba.njit(**opts)(func)
+        return lambda f: _fast_cache_load(numba.njit(**opts)(f))
+    return _fast_cache_load(numba.njit(**opts)(func))
+
+
+# ---------------------------------------------------------------- cache loads
+# numba's ``Cache.load_overload`` refreshes the whole target context before it
+# reads a cached kernel: it imports every lowering and typing registry
+# (numba.np.*, and scipy.linalg for numba's BLAS check) and installs them.
+# A cached load needs none of that: the object code is linked against symbols
+# that the context's constructor (math, helperlib) and ``rtsys.initialize``
+# (NRT) register.  Measured in one cold process (docs/performance.md,
+# "Start-up"): the refresh is 0.74-0.95 s, more than ``import numpy, numba``
+# itself, while the load without it is ~0.05 s.  A cache miss still compiles
+# through numba's compiler, whose pipeline refreshes both contexts itself
+# (numba.core.compiler.CompilerBase.__init__), so nothing is skipped there.
+# If numba's internals are not the ones this was written for, the dispatcher
+# is left as numba made it.  GRANMC_NUMBA_FAST_LOAD=0 switches it off.
+
+def _fast_cache_load(disp):
+    """Make ``disp``'s cache load skip numba's target-context refresh (see the
+    comment above); returns ``disp``."""
+    import os
+    if os.environ.get("GRANMC_NUMBA_FAST_LOAD", "1") == "0":
+        return disp
+    cache = getattr(disp, "_cache", None)
+    load = getattr(cache, "_load_overload", None)
+    guard = getattr(cache, "_guard_against_spurious_io_errors", None)
+    if load is None or guard is None or not hasattr(cache, "load_overload"):
+        return disp
+
+    def load_overload(sig, target_context):
+        # called by Dispatcher.compile under numba's global compiler lock
+        _init_runtime(target_context)
+        with guard():
+            return load(sig, target_context)
+        return None          # the guard swallowed a spurious I/O error: compile
+
+    cache.load_overload = load_overload
+    return disp
+
+
+def _init_runtime(target_context) -> None:
+    from numba.core.runtime import rtsys
+    rtsys.initialize(target_context)     # idempotent; NRT symbols for the object code
 
 
 _POOLS: dict = {}

@@ -17,6 +17,7 @@ Timings (the 0.3 s and 1.5x targets) are benchmarks, not tests:
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import warnings
@@ -51,6 +52,57 @@ def test_estimate_path_skips_heavy_scipy():
     bad = [m for m in mods if m in ("scipy.stats", "scipy.sparse", "scipy.optimize", "matplotlib")]
     assert bad == []
     assert "granmc.integrals.qmc" in mods     # the second run was rqmc
+
+
+# Every kernel family a cold process runs from the command line or the library,
+# one call each; each prints its numbers as JSON (issue 18: the cached load
+# skips numba's target-context refresh, granmc._numba._fast_cache_load).
+_FAMILIES = ("import granmc as g, json\n"
+             "st = g.FlowState(nu=0.3, e=0.8, alpha=0.9, grad_u=[[0, 0, 0.2], [0] * 3, [0] * 3],"
+             " grad_T=[0, 0, 0.1])\n"
+             "out = {s: g.estimate(st, samples=1 << 14, sampler=s, seed=3).to_dict()"
+             " for s in ('plain', 'importance', 'symmetric', 'tilted', 'linear-response')}\n"
+             "out['exact'] = g.estimate(st, samples=1 << 14, sampler='plain', f2='exact',"
+             " seed=3).to_dict()\n"
+             "out['rqmc'] = g.estimate(st, rtol=1e-2, sampler='rqmc', seed=3).to_dict()\n"
+             "for d in out.values():\n"
+             "    d.pop('seconds'); d.pop('compile_seconds')\n"
+             "import sys\n"
+             "out['refreshed'] = 'numba.np.arraymath' in sys.modules\n"
+             "print(json.dumps(out, sort_keys=True))\n")
+
+
+def _families(fast: bool) -> dict:
+    import os
+    env = dict(os.environ, GRANMC_NUMBA_FAST_LOAD="1" if fast else "0")
+    subprocess.run([sys.executable, "-c", _FAMILIES], cwd=ROOT, check=True, env=env,
+                   capture_output=True)                      # fill numba's cache
+    out = subprocess.run([sys.executable, "-c", _FAMILIES], cwd=ROOT, check=True, env=env,
+                         capture_output=True, text=True)
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_fast_cache_load_skips_the_refresh_and_changes_no_number():
+    fast, slow = _families(True), _families(False)
+    # the fast path really was taken (numba's refresh imports numba.np.arraymath,
+    # and scipy.linalg with it), and the normal one really refreshes
+    assert fast.pop("refreshed") is False
+    assert slow.pop("refreshed") is True
+    assert fast == slow                                  # every sampler, bit for bit
+
+
+def test_fast_loaded_process_still_compiles_new_code():
+    # after a cached load that skipped the refresh, numba's compiler refreshes
+    # the contexts itself: a new function using numpy's linear algebra and
+    # math compiles and runs in the same process
+    code = ("import granmc as g, numba, numpy as np, math\n"
+            "g.estimate(g.FlowState(nu=0.3, e=0.8), samples=1 << 12)\n"
+            "f = numba.njit(lambda a: np.linalg.det(a) + math.erf(0.5))\n"
+            "print(f(np.eye(3) * 2.0))\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True,
+                         capture_output=True, text=True)
+    assert abs(float(out.stdout.split()[-1]) - (8.0 + math.erf(0.5))) < 1e-12
 
 
 def test_every_public_name_resolves():
