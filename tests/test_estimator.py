@@ -130,6 +130,31 @@ def test_rtol_reports_max_samples():
     assert r.samples == 200_000 and r.rel_stderr > 1e-5
 
 
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+@pytest.mark.parametrize("cap", [300, 20_000, 1_000_000])
+def test_rqmc_honours_max_samples(cap):
+    # rqmc runs 16 x 2^m points: a cap that is not such a count is never passed,
+    # on the first batch (a cap below the default first batch) or a later one
+    r = estimate(state("shear"), rtol=1e-7, max_samples=cap, seed=3, sampler="rqmc")
+    assert r.stop_reason == "max_samples" and not r.converged
+    assert r.samples <= cap < 2 * r.samples
+
+
+def test_rqmc_refuses_a_cap_below_its_smallest_run():
+    with pytest.raises(ValueError, match=r"max_samples must be >= 256 with sampler rqmc.*got 200"):
+        estimate(state("shear"), rtol=1e-3, max_samples=200, sampler="rqmc")
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+def test_auto_does_not_pick_rqmc_below_its_smallest_run():
+    from granmc.integrals import qmc
+    from granmc.integrals.planning import RQMC_MIN_POINTS
+    assert RQMC_MIN_POINTS == estimator.RQMC_SCRAMBLINGS << qmc.M_MIN
+    r = estimate(state("shear"), rtol=1e-4, max_samples=200, seed=3)
+    assert r.sampler == "tilted" and r.samples == 200
+    assert estimate(state("shear"), rtol=1e-4, max_samples=1 << 16, seed=3).sampler == "rqmc"
+
+
 def test_time_budget():
     r = estimate(state("shear"), time_budget=0.3, seed=3)
     assert r.stop_reason == "time_budget" and r.samples > 0

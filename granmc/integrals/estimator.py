@@ -330,6 +330,19 @@ class _RQMCAccumulator:
         """The point count after :meth:`run` (``nsamples``): 16 x 2^m."""
         return self._run.n_scramble << self._m_after(nsamples)
 
+    def first_batch_within(self, nsamples: int, max_samples: int) -> int:
+        """The first batch, ``nsamples`` rounded down where rounding it up to
+        16 x 2^m would pass ``max_samples`` (a cap is honoured, never rounded
+        past); InputError when even the smallest run, 16 x 2^M_MIN, passes it."""
+        from .qmc import M_MIN
+        ns = self._run.n_scramble
+        if self.points_after(nsamples) <= max_samples:
+            return nsamples
+        if max_samples < ns << M_MIN:
+            raise InputError(f"max_samples must be >= {ns << M_MIN} with sampler rqmc (its smallest "
+                             f"run, {ns} scramblings x 2^{M_MIN} points), got {max_samples}")
+        return ns << int(math.floor(math.log2(max_samples / ns)))
+
     def run(self, nsamples: int) -> None:
         from .qmc import M_MAX
         ns = self._run.n_scramble
@@ -511,7 +524,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     model = pair_model(state, f2)
     if sampler == "auto":
         method, _ = resolve_method(model, sampler, samples=samples, rtol=rtol,
-                                   time_budget=time_budget, outputs=outputs)
+                                   time_budget=time_budget, outputs=outputs,
+                                   max_samples=max_samples)
         sampler = method.sampler
         batch = method.batch if batch is None else batch
     batch = batch or (1 << 18)
@@ -692,7 +706,11 @@ def _allocate_and_run(accs, total, pilot):
 def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0, bar=None, c0=None):
     """Sample batch by batch until :func:`stop_rule` says stop; return its reason.
     ``elapsed`` excludes compilation (``c0``: :func:`compile_seconds` at ``t0``)."""
-    _allocate_and_run(accs, min(batch, max_samples), None)
+    first = min(batch, max_samples)
+    for a in accs:
+        if hasattr(a, "points_after"):
+            first = a.first_batch_within(first, max_samples)   # rqmc: 16 x 2^m <= the cap
+    _allocate_and_run(accs, first, None)
     while True:
         v, se = _combine(accs)
         v, se = v * scale, se * scale

@@ -64,6 +64,9 @@ AUTO_RQMC_BELOW_T = 5e-3     # measured crossovers 4e-3 to 8e-3 with the grad-T 
 # first batches of the auto path: 16 scramblings x 2^12 points for rqmc (doubling from there
 # reaches 1e-3 on P_xz at 16 x 2^13 instead of overshooting to 16 x 2^14); one chunk for tilted
 AUTO_RQMC_FIRST = 16 << 12
+#: rqmc's smallest run: 16 scramblings x 2^qmc.M_MIN points (kept here, where no
+#: numba is imported; tests/test_planning.py checks it against granmc.integrals.qmc)
+RQMC_MIN_POINTS = 16 << 4
 AUTO_TILTED_FIRST = 1 << 15
 # names accepted in ``outputs`` besides OUTPUT_NAMES
 from ..names import OUTPUT_ALIASES  # noqa: E402  (the words live in granmc.names)
@@ -255,7 +258,7 @@ class Method:
 
 
 def resolve_method(model, sampler: str | None, *, samples=None, rtol=None, time_budget=None,
-                   outputs=None) -> tuple[Method, TermPlan]:
+                   outputs=None, max_samples=None) -> tuple[Method, TermPlan]:
     """The sampler (``"auto"`` resolved by :func:`choose_sampler`) and the term
     plan of an ``estimate`` run; what ``estimate`` itself does, for records."""
     if sampler in (None, "auto"):
@@ -263,14 +266,15 @@ def resolve_method(model, sampler: str | None, *, samples=None, rtol=None, time_
         # crossover; tilted and rqmc have the same plan
         probe = plan_terms(model, "plain" if model.kind == "exact" else "tilted", outputs)
         method = choose_sampler(sampler, f2=model.kind, samples=samples, rtol=rtol,
-                                time_budget=time_budget, use_T=probe.use_T)
+                                time_budget=time_budget, use_T=probe.use_T,
+                                max_samples=max_samples)
     else:
         method = choose_sampler(sampler)
     return method, plan_terms(model, method.sampler, outputs)
 
 
 def choose_sampler(sampler: str | None, *, f2: str = "linear", samples=None, rtol=None,
-                   time_budget=None, use_T: bool = False) -> Method:
+                   time_budget=None, use_T: bool = False, max_samples=None) -> Method:
     """Resolve ``sampler`` (``None`` or ``"auto"`` -> a concrete name) for a run.
 
     The rule for ``"auto"`` (measured, ``docs/performance.md`` "The auto method"):
@@ -278,7 +282,8 @@ def choose_sampler(sampler: str | None, *, f2: str = "linear", samples=None, rto
     * ``f2="exact"``: ``plain``, the only sampler of (37);
     * an ``rtol`` below :data:`AUTO_RQMC_BELOW` (:data:`AUTO_RQMC_BELOW_T` when the
       grad-T term is sampled, ``use_T``): ``rqmc``, fastest to the target on the
-      measured cases, with its 16-scrambling SE calibrated (t, 15 dof);
+      measured cases, with its 16-scrambling SE calibrated (t, 15 dof), unless
+      ``max_samples`` is below rqmc's smallest run (:data:`RQMC_MIN_POINTS`);
     * a looser ``rtol``: ``tilted``, whose first batch of 2^15 samples already
       meets it or nearly (rqmc's first 16 x 2^12 points cost more);
     * ``samples`` or ``time_budget``: ``tilted``, so that the count is an exact
@@ -293,6 +298,10 @@ def choose_sampler(sampler: str | None, *, f2: str = "linear", samples=None, rto
     if rtol is not None:
         below = AUTO_RQMC_BELOW_T if use_T else AUTO_RQMC_BELOW
         what = "with the grad-T term (8-dim rqmc)" if use_T else "without a grad-T term (5-dim rqmc)"
+        if float(rtol) < below and max_samples is not None and max_samples < RQMC_MIN_POINTS:
+            return Method("tilted", asked, f"rtol {float(rtol):g} < {below:g} {what}, but "
+                          f"max_samples {max_samples} is below rqmc's smallest run "
+                          f"({RQMC_MIN_POINTS} points): tilted MC", AUTO_TILTED_FIRST)
         if float(rtol) < below:
             return Method("rqmc", asked, f"rtol {float(rtol):g} < {below:g} {what}: rqmc reaches "
                           "it fastest (docs/performance.md); SE from 16 scramblings, t with 15 dof",

@@ -131,7 +131,7 @@ class StateProblem(Problem):
         state = self.state()
         mode = {k: kw[k] for k in ("samples", "rtol", "time_budget")}
         method, plan = resolve_method(pair_model(state, kw["f2"]), kw["sampler"],
-                                      outputs=kw["outputs"], **mode)
+                                      outputs=kw["outputs"], max_samples=kw["max_samples"], **mode)
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in r.warnings
             r = estimate(state, **kw, **options)
