@@ -20,6 +20,22 @@ Each entry holds ``S_over_N``, ``N``, ``slip``, ``T_centre`` and ``T_wall`` as
 ``{predicted, dem, dem_stderr, rel_dev, z}`` (z on the normal scale, Student t
 normal-equivalent with the DEM's replica dof) and ``profile_rms`` (RMS
 deviations of nu, u/U and T/T_centre over the bins outside the layered band).
+
+The predicted values are the DEM's observables computed from the continuum
+profiles (:func:`pooled`), not point values:
+
+* ``T_centre``: the DEM pools the temperature over the central region
+  (``dem.centre["z_range"]``, |z| <= z_central), bin by bin, weighted by the
+  bins' counts.  The prediction is the same average of the solution, weighted
+  by its nu.  Where T varies across the region (walls that heat, e = 0.8),
+  this is up to 28 % above T(0), the value compared before
+  (docs/walls.md, "Theory against the shear cell").
+* ``slip`` and ``T_wall``: the DEM measures them over the wall layer
+  (``dem.walls[side]["z_range"]``, one diameter of flow centres above the lowest
+  reachable height): the count-weighted mean u less the wall's, and the
+  velocity variance about that mean, which includes the spread of u across
+  the layer.  The prediction is the same average over the same layer.  The
+  values at the continuum boundary are kept under ``at_boundary``.
 """
 from __future__ import annotations
 
@@ -29,7 +45,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 
-__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap"]
+__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled"]
 
 CLOSURES = ("closed", "lun", "lun-collisional", "lun-mfix")
 
@@ -53,15 +69,64 @@ def _solve(closure, case, bottom, points):
                                nu_mean=case.nu_actual, points=points, propagate=False)
 
 
+def _trap(y, x) -> float:
+    """Trapezoidal rule (numpy >= 1.24 has no np.trapezoid yet)."""
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def pooled(sol, edges, sub: int = 64) -> tuple[float, float]:
+    """The DEM's pooled observables of a continuum solution over bins.
+
+    ``edges`` are the bin edges (increasing; one bin for a wall layer).  In each
+    bin b, with weights nu (the count density), the mean velocity
+    u_b = int nu u / int nu and the pooled temperature
+    T_b = int nu (T + (u - u_b)^2 / 3) / int nu, which is what the DEM's
+    per-bin velocity variance measures.  Returns the count-weighted means over
+    the bins: (sum c_b u_b / sum c_b, sum c_b T_b / sum c_b), c_b = int_b nu.
+    The bins are clipped to the solution's domain; ``sub`` points a bin
+    (trapezoidal rule)."""
+    edges = np.clip(np.asarray(edges, float), sol.z[0], sol.z[-1])
+    C = U = E = 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b <= a:
+            continue
+        zz = np.linspace(a, b, sub + 1)
+        nu, u, T = (np.interp(zz, sol.z, getattr(sol, k)) for k in ("nu", "u", "T"))
+        c = _trap(nu, zz)
+        ub = _trap(nu * u, zz) / c
+        Tb = _trap(nu * (T + (u - ub) ** 2 / 3.0), zz) / c
+        C, U, E = C + c, U + c * ub, E + c * Tb
+    if C <= 0:
+        raise InputError(f"pooled: no part of the bins {edges[0]:g}..{edges[-1]:g} lies in the "
+                         f"solution's domain [{sol.z[0]:g}, {sol.z[-1]:g}]")
+    return U / C, E / C
+
+
+def _observables(sol, dem) -> dict:
+    """The continuum solution's values of the DEM's observables (see the module
+    docstring): T over the central bins, slip and T over the bottom wall layer."""
+    zc = dem.centre["z_range"]
+    zb = np.asarray(dem.profiles["z"], float)
+    width = float(zb[1] - zb[0])
+    edges = np.arange(zc[0], zc[1] + 0.5 * width, width)
+    _, T_c = pooled(sol, edges)
+    w = dem.walls["bottom"]
+    u_w, T_w = pooled(sol, w["z_range"])
+    return dict(T_centre=T_c, slip=u_w - w["u_wall"], T_wall=T_w)
+
+
 def _entry(sol, dem, case, dof) -> dict:
     w = dem.walls["bottom"]
     z = sol.z
-    T_c = float(np.interp(0.0, z, sol.T))
+    ob = _observables(sol, dem)
     out = {"S_over_N": _compare(sol.S_over_N, dem.S_over_N, dem.S_over_N_stderr, dof),
            "N": _compare(sol.N, dem.N, dem.N_stderr, dof),
-           "slip": _compare(sol.walls["bottom"]["slip"], w["slip"], w["slip_stderr"], dof),
-           "T_centre": _compare(T_c, dem.centre["T"], dem.centre["T_stderr"], dof),
-           "T_wall": _compare(sol.walls["bottom"]["T"], w["T"], w["T_stderr"], dof)}
+           "slip": _compare(ob["slip"], w["slip"], w["slip_stderr"], dof),
+           "T_centre": _compare(ob["T_centre"], dem.centre["T"], dem.centre["T_stderr"], dof),
+           "T_wall": _compare(ob["T_wall"], w["T"], w["T_stderr"], dof),
+           "at_boundary": {"slip": float(sol.walls["bottom"]["slip"]),
+                           "T": float(sol.walls["bottom"]["T"]),
+                           "T_at_z0": float(np.interp(0.0, z, sol.T))}}
     prof = dem.profiles
     zd = np.asarray(prof["z"], float)
     band = max(dem.walls["bottom"]["layered_band"], dem.walls["top"]["layered_band"])
@@ -84,8 +149,8 @@ def _fit_phi(closure, case, dem, e_w, points):
     from ..flow.walls import JohnsonJacksonWall
     target = dem.walls["bottom"]["slip"]
 
-    def slip(phi):
-        return _solve(closure, case, JohnsonJacksonWall(phi, e_w), points).walls["bottom"]["slip"]
+    def slip(phi):          # the DEM's observable: the wall layer's mean slip
+        return _observables(_solve(closure, case, JohnsonJacksonWall(phi, e_w), points), dem)["slip"]
     lo, hi = 1e-3, 1.0
     f_lo, f_hi = slip(lo) - target, slip(hi) - target
     if f_lo * f_hi > 0:
@@ -126,7 +191,10 @@ def predict_cell(case, dem, *, closures=CLOSURES, points: int = 121) -> dict:
             jj = JohnsonJacksonWall(0.5, e_w)
             nu_w = jj.resolved_params(cl)["nu_max"]
             phi_b = float(bumpy.equivalent_specularity(dem.walls["bottom"]["nu"], cl, nu_w))
-            e = _entry(_solve(cl, case, JohnsonJacksonWall(min(phi_b, 1.0), e_w), points), dem, case, dof)
+            if phi_b > 1.0:           # not clipped: the JJ model has no such wall
+                raise InputError(f"the bumpy wall's equivalent specularity {phi_b:.4g} is above 1, "
+                                 "outside the Johnson-Jackson model's [0, 1]")
+            e = _entry(_solve(cl, case, JohnsonJacksonWall(phi_b, e_w), points), dem, case, dof)
             e["specularity"] = phi_b
             out[f"{name}/johnson-jackson-bumpy-phi"] = e
         except (ConvergenceError, InputError) as exc:

@@ -1,0 +1,93 @@
+"""The shear cell's predictions compare like with like (granmc.dem.couette_predict).
+
+The DEM measures T pooled over the central bins and slip and T over the wall
+layer; :func:`pooled` computes the same observables from a continuum profile.
+Checked against integrals done by hand, and wired into the entries of
+:func:`predict_cell` (the comparison once used T(0) and the boundary values).
+"""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from granmc.dem.couette_predict import _entry, pooled
+from granmc.errors import InputError
+
+
+def _sol(z, nu, u, T):
+    return SimpleNamespace(z=np.asarray(z, float), nu=np.asarray(nu, float),
+                           u=np.asarray(u, float), T=np.asarray(T, float))
+
+
+Z = np.linspace(-2.0, 2.0, 4001)
+
+
+def test_uniform_fields_are_returned():
+    s = _sol(Z, np.full_like(Z, 0.3), np.full_like(Z, 0.2), np.full_like(Z, 0.05))
+    u, T = pooled(s, [-1.0, -0.5, 0.0, 1.5])
+    assert u == pytest.approx(0.2, rel=1e-14) and T == pytest.approx(0.05, rel=1e-14)
+
+
+def test_velocity_spread_within_a_bin_counts_as_temperature():
+    # u = G z, uniform nu and T: one bin of width w has var(u) = G^2 w^2 / 12, a
+    # third of it in T; two bins of width w/2 a quarter of that (per-bin means)
+    G, T0 = 0.4, 0.01
+    s = _sol(Z, np.ones_like(Z), G * Z, np.full_like(Z, T0))
+    u1, T1 = pooled(s, [-1.0, 1.0], sub=2000)
+    assert u1 == pytest.approx(0.0, abs=1e-15)
+    assert T1 == pytest.approx(T0 + G ** 2 * 2.0 ** 2 / 36.0, rel=1e-6)
+    _, T2 = pooled(s, [-1.0, 0.0, 1.0], sub=2000)
+    assert T2 == pytest.approx(T0 + G ** 2 * 1.0 ** 2 / 36.0, rel=1e-6)
+
+
+def test_count_weighting():
+    # nu = 1 + z, T = z on [0, 1]: int nu T / int nu = (1/2 + 1/3) / (3/2) = 5/9
+    z = np.linspace(0.0, 1.0, 1001)
+    s = _sol(z, 1.0 + z, np.zeros_like(z), z)
+    assert pooled(s, [0.0, 1.0], sub=1000)[1] == pytest.approx(5.0 / 9.0, rel=1e-6)
+    # bins are clipped to the domain; none inside is refused
+    assert pooled(s, [-1.0, 1.0], sub=1000)[1] == pytest.approx(5.0 / 9.0, rel=1e-6)
+    with pytest.raises(InputError, match="no part of the bins"):
+        pooled(s, [2.0, 3.0])
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+def test_entries_compare_the_dems_observables():
+    # a cell between bumpy walls at e = 0.8, where the walls heat the flow and T
+    # is 3x higher at the walls than at z = 0 (docs/walls.md)
+    from granmc.flow.bumpy import BumpyWall
+    from granmc.flow.closures import make_closure
+    from granmc.flow.couette_walls import solve_couette_walls
+    sol = solve_couette_walls(make_closure("lun", 0.8), L=9.0, U=1.0,
+                              bottom=BumpyWall(1.0, 1.0, 0.8), nu_mean=0.3, points=121,
+                              propagate=False)
+    zb = np.arange(-4.875, 5.0, 0.25)                    # DEM bin centres, width 0.25
+    walls = {"bottom": dict(u_wall=-1.0, z_range=[-4.293, -3.293], slip=0.3, slip_stderr=0.01,
+                            T=0.02, T_stderr=0.001, layered_band=1.5),
+             "top": dict(layered_band=1.0)}
+    # DEM profiles equal to the solution at the bin centres: the profile RMS is 0
+    Tc_dem = 0.0128
+    prof = dict(z=zb, nu=np.interp(zb, sol.z, sol.nu), u=np.interp(zb, sol.z, sol.u),
+                T=np.interp(zb, sol.z, sol.T))
+    dem = SimpleNamespace(S_over_N=0.34, S_over_N_stderr=0.003, N=0.02, N_stderr=0.001,
+                          walls=walls, centre=dict(T=Tc_dem, T_stderr=0.0005, z_range=[-2.5, 2.5]),
+                          profiles=prof)
+    case = SimpleNamespace(L=10.0, U=1.0, wall_diameter=1.0)
+    e = _entry(sol, dem, case, None)
+    _, Tc = pooled(sol, np.arange(-2.5, 2.5 + 0.125, 0.25))
+    uw, Tw = pooled(sol, [-4.293, -3.293])
+    assert e["T_centre"]["predicted"] == Tc
+    assert e["slip"]["predicted"] == uw + 1.0 and e["T_wall"]["predicted"] == Tw
+    T0 = float(np.interp(0.0, sol.z, sol.T))
+    assert e["at_boundary"]["T_at_z0"] == T0
+    assert e["at_boundary"]["slip"] == sol.walls["bottom"]["slip"]
+    # the pooled centre is well above T(0) here; the layer lies inside the flow, where
+    # u has moved further from the wall's, so its slip is above the boundary's
+    assert Tc > 1.1 * T0
+    assert 0.0 < e["at_boundary"]["slip"] < e["slip"]["predicted"]
+    assert e["T_centre"]["rel_dev"] == pytest.approx((Tc - 0.0128) / 0.0128, rel=1e-12)
+    assert math.isfinite(e["T_centre"]["z"])
+    assert e["profile_rms"] == {"nu": 0.0, "u": 0.0, "T": 0.0}
