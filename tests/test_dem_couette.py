@@ -231,3 +231,37 @@ def test_replicas_combine():
     assert r.replica_results[0].case.seed == r.replica_results[1].case.seed == 2
     assert "se-lower-bound" not in r.warning_codes
     assert d["run"]["seeds"] == [dict(entropy=2, spawn_key=[0]), dict(entropy=2, spawn_key=[1])]
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+def test_predictions_beside_the_cell(small):
+    # issue 17 section 4: every wall model's prediction of the same cell, each
+    # quantity as {predicted, dem, dem_stderr, rel_dev, z}; the predicted side is
+    # the DEM's own observable (pooled over the central bins / the wall layer)
+    from granmc.dem.couette_predict import pooled, predict_cell
+    r = small
+    pred = predict_cell(r.case, r, closures=("lun",), points=61)
+    assert set(pred) == {"lun/bumpy", "lun/johnson-jackson-fit", "lun/johnson-jackson-bumpy-phi"}
+    fit = pred["lun/johnson-jackson-fit"]
+    assert 0.0 < fit["specularity"] <= 1.0 and fit["specularity_stderr"] > 0
+    # phi is fitted to the layer's slip: the fitted slip is the DEM's
+    assert fit["slip"]["predicted"] == pytest.approx(r.walls["bottom"]["slip"], rel=1e-5)
+    for key in ("lun/bumpy", "lun/johnson-jackson-fit"):
+        e = pred[key]
+        for q in ("S_over_N", "N", "slip", "T_centre", "T_wall"):
+            d = e[q]
+            assert set(d) == {"predicted", "dem", "dem_stderr", "rel_dev", "z"}
+            assert d["rel_dev"] == pytest.approx((d["predicted"] - d["dem"]) / d["dem"], rel=1e-12)
+        assert e["T_centre"]["dem"] == r.centre["T"] and e["slip"]["dem"] == r.walls["bottom"]["slip"]
+        assert set(e["profile_rms"]) == {"nu", "u", "T"}
+    # the bumpy prediction has no fitted parameter: re-solving gives the same pooled values
+    from granmc.dem.couette_predict import _solve
+    from granmc.flow.bumpy import BumpyWall
+    from granmc.flow.closures import make_closure
+    c = r.case
+    sol = _solve(make_closure("lun", c.e), c, BumpyWall(c.wall_diameter, c.wall_spacing, c.e_wall,
+                                                         c.wall_lattice), 61)
+    uw, Tw = pooled(sol, r.walls["bottom"]["z_range"])
+    assert pred["lun/bumpy"]["slip"]["predicted"] == uw - r.walls["bottom"]["u_wall"]
+    assert pred["lun/bumpy"]["T_wall"]["predicted"] == Tw
