@@ -40,11 +40,21 @@ def test_wall_tables_inherit_and_override():
     (dict(wall="bumpy", e_wall=0.9, wall_diameter=1.0, N=1.0), "spacing is required"),
     (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, gravity=0.01), "not available"),
     (dict(Q=0.0, N=1.0, branches="none", branch=1), "branch needs branches auto or all"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, branches="all"),
+     "branches 'all': the steady-state search covers specified walls only"),
 ])
 def test_bad_wall_input(values, msg):
     with pytest.raises(InputError) as exc:
         ShearProblem.from_values(**BASE, **values)
     assert msg in str(exc.value)
+
+
+def test_walls_say_no_branch_search_was_run():
+    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0)
+    run = ShearProblem.from_values(**BASE, **jj, branches="none").run()      # none is accepted
+    assert [k["name"] for k in run.skipped] == ["gravity", "branch search"]
+    run = ShearProblem.from_values(**BASE, Q=0.0, N=1.0).run()
+    assert "branch search" not in [k["name"] for k in run.skipped]
 
 
 def test_bad_wall_input_is_one_line_exit_2(capsys):

@@ -161,6 +161,10 @@ def _check_walls(sc, fail, given) -> bool:
             fail("N", "give exactly one of N (pressure control) and nu_mean (volume control)")
         if "branch" in sc:
             fail("branch", "is not available with physical walls yet")
+        if "branches" in given and sc["branches"] != "none":
+            fail("branches", f"{sc['branches']!r}: the steady-state search covers specified walls "
+                             "only; with physical walls the solver returns one solution "
+                             "(give branches none, or leave it out)")
     else:
         if "nu_mean" in sc:
             fail("nu_mean", "needs physical walls (wall johnson-jackson or bumpy); with specified "
@@ -321,6 +325,10 @@ class ShearProblem(Problem):
         skipped = [] if grav else [{"name": "gravity", "kind": "physics",
                                     "reason": "gravity not given: the symmetric problem, P_zz = N "
                                               "uniform"}]
+        if self.walls() is not None:
+            skipped.append({"name": "branch search", "kind": "method",
+                            "reason": "physical walls: one Newton solve; the search for every "
+                                      "steady state and its stability covers specified walls only"})
         return Run(kind="couette", result=res, payload=d, text=couette_text(res, d), method=method,
                    computed=computed, skipped=skipped, warnings=list(res.warnings), scene=sc,
                    command=self.spec.command_line(sc))
