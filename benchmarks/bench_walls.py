@@ -4,15 +4,21 @@ Run:  python benchmarks/bench_walls.py [reps]
 For each closure and load control, the median time (over ``reps`` repeats,
 interleaved so that machine load hits all columns alike) of
 
-* ``jj``:          solve_couette_walls with JohnsonJacksonWall(0.5, 0.9) at both walls;
-* ``spec Q=0``:    the same flow with specified walls and Q = 0 (today's
-                   solve_couette, a uniform solution: one Newton step);
-* ``spec Q=jj``:   specified walls with the flux the JJ walls let through
-                   (a non-uniform profile of the same kind);
+* ``jj``:        solve_couette_walls with JohnsonJacksonWall(0.5, 0.9) at both walls;
+* ``spec``:      the same flow with specified walls and Q = 0, the single solve
+                 (issue 17's comparison): solve_couette(..., branches="none") with
+                 pressure control (a uniform solution: one Newton step from an
+                 exact uniform start), the wall solver with SpecifiedWall(0) with
+                 volume control;
+* ``auto``:      what ``granmc shear`` runs by default with specified walls:
+                 solve_couette with its default branches="auto" (the steady-state
+                 search and the stability test of issue 16).  Pressure control
+                 only: ``granmc shear`` has no volume control with specified walls;
+* ``spec Q=jj``: specified walls with the flux the JJ walls let through (a
+                 non-uniform profile of the same kind), single solve;
 
-and the ratios jj/spec (target: <= 3, issue 17).  With volume control the
-specified-wall solves are volume-controlled too (the wall problem with
-SpecifiedWall).  Also: the JJ solve's Newton iterations and path.
+and the ratios jj/spec (issue 17's target: <= 3), jj/auto and jj/(Q=jj).
+Also: the JJ solve's path and Newton iterations (of the final solve).
 """
 import statistics
 import sys
@@ -29,40 +35,47 @@ JJ = JohnsonJacksonWall(0.5, 0.9)
 
 def timed(fn):
     t = time.perf_counter()
-    r = fn()
-    return time.perf_counter() - t, r
+    fn()
+    return time.perf_counter() - t
 
 
 def main(reps: int = 7):
     print(f"Couette L={L} U={U} points={POINTS}, walls johnson-jackson(phi=0.5, e_w=0.9); "
-          f"median of {reps} interleaved repeats")
-    print(f"{'closure':>16} {'load':>12} {'path':>8} {'it':>3} {'jj ms':>8} {'spec Q=0 ms':>12} "
-          f"{'spec Q=jj ms':>13} {'jj/Q=0':>7} {'jj/Q=jj':>8}")
+          f"median of {reps} interleaved repeats, times in ms")
+    print(f"{'closure':>16} {'load':>12} {'path':>8} {'it':>3} {'jj':>7} {'spec':>7} {'auto':>7} "
+          f"{'spec Q=jj':>10} {'jj/spec':>8} {'jj/auto':>8} {'jj/Q=jj':>8}")
     for kind in ("closed", "lun-collisional", "lun", "lun-mfix"):
         cl = make_closure(kind, 0.9)
         for load in (dict(N=1.0), dict(nu_mean=0.3)):
-            ref = solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load)   # warm-up
-            Qjj = -ref.walls["bottom"]["energy_flux"]
-            if "N" in load:
-                spec0 = lambda: solve_couette(cl, L=L, U=U, Q=0.0, N=load["N"], points=POINTS)
-                specq = lambda: solve_couette(cl, L=L, U=U, Q=Qjj, N=load["N"], points=POINTS)
-            else:
-                spec0 = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(0.0),
-                                                    points=POINTS, **load)
-                specq = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(Qjj),
-                                                    points=POINTS, **load)
             jj = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load)
-            spec0()
-            specq()
-            ts = {"jj": [], "s0": [], "sq": []}
+            ref = jj()                                                       # warm-up
+            Qjj = -ref.walls["bottom"]["energy_flux"]
+            fns = {"jj": jj}
+            if "N" in load:
+                N = load["N"]
+                fns["spec"] = lambda: solve_couette(cl, L=L, U=U, Q=0.0, N=N, points=POINTS,
+                                                    branches="none")
+                fns["auto"] = lambda: solve_couette(cl, L=L, U=U, Q=0.0, N=N, points=POINTS)
+                fns["sq"] = lambda: solve_couette(cl, L=L, U=U, Q=Qjj, N=N, points=POINTS,
+                                                  branches="none")
+            else:
+                fns["spec"] = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(0.0),
+                                                          points=POINTS, **load)
+                fns["sq"] = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(Qjj),
+                                                        points=POINTS, **load)
+            for fn in fns.values():
+                fn()
+            ts = {k: [] for k in fns}
             for _ in range(reps):
-                for key, fn in (("jj", jj), ("s0", spec0), ("sq", specq)):
-                    ts[key].append(timed(fn)[0])
-            m = {k: statistics.median(v) for k, v in ts.items()}
+                for key, fn in fns.items():
+                    ts[key].append(timed(fn))
+            m = {k: statistics.median(v) * 1e3 for k, v in ts.items()}
             name = "N=%g" % load["N"] if "N" in load else "nu_mean=%g" % load["nu_mean"]
-            print(f"{kind:>16} {name:>12} {ref.path:>8} {ref.iterations:3d} {m['jj'] * 1e3:8.1f} "
-                  f"{m['s0'] * 1e3:12.1f} {m['sq'] * 1e3:13.1f} {m['jj'] / m['s0']:7.2f} "
-                  f"{m['jj'] / m['sq']:8.2f}")
+            auto = f"{m['auto']:7.1f}" if "auto" in m else f"{'-':>7}"
+            rauto = f"{m['jj'] / m['auto']:8.2f}" if "auto" in m else f"{'-':>8}"
+            print(f"{kind:>16} {name:>12} {ref.path:>8} {ref.iterations:3d} {m['jj']:7.1f} "
+                  f"{m['spec']:7.1f} {auto} {m['sq']:10.1f} {m['jj'] / m['spec']:8.2f} {rauto} "
+                  f"{m['jj'] / m['sq']:8.2f}", flush=True)
 
 
 if __name__ == "__main__":
