@@ -225,6 +225,11 @@ class JohnsonJacksonWall(WallModel):
 
     def response(self, nu, T, slip, closure: Closure) -> WallResponse:
         g0 = closure.g0
+        if type(nu) is float and type(T) is float and type(slip) is float and T > 0.0:
+            # the solver's call (floats, twice per residual): the same arithmetic
+            # in the same order with Python floats, ~20x cheaper than numpy's
+            # scalar path (tests/test_walls_speed.py: bit for bit)
+            return self._response_scalar(nu, T, slip, g0, self.wall_packing(closure))
         nu = g0.check(nu)
         T = np.asarray(T, float)
         slip = np.asarray(slip, float)
@@ -246,6 +251,27 @@ class JohnsonJacksonWall(WallModel):
             dflux_dnu=_arr(dF_dnu * (a * slip * slip - b * T)),
             dflux_dT=_arr(0.5 * work / T - 1.5 * diss / T),
             dflux_dslip=_arr(2.0 * a * F * slip))
+
+    def _response_scalar(self, nu: float, T: float, slip: float, g0, nw: float) -> WallResponse:
+        if not (0.0 <= nu < g0.nu_max):
+            g0.check(nu)                              # raises the InputError
+        g = float(g0._value(nu))
+        dg = float(g0._derivative(nu))
+        sT = math.sqrt(T)
+        F = RHO_P * nu * g * sT / nw
+        dF_dnu = RHO_P * (g + nu * dg) * sT / nw
+        a = JJ_SLIP_CONST * self.specularity
+        b = JJ_DISSIPATION_CONST * (1.0 - self.e_wall ** 2)
+        tau = -a * F * slip
+        work = a * F * slip * slip
+        diss = b * F * T
+        return WallResponse(
+            shear_stress=tau, energy_flux=work - diss,
+            dshear_dnu=-a * dF_dnu * slip, dshear_dT=0.5 * tau / T,
+            dshear_dslip=-a * F + 0.0 * slip,
+            dflux_dnu=dF_dnu * (a * slip * slip - b * T),
+            dflux_dT=0.5 * work / T - 1.5 * diss / T,
+            dflux_dslip=2.0 * a * F * slip)
 
 
 def jj_adiabatic_temperature(specularity: float, e_wall: float, slip):
