@@ -104,6 +104,10 @@ class _WallProblem:
     def _warm(self, nu0):
         """Hook: a first guess of nu for problems that invert nu (scaling path)."""
 
+    def has_reduced_start(self) -> bool:
+        """Hook: whether :meth:`refine_start` applies (no: general path)."""
+        return False
+
     def _set_core(self, x, rb, rt):
         c = self.core
         c.Qb, c.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
@@ -319,7 +323,7 @@ class _WallProblem:
             return None
         return idx[0] if self.branch == "dense" else idx[-1]
 
-    def lumped_start(self):
+    def lumped_start(self, refine: bool = True):
         """The uniform state (nu, T, S, s_b, s_t) of the lumped balance: the
         sign change of f from + to - (a stable balance; any sign change if
         there is none) at the lowest T for ``branch="dense"``, the highest
@@ -347,12 +351,14 @@ class _WallProblem:
                     "particles and elastic walls, e = e_w = 1)", "no_positive_solution")
             raise ConvergenceError("no uniform start: the lumped energy balance is not finite",
                                    "no_positive_solution")
-        # refine inside the bracket (one more vectorised scan), then interpolate
-        tr, nur, Tr = self._scan_states(np.linspace(tt[i], tt[i + 1], 17))
-        fr, Sr, sbr, str_ = self.lumped_balance(nur, Tr)
-        j = self._bracket(fr)
-        if j is not None:
-            tt, nu, T, f, S, sb, st, i = tr, nur, Tr, fr, Sr, sbr, str_, j
+        # refine inside the bracket (one more vectorised scan), then interpolate;
+        # refine=False: the start of refine_start, which needs no more
+        if refine:
+            tr, nur, Tr = self._scan_states(np.linspace(tt[i], tt[i + 1], 17))
+            fr, Sr, sbr, str_ = self.lumped_balance(nur, Tr)
+            j = self._bracket(fr)
+            if j is not None:
+                tt, nu, T, f, S, sb, st, i = tr, nur, Tr, fr, Sr, sbr, str_, j
         t = f[i] / (f[i] - f[i + 1])
 
         def lerp(a, log=False):
@@ -367,8 +373,8 @@ class _WallProblem:
             nu0 = float(self.nu_max / (1.0 + math.exp(-lerp(lg))))
         return nu0, T0, lerp(S), lerp(sb), lerp(st)
 
-    def initial_guess(self):
-        nu0, T0, S0, sb0, st0 = self.lumped_start()
+    def initial_guess(self, refine: bool = True):
+        nu0, T0, S0, sb0, st0 = self.lumped_start(refine)
         self._warm(nu0)
         x = np.empty(self.nunk)
         x[:self.ncore] = self._core_start(nu0, T0)
@@ -498,6 +504,261 @@ class WallScalingCouetteProblem(_WallProblem):
     def profile_nu(self, x):
         return self._nu(self.N_of(x), x[:self.n])
 
+    # --- the exact discrete start ----------------------------------------------
+    # With P_zz = N uniform, c = kappa w = k_hat N and S^2/mu - gamma = c_e w
+    # (c_e = S^2/(mu_hat N) - g_hat N), so for given (S, N) the discrete energy
+    # rows are LINEAR in w = T^{1/2}: with K = 2 k_hat N, beta = c_e h^2/K and
+    # rho = 1 - beta/2 the interior rows are w_{i+1} - 2 rho w_i + w_{i-1} = 0,
+    # row 0 is w_1 - rho w_0 = q_b = Q_b h/K and row m = n-1 is
+    # w_{m-1} - rho w_m = q_t = Q_t h/K (Q_b, Q_t: the core's flux data).  The
+    # interior rows give w_i = w_0 p_i + w_m p_{m-i} with p_i =
+    # sin((m-i) theta)/sin(m theta), rho = cos(theta) (sinh for beta < 0,
+    # (m-i)/m for beta = 0): a basis that interpolates the wall values, >= 0
+    # and without cancellation however steep the profile.  The discrete
+    # problem thus reduces to z = (ln T_0, ln T_m, S, s_b, s_t[, ln N]) and
+    # the rows 0 and m, the wall rows, the velocity row and the volume row,
+    # solved by a small Newton iteration.  Its solution is the discrete
+    # solution up to rounding, so the full Newton (which keeps every check)
+    # converges in one step from it, as it does from the exact uniform start
+    # of specified walls with Q = 0.
+    REDUCED_TOL = 1e-13
+    REDUCED_MAX_ITER = 40
+
+    def _reduced_basis(self, beta):
+        """p on the vertices for beta (None where theta m >= pi: no positive
+        profile, the lambda >= pi^2 limit)."""
+        i = self._idx
+        m = self.n - 1
+        if beta > 0.0:
+            if not beta < 4.0:
+                return None
+            th = 2.0 * math.asin(0.5 * math.sqrt(beta))       # 1 - cos th = beta/2, exactly
+            if not th * m < math.pi:
+                return None
+            return np.sin((m - i) * th) / math.sin(m * th)
+        if beta < 0.0:
+            et = 2.0 * math.asinh(0.5 * math.sqrt(-beta))
+            # sinh((m-i) et)/sinh(m et), written with decaying exponentials
+            return np.exp(-et * i) * (-np.expm1(-2.0 * et * (m - i))) / (-math.expm1(-2.0 * et * m))
+        return (m - i) / float(m)
+
+    def _reduced_residual(self, z, jac=False, N_fixed=None):
+        """Residuals of the reduced problem at z = [ln T_0, ln T_m, S, s_b, s_t(, ln N)],
+        the profile w and (jac=True) the Jacobian d R/d z; (None, None, None)
+        where z is inadmissible.  The row scales are those of the first call
+        (``self._rscale``), so that R is a fixed row scaling of the equations.
+        ``N_fixed``: the pressure-controlled problem at that N (no volume row)."""
+        sc, cl, n, h = self.core.sc, self.closure, self.n, self.h
+        vol = self.volume and N_fixed is None
+        y0, ym, S, sb, st = (float(v) for v in z[:5])
+        lnN = float(z[5]) if vol else 0.0
+        bad = None, None, None
+        if not (abs(y0) < 700 and abs(ym) < 700 and abs(lnN) < 700):
+            return bad
+        N = math.exp(lnN) if vol else (self.N_given if N_fixed is None else N_fixed)
+        T0, Tm = math.exp(y0), math.exp(ym)
+        nu0, num = self._nu_scalar(0, N, y0), self._nu_scalar(1, N, ym)
+        if nu0 is None or num is None:
+            return bad
+        rb = self.bottom.response(nu0, T0, sb, cl)
+        rt = self.top.response(num, Tm, st, cl)
+        K = 2.0 * sc.k_hat * N
+        a = S / (sc.mu_hat * N)
+        ce = a * S - sc.g_hat * N
+        beta = ce * h * h / K
+        p = self._reduced_basis(beta)
+        if p is None:
+            return bad
+        rho = 1.0 - 0.5 * beta
+        Qb, Qt = -float(rb.energy_flux), -float(rt.energy_flux)
+        w0, wm = math.sqrt(T0), math.sqrt(Tm)
+        m = n - 1
+        pr = p[::-1]
+        w = w0 * p + wm * pr
+        if not (np.all(np.isfinite(w)) and np.all(w > 0)):
+            return bad
+        P = float(np.dot(self.quad_w, p))            # = int of p[::-1] too (symmetric weights)
+        if self._rscale is None:
+            e = (self.gap * abs(ce) * 0.5 * (w0 + wm) + abs(Qb) + abs(Qt)) * h / K
+            self._rscale = (e if e > 0 else 1.0, N)
+        es, Ns = self._rscale
+        hk = h / K
+        r = [(w0 * p[1] + wm * pr[1] - rho * w0 - Qb * hk) / es,
+             (w0 * p[m - 1] + wm * pr[m - 1] - rho * wm - Qt * hk) / es,
+             sb / self.u_ref if self.bottom.imposes_velocity else (float(rb.shear_stress) + S) / Ns,
+             st / self.u_ref if self.top.imposes_velocity else (float(rt.shear_stress) - S) / Ns,
+             (a * (w0 + wm) * P - (2.0 * self.U + st - sb)) / self.u_ref]
+        if vol:
+            nu = self._nu(N, 2.0 * np.log(w))
+            r.append(float(np.dot(self.quad_w, nu)) / self.gap / self.nu_mean - 1.0)
+        R = np.array(r)
+        if not np.all(np.isfinite(R)):
+            return bad
+        if not jac:
+            return R, w, None
+        # d p / d beta by a central difference of the closed form (no wall or
+        # nu evaluation; the Newton iteration needs its Jacobian to ~1e-8)
+        db = 1e-5 * max(abs(beta), 1e-10)
+        pp, pm = self._reduced_basis(beta + db), self._reduced_basis(beta - db)
+        if pp is None or pm is None:
+            return bad
+        dp = (pp - pm) / (2.0 * db)
+        dpr = dp[::-1]
+        dP = float(np.dot(self.quad_w, dp))
+        k = len(z)
+        J = np.zeros((len(R), k))
+        iS = 2
+        dbeta = np.zeros(k)
+        dbeta[iS] = 2.0 * a * h * h / K
+        if vol:
+            dbeta[5] = (-a * S - sc.g_hat * N - ce) * h * h / K
+        dw_db = w0 * dp + wm * dpr                    # d w / d beta
+        rate = [self._rate_scalar(nu0), self._rate_scalar(num)]
+        for row, resp, yk, wk, kk, Tk, sgn in ((0, rb, 0, w0, 1, T0, 1), (1, rt, 1, wm, m - 1, Tm, -1)):
+            # row 0: w_1 - rho w_0 - Q_b h/K; row m: w_{m-1} - rho w_m - Q_t h/K
+            wk_own = p[kk] if row == 0 else pr[kk]     # coefficient of the own wall value
+            wk_oth = pr[kk] if row == 0 else p[kk]
+            dQ_dy = -(float(resp.dflux_dT) * Tk - float(resp.dflux_dnu) * rate[row])
+            dQ_ds = -float(resp.dflux_dslip)
+            J[row, yk] = ((wk_own - rho) * 0.5 * wk - dQ_dy * hk) / es
+            J[row, 1 - yk] = wk_oth * 0.5 * (wm if row == 0 else w0) / es
+            J[row, 3 + row] = -dQ_ds * hk / es
+            J[row] += (dw_db[kk] + 0.5 * wk) * dbeta / es
+            if vol:
+                dQ_dN = -float(resp.dflux_dnu) * rate[row]
+                J[row, 5] += (-dQ_dN + (Qb, Qt)[row]) * hk / es     # h/K ~ 1/N
+        for row, resp, wall, yk, Tk, sgn in ((2, rb, self.bottom, 0, T0, 1.0), (3, rt, self.top, 1, Tm, -1.0)):
+            if wall.imposes_velocity:
+                J[row, row + 1] = 1.0 / self.u_ref
+                continue
+            J[row, yk] = (float(resp.dshear_dT) * Tk - float(resp.dshear_dnu) * rate[yk]) / Ns
+            J[row, iS] = sgn / Ns
+            J[row, row + 1] = float(resp.dshear_dslip) / Ns
+            if vol:
+                J[row, 5] = float(resp.dshear_dnu) * rate[yk] / Ns
+        J[4, 0] = a * 0.5 * w0 * P / self.u_ref
+        J[4, 1] = a * 0.5 * wm * P / self.u_ref
+        J[4, iS] = (w0 + wm) * P / (sc.mu_hat * N) / self.u_ref
+        J[4] += a * (w0 + wm) * dP * dbeta / self.u_ref
+        J[4, 3] = 1.0 / self.u_ref
+        J[4, 4] = -1.0 / self.u_ref
+        if vol:
+            J[4, 5] += -a * (w0 + wm) * P / self.u_ref
+            rp = self._rate(nu)                        # d nu/d ln(N/T)
+            c = self.quad_w * rp * (-2.0 / w) / (self.gap * self.nu_mean)   # d row/d w_i
+            J[5, 0] = float(np.dot(c, p)) * 0.5 * w0
+            J[5, 1] = float(np.dot(c, pr)) * 0.5 * wm
+            J[5] += float(np.dot(c, dw_db)) * dbeta
+            J[5, 5] += float(np.dot(self.quad_w, rp)) / (self.gap * self.nu_mean)
+        return R, w, J
+
+    def _rate_scalar(self, nu):
+        """Phi/Phi' = nu g0/(2 g0 + nu g0') in floats (d nu/d ln(N/T))."""
+        g0 = self.closure.g0
+        g = float(g0._value(nu))
+        return nu * g / (2.0 * g + nu * float(g0._derivative(nu)))
+
+    def _nu_scalar(self, k, N, y):
+        """nu with Phi(nu) = N/(a_p e^y) in floats (the walls' nu in the reduced
+        iteration; the safeguarded Newton of :meth:`_nu`, warm-started from
+        the last value at wall k), or None."""
+        g0, nm = self.closure.g0, self.nu_max
+        try:
+            target = math.log(N / (self.core.sc.a_p * math.exp(y)) / RHO_P)
+        except (ValueError, OverflowError, ZeroDivisionError):
+            return None
+        nu = self._nu_w[k]
+        lo, hi = 0.0, nm
+        for _ in range(100):
+            g = float(g0._value(nu))
+            f = math.log(nu * nu * g) - target
+            if f < 0:
+                lo = nu
+            elif f > 0:
+                hi = nu
+            new = nu - f / (2.0 / nu + float(g0._derivative(nu)) / g)
+            if not lo < new < hi:
+                new = 0.5 * (lo + hi)
+            if abs(new - nu) <= 4e-16 * nu or abs(f) <= 1e-15:
+                self._nu_w[k] = nu
+                return nu
+            nu = new
+        return None
+
+    def has_reduced_start(self) -> bool:
+        # two specified walls: their solve stays the one before (bit for bit)
+        return not (self.bottom.imposes_velocity and self.top.imposes_velocity)
+
+    def refine_start(self, x0):
+        """The exact discrete start (see above) from the lumped start x0, or
+        None if the reduced iteration does not converge (the solver then
+        starts from the lumped start).  Volume control: first the
+        pressure-controlled reduced problem at the lumped N (the lumped state
+        can lie beyond lambda = pi^2 at fixed volume), then the volume-
+        controlled one from its solution."""
+        n, nc, iS = self.n, self.ncore, self.iS
+        self._idx = np.arange(n)
+        self._nu_w = [float(v) for v in self._nu(self.N_of(x0), np.array([x0[0], x0[n - 1]]))]
+        z = np.array([x0[0], x0[n - 1], x0[iS], x0[nc], x0[nc + 1]])
+        scale = np.array([1.0, 1.0, max(abs(z[2]), 1e-300), max(abs(self.U), 1e-300),
+                          max(abs(self.U), 1e-300)])
+        if self.volume:
+            zw = self._reduced_newton(z, scale, self.N_of(x0))
+            if zw is None:
+                return None
+            z = np.append(zw[0], x0[-1])
+            scale = np.append(scale, 1.0)
+        zw = self._reduced_newton(z, scale, None)
+        return None if zw is None else self._reduced_x(*zw)
+
+    def _reduced_newton(self, z, scale, N_fixed):
+        """Damped Newton on the reduced problem from z; (z, w) or None."""
+        self._rscale = None
+        R, w, J = self._reduced_residual(z, True, N_fixed)
+        if R is None:
+            # e.g. a lumped state beyond lambda = pi^2 (no positive profile at
+            # its S): start from the S that balances production and
+            # dissipation (c_e = 0, a linear profile) instead
+            sc = self.core.sc
+            N = N_fixed if N_fixed is not None else (math.exp(z[5]) if self.volume else self.N_given)
+            z = z.copy()
+            z[2] = math.copysign(N * math.sqrt(sc.mu_hat * sc.g_hat), z[2])
+            R, w, J = self._reduced_residual(z, True, N_fixed)
+            if R is None:
+                return None
+        for _ in range(self.REDUCED_MAX_ITER):
+            try:
+                d = -np.linalg.solve(J, R)
+            except np.linalg.LinAlgError:
+                return None
+            if not np.all(np.isfinite(d)):
+                return None
+            f0 = float(np.linalg.norm(R))
+            t = 1.0
+            for _ in range(30):
+                Rt, wt, Jt = self._reduced_residual(z + t * d, True, N_fixed)
+                if Rt is not None and float(np.linalg.norm(Rt)) <= (1.0 - 1e-4 * t) * f0:
+                    break
+                t *= 0.5
+            else:
+                return (z, w) if f0 < 1e-13 else None
+            step = t * d
+            z, R, w, J = z + step, Rt, wt, Jt
+            if np.max(np.abs(step) / scale) < self.REDUCED_TOL or np.max(np.abs(R)) < 1e-15:
+                return z, w
+        return None
+
+    def _reduced_x(self, z, w):
+        if not np.all(w > 0):
+            return None
+        x = np.empty(self.nunk)
+        x[:self.n] = 2.0 * np.log(w)
+        x[self.iS] = z[2]
+        x[self.ncore], x[self.ncore + 1] = z[3], z[4]
+        if self.volume:
+            x[-1] = z[5]
+        return x
+
     def _rate(self, nu):
         """d nu / d ln(N/T) at fixed ..., = Phi/Phi' (Phi(nu) = N/(a_p T))."""
         g0 = self.closure.g0
@@ -574,6 +835,18 @@ def _solve_walls(prob: _WallProblem, policy: NewtonPolicy):
     """Newton from the lumped start; if that fails, continuation in the
     prescribed fluxes of specified walls (from zero flux), then in the gap
     (from a narrow gap, where the uniform start is nearly exact)."""
+    if prob.has_reduced_start():
+        # the exact discrete start (scaling path, pressure control, a wall that
+        # is not specified), from the coarse lumped start; Newton from the
+        # lumped start below if the reduced iteration or Newton fails
+        xr = prob.refine_start(prob.initial_guess(refine=False))
+        if xr is not None:
+            try:
+                x, it, res = newton(prob, xr, policy)
+                if max_log_T_jump(prob, x) <= policy.log_T_jump_limit:
+                    return x, it, res
+            except ConvergenceError:
+                pass
     x0 = prob.initial_guess()
     try:
         x, it, res = newton(prob, x0, policy)
