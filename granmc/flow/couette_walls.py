@@ -522,6 +522,7 @@ class WallScalingCouetteProblem(_WallProblem):
     # converges in one step from it, as it does from the exact uniform start
     # of specified walls with Q = 0.
     REDUCED_TOL = 1e-13
+    REDUCED_ROUNDOFF = 1e-14     # max |R| of the reduced rows at rounding level
     REDUCED_MAX_ITER = 40
 
     def _reduced_basis(self, beta):
@@ -702,14 +703,39 @@ class WallScalingCouetteProblem(_WallProblem):
         z = np.array([x0[0], x0[n - 1], x0[iS], x0[nc], x0[nc + 1]])
         scale = np.array([1.0, 1.0, max(abs(z[2]), 1e-300), max(abs(self.U), 1e-300),
                           max(abs(self.U), 1e-300)])
-        if self.volume:
-            zw = self._reduced_newton(z, scale, self.N_of(x0))
+        if not self.volume:
+            zw = self._reduced_newton(z, scale, None)
+            return None if zw is None else self._reduced_x(*zw)
+        # volume control: Newton on ln N for the volume row, the other rows
+        # solved at each ln N (nonlinear elimination; the derivative of the
+        # volume row along the solution is the Schur complement of the
+        # reduced Jacobian, invariant to the other rows' scaling)
+        lnN = float(x0[-1])
+        for _ in range(self.REDUCED_MAX_ITER):
+            zw = self._reduced_newton(z, scale, math.exp(lnN))
             if zw is None:
                 return None
-            z = np.append(zw[0], x0[-1])
-            scale = np.append(scale, 1.0)
-        zw = self._reduced_newton(z, scale, None)
-        return None if zw is None else self._reduced_x(*zw)
+            z = zw[0]
+            self._rscale = None
+            R, w, J = self._reduced_residual(np.append(z, lnN), True)
+            if R is None:
+                return None
+            g = float(R[5])
+            if abs(g) < self.REDUCED_ROUNDOFF:
+                return self._reduced_x(np.append(z, lnN), w)
+            try:
+                dg = float(J[5, 5] - J[5, :5] @ np.linalg.solve(J[:5, :5], J[:5, 5]))
+            except np.linalg.LinAlgError:
+                return None
+            dl = -g / dg
+            if not math.isfinite(dl):
+                return None
+            dl = max(-0.5, min(0.5, dl))          # at most a factor e^0.5 in N per step
+            lnN += dl
+            if abs(dl) < self.REDUCED_TOL:
+                zw = self._reduced_newton(z, scale, math.exp(lnN))
+                return None if zw is None else self._reduced_x(np.append(zw[0], lnN), zw[1])
+        return None
 
     def _reduced_newton(self, z, scale, N_fixed):
         """Damped Newton on the reduced problem from z; (z, w) or None."""
@@ -727,6 +753,8 @@ class WallScalingCouetteProblem(_WallProblem):
             if R is None:
                 return None
         for _ in range(self.REDUCED_MAX_ITER):
+            if np.max(np.abs(R)) < self.REDUCED_ROUNDOFF:
+                return z, w
             try:
                 d = -np.linalg.solve(J, R)
             except np.linalg.LinAlgError:
@@ -744,7 +772,7 @@ class WallScalingCouetteProblem(_WallProblem):
                 return (z, w) if f0 < 1e-13 else None
             step = t * d
             z, R, w, J = z + step, Rt, wt, Jt
-            if np.max(np.abs(step) / scale) < self.REDUCED_TOL or np.max(np.abs(R)) < 1e-15:
+            if np.max(np.abs(step) / scale) < self.REDUCED_TOL or np.max(np.abs(R)) < self.REDUCED_ROUNDOFF:
                 return z, w
         return None
 

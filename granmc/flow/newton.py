@@ -127,11 +127,15 @@ def newton(problem, x0, policy: NewtonPolicy = DEFAULT_POLICY):
                                    iterations=it, x=x)
         step = t * dx
         x = xt
-        R, J, se = problem.residual(x, jac=True)
-        res = problem.scaled_norm(R, se)
+        # the accepted trial's residual is the residual at x (every problem
+        # computes R alike with and without the Jacobian): test convergence
+        # with it, and assemble the Jacobian only to go on
+        res = problem.scaled_norm(Rt, set_)
         if ((problem.step_small(step, x, policy.tol) and res < policy.residual_converged)
                 or res < policy.residual_roundoff):
             return x, it, res
+        R, J, se = problem.residual(x, jac=True)
+        res = problem.scaled_norm(R, se)
     raise ConvergenceError(f"Newton did not converge in {policy.max_iter} iterations "
                            f"(scaled residual {res:.3g})", "max_iter", iterations=it, residual=res, x=x)
 
