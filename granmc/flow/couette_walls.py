@@ -186,15 +186,38 @@ class _WallProblem:
         rows, vals = np.concatenate(rows), np.concatenate(vals)
         for r in self._global_rows():
             vals[rows == r] *= self.GLOBAL_ROW_SCALE
-        # the core's CSC matrix padded with empty columns, plus the new entries
-        # (cheaper than rebuilding the core's entries through COO)
         Jc = Jc.tocsc()
         data = Jc.data.copy()
         data[Jc.indices == self.iS] *= self.GLOBAL_ROW_SCALE
-        indptr = np.concatenate([Jc.indptr, np.full(self.nunk - self.ncore, Jc.indptr[-1])])
-        J = (sp.csc_matrix((data, Jc.indices, indptr), shape=(self.nunk, self.nunk))
-             + sp.csc_matrix((vals, (rows, np.concatenate(cols))), shape=(self.nunk, self.nunk)))
-        return self._scale_rows(R), J, scale_e
+        return self._scale_rows(R), self._assemble(Jc, data, rows, np.concatenate(cols), vals), scale_e
+
+    def _assemble(self, Jc, data, rows, cols, vals):
+        """The core's CSC matrix (values ``data``) padded to nunk columns plus
+        the new entries, as ``csc(core) + csc(new entries)`` gives it, bit for
+        bit (tests/test_walls_speed.py), at a tenth of the cost of building
+        and adding two scipy matrices (~0.1 ms instead of ~1 ms, most of it
+        scipy's index checks).  The new entries are summed per position
+        first (at most two per position, so in any order the same bits),
+        then each sum is added to the core's entry there, and zero results
+        are dropped, as scipy's sum does."""
+        m = self.nunk
+        ncol = np.diff(Jc.indptr)
+        kc = np.repeat(np.arange(self.ncore, dtype=np.int64), ncol) * m + Jc.indices
+        kw, inv = np.unique(cols * m + rows, return_inverse=True)
+        vw = np.bincount(inv.ravel(), weights=vals, minlength=len(kw))
+        k = np.concatenate([kc, kw])
+        v = np.concatenate([data, vw])
+        order = np.argsort(k, kind="stable")          # the core's entry first at a shared position
+        k, v = k[order], v[order]
+        first = np.concatenate([[True], k[1:] != k[:-1]])
+        starts = np.flatnonzero(first)
+        v = np.add.reduceat(v, starts)
+        k = k[starts]
+        keep = v != 0
+        k, v = k[keep], v[keep]
+        indptr = np.zeros(m + 1, dtype=np.int64)
+        np.cumsum(np.bincount(k // m, minlength=m), out=indptr[1:])
+        return sp.csc_matrix((v, (k % m).astype(np.int32), indptr.astype(np.int32)), shape=(m, m))
 
     # The velocity-jump row (and the volume row) couple every vertex.  Their
     # entries in the slip columns (+-1) are larger than the wall rows' there,
@@ -443,12 +466,14 @@ class WallScalingCouetteProblem(_WallProblem):
     def _make_core(self, N):
         self._nu_cache = {}
         self._wall_nu_memo = None
+        self._nu_w = [None, None]          # the walls' last nu (warm starts of _nu_scalar)
         return ScalingCouetteProblem(self.closure, gap=self.gap, n=self.n, z0=-0.5 * self.gap,
                                      dU=2.0 * self.U, Qb=0.0, Qt=0.0, N=1.0 if N is None else N,
                                      branch=self.branch)
 
     def _warm(self, nu0):
         self._nu_cache = {(2,): np.full(2, nu0), (self.n,): np.full(self.n, nu0)}
+        self._nu_w = [float(nu0), float(nu0)]
 
     def fields(self, x):
         N = self.N_of(x)
@@ -498,7 +523,11 @@ class WallScalingCouetteProblem(_WallProblem):
     def wall_nu(self, x):
         key = (self.N_of(x), x[0], x[self.n - 1])
         if self._wall_nu_memo is None or self._wall_nu_memo[0] != key:   # once per residual
-            self._wall_nu_memo = (key, self._nu(key[0], np.array(key[1:])))
+            # in floats (~20x cheaper than the array iteration on two values);
+            # the walls' nu enters only the wall models' responses
+            nus = [self._nu_scalar(k, key[0], float(key[1 + k])) for k in (0, 1)]
+            nu = (np.array(nus) if None not in nus else self._nu(key[0], np.array(key[1:])))
+            self._wall_nu_memo = (key, nu)
         return self._wall_nu_memo[1]
 
     def profile_nu(self, x):
@@ -523,6 +552,7 @@ class WallScalingCouetteProblem(_WallProblem):
     # of specified walls with Q = 0.
     REDUCED_TOL = 1e-13
     REDUCED_ROUNDOFF = 1e-14     # max |R| of the reduced rows at rounding level
+    REDUCED_LOG_T_CAP = 3.0      # largest change of ln T_0, ln T_m in one reduced step
     REDUCED_MAX_ITER = 40
 
     def _reduced_basis(self, beta):
@@ -669,6 +699,10 @@ class WallScalingCouetteProblem(_WallProblem):
         except (ValueError, OverflowError, ZeroDivisionError):
             return None
         nu = self._nu_w[k]
+        if nu is None or not 0.0 < nu < nm:
+            nu = float(g0.nu_from_nu2g0(np.array([math.exp(target)]))[0])
+            self._nu_w[k] = nu
+            return nu
         lo, hi = 0.0, nm
         for _ in range(100):
             g = float(g0._value(nu))
@@ -699,7 +733,6 @@ class WallScalingCouetteProblem(_WallProblem):
         controlled one from its solution."""
         n, nc, iS = self.n, self.ncore, self.iS
         self._idx = np.arange(n)
-        self._nu_w = [float(v) for v in self._nu(self.N_of(x0), np.array([x0[0], x0[n - 1]]))]
         z = np.array([x0[0], x0[n - 1], x0[iS], x0[nc], x0[nc + 1]])
         scale = np.array([1.0, 1.0, max(abs(z[2]), 1e-300), max(abs(self.U), 1e-300),
                           max(abs(self.U), 1e-300)])
@@ -762,7 +795,8 @@ class WallScalingCouetteProblem(_WallProblem):
             if not np.all(np.isfinite(d)):
                 return None
             f0 = float(np.linalg.norm(R))
-            t = 1.0
+            big = float(np.max(np.abs(d[:2])))        # ln T steps capped as in Newton
+            t = min(1.0, self.REDUCED_LOG_T_CAP / big) if big > 0 else 1.0
             for _ in range(30):
                 Rt, wt, Jt = self._reduced_residual(z + t * d, True, N_fixed)
                 if Rt is not None and float(np.linalg.norm(Rt)) <= (1.0 - 1e-4 * t) * f0:
