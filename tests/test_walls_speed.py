@@ -101,7 +101,7 @@ def test_reduced_jacobian_matches_finite_differences(kind, load, pair):
     n = p.n
     z = np.array([x[0] + 0.02, x[n - 1] - 0.03, x[p.iS] * 1.005, x[p.ncore] + 1e-3,
                   x[p.ncore + 1] - 2e-3] + ([x[-1] + 5e-3] if p.volume else []))
-    R, w, J = p._reduced_residual(z, jac=True)
+    R, J = p._reduced_residual(z, jac=True)
     assert R is not None
     Jf = np.empty_like(J)
     for j in range(len(z)):

@@ -573,69 +573,109 @@ class WallScalingCouetteProblem(_WallProblem):
             return np.exp(-et * i) * (-np.expm1(-2.0 * et * (m - i))) / (-math.expm1(-2.0 * et * m))
         return (m - i) / float(m)
 
+    def _reduced_coeffs(self, beta):
+        """(p_1, p_{m-1}, int p dz) in closed form (floats; None where m theta >= pi).
+        The trapezoidal integral: sum_j' sin(j theta) = (1 - cos m theta)/(2 tan(theta/2)),
+        so int p = h tan(m theta/2)/(2 tan(theta/2)) (tanh for beta < 0, h m/2 at 0)."""
+        m, h = self.n - 1, self.h
+        if beta > 0.0:
+            if not beta < 4.0:
+                return None
+            th = 2.0 * math.asin(0.5 * math.sqrt(beta))
+            if not th * m < math.pi:
+                return None
+            s = math.sin(m * th)
+            return (math.sin((m - 1) * th) / s, math.sin(th) / s,
+                    h * math.tan(0.5 * m * th) / (2.0 * math.tan(0.5 * th)))
+        if beta < 0.0:
+            et = 2.0 * math.asinh(0.5 * math.sqrt(-beta))
+            d = -math.expm1(-2.0 * m * et)
+            return (math.exp(-et) * -math.expm1(-2.0 * (m - 1) * et) / d,
+                    math.exp(-(m - 1) * et) * -math.expm1(-2.0 * et) / d,
+                    h * math.tanh(0.5 * m * et) / (2.0 * math.tanh(0.5 * et)))
+        return (m - 1) / m, 1.0 / m, 0.5 * h * m
+
+    def _reduced_state(self, z, N_fixed=None):
+        """(N, beta) at z."""
+        sc, h = self.core.sc, self.h
+        vol = self.volume and N_fixed is None
+        N = math.exp(float(z[5])) if vol else (self.N_given if N_fixed is None else N_fixed)
+        S = float(z[2])
+        K = 2.0 * sc.k_hat * N
+        return N, (S * S / (sc.mu_hat * N) - sc.g_hat * N) * h * h / K
+
+    def _reduced_profile(self, z, N_fixed=None):
+        """w on the vertices at z (None if not positive)."""
+        _, beta = self._reduced_state(z, N_fixed)
+        p = self._reduced_basis(beta)
+        if p is None:
+            return None
+        w = math.exp(0.5 * float(z[0])) * p + math.exp(0.5 * float(z[1])) * p[::-1]
+        return w if np.all(w > 0) and np.all(np.isfinite(w)) else None
+
     def _reduced_residual(self, z, jac=False, N_fixed=None):
-        """Residuals of the reduced problem at z = [ln T_0, ln T_m, S, s_b, s_t(, ln N)],
-        the profile w and (jac=True) the Jacobian d R/d z; (None, None, None)
-        where z is inadmissible.  The row scales are those of the first call
+        """Residuals of the reduced problem at z = [ln T_0, ln T_m, S, s_b, s_t(, ln N)]
+        and (jac=True) the Jacobian d R/d z; (None, None) where z is
+        inadmissible.  In floats: the profile enters rows 0, m and the velocity
+        row only through p_1, p_{m-1} and int p (:meth:`_reduced_coeffs`; the
+        basis is symmetric, p_{m-i} of the top value), the volume row through
+        the vector.  The row scales are those of the first call
         (``self._rscale``), so that R is a fixed row scaling of the equations.
         ``N_fixed``: the pressure-controlled problem at that N (no volume row)."""
-        sc, cl, n, h = self.core.sc, self.closure, self.n, self.h
+        sc, cl, h = self.core.sc, self.closure, self.h
         vol = self.volume and N_fixed is None
         y0, ym, S, sb, st = (float(v) for v in z[:5])
         lnN = float(z[5]) if vol else 0.0
-        bad = None, None, None
+        bad = None, None
         if not (abs(y0) < 700 and abs(ym) < 700 and abs(lnN) < 700):
             return bad
-        N = math.exp(lnN) if vol else (self.N_given if N_fixed is None else N_fixed)
+        N, beta = self._reduced_state(z, N_fixed)
         T0, Tm = math.exp(y0), math.exp(ym)
         nu0, num = self._nu_scalar(0, N, y0), self._nu_scalar(1, N, ym)
         if nu0 is None or num is None:
             return bad
+        c = self._reduced_coeffs(beta)
+        if c is None:
+            return bad
+        p1, pm1, P = c
         rb = self.bottom.response(nu0, T0, sb, cl)
         rt = self.top.response(num, Tm, st, cl)
         K = 2.0 * sc.k_hat * N
         a = S / (sc.mu_hat * N)
         ce = a * S - sc.g_hat * N
-        beta = ce * h * h / K
-        p = self._reduced_basis(beta)
-        if p is None:
-            return bad
         rho = 1.0 - 0.5 * beta
         Qb, Qt = -float(rb.energy_flux), -float(rt.energy_flux)
         w0, wm = math.sqrt(T0), math.sqrt(Tm)
-        m = n - 1
-        pr = p[::-1]
-        w = w0 * p + wm * pr
-        if not (np.all(np.isfinite(w)) and np.all(w > 0)):
-            return bad
-        P = float(np.dot(self.quad_w, p))            # = int of p[::-1] too (symmetric weights)
+        w1, wm1 = w0 * p1 + wm * pm1, w0 * pm1 + wm * p1          # w_1, w_{m-1}
         if self._rscale is None:
             e = (self.gap * abs(ce) * 0.5 * (w0 + wm) + abs(Qb) + abs(Qt)) * h / K
             self._rscale = (e if e > 0 else 1.0, N)
         es, Ns = self._rscale
         hk = h / K
-        r = [(w0 * p[1] + wm * pr[1] - rho * w0 - Qb * hk) / es,
-             (w0 * p[m - 1] + wm * pr[m - 1] - rho * wm - Qt * hk) / es,
+        r = [(w1 - rho * w0 - Qb * hk) / es,
+             (wm1 - rho * wm - Qt * hk) / es,
              sb / self.u_ref if self.bottom.imposes_velocity else (float(rb.shear_stress) + S) / Ns,
              st / self.u_ref if self.top.imposes_velocity else (float(rt.shear_stress) - S) / Ns,
              (a * (w0 + wm) * P - (2.0 * self.U + st - sb)) / self.u_ref]
         if vol:
+            p = self._reduced_basis(beta)
+            w = w0 * p + wm * p[::-1]
+            if not (np.all(w > 0) and np.all(np.isfinite(w))):
+                return bad
             nu = self._nu(N, 2.0 * np.log(w))
             r.append(float(np.dot(self.quad_w, nu)) / self.gap / self.nu_mean - 1.0)
         R = np.array(r)
         if not np.all(np.isfinite(R)):
             return bad
         if not jac:
-            return R, w, None
-        # d p / d beta by a central difference of the closed form (no wall or
-        # nu evaluation; the Newton iteration needs its Jacobian to ~1e-8)
+            return R, None
+        # d/d beta of p_1, p_{m-1}, int p by a central difference of the closed
+        # forms (the Newton iteration needs its Jacobian to ~1e-8)
         db = 1e-5 * max(abs(beta), 1e-10)
-        pp, pm = self._reduced_basis(beta + db), self._reduced_basis(beta - db)
-        if pp is None or pm is None:
+        cp, cm = self._reduced_coeffs(beta + db), self._reduced_coeffs(beta - db)
+        if cp is None or cm is None:
             return bad
-        dp = (pp - pm) / (2.0 * db)
-        dpr = dp[::-1]
-        dP = float(np.dot(self.quad_w, dp))
+        dp1, dpm1, dP = ((u - v) / (2.0 * db) for u, v in zip(cp, cm))
         k = len(z)
         J = np.zeros((len(R), k))
         iS = 2
@@ -643,21 +683,18 @@ class WallScalingCouetteProblem(_WallProblem):
         dbeta[iS] = 2.0 * a * h * h / K
         if vol:
             dbeta[5] = (-a * S - sc.g_hat * N - ce) * h * h / K
-        dw_db = w0 * dp + wm * dpr                    # d w / d beta
-        rate = [self._rate_scalar(nu0), self._rate_scalar(num)]
-        for row, resp, yk, wk, kk, Tk, sgn in ((0, rb, 0, w0, 1, T0, 1), (1, rt, 1, wm, m - 1, Tm, -1)):
-            # row 0: w_1 - rho w_0 - Q_b h/K; row m: w_{m-1} - rho w_m - Q_t h/K
-            wk_own = p[kk] if row == 0 else pr[kk]     # coefficient of the own wall value
-            wk_oth = pr[kk] if row == 0 else p[kk]
+        rate = (self._rate_scalar(nu0), self._rate_scalar(num))
+        for row, resp, wk, wo, Tk, Q, dwk in ((0, rb, w0, wm, T0, Qb, w0 * dp1 + wm * dpm1),
+                                               (1, rt, wm, w0, Tm, Qt, w0 * dpm1 + wm * dp1)):
+            # row 0: w_1 - rho w_0 - Q_b h/K; row m: w_{m-1} - rho w_m - Q_t h/K; in both
+            # the own wall value has the coefficient p_1, the other one p_{m-1}
             dQ_dy = -(float(resp.dflux_dT) * Tk - float(resp.dflux_dnu) * rate[row])
-            dQ_ds = -float(resp.dflux_dslip)
-            J[row, yk] = ((wk_own - rho) * 0.5 * wk - dQ_dy * hk) / es
-            J[row, 1 - yk] = wk_oth * 0.5 * (wm if row == 0 else w0) / es
-            J[row, 3 + row] = -dQ_ds * hk / es
-            J[row] += (dw_db[kk] + 0.5 * wk) * dbeta / es
+            J[row, row] = ((p1 - rho) * 0.5 * wk - dQ_dy * hk) / es
+            J[row, 1 - row] = pm1 * 0.5 * wo / es
+            J[row, 3 + row] = float(resp.dflux_dslip) * hk / es
+            J[row] += (dwk + 0.5 * wk) * dbeta / es
             if vol:
-                dQ_dN = -float(resp.dflux_dnu) * rate[row]
-                J[row, 5] += (-dQ_dN + (Qb, Qt)[row]) * hk / es     # h/K ~ 1/N
+                J[row, 5] += (float(resp.dflux_dnu) * rate[row] + Q) * hk / es   # h/K ~ 1/N
         for row, resp, wall, yk, Tk, sgn in ((2, rb, self.bottom, 0, T0, 1.0), (3, rt, self.top, 1, Tm, -1.0)):
             if wall.imposes_velocity:
                 J[row, row + 1] = 1.0 / self.u_ref
@@ -667,21 +704,25 @@ class WallScalingCouetteProblem(_WallProblem):
             J[row, row + 1] = float(resp.dshear_dslip) / Ns
             if vol:
                 J[row, 5] = float(resp.dshear_dnu) * rate[yk] / Ns
-        J[4, 0] = a * 0.5 * w0 * P / self.u_ref
-        J[4, 1] = a * 0.5 * wm * P / self.u_ref
-        J[4, iS] = (w0 + wm) * P / (sc.mu_hat * N) / self.u_ref
-        J[4] += a * (w0 + wm) * dP * dbeta / self.u_ref
+        J[4] = a * (w0 + wm) * dP * dbeta / self.u_ref
+        J[4, 0] += a * 0.5 * w0 * P / self.u_ref
+        J[4, 1] += a * 0.5 * wm * P / self.u_ref
+        J[4, iS] += (w0 + wm) * P / (sc.mu_hat * N) / self.u_ref
         J[4, 3] = 1.0 / self.u_ref
         J[4, 4] = -1.0 / self.u_ref
         if vol:
             J[4, 5] += -a * (w0 + wm) * P / self.u_ref
+            pp, pm = self._reduced_basis(beta + db), self._reduced_basis(beta - db)
+            if pp is None or pm is None:
+                return bad
+            dp = (pp - pm) / (2.0 * db)
             rp = self._rate(nu)                        # d nu/d ln(N/T)
-            c = self.quad_w * rp * (-2.0 / w) / (self.gap * self.nu_mean)   # d row/d w_i
-            J[5, 0] = float(np.dot(c, p)) * 0.5 * w0
-            J[5, 1] = float(np.dot(c, pr)) * 0.5 * wm
-            J[5] += float(np.dot(c, dw_db)) * dbeta
+            cw_ = self.quad_w * rp * (-2.0 / w) / (self.gap * self.nu_mean)   # d row/d w_i
+            J[5, 0] = float(np.dot(cw_, p)) * 0.5 * w0
+            J[5, 1] = float(np.dot(cw_, p[::-1])) * 0.5 * wm
+            J[5] += float(np.dot(cw_, w0 * dp + wm * dp[::-1])) * dbeta
             J[5, 5] += float(np.dot(self.quad_w, rp)) / (self.gap * self.nu_mean)
-        return R, w, J
+        return R, J
 
     def _rate_scalar(self, nu):
         """Phi/Phi' = nu g0/(2 g0 + nu g0') in floats (d nu/d ln(N/T))."""
@@ -727,35 +768,34 @@ class WallScalingCouetteProblem(_WallProblem):
     def refine_start(self, x0):
         """The exact discrete start (see above) from the lumped start x0, or
         None if the reduced iteration does not converge (the solver then
-        starts from the lumped start).  Volume control: first the
-        pressure-controlled reduced problem at the lumped N (the lumped state
-        can lie beyond lambda = pi^2 at fixed volume), then the volume-
-        controlled one from its solution."""
+        starts from the lumped start).  Volume control: Newton on ln N for
+        the volume row, the other rows solved at each ln N (nonlinear
+        elimination; the lumped state can lie beyond lambda = pi^2 at fixed
+        volume, where the 6-unknown iteration cannot start)."""
         n, nc, iS = self.n, self.ncore, self.iS
         self._idx = np.arange(n)
         z = np.array([x0[0], x0[n - 1], x0[iS], x0[nc], x0[nc + 1]])
         scale = np.array([1.0, 1.0, max(abs(z[2]), 1e-300), max(abs(self.U), 1e-300),
                           max(abs(self.U), 1e-300)])
         if not self.volume:
-            zw = self._reduced_newton(z, scale, None)
-            return None if zw is None else self._reduced_x(*zw)
-        # volume control: Newton on ln N for the volume row, the other rows
-        # solved at each ln N (nonlinear elimination; the derivative of the
-        # volume row along the solution is the Schur complement of the
-        # reduced Jacobian, invariant to the other rows' scaling)
+            z = self._reduced_newton(z, scale, None)
+            return None if z is None else self._reduced_x(z)
+        # the derivative of the volume row along the solution of the other rows
+        # is the Schur complement of the reduced Jacobian (invariant to the
+        # other rows' scaling)
         lnN = float(x0[-1])
         for _ in range(self.REDUCED_MAX_ITER):
-            zw = self._reduced_newton(z, scale, math.exp(lnN))
-            if zw is None:
+            z = self._reduced_newton(z, scale, math.exp(lnN))
+            if z is None:
                 return None
-            z = zw[0]
             self._rscale = None
-            R, w, J = self._reduced_residual(np.append(z, lnN), True)
+            zf = np.append(z, lnN)
+            R, J = self._reduced_residual(zf, True)
             if R is None:
                 return None
             g = float(R[5])
             if abs(g) < self.REDUCED_ROUNDOFF:
-                return self._reduced_x(np.append(z, lnN), w)
+                return self._reduced_x(zf)
             try:
                 dg = float(J[5, 5] - J[5, :5] @ np.linalg.solve(J[:5, :5], J[:5, 5]))
             except np.linalg.LinAlgError:
@@ -766,28 +806,29 @@ class WallScalingCouetteProblem(_WallProblem):
             dl = max(-0.5, min(0.5, dl))          # at most a factor e^0.5 in N per step
             lnN += dl
             if abs(dl) < self.REDUCED_TOL:
-                zw = self._reduced_newton(z, scale, math.exp(lnN))
-                return None if zw is None else self._reduced_x(np.append(zw[0], lnN), zw[1])
+                z = self._reduced_newton(z, scale, math.exp(lnN))
+                return None if z is None else self._reduced_x(np.append(z, lnN))
         return None
 
     def _reduced_newton(self, z, scale, N_fixed):
-        """Damped Newton on the reduced problem from z; (z, w) or None."""
+        """Damped Newton on the reduced problem (at N_fixed, see
+        :meth:`_reduced_residual`) from z; the solution z or None."""
         self._rscale = None
-        R, w, J = self._reduced_residual(z, True, N_fixed)
+        R, J = self._reduced_residual(z, True, N_fixed)
         if R is None:
             # e.g. a lumped state beyond lambda = pi^2 (no positive profile at
             # its S): start from the S that balances production and
             # dissipation (c_e = 0, a linear profile) instead
             sc = self.core.sc
-            N = N_fixed if N_fixed is not None else (math.exp(z[5]) if self.volume else self.N_given)
+            N = self._reduced_state(z, N_fixed)[0]
             z = z.copy()
             z[2] = math.copysign(N * math.sqrt(sc.mu_hat * sc.g_hat), z[2])
-            R, w, J = self._reduced_residual(z, True, N_fixed)
+            R, J = self._reduced_residual(z, True, N_fixed)
             if R is None:
                 return None
         for _ in range(self.REDUCED_MAX_ITER):
             if np.max(np.abs(R)) < self.REDUCED_ROUNDOFF:
-                return z, w
+                return z
             try:
                 d = -np.linalg.solve(J, R)
             except np.linalg.LinAlgError:
@@ -798,20 +839,22 @@ class WallScalingCouetteProblem(_WallProblem):
             big = float(np.max(np.abs(d[:2])))        # ln T steps capped as in Newton
             t = min(1.0, self.REDUCED_LOG_T_CAP / big) if big > 0 else 1.0
             for _ in range(30):
-                Rt, wt, Jt = self._reduced_residual(z + t * d, True, N_fixed)
+                Rt, Jt = self._reduced_residual(z + t * d, True, N_fixed)
                 if Rt is not None and float(np.linalg.norm(Rt)) <= (1.0 - 1e-4 * t) * f0:
                     break
                 t *= 0.5
             else:
-                return (z, w) if f0 < 1e-13 else None
+                return z if f0 < 1e-13 else None
             step = t * d
-            z, R, w, J = z + step, Rt, wt, Jt
+            z, R, J = z + step, Rt, Jt
             if np.max(np.abs(step) / scale) < self.REDUCED_TOL or np.max(np.abs(R)) < self.REDUCED_ROUNDOFF:
-                return z, w
+                return z
         return None
 
-    def _reduced_x(self, z, w):
-        if not np.all(w > 0):
+    def _reduced_x(self, z):
+        """The full unknowns of the reduced solution z (None if its profile is not positive)."""
+        w = self._reduced_profile(z)
+        if w is None:
             return None
         x = np.empty(self.nunk)
         x[:self.n] = 2.0 * np.log(w)
