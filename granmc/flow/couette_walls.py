@@ -27,9 +27,11 @@ iterate, and add the slip, wall and volume rows and their Jacobian entries:
 :class:`~granmc.flow.problems.CouetteProblem`; :class:`WallScalingCouetteProblem`
 (closures of the scaling form) wraps
 :class:`~granmc.flow.problems.ScalingCouetteProblem`.  The generic damped
-Newton of :mod:`granmc.flow.newton` solves them, from a uniform start of the
-lumped balance, with continuations in the specified walls' fluxes and in the
-gap as fallbacks.  Derivation, conventions and checks: ``docs/walls.md``.
+Newton of :mod:`granmc.flow.newton` solves them: on the scaling path from the
+exact discrete start (:meth:`WallScalingCouetteProblem.refine_start`, where the
+energy rows are linear in T^{1/2}), else from a uniform start of the lumped
+balance, with continuations in the specified walls' fluxes and in the gap as
+fallbacks.  Derivation, conventions and checks: ``docs/walls.md``.
 """
 from __future__ import annotations
 
@@ -937,7 +939,8 @@ def _continue(make, theta0, policy, what):
 
 
 def _solve_walls(prob: _WallProblem, policy: NewtonPolicy):
-    """Newton from the lumped start; if that fails, continuation in the
+    """Newton from the exact discrete start where the problem has one, else (or
+    if that fails) from the lumped start; if that fails, continuation in the
     prescribed fluxes of specified walls (from zero flux), then in the gap
     (from a narrow gap, where the uniform start is nearly exact)."""
     if prob.has_reduced_start():
