@@ -1,4 +1,4 @@
-"""Wall-model Couette benchmark (issue 17): Johnson-Jackson walls against specified walls.
+"""Wall-model Couette benchmark (issue 17): Johnson-Jackson and bumpy walls against specified walls.
 
 Run:  python benchmarks/bench_walls.py [reps]
 For each closure and load control, the median time (over ``reps`` repeats,
@@ -16,14 +16,18 @@ interleaved so that machine load hits all columns alike) of
                  only: ``granmc shear`` has no volume control with specified walls;
 * ``spec Q=jj``: specified walls with the flux the JJ walls let through (a
                  non-uniform profile of the same kind), single solve;
+* ``bumpy``:     BumpyWall(sigma_w = 1, s = 1, square, e_w = 0.86) at both walls,
+                 its table built beforehand (the build time is printed once);
 
-and the ratios jj/spec (issue 17's target: <= 3), jj/auto and jj/(Q=jj).
+and the ratios jj/spec (issue 17's target: <= 3), jj/auto, jj/(Q=jj) and
+bumpy/spec (issue 17's target: <= 10).
 Also: the JJ solve's path and Newton iterations (of the final solve).
 """
 import statistics
 import sys
 import time
 
+from granmc.flow.bumpy import BumpyWall, wall_table
 from granmc.flow.closures import make_closure
 from granmc.flow.couette_walls import solve_couette_walls
 from granmc.flow.shear import solve_couette
@@ -31,6 +35,7 @@ from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall
 
 L, U, POINTS = 20.0, 1.0, 201
 JJ = JohnsonJacksonWall(0.5, 0.9)
+BUMPY = BumpyWall(1.0, 1.0, 0.86, "square")
 
 
 def timed(fn):
@@ -40,17 +45,23 @@ def timed(fn):
 
 
 def main(reps: int = 7):
-    print(f"Couette L={L} U={U} points={POINTS}, walls johnson-jackson(phi=0.5, e_w=0.9); "
+    t = time.perf_counter()
+    wall_table(BUMPY.geometry)                          # built once per geometry, then cached
+    build = time.perf_counter() - t
+    print(f"Couette L={L} U={U} points={POINTS}, walls johnson-jackson(phi=0.5, e_w=0.9) and "
+          f"bumpy(sigma_w=1, s=1, square, e_w=0.86; table built in {build:.2f} s); "
           f"median of {reps} interleaved repeats, times in ms")
     print(f"{'closure':>16} {'load':>12} {'path':>8} {'it':>3} {'jj':>7} {'spec':>7} {'auto':>7} "
-          f"{'spec Q=jj':>10} {'jj/spec':>8} {'jj/auto':>8} {'jj/Q=jj':>8}")
+          f"{'spec Q=jj':>10} {'bumpy':>7} {'jj/spec':>8} {'jj/auto':>8} {'jj/Q=jj':>8} "
+          f"{'bumpy/spec':>11}")
     for kind in ("closed", "lun-collisional", "lun", "lun-mfix"):
         cl = make_closure(kind, 0.9)
         for load in (dict(N=1.0), dict(nu_mean=0.3)):
             jj = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load)
             ref = jj()                                                       # warm-up
             Qjj = -ref.walls["bottom"]["energy_flux"]
-            fns = {"jj": jj}
+            fns = {"jj": jj, "bumpy": lambda: solve_couette_walls(cl, L=L, U=U, bottom=BUMPY,
+                                                                  points=POINTS, **load)}
             if "N" in load:
                 N = load["N"]
                 fns["spec"] = lambda: solve_couette(cl, L=L, U=U, Q=0.0, N=N, points=POINTS,
@@ -74,8 +85,9 @@ def main(reps: int = 7):
             auto = f"{m['auto']:7.1f}" if "auto" in m else f"{'-':>7}"
             rauto = f"{m['jj'] / m['auto']:8.2f}" if "auto" in m else f"{'-':>8}"
             print(f"{kind:>16} {name:>12} {ref.path:>8} {ref.iterations:3d} {m['jj']:7.1f} "
-                  f"{m['spec']:7.1f} {auto} {m['sq']:10.1f} {m['jj'] / m['spec']:8.2f} {rauto} "
-                  f"{m['jj'] / m['sq']:8.2f}", flush=True)
+                  f"{m['spec']:7.1f} {auto} {m['sq']:10.1f} {m['bumpy']:7.1f} "
+                  f"{m['jj'] / m['spec']:8.2f} {rauto} {m['jj'] / m['sq']:8.2f} "
+                  f"{m['bumpy'] / m['spec']:11.2f}", flush=True)
 
 
 if __name__ == "__main__":
