@@ -1,3 +1,4 @@
+import contextlib
 import os
 
 import pytest
@@ -107,3 +108,44 @@ def numba_warm_up(request):
     if len(request.session.items) >= 100:
         _warm_numba()
     yield
+
+
+# ---------------------------------------------------------------- reused LAMMPS runs
+_LAMMPS_SHEAR_RUNS: dict = {}
+
+
+@contextlib.contextmanager
+def reusing_lammps_shear_runs():
+    """Within the block, a call of ``granmc.dem.engine.run_lammps_shear`` with
+    the same arguments as an earlier call in the session (inside such a block)
+    returns a copy of that run's raw block series instead of running LAMMPS
+    again.  The LAMMPS run is a pure function of its arguments (the seed
+    included), so everything downstream (analysis, replica combination, the
+    validity warnings, the closures' predictions, the CLI's rendering) still
+    runs and is checked in full; only the identical integration is not repeated.
+    Used where several tests run the same case: the scene ``dem_shear.toml``
+    (``tests/test_scenes.py``, ``tests/test_scenes_dem.py``) and the same
+    ``DemShear`` block of docs/dem.md and docs/tutorial.md.  Not used by the tests
+    that compare two runs (resume, workers, replicas), which must run both.
+    A run with a progress callback is always run."""
+    import copy
+    try:
+        from granmc.dem import engine
+    except ImportError:              # no lammps: the callers skip or fail on their own
+        yield
+        return
+    real = engine.run_lammps_shear
+
+    def run_lammps_shear(**kw):
+        if kw.get("progress") is not None:
+            return real(**kw)
+        key = repr(sorted(kw.items()))
+        if key not in _LAMMPS_SHEAR_RUNS:
+            _LAMMPS_SHEAR_RUNS[key] = real(**kw)
+        return copy.deepcopy(_LAMMPS_SHEAR_RUNS[key])
+
+    engine.run_lammps_shear = run_lammps_shear
+    try:
+        yield
+    finally:
+        engine.run_lammps_shear = real

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import reusing_lammps_shear_runs
+
 ROOT = Path(__file__).resolve().parents[1]
 _GENERATED_DIRS = ("_build", "gallery")
 DOC_FILES = [ROOT / "README.md"] + sorted(
@@ -94,8 +96,10 @@ def test_block_runs(rel, line, marks, code, tmp_path, monkeypatch):
     monkeypatch.setenv("MPLBACKEND", "Agg")
     saved = dict(runners._RUNNERS)
     try:
-        # line numbers in a traceback are the doc's own: pad to the fence
-        exec(compile("\n" * line + code, str(ROOT / rel), "exec"), {"__name__": "__docs__"})
+        # line numbers in a traceback are the doc's own: pad to the fence.  Two
+        # pages run the same DemShear case: its LAMMPS integration runs once
+        with reusing_lammps_shear_runs():
+            exec(compile("\n" * line + code, str(ROOT / rel), "exec"), {"__name__": "__docs__"})
     finally:
         runners._RUNNERS.clear()
         runners._RUNNERS.update(saved)
