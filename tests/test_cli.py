@@ -302,9 +302,17 @@ def test_cli_nonzero_q_matches_its_closed_form():
 
 
 def _cli(*args):
-    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args, "--samples", "20000",
-                        "--json"], capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of ``granmc estimate ARGS --samples 20000 --json``,
+    through ``granmc.cli.main`` in this process: these cases are about the
+    numbers and the one-line errors, which main writes and returns exactly as
+    the process does (``__main__`` only passes its return value to sys.exit);
+    the process itself is tested above (exit codes, stderr, a closed pipe) and
+    in tests/test_interrupt.py (Ctrl-C)."""
+    from granmc.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["estimate", *args, "--samples", "20000", "--json"])
+    return rc, out.getvalue(), err.getvalue()
 
 
 def _numbers(x):
@@ -331,7 +339,6 @@ def _check_cli(rc, out, err, name):
         assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("args, name", [
     (("--shear", "1e6"), "grad"),
     (("--shear", "1e300"), "grad_u"),
@@ -344,6 +351,5 @@ def test_cli_extremes(args, name):
     _check_cli(*_cli(*args), name)
 
 
-@pytest.mark.slow
 def test_cli_huge_temperature():
     _check_cli(*_cli("--T", "1e250"), "T")
