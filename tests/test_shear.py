@@ -210,8 +210,19 @@ def test_bessel_mean_density_vs_mpmath():
     idx = np.linspace(0, 400, 9).astype(int)
     wex = np.array([float(w(r.z[i])) for i in idx])
     assert np.max(np.abs(np.sqrt(r.T[idx]) / wex - 1)) < 2e-4
-    # the velocity condition closes the eigenproblem: int S w/(mu_hat P) dz = U
-    Uex = mp.quad(lambda z: r.S * w(z) / (sc.mu_hat * (N - rb * G * z)), [0, L / 2, L])
+    # the velocity condition closes the eigenproblem: int S w/(mu_hat P) dz = U.
+    # Gauss-Legendre on [0, L/2] and [L/2, L] (the integrand is analytic there):
+    # 12 and 16 nodes per half agree to ~1e-16, and mp.quad's tanh-sinh (266
+    # Bessel evaluations, 10 s) agreed with 8 nodes to 1e-17, far inside the 2e-4
+    # the check allows; the agreement of the two node counts is asserted
+    f = lambda z: r.S * w(z) / (sc.mu_hat * (N - rb * G * z))
+
+    def gauss(nodes):
+        x, wt = np.polynomial.legendre.leggauss(nodes)
+        return mp.fsum((L / 4) * mp.mpf(float(wj)) * f(mp.mpf(a + L / 4 * (1 + float(xj))))
+                       for a in (0.0, L / 2) for xj, wj in zip(x, wt))
+    Uex, U12 = gauss(16), gauss(12)
+    assert abs(Uex - U12) <= 1e-12 * abs(Uex)
     assert float(Uex) == pytest.approx(U, rel=2e-4)
 
 
