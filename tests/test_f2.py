@@ -123,18 +123,30 @@ def test_exact_without_gradients_is_the_isotropic_linear_result():
 
 def _negative_fraction_shear(G, alpha, n=4000):
     """Fraction of collisions at which 1 - (alpha/sqrt(pi)) G k_x k_z < 0 (midpoint
-    rule over k).  Collisions are weighted by their rate at k, E[(k.c12)_+] with
+    rule over k, n nodes in mu = k_z and 2n in phi).  Collisions are weighted by their rate at k, E[(k.c12)_+] with
     k.c12 ~ N(-G k_x k_z, 2) in reduced units (the Maxwellians of (37) are centred
-    on -/+ Lam k / 2): E[X_+] = mu Phi(mu/s) + s phi(mu/s)."""
-    from scipy.stats import norm
+    on -/+ Lam k / 2): E[X_+] = mu Phi(mu/s) + s phi(mu/s).
+
+    The integrand depends on phi through cos(phi) only, and the midpoint nodes of
+    (pi, 2 pi) mirror those of (0, pi), so the n nodes of (0, pi) give the same
+    ratio (to rounding: checked 0 and 2e-16 relative for G = 5, 20).  Rows of mu
+    in blocks and scipy.special.ndtr instead of scipy.stats.norm: the same
+    numbers without 32M-point temporaries (18 s -> ~1 s)."""
+    from scipy.special import ndtr
     mu = -1 + (np.arange(n) + 0.5) * 2 / n
-    phi = (np.arange(2 * n) + 0.5) * 2 * math.pi / (2 * n)
-    kz = mu[:, None]
-    kx = np.sqrt(1 - mu[:, None] ** 2) * np.cos(phi[None, :])
-    m, sd = -G * kx * kz, math.sqrt(2.0)
-    rate = m * norm.cdf(m / sd) + sd * norm.pdf(m / sd)
-    neg = 1 - alpha / math.sqrt(math.pi) * G * kx * kz < 0
-    return float(np.sum(rate * neg) / np.sum(rate))
+    phi = (np.arange(n) + 0.5) * math.pi / n
+    cphi = np.cos(phi)[None, :]
+    sd = math.sqrt(2.0)
+    rate_sum = neg_sum = 0.0
+    for i in range(0, n, 500):
+        kz = mu[i:i + 500, None]
+        kx = np.sqrt(1 - kz ** 2) * cphi
+        m = -G * kx * kz
+        rate = m * ndtr(m / sd) + sd * np.exp(-0.5 * (m / sd) ** 2) / math.sqrt(2 * math.pi)
+        neg = 1 - alpha / math.sqrt(math.pi) * G * kx * kz < 0
+        rate_sum += float(np.sum(rate))
+        neg_sum += float(np.sum(rate[neg]))
+    return neg_sum / rate_sum
 
 
 @pytest.mark.slow
