@@ -45,8 +45,15 @@ def test_shear_shorthand_and_table():
                        "--samples", "200000")
     assert rc == 0, err
     assert "P_xz" in out and "closed form" in out and "gamma" in out
-    rc2, out2, _ = run("--nu", "0.3", "--e", "0.8", "--alpha", "1", "--grad-u",
-                       "0,0,0.2;0,0,0;0,0,0", "--samples", "200000")
+    # the same run spelled with --grad-u, in this process (granmc.cli.main, the
+    # function the process runs): the same table
+    from granmc.cli import main
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+        rc2 = main(["estimate", "--nu", "0.3", "--e", "0.8", "--alpha", "1", "--grad-u",
+                    "0,0,0.2;0,0,0;0,0,0", "--samples", "200000"])
+    out2 = buf.getvalue()
+    assert rc2 == 0
     assert out.splitlines()[:-1] == out2.splitlines()[:-1]  # same numbers; last line has seconds
 
 
