@@ -72,11 +72,23 @@ _FAMILIES = ("import granmc as g, json\n"
              "print(json.dumps(out, sort_keys=True))\n")
 
 
+def _fill_cache() -> None:
+    """Put every kernel of :data:`_FAMILIES` in numba's disk cache, once, in this
+    process: a kernel compiled here is written to the cache the children read (the
+    same source files, the same NUMBA_CACHE_DIR), and one that this process already
+    holds was written when it compiled.  The cache's content does not depend on
+    GRANMC_NUMBA_FAST_LOAD (that flag changes only how a process loads it), so one
+    fill serves both children; it used to be one more child per mode."""
+    import contextlib
+    import io
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        exec(_FAMILIES, {"__name__": "__fill__"})
+
+
 def _families(fast: bool) -> dict:
     import os
     env = dict(os.environ, GRANMC_NUMBA_FAST_LOAD="1" if fast else "0")
-    subprocess.run([sys.executable, "-c", _FAMILIES], cwd=ROOT, check=True, env=env,
-                   capture_output=True)                      # fill numba's cache
     out = subprocess.run([sys.executable, "-c", _FAMILIES], cwd=ROOT, check=True, env=env,
                          capture_output=True, text=True)
     return json.loads(out.stdout.splitlines()[-1])
@@ -84,6 +96,7 @@ def _families(fast: bool) -> dict:
 
 @pytest.mark.slow
 def test_fast_cache_load_skips_the_refresh_and_changes_no_number():
+    _fill_cache()
     fast, slow = _families(True), _families(False)
     # the fast path really was taken (numba's refresh imports numba.np.arraymath,
     # and scipy.linalg with it), and the normal one really refreshes
