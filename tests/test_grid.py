@@ -7,7 +7,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from granmc.cli import main
 from granmc.errors import InputError
@@ -47,6 +47,7 @@ def test_property_short_decimal_points_are_stored_as_that_decimal(i0, step, n, d
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), st.integers(2, 50))
+@example(0.0, 5e-324, 3)          # points closer than a double's resolution: refused
 def test_property_nearest_double_and_close_to_linspace(a, b, n):
     """Each point is the double nearest to a + k(b-a)/(n-1) (exact rational of
     the texts), both ends are the ends as written, and it is within a few
@@ -54,9 +55,16 @@ def test_property_nearest_double_and_close_to_linspace(a, b, n):
     if a == b:
         return
     ta, tb = repr(a), repr(b)
-    vals = parse_spec("x", f"{ta}:{tb}:{n}")
     fa, fb = Fraction(ta), Fraction(tb)
-    assert vals == [float(fa + k * (fb - fa) / (n - 1)) for k in range(n)]
+    exact = [float(fa + k * (fb - fa) / (n - 1)) for k in range(n)]
+    if len(set(exact)) < n:
+        # e.g. 0.0:5e-324:3 (found by hypothesis): two points round to one double,
+        # which parse_spec refuses, naming the spec, instead of repeating a point
+        with pytest.raises(InputError, match="closer than the resolution of a double"):
+            parse_spec("x", f"{ta}:{tb}:{n}")
+        return
+    vals = parse_spec("x", f"{ta}:{tb}:{n}")
+    assert vals == exact
     assert vals[0] == float(ta) and vals[-1] == float(tb)
     lin = np.linspace(a, b, n)
     assert np.all(np.abs(np.array(vals) - lin) <= 4 * np.spacing(np.maximum(abs(a), abs(b))))
