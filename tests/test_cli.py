@@ -45,8 +45,15 @@ def test_shear_shorthand_and_table():
                        "--samples", "200000")
     assert rc == 0, err
     assert "P_xz" in out and "closed form" in out and "gamma" in out
-    rc2, out2, _ = run("--nu", "0.3", "--e", "0.8", "--alpha", "1", "--grad-u",
-                       "0,0,0.2;0,0,0;0,0,0", "--samples", "200000")
+    # the same run spelled with --grad-u, in this process (granmc.cli.main, the
+    # function the process runs): the same table
+    from granmc.cli import main
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+        rc2 = main(["estimate", "--nu", "0.3", "--e", "0.8", "--alpha", "1", "--grad-u",
+                    "0,0,0.2;0,0,0;0,0,0", "--samples", "200000"])
+    out2 = buf.getvalue()
+    assert rc2 == 0
     assert out.splitlines()[:-1] == out2.splitlines()[:-1]  # same numbers; last line has seconds
 
 
@@ -302,9 +309,17 @@ def test_cli_nonzero_q_matches_its_closed_form():
 
 
 def _cli(*args):
-    p = subprocess.run([sys.executable, "-m", "granmc", "estimate", *args, "--samples", "20000",
-                        "--json"], capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of ``granmc estimate ARGS --samples 20000 --json``,
+    through ``granmc.cli.main`` in this process: these cases are about the
+    numbers and the one-line errors, which main writes and returns exactly as
+    the process does (``__main__`` only passes its return value to sys.exit);
+    the process itself is tested above (exit codes, stderr, a closed pipe) and
+    in tests/test_interrupt.py (Ctrl-C)."""
+    from granmc.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["estimate", *args, "--samples", "20000", "--json"])
+    return rc, out.getvalue(), err.getvalue()
 
 
 def _numbers(x):
@@ -331,7 +346,6 @@ def _check_cli(rc, out, err, name):
         assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("args, name", [
     (("--shear", "1e6"), "grad"),
     (("--shear", "1e300"), "grad_u"),
@@ -344,6 +358,5 @@ def test_cli_extremes(args, name):
     _check_cli(*_cli(*args), name)
 
 
-@pytest.mark.slow
 def test_cli_huge_temperature():
     _check_cli(*_cli("--T", "1e250"), "T")
