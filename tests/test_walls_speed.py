@@ -162,3 +162,28 @@ def test_newton_returns_the_residual_at_the_solution():
             R, _, se = p.residual(x, jac=True)
             assert res == p.scaled_norm(R, se)
             assert it > 1
+
+
+@pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
+@pytest.mark.parametrize("kind, e", [("closed", 0.9), ("lun-collisional", 0.7)])
+def test_new_dilute_solutions_solve_the_general_discretisation(kind, e):
+    # nu_mean = 0.05 between JJ(0.9, 0.6) and JJ(0.2, 0.99): no solution was found
+    # before the exact start.  A second route: the scaling path's solution, written
+    # in the general path's unknowns [ln T, logit nu, S, s_b, s_t, ln N], zeroes
+    # the general discretisation's residual (which eliminates nothing)
+    import math
+    from granmc.flow.closures import make_closure
+    from granmc.flow.couette_walls import WallCouetteProblem, solve_couette_walls
+    from granmc.flow.problems import _logit
+    from granmc.flow.walls import JohnsonJacksonWall
+    b, t = JohnsonJacksonWall(0.9, 0.6), JohnsonJacksonWall(0.2, 0.99)
+    cl = make_closure(kind, e)
+    r = solve_couette_walls(cl, L=20.0, U=1.0, bottom=b, top=t, nu_mean=0.05, points=201,
+                            path="scaling", propagate=False)
+    p = WallCouetteProblem(cl, gap=20.0, n=201, U=1.0, bottom=b, top=t, N=None, nu_mean=0.05,
+                           branch="dense")
+    x = np.concatenate([np.log(r.T), _logit(r.nu, cl.g0.nu_max),
+                        [r.S, r.walls["bottom"]["slip"], r.walls["top"]["slip"], math.log(r.N)]])
+    R, _, scale = p.residual(x)
+    assert np.max(np.abs(R)) < 1e-12 and p.merit(R, scale) < 1e-10
+    assert np.min(r.T) > 0 and abs(float(np.mean(r.nu)) - 0.05) < 0.01
