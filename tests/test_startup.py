@@ -254,3 +254,41 @@ def test_tqdm_is_a_core_dependency():
         import tomli as tomllib
     deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
     assert any(d.replace(" ", "").startswith("tqdm") for d in deps)
+
+
+_TEARDOWN = ("import atexit, sys\n"
+             "import granmc.cli as c\n"
+             "class Late:\n"
+             "    def __del__(self):\n"
+             "        print('teardown ran', flush=True)\n"
+             "late = Late()                    # finalised in the interpreter's teardown\n"
+             "atexit.register(lambda: print('atexit ran', flush=True))\n"
+             "sys.argv = ['granmc'] + sys.argv[1:]\n"
+             "c.console_main()\n")
+
+
+@pytest.mark.parametrize("argv, fast, code", [
+    (["list"], True, 0),
+    (["estimate", "--nu", "3", "--e", "0.8"], True, 2),        # the status survives
+    (["run", "no_such_scene.toml"], False, 2),                  # run and sweep exit normally
+])
+def test_console_main_skips_only_the_teardown(argv, fast, code):
+    import os
+    for env_fast in ("1", "0"):
+        out = subprocess.run([sys.executable, "-c", _TEARDOWN, *argv], cwd=ROOT, text=True,
+                             capture_output=True, env=dict(os.environ, GRANMC_FAST_EXIT=env_fast))
+        assert out.returncode == code, out.stderr
+        lines = out.stdout.splitlines()
+        assert "atexit ran" in lines                            # atexit handlers always run
+        skipped = fast and env_fast == "1"
+        assert ("teardown ran" in lines) is not skipped, (argv, env_fast, out.stdout[-200:])
+        if argv == ["list"]:
+            assert "dem-couette" in out.stdout                  # stdout flushed before the exit
+
+
+def test_the_script_and_module_use_console_main():
+    text = (ROOT / "pyproject.toml").read_text()
+    assert 'granmc = "granmc.cli:console_main"' in text
+    assert "console_main()" in (ROOT / "granmc" / "__main__.py").read_text()
+    import granmc.cli as c
+    assert c.FAST_EXIT_COMMANDS == {"estimate", "shear", "coefficients", "list", "plot"}

@@ -25,7 +25,7 @@ from ..errors import ConvergenceError, InputError
 from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
                      EXIT_USAGE, Parser, UsageError, emit_json)
 
-__all__ = ["main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
+__all__ = ["main", "console_main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
            "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
 
 VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_spec.py)
@@ -99,11 +99,47 @@ def _unrecognized(parser, args, extra) -> str:
     return "unrecognized arguments: " + " ".join(extra) + (f" ({'; '.join(hints)})" if hints else "")
 
 
+#: Commands after which :func:`console_main` skips the interpreter's teardown:
+#: they write only to stdout, stderr and files closed before :func:`main`
+#: returns, and start no process, cluster or LAMMPS instance.  ``run`` and
+#: ``sweep`` (Dask, LAMMPS) exit normally.
+FAST_EXIT_COMMANDS = frozenset({"estimate", "shear", "coefficients", "list", "plot"})
+_LAST: dict = {}
+
+
+def console_main() -> None:
+    """The ``granmc`` script and ``python -m granmc``: :func:`main`, then exit.
+
+    After numba has run, the interpreter's teardown (LLVM and module
+    finalisation) takes 0.2-0.3 s, a quarter of a cached estimate's process
+    (docs/performance.md, "Start-up").  For :data:`FAST_EXIT_COMMANDS` it is
+    skipped: stdout and stderr are flushed, the ``atexit`` handlers run, then
+    ``os._exit`` with main's status.  ``GRANMC_FAST_EXIT=0`` exits normally.
+    """
+    code = main()
+    if _LAST.get("command") in FAST_EXIT_COMMANDS and os.environ.get("GRANMC_FAST_EXIT") != "0":
+        _fast_exit(code)
+    sys.exit(code)
+
+
+def _fast_exit(code: int) -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):     # a closed pipe: main has already said so
+            pass
+    import atexit
+    atexit._run_exitfuncs()
+    os._exit(int(code))
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = None
+    _LAST.clear()
     try:
         args, extra = parser.parse_known_args(argv)
+        _LAST["command"] = getattr(args, "command", None)
         if extra:
             raise UsageError(_unrecognized(parser, args, extra))
         if not getattr(args, "func", None):
