@@ -5,11 +5,15 @@ import contextlib
 import io
 import json
 import math
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(*args):
@@ -360,3 +364,18 @@ def test_cli_extremes(args, name):
 
 def test_cli_huge_temperature():
     _check_cli(*_cli("--T", "1e250"), "T")
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
+@pytest.mark.parametrize("argv", [["list"], ["estimate", "--nu", "0.3", "--e", "0.8", "--samples", "1000",
+                                            "--json"]])
+def test_a_full_disk_is_not_a_bug(argv):
+    # stdout on a full device: one line naming the cause and status 74 (EX_IOERR),
+    # not "internal error" (70), and never 0 -- also through the fast exit
+    with open("/dev/full", "w") as full:
+        p = subprocess.run([sys.executable, "-m", "granmc", *argv], cwd=ROOT, stdout=full,
+                           stderr=subprocess.PIPE, text=True)
+    assert p.returncode == 74, p.stderr
+    assert p.stderr.strip().splitlines()[-1].startswith(
+        "granmc: error: cannot write the output: [Errno 28]")
+    assert "internal error" not in p.stderr

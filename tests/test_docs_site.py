@@ -68,7 +68,8 @@ def test_exit_statuses_come_from_the_cli_docstring():
     rows, _ = gen_cli_doc.exit_statuses()
     from granmc.cli import common
     assert {int(s) for s, _ in rows} == {common.EXIT_OK, common.EXIT_USAGE, common.EXIT_NOT_CONVERGED,
-                                          common.EXIT_STRICT, common.EXIT_BUG, common.EXIT_INTERRUPTED}
+                                          common.EXIT_STRICT, common.EXIT_BUG, common.EXIT_IO,
+                                          common.EXIT_INTERRUPTED}
 
 
 GALLERY = sorted((ROOT / "examples").glob("plot_*.py"))

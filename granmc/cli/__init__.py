@@ -8,6 +8,7 @@ Exit status
 4  ``--strict`` and the result carries at least one warning (the output is
    printed first)
 70 an unexpected exception: a bug in granmc (one line on stderr saying so)
+74 the output could not be written (e.g. a full disk; one line on stderr)
 130 interrupted
 A closed output pipe (``granmc ... | head``) ends the command quietly with 0.
 
@@ -22,11 +23,11 @@ import os
 import sys
 
 from ..errors import ConvergenceError, InputError
-from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
+from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_IO, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
                      EXIT_USAGE, Parser, UsageError, emit_json)
 
 __all__ = ["main", "console_main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
-           "EXIT_STRICT", "EXIT_BUG", "EXIT_INTERRUPTED"]
+           "EXIT_STRICT", "EXIT_BUG", "EXIT_IO", "EXIT_INTERRUPTED"]
 
 VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_spec.py)
 
@@ -126,8 +127,10 @@ def _fast_exit(code: int) -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
-        except (OSError, ValueError):     # a closed pipe: main has already said so
+        except BrokenPipeError:           # a closed pipe ends a command quietly (main)
             pass
+        except (OSError, ValueError):     # e.g. a full disk
+            code = code or EXIT_IO
     import atexit
     atexit._run_exitfuncs()
     os._exit(int(code))
@@ -159,7 +162,26 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("granmc: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OSError as exc:
+        if exc.errno not in _WRITE_ERRNOS:
+            return _bug(exc)
+        print(f"granmc: error: cannot write the output: {exc}", file=sys.stderr)
+        return EXIT_IO
     except Exception as exc:  # noqa: BLE001 -- anything else is a bug, never "bad input"
-        print(f"granmc: internal error (a bug in granmc, please report it): "
-              f"{type(exc).__name__}: {exc}", file=sys.stderr)
-        return EXIT_BUG
+        return _bug(exc)
+
+
+def _bug(exc: BaseException) -> int:
+    print(f"granmc: internal error (a bug in granmc, please report it): "
+          f"{type(exc).__name__}: {exc}", file=sys.stderr)
+    return EXIT_BUG
+
+
+def _write_errnos() -> frozenset:
+    import errno
+    return frozenset(getattr(errno, n) for n in ("ENOSPC", "EDQUOT", "EFBIG", "EIO", "EROFS")
+                     if hasattr(errno, n))
+
+
+#: errnos of a failed write that are the machine's, not granmc's
+_WRITE_ERRNOS = _write_errnos()
