@@ -7,10 +7,9 @@ solve, as before issue 16), of ``"auto"`` (the default) and of ``"all"``, and
 the ratios, all measured in this one run.  The issue's budget: auto/none <= 3
 for the boundary-value problem.  Prints the number of branches found too.
 """
-import statistics
 import sys
-import time
 
+from bench_shear import median_time       # the benchmarks' timer (this folder is on sys.path)
 from granmc.flow.closures import make_closure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 
@@ -34,24 +33,15 @@ CASES = [
 ]
 
 
-def med(fn, reps):
-    ts, r = [], None
-    for _ in range(reps):
-        t = time.perf_counter()
-        r = fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts), r
-
-
 def main():
     print(f"# branch search cost, points = 201, median of {REPS} (all 'all' of 1)")
     print(f"{'case':32s} {'none s':>8s} {'auto s':>8s} {'all s':>8s} {'auto/none':>9s} "
           f"{'all/none':>9s} {'branches':>8s} {'stable':>6s}")
     for name, fn in CASES:
         fn(branches="none")          # warm-up (numba, caches)
-        t0, _ = med(lambda: fn(branches="none"), REPS)
-        t1, r = med(lambda: fn(branches="auto", select=0), REPS)
-        t2, ra = med(lambda: fn(branches="all", select=0), 1)
+        t0, _ = median_time(lambda: fn(branches="none"), REPS)
+        t1, r = median_time(lambda: fn(branches="auto", select=0), REPS)
+        t2, ra = median_time(lambda: fn(branches="all", select=0), 1)
         print(f"{name:32s} {t0:8.3f} {t1:8.3f} {t2:8.3f} {t1 / t0:9.2f} {t2 / t0:9.2f} "
               f"{len(ra.branches):8d} {sum(b.stable for b in ra.branches):6d}")
 

@@ -187,3 +187,22 @@ def test_new_dilute_solutions_solve_the_general_discretisation(kind, e):
     R, _, scale = p.residual(x)
     assert np.max(np.abs(R)) < 1e-12 and p.merit(R, scale) < 1e-10
     assert np.min(r.T) > 0 and abs(float(np.mean(r.nu)) - 0.05) < 0.01
+
+
+@pytest.mark.parametrize("kind", ["closed", "lun-collisional"])
+@pytest.mark.parametrize("load", [dict(N=1.0), dict(nu_mean=0.3)])
+def test_float_nu_and_rate_are_the_array_ones(kind, load):
+    # the walls' nu (_nu_scalar) and d nu/d ln(N/T) (_rate_scalar) are float
+    # copies of the array iterations used for the profile: the same numbers
+    p = cw.WallScalingCouetteProblem(make_closure(kind, 0.9), gap=20.0, n=41, U=1.0, bottom=JJ,
+                                     top=JJ, branch="dense", **dict(dict(N=None, nu_mean=None), **load))
+    p.initial_guess()
+    for N in (0.05, 1.0, 30.0):
+        for y in (-6.0, -1.0, 0.0, 2.0):
+            nu_a = float(p._nu(N, np.array([y]))[0])
+            for k in (0, 1):
+                p._nu_w[k] = None                  # cold
+                cold = p._nu_scalar(k, N, y)
+                warm = p._nu_scalar(k, N, y + 1e-3) and p._nu_scalar(k, N, y)   # warm-started
+                assert cold == pytest.approx(nu_a, rel=1e-13) and warm == pytest.approx(nu_a, rel=1e-13)
+            assert p._rate_scalar(nu_a) == pytest.approx(float(p._rate(np.array([nu_a]))[0]), rel=1e-13)

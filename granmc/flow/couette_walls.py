@@ -557,22 +557,31 @@ class WallScalingCouetteProblem(_WallProblem):
     REDUCED_LOG_T_CAP = 3.0      # largest change of ln T_0, ln T_m in one reduced step
     REDUCED_MAX_ITER = 40
 
-    def _reduced_basis(self, beta):
-        """p on the vertices for beta (None where theta m >= pi: no positive
-        profile, the lambda >= pi^2 limit)."""
-        i = self._idx
-        m = self.n - 1
+    def _reduced_angle(self, beta):
+        """The basis's angle: theta with 1 - cos theta = beta/2 (beta > 0), eta
+        with cosh eta - 1 = -beta/2 (beta < 0), 0.0 at beta = 0; None where
+        m theta >= pi (no positive profile, the lambda >= pi^2 limit)."""
         if beta > 0.0:
             if not beta < 4.0:
                 return None
             th = 2.0 * math.asin(0.5 * math.sqrt(beta))       # 1 - cos th = beta/2, exactly
-            if not th * m < math.pi:
-                return None
-            return np.sin((m - i) * th) / math.sin(m * th)
+            return th if th * (self.n - 1) < math.pi else None
         if beta < 0.0:
-            et = 2.0 * math.asinh(0.5 * math.sqrt(-beta))
+            return 2.0 * math.asinh(0.5 * math.sqrt(-beta))
+        return 0.0
+
+    def _reduced_basis(self, beta):
+        """p on the vertices for beta (None where theta m >= pi)."""
+        i = self._idx
+        m = self.n - 1
+        ang = self._reduced_angle(beta)
+        if ang is None:
+            return None
+        if beta > 0.0:
+            return np.sin((m - i) * ang) / math.sin(m * ang)
+        if beta < 0.0:
             # sinh((m-i) et)/sinh(m et), written with decaying exponentials
-            return np.exp(-et * i) * (-np.expm1(-2.0 * et * (m - i))) / (-math.expm1(-2.0 * et * m))
+            return np.exp(-ang * i) * (-np.expm1(-2.0 * ang * (m - i))) / (-math.expm1(-2.0 * ang * m))
         return (m - i) / float(m)
 
     def _reduced_coeffs(self, beta):
@@ -580,17 +589,16 @@ class WallScalingCouetteProblem(_WallProblem):
         The trapezoidal integral: sum_j' sin(j theta) = (1 - cos m theta)/(2 tan(theta/2)),
         so int p = h tan(m theta/2)/(2 tan(theta/2)) (tanh for beta < 0, h m/2 at 0)."""
         m, h = self.n - 1, self.h
+        ang = self._reduced_angle(beta)
+        if ang is None:
+            return None
         if beta > 0.0:
-            if not beta < 4.0:
-                return None
-            th = 2.0 * math.asin(0.5 * math.sqrt(beta))
-            if not th * m < math.pi:
-                return None
+            th = ang
             s = math.sin(m * th)
             return (math.sin((m - 1) * th) / s, math.sin(th) / s,
                     h * math.tan(0.5 * m * th) / (2.0 * math.tan(0.5 * th)))
         if beta < 0.0:
-            et = 2.0 * math.asinh(0.5 * math.sqrt(-beta))
+            et = ang
             d = -math.expm1(-2.0 * m * et)
             return (math.exp(-et) * -math.expm1(-2.0 * (m - 1) * et) / d,
                     math.exp(-(m - 1) * et) * -math.expm1(-2.0 * et) / d,

@@ -234,9 +234,18 @@ class JohnsonJacksonWall(WallModel):
         T = np.asarray(T, float)
         slip = np.asarray(slip, float)
         nw = self.wall_packing(closure)
-        g = g0._value(nu)
-        dg = g0._derivative(nu)
-        sT = np.sqrt(T)
+        terms = self._terms(nu, T, slip, g0._value(nu), g0._derivative(nu), np.sqrt(T), nw)
+        return WallResponse(*(_arr(t) for t in terms))
+
+    def _response_scalar(self, nu: float, T: float, slip: float, g0, nw: float) -> WallResponse:
+        if not (0.0 <= nu < g0.nu_max):
+            g0.check(nu)                              # raises the InputError
+        return WallResponse(*self._terms(nu, T, slip, float(g0._value(nu)),
+                                         float(g0._derivative(nu)), math.sqrt(T), nw))
+
+    def _terms(self, nu, T, slip, g, dg, sT, nw) -> tuple:
+        """The response's eight numbers, in WallResponse's field order, for floats
+        or arrays alike (one arithmetic for both paths, so they agree bit for bit)."""
         F = RHO_P * nu * g * sT / nw                 # rho_p nu g0 T^{1/2} / nu_w
         dF_dnu = RHO_P * (g + nu * dg) * sT / nw
         a = JJ_SLIP_CONST * self.specularity
@@ -244,34 +253,10 @@ class JohnsonJacksonWall(WallModel):
         tau = -a * F * slip
         work = a * F * slip * slip
         diss = b * F * T
-        return WallResponse(
-            shear_stress=_arr(tau), energy_flux=_arr(work - diss),
-            dshear_dnu=_arr(-a * dF_dnu * slip), dshear_dT=_arr(0.5 * tau / T),
-            dshear_dslip=_arr(-a * F + 0.0 * slip),
-            dflux_dnu=_arr(dF_dnu * (a * slip * slip - b * T)),
-            dflux_dT=_arr(0.5 * work / T - 1.5 * diss / T),
-            dflux_dslip=_arr(2.0 * a * F * slip))
-
-    def _response_scalar(self, nu: float, T: float, slip: float, g0, nw: float) -> WallResponse:
-        if not (0.0 <= nu < g0.nu_max):
-            g0.check(nu)                              # raises the InputError
-        g = float(g0._value(nu))
-        dg = float(g0._derivative(nu))
-        sT = math.sqrt(T)
-        F = RHO_P * nu * g * sT / nw
-        dF_dnu = RHO_P * (g + nu * dg) * sT / nw
-        a = JJ_SLIP_CONST * self.specularity
-        b = JJ_DISSIPATION_CONST * (1.0 - self.e_wall ** 2)
-        tau = -a * F * slip
-        work = a * F * slip * slip
-        diss = b * F * T
-        return WallResponse(
-            shear_stress=tau, energy_flux=work - diss,
-            dshear_dnu=-a * dF_dnu * slip, dshear_dT=0.5 * tau / T,
-            dshear_dslip=-a * F + 0.0 * slip,
-            dflux_dnu=dF_dnu * (a * slip * slip - b * T),
-            dflux_dT=0.5 * work / T - 1.5 * diss / T,
-            dflux_dslip=2.0 * a * F * slip)
+        return (tau, work - diss,                                   # shear_stress, energy_flux
+                -a * dF_dnu * slip, 0.5 * tau / T, -a * F + 0.0 * slip,   # d shear / d(nu, T, slip)
+                dF_dnu * (a * slip * slip - b * T), 0.5 * work / T - 1.5 * diss / T,
+                2.0 * a * F * slip)                                 # d flux / d(nu, T, slip)
 
 
 def jj_adiabatic_temperature(specularity: float, e_wall: float, slip):
