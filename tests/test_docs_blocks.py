@@ -90,7 +90,7 @@ def test_block_compiles(rel, line, marks, code):
 @pytest.mark.parametrize("rel, line, marks, code", BLOCKS)
 def test_block_runs(rel, line, marks, code, tmp_path, monkeypatch):
     if "lammps" in marks:
-        pytest.importorskip("lammps")
+        pytest.importorskip("lammps", reason="the block runs LAMMPS: the dem extra (part of .[test], which CI installs) is not installed")
     from granmc.sweeps import runners
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")

@@ -99,9 +99,9 @@ def test_gallery_script_runs_and_draws(path, tmp_path, monkeypatch):
 
 @pytest.mark.slow
 def test_site_builds_with_warnings_as_errors(tmp_path):
-    pytest.importorskip("sphinx")
+    pytest.importorskip("sphinx", reason="the docs extra (part of .[test]) is not installed")
     for mod in ("myst_parser", "numpydoc", "sphinx_gallery", "furo"):
-        pytest.importorskip(mod)
+        pytest.importorskip(mod, reason="the docs extra (part of .[test]) is not installed")
     # the gallery scripts run in their own tests above; here they are not re-run
     env = dict(os.environ, GRANMC_DOCS_NO_GALLERY="1", MPLBACKEND="Agg")
     out = tmp_path / "html"

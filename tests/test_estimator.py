@@ -102,7 +102,7 @@ def test_same_seed_any_thread_count():
     import numba
     st = state("mixed")
     if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 numba threads")
+        pytest.skip("needs 2 numba threads to compare thread counts (NUMBA_NUM_THREADS < 2 here)")
     for sampler in SAMPLERS:
         a = estimate(st, samples=300_000, seed=7, threads=1, sampler=sampler)
         b = estimate(st, samples=300_000, seed=7, threads=2, sampler=sampler)

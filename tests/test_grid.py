@@ -147,7 +147,7 @@ def test_old_file_of_another_sweep_still_refused(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_old_unrounded_parquet_file_is_recognised(tmp_path):
-    pytest.importorskip("pyarrow")
+    pytest.importorskip("pyarrow", reason="the parquet extra (part of .[test]) is not installed")
     from granmc.cli.sweep import build_sweep
     out = tmp_path / "old.parquet"
     new = build_sweep(["--e", "0.7:0.95:6", *COUETTE, "--out", str(out)])[0]

@@ -270,7 +270,7 @@ def test_mc_z_scores_are_standard_normal():
 def test_mc_same_seed_any_thread_count():
     import numba
     if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 numba threads")
+        pytest.skip("needs 2 numba threads to compare thread counts (NUMBA_NUM_THREADS < 2 here)")
     g = GEOMS[2]
     a = wall_mc(g, 0.8, 0.9, samples=200_000, seed=7, threads=1)
     b = wall_mc(g, 0.8, 0.9, samples=200_000, seed=7, threads=2)
