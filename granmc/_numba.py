@@ -44,6 +44,7 @@ py-pde's ``backends/numba/utils.py::jit``).
 from __future__ import annotations
 
 from . import hooks as _hooks
+import os
 import threading
 import time
 from typing import Callable
@@ -87,7 +88,6 @@ def jit(func=None, *, parallel: bool = False, inline: bool = False):
 def _fast_cache_load(disp):
     """Make ``disp``'s cache load skip numba's target-context refresh (see the
     comment above); returns ``disp``."""
-    import os
     if os.environ.get("GRANMC_NUMBA_FAST_LOAD", "1") == "0":
         return disp
     cache = getattr(disp, "_cache", None)
