@@ -1,15 +1,31 @@
-"""Record (or check) the bit-identity cases of issue 15.
+"""Record the reference cases, and compare a run with them.
 
 Each case is a ``granmc`` command line run in-process with ``--json`` (or a
-small sweep written to CSV).  ``--record`` writes every case's numbers to
-``tests/data/recorded_cases.json``; ``tests/test_recorded_cases.py`` reruns
-each case and compares its numbers bit for bit.  Timing fields and free text
-(``seconds``, messages, the echoed inputs) are not compared: only the numbers
-a user computes with (estimates, standard errors, closed forms, z-scores,
-sample counts, profiles and sweep output columns).
+small sweep written to CSV).  Timing fields and free text (``seconds``,
+messages, the echoed inputs) are not compared: only the numbers a user computes
+with (estimates, standard errors, closed forms, z-scores, sample counts,
+profiles and sweep output columns).
 
-Run ``python scripts/record_cases.py --record`` only on code whose numbers are
-the reference (it was run on main before the one-spec refactor).
+Two comparisons, for two questions:
+
+* **Same machine, before and after a refactor: bit for bit.**
+  ``python scripts/record_cases.py --record --out before.json`` on the code
+  before the change, then ``python scripts/record_cases.py --compare
+  before.json`` after it: every number must come back identical (new keys may
+  be added to a result, none may change).  Only this catches a refactor that
+  moves a result by rounding.
+* **Another machine: within the solver's own error.**  The file the suite
+  reads (``tests/data/recorded_cases.json``) was recorded on one CPU.  The
+  Monte Carlo cases (the numba kernels and their closed forms) must come back
+  bit for bit on every x86-64 CPU.  The cases that run a Newton solver go
+  through sparse and dense linear algebra (SuperLU, LAPACK, the BLAS kernel
+  picked for the CPU) and numpy's CPU-dispatched ufuncs, which do not round
+  alike on every processor; they are compared within the forward-error bound
+  of :func:`tolerances` (``python scripts/record_cases.py --check``, and
+  ``tests/test_recorded_cases.py``).
+
+Re-record the suite's file (``--record`` with no ``--out``) only on code whose
+numbers are the reference.
 """
 from __future__ import annotations
 
@@ -124,6 +140,174 @@ def run_sweep_case(argv):
     return rc, {"columns": [head[i] for i in keep], "rows": [[r[i] for i in keep] for r in body]}
 
 
+# ---------------------------------------------------------------- solver error
+# The tolerance of a solver case, and why.  Newton stops at an iterate x whose
+# residual, in the solver's own scaled max-norm ||D F(x)||_inf (D: the row
+# scales of ``problem.scaled_norm``), is r.  To first order x - x* = -(D J)^-1
+# D F(x), so |x - x*| <= ||(D J)^-1||_inf r componentwise in the unknowns
+# (ln T, logit nu, S, ...: relative measures of the fields by construction).
+# Two machines each stop within that bound of the same discrete solution x*,
+# so their fields differ by at most 2 ||(D J)^-1||_inf max(r_ref, r_new).
+# The residual used is never below the solver's round-off level (the
+# NewtonPolicy's residual_roundoff, 1e-13): a residual printed as 1e-16 on
+# one machine says nothing about another machine's rounding.  Fields other
+# than the unknowns (u: a trapezoidal integral of S/mu; q_z: a difference
+# quotient of T; lambda, S/N, profile extremes; the propagated standard
+# errors, differences of re-solves) inherit that error with an amplification
+# of a few, which SAFETY covers: the largest difference measured across BLAS
+# kernels, numpy dispatch levels and CPUs is recorded in the test's docstring.
+SAFETY = 16.0
+RESIDUAL_FLOOR = 1e-13          # NewtonPolicy.residual_roundoff
+EXACT_KEYS = {"iterations", "seed", "samples", "point", "z_dof", "rc"}
+
+
+def _solve_sensitivity(prob, x, res):
+    """``||(D J)^-1||_inf`` at the solution x of ``prob`` and its residual r."""
+    import numpy as np
+    x = np.array(x, float)
+    R, J, se = prob.residual(x, jac=True)
+    n = len(R)
+    D = np.empty(n)
+    unit = np.zeros(n)
+    for i in range(n):          # the scaled norm is a max of |D_i R_i|: read D off unit vectors
+        unit[i] = 1.0
+        D[i] = prob.scaled_norm(unit, se)
+        unit[i] = 0.0
+    A = D[:, None] * (J.toarray() if hasattr(J, "toarray") else np.asarray(J))
+    inv = np.linalg.inv(A)
+    return {"inv_norm": float(np.max(np.sum(np.abs(inv), axis=1))), "residual": float(res),
+            "unknowns": n}
+
+
+@contextlib.contextmanager
+def captured_solves():
+    """Every solution the shear solvers finish inside the block, as a list of
+    ``{"inv_norm", "residual", "unknowns"}`` (:func:`_solve_sensitivity`)."""
+    from granmc.flow import couette_walls, shear
+    out = []
+    real = shear._finish
+
+    def spy(prob, x, it, res, policy, **kw):
+        r = real(prob, x, it, res, policy, **kw)
+        out.append(_solve_sensitivity(prob, x, res))
+        return r
+    shear._finish = couette_walls._finish = spy
+    try:
+        yield out
+    finally:
+        shear._finish = couette_walls._finish = real
+
+
+def tolerances(solves_now, ref_residual=None):
+    """The relative tolerance of a solver case (module comment above), or None
+    for a case that runs no solver (compared bit for bit)."""
+    if not solves_now:
+        return None
+    inv = max(s["inv_norm"] for s in solves_now)
+    r = max([RESIDUAL_FLOOR] + [s["residual"] for s in solves_now]
+            + ([ref_residual] if ref_residual is not None else []))
+    return SAFETY * 2.0 * inv * r
+
+
+def _field(key):
+    """'stderr.T[3]' -> ('T', True); 'S_over_N_stderr' -> ('S_over_N', True); 'T[3]' -> ('T', False)."""
+    import re
+    base = re.sub(r"\[\d+\]", "", key)
+    if base.startswith("stderr."):
+        return base[len("stderr."):], True
+    if base.endswith("_stderr"):
+        return base[:-len("_stderr")], True
+    return base, False
+
+
+def _scales(numbers):
+    """The scale of each field: its largest |value| (a profile is compared
+    relative to its own size, so zero crossings of u and q_z are no problem);
+    the heat flux also against the shear work S max|u| that it carries."""
+    sc = {}
+    for k, v in numbers.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        f, _ = _field(k)
+        sc[f] = max(sc.get(f, 0.0), abs(float(v)))
+    if "q_z" in sc and "S" in sc and "u" in sc:
+        sc["q_z"] = max(sc["q_z"], sc["S"] * sc["u"])
+    return sc
+
+
+def compare_numbers(ref, new, rtol):
+    """Differences of ``new`` from ``ref`` (dicts key -> number) beyond the
+    tolerance: ``{key: (ref, new, allowed)}``.  ``rtol=None``: bit for bit.
+    Integers, booleans, counts and seeds are always compared exactly; the
+    Newton residual (rounding noise) only as below the solver's acceptance.
+    Also returns the largest |difference| / allowed over the numbers compared
+    within a tolerance (how close the case came to failing)."""
+    bad, worst = {}, 0.0
+    scales = _scales(ref)
+    for k, v in ref.items():
+        w = new.get(k)
+        f, is_se = _field(k)
+        leaf = f.split(".")[-1]
+        if rtol is None or isinstance(v, (bool, str)) or v is None or w is None or leaf in EXACT_KEYS \
+                or (isinstance(v, int) and isinstance(w, int)):
+            if w != v or type(w) is not type(v):
+                bad[k] = (v, w, 0.0)
+            continue
+        if leaf == "residual":
+            if not (isinstance(w, float) and w <= 1e-8):      # NewtonPolicy.residual_converged
+                bad[k] = (v, w, 1e-8)
+            continue
+        allowed = rtol * scales.get(f, abs(v))
+        d = abs(float(w) - float(v))
+        if not d <= allowed:
+            bad[k] = (v, w, allowed)
+        elif allowed > 0:
+            worst = max(worst, d / allowed)
+    return bad, worst
+
+
+def _table_numbers(table):
+    """A sweep table as {'column[row]': number or text}."""
+    out = {}
+    for i, row in enumerate(table["rows"]):
+        for c, cell in zip(table["columns"], row):
+            try:
+                val = int(cell) if c in EXACT_KEYS else float(cell)
+            except ValueError:
+                val = cell
+            out[f"{c}[{i}]"] = val
+    return out
+
+
+def check_case(name, ref, *, exact=False):
+    """Rerun the recorded case ``ref`` and return ``(differences, rtol, worst)``:
+    the numbers outside the tolerance (empty: the case agrees), the relative
+    tolerance used (None: bit for bit) and the largest |difference| / allowed."""
+    with captured_solves() as solves:
+        if "table" in ref:
+            rc, table = run_sweep_case(ref["argv"][1:])
+        else:
+            rc, nums = run_case(ref["argv"])
+    if rc != ref["rc"]:
+        return {"rc": (ref["rc"], rc, 0.0)}, None, 0.0
+    if "table" in ref:
+        cols = ref["table"]["columns"]
+        missing = [c for c in cols if c not in table["columns"]]
+        if missing or len(table["rows"]) != len(ref["table"]["rows"]):
+            return {"columns/rows": (cols, table["columns"], 0.0)}, None, 0.0
+        idx = [table["columns"].index(c) for c in cols]
+        nums = _table_numbers({"columns": cols, "rows": [[r[i] for i in idx] for r in table["rows"]]})
+        refnums = _table_numbers(ref["table"])
+    else:
+        refnums = ref["numbers"]
+        missing = sorted(set(refnums) - set(nums))
+        if missing:
+            return {f"missing {k}": (refnums[k], None, 0.0) for k in missing[:5]}, None, 0.0
+    rtol = None if exact else tolerances(solves, refnums.get("residual"))
+    bad, worst = compare_numbers(refnums, nums, rtol)
+    return bad, rtol, worst
+
+
 def compute(names=None):
     os.chdir(ROOT)
     res = {}
@@ -140,20 +324,40 @@ def compute(names=None):
     return res
 
 
-if __name__ == "__main__":
+def _main(argv):
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--record", action="store_true", help="record every case")
+    g.add_argument("--compare", metavar="FILE",
+                   help="rerun and compare with FILE bit for bit (same machine, across a refactor)")
+    g.add_argument("--check", action="store_true",
+                   help="rerun and compare with the suite's file within the solver's error bound")
+    ap.add_argument("--out", default=DATA, help=f"where --record writes [{DATA}]")
+    ap.add_argument("names", nargs="*", help="only these cases")
+    a = ap.parse_args(argv)
     sys.path.insert(0, ROOT)
-    if "--record" in sys.argv:
-        res = compute()
-        with open(DATA, "w") as f:
+    if a.record:
+        res = compute(a.names or None)
+        with open(a.out, "w") as f:
             json.dump(res, f, indent=0, sort_keys=True)
-        print(f"recorded {len(res)} cases in {DATA}")
-    else:
-        with open(DATA) as f:
-            ref = json.load(f)
-        res = compute()
-        def same(a, b):          # every recorded number back; new keys may be added
-            if "table" in a:
-                return a == b
-            return a["rc"] == b["rc"] and all(b["numbers"].get(k) == v for k, v in a["numbers"].items())
-        bad = [k for k in ref if not same(ref[k], res[k])]
-        print("all identical" if not bad else f"differ: {bad}")
+        print(f"recorded {len(res)} cases in {a.out}")
+        return 0
+    with open(a.compare or DATA) as f:
+        ref = json.load(f)
+    os.chdir(ROOT)
+    bad = 0
+    for name in sorted(ref):
+        if a.names and name not in a.names:
+            continue
+        diff, rtol, worst = check_case(name, ref[name], exact=bool(a.compare))
+        how = "bit for bit" if rtol is None else f"rtol {rtol:.3g}, largest difference {worst:.2g} of allowed"
+        print(f"{name:40s} {'ok' if not diff else f'{len(diff)} differ'}  ({how})"
+              + (f"  e.g. {list(diff.items())[:2]}" if diff else ""))
+        bad += bool(diff)
+    print("all agree" if not bad else f"{bad} case(s) differ")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))
