@@ -10,6 +10,7 @@ from granmc.errors import ConvergenceError, InputError
 from granmc.flow.branches import find_steady_states, uniform_roots
 from granmc.flow.closures import ClosedFormClosure, make_closure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
+from granmc.theory.validity import RAREFIED_KN, mean_free_path
 
 # issue 16's table: e, u' = 2U/L, N, (nu, S/N) dilute, (nu, S/N) dense, as printed
 TABLE = [(0.95, 0.4, 2.0, (0.0225, 0.2346), (0.4268, 0.2055)),
@@ -39,10 +40,12 @@ def _independent_root(cl, up, N, nu0):
 @pytest.mark.parametrize("e, up, N, dil, den", TABLE)
 def test_issue_table_both_branches(e, up, N, dil, den):
     cl = make_closure("lun", e)
-    L = 10.0
-    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
-    assert len(r.branches) == 2
-    dense, dilute = r.branches                       # densest first
+    # a gap of at least twice the dilute root's mean free path: the root is
+    # then inside the continuum theory (Knudsen number <= 1/2) and counts
+    L = max(10.0, 2.0 * float(mean_free_path(dil[0], cl.g0)))
+    found = find_steady_states(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    assert len(found) == 2
+    dense, dilute = found                            # densest first
     for b, (nu_p, sn_p) in ((dilute, dil), (dense, den)):
         nu, T, sn = _independent_root(cl, up, N, nu_p)
         assert b.S_over_N == pytest.approx(sn, abs=1e-8)
@@ -51,6 +54,16 @@ def test_issue_table_both_branches(e, up, N, dil, den):
         # the issue's four digits (its last row is truncated, not rounded: 0.727657, 0.302488)
         assert abs(nu - nu_p) < 1e-4 and abs(sn - sn_p) < 1e-4
         assert isinstance(b.stable, bool)
+    assert not dilute.stable and dilute.leading_eigenvalue.real > 0
+    if L > 100:
+        # the last row's gap (168) fits a long-wave mode that the dense root
+        # is unstable to: no stable state, said so
+        assert not dense.stable and dense.leading_eigenvalue.real > 0
+        with pytest.raises(ConvergenceError, match="no linearly stable steady state"):
+            solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+        return
+    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    dense, dilute = r.branches
     # the default (pressure) control: the dense root stable, the dilute one not
     assert dense.stable and not dilute.stable
     assert dilute.leading_mode.startswith("T, 0 nodes") and dilute.leading_eigenvalue.real > 0
@@ -63,6 +76,22 @@ def test_issue_table_both_branches(e, up, N, dil, den):
     assert [b["stable"] for b in d["branches"]] == [True, False]
     assert d["branches"][1]["leading_eigenvalue_real"] > 0
     assert d["branch_search"]["uniform_scan_points"] > 1000
+
+
+@pytest.mark.parametrize("e, up, N, dil, den", TABLE[1:])
+def test_a_root_outside_the_continuum_is_refused_and_named(e, up, N, dil, den):
+    """The same data in a gap of 10: the dilute root's mean free path (22 and
+    84 diameters) exceeds the gap, so it is named among the rejected
+    candidates with its Knudsen number, not counted as a steady state."""
+    cl = make_closure("lun", e)
+    L = 10.0
+    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    assert len(r.branches) == 1 and r.branches[0].nu_min == pytest.approx(den[0], abs=1e-4)
+    assert not [w for w in r.warnings if w.code == "multiple-steady-states"]
+    kn = float(mean_free_path(uniform_roots(cl, up, N)[0]["nu"], cl.g0)) / L
+    assert kn > RAREFIED_KN
+    (why,) = r.branch_search["rejected"]
+    assert "outside the continuum theory" in why and f"{kn:.3g} gap widths" in why
 
 
 def test_uniform_roots_slopes_and_scaling_closure():
@@ -201,3 +230,43 @@ def test_neutral_state_is_returned_with_a_warning_not_refused():
     assert "marginal-stability" in codes and "unstable-steady-state" not in codes
     b = r.branches[0]
     assert b.marginal and not b.stable and b.to_dict()["marginal"] is True
+
+
+GRAVITY_CLI = dict(L=20.0, U=1.0, N=1.0, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full")
+
+
+@pytest.mark.parametrize("rel", [0.0, 1e-13, -1e-13, 3e-12, -2e-11, 1e-10])
+def test_gravity_case_reports_the_same_states_under_rounding_perturbations(rel):
+    """The case whose search outcome depended on the CPU: lun-mfix, g0
+    lun-savage with nu_max 0.6, gravity with wall fluxes.  Its deflated run
+    from the dilute lumped start may or may not reach a uniform state at
+    nu ~ 3.6e-4 (mean free path 16 gap widths), depending on rounding.
+    Inputs moved by 1e-13 .. 1e-10 (relative) change rounding as another CPU
+    does; the states reported must not change: one state, the same S/N, no
+    multiple-steady-states warning, and the dilute candidate, when the search
+    reaches it, named as outside the continuum theory."""
+    cl = make_closure("lun-mfix", 0.9, g0="lun-savage", nu_max=0.6, mfix_alpha=1.2)
+    kw = dict(GRAVITY_CLI)
+    for k in ("L", "N", "Q_bottom"):
+        kw[k] = kw[k] * (1.0 + rel)
+    r = solve_couette_gravity(cl, points=41, **kw)
+    assert len(r.branches) == 1 and r.branches[0].stable
+    assert r.S_over_N == pytest.approx(0.3075907969, abs=2e-9)
+    assert "multiple-steady-states" not in [w.code for w in r.warnings]
+    for why in r.branch_search["rejected"]:
+        assert "outside the continuum theory" in why, why
+
+
+def test_state_distance_and_same_state_rule():
+    """Two solutions of one state (differing by rounding) are at ~1e-12 in the
+    deflation norm, distinct states at O(0.1): SAME_STATE_DISTANCE is far from both."""
+    from granmc.flow.branches import SAME_STATE_DISTANCE, _general_x, state_distance
+    from granmc.flow.problems import CouetteProblem
+    cl = make_closure("lun", 0.95)
+    found = find_steady_states(cl, L=10.0, U=2.0, Q=0.0, N=2.0, points=41)
+    assert len(found) == 2
+    prob = CouetteProblem(cl, gap=10.0, n=41, z0=-5.0, dU=4.0, Qb=0.0, Qt=0.0, N=2.0)
+    xs = [_general_x(prob, b.result.T, b.result.nu, b.result.S) for b in found]
+    assert state_distance(prob, xs[0], xs[0]) == 0.0
+    assert state_distance(prob, xs[0] * (1.0 + 1e-12), xs[0]) < 1e-9 < SAME_STATE_DISTANCE
+    assert state_distance(prob, xs[1], xs[0]) > 1e3 * SAME_STATE_DISTANCE

@@ -212,3 +212,35 @@ def test_shear_result_keeps_closure_records_and_the_report():
         m = MCClosure.from_estimator(0.9, 1.0, rtol=1e-7, max_samples=2 ** 14, allow_unconverged=True)
     res = g.solve_couette(m, L=20, U=1, Q=0.002, N=1, points=31, propagate=False)
     assert "not-converged" in codes(res.warnings) and "dense" in codes(res.warnings)
+
+
+# ------------------------------------------------------------- rarefied
+def test_mean_free_path_is_the_kinetic_one():
+    """l = mean speed / collision frequency, with the collision frequency of
+    hard spheres at contact density n g0: 4 sqrt(pi) n sigma^2 g0 T^(1/2)
+    (the gamma-free rate of the seed's collision integrals at e = 1), the
+    mean speed (8T/pi)^(1/2); g0 -> 1 gives the dilute-gas 1/(sqrt 2 pi n sigma^2)."""
+    from granmc.theory.g0 import get_g0
+    for nu, T in ((1e-4, 3.0), (0.05, 0.01), (0.3, 1.0)):
+        n = 6 * nu / np.pi
+        g0 = float(get_g0("carnahan-starling")(np.array([nu]))[0])
+        rate = 4 * np.sqrt(np.pi) * n * g0 * np.sqrt(T)
+        assert float(V.mean_free_path(nu, "carnahan-starling")) == pytest.approx(
+            np.sqrt(8 * T / np.pi) / rate, rel=1e-13)
+    assert float(V.mean_free_path(1e-9)) == pytest.approx(1 / (np.sqrt(2) * np.pi * 6e-9 / np.pi),
+                                                           rel=1e-8)
+
+
+def test_rarefied_trips_when_the_mean_free_path_exceeds_the_gap():
+    z = np.linspace(-10, 10, 21)
+    u, T = np.zeros(21), np.ones(21)
+    lam = float(V.mean_free_path(3.6e-4))              # ~330 diameters
+    recs = V.check_profile(z, u, T, np.full(21, 3.6e-4), e=0.9, closure="lun")
+    (r,) = [x for x in recs if x.code == "rarefied"]
+    assert r.value == pytest.approx(lam / 20, rel=1e-12) and r.limit == V.RAREFIED_KN == 1.0
+    nu_edge = 0.3 * np.ones(21)
+    nu_edge[0] = 3.6e-4                                  # the worst point is named
+    (r,) = [x for x in V.check_profile(z, u, T, nu_edge, e=0.9, closure="lun") if x.code == "rarefied"]
+    assert r.where == {"z": -10.0}
+    assert "rarefied" not in codes(V.check_profile(z, u, T, np.full(21, 0.05), e=0.9, closure="lun"))
+    assert "rarefied" in V.VALIDITY_CODES

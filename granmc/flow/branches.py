@@ -39,6 +39,25 @@ Two searches, by problem type:
   interpolation.  **A deflation search is not a proof** that no other steady
   state exists; what was tried is reported (``BranchSearch``).
 
+**Which candidates count as steady states.**  A candidate from either search
+is listed only if (1) Newton converges on it on the requested grid and the
+profile is resolved there (the solver's own checks: positive T, below the
+packing limit, no jump of ln T above ``log_T_jump_limit`` between neighbours);
+(2) it lies inside the continuum theory: its Knudsen number, the largest
+Enskog mean free path over the gap, is below
+:data:`~granmc.theory.validity.RAREFIED_KN` = 1 (a state whose particles cross
+the gap without colliding is not one the balance laws describe; uniform
+states at nu ~ 1e-4 in a gap of 20 are what the lumped dilute start finds);
+(3) it is not a state already listed: its distance from each (the deflation
+norm below, on the requested grid) is at least ``SAME_STATE_DISTANCE`` =
+1e-4.  Each refused candidate is named, with the reason, in
+``BranchSearch.rejected``.  The three tests are decided far from rounding (two
+CPUs' solutions of one state differ by ~1e-12 in that norm; distinct states
+by O(0.1)), so whether a candidate that is found counts does not depend on
+the CPU; whether a deflated run reaches a candidate at all can (its path
+passes through near-singular iterates), which is why states outside the
+theory are refused rather than reported beside the others.
+
 Every steady state found is then tested for linear stability
 (:mod:`granmc.flow.stability`) on the coarse grid (the steady state re-solved
 there), and the list is ordered densest first (largest mean nu).
@@ -57,15 +76,18 @@ from .newton import NewtonPolicy, max_log_T_jump, newton
 from .problems import CouetteProblem, _logit
 from .stability import CONTROLS, Stability, stability_of_state
 from ..errors import ConvergenceError, InputError
+from ..theory.validity import RAREFIED_KN, knudsen_number
 
 __all__ = ["Branch", "BranchSearch", "SEARCHES", "uniform_roots", "search_branches",
-           "find_steady_states", "COARSE_POINTS", "UNIFORM_GRID"]
+           "find_steady_states", "state_distance", "COARSE_POINTS", "UNIFORM_GRID",
+           "SAME_STATE_DISTANCE"]
 
 SEARCHES = ("auto", "all")
 COARSE_POINTS = 31      # grid of the deflation search and of the eigenproblem
 UNIFORM_GRID = 4001     # points of the uniform-root scan in s = logit(nu/nu_max)
 _S_RANGE = (-40.0, 30.0)
 AUTO_SKIP_DISTANCE = 0.3   # "auto" skips a start this close (deflation norm) to a known solution
+SAME_STATE_DISTANCE = 1e-4  # a candidate this close (deflation norm) to a listed state is that state
 
 
 @dataclass
@@ -305,6 +327,22 @@ def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter:
     return None, max_iter
 
 
+def outside_theory(prob: CouetteProblem, x) -> str:
+    """Why the solution x of ``prob`` lies outside the continuum theory ("" if it
+    does not): its Knudsen number is at least ``RAREFIED_KN`` (module docstring)."""
+    nu = prob.fields(x)["nu"]
+    kn, _ = knudsen_number(prob.z, nu, prob.closure.g0)
+    if kn < RAREFIED_KN:
+        return ""
+    return (f"outside the continuum theory (nu {float(np.min(nu)):.3g}-{float(np.max(nu)):.3g}: "
+            f"the mean free path is {kn:.3g} gap widths, Knudsen number >= {RAREFIED_KN:g})")
+
+
+def state_distance(prob: CouetteProblem, x, r) -> float:
+    """The deflation norm between two solutions of ``prob`` (module docstring)."""
+    return _Deflation(prob.n).distance(np.asarray(x, float), np.asarray(r, float))
+
+
 def _general_x(prob: CouetteProblem, T, nu, S):
     return np.concatenate([np.log(T), _logit(nu, prob.nu_max), [S]])
 
@@ -388,6 +426,11 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             info.newton_iterations += it
             if xs is None:
                 break
+            why = outside_theory(pc, xs)
+            if why:     # refused as found: its fate must not hinge on a near-singular polish
+                info.reject(f"{label}: {why}")
+                defl.add(xs)
+                continue
             try:
                 xs, it, _ = newton(pc, xs, policy)
                 info.newton_iterations += it

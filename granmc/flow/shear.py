@@ -303,12 +303,24 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
     entries = [[x_gen, r, "default solve"]]
 
     def add(xn, label):
+        # The acceptance rule of a candidate (module docstring of branches):
+        # solved on the requested grid, inside the continuum theory, and not a
+        # known state again.  Each test is decided far from rounding, so the
+        # list of states does not depend on the CPU.
         try:
             xn, it, res = newton(gen, xn, policy)
             info.newton_iterations += it
             rn = _finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
         except ConvergenceError as exc:
             info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
+            return
+        why = _br.outside_theory(gen, xn)
+        if why:
+            info.reject(f"{label}: {why}")
+            return
+        d = min(_br.state_distance(gen, xn, e[0]) for e in entries)
+        if d < _br.SAME_STATE_DISTANCE:
+            info.reject(f"{label}: the same state as one already listed (distance {d:.2g})")
             return
         entries.append([xn, _flip(rn) if flip else rn, label])
 

@@ -45,6 +45,17 @@ codes ``negative-weight`` and ``not-converged`` itself; this module adds:
 
     value = the measure, limit = its threshold; along a profile the worst ratio.
 
+``rarefied``
+    Along a profile between walls a distance L apart: the Knudsen number
+    Kn = l / L, with l = sigma / (6 sqrt(2) nu g0(nu)) the Enskog mean free
+    path of hard spheres (the mean speed (8T/pi)^(1/2) over the collision
+    frequency 4 pi^(1/2) n sigma^2 g0 T^(1/2), n = 6 nu / (pi sigma^3)),
+    at its largest.  Flagged when Kn >= ``RAREFIED_KN`` = 1: a particle
+    crosses the gap before it collides, and a continuum theory built on
+    collisions (the balance laws with local closures) does not describe the
+    flow.  The steady-state search refuses such a state as a candidate
+    (:mod:`granmc.flow.branches`).  value = Kn, limit = 1.
+
 Where the records go.  ``ShearResult.warnings`` (every plane shear solution),
 ``Estimate.warnings``, ``granmc coefficients``, ``granmc run`` and sweep rows
 carry them next to the solver's and estimator's own records, and the command
@@ -64,7 +75,8 @@ from .g0 import get_g0
 
 __all__ = ["check_state", "check_fields", "check_profile", "check_shear_result",
            "DENSE_NU", "DILUTE_RATIO", "STRONG_SHEAR", "STRONG_GENERAL", "STRONG_SHEAR_Q",
-           "STRONG_GRAD_T", "COLLISIONAL", "VALIDITY_CODES"]
+           "STRONG_GRAD_T", "RAREFIED_KN", "COLLISIONAL", "VALIDITY_CODES", "mean_free_path",
+           "knudsen_number"]
 
 DENSE_NU = 0.64            # random close packing of equal spheres
 DILUTE_RATIO = 0.25        # streaming / collisional pressure
@@ -72,8 +84,9 @@ STRONG_SHEAR = 0.32        # 1% departure of (38) from (37), simple shear (0.318
 STRONG_GENERAL = 0.133     # smallest 1% threshold over gradient shapes (pure dilatation)
 STRONG_SHEAR_Q = 0.0345    # 1% on the q vector with grad T (q_x ~ G tau missing from (38))
 STRONG_GRAD_T = 2.0        # (37) needs T > 0 at both particle centres: sigma|grad T|/T < 2
+RAREFIED_KN = 1.0          # mean free path / gap: particles cross the gap without colliding
 COLLISIONAL = ("closed", "mc", "lun-collisional", "js")
-VALIDITY_CODES = ("dense", "dilute", "strong-gradient")
+VALIDITY_CODES = ("dense", "dilute", "strong-gradient", "rarefied")
 
 
 def _g0_model(g0, nu_max=None):
@@ -183,6 +196,21 @@ def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", 
     return out
 
 
+def mean_free_path(nu, g0=None, nu_max=None, sigma: float = 1.0):
+    """The Enskog mean free path of hard spheres, ``sigma / (6 sqrt(2) nu g0(nu))``
+    (module docstring, ``rarefied``); infinite at nu = 0."""
+    model = _g0_model(g0, nu_max)
+    nu = np.asarray(nu, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return sigma / (6.0 * math.sqrt(2.0) * nu * model(nu))
+
+
+def knudsen_number(z, nu, g0=None, nu_max=None, sigma: float = 1.0) -> tuple[float, dict]:
+    """Largest mean free path along a profile over the gap ``z[-1] - z[0]``, and where."""
+    z = np.asarray(z, dtype=float)
+    return _worst(mean_free_path(nu, g0, nu_max, sigma) / (z[-1] - z[0]), z)
+
+
 def check_state(state, *, closure: str = "closed", g0=None, nu_max=None,
                 outputs=None, f2: str = "linear") -> list[WarningRecord]:
     """Validity report of a homogeneous :class:`~granmc.theory.state.FlowState`.
@@ -216,8 +244,16 @@ def check_profile(z, u, T, nu, *, e: float, closure: str = "closed", g0=None, nu
     z = np.asarray(z, dtype=float)
     dudz = np.abs(np.gradient(np.asarray(u, dtype=float), z, edge_order=2))
     dTdz = np.abs(np.gradient(np.asarray(T, dtype=float), z, edge_order=2))
-    return check_fields(nu, T, e, shear=dudz, grad_T=dTdz, closure=closure, g0=g0,
-                        nu_max=nu_max, simple_shear=True, q_requested=False, sigma=sigma, z=z)
+    out = check_fields(nu, T, e, shear=dudz, grad_T=dTdz, closure=closure, g0=g0,
+                       nu_max=nu_max, simple_shear=True, q_requested=False, sigma=sigma, z=z)
+    kn, w = knudsen_number(z, nu, g0, nu_max, sigma)
+    if kn >= RAREFIED_KN:
+        out.append(WarningRecord(
+            "rarefied", f"the mean free path is {kn:.3g} gap widths at z = {w['z']:.4g} (Knudsen "
+                        f"number >= {RAREFIED_KN:g}): particles cross the gap before they collide, "
+                        "and the continuum balance laws do not describe the flow",
+            value=kn, limit=RAREFIED_KN, where=w))
+    return out
 
 
 def check_shear_result(res, *, e: float, closure: str, g0=None, nu_max=None) -> list[WarningRecord]:
