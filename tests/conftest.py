@@ -149,3 +149,41 @@ def reusing_lammps_shear_runs():
         yield
     finally:
         engine.run_lammps_shear = real
+
+
+# ---------------------------------------------------------------- printed numbers
+_NUMBER = None
+
+
+def same_printout(a: str, b: str) -> list:
+    """Where two printouts of a solver's result differ beyond rounding: ``[]``
+    when they agree.  Text must match exactly; a printed float may differ by one
+    unit in its last printed digit (a value that another CPU's linear algebra
+    moves by 1e-14 relative flips that digit when it lies that close to a
+    rounding boundary); integers exactly.  The Newton residual (rounding noise)
+    is compared only as below 1e-10."""
+    import re
+    global _NUMBER
+    if _NUMBER is None:
+        _NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+    res = re.compile(r"residual ([0-9.e+-]+)")
+    bad = []
+    for t in (a, b):
+        for m in res.finditer(t):
+            if not float(m.group(1)) < 1e-10:
+                bad.append(f"residual {m.group(1)}")
+    a, b = res.sub("residual R", a), res.sub("residual R", b)
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return bad + ["the text differs"]
+    for x, y in zip(_NUMBER.findall(a), _NUMBER.findall(b)):
+        if x == y:
+            continue
+        if not any(c in x + y for c in ".eE"):
+            bad.append(f"{x} != {y}")
+            continue
+        mant = x.split("e")[0].split("E")[0]
+        digits = len(mant.split(".")[1]) if "." in mant else 0
+        exp = int(x.lower().split("e")[1]) if "e" in x.lower() else 0
+        if abs(float(x) - float(y)) > 1.000001 * 10.0 ** (exp - digits):
+            bad.append(f"{x} != {y}")
+    return bad

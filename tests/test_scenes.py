@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from conftest import reusing_lammps_shear_runs
+from conftest import reusing_lammps_shear_runs, same_printout
 from granmc.cli import main
 from granmc.scenes import SceneError, dumps, execute, loads, resolve
 from granmc.scenes.schema import KINDS, Key, Kind, register_kind
@@ -333,12 +333,10 @@ def test_readme_example_output_is_real(capsys):
     a = text.index(marker) + len(marker)
     shown = text[a:text.index("```\n", a)]
     rc, out, _ = run_cli(capsys, "run", str(ROOT / "scenes" / "couette_lambda_positive.toml"))
-    # the Newton residual is rounding noise (~1e-13) whose digits depend on the
-    # CPU's floating-point kernels: compare it as "below 1e-10", the rest exactly
-    pat = re.compile(r"residual ([0-9.e+-]+)\)")
-    for text_ in (out, shown):
-        assert float(pat.search(text_).group(1)) < 1e-10
-    assert rc == 0 and pat.sub("residual R)", out) == pat.sub("residual R)", shown)
+    # the text exactly, each printed float to one unit of its last digit, the
+    # residual (rounding noise) as below 1e-10: conftest.same_printout
+    assert rc == 0 and same_printout(out, shown) == []
+    assert "residual" in shown and "branches  1 steady states" in shown
 
 
 @pytest.mark.slow
@@ -362,3 +360,16 @@ def test_plot_key_writes_the_profile(tmp_path, capsys, monkeypatch):
     rc, out, _ = run_cli(capsys, "run", str(p), "--json")
     assert rc == 0 and (tmp_path / "profiles.png").stat().st_size > 0
     assert "--plot=profiles.png" in json.loads(out)["command"]
+
+
+def test_same_printout_allows_one_unit_in_the_last_digit_only():
+    a = "S         0.01743307112\nsolved    in 5 Newton iterations (scaling path, residual 4.23e-13)\n"
+    assert same_printout(a, a) == []
+    assert same_printout(a, a.replace("07112", "07113")) == []          # one unit
+    assert same_printout(a, a.replace("07112", "07114"))                # two units
+    assert same_printout(a, a.replace("5 Newton", "6 Newton"))          # integers exactly
+    assert same_printout(a, a.replace("4.23e-13", "9.1e-14")) == []     # residual: noise
+    assert same_printout(a, a.replace("4.23e-13", "2e-9"))
+    assert same_printout(a, a.replace("scaling", "general"))
+    assert same_printout("x 1.5e-03", "x 1.6e-03") == []                 # one unit of 1e-4
+    assert same_printout("x 1.5e-03", "x 1.7e-03")
