@@ -158,7 +158,12 @@ def run_sweep_case(argv):
 # kernels, numpy dispatch levels and CPUs is recorded in the test's docstring.
 SAFETY = 16.0
 RESIDUAL_FLOOR = 1e-13          # NewtonPolicy.residual_roundoff
-EXACT_KEYS = {"iterations", "seed", "samples", "point", "z_dof", "rc"}
+EXACT_KEYS = {"seed", "samples", "point", "z_dof", "rc"}
+# Newton's iteration count is the solver's path, not a result: where a
+# residual lands within rounding of a stopping threshold, or a continuation
+# step is accepted or halved by rounding, another CPU takes one step more or
+# less (run-couette_g0_packing.toml: 23 here, 24 under OpenBLAS Sandybridge).
+ITERATION_SLACK = 2
 
 
 def _solve_sensitivity(prob, x, res):
@@ -238,31 +243,39 @@ def _scales(numbers):
 def compare_numbers(ref, new, rtol):
     """Differences of ``new`` from ``ref`` (dicts key -> number) beyond the
     tolerance: ``{key: (ref, new, allowed)}``.  ``rtol=None``: bit for bit.
-    Integers, booleans, counts and seeds are always compared exactly; the
-    Newton residual (rounding noise) only as below the solver's acceptance.
-    Also returns the largest |difference| / allowed over the numbers compared
-    within a tolerance (how close the case came to failing)."""
+    With a tolerance: text, booleans, counts and seeds exactly; iteration
+    counts within ``ITERATION_SLACK``; the Newton residual (rounding noise)
+    only as below the solver's acceptance; floats within ``rtol`` times the
+    field's scale.  Also returns the largest |difference| / allowed over the
+    floats (how close the case came to failing)."""
     bad, worst = {}, 0.0
     scales = _scales(ref)
     for k, v in ref.items():
         w = new.get(k)
-        f, is_se = _field(k)
+        f, _ = _field(k)
         leaf = f.split(".")[-1]
-        if rtol is None or isinstance(v, (bool, str)) or v is None or w is None or leaf in EXACT_KEYS \
-                or (isinstance(v, int) and isinstance(w, int)):
+        number = isinstance(v, (int, float)) and not isinstance(v, bool)
+        if rtol is None or not number or leaf in EXACT_KEYS:
             if w != v or type(w) is not type(v):
                 bad[k] = (v, w, 0.0)
-            continue
-        if leaf == "residual":
-            if not (isinstance(w, float) and w <= 1e-8):      # NewtonPolicy.residual_converged
+        elif not isinstance(w, (int, float)) or isinstance(w, bool):
+            bad[k] = (v, w, 0.0)
+        elif leaf == "iterations":
+            if abs(w - v) > ITERATION_SLACK:
+                bad[k] = (v, w, ITERATION_SLACK)
+        elif leaf == "residual":
+            if not w <= 1e-8:                       # NewtonPolicy.residual_converged
                 bad[k] = (v, w, 1e-8)
-            continue
-        allowed = rtol * scales.get(f, abs(v))
-        d = abs(float(w) - float(v))
-        if not d <= allowed:
-            bad[k] = (v, w, allowed)
-        elif allowed > 0:
-            worst = max(worst, d / allowed)
+        elif isinstance(v, int) and isinstance(w, int):
+            if w != v:
+                bad[k] = (v, w, 0.0)
+        else:
+            allowed = rtol * scales.get(f, abs(v))
+            d = abs(float(w) - float(v))
+            if not d <= allowed:
+                bad[k] = (v, w, allowed)
+            elif allowed > 0:
+                worst = max(worst, d / allowed)
     return bad, worst
 
 
@@ -272,7 +285,7 @@ def _table_numbers(table):
     for i, row in enumerate(table["rows"]):
         for c, cell in zip(table["columns"], row):
             try:
-                val = int(cell) if c in EXACT_KEYS else float(cell)
+                val = int(cell) if c in EXACT_KEYS or c == "iterations" else float(cell)
             except ValueError:
                 val = cell
             out[f"{c}[{i}]"] = val

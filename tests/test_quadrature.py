@@ -214,13 +214,19 @@ def test_exact_model_converges_in_order(strength):
     assert max(r6.error.values()) >= true6
 
 
+@pytest.mark.rounding
 @pytest.mark.parametrize("n", [1, 3, 8, 20, 40])
 def test_half_range_rule_moments(n):
+    # Nodes and weights come from LAPACK's tridiagonal eigensolver, whose last
+    # bits depend on the BLAS kernel; t^k turns a relative node error d into
+    # k d.  Allowed: 64 k eps (+ 2e-14); the worst measured across OpenBLAS
+    # kernels (scripts/rounding_matrix.py) is 2.1e-13 = 33 k eps at n = 40, k = 29.
     t, w = half_range_rule(n)
     assert np.all(t > 0) and np.all(w > 0)
+    eps = np.finfo(float).eps
     for k in range(min(2 * n, 30)):
         exact = float(mpmath.mpf(2) ** (mpmath.mpf(k - 1) / 2) * mpmath.gamma(mpmath.mpf(k + 1) / 2))
-        assert float(np.dot(w, t**k)) == pytest.approx(exact, rel=2e-13)
+        assert float(np.dot(w, t**k)) == pytest.approx(exact, rel=64 * k * eps + 2e-14)
 
 
 def test_validation_errors():

@@ -24,8 +24,11 @@ missing (new keys may be added to a result), and:
   run; derivation in ``scripts/record_cases.py``).  The rtol is 3e-11 to 1e-6
   across the cases; the largest difference measured, on the AMD machine
   against the record and across the rounding matrix, is 5e-5 of the allowed.
-  Integers (iterations, counts, seeds, the exit status) are still exact, and
-  the residual, which is rounding noise, must only be below the solver's
+  Counts, seeds and the exit status are still exact; Newton's iteration
+  count, the solver's path rather than a result, within 2 (a residual that
+  lands within rounding of a stopping threshold takes one step more on
+  another CPU: 23 against 24 under OpenBLAS Sandybridge in one case); the
+  residual, which is rounding noise, must only be below the solver's
   acceptance (1e-8).  A case whose bound exceeds 1e-5 fails: so loose a
   tolerance would check nothing.
 
@@ -50,6 +53,7 @@ MAX_RTOL = 1e-5
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 @pytest.mark.parametrize("name", sorted(REF))
 def test_recorded_case_agrees(name, monkeypatch):
     monkeypatch.chdir(ROOT)
@@ -72,7 +76,9 @@ def test_tolerance_rules():
     assert cmp(ref, dict(ref, residual=5e-13), None)[0]            # bit for bit: any change
     assert not cmp(ref, dict(ref, residual=5e-9), 1e-12)[0]         # noise below acceptance
     assert "residual" in cmp(ref, dict(ref, residual=2e-8), 1e-12)[0]
-    assert "iterations" in cmp(ref, dict(ref, iterations=5), 1e-3)[0]
+    assert not cmp(ref, dict(ref, iterations=6), 1e-3)[0]           # the solver's path: +-2
+    assert "iterations" in cmp(ref, dict(ref, iterations=7), 1e-3)[0]
+    assert "iterations" in cmp(ref, dict(ref, iterations=5), None)[0]
     assert "converged" in cmp(ref, dict(ref, converged=False), 1e-3)[0]
     near = dict(ref, **{"u[1]": 5e-13, "S": 0.5 * (1 + 5e-13)})     # within 1e-12 of |u|max = 1
     bad, worst = cmp(ref, near, 1e-12)
