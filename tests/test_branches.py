@@ -235,6 +235,7 @@ def test_neutral_state_is_returned_with_a_warning_not_refused():
 GRAVITY_CLI = dict(L=20.0, U=1.0, N=1.0, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full")
 
 
+@pytest.mark.rounding
 @pytest.mark.parametrize("rel", [0.0, 1e-13, -1e-13, 3e-12, -2e-11, 1e-10])
 def test_gravity_case_reports_the_same_states_under_rounding_perturbations(rel):
     """The case whose search outcome depended on the CPU: lun-mfix, g0

@@ -321,6 +321,7 @@ def test_cli_coefficients_bad_input(argv, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_cli_shear_new_flags(capsys):
     rc, out, err = _cli(["shear", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1", "--gravity",
                          "0.002", "--Q-bottom", "0.001", "--Q-top", "0.002", "--density", "full",

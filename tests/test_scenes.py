@@ -327,6 +327,7 @@ def test_property_invalid_scene_one_line_exit_2(tmp_path_factory, raw, edit):
     assert rc == 2 and len(lines) == 1 and str(p) in lines[0] and f"{k}" in lines[0], lines
 
 
+@pytest.mark.rounding
 def test_readme_example_output_is_real(capsys):
     text = (ROOT / "README.md").read_text()
     marker = "`granmc run scenes/couette_lambda_positive.toml` prints (stdout):\n\n```\n"
