@@ -38,7 +38,13 @@ def test_wall_tables_inherit_and_override():
     (dict(wall="specified", Q=0.0, nu_mean=0.3), "nu_mean needs physical walls"),
     (dict(wall="specified", Q=0.0, N=1.0, specularity=0.5), "not a parameter of wall model 'specified'"),
     (dict(wall="bumpy", e_wall=0.9, wall_diameter=1.0, N=1.0), "spacing is required"),
-    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, gravity=0.01), "not available"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, nu_mean=0.3, gravity=0.01),
+     "gravity with physical walls needs pressure control"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, gravity=0.01),
+     "rho_bar is required with density mean"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, gravity=0.01, density="full",
+          Q_top=0.1), "Q_top is not an input with physical walls"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, rho_bar=0.5), "needs gravity"),
     (dict(Q=0.0, N=1.0, branches="none", branch=1), "branch needs branches auto or all"),
     (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, branches="all"),
      "branches 'all': the steady-state search covers specified walls only"),
@@ -47,6 +53,20 @@ def test_bad_wall_input(values, msg):
     with pytest.raises(InputError) as exc:
         ShearProblem.from_values(**BASE, **values)
     assert msg in str(exc.value)
+
+
+def test_gravity_between_physical_walls_runs_as_a_scene():
+    """The scene/command-line route gives the library's solve, number for number."""
+    from granmc.flow.closures import make_closure
+    from granmc.flow.couette_walls import solve_couette_walls
+    from granmc.flow.walls import JohnsonJacksonWall
+    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=0.05, gravity=0.003,
+              density="full", closure="lun", points=41)
+    run = ShearProblem.from_values(**BASE, **jj).run()
+    ref = solve_couette_walls(make_closure("lun", 0.9), L=20.0, U=1.0, N=0.05, G=0.003,
+                              density="full", bottom=JohnsonJacksonWall(0.5, 0.9), points=41)
+    assert run.result.S_over_N == ref.S_over_N and list(run.result.T) == list(ref.T)
+    assert run.payload["G"] == 0.003 and "gravity" not in [k["name"] for k in run.skipped]
 
 
 def test_walls_say_no_branch_search_was_run():

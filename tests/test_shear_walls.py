@@ -9,11 +9,11 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from granmc.errors import ConvergenceError, InputError
-from granmc.flow.closures import MCClosure, make_closure
+from granmc.flow.closures import RHO_P, MCClosure, make_closure
 from granmc.flow.couette_walls import (WallCouetteProblem, WallScalingCouetteProblem,
                                        _solve_walls, solve_couette_walls)
 from granmc.flow.newton import NewtonPolicy
-from granmc.flow.shear import solve_couette
+from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall
 
 JJ = JohnsonJacksonWall(0.5, 0.9)
@@ -33,7 +33,8 @@ def closure(kind, e=0.9, **kw):
 # ---------------------------------------------------------------------------
 # an independent route: the BVP as ODEs, solved by scipy's collocation solver
 # ---------------------------------------------------------------------------
-def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
+def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start, G=0.0, density="full",
+                  rho_bar=None):
     """Solve the same boundary-value problem written as first-order ODEs.
 
     State (ln T, G, u[, m]) with G = kappa T' (so q_z = -G), u the velocity and
@@ -44,8 +45,12 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
     and the flux into the flow kappa dT/dn_out equals the wall's energy flux:
     G(-L/2) = -Q_in,b and G(L/2) = Q_in,t; m(-L/2) = 0, m(L/2) = nu_mean L.
     ``start`` = (z, T, u, S, N): a first guess (the granmc solution perturbed).
+    With gravity G (pressure control): one more state P = P_zz with
+    P' = -rho G (rho = rho_p nu, or rho_bar for density "mean"), P(-L/2) = N,
+    and nu from p(nu, T) = P(z).
     """
     vol = nu_mean is not None
+    grav = G != 0.0
     zs, Ts, us, S0, N0 = start
 
     def nu_of(T, Nv):
@@ -55,11 +60,13 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
         S = p[0]
         Nv = p[1] if vol else N
         T = np.exp(y[0])
-        nu = nu_of(T, Nv)
+        nu = cl.nu_from_pressure(y[3], T) if grav else nu_of(T, Nv)
         mu, kap, gam = cl.shear_viscosity(nu, T), cl.conductivity(nu, T), cl.dissipation(nu, T)
         out = [y[1] / (kap * T), gam - S * S / mu, S / mu]
         if vol:
             out.append(nu)
+        if grav:
+            out.append(-G * (RHO_P * nu if density == "full" else np.full_like(nu, rho_bar)))
         return np.vstack(out)
 
     def bc(ya, yb, p):
@@ -68,7 +75,7 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
         res = []
         for y, wall, u_wall, sign in ((ya, bottom, -U, 1.0), (yb, top, U, -1.0)):
             T = math.exp(y[0])
-            nu = float(nu_of(np.array([T]), Nv)[0])
+            nu = float(nu_of(np.array([T]), y[3] if grav else Nv)[0])
             slip = y[2] - u_wall
             r = wall.response(nu, T, slip, cl)
             res.append(slip if wall.imposes_velocity else r.shear_stress + sign * S)
@@ -76,6 +83,8 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
             res.append(y[1] + sign * r.energy_flux)
         if vol:
             res += [ya[3], yb[3] - nu_mean * L]
+        if grav:
+            res.append(ya[3] - N)
         return np.array(res)
 
     z = np.linspace(-L / 2, L / 2, 41)
@@ -84,6 +93,8 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start):
     if vol:
         y0.append(nu_mean * (z + L / 2))
         p0.append(N0)
+    if grav:
+        y0.append(np.full_like(z, N))
     sol = solve_bvp(rhs, bc, z, np.vstack(y0), p=np.array(p0), tol=1e-9, max_nodes=200000)
     assert sol.success, sol.message
     return sol
@@ -94,11 +105,11 @@ def _bvp_T(sol, z):
     return np.exp(y[0]), y[2]
 
 
-def _start_of(r):
-    """The granmc solution, perturbed by 10 % in T, u, S and N (and no flux G):
-    solve_bvp must find the root of its own equations."""
-    bump = 1.0 + 0.1 * np.cos(math.pi * r.z / (r.z[-1] - r.z[0]))
-    return r.z, r.T * bump, 0.9 * r.u, 0.9 * r.S, 1.1 * r.N
+def _start_of(r, by=0.1):
+    """The granmc solution, perturbed by 10 % (``by``) in T, u, S and N (and no
+    flux G): solve_bvp must find the root of its own equations."""
+    bump = 1.0 + by * np.cos(math.pi * r.z / (r.z[-1] - r.z[0]))
+    return r.z, r.T * bump, (1 - by) * r.u, (1 - by) * r.S, (1 + by) * r.N
 
 
 @pytest.mark.slow
@@ -122,6 +133,72 @@ def test_agrees_with_solve_bvp(kind, load, walls):
         assert r.N == pytest.approx(sol.p[1], rel=2e-4)
     assert r.walls["bottom"]["slip"] == pytest.approx(u[0] + BASE["U"], abs=2e-4)
     assert r.walls["top"]["slip"] == pytest.approx(u[-1] - BASE["U"], abs=2e-4)
+
+
+GRAVITY_WALLS = {"jj": (JohnsonJacksonWall(0.5, 0.9), JohnsonJacksonWall(0.5, 0.9)),
+                 "asymmetric": (JohnsonJacksonWall(0.2, 0.8), JohnsonJacksonWall(0.9, 0.95)),
+                 "mixed": (SpecifiedWall(-0.002), JohnsonJacksonWall(0.3, 0.9))}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("density", ["full", "mean"])
+@pytest.mark.parametrize("walls", sorted(GRAVITY_WALLS))
+def test_gravity_between_physical_walls_agrees_with_solve_bvp(kind, density, walls):
+    """Gravity with physical walls (N on the bottom wall; the weight of the
+    layer is 30-60 % of N, 2 % in the dilute lun/mixed case) against the
+    collocation solution of the ODEs with P' = -rho G: the differences are
+    the O(h^2) discretisation error."""
+    cl = closure(kind)
+    bottom, top = GRAVITY_WALLS[walls]
+    grav = dict(G=0.003, density=density, rho_bar=0.5 if density == "mean" else None)
+    r = solve_couette_walls(cl, bottom=bottom, top=top, points=401, N=0.05, **BASE, **grav)
+    assert r.gravity == 0.003 and r.P_zz[0] == pytest.approx(0.05, rel=1e-12)
+    assert 0.01 < (0.05 - r.P_zz[-1]) / 0.05 < 0.9
+    # a 3 % start: from 10 % collocation strays into T < 0 on the densest case (nu to 0.6)
+    sol = bvp_reference(cl, bottom=bottom, top=top, start=_start_of(r, 0.03), N=0.05, **BASE,
+                        **grav)
+    T, u = _bvp_T(sol, r.z)
+    assert np.max(np.abs(T / r.T - 1)) < 2e-4
+    assert np.max(np.abs(u - r.u)) < 2e-4 * BASE["U"]
+    assert np.max(np.abs(sol.sol(r.z)[3] / r.P_zz - 1)) < 2e-4
+    assert r.S == pytest.approx(sol.p[0], rel=2e-4)
+    assert r.walls["bottom"]["slip"] == pytest.approx(u[0] + BASE["U"], abs=2e-4)
+    assert r.walls["top"]["slip"] == pytest.approx(u[-1] - BASE["U"], abs=2e-4)
+
+
+@pytest.mark.parametrize("density", ["full", "mean"])
+def test_gravity_between_specified_walls_is_the_gravity_solver(density):
+    """Two specified walls under gravity through the wall problem are the
+    gravity solver's problem in a frame moving with the bottom wall (walls at
+    -U, +U against 0, 2U): the same discrete solution, to rounding."""
+    cl = make_closure("lun", 0.9)
+    grav = dict(density=density, rho_bar=0.5 if density == "mean" else None)
+    ref = solve_couette_gravity(cl, L=20.0, U=2.0, N=1.0, G=0.002, Q_bottom=0.001, Q_top=0.002,
+                                points=101, branches="none", **grav)
+    r = solve_couette_walls(cl, L=20.0, U=1.0, N=1.0, G=0.002, bottom=SpecifiedWall(0.001),
+                            top=SpecifiedWall(0.002), points=101, **grav)
+    assert r.S_over_N == pytest.approx(ref.S_over_N, rel=1e-12)
+    np.testing.assert_allclose(r.T, ref.T, rtol=1e-11)
+    np.testing.assert_allclose(r.nu, ref.nu, rtol=1e-11)
+    np.testing.assert_allclose(r.u + 1.0, ref.u, atol=1e-11)
+    assert r.rho_bar == pytest.approx(ref.rho_bar, rel=1e-12) and r.walls["top"]["energy_flux"] == -0.002
+
+
+def test_gravity_between_walls_refuses_what_it_cannot_do():
+    cl = make_closure("closed", 0.9)
+    with pytest.raises(InputError, match="pressure control"):
+        solve_couette_walls(cl, bottom=JJ, nu_mean=0.3, G=0.01, **BASE)
+    with pytest.raises(InputError, match="scaling"):
+        solve_couette_walls(cl, bottom=JJ, N=1.0, G=0.01, density="full", path="scaling", **BASE)
+    with pytest.raises(InputError, match="rho_bar is required"):
+        solve_couette_walls(cl, bottom=JJ, N=1.0, G=0.01, **BASE)
+    with pytest.raises(InputError, match="positive at the top wall"):
+        solve_couette_walls(cl, bottom=JJ, N=1.0, G=1.0, rho_bar=0.5, **BASE)
+    with pytest.raises(InputError, match="G"):
+        solve_couette_walls(cl, bottom=JJ, N=1.0, G=-1.0, rho_bar=0.5, **BASE)
+    r = solve_couette_walls(cl, bottom=JJ, N=1.0, G=0.01, density="full", points=41, **BASE)
+    assert r.path == "general" and r.density == "full"
 
 
 # ---------------------------------------------------------------------------

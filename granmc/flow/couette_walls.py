@@ -69,18 +69,21 @@ class _WallProblem:
 
     def __init__(self, closure: Closure, *, gap: float, n: int, U: float, bottom: WallModel,
                  top: WallModel, N: float | None = None, nu_mean: float | None = None,
-                 branch: str = "dense"):
+                 branch: str = "dense", gravity: float = 0.0, density: str = "mean",
+                 rho_bar: float | None = None):
         self.closure = closure
         self.gap, self.n, self.U = gap, n, U
         self.bottom, self.top = bottom, top
         self.N_given, self.nu_mean = N, nu_mean
         self.volume = nu_mean is not None
         self.branch = branch
+        # gravity along -z: the core's pressure rows (44) take it, N = P_zz at the bottom wall
+        self.gravity, self.density, self.rho_bar = gravity, density, rho_bar
+        self.mode = "none" if gravity == 0.0 else density
         self.core = self._make_core(N)
         c = self.core
         self.z, self.h, self.quad_w = c.z, c.h, c.quad_w
         self.nu_max = closure.g0.nu_max
-        self.mode, self.gravity, self.rho_bar = "none", 0.0, None
         self.N = 1.0 if N is None else N
         self.Qb = self.Qt = 0.0            # set from the solution (read by shear._finish)
         self.ncore = c.nunk
@@ -88,13 +91,21 @@ class _WallProblem:
         self.nunk = self.ncore + 2 + (1 if self.volume else 0)
         self.u_ref = abs(2.0 * U) if U != 0 else 1.0
 
+    def _with(self, **kw):
+        d = dict(gap=self.gap, n=self.n, U=self.U, bottom=self.bottom, top=self.top,
+                 N=self.N_given, nu_mean=self.nu_mean, branch=self.branch, gravity=self.gravity,
+                 density=self.density, rho_bar=self.rho_bar)
+        d.update(kw)
+        return type(self)(self.closure, **d)
+
     def with_gap(self, gap):
-        return type(self)(self.closure, gap=gap, n=self.n, U=self.U, bottom=self.bottom,
-                          top=self.top, N=self.N_given, nu_mean=self.nu_mean, branch=self.branch)
+        return self._with(gap=gap)
 
     def with_walls(self, bottom, top):
-        return type(self)(self.closure, gap=self.gap, n=self.n, U=self.U, bottom=bottom,
-                          top=top, N=self.N_given, nu_mean=self.nu_mean, branch=self.branch)
+        return self._with(bottom=bottom, top=top)
+
+    def with_gravity(self, gravity):
+        return self._with(gravity=gravity)
 
     # --- the interface of granmc.flow.newton ---------------------------------
     def log_T(self, x):
@@ -114,7 +125,8 @@ class _WallProblem:
         c = self.core
         c.Qb, c.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
         c.dU = 2.0 * self.U + x[self.ncore + 1] - x[self.ncore]
-        c.Pfix[:] = self.N_of(x)
+        if c.mode == "none":        # with gravity the core's pressure follows from N itself
+            c.Pfix[:] = self.N_of(x)
 
     def admissible(self, x):
         if self.volume and not abs(x[-1]) < 700:
@@ -420,7 +432,8 @@ class WallCouetteProblem(_WallProblem):
     def _make_core(self, N):
         return CouetteProblem(self.closure, gap=self.gap, n=self.n, z0=-0.5 * self.gap,
                               dU=2.0 * self.U, Qb=0.0, Qt=0.0, N=1.0 if N is None else N,
-                              branch=self.branch)
+                              branch=self.branch, gravity=self.gravity, mode=self.mode,
+                              rho_bar=self.rho_bar if self.mode == "mean" else None)
 
     def nu_of_s(self, s):
         return self.core.nu_of_s(s)
@@ -466,6 +479,10 @@ class WallScalingCouetteProblem(_WallProblem):
     path = "scaling"
 
     def _make_core(self, N):
+        if self.gravity:
+            # nu is eliminated through the uniform P_zz = N: the path has no pressure profile
+            raise InputError("path='scaling' has no gravity: its unknowns assume P_zz = N "
+                             "uniform (use path='general' or 'auto')")
         self._nu_cache = {}
         self._wall_nu_memo = None
         self._nu_w = [None, None]          # the walls' last nu (warm starts of _nu_scalar)
@@ -907,17 +924,20 @@ class WallScalingCouetteProblem(_WallProblem):
         add(iN, iN, float(np.dot(self.quad_w, rp)) / self.gap)
 
 
-def _continue(make, theta0, policy, what):
+def _continue(make, theta0, policy, what, start=None):
     """Continuation in a homotopy parameter theta from theta0 to 1:
     ``make(theta)`` is the problem at theta; Newton from the lumped start at
-    theta0, then adaptive steps from the previous solution."""
+    theta0 (or ``start = (x, iterations)``, its solution there), then
+    adaptive steps from the previous solution."""
     theta, dtheta = theta0, 0.25 * (1.0 - theta0)
-    p = make(theta0)
-    xc, total, res = None, 0, None
-    xn, it, res = newton(p, p.initial_guess(), policy)
-    if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
-        raise ConvergenceError("under-resolved", "under_resolved")
-    xc, total = xn, it
+    res = None
+    if start is None:
+        p = make(theta0)
+        xn, it, res = newton(p, p.initial_guess(), policy)
+        if max_log_T_jump(p, xn) > policy.log_T_jump_limit:
+            raise ConvergenceError("under-resolved", "under_resolved")
+        start = (xn, it)
+    xc, total = start
     while theta < 1.0:
         th = min(1.0, theta + dtheta)
         p = make(th)
@@ -1003,8 +1023,10 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                         top: WallModel | None = None, N: float | None = None,
                         nu_mean: float | None = None, points: int = 201, tol: float = 1e-10,
                         max_iter: int = 50, propagate: bool = True, path: str = "auto",
-                        policy: NewtonPolicy | None = None, branch: str = "dense") -> ShearResult:
-    """Gravity-free plane Couette flow between wall models, z in [-L/2, L/2].
+                        policy: NewtonPolicy | None = None, branch: str = "dense",
+                        G: float = 0.0, density: str = "mean",
+                        rho_bar: float | None = None) -> ShearResult:
+    """Plane Couette flow between wall models, z in [-L/2, L/2], with or without gravity.
 
     Parameters
     ----------
@@ -1024,7 +1046,16 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         As :func:`granmc.flow.shear.solve_couette`.
     path : {"auto", "scaling", "general"}
         ``"scaling"`` (:class:`WallScalingCouetteProblem`) needs a closure of
-        the scaling form; ``"auto"`` picks it when the closure has the form.
+        the scaling form and no gravity; ``"auto"`` picks it where it applies.
+    G : float
+        Gravitational acceleration along -z (>= 0; default none).  The
+        momentum balance (44) becomes ``P_zz' = -rho G`` with N = P_zz at the
+        bottom wall, which must be given (pressure control): ``density="mean"``
+        takes the seed's (51), rho = ``rho_bar`` given, ``"full"`` the exact
+        rho = rho_p nu(z) (rho_bar reported).  The walls still move at -U and
+        +U (the gravity solver of :mod:`granmc.flow.shear` holds its bottom
+        plate at rest instead).  Solved by continuation in G from the
+        gravity-free solution between the same walls, on the general path.
 
     Returns
     -------
@@ -1060,9 +1091,10 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     N = None if N is None else Nc
     bottom.check_gap(gap)
     top.check_gap(gap)
+    G, rho_bar = _check_gravity(closure, G, density, rho_bar, N, gap, path)
     t0 = time.perf_counter()
     if (N is not None and isinstance(bottom, SpecifiedWall) and isinstance(top, SpecifiedWall)
-            and bottom.Q == top.Q):
+            and bottom.Q == top.Q and G == 0.0):
         # today's problem: the existing solver, bit for bit
         r = solve_couette(closure, L=gap, U=U, Q=bottom.Q, N=N, points=n, tol=tol,
                           max_iter=max_iter, propagate=propagate, path=path, policy=policy,
@@ -1076,15 +1108,23 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                   e=closure.e, alpha=closure.alpha, g0=closure.g0.name, nu_max=closure.g0.nu_max,
                   path=path, tol=policy.tol, max_iter=policy.max_iter,
                   bottom=bottom.to_dict(), top=top.to_dict())
+    if G:
+        inputs.update(G=G, density=density, rho_bar=rho_bar)
     if path == "scaling" and closure.scaling() is None:
         raise InputError(f"path='scaling' needs a closure of the form a Phi(nu) T^k; "
                          f"{closure.name!r} is not (use path='general' or 'auto')")
-    scaling = path == "scaling" or (path == "auto" and closure.scaling() is not None)
+    scaling = path == "scaling" or (path == "auto" and closure.scaling() is not None and not G)
     Prob = WallScalingCouetteProblem if scaling else WallCouetteProblem
     prob = Prob(closure, gap=gap, n=n, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean,
-                branch=branch)
+                branch=branch, gravity=G, density=density, rho_bar=rho_bar)
     try:
-        x, it, res = _solve_walls(prob, policy)
+        if G:
+            flat = prob.with_gravity(0.0)
+            start = _solve_walls(flat, policy)[:2]
+            x, it, res = _continue(lambda th: prob.with_gravity(th * G), 0.0, policy,
+                                   "gravity from the gravity-free solution", start=start)
+        else:
+            x, it, res = _solve_walls(prob, policy)
     except ConvergenceError as exc:
         xe = exc.details.get("x")
         try:
@@ -1115,9 +1155,38 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     if propagate:
         r = _with_stderr(closure, r, lambda c: solve_couette_walls(
             c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
-            propagate=False, path=path, policy=policy, branch=branch))
+            propagate=False, path=path, policy=policy, branch=branch, G=G, density=density,
+            rho_bar=rho_bar))
     r.seconds = time.perf_counter() - t0
     return r
+
+
+def _check_gravity(closure, G, density, rho_bar, N, gap, path):
+    """The gravity inputs of :func:`solve_couette_walls`: ``(G, rho_bar)``."""
+    G = check_real("G", G, lo=0.0)
+    if not G:
+        if rho_bar is not None:
+            raise InputError("rho_bar needs gravity (G > 0)")
+        return 0.0, None
+    if N is None:
+        raise InputError("gravity needs pressure control: give N (the normal stress on the "
+                         "bottom wall), not nu_mean")
+    if path == "scaling":
+        raise InputError("path='scaling' has no gravity: its unknowns assume P_zz = N uniform "
+                         "(use path='general' or 'auto')")
+    if density not in ("mean", "full"):
+        raise InputError(f"density must be 'mean' or 'full', got {density!r}")
+    if density == "full":
+        if rho_bar is not None:
+            raise InputError("rho_bar is an output with density='full'; do not give it")
+        return G, None
+    if rho_bar is None:
+        raise InputError("rho_bar is required with density='mean' (eq 51)")
+    rho_bar = check_real("rho_bar", rho_bar, lo=0.0, hi=RHO_P * closure.g0.nu_max, hi_open=True)
+    if N - rho_bar * G * gap <= 0:
+        raise InputError(f"N must exceed rho_bar*G*L = {rho_bar * G * gap:g} so that the pressure "
+                         f"(51) stays positive at the top wall, got N={N:g}")
+    return G, rho_bar
 
 
 def _gap_mean(z, f) -> float:

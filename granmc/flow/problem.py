@@ -46,7 +46,8 @@ MC_INPUTS = (MC_RTOL, MC_SEED, MC_ALLOW)
 
 # ---------------------------------------------------------------- the Couette problem's own
 L = Input("L", "float", REQUIRED, "gap width", lo=0.0, lo_open=True, unit="sigma")
-U = Input("U", "float", REQUIRED, "wall speed: u(+-L/2) = +-U, or u(L) = U with gravity",
+U = Input("U", "float", REQUIRED, "wall speed: u(+-L/2) = +-U, or u(L) = U with gravity "
+          "between specified walls (physical walls move at -+U with or without gravity)",
           unit="sqrt(T) scale (reduced)")
 Q = Input("Q", "float", ABSENT, "energy flux out through each wall, q_z(+-L/2) = +-Q (required "
           "without gravity)")
@@ -154,7 +155,22 @@ def _check_walls(sc, fail, given) -> bool:
     specified = all(m == "specified" for m, _ in walls.values())
     if not specified:
         if "gravity" in sc:
-            fail("gravity", "is not available with physical walls yet (wall johnson-jackson or bumpy)")
+            if "nu_mean" in sc:
+                fail("nu_mean", "gravity with physical walls needs pressure control: give N "
+                                "(the normal stress on the bottom wall)")
+            for k in ("Q_bottom", "Q_top"):
+                if k in sc:
+                    fail(k, "is not an input with physical walls: the wall model gives the "
+                            "energy flux")
+            sc.setdefault("density", "mean")
+            if sc["density"] == "mean" and "rho_bar" not in sc:
+                fail("rho_bar", "is required with density mean (eq 51)")
+            if sc["density"] == "full" and "rho_bar" in sc:
+                fail("rho_bar", "is not an input with density full (rho_bar is reported)")
+        else:
+            for k in ("rho_bar", "density"):
+                if k in sc:
+                    fail(k, "needs gravity")
         if "Q" in sc:
             fail("Q", "is not an input with physical walls: the wall model gives the energy flux")
         if ("N" in sc) == ("nu_mean" in sc):
@@ -280,7 +296,9 @@ class ShearProblem(Problem):
             from ..flow.couette_walls import solve_couette_walls
             return solve_couette_walls(closure, L=sc["L"], U=sc["U"], bottom=walls[0], top=walls[1],
                                        N=sc.get("N"), nu_mean=sc.get("nu_mean"),
-                                       points=sc["points"], path=sc["path"])
+                                       points=sc["points"], path=sc["path"],
+                                       G=sc.get("gravity", 0.0), density=sc.get("density", "mean"),
+                                       rho_bar=sc.get("rho_bar"))
         branch = dict(branches=sc["branches"], select=sc.get("branch"))
         if "gravity" in sc:
             return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
