@@ -49,7 +49,7 @@ _LAZY = {
     **dict.fromkeys(("ShearProblem", "CoefficientsProblem"), ".flow.problem"),
     "make_wall": ".flow.walls",
     "solve_couette_walls": ".flow.couette_walls",
-    "find_steady_states": ".flow.branches",
+    "find_steady_states": ".flow.shear",
 }
 
 if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
@@ -71,7 +71,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .flow.problem import ShearProblem, CoefficientsProblem
     from .flow.walls import make_wall
     from .flow.couette_walls import solve_couette_walls
-    from .flow.branches import find_steady_states
+    from .flow.shear import find_steady_states
 
 
 def __getattr__(name: str):

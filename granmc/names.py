@@ -21,6 +21,8 @@ OUTPUT_NAMES = ("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz", "q_x", "q_y", "q
 OUTPUT_ALIASES = {"P": OUTPUT_NAMES[:6], "q": OUTPUT_NAMES[6:9]}
 #: closures of the shear solver (granmc.flow.closures)
 CLOSURE_NAMES = ("closed", "mc", "lun", "lun-collisional", "lun-mfix")
+#: the estimator's relative accuracy for the coefficients of closure "mc"
+DEFAULT_MC_RTOL = 2e-3
 #: solver paths of the Couette solver (granmc.flow.shear)
 PATHS = ("auto", "scaling", "general")
 

@@ -188,19 +188,19 @@ def _solve_sensitivity(prob, x, res):
 def captured_solves():
     """Every solution the shear solvers finish inside the block, as a list of
     ``{"inv_norm", "residual", "unknowns"}`` (:func:`_solve_sensitivity`)."""
-    from granmc.flow import couette_walls, shear
+    from granmc.flow import solution
     out = []
-    real = shear._finish
+    real = solution.finish
 
     def spy(prob, x, it, res, policy, **kw):
         r = real(prob, x, it, res, policy, **kw)
         out.append(_solve_sensitivity(prob, x, res))
         return r
-    shear._finish = couette_walls._finish = spy
+    solution.finish = spy
     try:
         yield out
     finally:
-        shear._finish = couette_walls._finish = real
+        solution.finish = real
 
 
 def tolerances(solves_now, ref_residual=None):

@@ -7,9 +7,9 @@ import pytest
 from scipy.optimize import fsolve
 
 from granmc.errors import ConvergenceError, InputError
-from granmc.flow.branches import find_steady_states, uniform_roots
+from granmc.flow.branches import uniform_roots
 from granmc.flow.closures import ClosedFormClosure, make_closure
-from granmc.flow.shear import solve_couette, solve_couette_gravity
+from granmc.flow.shear import find_steady_states, solve_couette, solve_couette_gravity
 from granmc.theory.validity import RAREFIED_KN, mean_free_path
 
 # issue 16's table: e, u' = 2U/L, N, (nu, S/N) dilute, (nu, S/N) dense, as printed

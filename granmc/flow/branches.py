@@ -79,7 +79,7 @@ from ..errors import ConvergenceError, InputError
 from ..theory.validity import RAREFIED_KN, knudsen_number
 
 __all__ = ["Branch", "BranchSearch", "SEARCHES", "uniform_roots", "search_branches",
-           "find_steady_states", "state_distance", "COARSE_POINTS", "UNIFORM_GRID",
+           "state_distance", "COARSE_POINTS", "UNIFORM_GRID",
            "SAME_STATE_DISTANCE"]
 
 SEARCHES = ("auto", "all")
@@ -504,49 +504,3 @@ def check_search_args(search: str, control: str):
         raise InputError(f"branches must be one of auto, all, none; got {search!r}")
     if control not in CONTROLS:
         raise InputError(f"stability must be one of {', '.join(CONTROLS)}; got {control!r}")
-
-
-def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: float | None = None,
-                       G: float = 0.0, Q_bottom: float | None = None, Q_top: float | None = None,
-                       density: str = "mean", rho_bar: float | None = None, points: int = 201,
-                       search: str = "auto", stability: str = "pressure", path: str = "auto",
-                       policy: NewtonPolicy | None = None) -> list[Branch]:
-    """Every steady state found for a plane-Couette problem, with its stability.
-
-    Gravity-free (``G = 0``, give ``Q``): the problem of
-    :func:`~granmc.flow.shear.solve_couette`; with gravity (give ``Q_bottom``,
-    ``Q_top``, ``density``, ``rho_bar``): that of
-    :func:`~granmc.flow.shear.solve_couette_gravity`.
-
-    Parameters
-    ----------
-    search : {"auto", "all"}
-        ``"auto"``: the uniform root scan (uniform problems), or the deflated
-        Newton search from the lumped starts (at most 3x the single solve);
-        ``"all"``: more starts, deflations and iterations (module docstring).
-    stability : {"pressure", "volume"}
-        Vertical control of the stability test (:mod:`granmc.flow.stability`).
-
-    Returns
-    -------
-    list of Branch
-        Densest first; the one the solver would return has ``returned=True``.
-        A steady state that exists but is not linearly stable is listed too.
-    """
-    from . import shear
-
-    kw = dict(points=points, path=path, policy=policy, branches=search, stability=stability,
-              propagate=False)
-    try:
-        if G:
-            r = shear.solve_couette_gravity(closure, L=L, U=U, N=N, G=G, Q_bottom=Q_bottom,
-                                            Q_top=Q_top, density=density, rho_bar=rho_bar, **kw)
-        else:
-            if Q is None:
-                raise InputError("Q is required without gravity (G = 0)")
-            r = shear.solve_couette(closure, L=L, U=U, Q=Q, N=N, **kw)
-    except ConvergenceError as exc:
-        if exc.reason == "no_stable_state":
-            return exc.details["branch_objects"]
-        raise
-    return r.branches

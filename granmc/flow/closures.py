@@ -54,9 +54,7 @@ __all__ = ["RHO_P", "COEFFICIENT_NAMES", "Closure", "ScalingClosure", "ClosureSc
 RHO_P = 6.0 / math.pi   # particle material density in reduced units m = sigma = 1
 MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
 COEFFICIENT_NAMES = ("pressure", "shear_viscosity", "conductivity", "dissipation")
-from ..names import CLOSURE_NAMES  # noqa: E402  (the words live in granmc.names)
-from .problem import MC_RTOL as _MC_RTOL  # noqa: E402  (the input, defined once)
-MC_RTOL_DEFAULT = _MC_RTOL.default
+from ..names import CLOSURE_NAMES, DEFAULT_MC_RTOL as MC_RTOL_DEFAULT  # noqa: E402
 _CS = get_g0()
 
 

@@ -44,7 +44,9 @@ import scipy.sparse as sp
 from .closures import RHO_P, Closure, dphi_dnu, phi
 from .newton import NewtonPolicy, max_log_T_jump, newton
 from .problems import CouetteProblem, ScalingCouetteProblem, _logit
-from .shear import ShearResult, _check_common, _finish, _with_stderr, solve_couette
+from . import solution as _sol
+from .shear import solve_couette
+from .solution import ShearResult
 from .walls import SpecifiedWall, WallModel
 from ..errors import ConvergenceError, InputError
 from ..theory.state import check_real
@@ -1086,7 +1088,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     if nu_mean is not None:
         nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=closure.g0.nu_max, lo_open=True,
                              hi_open=True)
-    gap, U, Nc, n, policy = _check_common(closure, L, U, 1.0 if N is None else N, points, tol,
+    gap, U, Nc, n, policy = _sol.check_common(closure, L, U, 1.0 if N is None else N, points, tol,
                                           max_iter, path, policy, branch)
     N = None if N is None else Nc
     bottom.check_gap(gap)
@@ -1143,7 +1145,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     prob.N = prob.N_of(x)
     prob.Qb, prob.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
     sb, st = float(x[prob.ncore]), float(x[prob.ncore + 1])
-    r = _finish(prob, x, it, res, policy, u0=-U + sb, t0=t0, inputs=inputs)
+    r = _sol.finish(prob, x, it, res, policy, u0=-U + sb, t0=t0, inputs=inputs)
     r.path = prob.path
     S = r.S
     r.walls = {
@@ -1153,7 +1155,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                             S if top.imposes_velocity else rt.shear_stress, rt.energy_flux)}
     r.nu_mean = _gap_mean(r.z, r.nu)
     if propagate:
-        r = _with_stderr(closure, r, lambda c: solve_couette_walls(
+        r = _sol.with_stderr(closure, r, lambda c: solve_couette_walls(
             c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
             propagate=False, path=path, policy=policy, branch=branch, G=G, density=density,
             rho_bar=rho_bar))

@@ -12,7 +12,7 @@ line's ``--help`` reads the specs.
 """
 from __future__ import annotations
 
-from ..names import CLOSURE_NAMES, G0_NAMES, PATHS, WALL_LATTICES, WALL_NAMES
+from ..names import CLOSURE_NAMES, DEFAULT_MC_RTOL, G0_NAMES, PATHS, WALL_LATTICES, WALL_NAMES
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
 from ..theory import inputs as _state
@@ -35,7 +35,7 @@ NU_MAX = _state.NU_MAX
 MFIX = Input("mfix_alpha", "float", ABSENT, f"MFIX ALPHA of the (2+A)/3 viscosity factor, closure "
              f"lun-mfix only (default {MFIX_ALPHA:g}; A = 1 is the original theory)")
 _ACC = "accuracy"
-MC_RTOL = Input("rtol", "float", 2e-3, "estimator rtol of closure mc", lo=0.0, hi=0.5, lo_open=True,
+MC_RTOL = Input("rtol", "float", DEFAULT_MC_RTOL, "estimator rtol of closure mc", lo=0.0, hi=0.5, lo_open=True,
                 table=_ACC, dest="mc_rtol")
 MC_SEED = Input("seed", "int", 0, "estimator seed of closure mc", lo=0, table=_ACC, sweep=False)
 MC_ALLOW = Input("allow_unconverged", "bool", False, "use MC coefficients that missed rtol (with a "

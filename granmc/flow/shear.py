@@ -33,133 +33,24 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from .closures import RHO_P, Closure, ClosureScaling
-from .newton import NewtonPolicy, max_log_T_jump, newton, solve_flat, solve_gravity
+from .closures import RHO_P, Closure
+from .newton import NewtonPolicy, newton, solve_flat, solve_gravity
 from .problems import CouetteProblem, ScalingCouetteProblem
 from . import branches as _br
+from . import solution as _sol
+from .solution import ShearResult, lambda_parameter
 from ..errors import ConvergenceError, InputError, WarningRecord
-from ..theory.validity import check_profile
-from ..results import Result
 from ..theory.state import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
+           "find_steady_states",
            "lambda_parameter", "PATHS", "BRANCH_MODES"]
 
 from ..names import PATHS  # noqa: E402  (the words live in granmc.names)
 BRANCH_MODES = ("auto", "all", "none")
-
-
-@dataclass
-class ShearResult(Result):
-    """Solution of the plane shear flow (follows :class:`granmc.results.Result`).
-
-    Attributes
-    ----------
-    S, N, S_over_N : float
-        Shear stress S = -P_xz (50), normal stress N (pressure at the bottom
-        plate with gravity), their ratio.
-    lam : float or None
-        lambda of (61), generalised to a scaling closure:
-        ``lambda = L^2 [ (S/N)^2/mu_hat - g_hat ] / (2 k_hat)``, evaluated with
-        N; ``None`` for a closure without the scaling structure.
-    z, u, T, nu, q_z, P_zz : ndarray
-        Grid and profiles; q_z = -kappa T' (48) by second-order differences
-        (the wall values are the prescribed fluxes).
-    iterations : int
-        Newton iterations (summed over continuation steps).
-    residual : float
-        Final max-norm of the scaled residual.
-    rho_bar : float or None
-        Mean density (gravity: the input for "mean", computed for "full").
-    gravity, density :
-        G and "mean"/"full" (0 and None without gravity).
-    closure, g0, path : str
-        Closure name, g0 model name, solver path used ("scaling"/"general").
-    stderr : dict
-        Propagated closure uncertainty ("S_over_N", "S", "lambda", "T", "u",
-        "nu"); empty for a deterministic closure.
-    inputs : dict
-        The solver inputs.
-    warnings : list of WarningRecord
-        E.g. ``not-converged`` from an MC closure used with
-        ``allow_unconverged=True``, ``multiple-steady-states``.  Empty when all
-        is well.
-    walls : dict or None
-        Wall models (:func:`granmc.flow.couette_walls.solve_couette_walls`):
-        ``{"bottom": {...}, "top": {...}}``, each with ``model``, its
-        parameters, ``slip``, ``T``, ``nu``, ``shear_stress``, ``energy_flux``.
-    nu_mean : float or None
-        Gap average of nu (trapezoidal), with wall models.
-    branches : list of Branch
-        Every steady state found (:mod:`granmc.flow.branches`), densest first,
-        with its stability; empty with ``branches="none"``.
-    branch_search : dict or None
-        What the branch search tried (starts, deflations, iterations).
-    """
-
-    S: float
-    N: float
-    S_over_N: float
-    lam: float | None
-    z: np.ndarray
-    u: np.ndarray
-    T: np.ndarray
-    nu: np.ndarray
-    q_z: np.ndarray
-    P_zz: np.ndarray
-    iterations: int
-    residual: float
-    rho_bar: float | None = None
-    gravity: float = 0.0
-    density: str | None = None
-    closure: str = ""
-    g0: str = ""
-    path: str = ""
-    seconds: float = 0.0
-    stderr: dict = field(default_factory=dict)
-    inputs: dict = field(default_factory=dict)
-    warnings: list = field(default_factory=list)
-    walls: dict | None = None
-    nu_mean: float | None = None
-    branches: list = field(default_factory=list)
-    branch_search: dict | None = None
-
-    def components(self) -> dict:
-        se = self.stderr or {}
-        out = {"S": (self.S, se.get("S")), "S_over_N": (self.S_over_N, se.get("S_over_N"))}
-        if self.lam is not None:
-            out["lambda"] = (self.lam, se.get("lambda"))
-        if self.rho_bar is not None:
-            out["rho_bar"] = (self.rho_bar, None)
-        return out
-
-    def _payload(self) -> dict:
-        d = {"S": self.S, "N": self.N, "S_over_N": self.S_over_N, "lambda": self.lam,
-             "S_over_N_stderr": self.stderr.get("S_over_N") if self.stderr else None,
-             "z": self.z, "u": self.u, "T": self.T, "nu": self.nu, "q_z": self.q_z,
-             "P_zz": self.P_zz, "iterations": self.iterations, "residual": self.residual,
-             "closure": self.closure, "g0": self.g0, "path": self.path, "seconds": self.seconds}
-        if self.gravity:
-            d.update(G=self.gravity, density=self.density, rho_bar=self.rho_bar)
-        if self.stderr:
-            d["stderr"] = {k: v for k, v in self.stderr.items() if k != "S_over_N"}
-        if self.walls is not None:
-            d.update(walls=self.walls, nu_mean=self.nu_mean)
-        if self.branches:
-            d["branches"] = [b.to_dict() for b in self.branches]
-            d["branch_search"] = self.branch_search
-        return d
-
-
-def lambda_parameter(sc: ClosureScaling, S_over_N: float, gap: float) -> float:
-    """lambda of (61) for a scaling closure with constants ``sc``:
-    ``gap^2 [ (S/N)^2 / mu_hat - g_hat ] / (2 k_hat)``.  For (40)-(42) this is
-    ``(L/sigma)^2 [5 pi/(2 (2+alpha)) (S/N)^2 - 3 (1-e)]``."""
-    return gap * gap * (S_over_N ** 2 / sc.mu_hat - sc.g_hat) / (2.0 * sc.k_hat)
 
 
 # --------------------------------------------------------------------------
@@ -203,72 +94,6 @@ def _solve(prob, policy: NewtonPolicy):
         raise
 
 
-def _finish(prob, x, it, res, policy, *, u0, t0, inputs):
-    f = prob.fields(x)
-    T, nu, P, S = f["T"], f["nu"], f["P"], f["S"]
-    cl = prob.closure
-    if not (np.all(np.isfinite(T)) and np.all(T > 0) and math.isfinite(S)):
-        raise ConvergenceError("solver produced a non-positive or non-finite temperature",
-                               "no_positive_solution")
-    if np.any(nu >= cl.g0.nu_max) or (isinstance(prob, CouetteProblem) and not prob.admissible(x)):
-        raise ConvergenceError(f"no solution below the packing limit nu_max = {cl.g0.nu_max:g} "
-                               f"of g0 model {cl.g0.name!r}", "packing")
-    sc = cl.scaling()
-    lam = None if sc is None else float(lambda_parameter(sc, S / prob.N, prob.gap))
-    if prob.mode == "none" and lam is not None and lam >= math.pi ** 2 * (1.0 - 1e-9):
-        # w'' + (lambda/L^2) w = 0 with the flux data has a positive solution only
-        # for lambda < pi^2; a discrete solution beyond that is a grid artefact.
-        raise ConvergenceError(
-            f"no positive-temperature solution: lambda = {lam:.6g} >= pi^2 = {math.pi**2:.6g}; "
-            "the temperature would vanish at the walls (reduce Q or L)",
-            "no_positive_solution", lam=lam)
-    jump = max_log_T_jump(prob, x)
-    if jump > policy.log_T_jump_limit:
-        raise ConvergenceError(
-            f"under-resolved or no positive-temperature solution: T changes by a factor "
-            f"{math.exp(jump):.3g} between neighbouring grid points (min T = {T.min():.3g}); "
-            "increase points, or the T > 0 branch does not exist for these data",
-            "under_resolved", lam=lam)
-    mu = cl.shear_viscosity(nu, T)
-    kap = cl.conductivity(nu, T)
-    w = np.sqrt(T)
-    up = S / mu
-    u = u0 + np.concatenate([[0.0], np.cumsum(0.5 * prob.h * (up[1:] + up[:-1]))])
-    q = -2.0 * kap * w * np.gradient(w, prob.h, edge_order=2)      # -kappa T' = -2 kappa w w'
-    q[0] = -prob.Qb
-    q[-1] = prob.Qt
-    rho_bar = float(np.dot(prob.quad_w, RHO_P * nu) / prob.gap) if prob.mode == "full" else prob.rho_bar
-    return ShearResult(S=float(S), N=prob.N, S_over_N=float(S / prob.N), lam=lam, z=prob.z, u=u,
-                       T=T, nu=nu, q_z=q, P_zz=np.asarray(P, float) * np.ones(prob.n),
-                       iterations=int(it), residual=float(res), rho_bar=rho_bar,
-                       gravity=prob.gravity, density=None if prob.mode == "none" else prob.mode,
-                       closure=cl.name, g0=cl.g0.name,
-                       path="scaling" if isinstance(prob, ScalingCouetteProblem) else "general",
-                       seconds=time.perf_counter() - t0, inputs=inputs,
-                       warnings=list(cl.warnings) + check_profile(
-                           prob.z, u, T, nu, e=cl.e, closure=cl.name, g0=cl.g0))
-
-
-def _check_common(closure, gap, U, N, points, tol, max_iter, path, policy, branch):
-    if branch not in ("dense", "dilute"):
-        raise InputError(f"branch must be 'dense' or 'dilute', got {branch!r}")
-    if not isinstance(closure, Closure):
-        raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
-    gap = check_real("L", gap, lo=0.0, lo_open=True)
-    U = check_real("U", U)
-    N = check_real("N", N, lo=0.0, lo_open=True)
-    pts = check_int("points", points, 5, 1_000_001, accept_float=True)
-    tol = check_real("tol", tol, lo=0.0, hi=1e-3, lo_open=True)
-    mi = check_int("max_iter", max_iter, 1, 10000, accept_float=True)
-    if path not in PATHS:
-        raise InputError(f"path must be one of {', '.join(PATHS)}, got {path!r}")
-    if policy is None:
-        policy = NewtonPolicy(tol=tol, max_iter=mi)
-    elif not isinstance(policy, NewtonPolicy):
-        raise InputError(f"policy must be a NewtonPolicy, got {type(policy).__name__}")
-    return gap, U, N, pts, policy
-
-
 def _check_branch_args(branches, select, stability):
     if branches not in BRANCH_MODES:
         raise InputError(f"branches must be one of {', '.join(BRANCH_MODES)}, got {branches!r}")
@@ -310,7 +135,7 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
         try:
             xn, it, res = newton(gen, xn, policy)
             info.newton_iterations += it
-            rn = _finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
+            rn = _sol.finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
         except ConvergenceError as exc:
             info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
             return
@@ -415,34 +240,13 @@ def _resolve_from(closure, gen, x, policy, *, u0, flip):
     """A perturbed closure's solution on the branch of ``x`` (error propagation)."""
     p = CouetteProblem(closure, **gen.params())
     xn, it, res = newton(p, x, policy)
-    r = _finish(p, xn, it, res, policy, u0=u0, t0=time.perf_counter(), inputs={})
+    r = _sol.finish(p, xn, it, res, policy, u0=u0, t0=time.perf_counter(), inputs={})
     return _flip(r) if flip else r
 
 
 def _dissipates(closure) -> bool:
     return float(np.asarray(closure.dissipation(np.array([0.3 * closure.g0.nu_max]),
                                                 np.array([1.0])))[0]) > 0.0
-
-
-def _with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
-    """Propagate the closure's uncertainty by re-solving at +-1 stderr of each input."""
-    perts = closure.perturbations()
-    if not perts:
-        return res
-    scal = {"S_over_N": "S_over_N", "S": "S", "lambda": "lam"}
-    var = {k: 0.0 for k in scal}
-    prof = {k: np.zeros_like(res.T) for k in ("T", "u", "nu")}
-    for pt in perts:
-        plus, minus = solve_again(pt.plus), solve_again(pt.minus)
-        for k, attr in scal.items():
-            a, b = getattr(plus, attr), getattr(minus, attr)
-            if a is not None:
-                var[k] += (pt.factor * 0.5 * (a - b)) ** 2
-        for k in prof:
-            prof[k] += (pt.factor * 0.5 * (getattr(plus, k) - getattr(minus, k))) ** 2
-    res.stderr = {k: math.sqrt(v) for k, v in var.items() if not (k == "lambda" and res.lam is None)}
-    res.stderr.update({k: np.sqrt(v) for k, v in prof.items()})
-    return res
 
 
 def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
@@ -523,7 +327,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     """
     explicit = branch is not None
     branch = "dense" if branch is None else branch
-    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
+    gap, U, N, n, policy = _sol.check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     select = _check_branch_args(branches, select, stability)
     Q = check_real("Q", Q)
     t0 = time.perf_counter()
@@ -546,7 +350,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
     prob = _problem(closure, path, gap=gap, n=n, z0=-0.5 * gap, dU=2 * abs(U), Qb=Q, Qt=Q, N=N,
                     branch=branch)
     prob, x, it, res = _solve(prob, policy)
-    r = _finish(prob, x, it, res, policy, u0=-abs(U), t0=t0, inputs=inputs)
+    r = _sol.finish(prob, x, it, res, policy, u0=-abs(U), t0=t0, inputs=inputs)
     if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
     if branches != "none":
@@ -555,11 +359,11 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                                     select=select, policy=policy, u0=-abs(U), t0=t0,
                                     inputs=inputs, flip=U < 0, keep_start=explicit)
     if propagate and (branches == "none" or r is r0):
-        r = _with_stderr(closure, r, lambda c: solve_couette(
+        r = _sol.with_stderr(closure, r, lambda c: solve_couette(
             c, L=gap, U=U, Q=Q, N=N, points=n, propagate=False, path=path, policy=policy,
             branch=branch, branches="none"))
     elif propagate:
-        r = _with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=-abs(U),
+        r = _sol.with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=-abs(U),
                                                              flip=U < 0))
     r.seconds = time.perf_counter() - t0
     return r
@@ -594,7 +398,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     """
     explicit = branch is not None
     branch = "dense" if branch is None else branch
-    gap, U, N, n, policy = _check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
+    gap, U, N, n, policy = _sol.check_common(closure, L, U, N, points, tol, max_iter, path, policy, branch)
     select = _check_branch_args(branches, select, stability)
     gravity = check_real("G", G, lo=0.0)
     Qb = check_real("Q_bottom", Q_bottom)
@@ -625,7 +429,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
     prob = _problem(closure, path, gap=gap, n=n, z0=0.0, dU=abs(U), Qb=Qb, Qt=Qt, N=N,
                     gravity=gravity, mode=density, rho_bar=rho_bar, branch=branch)
     prob, x, it, res = _solve(prob, policy)
-    r = _finish(prob, x, it, res, policy, u0=0.0, t0=t0, inputs=inputs)
+    r = _sol.finish(prob, x, it, res, policy, u0=0.0, t0=t0, inputs=inputs)
     if U < 0:
         r.u, r.S, r.S_over_N = -r.u, -r.S, -r.S_over_N
     if branches != "none":
@@ -634,12 +438,56 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                                     select=select, policy=policy, u0=0.0, t0=t0,
                                     inputs=inputs, flip=U < 0, keep_start=explicit)
     if propagate and (branches == "none" or r is r0):
-        r = _with_stderr(closure, r, lambda c: solve_couette_gravity(
+        r = _sol.with_stderr(closure, r, lambda c: solve_couette_gravity(
             c, L=gap, U=U, N=N, G=gravity, Q_bottom=Qb, Q_top=Qt, density=density,
             rho_bar=rho_bar, points=n, propagate=False, path=path, policy=policy, branch=branch,
             branches="none"))
     elif propagate:
-        r = _with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=0.0,
+        r = _sol.with_stderr(closure, r, lambda c: _resolve_from(c, gen, xb, policy, u0=0.0,
                                                              flip=U < 0))
     r.seconds = time.perf_counter() - t0
     return r
+
+
+def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: float | None = None,
+                       G: float = 0.0, Q_bottom: float | None = None, Q_top: float | None = None,
+                       density: str = "mean", rho_bar: float | None = None, points: int = 201,
+                       search: str = "auto", stability: str = "pressure", path: str = "auto",
+                       policy: NewtonPolicy | None = None) -> list:
+    """Every steady state found for a plane-Couette problem, with its stability.
+
+    Gravity-free (``G = 0``, give ``Q``): the problem of :func:`solve_couette`;
+    with gravity (give ``Q_bottom``, ``Q_top``, ``density``, ``rho_bar``): that
+    of :func:`solve_couette_gravity`.  The search and the stability test are
+    those of :mod:`granmc.flow.branches`.
+
+    Parameters
+    ----------
+    search : {"auto", "all"}
+        ``"auto"``: the uniform root scan (uniform problems), or the deflated
+        Newton search from the lumped starts (at most 3x the single solve);
+        ``"all"``: more starts, deflations and iterations (module docstring).
+    stability : {"pressure", "volume"}
+        Vertical control of the stability test (:mod:`granmc.flow.stability`).
+
+    Returns
+    -------
+    list of Branch
+        Densest first; the one the solver would return has ``returned=True``.
+        A steady state that exists but is not linearly stable is listed too.
+    """
+    kw = dict(points=points, path=path, policy=policy, branches=search, stability=stability,
+              propagate=False)
+    try:
+        if G:
+            r = solve_couette_gravity(closure, L=L, U=U, N=N, G=G, Q_bottom=Q_bottom,
+                                            Q_top=Q_top, density=density, rho_bar=rho_bar, **kw)
+        else:
+            if Q is None:
+                raise InputError("Q is required without gravity (G = 0)")
+            r = solve_couette(closure, L=L, U=U, Q=Q, N=N, **kw)
+    except ConvergenceError as exc:
+        if exc.reason == "no_stable_state":
+            return exc.details["branch_objects"]
+        raise
+    return r.branches
