@@ -1,12 +1,15 @@
-"""The names users choose from, as plain tuples (base layer, imports nothing).
+"""The names users choose from (base layer, imports nothing heavy).
 
 The command line's ``--help`` and the input specifications
-(:mod:`granmc.spec`) need these words without importing numpy or numba; the
-registries that implement them (:data:`granmc.theory.g0.G0_MODELS`,
-:data:`granmc.integrals.estimator.SAMPLERS`,
-:data:`granmc.flow.closures.CLOSURE_NAMES`, ...) take them from here, and
-``tests/test_spec.py`` checks that every name has its implementation.
+(:mod:`granmc.spec`) need these words without importing numpy or numba.
+The closures and the wall models are plug-in families
+(:class:`granmc.registry.Family`): one entry each, with its help, its own
+inputs and where it is implemented, and every list, description, choice and
+builder derives from that entry.  The other names are plain tuples whose
+implementations take them from here; ``tests/test_spec.py`` checks that
+every name has its implementation.
 """
+from .registry import Entry, Family
 
 #: g0(nu) contact-value models (granmc.theory.g0)
 G0_NAMES = ("carnahan-starling", "lun-savage", "torquato", "ma-ahmadi")
@@ -19,10 +22,29 @@ SAMPLER_CHOICES = SAMPLERS + ("auto",)
 #: the ten outputs of an estimate, and the aliases "P" and "q" (all their components)
 OUTPUT_NAMES = ("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz", "q_x", "q_y", "q_z", "gamma")
 OUTPUT_ALIASES = {"P": OUTPUT_NAMES[:6], "q": OUTPUT_NAMES[6:9]}
-#: closures of the shear solver (granmc.flow.closures)
-CLOSURE_NAMES = ("closed", "mc", "lun", "lun-collisional", "lun-mfix")
+#: closures of the shear solver: each builder is called as
+#: ``build(e, alpha=, g0=, nu_max=, mfix_alpha=, **mc_kw)`` with only the
+#: inputs its entry takes (granmc.flow.closures.make_closure)
+CLOSURES = Family("closure", (
+    Entry("closed", "Jenkins & Savage (1983) closed forms (40)-(42) with anisotropy alpha",
+          "granmc.flow.closures:ClosedFormClosure.from_inputs", params=("alpha",),
+          tags=frozenset({"js83"})),
+    Entry("mc", "Monte Carlo estimates of the coefficients of (40)-(42) (the estimator at rtol)",
+          "granmc.flow.closures:MCClosure.from_inputs", params=("alpha",),
+          tags=frozenset({"js83", "estimator"})),
+    Entry("lun", "Lun, Savage, Jeffrey & Chepurniy (1984), streaming + collisional",
+          "granmc.flow.closures:LunClosure.from_inputs", tags=frozenset({"lun84"})),
+    Entry("lun-collisional", "the collisional part of Lun et al. (1984)",
+          "granmc.flow.closures:LunCollisionalClosure.from_inputs", tags=frozenset({"lun84"})),
+    Entry("lun-mfix", "MFIX's variant of Lun et al.: viscosity x (2 + ALPHA)/3",
+          "granmc.flow.closures:LunClosure.mfix", params=("mfix_alpha",),
+          tags=frozenset({"lun84"})),
+))
+CLOSURE_NAMES = CLOSURES.names
 #: the estimator's relative accuracy for the coefficients of closure "mc"
 DEFAULT_MC_RTOL = 2e-3
+#: MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor of closure "lun-mfix"
+MFIX_ALPHA = 1.6
 #: solver paths of the Couette solver (granmc.flow.shear)
 PATHS = ("auto", "scaling", "general")
 
@@ -47,21 +69,22 @@ DESCRIPTIONS = {
         "rqmc": "randomised quasi-Monte Carlo (scrambled Sobol', 16 scramblings) on the tilted integrand",
         "auto": "the fastest to the accuracy asked (docs/performance.md, 'The auto method')",
     },
-    "closure": {
-        "closed": "Jenkins & Savage (1983) closed forms (40)-(42) with anisotropy alpha",
-        "mc": "Monte Carlo estimates of the coefficients of (40)-(42) (the estimator at rtol)",
-        "lun": "Lun, Savage, Jeffrey & Chepurniy (1984), streaming + collisional",
-        "lun-collisional": "the collisional part of Lun et al. (1984)",
-        "lun-mfix": "MFIX's variant of Lun et al.: viscosity x (2 + ALPHA)/3",
-    },
+    "closure": CLOSURES.descriptions(),
 }
-#: wall models of the Couette solver (granmc.flow.walls) and the bumpy walls' lattices
-WALL_NAMES = ("specified", "johnson-jackson", "bumpy")
+#: wall models of the Couette solver (granmc.flow.walls.make_wall builds
+#: ``impl(**params)`` with the scene's names: ``params`` required, ``optional``
+#: may be left out)
+WALLS = Family("wall", (
+    Entry("specified", "the seed's plates: u = +-U and the energy flux Q imposed (section 7)",
+          "granmc.flow.walls:SpecifiedWall", optional=("Q",)),
+    Entry("johnson-jackson", "Johnson & Jackson (1987): slip stress and energy flux with specularity "
+          "phi and wall restitution e_w (the MFIX/OpenFOAM wall)",
+          "granmc.flow.walls:JohnsonJacksonWall", params=("specularity", "e_wall"),
+          optional=("nu_max",)),
+    Entry("bumpy", "a wall of fixed spheres: slip stress and energy flux as collision integrals "
+          "with the wall spheres (granmc.integrals.wall)", "granmc.flow.bumpy:BumpyWall.from_inputs",
+          params=("e_wall", "diameter", "spacing"), optional=("lattice",)),
+))
+WALL_NAMES = WALLS.names
 WALL_LATTICES = ("square", "hexagonal")
-DESCRIPTIONS["wall"] = {
-    "specified": "the seed's plates: u = +-U and the energy flux Q imposed (section 7)",
-    "johnson-jackson": "Johnson & Jackson (1987): slip stress and energy flux with specularity phi "
-                       "and wall restitution e_w (the MFIX/OpenFOAM wall)",
-    "bumpy": "a wall of fixed spheres: slip stress and energy flux as collision integrals with the "
-             "wall spheres (granmc.integrals.wall)",
-}
+DESCRIPTIONS["wall"] = WALLS.descriptions()

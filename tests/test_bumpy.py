@@ -9,7 +9,7 @@ import pytest
 from granmc.errors import InputError
 from granmc.flow.bumpy import S_MAX, BumpyWall, wall_table
 from granmc.flow.closures import RHO_P, make_closure
-from granmc.flow.walls import (WALL_MODELS, JohnsonJacksonWall, WallResponse,
+from granmc.flow.walls import (JohnsonJacksonWall, WallResponse,
                                finite_difference_response, make_wall)
 from granmc.integrals.wall import reduced_integrals, wall_mc, wall_quadrature
 
@@ -155,8 +155,9 @@ def test_equivalent_specularity(closure):
 
 
 def test_registered_and_made_by_name():
-    assert WALL_MODELS["bumpy"] is BumpyWall
-    w = make_wall("bumpy", wall_diameter=1.0, wall_spacing=1.0, e_wall=0.86, wall_lattice="hexagonal")
+    from granmc.names import WALLS
+    assert WALLS.get("bumpy").load() == BumpyWall.from_inputs
+    w = make_wall("bumpy", diameter=1.0, spacing=1.0, e_wall=0.86, lattice="hexagonal")
     assert isinstance(w, BumpyWall) and w.to_dict()["model"] == "bumpy"
     assert w.params() == {"wall_diameter": 1.0, "wall_spacing": 1.0, "e_wall": 0.86,
                           "wall_lattice": "hexagonal", "contact": "contact-theorem"}

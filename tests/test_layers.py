@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1] / "granmc"
 #: lowest first; a module is in the layer of its longest matching prefix
 LAYERS = (
     ("base", ("granmc.errors", "granmc.results", "granmc._numba", "granmc.names", "granmc.spec",
-              "granmc.problem", "granmc.paths", "granmc.hooks")),
+              "granmc.problem", "granmc.paths", "granmc.hooks", "granmc.registry")),
     ("theory", ("granmc.theory",)),
     ("integrals", ("granmc.integrals",)),
     ("flow", ("granmc.flow",)),
@@ -140,3 +140,16 @@ def test_checker_resolves_imports(tmp_path, src, where, target):
     fake.write_text(src)
     mod = module_name(ROOT.parent / where)
     assert [t for _, t in imports_of(mod, fake, modules())] == [target]
+
+
+@pytest.mark.parametrize("family", ["CLOSURES", "WALLS"])
+def test_plug_in_implementations_live_in_the_flow_layer(family):
+    """A family's entries name their implementations as strings (the base
+    layer imports none of them); each must load, and from the layer of the
+    builder that calls it (make_closure, make_wall: granmc.flow)."""
+    import granmc.names as names
+    for entry in getattr(names, family):
+        module = entry.impl.partition(":")[0]
+        assert layer_of(module) == "flow", entry
+        assert callable(entry.load()), entry
+

@@ -9,7 +9,7 @@ import pytest
 from granmc.errors import InputError
 from granmc.flow.closures import RHO_P, make_closure
 from granmc.flow.walls import (JJ_DISSIPATION_CONST, JJ_SLIP_CONST, RANDOM_CLOSE_PACKING,
-                               WALL_MODELS, JohnsonJacksonWall, SpecifiedWall, WallModel,
+                               JohnsonJacksonWall, SpecifiedWall, WallModel,
                                WallResponse, finite_difference_response,
                                jj_adiabatic_temperature, make_wall)
 from granmc.theory.g0 import G0_MODELS
@@ -19,8 +19,9 @@ CLOSURES = ["closed", "lun", "lun-collisional", "lun-mfix"]
 
 def test_interface_and_registry():
     assert issubclass(SpecifiedWall, WallModel) and issubclass(JohnsonJacksonWall, WallModel)
-    assert WALL_MODELS["specified"] is SpecifiedWall
-    assert WALL_MODELS["johnson-jackson"] is JohnsonJacksonWall
+    from granmc.names import WALLS
+    assert WALLS.get("specified").load() is SpecifiedWall
+    assert WALLS.get("johnson-jackson").load() is JohnsonJacksonWall
     w = make_wall("johnson-jackson", specularity=0.5, e_wall=0.9)
     assert w == JohnsonJacksonWall(0.5, 0.9) and hash(w) == hash(JohnsonJacksonWall(0.5, 0.9))
     assert w.to_dict() == {"model": "johnson-jackson", "specularity": 0.5, "e_wall": 0.9,
@@ -30,7 +31,9 @@ def test_interface_and_registry():
     assert isinstance(r, WallResponse) and r.stderr == {}
     with pytest.raises(InputError, match="wall must be one of"):
         make_wall("smooth")
-    with pytest.raises(InputError, match="johnson-jackson"):
+    with pytest.raises(InputError, match="wall 'johnson-jackson': phi not among its parameters "
+                                         r"\(specularity, e_wall, nu_max\); specularity, e_wall "
+                                         "required"):
         make_wall("johnson-jackson", phi=0.5)
 
 

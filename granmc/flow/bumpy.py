@@ -55,7 +55,7 @@ from ..errors import InputError
 from ..integrals.wall import LATTICES, ORDER, PHI0, WallGeometry, check_spacing, reduced_integrals
 from ..theory.state import check_real
 from .closures import RHO_P, Closure
-from .walls import JJ_SLIP_CONST, WALL_MODELS, WallModel, WallResponse
+from .walls import JJ_SLIP_CONST, WallModel, WallResponse
 
 __all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "TABLE_DEGREE",
            "TABLE_RTOL"]
@@ -271,6 +271,13 @@ class BumpyWall(WallModel):
 
     name = "bumpy"
 
+    @classmethod
+    def from_inputs(cls, *, e_wall: float, diameter: float, spacing: float,
+                    lattice: str = "square") -> "BumpyWall":
+        """The wall model ``bumpy`` of :data:`granmc.names.WALLS`, from a scene's
+        [wall] keys (``diameter``, ``spacing``, ``lattice``, ``e_wall``)."""
+        return cls(diameter, spacing, e_wall, lattice)
+
     def __init__(self, wall_diameter: float, wall_spacing: float, e_wall: float,
                  wall_lattice: str = "square", contact: str = "contact-theorem"):
         if wall_lattice not in LATTICES:
@@ -434,5 +441,3 @@ def _scalar(x) -> bool:
 def _f(x):
     return float(x) if np.ndim(x) == 0 else np.asarray(x, float)
 
-
-WALL_MODELS["bumpy"] = BumpyWall

@@ -52,9 +52,9 @@ __all__ = ["RHO_P", "COEFFICIENT_NAMES", "Closure", "ScalingClosure", "ClosureSc
            "richardson_derivative"]
 
 RHO_P = 6.0 / math.pi   # particle material density in reduced units m = sigma = 1
-MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
 COEFFICIENT_NAMES = ("pressure", "shear_viscosity", "conductivity", "dissipation")
-from ..names import CLOSURE_NAMES, DEFAULT_MC_RTOL as MC_RTOL_DEFAULT  # noqa: E402
+from ..names import CLOSURE_NAMES, CLOSURES, MFIX_ALPHA  # noqa: E402
+from ..names import DEFAULT_MC_RTOL as MC_RTOL_DEFAULT  # noqa: E402
 _CS = get_g0()
 
 
@@ -340,6 +340,11 @@ class ClosedFormClosure(ScalingClosure):
 
     name = "closed"
 
+    @classmethod
+    def from_inputs(cls, e: float, *, alpha: float | None = None, g0=None, nu_max=None):
+        """The closure ``closed`` of :data:`granmc.names.CLOSURES` (alpha defaults to 1)."""
+        return cls(e, 1.0 if alpha is None else alpha, g0=g0, nu_max=nu_max)
+
     def __init__(self, e: float, alpha: float = 1.0, *, g0=None, nu_max=None):
         super().__init__(e, alpha, g0=g0, nu_max=nu_max)
         vals = {k: [] for k in ("a_p", "a_mu", "a_k", "a_g", "a_lambda")}
@@ -382,6 +387,11 @@ class LunCollisionalClosure(ScalingClosure):
     """
 
     name = "lun-collisional"
+
+    @classmethod
+    def from_inputs(cls, e: float, *, g0=None, nu_max=None):
+        """The closure ``lun-collisional`` of :data:`granmc.names.CLOSURES`."""
+        return cls(e, g0=g0, nu_max=nu_max)
 
     def __init__(self, e: float, *, g0=None, nu_max=None):
         super().__init__(e, None, g0=g0, nu_max=nu_max)
@@ -441,6 +451,16 @@ class LunClosure(Closure):
 
     T_EXPONENTS = {"pressure": 1.0, "shear_viscosity": 0.5, "conductivity": 0.5,
                    "dissipation": 1.5}
+
+    @classmethod
+    def from_inputs(cls, e: float, *, g0=None, nu_max=None):
+        """The closure ``lun`` of :data:`granmc.names.CLOSURES`."""
+        return cls(e, g0=g0, nu_max=nu_max)
+
+    @classmethod
+    def mfix(cls, e: float, *, g0=None, nu_max=None, mfix_alpha: float | None = None):
+        """The closure ``lun-mfix`` (MFIX's ALPHA defaults to :data:`granmc.names.MFIX_ALPHA`)."""
+        return cls(e, g0=g0, nu_max=nu_max, mfix_alpha=MFIX_ALPHA if mfix_alpha is None else mfix_alpha)
 
     def __init__(self, e: float, *, g0=None, nu_max=None, mfix_alpha: float | None = None):
         super().__init__(e, None, g0=g0, nu_max=nu_max)
@@ -575,6 +595,14 @@ class MCClosure(ScalingClosure):
         self.warnings = tuple(warnings)
 
     @classmethod
+    def from_inputs(cls, e: float, *, alpha: float | None = None, g0=None, nu_max=None,
+                    **estimator_kw) -> "MCClosure":
+        """The closure ``mc`` of :data:`granmc.names.CLOSURES`: :meth:`from_estimator`
+        (alpha defaults to 1)."""
+        return cls.from_estimator(e, 1.0 if alpha is None else alpha, g0=g0, nu_max=nu_max,
+                                  **estimator_kw)
+
+    @classmethod
     def from_estimator(cls, e: float, alpha: float = 1.0, *, rtol: float = MC_RTOL_DEFAULT, seed: int = 0,
                        samples: int | None = None, threads: int | None = None,
                        nu: float = 0.3, T: float = 1.0, shear_rate: float = 0.1,
@@ -675,7 +703,10 @@ def make_closure(kind: str, e: float, alpha: float | None = None, *, g0=None,
 
     Parameters
     ----------
-    kind : {"closed", "mc", "lun", "lun-collisional", "lun-mfix"}
+    kind : str
+        A name of :data:`granmc.names.CLOSURES` (``closed``, ``mc``, ``lun``,
+        ``lun-collisional``, ``lun-mfix``); the entry says which builder is
+        called and which of the inputs below it takes.
     e : float
         Restitution.
     alpha : float, optional
@@ -689,22 +720,19 @@ def make_closure(kind: str, e: float, alpha: float | None = None, *, g0=None,
     **mc_kw :
         Passed to :meth:`MCClosure.from_estimator` (``mc`` only).
     """
-    if kind not in CLOSURE_NAMES:
-        raise InputError(f"closure must be one of {', '.join(CLOSURE_NAMES)}; got {kind!r}")
-    if mfix_alpha is not None and kind != "lun-mfix":
-        raise InputError(f"mfix_alpha applies only to closure 'lun-mfix', not {kind!r}")
-    if mc_kw and kind != "mc":
-        raise InputError(f"{', '.join(mc_kw)} apply only to closure 'mc'")
-    if kind.startswith("lun") and alpha is not None:
-        raise InputError(f"alpha is not a parameter of the Lun et al. (1984) closure {kind!r}")
-    if kind == "closed":
-        return ClosedFormClosure(e, 1.0 if alpha is None else alpha, g0=g0, nu_max=nu_max)
-    if kind == "mc":
-        return MCClosure.from_estimator(e, 1.0 if alpha is None else alpha, g0=g0, nu_max=nu_max,
-                                        **mc_kw)
-    if kind == "lun":
-        return LunClosure(e, g0=g0, nu_max=nu_max)
-    if kind == "lun-mfix":
-        return LunClosure(e, g0=g0, nu_max=nu_max,
-                          mfix_alpha=MFIX_ALPHA if mfix_alpha is None else mfix_alpha)
-    return LunCollisionalClosure(e, g0=g0, nu_max=nu_max)
+    entry = CLOSURES.get(kind)
+
+    def only(what, names):
+        return f"{what} only to closure {', '.join(repr(n) for n in names)}"
+    if mfix_alpha is not None and not entry.takes("mfix_alpha"):
+        raise InputError(only("mfix_alpha applies", CLOSURES.with_param("mfix_alpha")) + f", not {kind!r}")
+    if mc_kw and "estimator" not in entry.tags:
+        raise InputError(only(f"{', '.join(mc_kw)} apply", CLOSURES.with_tag("estimator")))
+    if alpha is not None and not entry.takes("alpha"):
+        raise InputError(f"alpha is not a parameter of closure {kind!r} ({entry.help}); it has no "
+                         "anisotropy alpha")
+    kw = dict(g0=g0, nu_max=nu_max)
+    for name, value in (("alpha", alpha), ("mfix_alpha", mfix_alpha)):
+        if entry.takes(name):
+            kw[name] = value
+    return entry.load()(e, **kw, **mc_kw)

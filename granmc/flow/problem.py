@@ -12,7 +12,8 @@ line's ``--help`` reads the specs.
 """
 from __future__ import annotations
 
-from ..names import CLOSURE_NAMES, DEFAULT_MC_RTOL, G0_NAMES, PATHS, WALL_LATTICES, WALL_NAMES
+from ..names import (CLOSURE_NAMES, CLOSURES, DEFAULT_MC_RTOL, G0_NAMES, MFIX_ALPHA, PATHS,
+                     WALL_LATTICES, WALL_NAMES, WALLS)
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
 from ..theory import inputs as _state
@@ -20,12 +21,9 @@ from ..theory import inputs as _state
 __all__ = ["COUETTE_SPEC", "COEFFICIENTS_SPEC", "ShearProblem", "CoefficientsProblem",
            "MC_RTOL", "MFIX_ALPHA", "build_closure", "couette_text"]
 
-MFIX_ALPHA = 1.6        # MFIX's default ALPHA in the (2 + ALPHA)/3 viscosity factor
-
 # ---------------------------------------------------------------- the closure's inputs
-CLOSURE = Input("closure", "str", "closed", "closed: JS83 (40)-(42); lun: full Lun et al. (1984); "
-                "lun-collisional: its collisional part; lun-mfix: MFIX's variant; mc: Monte Carlo "
-                "coefficients", choices=CLOSURE_NAMES)
+CLOSURE = Input("closure", "str", "closed", "; ".join(f"{e.name}: {e.help}" for e in CLOSURES),
+                choices=CLOSURE_NAMES)
 E = Input("e", "float", REQUIRED, "coefficient of restitution", lo=0.0, hi=1.0)
 ALPHA = Input("alpha", "float", ABSENT, "anisotropy alpha of closure closed|mc (default 1); the Lun "
               "closures have none", lo=0.0)
@@ -67,7 +65,7 @@ def _wall_inputs(table, prefix, where):
     d = (lambda n: f"{prefix}{n}") if prefix else (lambda n: n)
     return (
         Input("model", "str", "specified" if not prefix else ABSENT,
-              f"wall model {where}: specified (u and Q imposed), johnson-jackson, bumpy",
+              f"wall model {where}: {', '.join(WALL_NAMES)} (granmc list)",
               choices=WALL_NAMES, table=table, dest=d("wall")),
         Input("specularity", "float", ABSENT, f"specularity phi of johnson-jackson {where}", lo=0.0,
               hi=1.0, table=table, dest=d("specularity")),
@@ -82,12 +80,10 @@ def _wall_inputs(table, prefix, where):
     )
 
 
+_WALL_KEYS = {i.name for i in _wall_inputs("wall", "", "")} - {"model"}
 WALL_INPUTS = (_wall_inputs("wall", "", "at both walls") + _wall_inputs("wall.bottom", "bottom_",
                "at the bottom wall (overrides [wall])") + _wall_inputs("wall.top", "top_",
                "at the top wall (overrides [wall])"))
-#: each wall model's required and allowed parameters (scene names)
-WALL_PARAMS = {"specified": ((), ()), "johnson-jackson": (("specularity", "e_wall"), ()),
-               "bumpy": (("e_wall", "diameter", "spacing"), ("lattice",))}
 POINTS = Input("points", "int", 201, "grid vertices", lo=5, hi=1_000_001)
 PATH = Input("path", "str", "auto", "solver path (auto: scaling for closures of the form a Phi T^k)",
              choices=PATHS)
@@ -105,22 +101,24 @@ PLOT = Input("plot", "str", ABSENT, "write the u, T, nu profiles to this PNG fil
 def check_closure(sc, fail, given) -> None:
     """The closure's rules (shared by couette and coefficients)."""
     from ..integrals.problem import _check_g0
-    lun = sc["closure"].startswith("lun")
-    if sc["closure"] != "mc":
+    entry = CLOSURES.get(sc["closure"])
+    if "estimator" not in entry.tags:
         mc = sorted(k for k in given if k.startswith(_ACC + "."))
         if mc:
             names = ", ".join(COUETTE_SPEC.by_key()[k].dest for k in mc)
-            fail(_ACC, f"{names} apply only to closure mc (the Monte Carlo closure), not "
-                       f"{sc['closure']!r}")
+            fail(_ACC, f"{names} apply only to closure "
+                       f"{', '.join(CLOSURES.with_tag('estimator'))} (the Monte Carlo closure), "
+                       f"not {sc['closure']!r}")
         sc.pop(_ACC, None)
-    if lun and "alpha" in sc:
-        fail("alpha", f"is not an input of the Lun et al. (1984) closures (they have no alpha); "
-                      f"remove it for closure {sc['closure']!r}")
-    if not lun and "alpha" not in sc:
+    if not entry.takes("alpha") and "alpha" in sc:
+        fail("alpha", f"is not an input of closure {sc['closure']!r} ({entry.help}: it has no "
+                      "alpha); remove it")
+    if entry.takes("alpha") and "alpha" not in sc:
         sc["alpha"] = 1.0
     _check_g0(sc, fail)
-    if "mfix_alpha" in sc and sc["closure"] != "lun-mfix":
-        fail("mfix_alpha", f"applies only to closure lun-mfix, not {sc['closure']!r}")
+    if "mfix_alpha" in sc and not entry.takes("mfix_alpha"):
+        fail("mfix_alpha", f"applies only to closure {', '.join(CLOSURES.with_param('mfix_alpha'))}, "
+                           f"not {sc['closure']!r}")
 
 
 def wall_settings(sc) -> dict:
@@ -143,7 +141,8 @@ def _check_walls(sc, fail, given) -> bool:
     """The wall rules; True when both walls are ``specified`` (today's problem)."""
     walls = wall_settings(sc)
     for side, (model, vals) in walls.items():
-        need, extra = WALL_PARAMS[model]
+        entry = WALLS.get(model)
+        need, extra = entry.params, tuple(p for p in entry.optional if p in _WALL_KEYS)
         table = "wall." + side if ("wall." + side + ".model") in given else "wall"
         for k in vals:
             if k not in need + extra:
@@ -277,12 +276,10 @@ class ShearProblem(Problem):
     def walls(self):
         """``(bottom, top)`` wall-model objects, or None for specified walls."""
         from ..flow.walls import make_wall
-        names = {"diameter": "wall_diameter", "spacing": "wall_spacing", "lattice": "wall_lattice"}
         w = wall_settings(self.scene)
         if all(m == "specified" for m, _ in w.values()):
             return None
-        return tuple(make_wall(m, **{names.get(k, k): v for k, v in vals.items()})
-                     if m != "specified" else _specified(self.scene)
+        return tuple(make_wall(m, **vals) if m != "specified" else _specified(self.scene)
                      for m, vals in (w["bottom"], w["top"]))
 
     def solve(self, closure=None, *, seed: int | None = None):

@@ -33,12 +33,13 @@ Models here
 ``specified``        :class:`SpecifiedWall`: today's imposed u (no slip) and flux Q.
 ``johnson-jackson``  :class:`JohnsonJacksonWall`: Johnson & Jackson (1987), specularity
                      phi and particle-wall restitution e_w (derivation in docs/walls.md).
-``bumpy``            a wall of fixed spheres (collision integrals; its own module, added
-                     to :data:`WALL_MODELS` by that module's author).
+``bumpy``            a wall of fixed spheres (collision integrals; :mod:`granmc.flow.bumpy`).
 
-A new model subclasses :class:`WallModel`, sets ``name``, implements
-``params()`` and ``response()``, may override ``check_gap(L)`` (refuse a gap
-its geometry cannot hold) and registers itself in :data:`WALL_MODELS`.
+A new model subclasses :class:`WallModel` in a module of its own, sets
+``name``, implements ``params()`` and ``response()``, may override
+``check_gap(L)`` (refuse a gap its geometry cannot hold), and gets one entry
+in :data:`granmc.names.WALLS` (name, help, parameters, where it lives):
+:func:`make_wall`, the scene's wall tables and ``granmc list`` read it.
 :func:`finite_difference_response` checks any model's derivatives.
 """
 from __future__ import annotations
@@ -49,11 +50,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..names import WALLS
 from ..theory.state import check_real
 from .closures import RHO_P, Closure
 
-__all__ = ["WallResponse", "WallModel", "SpecifiedWall", "JohnsonJacksonWall", "WALL_MODELS",
-           "WALL_NAMES", "make_wall", "finite_difference_response", "JJ_SLIP_CONST",
+__all__ = ["WallResponse", "WallModel", "SpecifiedWall", "JohnsonJacksonWall", "make_wall", "finite_difference_response", "JJ_SLIP_CONST",
            "JJ_DISSIPATION_CONST", "jj_adiabatic_temperature", "RANDOM_CLOSE_PACKING"]
 
 #: pi sqrt(3) / 6: the Johnson & Jackson (1987) slip-stress constant (docs/walls.md)
@@ -268,25 +269,20 @@ def jj_adiabatic_temperature(specularity: float, e_wall: float, slip):
         return _arr(num / d) if d > 0 else _arr(np.where(num > 0, np.inf, np.nan))
 
 
-#: name -> class; the bumpy-wall module adds ``"bumpy"``
-WALL_MODELS: dict = {"specified": SpecifiedWall, "johnson-jackson": JohnsonJacksonWall}
-WALL_NAMES = ("specified", "johnson-jackson", "bumpy")
-
-
 def make_wall(kind: str, **params) -> WallModel:
-    """A wall model from its name and parameters, e.g.
-    ``make_wall("johnson-jackson", specularity=0.5, e_wall=0.9)``."""
-    if kind == "bumpy" and kind not in WALL_MODELS:
-        try:
-            from . import bumpy  # noqa: F401  (registers itself in WALL_MODELS)
-        except ImportError:
-            pass
-    if kind not in WALL_MODELS:
-        raise InputError(f"wall must be one of {', '.join(WALL_NAMES)}; got {kind!r}")
-    try:
-        return WALL_MODELS[kind](**params)
-    except TypeError as exc:
-        raise InputError(f"wall {kind!r}: {exc}") from None
+    """A wall model from its name in :data:`granmc.names.WALLS` and its
+    parameters under the scene's names, e.g.
+    ``make_wall("johnson-jackson", specularity=0.5, e_wall=0.9)`` or
+    ``make_wall("bumpy", e_wall=0.86, diameter=1.0, spacing=1.0)``."""
+    entry = WALLS.get(kind)
+    unknown = sorted(set(params) - set(entry.params) - set(entry.optional))
+    missing = [p for p in entry.params if p not in params]
+    if unknown or missing:
+        raise InputError(f"wall {kind!r}: " + "; ".join(
+            ([f"{', '.join(unknown)} not among its parameters "
+              f"({', '.join(entry.params + entry.optional) or 'none'})"] if unknown else [])
+            + ([f"{', '.join(missing)} required"] if missing else [])))
+    return entry.load()(**params)
 
 
 def finite_difference_response(model: WallModel, nu: float, T: float, slip: float,
