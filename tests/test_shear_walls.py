@@ -466,3 +466,109 @@ def test_under_resolution_is_reported_as_such():
     assert ei.value.reason == "under_resolved" and "increase points" in str(ei.value)
     r = solve_couette_walls(cl, points=401, **kw)
     assert r.lam < 0 and r.T.min() < 1e-10 * r.T.max()
+
+
+# ---------------------------------------------------------------------------
+# linear stability between wall models
+# ---------------------------------------------------------------------------
+STABILITY_CASES = {
+    "jj-pressure": ((JJ, JJ), dict(N=0.05)),
+    "jj-asym-volume": ((JohnsonJacksonWall(0.2, 0.8), JohnsonJacksonWall(0.9, 0.95)), dict(nu_mean=0.3)),
+    "mixed": ((SpecifiedWall(-0.002), JohnsonJacksonWall(0.3, 0.9)), dict(N=0.05)),
+}
+
+
+def _tdc(r, walls, control, cl):
+    from granmc.flow.stability import TimeDependentCouette
+    return TimeDependentCouette(cl, r.z, u_bottom=-BASE["U"], u_top=BASE["U"], Qb=0.0, Qt=0.0,
+                                N=r.N, control=control, P_ref=r.P_zz, bottom=walls[0], top=walls[1],
+                                gravity=r.gravity, mode=r.density or "none", rho_bar=r.rho_bar)
+
+
+@pytest.mark.parametrize("case", sorted(STABILITY_CASES))
+@pytest.mark.parametrize("control", ["pressure", "volume"])
+def test_wall_steady_state_is_an_equilibrium_of_the_time_dependent_system(case, control):
+    """The time-dependent system with the walls' traction and flux in the wall
+    half cells (stability.py) is an independent code of the wall rows: the
+    steady solver's solution must make its right-hand side vanish."""
+    cl = make_closure("lun", 0.9)
+    walls, load = STABILITY_CASES[case]
+    r = solve_couette_walls(cl, bottom=walls[0], top=walls[1], points=41, **BASE, **load)
+    tdc = _tdc(r, walls, control, cl)
+    X = tdc.pack(r.nu, r.u, r.T)
+    F = tdc.rhs(X)
+    # the energy rows' terms are ~ S^2/mu h, the momentum rows' ~ S
+    assert np.max(np.abs(F[tdc.blocks["T"]])) < 1e-10 * r.S ** 2 / float(np.min(
+        cl.shear_viscosity(r.nu, r.T))) * (r.z[1] - r.z[0])
+    assert np.max(np.abs(F[tdc.blocks["u"]])) < 1e-10 * abs(r.S)
+    # a wall model's vertex velocity is an unknown; a specified wall's is not
+    free = sum(not w.imposes_velocity for w in walls)
+    assert tdc.blocks["u"].stop - tdc.blocks["u"].start == 41 - 2 + free
+    # a perturbed slip is not an equilibrium (the wall rows are really there)
+    if free:
+        Xp = X.copy()
+        Xp[tdc.blocks["u"].start if not walls[0].imposes_velocity else tdc.blocks["u"].stop - 1] += 1e-3
+        assert np.max(np.abs(tdc.rhs(Xp)[tdc.blocks["u"]])) > 1e3 * np.max(np.abs(F[tdc.blocks["u"]]))
+
+
+def test_wall_stability_converges_at_second_order():
+    from granmc.flow.stability import linear_stability
+    cl = make_closure("lun", 0.9)
+    walls, load = STABILITY_CASES["jj-pressure"]
+    s = [linear_stability(solve_couette_walls(cl, bottom=walls[0], top=walls[1], points=n, **BASE,
+                                              **load, stability=None), cl, walls=walls)
+         .leading_eigenvalue.real for n in (41, 81, 161)]
+    assert s[0] < 0 and abs((s[0] - s[1]) / (s[1] - s[2]) - 4.0) < 0.1
+
+
+@pytest.mark.slow
+def test_wall_stability_growth_rate_by_time_integration():
+    """From the steady state plus 1e-5 of the leading eigenvector, the
+    nonlinear time-dependent system (BDF) decays at the leading eigenvalue's
+    rate (volume control: M is positive, an ODE)."""
+    from scipy.integrate import solve_ivp
+    from granmc.flow.stability import linear_stability
+    cl = make_closure("lun", 0.9)
+    walls, load = STABILITY_CASES["jj-asym-volume"]
+    r = solve_couette_walls(cl, bottom=walls[0], top=walls[1], points=41, **BASE, **load)
+    st = linear_stability(r, cl, control="volume", walls=walls)
+    tdc = _tdc(r, walls, "volume", cl)
+    X0 = tdc.pack(r.nu, r.u, r.T)
+    v = st.vector["v"]
+    v = np.real(v * np.conj(v[np.argmax(np.abs(v))]))
+    v /= np.max(np.abs(v / tdc.scales(X0)))
+    s0 = st.leading_eigenvalue.real
+    t1 = 1.5 / abs(s0)
+    sol = solve_ivp(lambda t, X: tdc.rhs(X) / tdc.mass_diagonal(X), (0.0, t1), X0 + 1e-5 * v,
+                    method="BDF", rtol=1e-9, atol=1e-13 * tdc.scales(X0),
+                    jac=lambda t, X: tdc.jacobian(X) / tdc.mass_diagonal(X)[:, None])
+    assert sol.success
+    d = [np.linalg.norm((sol.y[:, k] - X0) / tdc.scales(X0)) for k in (0, -1)]
+    assert math.log(d[1] / d[0]) / t1 == pytest.approx(s0, rel=1e-3)
+
+
+def test_specified_walls_as_models_give_the_plates_spectrum():
+    """SpecifiedWall objects in the time-dependent system are the plates with
+    their fluxes: the same eigenvalues."""
+    from granmc.flow.stability import linear_stability, stability_of_state
+    cl = make_closure("lun", 0.95)
+    r = solve_couette(cl, L=10.0, U=2.0, Q=0.0005, N=2.0, points=41, branches="none")
+    plates = linear_stability(r, cl)
+    models = stability_of_state(cl, r.z, r.nu, r.u, r.T, Qb=0.0, Qt=0.0, N=r.N, P_zz=r.P_zz,
+                                bottom=SpecifiedWall(0.0005), top=SpecifiedWall(0.0005),
+                                wall_speeds=(-2.0, 2.0))
+    assert models.leading_eigenvalue == pytest.approx(plates.leading_eigenvalue, rel=1e-8)
+
+
+def test_solver_reports_the_stability_of_the_wall_solution():
+    cl = make_closure("lun", 0.9)
+    r = solve_couette_walls(cl, bottom=JJ, points=201, N=0.05, **BASE)
+    (b,) = r.branches
+    assert b.returned and b.found_by == "default solve" and b.stability_points == 31
+    assert b.stable == (b.leading_eigenvalue.real < 0) and b.S_over_N == r.S_over_N
+    assert r.branch_search["search"] == "none" and "no search" in r.branch_search["guarantee"]
+    fine = __import__("granmc.flow.stability", fromlist=["x"]).linear_stability(r, cl, walls=(JJ, JJ))
+    assert b.leading_eigenvalue.real == pytest.approx(fine.leading_eigenvalue.real, rel=2e-3)
+    assert solve_couette_walls(cl, bottom=JJ, points=41, N=0.05, stability=None, **BASE).branches == []
+    with pytest.raises(InputError, match="stability must be one of"):
+        solve_couette_walls(cl, bottom=JJ, N=0.05, stability="lid", **BASE)

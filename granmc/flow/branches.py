@@ -459,25 +459,33 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
 
 
 # --------------------------------------------------------------------------
+def coarsest_resolved(prob, x, *, policy: NewtonPolicy, points: int, coarse, interpolate):
+    """``(problem, solution)`` on the coarsest grid of ``points``, 2 points - 1,
+    ... vertices (``coarse(n)`` the problem there, ``interpolate(pc)`` the
+    solution x interpolated onto it) on which Newton converges and resolves
+    the profile (log-T jump within the solver's limit); ``(prob, x)`` if none
+    coarser than ``prob`` does."""
+    n = points
+    while n < prob.n:
+        pc = coarse(n)
+        try:
+            xc, _, _ = newton(pc, interpolate(pc), policy)
+            if max_log_T_jump(pc, xc) <= policy.log_T_jump_limit:
+                return pc, xc
+        except ConvergenceError:
+            pass
+        n = 2 * n - 1
+    return prob, x
+
+
 def stability_on_grid(gen: CouetteProblem, x, *, control: str, policy: NewtonPolicy,
                       points: int = COARSE_POINTS, u0: float = 0.0) -> Stability:
     """Linear stability of the solution x of ``gen``, on ``points`` vertices
     (the steady state re-solved there by Newton from its interpolation; the
     requested grid if that fails or is not coarser)."""
-    prob, xs = gen, x
-    # the coarsest grid of points, 2 points - 1, ... that resolves the profile
-    # (log-T jump within the solver's limit); the requested grid otherwise
-    n = points
-    while n < gen.n:
-        pc = gen.replace(n=n)
-        try:
-            xc, _, _ = newton(pc, pc.interpolate(gen, x), policy)
-            if max_log_T_jump(pc, xc) <= policy.log_T_jump_limit:
-                prob, xs = pc, xc
-                break
-        except ConvergenceError:
-            pass
-        n = 2 * n - 1
+    prob, xs = coarsest_resolved(gen, x, policy=policy, points=points,
+                                 coarse=lambda n: gen.replace(n=n),
+                                 interpolate=lambda pc: pc.interpolate(gen, x))
     f = prob.fields(xs)
     T, nu, S = f["T"], f["nu"], f["S"]
     mu = prob.closure.shear_viscosity(nu, T)

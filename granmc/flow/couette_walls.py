@@ -41,11 +41,13 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
+from . import branches as _br
 from .closures import RHO_P, Closure, dphi_dnu, phi
 from .newton import NewtonPolicy, max_log_T_jump, newton
 from .problems import CouetteProblem, ScalingCouetteProblem, _logit
 from . import solution as _sol
 from .shear import solve_couette
+from .stability import CONTROLS, stability_of_state
 from .solution import ShearResult
 from .walls import SpecifiedWall, WallModel
 from ..errors import ConvergenceError, InputError
@@ -1027,7 +1029,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                         max_iter: int = 50, propagate: bool = True, path: str = "auto",
                         policy: NewtonPolicy | None = None, branch: str = "dense",
                         G: float = 0.0, density: str = "mean",
-                        rho_bar: float | None = None) -> ShearResult:
+                        rho_bar: float | None = None,
+                        stability: str | None = "pressure") -> ShearResult:
     """Plane Couette flow between wall models, z in [-L/2, L/2], with or without gravity.
 
     Parameters
@@ -1058,6 +1061,14 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         +U (the gravity solver of :mod:`granmc.flow.shear` holds its bottom
         plate at rest instead).  Solved by continuation in G from the
         gravity-free solution between the same walls, on the general path.
+    stability : {"pressure", "volume"} or None
+        Test the solution's linear stability under that vertical control
+        (:mod:`granmc.flow.stability`, with the walls' traction and energy flux
+        in the wall half cells), on the coarsest grid of 31, 61, ... points
+        that resolves it (:func:`wall_stability`): ``result.branches`` holds
+        the one state with its verdict, and a state that is not stable carries
+        ``unstable-steady-state`` (or ``marginal-stability``).  The search for
+        other steady states is not run between wall models.  None: no test.
 
     Returns
     -------
@@ -1094,6 +1105,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     bottom.check_gap(gap)
     top.check_gap(gap)
     G, rho_bar = _check_gravity(closure, G, density, rho_bar, N, gap, path)
+    if stability is not None and stability not in CONTROLS:
+        raise InputError(f"stability must be one of {', '.join(CONTROLS)} or None; got {stability!r}")
     t0 = time.perf_counter()
     if (N is not None and isinstance(bottom, SpecifiedWall) and isinstance(top, SpecifiedWall)
             and bottom.Q == top.Q and G == 0.0):
@@ -1154,13 +1167,60 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         "top": _wall_record(top, closure, rt, st, r.T[-1], r.nu[-1],
                             S if top.imposes_velocity else rt.shear_stress, rt.energy_flux)}
     r.nu_mean = _gap_mean(r.z, r.nu)
+    if stability is not None:
+        _attach_stability(r, prob, x, stability, policy)
     if propagate:
         r = _sol.with_stderr(closure, r, lambda c: solve_couette_walls(
             c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
             propagate=False, path=path, policy=policy, branch=branch, G=G, density=density,
-            rho_bar=rho_bar))
+            rho_bar=rho_bar, stability=None))
     r.seconds = time.perf_counter() - t0
     return r
+
+
+def _interpolate(to: _WallProblem, frm: _WallProblem, x):
+    """The unknowns x of ``frm`` on the grid of ``to`` (same walls and load)."""
+    return np.concatenate([to.core.interpolate(frm.core, x[:frm.ncore]), x[frm.ncore:]])
+
+
+def wall_stability(prob: _WallProblem, x, *, control: str = "pressure",
+                   policy: NewtonPolicy | None = None, points: int = _br.COARSE_POINTS):
+    """Linear stability of the solution x of a wall problem.
+
+    As :func:`granmc.flow.branches.stability_on_grid` does for the plates: on
+    the coarsest grid of ``points``, 2 points - 1, ... vertices on which
+    Newton from the interpolated solution converges and resolves the profile
+    (else on the problem's own grid), with the walls' models in the wall half
+    cells of the time-dependent system (:class:`~granmc.flow.stability.TimeDependentCouette`).
+    """
+    policy = policy or NewtonPolicy()
+    pb, xb = _br.coarsest_resolved(prob, x, policy=policy, points=points,
+                                   coarse=lambda n: prob._with(n=n),
+                                   interpolate=lambda pc: _interpolate(pc, prob, x))
+    f = pb.fields(xb)
+    T, nu, S = f["T"], f["nu"], f["S"]
+    up = S / pb.closure.shear_viscosity(nu, T)
+    u = -pb.U + float(xb[pb.ncore]) + np.concatenate(
+        [[0.0], np.cumsum(0.5 * pb.h * (up[1:] + up[:-1]))])
+    P = np.asarray(f["P"], float) * np.ones(pb.n)
+    return stability_of_state(pb.closure, pb.z, nu, u, T, Qb=0.0, Qt=0.0, N=pb.N_of(xb),
+                              gravity=pb.gravity, mode=pb.mode, rho_bar=pb.rho_bar,
+                              P_zz=P if pb.mode != "full" else None, control=control,
+                              bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U))
+
+
+def _attach_stability(r: ShearResult, prob: _WallProblem, x, control: str, policy) -> None:
+    ts = time.perf_counter()
+    st = wall_stability(prob, x, control=control, policy=policy)
+    b = _br.make_branch(r, st, "default solve")
+    b.returned = True
+    r.branches = [b]
+    info = _br.BranchSearch(method="none", search="none", guarantee=(
+        "no search: between wall models only the solution found is tested for stability"))
+    info.coarse_points = st.points
+    info.seconds = time.perf_counter() - ts
+    r.branch_search = info.to_dict()
+    r.warnings = list(r.warnings) + _sol.stability_warnings(b, control)
 
 
 def _check_gravity(closure, G, density, rho_bar, N, gap, path):

@@ -295,7 +295,8 @@ class ShearProblem(Problem):
                                        N=sc.get("N"), nu_mean=sc.get("nu_mean"),
                                        points=sc["points"], path=sc["path"],
                                        G=sc.get("gravity", 0.0), density=sc.get("density", "mean"),
-                                       rho_bar=sc.get("rho_bar"))
+                                       rho_bar=sc.get("rho_bar"),
+                                       stability=None if sc["branches"] == "none" else "pressure")
         branch = dict(branches=sc["branches"], select=sc.get("branch"))
         if "gravity" in sc:
             return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
@@ -342,8 +343,9 @@ class ShearProblem(Problem):
                                               "uniform"}]
         if self.walls() is not None:
             skipped.append({"name": "branch search", "kind": "method",
-                            "reason": "physical walls: one Newton solve; the search for every "
-                                      "steady state and its stability covers specified walls only"})
+                            "reason": "physical walls: one Newton solve and its stability test "
+                                      "(none with branches none); the search for other steady "
+                                      "states covers specified walls only"})
         return Run(kind="couette", result=res, payload=d, text=couette_text(res, d), method=method,
                    computed=computed, skipped=skipped, warnings=list(res.warnings), scene=sc,
                    command=self.spec.command_line(sc))

@@ -219,20 +219,7 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
             f"({control} control); returned branch {pick} ({rule}, mean nu = "
             f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
             value=len(branches), where={"stable": nstab, "returned": pick})]
-    if not branches[pick].stable and branches[pick].marginal:
-        out.warnings = list(out.warnings) + [WarningRecord(
-            "marginal-stability",
-            f"the returned steady state is neutrally stable ({control} control): the leading "
-            f"eigenvalue {branches[pick].leading_eigenvalue.real:.3g} is zero to rounding "
-            f"({branches[pick].leading_mode}); a small change of the data decides",
-            value=branches[pick].leading_eigenvalue.real, limit=0.0)]
-    elif not branches[pick].stable:
-        out.warnings = list(out.warnings) + [WarningRecord(
-            "unstable-steady-state",
-            f"the returned steady state is not linearly stable ({control} control): leading "
-            f"eigenvalue {branches[pick].leading_eigenvalue.real:.4g} "
-            f"{branches[pick].leading_eigenvalue.imag:+.4g}i ({branches[pick].leading_mode})",
-            value=branches[pick].leading_eigenvalue.real, limit=0.0)]
+    out.warnings = list(out.warnings) + _sol.stability_warnings(branches[pick], control)
     return out, blist[pick][1], gen
 
 

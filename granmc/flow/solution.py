@@ -21,13 +21,14 @@ import numpy as np
 from .closures import RHO_P, Closure, ClosureScaling
 from .newton import NewtonPolicy, max_log_T_jump
 from .problems import CouetteProblem, ScalingCouetteProblem
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, WarningRecord
 from ..results import Result
 from ..theory.state import check_int, check_real
 from ..theory.validity import check_profile
 from ..names import PATHS
 
-__all__ = ["ShearResult", "lambda_parameter", "finish", "check_common", "with_stderr"]
+__all__ = ["ShearResult", "lambda_parameter", "finish", "check_common", "with_stderr",
+           "stability_warnings"]
 
 
 @dataclass
@@ -224,3 +225,23 @@ def with_stderr(closure, res: ShearResult, solve_again) -> ShearResult:
     res.stderr = {k: math.sqrt(v) for k, v in var.items() if not (k == "lambda" and res.lam is None)}
     res.stderr.update({k: np.sqrt(v) for k, v in prof.items()})
     return res
+
+
+def stability_warnings(branch, control: str) -> list:
+    """The records for a returned steady state that is not linearly stable:
+    ``marginal-stability`` (the leading eigenvalue zero to rounding) or
+    ``unstable-steady-state``; none for a stable one."""
+    s0 = branch.leading_eigenvalue
+    if branch.stable:
+        return []
+    if branch.marginal:
+        return [WarningRecord(
+            "marginal-stability",
+            f"the returned steady state is neutrally stable ({control} control): the leading "
+            f"eigenvalue {s0.real:.3g} is zero to rounding ({branch.leading_mode}); a small "
+            "change of the data decides", value=s0.real, limit=0.0)]
+    return [WarningRecord(
+        "unstable-steady-state",
+        f"the returned steady state is not linearly stable ({control} control): leading "
+        f"eigenvalue {s0.real:.4g} {s0.imag:+.4g}i ({branch.leading_mode})",
+        value=s0.real, limit=0.0)]

@@ -136,13 +136,30 @@ class TimeDependentCouette:
     control : {"pressure", "volume"}
     P_ref : ndarray, optional
         Steady P_zz profile held by the ``"pressure"`` control.
+    bottom, top : WallModel, optional
+        Wall models (:mod:`granmc.flow.walls`) in place of the plates.  A wall
+        that does not impose the velocity makes the velocity of its vertex an
+        unknown, whose half cell feels the flow's face stress and the wall's
+        traction ``tau(nu_w, T_w, u_w - u_wall)``:
+        ``rho V du_0/dt = S_{1/2} + tau_b`` and
+        ``rho V du_{n-1}/dt = -S_{n-3/2} + tau_t`` (the steady solver's wall
+        rows tau_b = -S, tau_t = S); its energy flux into the flow replaces
+        the prescribed one in the wall half cell.  ``u_bottom, u_top`` are
+        then the walls' own speeds, and ``Qb, Qt`` are not used at a wall
+        that has a model.
     """
 
     def __init__(self, closure: Closure, z, *, u_bottom, u_top, Qb, Qt, N, gravity=0.0,
-                 mode="none", rho_bar=None, control="pressure", P_ref=None):
+                 mode="none", rho_bar=None, control="pressure", P_ref=None, bottom=None,
+                 top=None):
         if control not in CONTROLS:
             raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
         self.closure, self.control = closure, control
+        self.bottom, self.top = bottom, top
+        free_b = bottom is not None and not bottom.imposes_velocity
+        free_t = top is not None and not top.imposes_velocity
+        # the vertices whose velocity is an unknown
+        self.u_lo, self.u_hi = (0 if free_b else 1), (len(z) if free_t else len(z) - 1)
         self.z = np.asarray(z, float)
         self.n = n = len(self.z)
         self.h = float(self.z[1] - self.z[0])
@@ -152,8 +169,10 @@ class TimeDependentCouette:
         V[0] = V[-1] = 0.5 * self.h
         self.V = V
         self.P_ref = None if P_ref is None else np.asarray(P_ref, float)
-        # blocks of X: nu (n), u (n-2 interior), [w (n-1) faces,] T (n)
-        sizes = [("nu", n), ("u", n - 2)] + ([("w", n - 1)] if control == "volume" else []) + [("T", n)]
+        # blocks of X: nu (n), u (interior vertices, and a wall's with a wall model),
+        # [w (n-1) faces,] T (n)
+        nu_u = self.u_hi - self.u_lo
+        sizes = [("nu", n), ("u", nu_u)] + ([("w", n - 1)] if control == "volume" else []) + [("T", n)]
         self.blocks, off = {}, 0
         for name, m in sizes:
             self.blocks[name] = slice(off, off + m)
@@ -161,12 +180,12 @@ class TimeDependentCouette:
         self.size = off
         pos = np.empty(off, int)
         for name, m in sizes:
-            pos[self.blocks[name]] = np.arange(m) + (1 if name == "u" else 0)
+            pos[self.blocks[name]] = np.arange(m) + (self.u_lo if name == "u" else 0)
         self.pos = pos      # vertex position of each unknown and of each equation row
 
     # ------------------------------------------------------------------
     def pack(self, nu, u, T, w=None):
-        parts = [np.asarray(nu, float), np.asarray(u, float)[1:-1]]
+        parts = [np.asarray(nu, float), np.asarray(u, float)[self.u_lo:self.u_hi]]
         if self.control == "volume":
             parts.append(np.zeros(self.n - 1) if w is None else np.asarray(w, float))
         parts.append(np.asarray(T, float))
@@ -174,7 +193,7 @@ class TimeDependentCouette:
 
     def unpack(self, X):
         b = self.blocks
-        u = np.concatenate([[self.ub], X[b["u"]], [self.ut]])
+        u = np.concatenate([[self.ub][:self.u_lo], X[b["u"]], [self.ut][:self.n - self.u_hi]])
         w = X[b["w"]] if "w" in b else np.zeros(self.n - 1)
         return X[b["nu"]], u, w, X[b["T"]]
 
@@ -185,7 +204,7 @@ class TimeDependentCouette:
         rho = RHO_P * nu
         b, m = self.blocks, np.empty(self.size)
         m[b["nu"]] = self.V if self.control == "volume" else 0.0
-        m[b["u"]] = (rho * self.V)[1:-1]
+        m[b["u"]] = (rho * self.V)[self.u_lo:self.u_hi]
         if "w" in b:
             m[b["w"]] = 0.5 * (rho[1:] + rho[:-1]) * self.h
         m[b["T"]] = 1.5 * rho * self.V
@@ -219,13 +238,19 @@ class TimeDependentCouette:
             Pzz = p - ((0.0 if visc is None else visc) + 4.0 / 3.0 * mu) * wz
         else:
             Pzz = p                  # w = 0: no viscous normal stress, no compression work
+        # the walls: traction and energy flux of a wall model at the wall vertex
+        tau, Qout = [0.0, 0.0], [self.Qb, self.Qt]
+        for k, (wall, i, uw) in enumerate(((self.bottom, 0, self.ub), (self.top, n - 1, self.ut))):
+            if wall is not None:
+                r = wall.response(float(nu[i]), float(T[i]), float(u[i] - uw), cl)
+                tau[k], Qout[k] = float(r.shear_stress), -float(r.energy_flux)
         # energy: conduction exactly as the steady solver
         c = kap * sT
         Fq = (c[:-1] + c[1:]) * (sT[1:] - sT[:-1]) / h
         cond = np.empty(n)
         cond[1:-1] = Fq[1:] - Fq[:-1]
-        cond[0] = Fq[0] - self.Qb
-        cond[-1] = -self.Qt - Fq[-1]
+        cond[0] = Fq[0] - Qout[0]
+        cond[-1] = -Qout[1] - Fq[-1]
         Tz = np.zeros(n)
         Tz[1:-1] = (T[2:] - T[:-2]) / (2 * h)
         uz = np.zeros(n)
@@ -233,7 +258,10 @@ class TimeDependentCouette:
         out = np.empty(self.size)
         b = self.blocks
         out[b["T"]] = cond + V * (S_v * S_v / mu - gam - Pzz * wz - 1.5 * rho * w_v * Tz)
-        out[b["u"]] = S_f[1:] - S_f[:-1] - (V * rho * w_v * uz)[1:-1]
+        mom = np.empty(n)
+        mom[1:-1] = S_f[1:] - S_f[:-1] - (V * rho * w_v * uz)[1:-1]
+        mom[0], mom[-1] = S_f[0] + tau[0], -S_f[-1] + tau[1]      # w = 0 at the walls
+        out[b["u"]] = mom[self.u_lo:self.u_hi]
         if self.control == "volume":
             J = rho_f * w
             Jw = np.concatenate([[0.0], J, [0.0]])
@@ -376,20 +404,25 @@ def _eigvec(A, M, s0, scale):
 
 def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
                        rho_bar=None, P_zz=None, control="pressure",
-                       method: str = "auto") -> Stability:
+                       method: str = "auto", bottom=None, top=None,
+                       wall_speeds=None) -> Stability:
     """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
 
     The fields must be a discrete steady state of the steady solver on that
     grid (u the trapezoid integral of S/mu, as :class:`ShearResult` has it).
+    Between wall models give ``bottom``, ``top`` and the walls' speeds
+    ``wall_speeds = (u_bottom_wall, u_top_wall)`` (u[0], u[-1] then include
+    the slips; :class:`TimeDependentCouette`).
 
     ``method``: ``"dense"`` computes every eigenvalue (LAPACK); ``"sparse"``
     the ``SPARSE_K`` nearest zero (ARPACK shift-invert), assuming the rightmost
     is among them -- true for the diffusive spectra met here, not proved;
     ``"auto"``: dense up to ``DENSE_MAX`` unknowns.
     """
-    tdc = TimeDependentCouette(closure, z, u_bottom=float(u[0]), u_top=float(u[-1]), Qb=Qb, Qt=Qt,
+    ub, ut = (float(u[0]), float(u[-1])) if wall_speeds is None else map(float, wall_speeds)
+    tdc = TimeDependentCouette(closure, z, u_bottom=ub, u_top=ut, Qb=Qb, Qt=Qt,
                                N=N, gravity=gravity, mode=mode, rho_bar=rho_bar, control=control,
-                               P_ref=P_zz)
+                               P_ref=P_zz, bottom=bottom, top=top)
     X = tdc.pack(nu, u, T)
     if method == "auto":
         method = "dense" if tdc.size <= DENSE_MAX else "sparse"
@@ -433,7 +466,8 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                      vector={"X": X, "v": v0})
 
 
-def linear_stability(result, closure: Closure, *, control: str = "pressure") -> Stability:
+def linear_stability(result, closure: Closure, *, control: str = "pressure",
+                     walls=None) -> Stability:
     """Linear stability of a :class:`~granmc.flow.shear.ShearResult` (on its own grid).
 
     Parameters
@@ -444,8 +478,21 @@ def linear_stability(result, closure: Closure, *, control: str = "pressure") -> 
         The closure it was solved with.
     control : {"pressure", "volume"}
         Vertical control (module docstring).
+    walls : (WallModel, WallModel), optional
+        The bottom and top wall models of a solution between wall models
+        (:func:`granmc.flow.couette_walls.solve_couette_walls`); required for one.
     """
     inp = result.inputs
+    if result.walls is not None:
+        if walls is None:
+            raise InputError("a solution between wall models needs walls=(bottom, top), the "
+                             "models it was solved with")
+        U = float(inp["U"])
+        return stability_of_state(closure, result.z, result.nu, result.u, result.T, Qb=0.0,
+                                  Qt=0.0, N=result.N, gravity=result.gravity,
+                                  mode=result.density or "none", rho_bar=result.rho_bar,
+                                  P_zz=result.P_zz, control=control, bottom=walls[0],
+                                  top=walls[1], wall_speeds=(-U, U))
     if result.gravity:
         Qb, Qt = inp["Q_bottom"], inp["Q_top"]
     else:
