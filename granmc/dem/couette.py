@@ -11,7 +11,7 @@ Public API::
 
 The set-up is :mod:`granmc.dem.couette_engine`; the contact law, the time-step
 rule, MSER and the replica statistics are those of the homogeneous engine
-(:mod:`granmc.dem.contact`, :mod:`granmc.dem.steady`, :mod:`granmc.dem.result`).
+(:mod:`granmc.dem.contact`, :mod:`granmc.dem.steady`, :mod:`granmc.dem.analysis`).
 """
 from __future__ import annotations
 
