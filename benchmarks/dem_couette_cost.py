@@ -19,8 +19,8 @@ import warnings
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from granmc.dem import DemShear, run_dem_shear  # noqa: E402
-from granmc.dem.couette import DemCouette, run_dem_couette  # noqa: E402
-from granmc.dem.couette_engine import wall_sites  # noqa: E402
+from granmc.dem import DemCouette, run_dem_couette  # noqa: E402
+from granmc.dem.cell.engine import wall_sites  # noqa: E402
 
 warnings.simplefilter("ignore")
 strain = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0

@@ -13,7 +13,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from granmc.dem.couette import DemCouette, run_dem_couette  # noqa: E402
+from granmc.dem import DemCouette, run_dem_couette  # noqa: E402
 
 warnings.simplefilter("ignore")
 R = int(sys.argv[1]) if len(sys.argv) > 1 else 6

@@ -10,7 +10,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from granmc.dem.engine import binary_restitution  # noqa: E402
+from granmc.dem.shear.engine import binary_restitution  # noqa: E402
 
 print("| e | dt = t_c / | mean e_measured - e | std over entry phase | max abs deviation |")
 print("|---|---|---|---|---|")

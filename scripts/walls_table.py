@@ -1,7 +1,7 @@
 """The theory-against-shear-cell table of docs/walls.md: LAMMPS cells between
 bumpy walls over nu_mean, e and the wall spacing, each next to the granmc
 Couette solution of the same cell for every closure and wall model
-(granmc.dem.couette_predict).
+(granmc.dem.cell.predict).
 
     python scripts/walls_table.py [--out docs/walls_table.json] [--strain 20] [--replicas 2]
 
@@ -31,7 +31,7 @@ def points():
 
 def run(out, strain, replicas):
     from granmc.dem import DemCouette, run_dem_couette
-    from granmc.dem.couette_predict import predict_cell
+    from granmc.dem.cell.predict import predict_cell
     done = set()
     if os.path.exists(out):
         with open(out) as f:

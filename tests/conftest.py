@@ -116,7 +116,7 @@ _LAMMPS_SHEAR_RUNS: dict = {}
 
 @contextlib.contextmanager
 def reusing_lammps_shear_runs():
-    """Within the block, a call of ``granmc.dem.engine.run_lammps_shear`` with
+    """Within the block, a call of ``granmc.dem.shear.engine.run_lammps_shear`` with
     the same arguments as an earlier call in the session (inside such a block)
     returns a copy of that run's raw block series instead of running LAMMPS
     again.  The LAMMPS run is a pure function of its arguments (the seed
@@ -130,7 +130,7 @@ def reusing_lammps_shear_runs():
     A run with a progress callback is always run."""
     import copy
     try:
-        from granmc.dem import engine
+        from granmc.dem.shear import engine
     except ImportError:              # no lammps: the callers skip or fail on their own
         yield
         return

@@ -60,7 +60,7 @@ def test_lammps_two_particle_restitution_fine_step(e):
     # at dt = t_c/1000 every collision, whatever the instant of first contact,
     # has the requested e: the LAMMPS parametrisation (DAMP = eta_n/m_eff with
     # damping mass_velocity) is the formula's
-    from granmc.dem.engine import binary_restitution
+    from granmc.dem.shear.engine import binary_restitution
     r = binary_restitution(e, 2e4, dt_fraction=1000, phases=10)
     assert np.all(np.abs(r - e) < 1e-3)
 
@@ -70,6 +70,6 @@ def test_lammps_two_particle_restitution_production_step(e, bias):
     # at the production dt = t_c/50 single collisions scatter by O(dt) with the
     # entry phase; averaged over phases (as in a gas) the bias is below 1e-3 for
     # e >= 0.8 and 2.3e-3 at e = 0.5 (docs/dem.md, restitution table)
-    from granmc.dem.engine import binary_restitution
+    from granmc.dem.shear.engine import binary_restitution
     r = binary_restitution(e, 2e4, dt_fraction=50, phases=40)
     assert abs(r.mean() - e) < bias

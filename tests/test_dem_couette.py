@@ -1,4 +1,4 @@
-"""The DEM shear cell between bumpy walls (granmc.dem.couette): infinite-mass
+"""The DEM shear cell between bumpy walls (granmc.dem.cell): infinite-mass
 moving walls, the flow-wall restitution, the inserted count, bad input, and a
 small run through the whole pipeline (symmetry and momentum balance)."""
 import json
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from granmc.dem.contact import e_from_zeta, zeta_from_e
-from granmc.dem.couette import DemCouette, run_dem_couette
-from granmc.dem.couette_engine import build_cell, hole_radius, lowest_centre_height, wall_restitution, wall_sites
+from granmc.dem import DemCouette, run_dem_couette
+from granmc.dem.cell.engine import build_cell, hole_radius, lowest_centre_height, wall_restitution, wall_sites
 from granmc.errors import InputError, ValidityWarning
 
 BASE = dict(e=0.9, e_wall=0.8, L=10.0, U=5.0, Lx=7.0, Ly=7.0)
@@ -239,7 +239,7 @@ def test_predictions_beside_the_cell(small):
     # issue 17 section 4: every wall model's prediction of the same cell, each
     # quantity as {predicted, dem, dem_stderr, rel_dev, z}; the predicted side is
     # the DEM's own observable (pooled over the central bins / the wall layer)
-    from granmc.dem.couette_predict import pooled, predict_cell
+    from granmc.dem.cell.predict import pooled, predict_cell
     r = small
     pred = predict_cell(r.case, r, closures=("lun",), points=61)
     assert set(pred) == {"lun/bumpy", "lun/johnson-jackson-fit", "lun/johnson-jackson-bumpy-phi"}
@@ -256,7 +256,7 @@ def test_predictions_beside_the_cell(small):
         assert e["T_centre"]["dem"] == r.centre["T"] and e["slip"]["dem"] == r.walls["bottom"]["slip"]
         assert set(e["profile_rms"]) == {"nu", "u", "T"}
     # the bumpy prediction has no fitted parameter: re-solving gives the same pooled values
-    from granmc.dem.couette_predict import _solve
+    from granmc.dem.cell.predict import _solve
     from granmc.flow.bumpy import BumpyWall
     from granmc.flow.closures import make_closure
     c = r.case

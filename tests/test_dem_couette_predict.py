@@ -1,4 +1,4 @@
-"""The shear cell's predictions compare like with like (granmc.dem.couette_predict).
+"""The shear cell's predictions compare like with like (granmc.dem.cell.predict).
 
 The DEM measures T pooled over the central bins and slip and T over the wall
 layer; :func:`pooled` computes the same observables from a continuum profile.
@@ -13,7 +13,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from granmc.dem.couette_predict import _entry, pooled
+from granmc.dem.cell.predict import _entry, pooled
 from granmc.errors import InputError
 
 

@@ -1,4 +1,4 @@
-"""Closure predictions of homogeneous shear (granmc.dem.predict)."""
+"""Closure predictions of homogeneous shear (granmc.dem.shear.predict)."""
 import math
 
 import numpy as np

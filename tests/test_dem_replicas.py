@@ -53,8 +53,8 @@ def test_replicas_are_spawned_independent_streams(rep):
     assert len(states) == R
     assert len(set(rep.replica_means["T"])) == R     # distinct runs
     # replica 1 is exactly the run seeded by SeedSequence(seed, spawn_key=(1,))
-    from granmc.dem.engine import run_lammps_shear
-    from granmc.dem.analysis import analyse
+    from granmc.dem.shear.engine import run_lammps_shear
+    from granmc.dem.shear.analysis import analyse
     case = DemShear(nu=0.3, e=0.9, particles=300, strain=6, seed=SEED, replicas=1)
     raw = run_lammps_shear(nu=0.3, n_particles=300, contact=case.contact(), shear_rate=1.0, strain=6,
                            dt_fraction=50.0, T0=case.js_temperature(),

@@ -132,7 +132,7 @@ def test_engine_starts_in_homogeneous_shear():
     # imposed slope and the initial T (a wrong initial profile relaxes later, and
     # would hide in the steady-state averages)
     from granmc.dem.contact import SpringDashpot
-    from granmc.dem.engine import run_lammps_shear
+    from granmc.dem.shear.engine import run_lammps_shear
     raw = run_lammps_shear(nu=0.3, n_particles=200, contact=SpringDashpot(2e4, 0.9), shear_rate=2.0,
                            strain=0.4, dt_fraction=50, T0=4.0, seed=3, block_strain=0.05)
     assert abs(raw["profile_slope"][0] - 1) < 0.05

@@ -98,7 +98,7 @@ def synthetic_raw(n=2000, seed=0, T_transient=300.0, P_transient=30.0):
 
 def test_analyse_cuts_at_the_slowest_transient():
     from granmc.dem import DemShear
-    from granmc.dem.analysis import analyse
+    from granmc.dem.shear.analysis import analyse
     raw = synthetic_raw()
     r = analyse(DemShear(nu=0.3, e=0.9), raw)
     # T's transient (2 exp(-t/60)) is the slowest; the cut follows it, not P's

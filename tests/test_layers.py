@@ -124,6 +124,31 @@ def test_only_the_package_init_is_outside_the_layers():
     assert [m for m in modules() if layer_of(m) == TOP] == [TOP]
 
 
+#: the two DEM engines, side by side over the modules of granmc/dem/ they share
+DEM_ENGINES = ("granmc.dem.shear", "granmc.dem.cell")
+
+
+def _within(mod: str, pkg: str) -> bool:
+    return mod == pkg or mod.startswith(pkg + ".")
+
+
+def test_the_dem_engines_import_only_what_they_share():
+    """Neither engine imports the other, nor the package ``granmc.dem`` (which
+    imports both); the shared modules (contact law, statistics, LAMMPS import)
+    import neither engine."""
+    known = modules()
+    bad = []
+    for mod, path in known.items():
+        if not _within(mod, "granmc.dem") or mod == "granmc.dem":
+            continue
+        mine = next((e for e in DEM_ENGINES if _within(mod, e)), None)
+        for line, target in imports_of(mod, path, known):
+            engine = next((e for e in DEM_ENGINES if _within(target, e)), None)
+            if target == "granmc.dem" or (engine is not None and engine != mine):
+                bad.append(f"{path.relative_to(ROOT.parent)}:{line}: imports {target}")
+    assert not bad, "\n".join(bad)
+
+
 # ---------------------------------------------------------------- the checker itself
 @pytest.mark.parametrize("src, where, target", [
     ("from ..cli import build_parser", "granmc/scenes/x.py", "granmc.cli"),

@@ -1,4 +1,4 @@
-"""Scene kind dem-shear (granmc.dem.problem): granmc run on a small LAMMPS case."""
+"""Scene kind dem-shear (granmc.dem.shear.problem): granmc run on a small LAMMPS case."""
 import json
 import pathlib
 
@@ -65,7 +65,7 @@ def test_g0_and_alpha_reach_the_predictions(tmp_path, monkeypatch, capsys):
     """The scene's g0 and alpha are the closures' (without running LAMMPS)."""
     from granmc.dem import closure_set
     from granmc.scenes import load_resolved
-    from granmc.dem.problem import make_case
+    from granmc.dem.shear.problem import make_case
     p = tmp_path / "s.toml"
     p.write_text('kind = "dem-shear"\nnu = 0.5\ne = 0.8\nalpha = 0.5\ng0 = "lun-savage"\n')
     sc = load_resolved(p)
@@ -93,7 +93,7 @@ def test_bad_scene_one_line_exit_2(tmp_path, capsys, text, key):
 
 
 def test_without_lammps_one_line_install_hint_exit_2(monkeypatch, capsys):
-    import granmc.dem.engine as eng
+    import granmc.dem.shear.engine as eng
 
     def missing(**kw):
         raise DemUnavailable(INSTALL_HINT)

@@ -63,7 +63,7 @@ def test_defaults_written_once():
     """The drifted defaults of issue 15 have one source each."""
     import inspect
     from granmc.dem import DemShear
-    from granmc.dem.problem import DEM_SHEAR_SPEC
+    from granmc.dem.shear.problem import DEM_SHEAR_SPEC
     from granmc.flow.closures import MCClosure
     from granmc.flow.problem import COUETTE_SPEC, MC_RTOL
     from granmc.flow.shear import solve_couette

@@ -1,5 +1,5 @@
 """Import the ``lammps`` Python module with its MPI runtime found inside the
-environment.
+environment, and read what both engines measure of a LAMMPS instance.
 
 The PyPI ``lammps`` wheel links ``libmpi.so.12`` but does not carry it; the
 ``mpich`` wheel installs it under ``<sys.prefix>/lib``, which is not on the
@@ -14,7 +14,8 @@ import glob
 import os
 import sys
 
-__all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps", "available"]
+__all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps", "available",
+           "read_overlaps"]
 
 INSTALL_HINT = ('the DEM engine needs the "dem" extra: pip install ".[dem]" from a clone '
                 '(installs lammps and mpich)')
@@ -78,3 +79,14 @@ def available() -> bool:
         return True
     except DemUnavailable:
         return False
+
+
+def read_overlaps(lmp) -> tuple[int, float, float]:
+    """(touching pairs, largest overlap, mean overlap) of the current step, in
+    sigma, from the computes ``pl`` (pair/local) and ``dmin``/``dave``."""
+    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR
+    nloc = lmp.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS) or 0
+    if nloc == 0:
+        return 0, 0.0, 0.0
+    return (nloc, 1.0 - lmp.extract_compute("dmin", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR),
+            1.0 - lmp.extract_compute("dave", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR))

@@ -39,7 +39,20 @@ from dataclasses import dataclass
 
 from ..theory.state import check_real
 
-__all__ = ["SpringDashpot", "zeta_from_e", "e_from_zeta"]
+__all__ = ["SpringDashpot", "zeta_from_e", "e_from_zeta", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT"]
+
+# k_n/(m gamma_dot^2) when neither stiffness nor max_overlap is given, in both
+# engines (the stiffness of the reference runs of docs/dem.md; gives a largest
+# sampled overlap of about 0.02-0.03 sigma)
+DEFAULT_STIFFNESS = 2.0e4
+# the mean overlap (over touching pairs, in sigma) above which a run of either engine warns
+# "soft-contact".  At e = 0.9 the reduced pressure P_zz/T converges as k_n^{-1/2}
+# (as the overlaps do); extrapolated, it is low by about 4 % (nu = 0.3) and 10 %
+# (nu = 0.5) at mean overlap 0.006 (k_n = 2e4), 2 % and 4 % at 0.0025 (1e5); S/N
+# is low by 3-4 % at 2e4; T is stiffness-independent within SE (docs/dem.md,
+# hard-sphere check).  The mean is used, not the largest sampled overlap, which
+# grows with N and run length.
+SOFT_CONTACT_LIMIT = 0.004
 
 
 def zeta_from_e(e: float) -> float:

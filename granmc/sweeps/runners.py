@@ -24,8 +24,9 @@ workers; a module-level class with plain attributes is) and deterministic:
 ``run`` may depend only on ``point.params`` and ``point.seed``.
 
 Built in: ``"state"`` (:class:`granmc.integrals.problem.StateProblem`),
-``"couette"`` (:class:`granmc.flow.problem.ShearProblem`) and
-``"dem-shear"`` (:class:`granmc.dem.problem.DemShearProblem`).
+``"couette"`` (:class:`granmc.flow.problem.ShearProblem`),
+``"dem-shear"`` (:class:`granmc.dem.shear.problem.DemShearProblem`) and
+``"dem-couette"`` (:class:`granmc.dem.cell.problem.DemCouetteProblem`).
 """
 from __future__ import annotations
 
@@ -374,11 +375,11 @@ class DemShearRunner(ProblemRunner):
     S, N and S/N."""
 
     kind = "dem-shear"
-    problem = "granmc.dem.problem:DemShearProblem"
+    problem = "granmc.dem.shear.problem:DemShearProblem"
 
     def outputs(self, sweep):
-        from ..dem.analysis import _COMP
-        from ..dem.case import LUN_CLOSURES
+        from ..dem.shear.analysis import _COMP
+        from ..dem.shear.case import LUN_CLOSURES
         cols = [f"P_{c}" for c in _COMP] + ["T", "S_over_N", "pressure"]
         out = [(f"{c}{s}", float) for c in cols for s in ("", "_stderr")]
         out += [(f"{c}_within_stderr", float) for c in ("T", "S_over_N", "pressure")]
@@ -422,7 +423,7 @@ class DemCouetteRunner(ProblemRunner):
     the wall slip, T and nu, each with its ``_stderr``."""
 
     kind = "dem-couette"
-    problem = "granmc.dem.problem:DemCouetteProblem"
+    problem = "granmc.dem.cell.problem:DemCouetteProblem"
 
     def outputs(self, sweep):
         return [(f"{c}{s}", float) for c in DEM_COUETTE_COLUMNS for s in ("", "_stderr")] + \

@@ -42,7 +42,7 @@ import time
 
 import numpy as np
 
-from .contact import SpringDashpot
+from ..contact import SpringDashpot
 
 __all__ = ["run_lammps_shear", "binary_restitution", "fcc_positions"]
 
@@ -75,17 +75,6 @@ def _contact_cmds(contact: SpringDashpot):
     ]
 
 
-def read_overlaps(lmp) -> tuple[int, float, float]:
-    """(touching pairs, largest overlap, mean overlap) of the current step, in
-    sigma, from the computes ``pl`` (pair/local) and ``dmin``/``dave``."""
-    from lammps import LMP_SIZE_ROWS, LMP_STYLE_GLOBAL, LMP_STYLE_LOCAL, LMP_TYPE_SCALAR
-    nloc = lmp.extract_compute("pl", LMP_STYLE_LOCAL, LMP_SIZE_ROWS) or 0
-    if nloc == 0:
-        return 0, 0.0, 0.0
-    return (nloc, 1.0 - lmp.extract_compute("dmin", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR),
-            1.0 - lmp.extract_compute("dave", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR))
-
-
 def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, shear_rate: float,
                      strain: float, dt_fraction: float, T0: float, seed: int,
                      block_strain: float = 0.05, progress=None) -> dict:
@@ -99,7 +88,7 @@ def run_lammps_shear(*, nu: float, n_particles: int, contact: SpringDashpot, she
     an independent check of ``compute temp/deform``), and the run parameters.  Stress components are ordered
     (xx, yy, zz, xy, xz, yz) as LAMMPS's.
     """
-    from ._lammps import new_lammps
+    from .._lammps import new_lammps, read_overlaps
 
     rng = np.random.default_rng(seed)
     L = (n_particles * math.pi / (6.0 * nu)) ** (1.0 / 3.0)
@@ -191,7 +180,7 @@ def binary_restitution(e: float, stiffness: float, *, dt_fraction: float = 50.0,
     contact is spread uniformly over one time step, as it is in a gas.
     Returns the ``phases`` measured restitutions -(v2' - v1')/(v2 - v1).
     """
-    from ._lammps import new_lammps
+    from .._lammps import new_lammps
 
     contact = SpringDashpot(stiffness, e)
     dt = contact.contact_time / dt_fraction

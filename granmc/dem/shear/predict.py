@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from ..errors import ConvergenceError, InputError
-from ..theory.state import check_real
+from ...errors import ConvergenceError, InputError
+from ...theory.state import check_real
 
 __all__ = ["ShearPrediction", "predict_shear", "js_alpha_for"]
 
@@ -100,7 +100,7 @@ class _JSAlpha:
     name = "closed"
 
     def __init__(self, e, alpha):
-        from ..flow.closures import ClosedFormClosure
+        from ...flow.closures import ClosedFormClosure
         self.c0 = ClosedFormClosure(e, 0.0)
         self.c1 = ClosedFormClosure(e, 1.0)
         self.alpha = alpha

@@ -8,11 +8,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConvergenceError, ValidityWarning, WarningRecord, issue
-from ..integrals.estimator import normal_equivalent_z
-from ..results import P_INDEX as _IDX, Result, sym_to_tensor
-from . import steady
-from .case import SOFT_CONTACT_LIMIT, DemShear, closure_set
+from ...errors import ConvergenceError, ValidityWarning, WarningRecord, issue
+from ...integrals.estimator import normal_equivalent_z
+from ...results import P_INDEX as _IDX, Result, sym_to_tensor
+from .. import steady
+from ..contact import SOFT_CONTACT_LIMIT
+from .case import DemShear, closure_set
 from .predict import predict_shear
 
 __all__ = ["DemShearResult", "analyse", "combine_replicas"]

@@ -1,10 +1,10 @@
 """Running a homogeneous-shear DEM case: :func:`run_dem_shear` (LAMMPS runs,
-one per replica, then :mod:`granmc.dem.analysis`)."""
+one per replica, then :mod:`granmc.dem.shear.analysis`)."""
 from __future__ import annotations
 
 import warnings as _warnings
 
-from ..errors import InputError, ValidityWarning
+from ...errors import InputError, ValidityWarning
 from .analysis import DemShearResult, analyse, combine_replicas
 from .case import DemShear
 

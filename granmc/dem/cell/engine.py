@@ -58,8 +58,8 @@ import time
 
 import numpy as np
 
-from ..errors import InputError
-from .contact import SpringDashpot
+from ...errors import InputError
+from ..contact import SpringDashpot
 
 __all__ = ["WALL_MASS", "hole_radius", "lowest_centre_height", "wall_sites", "flow_sites",
            "lattice_commensurate", "run_lammps_couette", "wall_restitution", "build_cell"]
@@ -233,7 +233,7 @@ def build_cell(*, L, Lx, Ly, U, wall_diameter, spacing, lattice, n_flow, seed=0,
     "min_distance": the smallest flow-flow centre distance, "min_wall_gap": the
     smallest flow-wall centre distance minus (1 + sigma_w)/2}``.
     """
-    from ._lammps import new_lammps
+    from .._lammps import new_lammps
 
     rng = np.random.default_rng(seed)
     lmp = new_lammps()
@@ -289,9 +289,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     parameters.  ``wall_layer`` is the height above the wall-centre plane
     below which a flow centre counts as in the wall layer.
     """
-    from ._lammps import new_lammps
+    from .._lammps import new_lammps, read_overlaps
     from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
-    from .engine import read_overlaps
 
     L, Lx, Ly, U, z_central, wall_layer = (float(a) for a in (L, Lx, Ly, U, z_central, wall_layer))
     rng = np.random.default_rng(seed)
@@ -425,7 +424,7 @@ def wall_restitution(e_wall: float, stiffness: float, *, U: float = 1.0, wall_di
     leaves at e_w U, so e_w = v'/U - 1 for each pair (returned, length ``phases``).
     With ``wall_mass`` = 1 the wall collides as an equal partner.
     """
-    from ._lammps import new_lammps
+    from .._lammps import new_lammps
 
     flow = SpringDashpot(stiffness, e_flow)
     wall = SpringDashpot(stiffness, e_wall, mass=2.0)

@@ -1,6 +1,6 @@
 """Theory against the shear cell: the granmc Couette solution of a DEM cell.
 
-For a :class:`~granmc.dem.couette.DemCouette` result, :func:`predict_cell`
+For a :class:`~granmc.dem.DemCouette` result, :func:`predict_cell`
 solves the same cell (:func:`granmc.flow.couette_walls.solve_couette_walls`)
 for every closure and wall model and compares it with the DEM:
 
@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from ..errors import ConvergenceError, InputError
+from ...errors import ConvergenceError, InputError
 
 __all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled"]
 
@@ -56,7 +56,7 @@ def cell_problem_gap(case) -> float:
 
 
 def _compare(pred, dem, se, dof):
-    from ..integrals.estimator import normal_equivalent_z
+    from ...integrals.estimator import normal_equivalent_z
     t = (pred - dem) / se if se and se > 0 else math.nan
     return dict(predicted=float(pred), dem=float(dem), dem_stderr=float(se),
                 rel_dev=float((pred - dem) / dem) if dem else math.nan,
@@ -64,7 +64,7 @@ def _compare(pred, dem, se, dof):
 
 
 def _solve(closure, case, bottom, points):
-    from ..flow.couette_walls import solve_couette_walls
+    from ...flow.couette_walls import solve_couette_walls
     return solve_couette_walls(closure, L=cell_problem_gap(case), U=case.U, bottom=bottom, top=None,
                                nu_mean=case.nu_actual, points=points, propagate=False)
 
@@ -146,7 +146,7 @@ def _fit_phi(closure, case, dem, e_w, points):
     """phi of a Johnson-Jackson wall whose bottom slip equals the DEM's; its SE
     from the DEM slip's SE through d(slip)/d(phi)."""
     from scipy.optimize import brentq
-    from ..flow.walls import JohnsonJacksonWall
+    from ...flow.walls import JohnsonJacksonWall
     target = dem.walls["bottom"]["slip"]
 
     def slip(phi):          # the DEM's observable: the wall layer's mean slip
@@ -165,11 +165,11 @@ def _fit_phi(closure, case, dem, e_w, points):
 
 def predict_cell(case, dem, *, closures=CLOSURES, points: int = 121) -> dict:
     """Every closure's Couette solution of the DEM cell ``case`` beside the DEM
-    result ``dem`` (a :class:`~granmc.dem.couette.DemCouetteResult`); keys
+    result ``dem`` (a :class:`~granmc.dem.DemCouetteResult`); keys
     ``"<closure>/<wall model>"``.  An entry whose solve fails holds ``error``."""
-    from ..flow.bumpy import BumpyWall
-    from ..flow.closures import make_closure
-    from ..flow.walls import JohnsonJacksonWall
+    from ...flow.bumpy import BumpyWall
+    from ...flow.closures import make_closure
+    from ...flow.walls import JohnsonJacksonWall
     dof = dem.se_dof if getattr(dem, "replicas", 1) > 1 else None
     e_w = case.e_wall
     out = {}

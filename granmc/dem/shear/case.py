@@ -1,5 +1,5 @@
 """The homogeneous-shear DEM case: :class:`DemShear` (its inputs are
-:data:`granmc.dem.problem.DEM_INPUTS`), the contact law it implies and the
+:data:`granmc.dem.shear.problem.DEM_INPUTS`), the contact law it implies and the
 closures it is compared with."""
 from __future__ import annotations
 
@@ -8,26 +8,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..theory.g0 import get_g0
-from ..theory.state import check_int, check_real
-from .contact import SpringDashpot
+from ...errors import InputError
+from ...theory.g0 import get_g0
+from ...theory.state import check_int, check_real
+from ..contact import DEFAULT_STIFFNESS, SpringDashpot
 from .predict import predict_shear
 
-__all__ = ["DemShear", "DEFAULT_STIFFNESS", "SOFT_CONTACT_LIMIT", "V_REF_FACTOR", "LUN_CLOSURES",
-           "closure_set"]
+__all__ = ["DemShear", "V_REF_FACTOR", "LUN_CLOSURES", "closure_set"]
 
-# k_n/(m gamma_dot^2) when neither stiffness nor max_overlap is given (the
-# issue's measured case; gives a largest sampled overlap of about 0.02-0.03 sigma)
-DEFAULT_STIFFNESS = 2.0e4
-# the mean overlap (over touching pairs, in sigma) above which a run warns
-# "soft-contact".  At e = 0.9 the reduced pressure P_zz/T converges as k_n^{-1/2}
-# (as the overlaps do); extrapolated, it is low by about 4 % (nu = 0.3) and 10 %
-# (nu = 0.5) at mean overlap 0.006 (k_n = 2e4), 2 % and 4 % at 0.0025 (1e5); S/N
-# is low by 3-4 % at 2e4; T is stiffness-independent within SE (docs/dem.md,
-# hard-sphere check).  The mean is used, not the largest sampled overlap, which
-# grows with N and run length.
-SOFT_CONTACT_LIMIT = 0.004
 # v_ref = V_REF_FACTOR sqrt(T) for max_overlap: only exp(-4) ~ 2% of collisions
 # of a Maxwellian gas at T (normal speed density ~ g exp(-g^2/4T)) come faster
 V_REF_FACTOR = 4.0
@@ -52,7 +40,7 @@ class DemShear:
     max_overlap : float, optional
         Instead of ``stiffness``: the largest overlap (in sigma) of a binary
         collision at normal speed 4 sqrt(T_JS), T_JS the J&S prediction at
-        alpha (:mod:`granmc.dem.predict`).
+        alpha (:mod:`granmc.dem.shear.predict`).
     shear_rate : float
         gamma_dot (> 0), default 1.
     seed : int
@@ -94,7 +82,7 @@ class DemShear:
     replicas: int = 4
 
     def __post_init__(self):
-        # the ranges are the inputs' own (granmc.dem.problem.DEM_INPUTS), written once
+        # the ranges are the inputs' own (granmc.dem.shear.problem.DEM_INPUTS), written once
         from .problem import DEM_INPUTS
         for inp in DEM_INPUTS:
             v = getattr(self, inp.dest, None)
@@ -116,7 +104,7 @@ class DemShear:
         return get_g0(self.g0, self.nu_max)
 
     def js_temperature(self) -> float:
-        from ..flow.closures import make_closure
+        from ...flow.closures import make_closure
         clo = make_closure("closed", self.e, self.alpha, g0=self.g0, nu_max=self.nu_max)
         return predict_shear(clo, self.nu, self.shear_rate).T
 
@@ -150,7 +138,7 @@ def closure_set(e: float, alpha: float, g0=None, nu_max: float | None = None) ->
     collisional part (``lun-collisional``) and MFIX's variant (``lun-mfix``),
     from :func:`granmc.flow.closures.make_closure`.
     """
-    from ..flow.closures import make_closure
+    from ...flow.closures import make_closure
 
     out = {f"closed(alpha={alpha:g})": make_closure("closed", e, alpha, g0=g0, nu_max=nu_max)}
     for name in LUN_CLOSURES:

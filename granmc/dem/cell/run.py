@@ -1,0 +1,74 @@
+"""Running a shear-cell DEM case: :func:`run_dem_couette` (LAMMPS runs, one
+per replica, each analysed by :mod:`granmc.dem.cell.analysis`, then combined)."""
+from __future__ import annotations
+
+import math
+import warnings as _warnings
+
+import numpy as np
+
+from ...errors import InputError, ValidityWarning, WarningRecord
+from .analysis import _SCALARS, _analyse, _build, DemCouetteResult
+from .case import DemCouette
+
+__all__ = ["run_dem_couette"]
+
+
+def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
+    """Run the shear cell ``case`` with LAMMPS and analyse it.
+
+    With ``case.replicas`` = R >= 2, R independent runs seeded by
+    :meth:`DemCouette.replica_seeds`; every value (profiles included) is the
+    mean of the R replica values and its SE the between-replica sd/sqrt(R)
+    (Student t with R - 1 dof, ``se_dof``).  Warnings of the single runs
+    (``not-steady``, ``few-samples``, ``soft-contact``) are merged, each code
+    once with ``where.replicas`` = the number of replicas that raised it;
+    ``layering``, ``inhomogeneous`` are judged on the final profiles.
+    ``progress(strain_done, strain_total)`` is called after every block.
+    Raises :class:`~granmc.dem.DemUnavailable` when lammps is missing.
+    """
+    from .engine import run_lammps_couette
+
+    if not isinstance(case, DemCouette):
+        raise InputError(f"case must be a DemCouette, got {type(case).__name__}")
+    R = case.replicas
+    runs = []
+    for r, seed in enumerate(case.replica_seeds()):
+        prog = None
+        if progress is not None:
+            prog = (lambda done, total, r=r: progress(r * total + done, R * total))
+        raw = run_lammps_couette(
+            L=case.L, Lx=case.Lx, Ly=case.Ly, U=case.U, wall_diameter=case.wall_diameter,
+            spacing=case.wall_spacing, lattice=case.wall_lattice, n_flow=case.n_flow,
+            contact=case.contact(), wall_contact=case.wall_contact(), strain=case.strain,
+            dt_fraction=case.dt_fraction, T0=case.start_temperature(), seed=seed,
+            block_strain=case.block_strain, n_bins=case.n_bins, z_central=case.z_central,
+            wall_layer=case.wall_layer, progress=prog)
+        val, se, info, warns = _analyse(case, raw)
+        info["z_bins"] = raw["z_bins"]
+        runs.append((val, se, info, warns, raw))
+    if R == 1:
+        val, se, info, warns, raw = runs[0]
+        return _build(case, val, se, [info], list(warns), R=1, series=raw)
+    vals = {k: np.array([r[0][k] for r in runs], dtype=float) for k in runs[0][0]}
+    val = {k: v.mean(axis=0) for k, v in vals.items()}
+    se = {k: v.std(axis=0, ddof=1) / math.sqrt(R) for k, v in vals.items()}
+    se["overlap_mean"] = se["overlap_max"] = math.nan
+    val["overlap_max"] = float(vals["overlap_max"].max())
+    warnings, firsts, counts = [], {}, {}
+    for r in runs:
+        for w in r[3]:
+            firsts.setdefault(w.code, w)
+            counts[w.code] = counts.get(w.code, 0) + 1
+    for code, w in firsts.items():
+        warnings.append(WarningRecord(code, f"in {counts[code]} of {R} replicas: {w.message}", value=w.value,
+                                      limit=w.limit, where=dict(w.where or {}, replicas=counts[code])))
+    means = {k: vals[k].tolist() for k in _SCALARS}
+    reps = None
+    with _warnings.catch_warnings():     # the replicas' own records, without re-issuing them
+        _warnings.simplefilter("ignore", ValidityWarning)
+        reps = [_build(case, r[0], r[1], [r[2]], list(r[3]), R=1) for r in runs]
+    within = {k: np.sqrt(np.sum(np.array([r[1]["profile_" + k] for r in runs]) ** 2, axis=0)) / R
+              for k in ("nu", "u")}
+    return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps,
+                  within=within)
