@@ -1,6 +1,5 @@
-"""Sweep grid values as the user wrote them (issue 18): a range point is its
-exact value rounded once, never two points merged; files written with the old
-numpy.linspace values still resume."""
+"""Sweep grid values as the user wrote them: a range point is its exact value
+rounded once, never two points merged."""
 import math
 from decimal import Decimal
 from fractions import Fraction
@@ -9,14 +8,8 @@ import numpy as np
 import pytest
 from hypothesis import example, given, settings, strategies as st
 
-from granmc.cli import main
 from granmc.errors import InputError
-from granmc.sweeps.engine import run_sweep
-from granmc.sweeps.grid import Sweep, legacy_digests, parse_spec
-from granmc.sweeps.store import SweepMismatchError, read_rows
-
-COUETTE = ["--base", "couette", "--alpha", "0,1", "--L", "20", "--U", "5", "--Q", "0", "--N", "1",
-           "--quiet", "--workers", "1"]
+from granmc.sweeps.grid import parse_spec
 
 
 def test_values_as_written():
@@ -91,72 +84,3 @@ def test_points_never_merged():
         parse_spec("nu", "1:1.0000000000000002:5")
     with pytest.raises(InputError, match="closer than the resolution"):
         parse_spec("T", "log:1:1.0000000000000002:5")
-
-
-def test_legacy_digests():
-    old = Sweep("couette", {"L": 20.0}, [("e", np.linspace(0.7, 0.95, 6).tolist()), ("alpha", [0.0, 1.0])])
-    new = Sweep("couette", {"L": 20.0}, [("e", parse_spec("e", "0.7:0.95:6")), ("alpha", [0.0, 1.0])])
-    assert old.digest != new.digest
-    assert old.digest in legacy_digests(new.definition())
-    assert new.digest not in legacy_digests(new.definition())
-    clean = Sweep("couette", {"L": 20.0}, [("e", parse_spec("e", "0.6:0.9:4"))])    # linspace exact here
-    assert legacy_digests(clean.definition()) == set()
-    geo = Sweep("state", {}, [("T", np.geomspace(2, 32, 5).tolist())])       # 7.999999999999999
-    assert geo.digest in legacy_digests(Sweep("state", {}, [("T", parse_spec("T", "log:2:32:5"))])
-                                         .definition())
-
-
-def _old_file(tmp_path, spec_e="0.7:0.95:6", drop=3):
-    """A sweep file as the old code wrote it (numpy.linspace e values),
-    interrupted ``drop`` rows before the end."""
-    from granmc.cli.sweep import build_sweep
-    out = tmp_path / "old.csv"
-    new = build_sweep(["--e", spec_e, *COUETTE, "--out", str(out)])[0]
-    a, b, n = (float(t) for t in spec_e.split(":"))
-    axes = [(nm, np.linspace(a, b, int(n)).tolist() if nm == "e" else v) for nm, v in new.axes]
-    old = Sweep(new.kind, new.base, axes, new.seed)
-    run_sweep(old, str(out), workers=1, quiet=True)
-    lines = out.read_text().splitlines(keepends=True)
-    out.write_text("".join(lines[:-drop]))
-    return out, old
-
-
-@pytest.mark.slow
-def test_old_unrounded_file_resumes(tmp_path, capsys):
-    out, old = _old_file(tmp_path)
-    before = read_rows(str(out))[1]
-    assert any(r["e"] == "0.7999999999999999" for r in before)
-    assert main(["sweep", "--e", "0.7:0.95:6", *COUETTE, "--out", str(out)]) == 0
-    d, after = read_rows(str(out))
-    assert sorted(int(r["point"]) for r in after) == list(range(12))
-    assert all(r in after for r in before)                      # old rows kept as they were
-    new_rows = [r for r in after if r not in before]
-    assert len(new_rows) == 3 and all(r["e"] in ("0.9", "0.95") for r in new_rows)   # new rows rounded
-    assert d == old.definition()                                # the header is the file's own
-    # --where with the rounded value finds old and new rows alike
-    assert main(["plot", str(out), "--x", "alpha", "--y", "S_over_N", "--where", "e=0.8",
-                 "--out", str(tmp_path / "w.png")]) == 0
-    assert "--where e=0.8: 2 of 12 rows" in capsys.readouterr().err
-
-
-def test_old_file_of_another_sweep_still_refused(tmp_path, capsys):
-    out, _ = _old_file(tmp_path)
-    rc = main(["sweep", "--e", "0.7:0.9:6", *COUETTE, "--out", str(out)])
-    assert rc == 2 and "different sweep" in capsys.readouterr().err
-
-
-@pytest.mark.slow
-def test_old_unrounded_parquet_file_is_recognised(tmp_path):
-    pytest.importorskip("pyarrow", reason="the parquet extra (part of .[test]) is not installed")
-    from granmc.cli.sweep import build_sweep
-    out = tmp_path / "old.parquet"
-    new = build_sweep(["--e", "0.7:0.95:6", *COUETTE, "--out", str(out)])[0]
-    old = Sweep(new.kind, new.base, [(n, np.linspace(0.7, 0.95, 6).tolist() if n == "e" else v)
-                                     for n, v in new.axes], new.seed)
-    assert old.digest != new.digest
-    run_sweep(old, str(out), workers=1, quiet=True)
-    rep = run_sweep(new, str(out), workers=1, quiet=True)       # a rerun with today's values
-    assert (rep.skipped, rep.computed) == (12, 0)
-    other = Sweep(new.kind, dict(new.base, U=4.0), new.axes, new.seed)
-    with pytest.raises(SweepMismatchError):
-        run_sweep(other, str(out), workers=1, quiet=True)

@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from conftest import reusing_lammps_shear_runs, same_printout
 from granmc.cli import main
 from granmc.scenes import SceneError, dumps, execute, loads, resolve
-from granmc.scenes.schema import KINDS, Key, Kind, register_kind
+from granmc.scenes.schema import KINDS, register_kind
+from granmc.spec import Input, Spec, toml_value
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENES = sorted((ROOT / "scenes").glob("*.toml"))
@@ -233,7 +234,7 @@ def test_a_new_kind_registers_without_touching_the_others():
         if sc["x"] == 13:
             fail("x", "unlucky")
 
-    Echo.spec = Kind("echo-test", (Key("x", "float", 1.0, lo=0.0),), check=check, build=Echo)
+    Echo.spec = Spec("echo-test", (Input("x", "float", 1.0, lo=0.0),), check=check, build=Echo)
     register_kind(Echo.spec, replace=True)
     try:
         sc = resolve(loads('kind = "echo-test"\nx = 2'))
@@ -274,9 +275,8 @@ def state_scenes(draw):
 
 
 def _toml(d):
-    from granmc.scenes.load import _toml_value
-    top = [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, dict)]
-    tabs = [f"[{k}]\n" + "\n".join(f"{a} = {_toml_value(b)}" for a, b in v.items())
+    top = [f"{k} = {toml_value(v)}" for k, v in d.items() if not isinstance(v, dict)]
+    tabs = [f"[{k}]\n" + "\n".join(f"{a} = {toml_value(b)}" for a, b in v.items())
             for k, v in d.items() if isinstance(v, dict)]
     return "\n".join(top) + "\n" + "\n".join(tabs) + "\n"
 

@@ -11,10 +11,9 @@ Adding a kind: define its :class:`~granmc.spec.Spec` (inputs, ``check``,
 ``build`` returning a :class:`granmc.problem.Problem` whose ``run()`` returns
 a :class:`granmc.results.Run`) and call :func:`register_kind`.
 """
-from .schema import ABSENT, KINDS, PLUGIN_MODULES, REQUIRED, Key, Kind, get_kind, kind_names, register_kind
+from .schema import KINDS, PLUGIN_MODULES, get_kind, kind_names, register_kind
 from .load import SceneError, dumps, load, load_resolved, loads, problem, resolve
-from .execute import SceneRun, execute
+from .execute import execute
 
-__all__ = ["Key", "Kind", "KINDS", "PLUGIN_MODULES", "REQUIRED", "ABSENT", "register_kind",
-           "get_kind", "kind_names", "SceneError", "load", "loads", "resolve", "load_resolved",
-           "dumps", "problem", "SceneRun", "execute"]
+__all__ = ["KINDS", "PLUGIN_MODULES", "register_kind", "get_kind", "kind_names", "SceneError", "load",
+           "loads", "resolve", "load_resolved", "dumps", "problem", "execute"]

@@ -12,9 +12,7 @@ from __future__ import annotations
 from ..results import Run
 from .load import problem
 
-__all__ = ["SceneRun", "execute"]
-
-SceneRun = Run       # the name of 0.2.0.dev0
+__all__ = ["execute"]
 
 
 def execute(scene: dict) -> Run:

@@ -18,13 +18,10 @@ except ModuleNotFoundError:       # Python 3.10: the same parser, as a package
     import tomli as tomllib
 
 from ..errors import InputError
-from ..spec import nearest, toml_value
+from ..spec import nearest
 from .schema import get_kind, kind_names
 
 __all__ = ["SceneError", "load", "loads", "resolve", "dumps", "load_resolved", "problem"]
-
-_toml_value = toml_value     # kept for callers of 0.2.0.dev0
-
 
 class SceneError(InputError):
     """Bad scene: ``"<file>: <key>: <reason>"`` on one line."""

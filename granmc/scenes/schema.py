@@ -10,14 +10,9 @@ of a kind that is not registered yet.
 """
 from __future__ import annotations
 
-from ..spec import ABSENT, REQUIRED, Input, Spec
+from ..spec import Spec
 
-__all__ = ["Key", "Kind", "KINDS", "register_kind", "get_kind", "REQUIRED", "ABSENT",
-           "PLUGIN_MODULES", "kind_names"]
-
-#: deprecated aliases of 0.2.0.dev0 (a scene key is an Input, a kind is a Spec)
-Key = Input
-Kind = Spec
+__all__ = ["KINDS", "register_kind", "get_kind", "PLUGIN_MODULES", "kind_names"]
 
 KINDS: dict[str, Spec] = {}
 #: the built-in kinds: (module, spec name), imported on the first lookup

@@ -20,12 +20,6 @@ whose exact value is a short decimal is stored as that decimal, and
 double nearest to it.  Rounding never merges two points: distinct exact values
 that would round to the same double are an :class:`~granmc.errors.InputError`.
 
-Sweep files written before this rule (``numpy.linspace`` and
-``numpy.geomspace`` values, until issue 18) still resume: :func:`legacy_digests`
-gives the definition digests such a file carries, and the store accepts them.
-The rows already there keep their old values (they differ from the new ones
-in the last bits only; ``granmc plot --where`` matches both).
-
 Gradient components
 -------------------
 One entry of a gradient is a parameter of its own, named with a dot and the
@@ -53,7 +47,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["parse_spec", "range_values", "legacy_digests", "AXES", "component_names",
+__all__ = ["parse_spec", "range_values", "AXES", "component_names",
            "component_index", "product", "point_seed", "grid_size"]
 
 AXES = "xyz"
@@ -185,37 +179,6 @@ def range_values(name: str, a: str, b: str, n: int, log: bool = False) -> list[f
         raise InputError(f"--{name}: {'log:' if log else ''}{a}:{b}:{n} has points closer than "
                          f"the resolution of a double; use fewer points")
     return vals
-
-
-def legacy_digests(definition: dict) -> set[str]:
-    """Definition digests that a sweep file written before the "values as
-    written" rule may carry for the sweep ``definition``.
-
-    Those files hold ``numpy.linspace``/``numpy.geomspace`` values; each float
-    axis of three or more points that one of them reproduces to within 1e-12
-    (relative), but not bit for bit, is replaced by it, in every combination.
-    The resulting digests name the same study (the same points up to the last
-    bits); the current digest is not among them.
-    """
-    axes = [(n, list(v)) for n, v in definition.get("axes", [])]
-    options = []
-    for _, v in axes:
-        alts = [v]
-        if len(v) >= 3 and all(isinstance(x, float) for x in v):
-            cands = [np.linspace(v[0], v[-1], len(v))]
-            if v[0] > 0 and v[-1] > 0:
-                cands.append(np.geomspace(v[0], v[-1], len(v)))
-            for c in cands:
-                c = [float(x) for x in c]
-                if c != v and c not in alts and all(
-                        abs(x - y) <= 1e-12 * max(abs(x), abs(y), 1e-300) for x, y in zip(c, v)):
-                    alts.append(c)
-        options.append(alts)
-    out = set()
-    for combo in itertools.islice(itertools.product(*options), 1, 257):   # the first is today's
-        d = dict(definition, axes=[[n, list(c)] for (n, _), c in zip(axes, combo)])
-        out.add(_digest(d))
-    return out
 
 
 def _digest(definition: dict) -> str:

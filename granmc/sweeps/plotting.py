@@ -103,9 +103,9 @@ def _parse_where(where):
 
 
 def _same(cell, want) -> bool:
-    """``--where`` equality: numbers to 1e-9 relative (so a file written before
-    grid values were rounded, holding 0.15000000000000002, matches 0.15),
-    words exactly."""
+    """``--where`` equality: numbers to 1e-9 relative (a value typed in another
+    spelling, or one that differs from the stored double in its last bits,
+    such as 0.15 for 0.15000000000000002, matches), words exactly."""
     a, b = _num(cell), _num(want)
     if isinstance(a, float) and isinstance(b, float):
         return a == b or (math.isfinite(a) and math.isfinite(b)

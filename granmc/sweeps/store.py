@@ -28,9 +28,7 @@ Durability
   point index unique, else the file is refused as corrupt.
 
 A file whose definition digest differs from the sweep's is refused
-(:class:`SweepMismatchError`), so two studies are never mixed; the digests a
-file written before the grid-value rounding carries for the same study
-(:func:`~granmc.sweeps.grid.legacy_digests`) are accepted.
+(:class:`SweepMismatchError`), so two studies are never mixed.
 
 Parquet
 -------
@@ -174,10 +172,6 @@ class CsvStore:
         self._size = os.fstat(self._fd).st_size
         return set(self.done)
 
-    def _same_sweep(self, digest: str) -> bool:
-        from .grid import legacy_digests
-        return digest == self.digest or digest in legacy_digests(self.definition)
-
     def _create(self) -> None:
         head = _header_line(self.digest, self.definition).encode() + _csv_line(self.columns)
         tmp = f"{self.path}.tmp{os.getpid()}"
@@ -195,7 +189,7 @@ class CsvStore:
         end = data.rfind(b"\n") + 1
         first = data.split(b"\n", 1)[0].decode("utf-8", "replace")
         digest, _ = _parse_header(first + "\n", self.path)
-        if not self._same_sweep(digest):
+        if digest != self.digest:
             raise SweepMismatchError(
                 f"{self.path} holds a different sweep (definition sha256 {digest[:12]}..., this "
                 f"one {self.digest[:12]}...); use another --out, or delete the file to start over")
@@ -270,7 +264,7 @@ class ParquetStore(CsvStore):
     def open(self) -> set[int]:
         if os.path.exists(self.final):
             digest, d, _ = read_header(self.final)
-            if not self._same_sweep(digest):
+            if digest != self.digest:
                 raise SweepMismatchError(
                     f"{self.final} holds a different sweep (definition sha256 {digest[:12]}..., "
                     f"this one {self.digest[:12]}...); use another --out")
