@@ -5,7 +5,7 @@ Reduced units m = sigma = 1 unless given; see :mod:`granmc.theory.state`.
 
 Layers (each imports only the ones before it):
 
-* base: :mod:`granmc.errors`, :mod:`granmc.results`, :mod:`granmc._numba`,
+* base: :mod:`granmc._version`, :mod:`granmc.errors`, :mod:`granmc.results`, :mod:`granmc._numba`,
   :mod:`granmc.names`, the input specification :mod:`granmc.spec` and the typed
   problems :mod:`granmc.problem`;
 * :mod:`granmc.theory`: :class:`FlowState` -> g0 -> collision rule -> f2 ->
@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 # the kernels; a name is imported from its module the first time it is used,
 # then cached in this module's namespace.  (issue 18: the CLI's start-up.)
 _LAZY = {
+    "__version__": "._version",
     **dict.fromkeys(("ConvergenceError", "ConvergenceWarning", "GranmcWarning",
                      "IgnoredInputWarning", "InputError", "NegativeWeightWarning",
                      "ValidityWarning", "WarningRecord"), ".errors"),
@@ -53,6 +54,7 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
+    from ._version import __version__
     from .errors import (ConvergenceError, ConvergenceWarning, GranmcWarning, IgnoredInputWarning,
                          InputError, NegativeWeightWarning, ValidityWarning, WarningRecord)
     from .results import OUTPUT_NAMES
@@ -87,7 +89,6 @@ def __dir__():
     return sorted(set(globals()) | set(__all__))
 
 
-__version__ = "0.2.0.dev0"
 __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
            "TransportCoefficients", "estimate", "Estimate", "SAMPLERS", "reference",
            "QuadratureResult", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure", "MCClosure",

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1] / "granmc"
 
 #: lowest first; a module is in the layer of its longest matching prefix
 LAYERS = (
-    ("base", ("granmc.errors", "granmc.results", "granmc._numba", "granmc.names", "granmc.spec",
+    ("base", ("granmc._version", "granmc.errors", "granmc.results", "granmc._numba", "granmc.names", "granmc.spec",
               "granmc.problem", "granmc.paths", "granmc.hooks")),
     ("theory", ("granmc.theory",)),
     ("integrals", ("granmc.integrals",)),

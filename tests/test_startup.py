@@ -123,8 +123,6 @@ def test_every_public_name_resolves():
     import granmc
     for name in granmc.__all__:
         obj = getattr(granmc, name)
-        if name == "__version__":
-            continue
         mod = importlib.import_module(granmc._LAZY[name], "granmc")
         assert obj is getattr(mod, name)
     assert set(granmc.__all__) <= set(dir(granmc))

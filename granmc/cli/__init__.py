@@ -22,6 +22,7 @@ import argparse
 import os
 import sys
 
+from .._version import __version__
 from ..errors import ConvergenceError, InputError
 from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_IO, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
                      EXIT_USAGE, Parser, UsageError, emit_json)
@@ -29,13 +30,12 @@ from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_IO, EXIT_NOT_CONVERGED, EX
 __all__ = ["main", "console_main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
            "EXIT_STRICT", "EXIT_BUG", "EXIT_IO", "EXIT_INTERRUPTED"]
 
-VERSION = "0.2.0.dev0"     # granmc.__version__ (checked by tests/test_spec.py)
 
 
 def build_parser() -> argparse.ArgumentParser:
     from . import coefficients, estimate, listing, plot, run, shear, sweep
     p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
-    p.add_argument("--version", action="version", version=f"granmc {VERSION}")
+    p.add_argument("--version", action="version", version=f"granmc {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     estimate.register(sub)
     shear.register(sub)
