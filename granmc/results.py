@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["OUTPUT_NAMES", "NOUT", "P_INDEX", "flatten", "unflatten", "sym_to_tensor", "jsonable", "Result"]
+__all__ = ["OUTPUT_NAMES", "NOUT", "P_INDEX", "flatten", "sym_to_tensor", "jsonable", "Result"]
 
 from .names import OUTPUT_NAMES  # noqa: E402  (the words live in granmc.names)
 NOUT = len(OUTPUT_NAMES)
@@ -26,12 +26,6 @@ def sym_to_tensor(v6) -> np.ndarray:
     """(xx, yy, zz, xy, xz, yz) -> symmetric 3x3."""
     xx, yy, zz, xy, xz, yz = v6
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
-
-
-def unflatten(v) -> tuple[np.ndarray, np.ndarray, float]:
-    """Length-10 vector -> (P 3x3 symmetric, q 3, gamma)."""
-    v = np.asarray(v, dtype=float)
-    return sym_to_tensor(v[:6]), v[6:9].copy(), float(v[9])
 
 
 # --------------------------------------------------------------------------

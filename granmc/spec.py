@@ -358,9 +358,6 @@ class Spec:
     def table(self, name) -> list:
         return [i for i in self.inputs if i.table == name]
 
-    def sweepable(self) -> list:
-        return [i for i in self.inputs if i.sweep]
-
     # ------------------------------------------------------------ resolving
     def resolve(self, raw: dict, fail, *, text: bool = False) -> dict:
         """Validate a nested scene dict (``{key: v, table: {key: v}}``, without

@@ -1,4 +1,5 @@
 import contextlib
+import math
 import os
 
 import pytest
@@ -32,6 +33,20 @@ def state(name):
 def flat_closed(cf):
     """Any result with P, q, gamma -> the 10 outputs in OUTPUT_NAMES order."""
     return flatten(cf.P, cf.q, cf.gamma)
+
+
+def linear_weight(xi1, xi2, k, model):
+    """W of eq (38) for arrays of reduced velocities ``xi1``, ``xi2`` and contact
+    directions ``k`` (shape (..., 3)) of a :class:`granmc.theory.f2.PairModel`:
+    plain numpy, a third coding of the weight beside the numba kernel
+    (``weight_38_kernel``) and the quadrature's (tests/test_f2.py, test_estimator.py)."""
+    import numpy as np
+    xi1, xi2, k = (np.asarray(a, dtype=float) for a in (xi1, xi2, k))
+    Lk = np.einsum("ab,...b->...a", model.Lam, k)
+    x12 = xi1 - xi2
+    xb = 0.5 * (xi1 + xi2)
+    return (1.0 - model.alpha / math.sqrt(math.pi) * np.sum(k * Lk, -1) - 0.5 * np.sum(x12 * Lk, -1)
+            - 0.5 * np.sum(x12 * xb, -1) * (k @ model.tau))
 
 
 @pytest.fixture(params=sorted(CASES))

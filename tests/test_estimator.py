@@ -8,11 +8,11 @@ import pytest
 import granmc as g
 from granmc.integrals import samplers
 from granmc.integrals.estimator import SAMPLERS, estimate
-from granmc.theory.f2 import linear_weight, pair_model
+from granmc.theory.f2 import pair_model
 
 from granmc.results import flatten
 
-from conftest import flat_closed, state
+from conftest import flat_closed, linear_weight, state
 from granmc.integrals import estimator
 from granmc.integrals import rng
 import json

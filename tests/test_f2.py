@@ -8,7 +8,7 @@ every component (the quadrature error estimate is ~1e-13, far below any SE).
 The weight W of (38) is coded twice on purpose: in the MC/RQMC kernels
 (granmc.theory.f2.weight_38_kernel, reduced velocities, numba) and in the
 quadrature (granmc.integrals.quadrature._weight_38, physical velocities,
-numpy).  They must agree pointwise; a third coding (f2.linear_weight) too
+numpy).  They must agree pointwise; a third coding (conftest.linear_weight) too
 (the last tests of this file)."""
 import math
 import warnings
@@ -22,10 +22,9 @@ from granmc.errors import IgnoredInputWarning, NegativeWeightWarning
 from granmc.integrals.estimator import estimate
 from granmc.integrals.quadrature import reference
 
-from conftest import flat_closed
+from conftest import flat_closed, linear_weight
 from granmc.integrals.quadrature import _weight_38
 from granmc.theory.f2 import weight_38_kernel
-from granmc.theory.f2 import linear_weight
 from granmc.theory.f2 import pair_model
 
 K = 4.0

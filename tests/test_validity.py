@@ -154,7 +154,7 @@ def test_worst_point_of_a_symmetric_profile_is_the_first():
 
 def test_shear_result_profile_check():
     res = g.solve_couette(g.make_closure("closed", 0.9), L=20, U=1, Q=0.002, N=1)
-    recs = V.check_shear_result(res, e=0.9, closure="closed")
+    recs = V.check_profile(res.z, res.u, res.T, res.nu, e=0.9, closure="closed")
     d = [r for r in recs if r.code == "dense"][0]
     i = int(np.argmax(res.nu))
     assert d.value == res.nu[i] and d.where["z"] == res.z[i]

@@ -31,7 +31,7 @@ from . import runners as _runners
 from .grid import Sweep
 from .store import open_store
 
-__all__ = ["run_sweep", "SweepReport", "columns", "column_types", "compute_row"]
+__all__ = ["run_sweep", "SweepReport", "columns", "compute_row"]
 
 
 def input_column(name: str, reserved) -> str:
@@ -53,10 +53,6 @@ def columns(sweep: Sweep, runner=None) -> list[tuple[str, type]]:
     swept = [(input_column(n, res), type(v[0]) if v and isinstance(v[0], (int, float, str)) else str)
              for n, v in sweep.axes]
     return [("point", int), *swept, *outs, *_runners.META_COLUMNS]
-
-
-def column_types(sweep: Sweep, runner=None) -> dict:
-    return dict(columns(sweep, runner))
 
 
 def compute_row(runner, sweep: Sweep, point) -> dict:

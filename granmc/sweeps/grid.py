@@ -287,9 +287,3 @@ class Sweep:
         """All points, in grid order."""
         for i, swept in product(self.axes):
             yield self.point(i, swept)
-
-    @classmethod
-    def from_definition(cls, d: dict) -> "Sweep":
-        if d.get("format") != FORMAT:
-            raise InputError(f"sweep format {d.get('format')!r} is not {FORMAT}")
-        return cls(d["kind"], d["base"], [(n, v) for n, v in d["axes"]], d["seed"])

@@ -59,7 +59,6 @@ class Param:
     default: object = None
     choices: tuple | None = None
     help: str = ""
-    required: bool = False
     scalar: bool = True          # False: a whole vector/matrix, fixed only (its entries sweep)
 
 
@@ -229,7 +228,7 @@ class ProblemRunner(Runner):
             choices = inp.allowed() if inp.type == "str" else (
                 ("true", "false") if inp.type == "bool" else None)
             out[inp.dest] = Param(inp.dest, inp.flag, _PY_TYPE[inp.type], None, choices, inp.help,
-                                  False, inp.type not in ("vector3", "matrix3", "names"))
+                                  inp.type not in ("vector3", "matrix3", "names"))
             if inp.dest in COMPONENT_BASES:
                 for name in component_names(inp.dest):
                     out[name] = Param(name, "--" + name.replace("_", "-", 1), float, None,

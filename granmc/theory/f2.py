@@ -46,7 +46,7 @@ from ..errors import InputError
 from .._numba import jit
 from .state import FlowState
 
-# weight_38_kernel: the jitted W the integrals layer calls; linear_weight: a test helper
+# weight_38_kernel: the jitted W the integrals layer calls
 __all__ = ["PairModel", "pair_model", "F2_KINDS", "weight_38_kernel"]
 
 from ..names import F2_KINDS  # noqa: E402  (the words live in granmc.names)
@@ -196,14 +196,3 @@ def weight_38_kernel(x1, x2, k, Lam, tau, alpha, use_L, use_T):
             kt += k[a] * tau[a]
         w -= 0.5 * xx * kt
     return w
-
-
-def linear_weight(xi1, xi2, k, model: PairModel) -> np.ndarray:
-    """W of eq (38) for arrays of reduced velocities ``xi1``, ``xi2`` and contact
-    directions ``k`` (shape (..., 3)); plain numpy, for tests and quadrature."""
-    xi1, xi2, k = (np.asarray(a, dtype=float) for a in (xi1, xi2, k))
-    Lk = np.einsum("ab,...b->...a", model.Lam, k)
-    x12 = xi1 - xi2
-    xb = 0.5 * (xi1 + xi2)
-    return (1.0 - model.alpha / SQRT_PI * np.sum(k * Lk, -1) - 0.5 * np.sum(x12 * Lk, -1)
-            - 0.5 * np.sum(x12 * xb, -1) * (k @ model.tau))

@@ -73,7 +73,7 @@ import numpy as np
 from ..errors import WarningRecord
 from .g0 import get_g0
 
-__all__ = ["check_state", "check_fields", "check_profile", "check_shear_result",
+__all__ = ["check_state", "check_fields", "check_profile",
            "DENSE_NU", "DILUTE_RATIO", "STRONG_SHEAR", "STRONG_GENERAL", "STRONG_SHEAR_Q",
            "STRONG_GRAD_T", "RAREFIED_KN", "COLLISIONAL", "VALIDITY_CODES", "mean_free_path",
            "knudsen_number"]
@@ -254,8 +254,3 @@ def check_profile(z, u, T, nu, *, e: float, closure: str = "closed", g0=None, nu
                         "and the continuum balance laws do not describe the flow",
             value=kn, limit=RAREFIED_KN, where=w))
     return out
-
-
-def check_shear_result(res, *, e: float, closure: str, g0=None, nu_max=None) -> list[WarningRecord]:
-    """:func:`check_profile` on a :class:`granmc.flow.shear.ShearResult`."""
-    return check_profile(res.z, res.u, res.T, res.nu, e=e, closure=closure, g0=g0, nu_max=nu_max)

@@ -70,7 +70,6 @@ WALL_MASS = 1.0e12
 START_SPACING = 1.01
 #: clearance between the start lattice and the wall-sphere tops
 START_CLEARANCE = 0.01
-LATTICES = ("square", "hexagonal")
 
 
 def hole_radius(spacing: float, lattice: str) -> float:

@@ -76,6 +76,7 @@ class DemCouetteProblem(Problem):
     def run(self, *, seed: int | None = None, progress=None):
         import warnings as _warnings
         from .._lammps import DemUnavailable
+        from .predict import predict_cell
         from .run import run_dem_couette
         from ...errors import GranmcWarning, InputError
         from ...results import Run
@@ -87,13 +88,7 @@ class DemCouetteProblem(Problem):
             except DemUnavailable as exc:     # one line with the install command, exit 2
                 raise InputError(str(exc)) from None
         d = res.to_dict()
-        predictions = {}
-        try:
-            from .predict import predict_cell
-            predictions = predict_cell(case, res)
-            d["predictions"] = predictions
-        except ImportError:
-            pass
+        d["predictions"] = predictions = predict_cell(case, res)
         method = {"engine": "LAMMPS (granular, walls of fixed spheres moved at +-U, mass 1e12)",
                   "contact": f"linear spring-dashpot, e {case.e:g}, e_wall {case.e_wall:g}",
                   "walls": f"{case.wall_lattice} lattice, spacing {case.wall_spacing:g}, diameter "
