@@ -1,4 +1,4 @@
-"""The measured trade behind ``sampler="auto"`` (issue 9, section 2).
+"""The measured trade behind ``sampler="auto"`` (the scenes' automatic method choice).
 
 Prints two tables:
 

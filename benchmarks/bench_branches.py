@@ -1,10 +1,10 @@
-"""Cost of the branch search and stability test (issue 16) against the single solve.
+"""Cost of the steady-state search and stability test against the single solve.
 
 Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_branches.py
 
 For each case: the median time (of REPS) of ``branches="none"`` (the single
-solve, as before issue 16), of ``"auto"`` (the default) and of ``"all"``, and
-the ratios, all measured in this one run.  The issue's budget: auto/none <= 3
+solve, without the search), of ``"auto"`` (the default) and of ``"all"``, and
+the ratios, all measured in this one run.  The budget: auto/none <= 3
 for the boundary-value problem.  Prints the number of branches found too.
 """
 import sys
@@ -17,7 +17,7 @@ REPS = int(sys.argv[1]) if len(sys.argv) > 1 else 5
 GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
 
 CASES = [
-    ("lun e=0.95 uniform (issue 16)", lambda **k: solve_couette(make_closure("lun", 0.95), L=10, U=2,
+    ("lun e=0.95 uniform (two roots)", lambda **k: solve_couette(make_closure("lun", 0.95), L=10, U=2,
                                                                   Q=0, N=2, **k)),
     ("lun e=0.9 flat Q=0.002", lambda **k: solve_couette(make_closure("lun", 0.9), L=20, U=1,
                                                           Q=0.002, N=1, **k)),

@@ -1,4 +1,4 @@
-"""Throughput and time-to-accuracy of the Monte Carlo estimator (issue 2).
+"""Throughput and time-to-accuracy of the Monte Carlo estimator.
 
 Prints two tables:
 

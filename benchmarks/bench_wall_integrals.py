@@ -1,4 +1,4 @@
-"""Cost of the bumpy-wall integrals and of BumpyWall.response (issue 17, section 1).
+"""Cost of the bumpy-wall integrals and of BumpyWall.response (the bumpy-wall model).
 
 Prints three tables (medians of ``--repeats`` runs, all in one run so the
 ratios are comparable):

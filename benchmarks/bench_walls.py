@@ -1,4 +1,4 @@
-"""Wall-model Couette benchmark (issue 17): Johnson-Jackson and bumpy walls against specified walls.
+"""Wall-model Couette benchmark: Johnson-Jackson and bumpy walls against specified walls.
 
 Run:  python benchmarks/bench_walls.py [reps]
 For each closure and load control, the median time (over ``reps`` repeats,
@@ -6,21 +6,21 @@ interleaved so that machine load hits all columns alike) of
 
 * ``jj``:        solve_couette_walls with JohnsonJacksonWall(0.5, 0.9) at both walls;
 * ``spec``:      the same flow with specified walls and Q = 0, the single solve
-                 (issue 17's comparison): solve_couette(..., branches="none") with
+                 (the reference of the speed targets): solve_couette(..., branches="none") with
                  pressure control (a uniform solution: one Newton step from an
                  exact uniform start), the wall solver with SpecifiedWall(0) with
                  volume control;
 * ``auto``:      what ``granmc shear`` runs by default with specified walls:
                  solve_couette with its default branches="auto" (the steady-state
-                 search and the stability test of issue 16).  Pressure control
+                 search and the stability test).  Pressure control
                  only: ``granmc shear`` has no volume control with specified walls;
 * ``spec Q=jj``: specified walls with the flux the JJ walls let through (a
                  non-uniform profile of the same kind), single solve;
 * ``bumpy``:     BumpyWall(sigma_w = 1, s = 1, square, e_w = 0.86) at both walls,
                  its table built beforehand (the build time is printed once);
 
-and the ratios jj/spec (issue 17's target: <= 3), jj/auto, jj/(Q=jj) and
-bumpy/spec (issue 17's target: <= 10).
+and the ratios jj/spec (the JJ speed target: <= 3), jj/auto, jj/(Q=jj) and
+bumpy/spec (the bumpy speed target: <= 10).
 Also: the JJ solve's path and Newton iterations (of the final solve).
 """
 import statistics

@@ -1,4 +1,4 @@
-"""First-run compilation of granmc's kernels (issue 18).
+"""First-run compilation of granmc's kernels.
 
 Each configuration runs in a fresh process with an empty ``NUMBA_CACHE_DIR``,
 so every kernel it touches is compiled.  Prints, per case and inlining mode:

@@ -1,4 +1,4 @@
-"""Cost of a dem-couette point against the homogeneous-shear engine (issue 17, speed).
+"""Cost of a dem-couette point against the homogeneous-shear engine.
 
 One run of each, same machine, same session, alternating: homogeneous shear
 (``DemShear``, Lees-Edwards box) and the shear cell between bumpy walls

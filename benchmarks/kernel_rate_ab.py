@@ -1,4 +1,4 @@
-"""Kernel throughput A/B across checkouts, interleaved (issue 18: the Python
+"""Kernel throughput A/B across checkouts, interleaved (the Python
 thread driver against numba's prange driver).
 
 For each repeat, each checkout runs in a fresh process (its own persistent

@@ -15,7 +15,7 @@ Outputs
     and its ratio to ``plain``;
   - fitted convergence orders of the standard error in the sample count;
   - throughput against the thread count;
-  - the issue-3 targets (time to 1e-3 on P_xz with the best MC sampler, to
+  - the estimator speed targets (time to 1e-3 on P_xz with the best MC sampler, to
     1e-5 with RQMC).
 
 Usage: python benchmarks/speed_accuracy.py [--quick] [--out out]
@@ -141,7 +141,7 @@ def threads_table(repeats=3):
 
 def targets(repeats=5):
     st = CASES["simple shear"]
-    print(f"\n# issue-3 targets, simple shear (nu=0.3, e=0.8, alpha=1, T=1, G=0.2), median of {repeats}")
+    print(f"\n# estimator speed targets, simple shear (nu=0.3, e=0.8, alpha=1, T=1, G=0.2), median of {repeats}")
     print("| quantity | sampler | samples | seconds | achieved rel SE | target |")
     print("|---|---|---|---|---|---|")
     for s, rtol, tgt in (("tilted", 1e-3, "<= 0.1 s"), ("linear-response", 1e-3, "<= 0.1 s"),

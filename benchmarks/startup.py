@@ -1,4 +1,4 @@
-"""Cold-process start-up times (issue 18): medians of ``--repeats`` fresh
+"""Cold-process start-up times: medians of ``--repeats`` fresh
 processes, all measured in one run on this machine, so the ratios hold even
 when the machine is loaded.
 

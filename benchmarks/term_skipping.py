@@ -1,4 +1,4 @@
-"""What "model only what the case requires" saves (issue 9, section 2).
+"""What "model only what the case requires" saves (term selection of the estimator's planning).
 
 Prints one table: for each case, the wall time of the run that computes only
 the terms/outputs the case needs (the default) against the run that computes

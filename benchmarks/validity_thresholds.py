@@ -1,4 +1,4 @@
-"""The 1% thresholds of the ``strong-gradient`` validity check (issue 9, section 3).
+"""The 1% thresholds of the ``strong-gradient`` validity check.
 
 Deterministic quadrature of the exact f2 (37) and the linear f2 (38)
 (``granmc.integrals.quadrature.reference``), nu = 0.3, e = 0.8, alpha = 1, T = 1:

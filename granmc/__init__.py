@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 # Lazy public names (PEP 562): ``import granmc`` loads none of numba, scipy or
 # the kernels; a name is imported from its module the first time it is used,
-# then cached in this module's namespace.  (issue 18: the CLI's start-up.)
+# then cached in this module's namespace: the command line starts fast.
 _LAZY = {
     "__version__": "._version",
     **dict.fromkeys(("ConvergenceError", "ConvergenceWarning", "GranmcWarning",

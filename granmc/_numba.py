@@ -30,7 +30,7 @@ py-pde's ``backends/numba/utils.py::jit``).
   first tilted estimate 19.5 -> 21.7 s, the first rqmc one 23.9 -> 32.3 s), so it is
   not used for the RNG (no measurable gain) nor for anything called directly
   inside a ``prange`` (numba's parfor array analysis rejects inlined bodies
-  there).  Re-measured for issue 18 with one kernel per sampler and no
+  there).  Re-measured with one kernel per sampler and no
   ``prange`` drivers (docs/performance.md, "Compilation and start-up"):
   inlining now makes the first compile *shorter*, not longer (fewer functions
   through numba's pipeline), as well as every run faster, so it stays.
@@ -166,7 +166,7 @@ def set_threads(n: int | None) -> int:
 # cache lookup fails), nested for the callees a kernel compiles.  One listener,
 # registered at import, times the outermost ones: ``compile_seconds()`` is the
 # process's total, and the estimator reports the part spent inside a call as
-# ``Estimate.compile_seconds`` (issue 18: compilation reported apart).
+# ``Estimate.compile_seconds`` (compilation is reported apart from the run).
 
 COMPILE_NOTICE = _hooks.COMPILE_NOTICE
 

@@ -40,7 +40,7 @@ PROP_E = "tests/test_estimator_properties.py"
 
 # id, file, original, mutated, tests, what it models, line (only when needed)
 QMC = "granmc/integrals/qmc.py"
-SOBOL = "granmc/integrals/sobol.py"       # split from qmc.py (issue 15)
+SOBOL = "granmc/integrals/sobol.py"       # split from qmc.py
 SPECIAL = "granmc/integrals/special.py"
 TQMC = "tests/test_qmc.py"
 MUTANTS = [
@@ -115,7 +115,7 @@ MUTANTS = [
      ["tests/test_rng.py"], "ziggurat: sign bit biased (3/4 positive)", None),
     ("M25", "granmc/integrals/samplers.py", "s1 = math.sqrt(1.0 - 0.5 * kt)", "s1 = math.sqrt(1.0 + 0.5 * kt)",
      ["tests/test_f2.py"], "exact f2 (37): T at particle 1 on the wrong side", None),
-    # stop 7 (issue 9 speed work): the rqmc tables, chi5 table, sin/cos, tally, map, validity
+    # stop 7 (the command-line speed work): the rqmc tables, chi5 table, sin/cos, tally, map, validity
     ("M26", SOBOL, "spawn_key=(r, 0))))", "spawn_key=(r,))))", [TQMC],
      "rqmc: scrambling drawn from the wrong child seed sequence", None),
     ("M27", SOBOL, "m[:, :, np.arange(BITS), np.arange(BITS)] = 1.0",

@@ -1,5 +1,5 @@
-"""Bifurcation picture of uniform plane shear with the full Lun et al. (1984) closure
-(issue 16): S/N and nu of every uniform steady state against the shear rate u' = 2U/L
+"""Bifurcation picture of uniform plane shear with the full Lun et al. (1984) closure:
+S/N and nu of every uniform steady state against the shear rate u' = 2U/L
 at fixed normal stress N, stable branches solid, unstable dashed.
 
 Run:  python scripts/plot_bifurcation.py [out.png]     (default docs/bifurcation.png)

@@ -76,7 +76,7 @@ def _warm_numba():
     models, every linear-response term), rqmc (both point paths), the RNG, the collision rule and,
     where present, the bumpy-wall integrals and table kernels.  Without it the
     compilation/cache load (~95 s uncached, several s cached) is charged to
-    whichever test first touches a kernel (issue 15, item 5)."""
+    whichever test first touches a kernel."""
     import warnings
 
     import numpy as np

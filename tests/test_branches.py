@@ -1,4 +1,4 @@
-"""Every steady state of a Couette problem (issue 16): the uniform root scan, the
+"""Every steady state of a Couette problem: the uniform root scan, the
 deflated-Newton search, the branch list and selection in solve_couette(_gravity)."""
 import math
 
@@ -12,7 +12,8 @@ from granmc.flow.closures import ClosedFormClosure, make_closure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.theory.validity import RAREFIED_KN, mean_free_path
 
-# issue 16's table: e, u' = 2U/L, N, (nu, S/N) dilute, (nu, S/N) dense, as printed
+# the stated table of uniform roots (docs/shear.md, docs/errata.md): e, u' = 2U/L, N,
+# (nu, S/N) dilute, (nu, S/N) dense, as printed
 TABLE = [(0.95, 0.4, 2.0, (0.0225, 0.2346), (0.4268, 0.2055)),
          (0.99, 0.4, 40.0, (0.0053, 0.1101), (0.5914, 0.0962)),
          (0.9, 0.1, 1.0, (0.0014, 0.3439), (0.7276, 0.3024))]   # truncated, not rounded: docs/errata.md
@@ -38,7 +39,7 @@ def _independent_root(cl, up, N, nu0):
 
 
 @pytest.mark.parametrize("e, up, N, dil, den", TABLE)
-def test_issue_table_both_branches(e, up, N, dil, den):
+def test_uniform_root_table_both_branches(e, up, N, dil, den):
     cl = make_closure("lun", e)
     # a gap of at least twice the dilute root's mean free path: the root is
     # then inside the continuum theory (Knudsen number <= 1/2) and counts
@@ -51,7 +52,7 @@ def test_issue_table_both_branches(e, up, N, dil, den):
         assert b.S_over_N == pytest.approx(sn, abs=1e-8)
         assert b.nu_min == pytest.approx(nu, rel=1e-8) and b.nu_max == pytest.approx(nu, rel=1e-8)
         assert b.T_min == pytest.approx(T, rel=1e-8)
-        # the issue's four digits (its last row is truncated, not rounded: 0.727657, 0.302488)
+        # the table's four digits (its last row is truncated, not rounded: 0.727657, 0.302488)
         assert abs(nu - nu_p) < 1e-4 and abs(sn - sn_p) < 1e-4
         assert isinstance(b.stable, bool)
     assert not dilute.stable and dilute.leading_eigenvalue.real > 0
@@ -105,7 +106,7 @@ def test_uniform_roots_slopes_and_scaling_closure():
 
 
 def test_branches_none_is_the_single_solve():
-    """branches='none' is the code path before issue 16; the default returns the same
+    """branches='none' is the single solve, without the search; the default returns the same
     numbers (the single solve's solution is stable here) plus the branch list."""
     cl = make_closure("lun", 0.95)
     a = solve_couette(cl, L=10, U=2, Q=0, N=2, points=101, branches="none")
@@ -207,7 +208,7 @@ def test_deflation_repels_newton_from_a_known_root():
 
 def test_several_stable_returns_the_single_solves_state():
     """Volume control: both uniform roots of the table's first row are stable; the one
-    returned is the single solve's (the dense root), as before issue 16."""
+    returned is the single solve's (the dense root), as with branches='none'."""
     cl = make_closure("lun", 0.95)
     r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=51, stability="volume")
     assert [b.stable for b in r.branches] == [True, True]

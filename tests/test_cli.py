@@ -140,7 +140,7 @@ def test_exact_f2_time_budget_and_threads_from_the_cli(capsys):
     assert d["P"][2][2] < d["closed_form"]["P"][2][2]
 
 
-# ---------------------------------------------------------------- issue 7: flags, warnings, exits
+# ---------------------------------------------------------------- flags, warnings, exits
 def test_every_flag_arrives_in_inputs(capsys):
     d = _json_main(capsys, "--nu", "0.35", "--e", "0.7", "--alpha", "1.5", "--T", "2",
                    "--grad-u", "0.02,-0.05,0.3;0.01,0.04,0;-0.1,0.02,-0.03",

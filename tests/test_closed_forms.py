@@ -79,7 +79,7 @@ def test_nu_inverse_keeps_converged_points():
         assert nu_from_nu2g0(nu * nu * g0(nu)) == pytest.approx(nu, rel=1e-14)
 
 
-# ------------------------------------------------------------ bulk viscosity (issue 7, section 5)
+# ------------------------------------------------------------ bulk viscosity
 @pytest.mark.slow
 def test_bulk_and_volume_viscosity_from_the_integrals():
     """tr(P)/3 = p - zeta tr D with zeta = kappa (2+alpha)/3, the usual bulk

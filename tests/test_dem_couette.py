@@ -236,7 +236,7 @@ def test_replicas_combine():
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
 def test_predictions_beside_the_cell(small):
-    # issue 17 section 4: every wall model's prediction of the same cell, each
+    # every wall model's prediction of the same cell, each
     # quantity as {predicted, dem, dem_stderr, rel_dev, z}; the predicted side is
     # the DEM's own observable (pooled over the central bins / the wall layer)
     from granmc.dem.cell.predict import pooled, predict_cell

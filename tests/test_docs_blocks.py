@@ -1,5 +1,5 @@
 """Every ```python block of every docs page (docs/**/*.md) and of README.md
-runs as written (issues 18, 19).
+runs as written.
 
 A block is run in a fresh namespace, in a temporary working directory, with
 the sweep-runner registry restored afterwards.  A block that is genuinely slow

@@ -1,4 +1,4 @@
-"""The documentation site (issue 19): it builds with warnings as errors, every
+"""The documentation site: it builds with warnings as errors, every
 public name has an API entry, the generated reference pages are current, the
 gallery scripts run and draw, and the README stays short and runnable."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Chunked (interruptible) runs change no number (issue 18).
+"""Chunked (interruptible) runs change no number.
 
 ``tests/data/estimate_reference.json`` holds what every sampler returned for
 fixed seeds *before* long runs were cut into kernel calls that return to Python

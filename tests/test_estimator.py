@@ -459,7 +459,7 @@ def test_z_scores_are_mc_minus_closed_over_se(sampler):
     (dict(n=5000, max_samples=10**6, elapsed=0.99, budget=1.0), None),
     (dict(n=5000, max_samples=10**6, elapsed=1.0, budget=1.0), "time_budget"),
     (dict(n=10**6, max_samples=10**6, elapsed=0.5, budget=1.0), "max_samples"),   # a capped time-budget run says so
-    # merged from tests/test_honest_numbers.py (issue 7, section 1): the boundary at rtol,
+    # the stop rule's honest numbers: the boundary at rtol,
     # slack above it (a rule that stopped at 2 rtol fails), the cap and the budget
     *[(dict(n=10_000, max_samples=10**9, rel=f * 1e-3, rtol=1e-3), "rtol") for f in (0.5, 1.0)],
     *[(dict(n=10_000, max_samples=10**9, rel=f * 1e-3, rtol=1e-3), None)

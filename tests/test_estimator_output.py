@@ -1,4 +1,4 @@
-"""The estimator's caps and its printed output (issue 18): max_samples is
+"""The estimator's caps and its printed output: max_samples is
 honoured by rqmc's doubling, unrequested outputs are named, inputs use the
 flags' names."""
 import json

@@ -1,4 +1,4 @@
-"""Issue 8, section 1: every g0 model, checked by an independent evaluation and
+"""Every g0 model, checked by an independent evaluation and
 threaded through FlowState -> f2 scale factors -> every sampler, the closed
 forms, the quadrature, the estimator and its inputs."""
 import math
@@ -20,7 +20,7 @@ IDS = [f"{n}-{m}" for n, m in MODELS]
 
 
 def _mp_g0(name, nu, nu_max=None):
-    """Independent transcriptions (issue 8 table; CS in its printed series form (10))."""
+    """Independent transcriptions (of the published forms; CS in its printed series form (10))."""
     nu = mp.mpf(nu)
     if name == "carnahan-starling":
         return 1 / (1 - nu) + 3 * nu / (2 * (1 - nu) ** 2) + nu**2 / (2 * (1 - nu) ** 3)

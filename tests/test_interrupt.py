@@ -1,4 +1,4 @@
-"""Ctrl-C stops a long estimate within about a second (issue 18).
+"""Ctrl-C stops a long estimate within about a second.
 
 Real processes: a subprocess runs an estimate far too large to finish
 (10^9-10^10 samples), gets SIGINT a few seconds into the sampling, and must
@@ -121,7 +121,7 @@ def test_library_estimate_stops_on_sigint(kw, exit_seconds):
 
 @pytest.mark.slow
 def test_cli_estimate_stops_on_sigint(exit_seconds):
-    # the issue's command (``granmc estimate ... --samples 1e9``), 7 s in
+    # the reported command (``granmc estimate ... --samples 1e9``, 123 s after Ctrl-C once), 7 s in
     cmd = [sys.executable, "-m", "granmc", "estimate", "--nu", "0.3", "--e", "0.8", "--shear", "0.2",
            "--samples", "1e9"]
     rc, _, dt = _interrupt(cmd, wait_for_line=False, after=7.0)

@@ -1,4 +1,4 @@
-"""The package's layers: nothing imports upward (issue 7 section 4).
+"""The package's layers: nothing imports upward.
 
 Every module under ``granmc/`` is parsed with :mod:`ast`; every import in it
 (top level, inside functions, under ``if TYPE_CHECKING``) is resolved to a

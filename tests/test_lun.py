@@ -86,7 +86,7 @@ def test_dilute_limit_chapman_enskog():
 
 def test_streaming_matters_dilute_and_vanishes_dense():
     full, coll = make_closure("lun", 0.9), make_closure("lun-collisional", 0.9)
-    # the number: at nu = 0.1 the full pressure is about 3x the collisional part
+    # the stated number: at nu = 0.1 the full pressure is about 3x the collisional part
     r = full.pressure(0.1, 1.0) / coll.pressure(0.1, 1.0)
     assert 2.5 < r < 3.5
     # dense limit (nu g0 -> inf): the collisional part dominates

@@ -1,4 +1,4 @@
-"""Model only what a case requires (issue 9, section 2): term selection is exact,
+"""Model only what a case requires: term selection is exact,
 unrequested outputs are neither computed nor part of the stop rule, and the
 auto method choice."""
 import numpy as np

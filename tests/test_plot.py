@@ -95,7 +95,7 @@ def test_plot_parquet(tmp_path):
     assert mpl_image.imread(str(fig)).shape[0] > 100
 
 
-# ---------------------------------------------------------------- issue 18: readable figures
+# ---------------------------------------------------------------- readable figures
 def _keep_figure(monkeypatch):
     import matplotlib
     matplotlib.use("Agg")

@@ -1,4 +1,4 @@
-"""Scenes (issue 9, sections 1, 4, 5): loading, validation, --dry-run round trip,
+"""Scenes: loading, validation, --dry-run round trip,
 the scene/command equivalence, and every example scene in scenes/."""
 import json
 import pathlib

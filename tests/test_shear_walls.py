@@ -1,4 +1,4 @@
-"""The Couette solver between wall models (granmc.flow.couette_walls, issue 17):
+"""The Couette solver between wall models (granmc.flow.couette_walls):
 the Jacobian, an independent ODE solution (scipy solve_bvp), second-order
 refinement, volume control, limits, symmetry, and specified walls bit for bit."""
 import json

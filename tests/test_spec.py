@@ -60,7 +60,7 @@ def test_names_match_their_implementations():
 
 
 def test_defaults_written_once():
-    """The drifted defaults of issue 15 have one source each."""
+    """Defaults that had drifted apart between the commands, scenes and library have one source each."""
     import inspect
     from granmc.dem import DemShear
     from granmc.dem.shear.problem import DEM_SHEAR_SPEC

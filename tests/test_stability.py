@@ -87,7 +87,7 @@ def test_planted_unstable_state_is_called_unstable():
     the eigenvalue test calls it unstable (pressure control), the dense one stable."""
     cl = make_closure("lun", 0.95)
     prob = CouetteProblem(cl, gap=10.0, n=21, z0=-5.0, dU=4.0, Qb=0.0, Qt=0.0, N=2.0)
-    nu0, T0 = 0.02248, 42.6                       # near the dilute root (issue 16)
+    nu0, T0 = 0.02248, 42.6                       # near the dilute root of the table's first row
     x0 = np.concatenate([np.full(21, math.log(T0)),
                          np.full(21, math.log(nu0 / (1 - nu0))), [0.47]])
     x, it, res = newton(prob, x0)

@@ -1,4 +1,4 @@
-"""Start-up, compilation reporting, progress and the default sampler (issue 18).
+"""Start-up, compilation reporting, progress and the default sampler.
 
 * ``import granmc`` loads no numba, scipy, matplotlib or tqdm (a lazy package,
   PEP 562), yet every name of ``granmc.__all__`` is there and is the object of
@@ -55,8 +55,8 @@ def test_estimate_path_skips_heavy_scipy():
 
 
 # Every kernel family a cold process runs from the command line or the library,
-# one call each; each prints its numbers as JSON (issue 18: the cached load
-# skips numba's target-context refresh, granmc._numba._fast_cache_load).
+# one call each; each prints its numbers as JSON (the cached load skips
+# numba's target-context refresh, granmc._numba._fast_cache_load).
 _FAMILIES = ("import granmc as g, json\n"
              "st = g.FlowState(nu=0.3, e=0.8, alpha=0.9, grad_u=[[0, 0, 0.2], [0] * 3, [0] * 3],"
              " grad_T=[0, 0, 0.1])\n"

@@ -1,4 +1,4 @@
-"""FlowState: value equality and a consistent hash (issue 7, section 4)."""
+"""FlowState: value equality and a consistent hash."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""The validity report (issue 9, section 3): each code on a case that trips it
+"""The validity report: each code on a case that trips it
 and on one that does not; the worst point of a profile; the thresholds
 against an independent quadrature measurement of (37) vs (38)."""
 import json

@@ -1,4 +1,4 @@
-"""Wall models (granmc.flow.walls, issue 17): the interface, the Johnson &
+"""Wall models (granmc.flow.walls): the interface, the Johnson &
 Jackson (1987) forms against an independent derivation and against MFIX's and
 OpenFOAM's text, derivatives, the adiabatic identity, bad input."""
 import math

@@ -1,4 +1,4 @@
-"""The fast paths of the wall solver (issue 17's speed target) change no result.
+"""The fast paths of the wall solver (its speed target) change no result.
 
 * JohnsonJacksonWall.response's float path is bit for bit its array path;
 * the exact discrete start of the scaling path (WallScalingCouetteProblem.

@@ -1,5 +1,5 @@
 """Is the soft-sphere DEM a hard-sphere reference?  Rerun a case stiffer and
-larger and compare (issue 11, section 2)."""
+larger and compare (measured in docs/dem.md)."""
 from __future__ import annotations
 
 import dataclasses

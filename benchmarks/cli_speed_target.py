@@ -1,4 +1,4 @@
-"""The issue-9 speed target: relative SE 1e-3 on P_xz, simple shear (nu = 0.3,
+"""The command-line speed target: relative SE 1e-3 on P_xz, simple shear (nu = 0.3,
 e = 0.8, alpha = 1, T = 1, G = 0.2), in <= 0.1 s of wall time after warm-up, on
 the default path of ``granmc estimate --rtol 1e-3``.
 
@@ -13,7 +13,7 @@ per seed (the seed decides where the rtol rule stops: rqmc doubles its points),
 achieved relative SE of P_xz and the largest over the non-zero components (the
 rule stops on the latter).
 
-Usage: python benchmarks/issue9_target.py [--seeds 31] [--first-seed 0]
+Usage: python benchmarks/cli_speed_target.py [--seeds 31] [--first-seed 0]
 """
 from __future__ import annotations
 
