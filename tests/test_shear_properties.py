@@ -127,9 +127,19 @@ def test_solve_couette_gravity_domain(e, alpha, L, U, Qb, Qt, N, G, rho_frac, de
     assert work == pytest.approx(out, rel=1e-7, abs=1e-9 * (abs(Qb) + abs(Qt) + out))
 
 
-# regression: G = 0 with density="mean" raised TypeError (rho_bar=None on the
-# gravity-free branch) until the h2 flow rework
 def test_gravity_solver_at_zero_gravity():
-    r = g.solve_couette_gravity(g.ClosedFormClosure(0.5), L=1.0, U=1.0, N=1.0, G=0.0, Q_bottom=0.0,
+    """G = 0 with density="mean" (rho_bar given; it once raised TypeError on the
+    gravity-free branch) is plane Couette flow between a wall at rest and one at
+    U.  With Q = 0 the profile is uniform, and the J&S closed forms' balance of
+    production and dissipation gives, whatever nu, T = (2 + alpha) u'^2 / (30 (1 - e))
+    and S/N = sqrt(6 (2 + alpha)(1 - e) / (5 pi)) at the shear rate u' = U/L
+    (granmc.dem.shear.predict): an analytic answer the solver does not use."""
+    e, alpha, L, U, N = 0.5, 1.0, 1.0, 1.0, 1.0
+    r = g.solve_couette_gravity(g.ClosedFormClosure(e, alpha), L=L, U=U, N=N, G=0.0, Q_bottom=0.0,
                                 Q_top=0.0, rho_bar=0.5, points=21)
-    assert np.all(r.T > 0)
+    rate = U / L
+    np.testing.assert_allclose(r.T, (2 + alpha) * rate ** 2 / (30 * (1 - e)), rtol=1e-12)
+    assert r.S_over_N == pytest.approx(math.sqrt(6 * (2 + alpha) * (1 - e) / (5 * math.pi)), rel=1e-12)
+    np.testing.assert_allclose(r.u, rate * (r.z - r.z[0]), rtol=0, atol=1e-12)   # u(0) = 0, u(L) = U
+    np.testing.assert_allclose(r.P_zz, N, rtol=1e-12)
+    np.testing.assert_allclose(r.nu, r.nu[0], rtol=1e-12)
