@@ -339,8 +339,27 @@ def test_every_g0_model(g0name):
 
 
 def test_mc_closure_uncertainty_is_propagated():
-    r = solve_couette_walls(_synthetic_mc(), L=10, U=1, bottom=JJ, nu_mean=0.3, points=41)
-    assert r.stderr["S_over_N"] > 0 and r.stderr["T"].shape == r.T.shape
+    """The standard errors of S/N, S and the T profile are the closure's 1 % SEs
+    of a_p, a_mu, a_k, a_g carried through the solution to first order: the
+    quadrature sum of SE_a * d(result)/da, here with the derivatives by central
+    differences at a step 100 times smaller than the SE (the solution is smooth
+    in the coefficients: the two agree to its curvature, 1e-4 here)."""
+    mc = _synthetic_mc()
+    kw = dict(L=10, U=1, bottom=JJ, nu_mean=0.3, points=41)
+    r = solve_couette_walls(mc, **kw)
+    var = {"S_over_N": 0.0, "S": 0.0, "T": np.zeros_like(r.T)}
+    for key, se in mc.stderr.items():
+        h = 0.01 * se
+        side = []
+        for sign in (1, -1):
+            a = dict(mc.a, **{key: mc.a[key] + sign * h})
+            side.append(solve_couette_walls(MCClosure(0.9, 1.0, **a), propagate=False, **kw))
+        for name in var:
+            var[name] = var[name] + (se * (getattr(side[0], name) - getattr(side[1], name)) / (2 * h)) ** 2
+    assert r.stderr["S_over_N"] == pytest.approx(math.sqrt(var["S_over_N"]), rel=1e-3)
+    assert r.stderr["S"] == pytest.approx(math.sqrt(var["S"]), rel=1e-3)
+    np.testing.assert_allclose(r.stderr["T"], np.sqrt(var["T"]), rtol=1e-3)
+    assert r.stderr["S_over_N"] > 1e-4 * r.S_over_N          # not a vanishing difference
 
 
 @pytest.mark.parametrize("kw, name", [
