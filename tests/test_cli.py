@@ -337,33 +337,36 @@ def _numbers(x):
         yield x
 
 
-def _check_cli(rc, out, err, name):
+def _check_cli(rc, out, err, want_rc, what):
+    """An extreme input has one documented outcome: exit 0 with every number
+    finite and the warnings ``what`` among the result's (and on stderr), or
+    exit 2 with one line naming the parameter ``what``."""
+    assert rc == want_rc, (rc, err)
     if rc == 0:
         d = json.loads(out)
         for key in ("P", "P_stderr", "q", "q_stderr", "gamma", "gamma_stderr", "closed_form", "z"):
             vals = list(_numbers(d[key]))
             assert all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals), (key, vals)
+        codes = {w["code"] for w in d["warnings"]}
+        assert set(what) <= codes, (what, codes)
+        assert all(f"granmc: warning [{c}]" in err for c in what), err
     else:
-        assert rc == 2, (rc, err)
         assert out == ""
         lines = err.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("granmc: error:") and name in lines[0], err
+        assert len(lines) == 1 and lines[0].startswith(f"granmc: error: {what} "), err
 
 
-@pytest.mark.parametrize("args, name", [
-    (("--shear", "1e6"), "grad"),
-    (("--shear", "1e300"), "grad_u"),
-    (("--T", "1e-12", "--grad-u", "1,1,1;1,1,1;1,1,1"), "grad_u"),
-    (("--grad-T", "1e300,0,0"), "grad_T"),
-    (("--nu", "0.999999", "--e", "1"), "nu"),
-    (("--T", "1e-12", "--grad-T", "1,0,0", "--f2", "exact"), "grad_T"),
+@pytest.mark.parametrize("args, want_rc, what", [
+    (("--shear", "1e6"), 0, ("negative-weight", "strong-gradient")),        # finite, flagged
+    (("--shear", "1e300"), 2, "grad_u"),                                     # past the 1e100 bound
+    (("--T", "1e-12", "--grad-u", "1,1,1;1,1,1;1,1,1"), 0, ("negative-weight", "strong-gradient")),
+    (("--grad-T", "1e300,0,0"), 2, "grad_T"),
+    (("--nu", "0.999999", "--e", "1"), 0, ("dense",)),
+    (("--T", "1e-12", "--grad-T", "1,0,0", "--f2", "exact"), 2, "grad_T"),   # T < 0 at a centre
+    (("--T", "1e250"), 2, "T,"),                                             # n^2 g0 m sigma^3 T^1.5 overflows
 ])
-def test_cli_extremes(args, name):
-    _check_cli(*_cli(*args), name)
-
-
-def test_cli_huge_temperature():
-    _check_cli(*_cli("--T", "1e250"), "T")
+def test_cli_extremes(args, want_rc, what):
+    _check_cli(*_cli(*args), want_rc, what)
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (Linux)")
