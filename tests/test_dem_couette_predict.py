@@ -2,8 +2,9 @@
 
 The DEM measures T pooled over the central bins and slip and T over the wall
 layer; :func:`pooled` computes the same observables from a continuum profile.
-Checked against integrals done by hand, and wired into the entries of
-:func:`predict_cell` (the comparison once used T(0) and the boundary values).
+Checked against integrals done by hand and, on a solved cell, against
+adaptive quadrature, and wired into the entries of :func:`predict_cell` (the
+comparison once used T(0) and the boundary values).
 """
 from __future__ import annotations
 
@@ -54,6 +55,29 @@ def test_count_weighting():
         pooled(s, [2.0, 3.0])
 
 
+def _pooled_by_quadrature(sol, edges):
+    """The DEM's pooled (u, T) of a solution over bins, by scipy's adaptive
+    quadrature of its piecewise-linear profiles (the solution's nodes as break
+    points): per bin c = int nu, u_b = int nu u / c, T_b = int nu (T + (u - u_b)^2/3) / c;
+    then the count-weighted means over the bins."""
+    from scipy.integrate import quad
+
+    def f(name):
+        return lambda z: float(np.interp(z, sol.z, getattr(sol, name)))
+    nu, u, T = f("nu"), f("u"), f("T")
+    C = U = E = 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        inner = [z for z in sol.z if a < z < b] or None
+
+        def integral(g):
+            return quad(g, a, b, points=inner, limit=200, epsabs=0.0, epsrel=1e-12)[0]
+        c = integral(nu)
+        ub = integral(lambda z: nu(z) * u(z)) / c
+        Tb = integral(lambda z: nu(z) * (T(z) + (u(z) - ub) ** 2 / 3.0)) / c
+        C, U, E = C + c, U + c * ub, E + c * Tb
+    return U / C, E / C
+
+
 @pytest.mark.filterwarnings("ignore::granmc.errors.GranmcWarning")
 def test_entries_compare_the_dems_observables():
     # a cell between bumpy walls at e = 0.8, where the walls heat the flow and T
@@ -77,10 +101,13 @@ def test_entries_compare_the_dems_observables():
                           profiles=prof)
     case = SimpleNamespace(L=10.0, U=1.0, wall_diameter=1.0)
     e = _entry(sol, dem, case, None)
-    _, Tc = pooled(sol, np.arange(-2.5, 2.5 + 0.125, 0.25))
-    uw, Tw = pooled(sol, [-4.293, -3.293])
-    assert e["T_centre"]["predicted"] == Tc
-    assert e["slip"]["predicted"] == uw + 1.0 and e["T_wall"]["predicted"] == Tw
+    # the expected observables by adaptive quadrature of the piecewise-linear profiles
+    # (pooled uses the trapezoidal rule on 64 points a bin: 1e-6 .. 1e-5 from these)
+    _, Tc = _pooled_by_quadrature(sol, np.arange(-2.5, 2.5 + 0.125, 0.25))   # 20 central bins
+    uw, Tw = _pooled_by_quadrature(sol, [-4.293, -3.293])                     # the wall layer
+    assert e["T_centre"]["predicted"] == pytest.approx(Tc, rel=1e-4)
+    assert e["slip"]["predicted"] == pytest.approx(uw + 1.0, rel=1e-4)
+    assert e["T_wall"]["predicted"] == pytest.approx(Tw, rel=1e-4)
     T0 = float(np.interp(0.0, sol.z, sol.T))
     assert e["at_boundary"]["T_at_z0"] == T0
     assert e["at_boundary"]["slip"] == sol.walls["bottom"]["slip"]
@@ -88,6 +115,6 @@ def test_entries_compare_the_dems_observables():
     # u has moved further from the wall's, so its slip is above the boundary's
     assert Tc > 1.1 * T0
     assert 0.0 < e["at_boundary"]["slip"] < e["slip"]["predicted"]
-    assert e["T_centre"]["rel_dev"] == pytest.approx((Tc - 0.0128) / 0.0128, rel=1e-12)
+    assert e["T_centre"]["rel_dev"] == pytest.approx((e["T_centre"]["predicted"] - Tc_dem) / Tc_dem, rel=1e-12)
     assert math.isfinite(e["T_centre"]["z"])
     assert e["profile_rms"] == {"nu": 0.0, "u": 0.0, "T": 0.0}
