@@ -59,6 +59,25 @@ def test_names_match_their_implementations():
                                   "closure": names.CLOSURE_NAMES, "wall": names.WALL_NAMES}[cat])
 
 
+def test_wall_names_match_their_implementations():
+    """Every wall name users choose from builds the wall model of that name, and
+    an unknown one is refused with exactly those names; the lattices are the
+    wall integrals' own."""
+    from granmc import names
+    from granmc.flow.walls import make_wall
+    from granmc.integrals.wall import LATTICES
+    params = {"specified": dict(Q=0.001), "johnson-jackson": dict(specularity=0.5, e_wall=0.9),
+              "bumpy": dict(wall_diameter=1.0, wall_spacing=1.0, e_wall=0.9)}
+    assert set(params) == set(names.WALL_NAMES)
+    for name in names.WALL_NAMES:
+        assert make_wall(name, **params[name]).name == name
+    with pytest.raises(InputError) as exc:
+        make_wall("smooth")
+    listed = str(exc.value).split("one of ", 1)[1].split(";", 1)[0]
+    assert listed.split(", ") == list(names.WALL_NAMES)
+    assert names.WALL_LATTICES == LATTICES
+
+
 def test_defaults_written_once():
     """Defaults that had drifted apart between the commands, scenes and library have one source each."""
     import inspect
