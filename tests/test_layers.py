@@ -60,12 +60,25 @@ def rank(layer: str) -> int:
     return TOP_RANK if layer == TOP else RANK[layer]
 
 
+def _statements(body):
+    """Every statement of ``body``, nested ones included (an import is a statement:
+    walking the statements alone, not every expression node, is what keeps this
+    check in the fast tier)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            yield from _statements(getattr(node, field, None) or ())
+
+
 def imports_of(mod: str, path: Path, known: dict) -> list[tuple[int, str]]:
-    """(line, imported granmc module) for every import statement of ``mod``."""
-    tree = ast.parse(path.read_text(), filename=str(path))
+    """(line, imported granmc module) for every import statement of ``mod``, and
+    every ``import_module``/``__import__`` call with a literal name."""
+    text = path.read_text()
+    tree = ast.parse(text, filename=str(path))
     package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
     out = []
-    for node in ast.walk(tree):
+    calls = "import_module" in text or "__import__" in text
+    for node in (ast.walk(tree) if calls else _statements(tree.body)):
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name == TOP or a.name.startswith(TOP + "."):
@@ -114,7 +127,6 @@ def test_every_module_is_in_a_layer():
     assert not unmapped, f"modules in no layer (add them to LAYERS): {unmapped}"
 
 
-@pytest.mark.slow
 def test_nothing_imports_upward():
     bad = upward_imports()
     assert not bad, "upward imports:\n" + "\n".join(bad)
