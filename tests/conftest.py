@@ -73,8 +73,8 @@ def prop_settings(max_examples: int):
 def _warm_numba():
     """Compile (or load from numba's cache) every kernel family the suite uses,
     once, with tiny runs: the samplers of the estimator (each sampler, both f2
-    models, every linear-response term), rqmc (both point paths), the RNG, the collision rule and,
-    where present, the bumpy-wall integrals and table kernels.  Without it the
+    models, every linear-response term), rqmc (both point paths), the RNG, the collision rule,
+    the bumpy-wall integrals and table kernels.  Without it the
     compilation/cache load (~95 s uncached, several s cached) is charged to
     whichever test first touches a kernel."""
     import warnings
@@ -95,23 +95,13 @@ def _warm_numba():
         from granmc.theory.f2 import pair_model
         qmc.rqmc_integrals(pair_model(state("shear")), m=4, n_scramble=2, seed=0, in_kernel_points=False)
         rng.normal_array(1, 16)
-        rng.uniform_array(1, 16) if hasattr(rng, "uniform_array") else None
-        try:
-            from granmc.theory.collision import collide_kernel
-            c = np.zeros(3)
-            collide_kernel(c, np.ones(3), np.array([0.0, 0.0, 1.0]), 0.9, np.zeros(3), np.zeros(3))
-        except (ImportError, TypeError):      # signature of a kernel that moved: no warm-up, no failure
-            pass
-        try:
-            from granmc.integrals.wall import WallGeometry, wall_mc
-            wall_mc(WallGeometry(1.0, 1.0, "square"), 0.1, 0.9, samples=1 << 12)
-        except (ImportError, TypeError):
-            pass
-        try:
-            from granmc.flow.bumpy import BumpyWall
-            BumpyWall(1.0, 1.0, 0.86).table(np.array([0.1]))
-        except (ImportError, TypeError):
-            pass
+        rng.uniform_array(1, 16)
+        from granmc.theory.collision import collide_kernel
+        collide_kernel(np.zeros(3), np.ones(3), np.array([0.0, 0.0, 1.0]), 0.9, np.zeros(3), np.zeros(3))
+        from granmc.integrals.wall import WallGeometry, wall_mc
+        wall_mc(WallGeometry(1.0, 1.0, "square"), 0.1, 0.9, samples=1 << 12)
+        from granmc.flow.bumpy import BumpyWall
+        BumpyWall(1.0, 1.0, 0.86).table(np.array([0.1]))
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -119,9 +109,16 @@ def numba_warm_up(request):
     """Session-scoped: the kernels are compiled/loaded before the first test of
     a tier run.  A run of a few tests (fewer than 100 selected, e.g. one file or
     ``-k``) skips it: there it would cost ~10 s of cache loads for kernels the
-    run may not use, and those tests load what they need themselves."""
+    run may not use, and those tests load what they need themselves.  A warm-up
+    that fails (a kernel moved, was renamed or changed its signature) fails
+    every test of the run, naming this function: it is never skipped silently."""
     if len(request.session.items) >= 100:
-        _warm_numba()
+        try:
+            _warm_numba()
+        except Exception as exc:
+            raise RuntimeError("the numba warm-up (tests/conftest.py::_warm_numba) failed: a kernel it "
+                               f"calls moved or changed; update the warm-up ({type(exc).__name__}: {exc})"
+                               ) from exc
     yield
 
 
