@@ -1,4 +1,4 @@
-"""The package's layers: nothing imports upward (issue 7 section 4).
+"""The package's layers: nothing imports upward.
 
 Every module under ``granmc/`` is parsed with :mod:`ast`; every import in it
 (top level, inside functions, under ``if TYPE_CHECKING``) is resolved to a
@@ -19,8 +19,8 @@ ROOT = Path(__file__).resolve().parents[1] / "granmc"
 
 #: lowest first; a module is in the layer of its longest matching prefix
 LAYERS = (
-    ("base", ("granmc.errors", "granmc.results", "granmc._numba", "granmc.names", "granmc.spec",
-              "granmc.problem", "granmc.paths", "granmc.hooks", "granmc.registry")),
+    ("base", ("granmc._version", "granmc.errors", "granmc.results", "granmc._numba", "granmc.names",
+              "granmc.spec", "granmc.problem", "granmc.paths", "granmc.hooks", "granmc.registry")),
     ("theory", ("granmc.theory",)),
     ("integrals", ("granmc.integrals",)),
     ("flow", ("granmc.flow",)),
@@ -60,12 +60,25 @@ def rank(layer: str) -> int:
     return TOP_RANK if layer == TOP else RANK[layer]
 
 
+def _statements(body):
+    """Every statement of ``body``, nested ones included (an import is a statement:
+    walking the statements alone, not every expression node, is what keeps this
+    check in the fast tier)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            yield from _statements(getattr(node, field, None) or ())
+
+
 def imports_of(mod: str, path: Path, known: dict) -> list[tuple[int, str]]:
-    """(line, imported granmc module) for every import statement of ``mod``."""
-    tree = ast.parse(path.read_text(), filename=str(path))
+    """(line, imported granmc module) for every import statement of ``mod``, and
+    every ``import_module``/``__import__`` call with a literal name."""
+    text = path.read_text()
+    tree = ast.parse(text, filename=str(path))
     package = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
     out = []
-    for node in ast.walk(tree):
+    calls = "import_module" in text or "__import__" in text
+    for node in (ast.walk(tree) if calls else _statements(tree.body)):
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name == TOP or a.name.startswith(TOP + "."):
@@ -114,7 +127,6 @@ def test_every_module_is_in_a_layer():
     assert not unmapped, f"modules in no layer (add them to LAYERS): {unmapped}"
 
 
-@pytest.mark.slow
 def test_nothing_imports_upward():
     bad = upward_imports()
     assert not bad, "upward imports:\n" + "\n".join(bad)
@@ -122,6 +134,31 @@ def test_nothing_imports_upward():
 
 def test_only_the_package_init_is_outside_the_layers():
     assert [m for m in modules() if layer_of(m) == TOP] == [TOP]
+
+
+#: the two DEM engines, side by side over the modules of granmc/dem/ they share
+DEM_ENGINES = ("granmc.dem.shear", "granmc.dem.cell")
+
+
+def _within(mod: str, pkg: str) -> bool:
+    return mod == pkg or mod.startswith(pkg + ".")
+
+
+def test_the_dem_engines_import_only_what_they_share():
+    """Neither engine imports the other, nor the package ``granmc.dem`` (which
+    imports both); the shared modules (contact law, statistics, LAMMPS import)
+    import neither engine."""
+    known = modules()
+    bad = []
+    for mod, path in known.items():
+        if not _within(mod, "granmc.dem") or mod == "granmc.dem":
+            continue
+        mine = next((e for e in DEM_ENGINES if _within(mod, e)), None)
+        for line, target in imports_of(mod, path, known):
+            engine = next((e for e in DEM_ENGINES if _within(target, e)), None)
+            if target == "granmc.dem" or (engine is not None and engine != mine):
+                bad.append(f"{path.relative_to(ROOT.parent)}:{line}: imports {target}")
+    assert not bad, "\n".join(bad)
 
 
 # ---------------------------------------------------------------- the checker itself
