@@ -44,10 +44,12 @@ import math
 import numpy as np
 
 from ...errors import ConvergenceError, InputError
+from ...names import CLOSURES as _FAMILY
 
 __all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled"]
 
-CLOSURES = ("closed", "lun", "lun-collisional", "lun-mfix")
+#: every deterministic closure (the Monte Carlo one's noise would blur the comparison)
+CLOSURES = _FAMILY.with_tag("estimator", present=False)
 
 
 def cell_problem_gap(case) -> float:

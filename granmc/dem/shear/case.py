@@ -9,6 +9,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ...errors import InputError
+from ...names import CLOSURES
 from ...theory.g0 import get_g0
 from ...theory.state import check_int, check_real
 from ..contact import DEFAULT_STIFFNESS, SpringDashpot
@@ -127,20 +128,25 @@ class DemShear:
         return np.random.SeedSequence(self.seed).spawn(self.replicas)
 
 
-LUN_CLOSURES = ("lun", "lun-collisional", "lun-mfix")
+#: the deterministic closures without an anisotropy alpha (the Lun et al. family)
+LUN_CLOSURES = tuple(n for n in CLOSURES.with_tag("estimator", present=False)
+                     if not CLOSURES.get(n).takes("alpha"))
 
 
 def closure_set(e: float, alpha: float, g0=None, nu_max: float | None = None) -> dict:
-    """The closures every DEM result is compared with, all with the same g0.
-
-    J&S closed forms (40)-(42) at ``alpha`` (key ``closed(alpha=...)``), the
-    full Lun et al. (1984) closure (``lun``: kinetic + collisional), its
-    collisional part (``lun-collisional``) and MFIX's variant (``lun-mfix``),
-    from :func:`granmc.flow.closures.make_closure`.
+    """The closures every DEM result is compared with, all with the same g0:
+    every deterministic closure of :data:`granmc.names.CLOSURES`, those with
+    an anisotropy at ``alpha`` (key ``closed(alpha=...)``), the others by name
+    (the full Lun et al. (1984) closure ``lun``, its collisional part
+    ``lun-collisional``, MFIX's variant ``lun-mfix``), from
+    :func:`granmc.flow.closures.make_closure`.
     """
     from ...flow.closures import make_closure
 
-    out = {f"closed(alpha={alpha:g})": make_closure("closed", e, alpha, g0=g0, nu_max=nu_max)}
-    for name in LUN_CLOSURES:
-        out[name] = make_closure(name, e, g0=g0, nu_max=nu_max)
+    out = {}
+    for name in CLOSURES.with_tag("estimator", present=False):
+        if CLOSURES.get(name).takes("alpha"):
+            out[f"{name}(alpha={alpha:g})"] = make_closure(name, e, alpha, g0=g0, nu_max=nu_max)
+        else:
+            out[name] = make_closure(name, e, g0=g0, nu_max=nu_max)
     return out
