@@ -1,4 +1,4 @@
-"""Every steady state of a plane-Couette problem, and which ones are stable (issue 16).
+"""Every steady state of a plane-Couette problem, and which ones are stable.
 
 Two searches, by problem type:
 

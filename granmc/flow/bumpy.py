@@ -1,4 +1,4 @@
-"""The ``bumpy`` wall: one layer of fixed spheres (issue 17, section 1).
+"""The ``bumpy`` wall: one layer of fixed spheres.
 
 The wall's traction and energy flux are the collision integrals of
 :mod:`granmc.integrals.wall` (derivation: docs/walls_bumpy.md).  With
@@ -247,7 +247,7 @@ def wall_table(geom: WallGeometry, s_max: float = S_MAX, degree: int | None = No
 
 
 class BumpyWall(WallModel):
-    """A wall of fixed spheres (the ``bumpy`` model of issue 17).
+    """A wall of fixed spheres (the ``bumpy`` wall model).
 
     Parameters
     ----------

@@ -18,7 +18,7 @@ Jacobian), hand it to the generic Newton iteration and continuation
   with the mean density, but 0.20-0.25 with the full density, where the
   scaling path pays for inverting nu(P, T) at every residual.
 
-Every steady state (issue 16): with ``branches="auto"`` (default) or ``"all"``
+Every steady state: with ``branches="auto"`` (default) or ``"all"``
 the solvers also look for the other steady states of the same data
 (:mod:`granmc.flow.branches`), test each for linear stability
 (:mod:`granmc.flow.stability`), list them in ``result.branches`` and return a
@@ -283,14 +283,14 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         uniform root scan where the problem is uniform (Q = 0 here), else a
         deflated-Newton search costing at most ~3x the single solve; ``"all"``:
         a longer search; ``"none"``: the single solve of the ``branch`` start
-        (the result before issue 16, bit for bit).  The result carries
+        (the solver without the search, bit for bit).  The result carries
         ``branches`` (densest first) and, with more than one, a
         ``multiple-steady-states`` warning.
     select : int, optional
         Return branch ``select`` of that list (stable or not).  By default:
         the solution the single solve finds from the ``branch`` start if it is
-        linearly stable (so the default result is the one returned before
-        issue 16), else the densest linearly stable branch.
+        linearly stable (so the default result is the single solve's), else
+        the densest linearly stable branch.
     stability : {"pressure", "volume"}
         Vertical control of the stability test (:mod:`granmc.flow.stability`):
         ``"pressure"`` (default) holds every datum of the problem (L, U, Q, N)

@@ -1,4 +1,4 @@
-"""Linear stability of a steady plane-Couette state (issue 16).
+"""Linear stability of a steady plane-Couette state.
 
 The time-dependent balance laws of the seed paper -- mass (26), momentum
 (27) and fluctuation energy (31) -- restricted to plane Couette geometry
@@ -37,8 +37,9 @@ Two controls of the vertical direction (``control``):
     (P_zz = N, the hydrostatic profile, or (51)) at every instant; material is
     exchanged with a reservoir at that pressure (no mass equation, no w).  The
     pressure rows are constraints (zero rows of the mass matrix: infinite
-    eigenvalues, discarded).  The one-line argument of issue 16 is the
-    uniform mode of this system.
+    eigenvalues, discarded).  The uniform mode of this system is the
+    one-line argument of docs/shear.md: a uniform state is stable to it
+    where heating minus dissipation falls as nu grows along the isobar.
 ``"volume"``
     Both plates fixed and impermeable: mass is conserved, N is an outcome.
     The state of a closed shear cell of gap L.  The linear system then has an
