@@ -10,8 +10,9 @@ from scipy.integrate import solve_bvp
 
 from granmc.errors import ConvergenceError, InputError
 from granmc.flow.closures import RHO_P, MCClosure, make_closure
-from granmc.flow.couette_walls import (WallCouetteProblem, WallScalingCouetteProblem,
-                                       _solve_walls, solve_couette_walls)
+from granmc.flow.couette_walls import _solve_walls, solve_couette_walls
+from granmc.flow.wall_problem import WallCouetteProblem
+from granmc.flow.wall_scaling import WallScalingCouetteProblem
 from granmc.flow.newton import NewtonPolicy
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall

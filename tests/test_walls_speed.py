@@ -19,6 +19,8 @@ import pytest
 import scipy.sparse as sp
 
 import granmc.flow.couette_walls as cw
+import granmc.flow.wall_problem as wp
+import granmc.flow.wall_scaling as ws
 from granmc.flow.closures import make_closure
 from granmc.flow.newton import DEFAULT_POLICY, newton
 from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall, WallResponse
@@ -55,7 +57,7 @@ def test_jj_float_response_refuses_bad_nu():
 
 def _problem(kind, load, pair, n=201, L=20.0):
     b, t = PAIRS[pair]
-    return cw.WallScalingCouetteProblem(make_closure(kind, 0.9), gap=L, n=n, U=1.0, bottom=b, top=t,
+    return ws.WallScalingCouetteProblem(make_closure(kind, 0.9), gap=L, n=n, U=1.0, bottom=b, top=t,
                                         **LOADS[load])
 
 
@@ -78,7 +80,7 @@ def test_solution_is_the_one_from_the_lumped_start(kind, load, pair, monkeypatch
     b, t = PAIRS[pair]
     cl = make_closure(kind, 0.9)
     new = cw.solve_couette_walls(cl, L=20.0, U=1.0, bottom=b, top=t, propagate=False, **LOADS[load])
-    monkeypatch.setattr(cw.WallScalingCouetteProblem, "has_reduced_start", lambda self: False)
+    monkeypatch.setattr(ws.WallScalingCouetteProblem, "has_reduced_start", lambda self: False)
     old = cw.solve_couette_walls(cl, L=20.0, U=1.0, bottom=b, top=t, propagate=False, **LOADS[load])
     assert new.iterations == 1 and old.iterations > 1
     for f in ("T", "nu", "u"):
@@ -115,10 +117,10 @@ def test_reduced_jacobian_matches_finite_differences(kind, load, pair):
 
 
 def test_no_reduced_start_with_two_specified_walls():
-    p = cw.WallScalingCouetteProblem(make_closure("closed", 0.9), gap=20.0, n=51, U=1.0,
+    p = ws.WallScalingCouetteProblem(make_closure("closed", 0.9), gap=20.0, n=51, U=1.0,
                                      bottom=SpecifiedWall(0.0), top=SpecifiedWall(0.01), nu_mean=0.3)
     assert not p.has_reduced_start()
-    g = cw.WallCouetteProblem(make_closure("lun", 0.9), gap=20.0, n=51, U=1.0, bottom=JJ, top=JJ, N=1.0)
+    g = wp.WallCouetteProblem(make_closure("lun", 0.9), gap=20.0, n=51, U=1.0, bottom=JJ, top=JJ, N=1.0)
     assert not g.has_reduced_start()
 
 
@@ -132,7 +134,7 @@ def _scipy_sum(self, Jc, data, rows, cols, vals):
 
 
 def test_assembly_is_bit_for_bit_scipy_sum(monkeypatch):
-    fast = cw._WallProblem._assemble
+    fast = wp.WallProblem._assemble
     seen = []
 
     def both(self, Jc, data, rows, cols, vals):
@@ -142,7 +144,7 @@ def test_assembly_is_bit_for_bit_scipy_sum(monkeypatch):
                     and a.data.tobytes() == b.data.tobytes())
         return a
 
-    monkeypatch.setattr(cw._WallProblem, "_assemble", both)
+    monkeypatch.setattr(wp.WallProblem, "_assemble", both)
     for kind, path in (("closed", "scaling"), ("closed", "general"), ("lun", "general")):
         cl = make_closure(kind, 0.9)
         for load in LOADS.values():
@@ -156,7 +158,7 @@ def test_newton_returns_the_residual_at_the_solution():
     for kind in ("closed", "lun"):
         for load in LOADS.values():
             cl = make_closure(kind, 0.9)
-            Prob = cw.WallScalingCouetteProblem if kind == "closed" else cw.WallCouetteProblem
+            Prob = ws.WallScalingCouetteProblem if kind == "closed" else wp.WallCouetteProblem
             p = Prob(cl, gap=20.0, n=51, U=1.0, bottom=JJ, top=JJ, **load)
             x, it, res = newton(p, p.initial_guess(), DEFAULT_POLICY)
             R, _, se = p.residual(x, jac=True)
@@ -173,7 +175,8 @@ def test_new_dilute_solutions_solve_the_general_discretisation(kind, e):
     # the general discretisation's residual (which eliminates nothing)
     import math
     from granmc.flow.closures import make_closure
-    from granmc.flow.couette_walls import WallCouetteProblem, solve_couette_walls
+    from granmc.flow.couette_walls import solve_couette_walls
+    from granmc.flow.wall_problem import WallCouetteProblem
     from granmc.flow.problems import _logit
     from granmc.flow.walls import JohnsonJacksonWall
     b, t = JohnsonJacksonWall(0.9, 0.6), JohnsonJacksonWall(0.2, 0.99)
@@ -194,7 +197,7 @@ def test_new_dilute_solutions_solve_the_general_discretisation(kind, e):
 def test_float_nu_and_rate_are_the_array_ones(kind, load):
     # the walls' nu (_nu_scalar) and d nu/d ln(N/T) (_rate_scalar) are float
     # copies of the array iterations used for the profile: the same numbers
-    p = cw.WallScalingCouetteProblem(make_closure(kind, 0.9), gap=20.0, n=41, U=1.0, bottom=JJ,
+    p = ws.WallScalingCouetteProblem(make_closure(kind, 0.9), gap=20.0, n=41, U=1.0, bottom=JJ,
                                      top=JJ, branch="dense", **dict(dict(N=None, nu_mean=None), **load))
     p.initial_guess()
     for N in (0.05, 1.0, 30.0):
