@@ -194,7 +194,7 @@ def test_deflation_repels_newton_from_a_known_root():
     that root deflated converges to the other one (Farrell et al. 2015)."""
     from granmc.flow.branches import _Deflation, _deflated_newton, _lumped_starts
     from granmc.flow.newton import DEFAULT_POLICY, newton
-    from granmc.flow.problems import CouetteProblem
+    from granmc.flow.discrete import CouetteProblem
     p = CouetteProblem(make_closure("lun", 0.95), gap=10.0, n=31, z0=-5.0, dU=4.0, Qb=0.0,
                        Qt=0.0, N=2.0)
     label, x0 = _lumped_starts(p)[0]
@@ -263,7 +263,7 @@ def test_state_distance_and_same_state_rule():
     """Two solutions of one state (differing by rounding) are at ~1e-12 in the
     deflation norm, distinct states at O(0.1): SAME_STATE_DISTANCE is far from both."""
     from granmc.flow.branches import SAME_STATE_DISTANCE, _general_x, state_distance
-    from granmc.flow.problems import CouetteProblem
+    from granmc.flow.discrete import CouetteProblem
     cl = make_closure("lun", 0.95)
     found = find_steady_states(cl, L=10.0, U=2.0, Q=0.0, N=2.0, points=41)
     assert len(found) == 2

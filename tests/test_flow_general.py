@@ -11,7 +11,7 @@ import pytest
 from granmc.errors import ConvergenceError, WarningRecord
 from granmc.flow.closures import MCClosure, make_closure
 from granmc.flow.newton import NewtonPolicy, newton
-from granmc.flow.problems import CouetteProblem
+from granmc.flow.discrete import CouetteProblem
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.theory.g0 import G0_MODELS
 from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py
@@ -56,7 +56,7 @@ def test_scaling_and_general_paths_agree(kind, case):
 @pytest.mark.parametrize("mode", ["none", "mean", "full"])
 def test_jacobian_matches_finite_differences(kind, mode, cls):
     """The analytic sparse Jacobian of each problem object, column by column."""
-    from granmc.flow.problems import ScalingCouetteProblem
+    from granmc.flow.discrete import ScalingCouetteProblem
     cl = make_closure(kind, 0.8, g0="lun-savage")
     Prob = CouetteProblem if cls == "general" else ScalingCouetteProblem
     prob = Prob(cl, gap=5.0, n=9, z0=0.0, dU=1.0, Qb=0.01, Qt=0.02, N=1.0,

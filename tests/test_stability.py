@@ -9,7 +9,7 @@ import pytest
 
 from granmc.flow.closures import RHO_P, make_closure
 from granmc.flow.newton import newton
-from granmc.flow.problems import CouetteProblem
+from granmc.flow.discrete import CouetteProblem
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.flow.stability import TimeDependentCouette, linear_stability
 

@@ -177,7 +177,7 @@ def test_new_dilute_solutions_solve_the_general_discretisation(kind, e):
     from granmc.flow.closures import make_closure
     from granmc.flow.couette_walls import solve_couette_walls
     from granmc.flow.wall_problem import WallCouetteProblem
-    from granmc.flow.problems import _logit
+    from granmc.flow.discrete import _logit
     from granmc.flow.walls import JohnsonJacksonWall
     b, t = JohnsonJacksonWall(0.9, 0.6), JohnsonJacksonWall(0.2, 0.99)
     cl = make_closure(kind, e)

@@ -22,7 +22,7 @@ Two searches, by problem type:
   over the solutions r already known, so that Newton is repelled from them.
   The deflated step is the undeflated Newton step times
   ``tau = 1 / (1 - grad(ln m) . dx)`` (Sherman-Morrison), so the existing
-  residual and Jacobian of :class:`~granmc.flow.problems.CouetteProblem` are
+  residual and Jacobian of :class:`~granmc.flow.discrete.CouetteProblem` are
   reused unchanged.  The norm is the RMS difference of ln T and of the logistic
   variable s of nu plus the relative difference of S.  Starts: a uniform
   state at every root of the lumped balance of
@@ -73,7 +73,7 @@ from scipy.sparse.linalg import spsolve
 
 from .closures import Closure
 from .newton import NewtonPolicy, max_log_T_jump, newton
-from .problems import CouetteProblem, _logit
+from .discrete import CouetteProblem, _logit
 from .stability import CONTROLS, Stability, stability_of_state
 from ..errors import ConvergenceError, InputError
 from ..theory.validity import RAREFIED_KN, knudsen_number

@@ -32,7 +32,7 @@ gamma = a_g Phi T^{3/2}`` with ``Phi = rho_p nu^2 g0(nu)``; they derive from
 :class:`ScalingClosure` and :meth:`Closure.scaling` returns their constants
 (``None`` for a closure without the structure, e.g. the full Lun closure).
 The solver has a fast path for this structure (the pressure is then an
-unknown and nu is eliminated); see :mod:`granmc.flow.problems`.
+unknown and nu is eliminated); see :mod:`granmc.flow.discrete`.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Generic damped Newton iteration and continuation for problem objects.
 
-Nothing here knows physics: a problem (:mod:`granmc.flow.problems`) supplies
+Nothing here knows physics: a problem (:mod:`granmc.flow.discrete`) supplies
 ``residual(x, jac)``, ``scaled_norm``, ``merit``, ``admissible``, ``step_small``,
 ``log_T``, ``initial_guess``, ``replace``, ``start_from_flat`` and
 ``interpolate``.  Every numerical constant of the iteration lives in one

@@ -2,7 +2,7 @@
 
 The public solvers :func:`solve_couette` (gravity-free, eqs 57-66) and
 :func:`solve_couette_gravity` (eqs 50-56, mean or full density) validate the
-input, build a problem object (:mod:`granmc.flow.problems`: residual and
+input, build a problem object (:mod:`granmc.flow.discrete`: residual and
 Jacobian), hand it to the generic Newton iteration and continuation
 (:mod:`granmc.flow.newton`), and turn the discrete solution into a
 :class:`ShearResult`.  Any closure (:mod:`granmc.flow.closures`) works:
@@ -38,7 +38,7 @@ import numpy as np
 
 from .closures import RHO_P, Closure
 from .newton import NewtonPolicy, newton, solve_flat, solve_gravity
-from .problems import CouetteProblem, ScalingCouetteProblem
+from .discrete import CouetteProblem, ScalingCouetteProblem
 from . import branches as _br
 from . import solution as _sol
 from .solution import ShearResult, lambda_parameter

@@ -20,7 +20,7 @@ import numpy as np
 
 from .closures import RHO_P, Closure, ClosureScaling
 from .newton import NewtonPolicy, max_log_T_jump
-from .problems import CouetteProblem, ScalingCouetteProblem
+from .discrete import CouetteProblem, ScalingCouetteProblem
 from ..errors import ConvergenceError, InputError, WarningRecord
 from ..results import Result
 from ..theory.state import check_int, check_real

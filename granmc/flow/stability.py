@@ -11,8 +11,8 @@ The time-dependent balance laws of the seed paper -- mass (26), momentum
 
 (zeta the bulk viscosity where the closure defines one, else 0; gamma at
 tr D = 0, the closures' (49)).  They are discretised on the vertex grid of the
-steady solver (:mod:`granmc.flow.problems`) so that a discrete steady state
-of :class:`~granmc.flow.problems.CouetteProblem` is an exact equilibrium of
+steady solver (:mod:`granmc.flow.discrete`) so that a discrete steady state
+of :class:`~granmc.flow.discrete.CouetteProblem` is an exact equilibrium of
 the semi-discrete system ``M(X) dX/dt = F(X)``:
 
 * nu, T at the vertices, cells of width h (h/2 at the walls);
@@ -133,7 +133,7 @@ class TimeDependentCouette:
     N : float
         Normal stress (at the bottom plate with gravity).
     gravity, mode, rho_bar :
-        As :class:`~granmc.flow.problems.CouetteProblem`.
+        As :class:`~granmc.flow.discrete.CouetteProblem`.
     control : {"pressure", "volume"}
     P_ref : ndarray, optional
         Steady P_zz profile held by the ``"pressure"`` control.

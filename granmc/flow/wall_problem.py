@@ -1,6 +1,6 @@
 """The discrete plane-Couette problem between wall models (residual and Jacobian, no solver).
 
-The gravity-free or gravity problem of :mod:`granmc.flow.problems` (z in
+The gravity-free or gravity problem of :mod:`granmc.flow.discrete` (z in
 [-L/2, L/2], walls moving at -U (bottom) and +U (top) in x), with each wall's
 boundary conditions given by a wall model (:mod:`granmc.flow.walls`) instead of
 the imposed u and q_z of eqs (57)-(58):
@@ -15,19 +15,19 @@ the imposed u and q_z of eqs (57)-(58):
 * energy (45): the flux from the wall into the flow is ``-q.n = kappa dT/dn``,
   i.e. ``kappa T'(-L/2) = -Q_in,bottom`` and ``kappa T'(L/2) = Q_in,top``,
   which enter the half-cell balances exactly where the prescribed fluxes did
-  (second order, the scheme of :mod:`granmc.flow.problems`);
+  (second order, the scheme of :mod:`granmc.flow.discrete`);
 * load: pressure control (N given: P_zz = N (59), or N on the bottom wall
   with gravity) or volume control (``nu_mean``, the trapezoidal gap average
   of nu, given; ln N an unknown).
 
 A wall that imposes the velocity (``SpecifiedWall``) sets its slip to zero.
-The problems wrap those of :mod:`granmc.flow.problems`, whose rows they reuse
+The problems wrap those of :mod:`granmc.flow.discrete`, whose rows they reuse
 with the wall fluxes, the velocity jump and N set from the current iterate,
 and add the slip, wall and volume rows and their Jacobian entries:
 :class:`WallCouetteProblem` (general path, any closure, gravity too) wraps
-:class:`~granmc.flow.problems.CouetteProblem`; the scaling path's
+:class:`~granmc.flow.discrete.CouetteProblem`; the scaling path's
 :class:`~granmc.flow.wall_scaling.WallScalingCouetteProblem` wraps
-:class:`~granmc.flow.problems.ScalingCouetteProblem`.  Derivation,
+:class:`~granmc.flow.discrete.ScalingCouetteProblem`.  Derivation,
 conventions and checks: ``docs/walls.md``.
 """
 from __future__ import annotations
@@ -38,7 +38,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .closures import Closure
-from .problems import CouetteProblem, _logit
+from .discrete import CouetteProblem, _logit
 from .walls import WallModel
 from ..errors import ConvergenceError
 
@@ -51,7 +51,7 @@ class WallProblem:
 
     Unknowns ``x = [core unknowns, s_b, s_t]`` plus ``ln N`` with volume
     control, where the core unknowns are those of the wrapped problem of
-    :mod:`granmc.flow.problems` (``[ln T, s, S]`` or ``[ln T, S]``).  Rows:
+    :mod:`granmc.flow.discrete` (``[ln T, s, S]`` or ``[ln T, S]``).  Rows:
     the core rows (energy, pressure where the core has them, the velocity
     jump), the bottom and top wall rows (``(tau_b + S)/N``, ``(tau_t - S)/N``,
     or ``slip/U_ref`` for a wall that imposes the velocity), and
@@ -417,7 +417,7 @@ class WallProblem:
 
 
 class WallCouetteProblem(WallProblem):
-    """General path (any closure): wraps :class:`~granmc.flow.problems.CouetteProblem`,
+    """General path (any closure): wraps :class:`~granmc.flow.discrete.CouetteProblem`,
     unknowns ``[ln T (n), s (n), S, s_b, s_t (, ln N)]``."""
 
     path = "general"

@@ -1,7 +1,7 @@
 """The scaling path of the wall problem: closures of the form ``a Phi(nu) T^k``.
 
 :class:`WallScalingCouetteProblem` wraps
-:class:`~granmc.flow.problems.ScalingCouetteProblem` (nu eliminated through
+:class:`~granmc.flow.discrete.ScalingCouetteProblem` (nu eliminated through
 ``Phi(nu) = N/(a_p T)``, P_zz = N uniform: no gravity) with the wall rows of
 :class:`~granmc.flow.wall_problem.WallProblem`, and its exact discrete start:
 at uniform P_zz the energy rows are linear in w = T^(1/2), so the discrete
@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from .closures import RHO_P, dphi_dnu, phi
-from .problems import ScalingCouetteProblem
+from .discrete import ScalingCouetteProblem
 from ..errors import InputError
 from .wall_problem import WallProblem
 
@@ -26,7 +26,7 @@ __all__ = ["WallScalingCouetteProblem"]
 
 class WallScalingCouetteProblem(WallProblem):
     """Fast path for closures of the scaling form ``a Phi(nu) T^k``: wraps
-    :class:`~granmc.flow.problems.ScalingCouetteProblem` (P_zz = N uniform, nu
+    :class:`~granmc.flow.discrete.ScalingCouetteProblem` (P_zz = N uniform, nu
     eliminated through ``Phi(nu) = N/(a_p T)``), unknowns
     ``[ln T (n), S, s_b, s_t (, ln N)]``.  Same discrete solution as
     :class:`WallCouetteProblem` (tested)."""
