@@ -191,24 +191,9 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         ``"no_positive_solution"`` when no positive-temperature solution exists
         (e.g. walls that cannot shear the flow), ``"packing"``, or no convergence.
     """
-    if top is None:
-        top = bottom
-    for name, w in (("bottom", bottom), ("top", top)):
-        if not isinstance(w, WallModel):
-            raise InputError(f"{name} must be a granmc.flow.walls.WallModel, got {type(w).__name__}")
-    if (N is None) == (nu_mean is None):
-        raise InputError("give exactly one of N and nu_mean (N: pressure control, nu_mean: "
-                         "volume control)" + ("; got both" if N is not None else "; got neither"))
-    if not isinstance(closure, Closure):
-        raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
-    if nu_mean is not None:
-        nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=closure.g0.nu_max, lo_open=True,
-                             hi_open=True)
-    gap, U, Nc, n, policy = _sol.check_common(closure, L, U, 1.0 if N is None else N, points, tol,
-                                          max_iter, path, policy, branch)
-    N = None if N is None else Nc
-    bottom.check_gap(gap)
-    top.check_gap(gap)
+    top = bottom if top is None else top
+    gap, U, N, nu_mean, n, policy = _check_walls(closure, L, U, bottom, top, N, nu_mean, points,
+                                                 tol, max_iter, path, policy, branch)
     G, rho_bar = _check_gravity(closure, G, density, rho_bar, N, gap, path)
     if stability is not None and stability not in CONTROLS:
         raise InputError(f"stability must be one of {', '.join(CONTROLS)} or None; got {stability!r}")
@@ -237,41 +222,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     Prob = WallScalingCouetteProblem if scaling else WallCouetteProblem
     prob = Prob(closure, gap=gap, n=n, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean,
                 branch=branch, gravity=G, density=density, rho_bar=rho_bar)
-    try:
-        if G:
-            flat = prob.with_gravity(0.0)
-            start = _solve_walls(flat, policy)[:2]
-            x, it, res = _continue(lambda th: prob.with_gravity(th * G), 0.0, policy,
-                                   "gravity from the gravity-free solution", start=start)
-        else:
-            x, it, res = _solve_walls(prob, policy)
-    except ConvergenceError as exc:
-        xe = exc.details.get("x")
-        try:
-            with np.errstate(all="ignore"):
-                nu = None if xe is None else prob.profile_nu(xe)
-        except (InputError, ValueError):
-            nu = None
-        if nu is not None:
-            if np.max(nu) > prob.nu_max * (1.0 - 1e-6):
-                raise ConvergenceError(
-                    f"no solution below the packing limit: the iterate reached nu = "
-                    f"{np.max(nu):.6g} at the g0 model's divergence nu_max = {prob.nu_max:g} "
-                    f"({closure.g0.name}) ({exc})", "packing") from None
-        raise
-    rb, rt = prob.wall_responses(x)
-    prob.N = prob.N_of(x)
-    prob.Qb, prob.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
-    sb, st = float(x[prob.ncore]), float(x[prob.ncore + 1])
-    r = _sol.finish(prob, x, it, res, policy, u0=-U + sb, t0=t0, inputs=inputs)
-    r.path = prob.path
-    S = r.S
-    r.walls = {
-        "bottom": _wall_record(bottom, closure, rb, sb, r.T[0], r.nu[0],
-                               -S if bottom.imposes_velocity else rb.shear_stress, rb.energy_flux),
-        "top": _wall_record(top, closure, rt, st, r.T[-1], r.nu[-1],
-                            S if top.imposes_velocity else rt.shear_stress, rt.energy_flux)}
-    r.nu_mean = _gap_mean(r.z, r.nu)
+    x, it, res = _solve(prob, policy)
+    r = _result(prob, x, it, res, policy, t0=t0, inputs=inputs)
     if stability is not None:
         _attach_stability(r, prob, x, stability, policy)
     if propagate:
@@ -280,6 +232,72 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
             propagate=False, path=path, policy=policy, branch=branch, G=G, density=density,
             rho_bar=rho_bar, stability=None))
     r.seconds = time.perf_counter() - t0
+    return r
+
+
+def _check_walls(closure, L, U, bottom, top, N, nu_mean, points, tol, max_iter, path, policy,
+                 branch):
+    """The walls, the load and the inputs every solver shares:
+    ``(gap, U, N, nu_mean, points, policy)``."""
+    for name, w in (("bottom", bottom), ("top", top)):
+        if not isinstance(w, WallModel):
+            raise InputError(f"{name} must be a granmc.flow.walls.WallModel, got {type(w).__name__}")
+    if (N is None) == (nu_mean is None):
+        raise InputError("give exactly one of N and nu_mean (N: pressure control, nu_mean: "
+                         "volume control)" + ("; got both" if N is not None else "; got neither"))
+    if not isinstance(closure, Closure):
+        raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
+    if nu_mean is not None:
+        nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=closure.g0.nu_max, lo_open=True,
+                             hi_open=True)
+    gap, U, Nc, n, policy = _sol.check_common(closure, L, U, 1.0 if N is None else N, points, tol,
+                                              max_iter, path, policy, branch)
+    bottom.check_gap(gap)
+    top.check_gap(gap)
+    return gap, U, None if N is None else Nc, nu_mean, n, policy
+
+
+def _solve(prob: WallProblem, policy: NewtonPolicy):
+    """``(x, iterations, residual)``: gravity by continuation in G from the
+    gravity-free solution; an iterate that ran into packing said so."""
+    try:
+        if prob.gravity:
+            start = _solve_walls(prob.with_gravity(0.0), policy)[:2]
+            G = prob.gravity
+            return _continue(lambda th: prob.with_gravity(th * G), 0.0, policy,
+                             "gravity from the gravity-free solution", start=start)
+        return _solve_walls(prob, policy)
+    except ConvergenceError as exc:
+        xe = exc.details.get("x")
+        try:
+            with np.errstate(all="ignore"):
+                nu = None if xe is None else prob.profile_nu(xe)
+        except (InputError, ValueError):
+            nu = None
+        if nu is not None and np.max(nu) > prob.nu_max * (1.0 - 1e-6):
+            raise ConvergenceError(
+                f"no solution below the packing limit: the iterate reached nu = "
+                f"{np.max(nu):.6g} at the g0 model's divergence nu_max = {prob.nu_max:g} "
+                f"({prob.closure.g0.name}) ({exc})", "packing") from None
+        raise
+
+
+def _result(prob: WallProblem, x, it, res, policy, *, t0, inputs) -> ShearResult:
+    """The ShearResult of the solution x, with the walls' records."""
+    rb, rt = prob.wall_responses(x)
+    prob.N = prob.N_of(x)
+    prob.Qb, prob.Qt = -float(rb.energy_flux), -float(rt.energy_flux)
+    sb, st = float(x[prob.ncore]), float(x[prob.ncore + 1])
+    r = _sol.finish(prob, x, it, res, policy, u0=-prob.U + sb, t0=t0, inputs=inputs)
+    r.path = prob.path
+    S, cl = r.S, prob.closure
+    r.walls = {
+        "bottom": _wall_record(prob.bottom, cl, rb, sb, r.T[0], r.nu[0],
+                               -S if prob.bottom.imposes_velocity else rb.shear_stress,
+                               rb.energy_flux),
+        "top": _wall_record(prob.top, cl, rt, st, r.T[-1], r.nu[-1],
+                            S if prob.top.imposes_velocity else rt.shear_stress, rt.energy_flux)}
+    r.nu_mean = _gap_mean(r.z, r.nu)
     return r
 
 
