@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from granmc.flow.closures import ClosedFormClosure, MCClosure, make_closure
+from granmc.flow.closures import ClosedFormClosure, make_closure
+from granmc.flow.mc_closure import MCClosure
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.theory.g0 import G0_MODELS
 

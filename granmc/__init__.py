@@ -41,8 +41,9 @@ _LAZY = {
                      "TransportCoefficients"), ".theory.closed_forms"),
     **dict.fromkeys(("estimate", "Estimate", "SAMPLERS"), ".integrals.estimator"),
     **dict.fromkeys(("reference", "QuadratureResult"), ".integrals.quadrature"),
-    **dict.fromkeys(("CLOSURE_NAMES", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure",
-                     "MCClosure", "make_closure"), ".flow.closures"),
+    **dict.fromkeys(("CLOSURE_NAMES", "ClosedFormClosure", "make_closure"), ".flow.closures"),
+    **dict.fromkeys(("LunClosure", "LunCollisionalClosure"), ".flow.lun"),
+    "MCClosure": ".flow.mc_closure",
     **dict.fromkeys(("ShearResult", "solve_couette", "solve_couette_gravity"), ".flow.shear"),
     **dict.fromkeys(("Input", "Spec"), ".spec"),
     "Run": ".results",
@@ -64,8 +65,9 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
                                       TransportCoefficients)
     from .integrals.estimator import estimate, Estimate, SAMPLERS
     from .integrals.quadrature import reference, QuadratureResult
-    from .flow.closures import (CLOSURE_NAMES, ClosedFormClosure, LunClosure,
-                                LunCollisionalClosure, MCClosure, make_closure)
+    from .flow.closures import CLOSURE_NAMES, ClosedFormClosure, make_closure
+    from .flow.lun import LunClosure, LunCollisionalClosure
+    from .flow.mc_closure import MCClosure
     from .flow.shear import ShearResult, solve_couette, solve_couette_gravity
     from .spec import Input, Spec
     from .results import Run

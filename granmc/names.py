@@ -30,14 +30,14 @@ CLOSURES = Family("closure", (
           "granmc.flow.closures:ClosedFormClosure.from_inputs", params=("alpha",),
           tags=frozenset({"js83"})),
     Entry("mc", "Monte Carlo estimates of the coefficients of (40)-(42) (the estimator at rtol)",
-          "granmc.flow.closures:MCClosure.from_inputs", params=("alpha",),
+          "granmc.flow.mc_closure:MCClosure.from_inputs", params=("alpha",),
           tags=frozenset({"js83", "estimator"})),
     Entry("lun", "Lun, Savage, Jeffrey & Chepurniy (1984), streaming + collisional",
-          "granmc.flow.closures:LunClosure.from_inputs", tags=frozenset({"lun84"})),
+          "granmc.flow.lun:LunClosure.from_inputs", tags=frozenset({"lun84"})),
     Entry("lun-collisional", "the collisional part of Lun et al. (1984)",
-          "granmc.flow.closures:LunCollisionalClosure.from_inputs", tags=frozenset({"lun84"})),
+          "granmc.flow.lun:LunCollisionalClosure.from_inputs", tags=frozenset({"lun84"})),
     Entry("lun-mfix", "MFIX's variant of Lun et al.: viscosity x (2 + ALPHA)/3",
-          "granmc.flow.closures:LunClosure.mfix", params=("mfix_alpha",),
+          "granmc.flow.lun:LunClosure.mfix", params=("mfix_alpha",),
           tags=frozenset({"lun84"})),
 ))
 CLOSURE_NAMES = CLOSURES.names

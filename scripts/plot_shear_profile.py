@@ -12,7 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from granmc.flow.closures import ClosedFormClosure, LunClosure, LunCollisionalClosure
+from granmc.flow.closures import ClosedFormClosure
+from granmc.flow.lun import LunClosure, LunCollisionalClosure
 from granmc.flow.plotting import PROFILE_LABELS, RCP
 from granmc.flow.shear import solve_couette, solve_couette_gravity
 from granmc.paths import check_output_path

@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import (ClosedFormClosure, LunCollisionalClosure, MCClosure, RHO_P,
-                                  make_closure, nu_from_phi, phi)
+from granmc.flow.closures import ClosedFormClosure, RHO_P, make_closure, nu_from_phi, phi
+from granmc.flow.lun import LunCollisionalClosure
+from granmc.flow.mc_closure import MCClosure
 from granmc.theory.closed_forms import transport_coefficients
 from granmc.theory.g0 import g0
 from granmc.flow.shear import solve_couette

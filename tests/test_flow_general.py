@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from granmc.errors import ConvergenceError, WarningRecord
-from granmc.flow.closures import MCClosure, make_closure
+from granmc.flow.closures import make_closure
+from granmc.flow.mc_closure import MCClosure
 from granmc.flow.newton import NewtonPolicy, newton
 from granmc.flow.discrete import CouetteProblem
 from granmc.flow.shear import solve_couette, solve_couette_gravity

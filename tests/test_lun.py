@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import Closure, LunClosure, make_closure, richardson_derivative
+from granmc.flow.closures import Closure, make_closure, richardson_derivative
+from granmc.flow.lun import LunClosure
 from granmc.theory.g0 import G0_MODELS, get_g0
 
 

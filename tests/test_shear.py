@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from granmc.flow.closures import ClosedFormClosure, LunCollisionalClosure
+from granmc.flow.closures import ClosedFormClosure
+from granmc.flow.lun import LunCollisionalClosure
 from granmc.flow.shear import ConvergenceError, solve_couette, solve_couette_gravity
 from granmc import cli
 from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py

@@ -9,7 +9,8 @@ import pytest
 from scipy.integrate import solve_bvp
 
 from granmc.errors import ConvergenceError, InputError
-from granmc.flow.closures import RHO_P, MCClosure, make_closure
+from granmc.flow.closures import RHO_P, make_closure
+from granmc.flow.mc_closure import MCClosure
 from granmc.flow.couette_walls import _solve_walls, solve_couette_walls
 from granmc.flow.wall_problem import WallCouetteProblem
 from granmc.flow.wall_scaling import WallScalingCouetteProblem

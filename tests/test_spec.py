@@ -83,7 +83,7 @@ def test_defaults_written_once():
     import inspect
     from granmc.dem import DemShear
     from granmc.dem.shear.problem import DEM_SHEAR_SPEC
-    from granmc.flow.closures import MCClosure
+    from granmc.flow.mc_closure import MCClosure
     from granmc.flow.problem import COUETTE_SPEC, MC_RTOL
     from granmc.flow.shear import solve_couette
     sig = inspect.signature(MCClosure.from_estimator)

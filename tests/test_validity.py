@@ -207,7 +207,7 @@ def test_every_result_carries_the_report(capsys):
 
 
 def test_shear_result_keeps_closure_records_and_the_report():
-    from granmc.flow.closures import MCClosure
+    from granmc.flow.mc_closure import MCClosure
     with pytest.warns(g.ConvergenceWarning):
         m = MCClosure.from_estimator(0.9, 1.0, rtol=1e-7, max_samples=2 ** 14, allow_unconverged=True)
     res = g.solve_couette(m, L=20, U=1, Q=0.002, N=1, points=31, propagate=False)
