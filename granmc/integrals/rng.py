@@ -17,10 +17,10 @@ import math
 
 import numpy as np
 
-from .._numba import jit
+from .._numba import jit, parallel_for
 from ..theory.state import check_int
 
-__all__ = ["chunk_states"]   # uniform_array, normal_array: test helpers
+__all__ = ["chunk_states", "run_streams"]   # uniform_array, normal_array: test helpers
 
 # ---------------------------------------------------------------- ziggurat tables
 _NLAYER = 256
@@ -123,6 +123,28 @@ def chunk_states(seed: int, start: int, count: int) -> np.ndarray:
         if not st.any():  # xoshiro's one forbidden state; probability 2^-256
             st[0] = 1
         out[i] = st
+    return out
+
+
+def run_streams(kernel, states: np.ndarray, counts: np.ndarray, args: tuple,
+                widths: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+    """Run a serial ``nogil`` chunk kernel on every chunk, in parallel.
+
+    Calls ``kernel(rng_j, counts[j], *args, *rows_j)`` for every chunk ``j`` on
+    Python threads (:func:`granmc._numba.parallel_for`): ``rng_j`` is a copy of
+    ``states[j]`` and ``rows_j`` is row ``j`` of each output, a zero
+    ``(nchunk, w)`` float array for every ``w`` in ``widths``.  A chunk reads
+    only its own stream and writes only its own rows, so the outputs do not
+    depend on the thread count or on the order the chunks ran in.
+    """
+    nch = states.shape[0]
+    out = tuple(np.zeros((nch, w)) for w in widths)
+    counts = np.ascontiguousarray(counts, dtype=np.int64)
+
+    def chunk(j):
+        kernel(states[j].copy(), counts[j], *args, *(o[j] for o in out))
+
+    parallel_for(chunk, nch)
     return out
 
 

@@ -55,11 +55,11 @@ import math
 
 import numpy as np
 
-from .._numba import jit, parallel_for
+from .._numba import jit
 from ..results import NOUT, OUTPUT_NAMES, P_INDEX
 from ..theory.collision import collide_kernel
 from ..theory.f2 import weight_38_kernel
-from .rng import _normal, _uniform
+from .rng import _normal, _uniform, run_streams
 
 # symmetric_integrand is a test helper, not public API
 __all__ = ["KIND_PLAIN", "KIND_IMPORTANCE", "KIND_SYMMETRIC", "KIND_EXACT", "NOUT", "OUTPUT_NAMES",
@@ -374,7 +374,7 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
                use_L: bool | None = None, use_T: bool | None = None, tilt: bool = False,
                count: bool = True):
     """Run the kernel ``kind`` on independent chunks in parallel
-    (:func:`granmc._numba.parallel_for`, numba's thread count).
+    (:func:`granmc.integrals.rng.run_streams`, numba's thread count).
 
     Parameters
     ----------
@@ -409,15 +409,8 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
         use_T = has_T
     if kind == KIND_SYMMETRIC and count and has_T and not use_T:
         raise ValueError("counting negative weights needs xibar: run with use_T when grad T != 0")
-    nch = states.shape[0]
-    sums = np.zeros((nch, NOUT))
-    sqs = np.zeros((nch, NOUT))
-    negs = np.zeros((nch, 2))
-    counts = np.ascontiguousarray(counts, dtype=np.int64)
     e, alpha = float(model.e), float(model.alpha)
-    # the kernel of this sampler alone (only it is compiled on a first run), on
-    # the chunks in parallel (granmc._numba.parallel_for); chunk j draws from
-    # states[j] and writes row j, as the prange driver it replaces did
+    # the kernel of this sampler alone (only it is compiled on a first run)
     if kind == KIND_PLAIN:
         kern, args = _chunk_plain, (e, alpha, model.Lam, model.tau, bool(use_L), bool(use_T))
     elif kind == KIND_IMPORTANCE:
@@ -430,9 +423,4 @@ def run_chunks(states: np.ndarray, counts: np.ndarray, kind: int, model, *, iso:
         kern, args = _chunk_exact, (e, alpha, model.Lam, model.tau, model.dlnn)
     else:
         raise ValueError(f"unknown sampler kind {kind!r}")
-
-    def chunk(j):
-        kern(states[j].copy(), counts[j], *args, sums[j], sqs[j], negs[j])
-
-    parallel_for(chunk, nch)
-    return sums, sqs, negs
+    return run_streams(kern, states, counts, args, (NOUT, NOUT, 2))
