@@ -16,6 +16,11 @@ F2_KINDS = ("linear", "exact")
 #: Monte Carlo samplers (granmc.integrals.estimator), and "auto"
 SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
 SAMPLER_CHOICES = SAMPLERS + ("auto",)
+DEFAULT_SAMPLER = "auto"
+#: an estimate's sample count when no accuracy target is given, and the cap of
+#: rtol and time_budget runs (the spec's defaults and the library's)
+DEFAULT_SAMPLES = 1 << 22
+DEFAULT_MAX_SAMPLES = 2_000_000_000
 #: the ten outputs of an estimate, and the aliases "P" and "q" (all their components)
 OUTPUT_NAMES = ("P_xx", "P_yy", "P_zz", "P_xy", "P_xz", "P_yz", "q_x", "q_y", "q_z", "gamma")
 OUTPUT_ALIASES = {"P": OUTPUT_NAMES[:6], "q": OUTPUT_NAMES[6:9]}

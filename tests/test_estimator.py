@@ -371,6 +371,12 @@ class _Scripted:
         rel = self.rels[min(self.k, len(self.rels) - 1)]
         return np.ones(10), np.full(10, rel)
 
+    def points_after(self, n):
+        return self.n + n
+
+    def first_batch_within(self, n, max_samples):
+        return n
+
 
 def _stop(monkeypatch, rels, rtol, max_samples=10**9):
     acc = _Scripted(rels)

@@ -6,7 +6,8 @@ import pytest
 
 import granmc as g
 from granmc.integrals import samplers as S
-from granmc.integrals.estimator import _Accumulator, _combine, _linear_response_terms, estimate
+from granmc.integrals.engine import combine as _combine
+from granmc.integrals.estimator import _Accumulator, _linear_response_terms, estimate
 from granmc.integrals.planning import (AUTO_RQMC_BELOW, AUTO_RQMC_BELOW_T, AUTO_RQMC_FIRST,
                                        choose_sampler, plan_terms)
 from granmc.theory.f2 import pair_model

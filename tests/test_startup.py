@@ -190,9 +190,10 @@ def test_compile_notice_prints_once():
 def test_estimate_reports_compilation_apart(monkeypatch):
     """seconds excludes what the listener timed as compilation inside the call."""
     import granmc as g
-    from granmc.integrals import estimator
+    from granmc.integrals import engine, estimator
     clock = iter([0.0, 0.0] + [7.5] * 100)   # 7.5 s of "compilation" during the run
-    monkeypatch.setattr(estimator, "compile_seconds", lambda: next(clock))
+    monkeypatch.setattr(estimator, "compile_seconds", lambda: next(clock))   # the call's clock
+    monkeypatch.setattr(engine, "compile_seconds", lambda: next(clock))      # the sampling's
     st = g.FlowState(nu=0.3, e=0.8)
     r = g.estimate(st, samples=1 << 14, sampler="tilted")
     assert r.compile_seconds == 7.5
@@ -220,14 +221,14 @@ def test_progress_callable_and_quiet_bar(capsys):
 def test_progress_bar_on_a_terminal(monkeypatch):
     import io
     import granmc as g
-    from granmc.integrals import estimator
+    from granmc.integrals import engine
 
     class Tty(io.StringIO):
         def isatty(self):
             return True
     err = Tty()
     monkeypatch.setattr(sys, "stderr", err)
-    monkeypatch.setattr(estimator, "PROGRESS_DELAY", 0.0)
+    monkeypatch.setattr(engine, "PROGRESS_DELAY", 0.0)
     g.estimate(g.FlowState(nu=0.3, e=0.8), samples=20 * (1 << 15), sampler="tilted",
                progress=True)
     assert "granmc estimate" in err.getvalue() and "sample" in err.getvalue()

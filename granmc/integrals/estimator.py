@@ -1,14 +1,15 @@
 """Monte Carlo estimates of the collision integrals P (28), q (30), gamma (32).
 
 Data flow: :class:`~granmc.theory.state.FlowState` -> :func:`~granmc.theory.f2.pair_model`
--> sampler kernels (:mod:`granmc.integrals.samplers`) -> this module (batching, standard
-errors, stopping rules) -> :class:`Estimate`, which also carries the closed
-forms (40)-(42) and the z-score of every component.
+-> sampler kernels (:mod:`granmc.integrals.samplers`, :mod:`granmc.integrals.qmc`)
+-> the Monte Carlo engine (:mod:`granmc.integrals.engine`: chunked streams, sums,
+standard errors, stopping, threads, progress) -> this module, which chooses the
+sampler and the integrals a case needs and reports an :class:`Estimate`, with
+the closed forms (40)-(42) and the z-score of every component.
 
-Randomness: one ``seed`` in; the run is cut into chunks of ``CHUNK`` samples and
-chunk ``j`` draws from its own stream (:func:`granmc.integrals.rng.chunk_states`).  Chunks
-are summed in index order after the parallel run, so a seed gives bit-identical
-numbers for any thread count.
+Randomness: one ``seed`` in; chunk ``j`` of ``CHUNK`` samples draws from its own
+stream (:mod:`granmc.integrals.engine`), so a seed gives bit-identical numbers
+for any thread count.
 
 Warnings.  Every :class:`Estimate` has a ``warnings`` list of
 :class:`~granmc.errors.WarningRecord` (empty when all is well); each record is
@@ -31,74 +32,46 @@ so every reported z reads on the same N(0, 1) scale; ``Estimate.z_dof`` says 15
 from __future__ import annotations
 
 import math
-import sys
-import time
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from . import samplers as _s
-from .._numba import compile_seconds, get_threads, set_threads
+from .._numba import compile_seconds
 from ..errors import (ConvergenceWarning, IgnoredInputWarning, InputError, NegativeWeightWarning,
                       WarningRecord, issue)
+from ..names import DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLER, DEFAULT_SAMPLES, SAMPLER_CHOICES, SAMPLERS
 from ..results import NOUT, OUTPUT_NAMES, Result, flatten, sym_to_tensor
 from ..theory.closed_forms import ClosedForm, closed_form
 from ..theory.f2 import PairModel, pair_model
 from ..theory.state import FlowState, check_int
 from ..theory.validity import check_state
-from .planning import SPLIT_SAMPLERS, plan_terms, resolve_method
+from . import engine
+from .engine import CHUNK, ChunkedMC, Sampling, combine, max_rel, stop_rule
+from .planning import SPLIT_SAMPLERS, Method, TermPlan, resolve_method
 from .rng import chunk_states
 
 __all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "GROUP_CHUNKS",
-           "PROGRESS_DELAY", "stop_rule", "normal_equivalent_z"]
+           "stop_rule", "normal_equivalent_z"]
 
-CHUNK = 1 << 15
-# chunks per kernel call: a long run is a sequence of calls that return to
-# Python in between (Ctrl-C is honoured there, progress is reported there),
-# ~0.1 s each on one thread (2^18 tilted samples), 0.3 s on a loaded machine;
-# at least 4 chunks per thread so every thread is busy.
-# The numbers do not depend on it (chunk j's stream and the summation order are
-# fixed), tests/test_estimate_bitident.py
-GROUP_CHUNKS = 8
-THREAD_CHUNKS = 4
+# the cut of this module's kernel calls (granmc.integrals.engine), read at every
+# call so that one estimate can be cut finer; no number depends on it
+# (tests/test_estimate_bitident.py)
+GROUP_CHUNKS = engine.GROUP_CHUNKS
+THREAD_CHUNKS = engine.THREAD_CHUNKS
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
-DEFAULT_SAMPLER = "auto"
-from ..names import SAMPLERS, SAMPLER_CHOICES  # noqa: E402  (the words live in granmc.names)
-# what ``sampler=`` accepts: a sampler, or "auto" (granmc.integrals.planning.choose_sampler)
+DEFAULT_BATCH = 1 << 18            # first batch of rtol/time_budget runs, unless auto picks one
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
           "tilted": {"iso": True, "tilt": True}}
-DEFAULT_MAX_SAMPLES = 2_000_000_000
 NEGATIVE_WEIGHT_WARN = 1e-3
 
 
 def _flat(cf: ClosedForm) -> np.ndarray:
     return flatten(cf.P, cf.q, cf.gamma)
-
-
-def stop_rule(n: int, max_samples: int, *, rel: float | None = None, rtol: float | None = None,
-              elapsed: float | None = None, budget: float | None = None) -> str | None:
-    """The stop rule of the adaptive loop, as a pure function.
-
-    After ``n`` samples, with largest relative SE ``rel`` (``rtol`` runs) or
-    ``elapsed`` seconds (``time_budget`` runs), return why to stop, or ``None``
-    to go on:
-
-    * ``"rtol"`` exactly when ``rel <= rtol``;
-    * ``"time_budget"`` when ``elapsed >= budget``;
-    * ``"max_samples"`` when fewer than 2 samples are left below ``max_samples``
-      (for either kind of run; for an ``rtol`` run this means not converged).
-    """
-    if rtol is not None and rel <= rtol:
-        return "rtol"
-    if budget is not None and elapsed >= budget:
-        return "time_budget"
-    if max_samples - n < 2:
-        return "max_samples"
-    return None
 
 
 def normal_equivalent_z(t, dof: int | None):
@@ -171,6 +144,11 @@ class Estimate(Result):
     z_dof : int or None
         Degrees of freedom of the raw (MC - closed form)/SE ratio: 15 for
         ``rqmc`` (its z are normal-equivalents), ``None`` for MC (asymptotically normal).
+    method : Method
+        The sampler run and why (:func:`granmc.integrals.planning.resolve_method`).
+    plan : TermPlan
+        The parts of W and the outputs computed, and why
+        (:func:`granmc.integrals.planning.plan_terms`).
     """
 
     P: np.ndarray
@@ -194,6 +172,8 @@ class Estimate(Result):
     warnings: list = field(default_factory=list)
     z_dof: int | None = None
     compile_seconds: float = 0.0
+    method: Method | None = field(default=None, repr=False, compare=False)
+    plan: TermPlan | None = field(default=None, repr=False, compare=False)
 
     @property
     def inputs(self) -> dict:
@@ -256,46 +236,23 @@ def _zscores(v, se, cf):
     return z
 
 
-class _Accumulator:
-    """Running sums for one integral (one sampler run, one set of W terms)."""
-
-    order = 0.5                       # SE ~ N^-order
-    max_growth = 5                    # one adaptive step may grow the samples this much
+class _Accumulator(ChunkedMC):
+    """One collision integral on the engine: sampler ``kind`` on ``model``
+    with the parts of W in ``terms`` (:func:`granmc.integrals.samplers.run_chunks`),
+    streams from chunk index ``stream`` on; ``negs`` is the collision-rate-weighted
+    negative-weight tally (W < 0, all)."""
 
     def __init__(self, model: PairModel, kind: int, seed: int, stream: int, terms: dict):
-        self.model, self.kind, self.seed, self.terms = model, kind, seed, terms
-        self.stream = stream          # offsets chunk indices so terms use disjoint streams
-        self.nchunks = 0
-        self.n = 0
-        self.sum = np.zeros(NOUT)
-        self.sum2 = np.zeros(NOUT)
-        self.negs = np.zeros(2)       # collision-rate-weighted (W < 0, all)
-        self.tick = None              # tick(samples) after every kernel call (progress)
+        self.model, self.kind, self.terms = model, kind, terms
+        super().__init__(self._chunks, seed, stream, nout=NOUT, ntally=2,
+                         group_chunks=GROUP_CHUNKS, thread_chunks=THREAD_CHUNKS)
 
-    def run(self, nsamples: int) -> None:
-        nch = -(-nsamples // CHUNK)
-        counts = np.full(nch, CHUNK, dtype=np.int64)
-        counts[-1] = nsamples - CHUNK * (nch - 1)
-        group = max(GROUP_CHUNKS, THREAD_CHUNKS * get_threads())
-        for g0 in range(0, nch, group):   # one kernel call per group: returns to Python
-            g1 = min(nch, g0 + group)
-            states = chunk_states(self.seed, self.stream + self.nchunks + g0, g1 - g0)
-            sums, sqs, negs = _s.run_chunks(states, counts[g0:g1], self.kind, self.model,
-                                            **self.terms)
-            for j in range(g1 - g0):      # fixed order: thread-count independent
-                self.sum += sums[j]
-                self.sum2 += sqs[j]
-                self.negs += negs[j]
-            if self.tick is not None:
-                self.tick(int(counts[g0:g1].sum()))
-        self.nchunks += nch
-        self.n += nsamples
+    def _chunks(self, states, counts):
+        return _s.run_chunks(states, counts, self.kind, self.model, **self.terms)
 
-    def mean_se(self):
-        n = self.n
-        mean = self.sum / n
-        var = np.maximum(self.sum2 / n - mean * mean, 0.0) * (n / max(n - 1, 1))
-        return mean, np.sqrt(var / n)
+    @property
+    def negs(self) -> np.ndarray:
+        return self.tally
 
 
 class _RQMCAccumulator:
@@ -361,43 +318,6 @@ class _RQMCAccumulator:
         return self._run.result()
 
 
-PROGRESS_DELAY = 2.0     # seconds of sampling before a progress bar appears
-
-
-class _Progress:
-    """Progress of one estimate: a tqdm bar on a terminal's stderr (``progress=True``),
-    a callable ``progress(done, total)``, or nothing.  The bar is created at the
-    first tick (after any compilation, so its rate is the sampling rate) and
-    shown only after :data:`PROGRESS_DELAY` s: short runs print nothing."""
-
-    def __init__(self, progress, total: int | None):
-        self.done, self.total = 0, total
-        self.fn = progress if callable(progress) else None
-        self.want_bar = (progress is True and hasattr(sys.stderr, "isatty")
-                         and sys.stderr.isatty())
-        self.bar = None
-
-    def tick(self, n: int) -> None:
-        self.done += n
-        if self.want_bar:
-            if self.bar is None:
-                from tqdm import tqdm
-                self.bar = tqdm(total=self.total, initial=self.done - n, unit="sample",
-                                unit_scale=True, delay=PROGRESS_DELAY, file=sys.stderr,
-                                leave=False, desc="granmc estimate", dynamic_ncols=True)
-            self.bar.update(n)
-        if self.fn is not None:
-            self.fn(self.done, self.total)
-
-    def note(self, rel, rtol) -> None:
-        if self.bar is not None and rel is not None and rtol is not None:
-            self.bar.set_postfix_str(f"max rel SE {rel:.2g} -> {rtol:g}", refresh=False)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-
-
 def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
     """Negative-weight tally of the whole W from a short tilted MC run (4 x 2^14
     samples) on streams disjoint from every MC run: for samplers or term plans
@@ -410,6 +330,30 @@ def _negative_tally(model: PairModel, seed: int) -> np.ndarray:
 
 def _check_count(name, v, lo=1):
     return None if v is None else check_int(name, v, lo, accept_float=True)
+
+
+def _check_request(sampler, samples, rtol, time_budget, max_samples, batch, seed):
+    """The accuracy inputs checked, with the default count when no target is given."""
+    if sampler not in SAMPLER_CHOICES:
+        raise InputError(f"sampler must be one of {SAMPLER_CHOICES}, got {sampler!r}")
+    modes = sum(x is not None for x in (samples, rtol, time_budget))
+    if modes > 1:
+        raise InputError("give at most one of samples, rtol, time_budget")
+    samples = _check_count("samples", samples, lo=2)
+    max_samples = _check_count("max_samples", max_samples, lo=2)
+    batch = _check_count("batch", batch, lo=2)
+    if rtol is not None:
+        rtol = float(rtol)
+        if not (math.isfinite(rtol) and 0 < rtol < 1):
+            raise InputError(f"rtol must be in (0, 1), got {rtol}")
+    if time_budget is not None:
+        time_budget = float(time_budget)
+        if not (math.isfinite(time_budget) and time_budget > 0):
+            raise InputError(f"time_budget must be > 0 seconds, got {time_budget}")
+    seed = check_int("seed", seed, 0, accept_float=True)
+    if modes == 0:
+        samples = DEFAULT_SAMPLES
+    return samples, rtol, time_budget, max_samples, batch, seed
 
 
 def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None = None,
@@ -426,7 +370,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         grad nu (exact f2 only) and the g0 model.
     samples : int, optional
         Fixed sample count.  Exactly one of ``samples``, ``rtol``, ``time_budget``
-        may be given; with none, ``samples = 2**22``.
+        may be given; with none, ``samples = 2**22`` (:data:`granmc.names.DEFAULT_SAMPLES`).
     rtol : float, optional
         Sample batch by batch until every component that is not zero by
         symmetry has ``SE/|estimate| <= rtol``, or ``max_samples`` is reached
@@ -456,7 +400,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         (k first, then the Maxwellians at the particle centres), selected by
         ``sampler="plain"`` or the default.
     batch : int, optional
-        First batch size for ``rtol``/``time_budget`` runs (default 2**18).
+        First batch size for ``rtol``/``time_budget`` runs (default 2**18, or the
+        first batch ``"auto"`` chose with the sampler).
     outputs : list of str, optional
         Outputs to compute (names of :data:`granmc.results.OUTPUT_NAMES`, or
         ``"P"``/``"q"``); default all.  Only the parts of W those outputs need
@@ -464,7 +409,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         enter the ``rtol`` stop rule, and the others are NaN.
     progress : bool or callable, optional
         ``True``: a progress bar (tqdm) on stderr, only if stderr is a terminal
-        and only once the sampling has run for :data:`PROGRESS_DELAY` seconds.
+        and only once the sampling has run for
+        :data:`granmc.integrals.engine.PROGRESS_DELAY` seconds.
         A callable is called as ``progress(done, total)`` after every kernel
         call (samples so far; the fixed sample count, or ``None`` for ``rtol``
         and ``time_budget`` runs).  Default off.
@@ -488,8 +434,8 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     -----
     A long run is cut into kernel calls of :data:`GROUP_CHUNKS` chunks (rqmc:
     ``granmc.integrals.qmc.GROUP_POINTS`` points) that return to Python in
-    between, so Ctrl-C (``KeyboardInterrupt``) stops it within about a second;
-    the cut changes no number.  Kernel compilation (first run on a machine) is
+    between (:mod:`granmc.integrals.engine`), so Ctrl-C (``KeyboardInterrupt``)
+    stops it within about a second; the cut changes no number.  Kernel compilation (first run on a machine) is
     timed apart in ``compile_seconds``; :func:`granmc._numba.set_compile_callback`
     announces it.
 
@@ -499,110 +445,37 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     if not isinstance(state, FlowState):
         raise TypeError("state must be a granmc.FlowState")
     c_start = compile_seconds()
-    if sampler is None:
-        sampler = DEFAULT_SAMPLER
-    if sampler not in SAMPLER_CHOICES:
-        raise InputError(f"sampler must be one of {SAMPLER_CHOICES}, got {sampler!r}")
-    modes = sum(x is not None for x in (samples, rtol, time_budget))
-    if modes > 1:
-        raise InputError("give at most one of samples, rtol, time_budget")
-    samples = _check_count("samples", samples, lo=2)
-    max_samples = _check_count("max_samples", max_samples, lo=2)
-    batch = _check_count("batch", batch, lo=2)
-    if rtol is not None:
-        rtol = float(rtol)
-        if not (math.isfinite(rtol) and 0 < rtol < 1):
-            raise InputError(f"rtol must be in (0, 1), got {rtol}")
-    if time_budget is not None:
-        time_budget = float(time_budget)
-        if not (math.isfinite(time_budget) and time_budget > 0):
-            raise InputError(f"time_budget must be > 0 seconds, got {time_budget}")
-    seed = check_int("seed", seed, 0, accept_float=True)
-    if modes == 0:
-        samples = 1 << 22
-
+    sampler = DEFAULT_SAMPLER if sampler is None else sampler
+    samples, rtol, time_budget, max_samples, batch, seed = _check_request(
+        sampler, samples, rtol, time_budget, max_samples, batch, seed)
     model = pair_model(state, f2)
-    if sampler == "auto":
-        method, _ = resolve_method(model, sampler, samples=samples, rtol=rtol,
-                                   time_budget=time_budget, outputs=outputs,
-                                   max_samples=max_samples)
-        sampler = method.sampler
-        batch = method.batch if batch is None else batch
-    batch = batch or (1 << 18)
-    if f2 == "exact" and sampler != "plain":
+    if f2 == "exact" and sampler not in ("plain", "auto"):
         raise InputError(f"the exact f2 (37) supports only the plain sampler, got {sampler!r}")
-    plan = plan_terms(model, sampler, outputs)
-    # a split run without the grad-T part cannot tally the whole W: a side run does
-    side_tally = (sampler in ("symmetric", "tilted", "linear-response")
-                  and model.has_temperature_gradient and not plan.use_T)
+    method, plan = resolve_method(model, sampler, samples=samples, rtol=rtol,
+                                  time_budget=time_budget, outputs=outputs, max_samples=max_samples)
+    sampler = method.sampler
     records = []
     if f2 == "linear" and np.any(state.grad_nu != 0.0):
         records.append(issue(WarningRecord(
             "ignored-input", "grad_nu has no effect with the linear f2 (38): the density gradient "
             "drops out of it; use f2='exact' (37) for its effect"), IgnoredInputWarning))
-    if f2 == "exact":
-        accs = [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})]
-    elif sampler == "linear-response":
-        accs = _linear_response_terms(model, seed, plan)
-    elif sampler == "rqmc":
-        accs = [_RQMCAccumulator(model, seed, iso=plan.iso, use_L=plan.use_L, use_T=plan.use_T)]
-    elif sampler in SPLIT_SAMPLERS:
-        # the split is exact sample by sample: compute only the parts of W the
-        # requested outputs receive; without the grad-T part the run cannot
-        # tally the whole W, so a side run does
-        accs = [_Accumulator(model, _KIND[sampler], seed, 0,
-                             dict(_TERMS[sampler], iso=plan.iso, use_L=plan.use_L,
-                                  use_T=plan.use_T, count=not side_tally))]
-    else:
-        accs = [_Accumulator(model, _KIND[sampler], seed, 0, _TERMS[sampler])]
-    nonzero = plan.active
+    accs, side_tally = _integrals(model, sampler, seed, plan)
     scale = np.array([model.scale_P] * 6 + [model.scale_q] * 3 + [model.scale_gamma])
-
-    bar = _Progress(progress, samples)
-    for a in accs:
-        a.tick = bar.tick
-    prev = set_threads(threads)       # scoped: restored in ``finally``
-    c0 = compile_seconds()
-    t0 = time.perf_counter()
-    try:
-        if samples is not None:
-            _allocate_and_run(accs, samples, None)
-            stop = "samples"
-        else:
-            stop = _adaptive(accs, rtol, time_budget, max_samples, batch, nonzero, scale, t0,
-                             bar, c0)
+    with Sampling(threads, progress, samples, label="granmc estimate") as run:
+        stop = run.sample(accs, samples=samples, rtol=rtol, time_budget=time_budget,
+                          max_samples=max_samples, batch=batch or method.batch or DEFAULT_BATCH,
+                          active=plan.active, scale=scale)
         side = _negative_tally(model, seed) if side_tally else 0.0
-    finally:
-        set_threads(prev)
-        bar.close()
-    c1 = compile_seconds()
-    # compilation is reported apart: it happens once per machine, not per run
-    seconds = max(time.perf_counter() - t0 - (c1 - c0), 0.0)
 
-    v, se = _combine(accs)
+    v, se = combine(accs)
     v, se = v * scale, se * scale
     v[~plan.requested] = np.nan        # not requested: not computed, never reported as a number
     se[~plan.requested] = np.nan
     cf = closed_form(state)
-    req = plan.requested
-    if not (np.all(np.isfinite(v[req])) and np.all(np.isfinite(se[req]))
-            and np.all(np.isfinite(_flat(cf)))):
-        raise InputError("the collision integrals overflow float64 for these inputs "
-                         f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
-                         f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
-    rel = _max_rel(v, se, nonzero)
+    _check_finite(state, v, se, cf, plan.requested)
+    rel = max_rel(v, se, plan.active)
     n_total = sum(a.n for a in accs)
-    negs = sum(a.negs for a in accs) + side
-    if negs[1] == 0:
-        raise InputError("no impending collision (k . c12 > 0) was sampled: at these gradients "
-                         "f2 has (numerically) no collisions; the integrals are not defined")
-    negfrac = float(negs[0] / negs[1])
-    if negfrac > NEGATIVE_WEIGHT_WARN:
-        records.append(issue(WarningRecord(
-            "negative-weight",
-            f"pair-distribution weight negative at {negfrac:.2%} of collisions: f2 is unphysical "
-            f"at these gradients (sigma |grad u| / T^(1/2) or sigma |grad T| / T not small)",
-            value=negfrac, limit=NEGATIVE_WEIGHT_WARN), NegativeWeightWarning))
+    negfrac = _negative_fraction(sum(a.negs for a in accs) + side, records)
     converged = not (rtol is not None and stop == "max_samples")
     if not converged:
         records.append(issue(WarningRecord(
@@ -617,19 +490,55 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
         P=sym_to_tensor(v[:6]), P_stderr=sym_to_tensor(se[:6]), q=v[6:9].copy(),
         q_stderr=se[6:9].copy(), gamma=float(v[9]), gamma_stderr=float(se[9]),
         closed_form=cf, z={"P": sym_to_tensor(z[:6]), "q": z[6:9], "gamma": float(z[9])},
-        samples=int(n_total), seed=seed, seconds=seconds, sampler=sampler, f2=f2,
+        samples=int(n_total), seed=seed, seconds=run.seconds, sampler=sampler, f2=f2,
         stop_reason=stop, converged=converged, negative_weight_fraction=negfrac,
         rel_stderr=rel, state=state, warnings=records, z_dof=z_dof,
-        compile_seconds=c1 - c_start)
+        compile_seconds=compile_seconds() - c_start, method=method, plan=plan)
 
 
-def _max_rel(v, se, nonzero):
-    """Largest SE/|v| over the components not zero by symmetry.  A component
-    with SE exactly 0 (e.g. a value that underflows to 0) cannot improve and
-    counts as 0."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(nonzero & (se > 0), se / np.abs(v), 0.0)
-    return float(np.max(r))
+def _integrals(model: PairModel, sampler: str, seed: int, plan: TermPlan):
+    """The integrals (engine terms) of a run, and whether a side run must tally
+    the negative weights (a split run without the grad-T part cannot)."""
+    side_tally = (sampler in ("symmetric", "tilted", "linear-response")
+                  and model.has_temperature_gradient and not plan.use_T)
+    if model.kind == "exact":
+        return [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})], side_tally
+    if sampler == "linear-response":
+        return _linear_response_terms(model, seed, plan), side_tally
+    if sampler == "rqmc":
+        return [_RQMCAccumulator(model, seed, iso=plan.iso, use_L=plan.use_L,
+                                 use_T=plan.use_T)], side_tally
+    terms = _TERMS[sampler]
+    if sampler in SPLIT_SAMPLERS:
+        # the split is exact sample by sample: compute only the parts of W the
+        # requested outputs receive
+        terms = dict(terms, iso=plan.iso, use_L=plan.use_L, use_T=plan.use_T,
+                     count=not side_tally)
+    return [_Accumulator(model, _KIND[sampler], seed, 0, terms)], side_tally
+
+
+def _check_finite(state: FlowState, v, se, cf: ClosedForm, req) -> None:
+    if not (np.all(np.isfinite(v[req])) and np.all(np.isfinite(se[req]))
+            and np.all(np.isfinite(_flat(cf)))):
+        raise InputError("the collision integrals overflow float64 for these inputs "
+                         f"(nu={state.nu:g}, T={state.T:g}, sigma={state.sigma:g}, m={state.m:g}, "
+                         f"max|grad_u|={np.max(np.abs(state.grad_u)):g}); rescale the units")
+
+
+def _negative_fraction(negs: np.ndarray, records: list) -> float:
+    """The rate-weighted fraction of collisions with f2 < 0 (a record above
+    :data:`NEGATIVE_WEIGHT_WARN`)."""
+    if negs[1] == 0:
+        raise InputError("no impending collision (k . c12 > 0) was sampled: at these gradients "
+                         "f2 has (numerically) no collisions; the integrals are not defined")
+    negfrac = float(negs[0] / negs[1])
+    if negfrac > NEGATIVE_WEIGHT_WARN:
+        records.append(issue(WarningRecord(
+            "negative-weight",
+            f"pair-distribution weight negative at {negfrac:.2%} of collisions: f2 is unphysical "
+            f"at these gradients (sigma |grad u| / T^(1/2) or sigma |grad T| / T not small)",
+            value=negfrac, limit=NEGATIVE_WEIGHT_WARN), NegativeWeightWarning))
+    return negfrac
 
 
 def _linear_response_terms(model: PairModel, seed: int, plan):
@@ -651,85 +560,3 @@ def _linear_response_terms(model: PairModel, seed: int, plan):
     elif not model.has_temperature_gradient:
         terms[0]["count"] = True
     return [_Accumulator(model, _s.KIND_SYMMETRIC, seed, i << 40, t) for i, t in enumerate(terms)]
-
-
-def _combine(accs):
-    v = np.zeros(NOUT)
-    var = np.zeros(NOUT)
-    for a in accs:
-        m, se = a.mean_se()
-        v += m
-        var += se * se
-    return v, np.sqrt(var)
-
-
-def _allocate_and_run(accs, total, pilot):
-    """Split ``total`` new samples over the terms.
-
-    With one term it all goes there.  With several (linear response), term t
-    gets a share proportional to max_i (s_ti / |v_i|), its largest per-sample
-    relative standard deviation over the components (estimated from a pilot):
-    each term is sized for the component it matters most to.  (A strict Neyman
-    split for the single worst component was tried and rejected: it sends whole
-    batches to one term while the worst component alternates, and overshot the
-    target by 10x in samples on the mixed case.)
-    """
-    if len(accs) == 1:
-        accs[0].run(total)
-        return
-    if pilot is None or any(a.n == 0 for a in accs):
-        n0 = max(2, min(total // (4 * len(accs)), 1 << 16))
-        for a in accs:
-            a.run(n0)
-        total -= n0 * len(accs)
-        if total <= 0:
-            return
-    v, _ = _combine(accs)
-    sd = []
-    for a in accs:
-        _, se = a.mean_se()
-        sd.append(se * math.sqrt(a.n))
-    sd = np.array(sd)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.where(np.abs(v) > 0, sd / np.abs(v), 0.0)
-    share = np.nan_to_num(rel.max(axis=1), nan=0.0, posinf=0.0)
-    if share.sum() == 0:
-        share = np.ones(len(accs))
-    share = share / share.sum()
-    ns = np.floor(total * share).astype(np.int64)
-    ns[int(np.argmax(share))] += total - int(ns.sum())    # exactly ``total`` in all
-    for a, n in zip(accs, ns):
-        if n >= 2:
-            a.run(int(n))
-
-
-def _adaptive(accs, rtol, budget, max_samples, batch, nonzero, scale, t0, bar=None, c0=None):
-    """Sample batch by batch until :func:`stop_rule` says stop; return its reason.
-    ``elapsed`` excludes compilation (``c0``: :func:`compile_seconds` at ``t0``)."""
-    first = min(batch, max_samples)
-    for a in accs:
-        if hasattr(a, "points_after"):
-            first = a.first_batch_within(first, max_samples)   # rqmc: 16 x 2^m <= the cap
-    _allocate_and_run(accs, first, None)
-    while True:
-        v, se = _combine(accs)
-        v, se = v * scale, se * scale
-        n = sum(a.n for a in accs)
-        elapsed = time.perf_counter() - t0 - (0.0 if c0 is None else compile_seconds() - c0)
-        rel = _max_rel(v, se, nonzero) if rtol is not None else None
-        if bar is not None:
-            bar.note(rel, rtol)
-        reason = stop_rule(n, max_samples, rel=rel, rtol=rtol, elapsed=elapsed, budget=budget)
-        if reason is not None:
-            return reason
-        if rtol is not None:
-            order = min(a.order for a in accs)
-            want = n * (rel / rtol) ** (1.0 / order) * 1.05 if math.isfinite(rel) else 4 * n
-            nxt = int(min(max(want - n, n // 4, CHUNK), (min(a.max_growth for a in accs) - 1) * n))
-        else:
-            rate = n / max(elapsed, 1e-9)
-            nxt = int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))
-        step = min(nxt, max_samples - n)
-        if any(a.points_after(step) > max_samples for a in accs if hasattr(a, "points_after")):
-            return "max_samples"        # rqmc's next 2^m would pass the cap: honour the cap
-        _allocate_and_run(accs, step, True)
