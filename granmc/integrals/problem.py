@@ -12,15 +12,13 @@ object they build; :meth:`StateProblem.run` calls
 """
 from __future__ import annotations
 
-from ..names import F2_KINDS, OUTPUT_ALIASES, OUTPUT_NAMES, SAMPLER_CHOICES
+from ..names import (DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLER, DEFAULT_SAMPLES, F2_KINDS, OUTPUT_ALIASES,
+                     OUTPUT_NAMES, SAMPLER_CHOICES)
 from ..problem import Problem
 from ..spec import ABSENT, Input, Spec
 from ..theory.inputs import STATE_INPUTS
 
 __all__ = ["STATE_SPEC", "StateProblem", "DEFAULT_SAMPLES", "DEFAULT_MAX_SAMPLES"]
-
-DEFAULT_SAMPLES = 1 << 22          # the fixed count when no accuracy target is given
-DEFAULT_MAX_SAMPLES = 2_000_000_000
 
 F2 = Input("f2", "str", "linear", "pair distribution: linear (38) or exact (37)", choices=F2_KINDS)
 OUTPUTS = Input("outputs", "names", ABSENT, "compute only these outputs, e.g. P_xz,gamma (P, q: all "
@@ -34,7 +32,7 @@ TIME_BUDGET = Input("time_budget", "float", ABSENT, "sample for about this many 
                     "reproducible: refused in sweeps)", lo=0.0, lo_open=True, table=_ACC, unit="s")
 MAX_SAMPLES = Input("max_samples", "count", DEFAULT_MAX_SAMPLES, "cap for rtol and time_budget",
                     lo=2, table=_ACC)
-SAMPLER = Input("sampler", "str", "auto", "Monte Carlo method (auto: the fastest to the accuracy "
+SAMPLER = Input("sampler", "str", DEFAULT_SAMPLER, "Monte Carlo method (auto: the fastest to the accuracy "
                 "asked)", choices=SAMPLER_CHOICES, table=_ACC)
 SEED = Input("seed", "int", 0, "random seed: every stream is spawned from it", lo=0, table=_ACC,
              sweep=False)
@@ -122,22 +120,17 @@ class StateProblem(Problem):
         import warnings as _warnings
         from ..errors import GranmcWarning
         from ..integrals.estimator import estimate
-        from ..integrals.planning import resolve_method
         from ..results import Run
-        from ..theory.f2 import pair_model
         kw = self.estimate_kwargs()
         if seed is not None:
             kw["seed"] = seed
-        state = self.state()
-        mode = {k: kw[k] for k in ("samples", "rtol", "time_budget")}
-        method, plan = resolve_method(pair_model(state, kw["f2"]), kw["sampler"],
-                                      outputs=kw["outputs"], max_samples=kw["max_samples"], **mode)
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in r.warnings
-            r = estimate(state, **kw, **options)
+            r = estimate(self.state(), **kw, **options)
+        # the method and plan the estimate resolved and ran, not a second resolution
         return Run(kind="state", result=r, payload=r.to_dict(), text=r.table(),
-                   method=method.to_dict(), computed=list(plan.computed),
-                   skipped=list(plan.skipped), warnings=list(r.warnings), scene=self.scene,
+                   method=r.method.to_dict(), computed=list(r.plan.computed),
+                   skipped=list(r.plan.skipped), warnings=list(r.warnings), scene=self.scene,
                    command=self.spec.command_line(self.scene))
 
 
