@@ -322,19 +322,21 @@ class Sampling:
 
     def sample(self, accs: list[Integral], *, samples: int | None = None,
                rtol: float | None = None, time_budget: float | None = None,
-               max_samples: int, batch: int, active: np.ndarray,
-               scale: np.ndarray | float = 1.0) -> str:
+               max_samples: int | None = None, batch: int | None = None,
+               active: np.ndarray | None = None, scale: np.ndarray | float = 1.0) -> str:
         """Run ``accs`` (independent terms of one integral) and return why it
-        stopped: ``"samples"`` (a fixed count, split by :func:`allocate_and_run`),
-        else batch by batch until :func:`stop_rule` says ``"rtol"`` (every
-        ``active`` output of ``scale`` times the combined estimate within
-        ``rtol``), ``"time_budget"`` or ``"max_samples"``.  The first batch is
-        ``batch``."""
+        stopped: ``"samples"`` for a fixed count ``samples`` (split by
+        :func:`allocate_and_run`); else, from a first batch of ``batch``, batch
+        by batch until :func:`stop_rule` says ``"rtol"`` (the ``active``
+        outputs of ``scale`` times the combined estimate all within ``rtol``),
+        ``"time_budget"`` or ``"max_samples"``."""
         for a in accs:
             a.tick = self.progress.tick
         if samples is not None:
             allocate_and_run(accs, samples, None)
             return "samples"
+        if max_samples is None or batch is None or (rtol is not None and active is None):
+            raise ValueError("an adaptive run needs max_samples, batch and (for rtol) active")
         first = min(batch, max_samples)
         for a in accs:
             first = a.first_batch_within(first, max_samples)

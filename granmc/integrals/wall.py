@@ -1,6 +1,6 @@
 """Collision integrals of flow spheres with a bumpy wall of fixed spheres.
 
-The wall (issue 17, the ``bumpy`` model) is one layer of immovable spheres of
+The wall (the ``bumpy`` model) is one layer of immovable spheres of
 diameter ``sigma_w`` whose centres lie in the plane z = 0 on a ``square`` or
 ``hexagonal`` lattice of spacing ``s`` (centre-to-centre distance; one lattice
 vector along x, the direction of slip).  Flow spheres (sigma = m = 1) fill
@@ -48,9 +48,9 @@ Two routes:
 
 * :func:`wall_mc` -- Monte Carlo of the collisions themselves (numba kernel,
   contact points uniform on the cap, velocities from the Maxwellian, the
-  collision rule applied literally), per-chunk random streams
-  (:func:`granmc.integrals.rng.chunk_states`): thread-count independent, with
-  standard errors;
+  collision rule applied literally) on the package's Monte Carlo engine
+  (:mod:`granmc.integrals.engine`: per-chunk random streams, thread-count
+  independent, with standard errors, interruptible);
 * :func:`wall_quadrature` -- the velocity moments in closed form and
   Gauss-Legendre quadrature over the caps (dS = d^2 sin(theta) dtheta dphi;
   panels: the two halves of each of the N edge wedges of the cell, theta
@@ -69,11 +69,13 @@ from functools import lru_cache
 import numpy as np
 from scipy.special import erf, roots_legendre
 
-from .._numba import jit, prange, set_threads
+from .._numba import jit
 from ..errors import InputError
+from ..names import DEFAULT_SAMPLES
 from ..results import Result
 from ..theory.state import check_int, check_real
-from .rng import _normal, _uniform, chunk_states
+from .engine import ChunkedMC, Sampling
+from .rng import _normal, _uniform, run_streams
 
 __all__ = ["WallGeometry", "LATTICES", "WALL_OUTPUTS", "WallIntegrals", "wall_mc", "wall_quadrature",
            "small_slip", "approach_moment", "reduced_integrals", "cap_nodes", "wall_collide", "ORDER",
@@ -87,7 +89,6 @@ PHI0 = 1.0 / SQRT_2PI            # standard normal density at 0
 #: outputs of the two routes, reduced: tractions per (n_c T), energies per
 #: (n_c T^{3/2}), rate per (n_c T^{1/2})
 WALL_OUTPUTS = ("tau_x", "tau_y", "tau_z", "dissipation", "slip_work", "energy_flux", "rate")
-CHUNK = 1 << 15
 #: default cap-quadrature order (converged to ~1e-13 for s_hat up to 1e4, docs/walls_bumpy.md)
 ORDER = 32
 
@@ -95,7 +96,7 @@ ORDER = 32
 # --------------------------------------------------------------------------- geometry
 @dataclass(frozen=True)
 class WallGeometry:
-    """One layer of fixed wall spheres (the ``bumpy`` wall of issue 17).
+    """One layer of fixed wall spheres (the ``bumpy`` wall).
 
     Parameters
     ----------
@@ -486,15 +487,7 @@ def _chunk_wall(rng, nsamp, hexagonal, half, d, nz_lo, weight, slip_hat, e_w, ac
             acc2[i] += v[i] * v[i]
 
 
-@jit(parallel=True)
-def _run_wall_chunks(states, counts, hexagonal, half, d, nz_lo, weight, slip_hat, e_w, sums, sqs):
-    for j in prange(states.shape[0]):
-        rng = states[j].copy()
-        _chunk_wall(rng, counts[j], hexagonal, half, d, nz_lo, weight, slip_hat, e_w,
-                    sums[j], sqs[j])
-
-
-def wall_mc(geom: WallGeometry, slip_hat: float, e_w: float, *, samples: int = 1 << 22,
+def wall_mc(geom: WallGeometry, slip_hat: float, e_w: float, *, samples: int = DEFAULT_SAMPLES,
             seed: int = 0, threads: int | None = None) -> WallIntegrals:
     """Monte Carlo route: contact points uniform on the exposed caps, velocities
     from the Maxwellian about the slip, the immovable-partner collision rule.
@@ -509,8 +502,9 @@ def wall_mc(geom: WallGeometry, slip_hat: float, e_w: float, *, samples: int = 1
     samples : int
         Number of (contact point, velocity) samples, >= 2.
     seed : int
-        The one seed; chunk j of 2^15 samples draws from stream (seed, j), so
-        the numbers do not depend on ``threads``.
+        The one seed; chunk j of 2^15 samples draws from stream (seed, j)
+        (:mod:`granmc.integrals.engine`), so the numbers do not depend on
+        ``threads``.
     threads : int, optional
         numba threads for this call (restored on return).
 
@@ -524,36 +518,23 @@ def wall_mc(geom: WallGeometry, slip_hat: float, e_w: float, *, samples: int = 1
     slip_hat, e_w = _check_common(slip_hat, e_w)
     samples = check_int("samples", samples, 2, accept_float=True)
     seed = check_int("seed", seed, 0, accept_float=True)
-    nch = -(-samples // CHUNK)
-    counts = np.full(nch, CHUNK, dtype=np.int64)
-    counts[-1] = samples - CHUNK * (nch - 1)
-    states = chunk_states(seed, 0, nch)
     # the band n_z in [nz_lo, 1] contains the whole cap (nz_lo = its corners)
     nz_lo = max(0.0, geom.nz_min - 1e-12)
     weight = 2.0 * math.pi * geom.d ** 2 * (1.0 - nz_lo) / geom.cell_area
-    sums = np.zeros((nch, NOUT_MC))
-    sqs = np.zeros((nch, NOUT_MC))
-    prev = set_threads(threads)
-    t0 = time.perf_counter()
-    try:
-        _run_wall_chunks(states, counts, geom.lattice == "hexagonal", 0.5 * geom.spacing, geom.d,
-                         nz_lo, weight, slip_hat, e_w, sums, sqs)
-    finally:
-        set_threads(prev)
-    seconds = time.perf_counter() - t0
-    s1 = np.zeros(NOUT_MC)
-    s2 = np.zeros(NOUT_MC)
-    for j in range(nch):                    # fixed order: thread-count independent
-        s1 += sums[j]
-        s2 += sqs[j]
-    mean = s1 / samples
-    var = np.maximum(s2 / samples - mean * mean, 0.0) * (samples / (samples - 1))
-    se = np.sqrt(var / samples)
+    args = (geom.lattice == "hexagonal", 0.5 * geom.spacing, geom.d, nz_lo, weight, slip_hat, e_w)
+
+    def kernel(states, counts):
+        return run_streams(_chunk_wall, states, counts, args, (NOUT_MC, NOUT_MC)) + (None,)
+
+    acc = ChunkedMC(kernel, seed, 0, nout=NOUT_MC)
+    with Sampling(threads) as run:
+        run.sample([acc], samples=samples)
+    mean, se = acc.mean_se()
     # kernel slots: tau_x, tau_y, tau_z, D/(1-e^2)... -> WALL_OUTPUTS
     g = 1.0 - e_w * e_w
     vals = np.array([mean[0], mean[1], mean[2], g * mean[3], -slip_hat * mean[0], mean[4], mean[5]])
     ses = np.array([se[0], se[1], se[2], g * se[3], abs(slip_hat) * se[0], se[4], se[5]])
-    return WallIntegrals(values=vals, stderr=ses, samples=samples, seconds=seconds, method="mc",
+    return WallIntegrals(values=vals, stderr=ses, samples=samples, seconds=run.seconds, method="mc",
                          geometry=geom, slip_hat=slip_hat, e_w=e_w, seed=seed)
 
 
