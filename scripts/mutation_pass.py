@@ -42,6 +42,7 @@ PROP_E = "tests/test_estimator_properties.py"
 QMC = "granmc/integrals/qmc.py"
 SOBOL = "granmc/integrals/sobol.py"       # split from qmc.py (issue 15)
 SPECIAL = "granmc/integrals/special.py"
+ENGINE = "granmc/integrals/engine.py"     # chunked sums, SEs, stop rule: split from estimator.py
 TQMC = "tests/test_qmc.py"
 MUTANTS = [
     ("M01", "granmc/theory/collision.py", "j = 0.5 * (1.0 + e) * gn\n", "j = 0.5 * (1.0 + e * e) * gn\n",
@@ -78,17 +79,17 @@ MUTANTS = [
      "return np.random.SeedSequence(seed, spawn_key=(0,))",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"],
      "RQMC: every scrambling the same stream", None),
-    ("M12", "granmc/integrals/estimator.py", "return mean, np.sqrt(var / n)", "return mean, 1.5 * np.sqrt(var / n)",
+    ("M12", ENGINE, "return mean, np.sqrt(var / n)", "return mean, 1.5 * np.sqrt(var / n)",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"], "SE bloated x1.5", None),
-    ("M13", "granmc/integrals/estimator.py", "return mean, np.sqrt(var / n)", "return mean, np.sqrt(var / (2 * n))",
+    ("M13", ENGINE, "return mean, np.sqrt(var / n)", "return mean, np.sqrt(var / (2 * n))",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"], "SE shrunk /sqrt(2)", None),
-    ("M14", "granmc/integrals/estimator.py", "var += se * se", "var += se",
+    ("M14", ENGINE, "var = var + se * se", "var = var + se",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"],
      "combination of terms: SEs added, not variances", None),
-    ("M15", "granmc/integrals/estimator.py", "        v += m\n", "        v = m\n",
+    ("M15", ENGINE, "        v = v + m\n", "        v = m\n",
      [PROP_E + "::test_estimate_agrees_with_closed_forms"],
      "combination of terms: only the last term kept", None),
-    ("M16", "granmc/integrals/estimator.py", "if rtol is not None and rel <= rtol:",
+    ("M16", ENGINE, "if rtol is not None and rel <= rtol:",
      "if rtol is not None and rel <= 2 * rtol:",
      ["tests/test_estimator.py::test_stop_rule_function", "tests/test_estimator.py::test_rtol_stop_rule"], "stop rule at 2 rtol", None),
     ("M17", "granmc/integrals/estimator.py", "    d = v - cf\n", "    d = cf - v\n",
@@ -96,8 +97,8 @@ MUTANTS = [
     ("M18", "granmc/integrals/qmc.py", "est.std(axis=0, ddof=1) / math.sqrt(self.n_scramble)",
      "est.std(axis=0, ddof=1) / self.n_scramble",
      ["tests/test_estimator.py::test_stderr_matches_spread_of_independent_seeds"], "RQMC SE / n instead of / sqrt(n)", None),
-    ("M19", "granmc/integrals/estimator.py", "chunk_states(self.seed, self.stream + self.nchunks, nch)",
-     "chunk_states(self.seed, self.stream, nch)",
+    ("M19", ENGINE, "chunk_states(self.seed, self.stream + self.nchunks + g0, g1 - g0)",
+     "chunk_states(self.seed, self.stream + g0, g1 - g0)",
      ["tests/test_estimator.py::test_plain_estimate_continues_the_stream_sequence",
       "tests/test_estimator.py::test_estimate_streams_distinct_across_batches_and_terms"],
      "RNG: every batch restarts the same streams", None),

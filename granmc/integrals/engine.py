@@ -113,18 +113,20 @@ class ChunkedMC:
         First chunk index: integrals with disjoint index ranges are independent.
     nout, ntally : int
         Outputs summed with their squares; tallies summed alone.
-    group_chunks, thread_chunks : int
-        The cut into kernel calls (module docstring); no number depends on it.
+    group_chunks, thread_chunks : int, optional
+        The cut into kernel calls (module docstring; default :data:`GROUP_CHUNKS`,
+        :data:`THREAD_CHUNKS` when the integral is made); no number depends on it.
     """
 
     order = 0.5
     max_growth = 5
 
     def __init__(self, kernel: ChunkKernel, seed: int, stream: int = 0, *, nout: int,
-                 ntally: int = 0, group_chunks: int = GROUP_CHUNKS,
-                 thread_chunks: int = THREAD_CHUNKS):
+                 ntally: int = 0, group_chunks: int | None = None,
+                 thread_chunks: int | None = None):
         self.kernel, self.seed, self.stream = kernel, seed, stream
-        self.group_chunks, self.thread_chunks = group_chunks, thread_chunks
+        self.group_chunks = GROUP_CHUNKS if group_chunks is None else group_chunks
+        self.thread_chunks = THREAD_CHUNKS if thread_chunks is None else thread_chunks
         self.nchunks = 0
         self.n = 0
         self.sum = np.zeros(nout)

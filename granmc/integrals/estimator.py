@@ -55,8 +55,9 @@ from .rng import chunk_states
 __all__ = ["estimate", "Estimate", "SAMPLERS", "SAMPLER_CHOICES", "CHUNK", "GROUP_CHUNKS",
            "stop_rule", "normal_equivalent_z"]
 
-# the cut of this module's kernel calls (granmc.integrals.engine), read at every
-# call so that one estimate can be cut finer; no number depends on it
+# the cut of the estimator's kernel calls (granmc.integrals.engine), read each
+# time an estimate makes its integrals, so that its runs can be cut finer
+# apart from other engine users; no number depends on it
 # (tests/test_estimate_bitident.py)
 GROUP_CHUNKS = engine.GROUP_CHUNKS
 THREAD_CHUNKS = engine.THREAD_CHUNKS
