@@ -100,7 +100,8 @@ MUTANTS = [
     ("M19", ENGINE, "chunk_states(self.seed, self.stream + self.nchunks + g0, g1 - g0)",
      "chunk_states(self.seed, self.stream + g0, g1 - g0)",
      ["tests/test_estimator.py::test_plain_estimate_continues_the_stream_sequence",
-      "tests/test_estimator.py::test_estimate_streams_distinct_across_batches_and_terms"],
+      "tests/test_estimator.py::test_estimate_streams_distinct_across_batches_and_terms",
+      "tests/test_engine.py"],
      "RNG: every batch restarts the same streams", None),
     ("M20", "granmc/cli/estimate.py", 'grad_T=parse_vector("--grad-T", a.grad_T)',
      'grad_T=parse_vector("--grad-T", a.grad_nu)',
@@ -142,6 +143,15 @@ MUTANTS = [
      [TQMC], "sincospi: cosine sign wrong in quadrants 1 and 3", None),
     ("M36", QMC, "h[2] = ct * k[2] - a * sh", "h[2] = ct * k[2] + a * sh", [TQMC],
      "spherical map: h about k in a wrong (non-orthonormal) frame", None),
+    # the Monte Carlo engine (granmc/integrals/engine.py), shared by the estimator and wall_mc
+    ("M37", ENGINE, "        set_threads(self._prev)\n", "        set_threads(self.threads)\n",
+     ["tests/test_engine.py", "tests/test_estimator.py::test_threads_are_restored_after_an_error"],
+     "engine: the run's thread count not restored", None),
+    ("M38", ENGINE, "                    self.tally += tallies[j]\n",
+     "                    self.tally = tallies[j]\n", ["tests/test_engine.py"],
+     "engine: only the last chunk's tally kept", None),
+    ("M39", ENGINE, "* (n / max(n - 1, 1))", "* (n / max(n, 1))", ["tests/test_engine.py"],
+     "engine: SE from the biased variance (ddof 0)", None),
 ]
 
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Callable, Protocol
+from typing import Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -59,6 +59,7 @@ PROGRESS_DELAY = 2.0     # seconds of sampling before a progress bar appears
 ChunkKernel = Callable[[np.ndarray, np.ndarray], tuple]
 
 
+@runtime_checkable
 class Integral(Protocol):
     """What :class:`Sampling` needs of one integral (one set of sums).
 
