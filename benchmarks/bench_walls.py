@@ -4,7 +4,10 @@ Run:  python benchmarks/bench_walls.py [reps]
 For each closure and load control, the median time (over ``reps`` repeats,
 interleaved so that machine load hits all columns alike) of
 
-* ``jj``:        solve_couette_walls with JohnsonJacksonWall(0.5, 0.9) at both walls;
+* ``jj``:        solve_couette_walls with JohnsonJacksonWall(0.5, 0.9) at both walls,
+                 the single solve (stability=None; every wall column is);
+* ``jj+st``:     the same with its default linear-stability test of the solution
+                 (on the coarsest resolving grid, from 31 points);
 * ``spec``:      the same flow with specified walls and Q = 0, the single solve
                  (the reference of the speed targets): solve_couette(..., branches="none") with
                  pressure control (a uniform solution: one Newton step from an
@@ -23,6 +26,7 @@ and the ratios jj/spec (the JJ speed target: <= 3), jj/auto, jj/(Q=jj) and
 bumpy/spec (the bumpy speed target: <= 10).
 Also: the JJ solve's path and Newton iterations (of the final solve).
 """
+import inspect
 import statistics
 import sys
 import time
@@ -35,6 +39,9 @@ from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall
 
 L, U, POINTS = 20.0, 1.0, 201
 JJ = JohnsonJacksonWall(0.5, 0.9)
+# the single solve; code without the stability test (an older tree, for an A/B) takes no keyword
+SINGLE = ({"stability": None} if "stability" in inspect.signature(solve_couette_walls).parameters
+          else {})
 BUMPY = BumpyWall(1.0, 1.0, 0.86, "square")
 
 
@@ -51,17 +58,20 @@ def main(reps: int = 7):
     print(f"Couette L={L} U={U} points={POINTS}, walls johnson-jackson(phi=0.5, e_w=0.9) and "
           f"bumpy(sigma_w=1, s=1, square, e_w=0.86; table built in {build:.2f} s); "
           f"median of {reps} interleaved repeats, times in ms")
-    print(f"{'closure':>16} {'load':>12} {'path':>8} {'it':>3} {'jj':>7} {'spec':>7} {'auto':>7} "
-          f"{'spec Q=jj':>10} {'bumpy':>7} {'jj/spec':>8} {'jj/auto':>8} {'jj/Q=jj':>8} "
+    print(f"{'closure':>16} {'load':>12} {'path':>8} {'it':>3} {'jj':>7} {'jj+st':>7} {'spec':>7} "
+          f"{'auto':>7} {'spec Q=jj':>10} {'bumpy':>7} {'jj/spec':>8} {'jj/auto':>8} {'jj/Q=jj':>8} "
           f"{'bumpy/spec':>11}")
     for kind in ("closed", "lun-collisional", "lun", "lun-mfix"):
         cl = make_closure(kind, 0.9)
         for load in (dict(N=1.0), dict(nu_mean=0.3)):
-            jj = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load)
+            jj = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load, **SINGLE)
             ref = jj()                                                       # warm-up
             Qjj = -ref.walls["bottom"]["energy_flux"]
             fns = {"jj": jj, "bumpy": lambda: solve_couette_walls(cl, L=L, U=U, bottom=BUMPY,
-                                                                  points=POINTS, **load)}
+                                                                  points=POINTS, **load, **SINGLE)}
+            if SINGLE:
+                fns["jj+st"] = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS,
+                                                           **load)
             if "N" in load:
                 N = load["N"]
                 fns["spec"] = lambda: solve_couette(cl, L=L, U=U, Q=0.0, N=N, points=POINTS,
@@ -71,9 +81,9 @@ def main(reps: int = 7):
                                                   branches="none")
             else:
                 fns["spec"] = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(0.0),
-                                                          points=POINTS, **load)
+                                                          points=POINTS, **load, **SINGLE)
                 fns["sq"] = lambda: solve_couette_walls(cl, L=L, U=U, bottom=SpecifiedWall(Qjj),
-                                                        points=POINTS, **load)
+                                                        points=POINTS, **load, **SINGLE)
             for fn in fns.values():
                 fn()
             ts = {k: [] for k in fns}
@@ -84,7 +94,8 @@ def main(reps: int = 7):
             name = "N=%g" % load["N"] if "N" in load else "nu_mean=%g" % load["nu_mean"]
             auto = f"{m['auto']:7.1f}" if "auto" in m else f"{'-':>7}"
             rauto = f"{m['jj'] / m['auto']:8.2f}" if "auto" in m else f"{'-':>8}"
-            print(f"{kind:>16} {name:>12} {ref.path:>8} {ref.iterations:3d} {m['jj']:7.1f} "
+            jst = f"{m['jj+st']:7.1f}" if "jj+st" in m else f"{'-':>7}"
+            print(f"{kind:>16} {name:>12} {ref.path:>8} {ref.iterations:3d} {m['jj']:7.1f} {jst} "
                   f"{m['spec']:7.1f} {auto} {m['sq']:10.1f} {m['bumpy']:7.1f} "
                   f"{m['jj'] / m['spec']:8.2f} {rauto} {m['jj'] / m['sq']:8.2f} "
                   f"{m['bumpy'] / m['spec']:11.2f}", flush=True)
