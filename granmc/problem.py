@@ -15,7 +15,38 @@ from __future__ import annotations
 from .errors import InputError
 from .spec import Spec
 
-__all__ = ["Problem", "raise_input_error"]
+__all__ = ["Problem", "raise_input_error", "progress_callback", "attach_spec"]
+
+_PY_TYPES = {"float": "float | None", "int": "int | None", "bool": "bool | None",
+             "str": "str | None"}
+
+
+def attach_spec(cls, spec: Spec) -> None:
+    """Set ``cls.spec`` and give ``cls`` one read-only property per input (its
+    flat name), annotated with the input's type and documented with its help.
+    Assigning ``cls.spec = spec`` does the same (the class's metaclass)."""
+    type.__setattr__(cls, "spec", spec)
+    ann = dict(getattr(cls, "__annotations__", {}))
+    for dest, inp in spec.by_dest().items():
+        if dest in cls.__dict__ or not dest.isidentifier():
+            continue
+
+        def get(self, _name=dest):
+            return self.values().get(_name)
+        get.__doc__ = inp.help
+        setattr(cls, dest, property(get, doc=inp.help))
+        ann[dest] = _PY_TYPES.get(getattr(inp, "type", None), "object")
+    cls.__annotations__ = ann
+
+
+def progress_callback(progress, default: bool, bar):
+    """The ``progress(done, total)`` callable (or None) of a :meth:`Problem.run`
+    argument: ``bar()`` builds the kind's terminal bar (None off a terminal)."""
+    if progress is None:
+        progress = default
+    if progress is True:
+        return bar()
+    return progress if callable(progress) else None
 
 
 def raise_input_error(spec: Spec):
@@ -31,7 +62,17 @@ def raise_input_error(spec: Spec):
     return fail
 
 
-class Problem:
+class _WithSpec(type):
+    """Generates a problem class's input attributes whenever its spec is set."""
+
+    def __setattr__(cls, name, value):
+        if name == "spec" and value is not None:
+            attach_spec(cls, value)
+        else:
+            super().__setattr__(name, value)
+
+
+class Problem(metaclass=_WithSpec):
     """One resolved problem of a kind (subclasses set :attr:`spec`).
 
     Parameters
@@ -41,11 +82,17 @@ class Problem:
     given : dict, optional
         The inputs as the user gave them (flat names), for :meth:`replace`.
 
-    Every input is an attribute by its flat name (``problem.nu``,
-    ``problem.rtol``; None when not set).
+    Every input is a typed attribute by its flat name (``problem.nu``,
+    ``problem.rtol``; None when not set), generated from the spec whenever a
+    subclass sets it (in its body, or later: ``Kind.spec = SPEC``).
     """
 
     spec: Spec = None
+
+    def __init_subclass__(cls, **kw):
+        super().__init_subclass__(**kw)
+        if cls.__dict__.get("spec") is not None:
+            attach_spec(cls, cls.__dict__["spec"])
 
     def __init__(self, scene: dict, given: dict | None = None):
         self.scene = scene
@@ -71,17 +118,26 @@ class Problem:
         """Every resolved input by its flat name (absent ones left out)."""
         return self.spec.flatten(self.scene)
 
-    def __getattr__(self, name):
-        spec = type(self).spec
-        if name.startswith("_") or spec is None or name not in spec.by_dest():
-            raise AttributeError(name)
-        return self.values().get(name)
-
     def __repr__(self):
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.given.items())})"
 
     def __eq__(self, other):
         return type(other) is type(self) and other.scene == self.scene
 
-    def run(self, **options):
+    def run(self, *, seed: int | None = None, progress=None):
+        """Solve the problem; a :class:`granmc.results.Run` (``to_dict()``,
+        ``text()``, ``warnings``), the same for every kind.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Overrides the problem's own seed (a sweep point's); ignored by a
+            kind without randomness.
+        progress : None, bool or callable
+            None: the kind's default (a bar on a terminal's stderr for the
+            long runs, the DEM; none for the estimator); True: a bar on a
+            terminal's stderr; False: none; a callable: called as
+            ``progress(done, total)`` (:func:`progress_callback`).  A kind
+            without a long loop (a Newton solve) ignores it.
+        """
         raise NotImplementedError

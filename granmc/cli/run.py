@@ -32,5 +32,5 @@ def run(a) -> int:
         return 0
     a.scene_dict = sc          # for the not-converged JSON
     pr = problem(sc)
-    run = pr.run(progress=True) if sc["kind"] == "state" else pr.run()   # progress: terminals only
+    run = pr.run(progress=True)          # a bar on a terminal's stderr, where the kind has one
     return emit(run, a, record=True)

@@ -23,7 +23,8 @@ whose message is the install command.
 """
 from ._lammps import INSTALL_HINT, DemUnavailable, available
 from .contact import DEFAULT_STIFFNESS, SOFT_CONTACT_LIMIT, SpringDashpot, e_from_zeta, zeta_from_e
-from .shear.check import hard_sphere_check, progress_bar
+from .progress import progress_bar
+from .shear.check import hard_sphere_check
 from .shear.predict import ShearPrediction, js_alpha_for, predict_shear
 from .shear.analysis import DemShearResult
 from .shear.case import DemShear, closure_set

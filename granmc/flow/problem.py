@@ -306,7 +306,7 @@ class ShearProblem(Problem):
         return solve_couette(closure, L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
                              points=sc["points"], path=sc["path"], **branch)
 
-    def run(self, *, seed: int | None = None):
+    def run(self, *, seed: int | None = None, progress=None):
         """Solve (and plot when ``plot`` is set); a :class:`granmc.results.Run`."""
         import warnings as _warnings
         from ..errors import GranmcWarning
@@ -385,11 +385,11 @@ def coefficient_values(closure, nu: float, T: float, sigma: float = 1.0, m: floa
 class CoefficientsProblem(Problem):
     """The transport coefficients of a closure at one state (:data:`COEFFICIENTS_SPEC`)."""
 
-    def run(self):
+    def run(self, *, seed: int | None = None, progress=None):
         from ..results import Run
         from ..theory.validity import check_fields
         sc = self.scene
-        cl = build_closure(sc)
+        cl = build_closure(sc, seed=seed)
         vals = coefficient_values(cl, sc["nu"], sc["T"], sc["sigma"], sc["mass"])
         recs = list(cl.warnings) + check_fields(sc["nu"], sc["T"], sc["e"], closure=cl.name, g0=cl.g0)
         d = dict(closure=cl.name, g0=cl.g0.to_dict(), **vals,

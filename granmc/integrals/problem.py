@@ -112,11 +112,12 @@ class StateProblem(Problem):
                     seed=acc["seed"], threads=acc.get("threads"), sampler=acc["sampler"],
                     f2=self.scene["f2"], outputs=self.scene.get("outputs"))
 
-    def run(self, *, seed: int | None = None, **options):
+    def run(self, *, seed: int | None = None, progress=None):
         """Estimate; returns a :class:`granmc.results.Run` whose ``result`` is the
         :class:`~granmc.integrals.estimator.Estimate`.  ``seed`` overrides the
-        problem's (a sweep point's own seed); ``options`` go to ``estimate``
-        (e.g. ``progress``)."""
+        problem's (a sweep point's own seed); ``progress`` as
+        :meth:`granmc.problem.Problem.run` (default none), passed to ``estimate``."""
+        options = {} if progress is None else {"progress": progress}
         import warnings as _warnings
         from ..errors import GranmcWarning
         from ..integrals.estimator import estimate

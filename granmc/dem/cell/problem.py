@@ -80,7 +80,10 @@ class DemCouetteProblem(Problem):
         from .run import run_dem_couette
         from ...errors import GranmcWarning, InputError
         from ...results import Run
+        from ...problem import progress_callback
+        from ..progress import progress_bar
         case = self.case(seed)
+        progress = progress_callback(progress, False, lambda: progress_bar("dem-couette"))
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
             try:

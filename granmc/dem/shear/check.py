@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 
 from .case import DemShear
 from .run import run_dem_shear
 
-__all__ = ["hard_sphere_check", "progress_bar"]
+__all__ = ["hard_sphere_check"]
 
 OBSERVABLES = ("T", "S_over_N", "pressure")
 
@@ -43,26 +42,3 @@ def hard_sphere_check(case: DemShear, *, stiffness_factor: float = 5.0, size_fac
     out["size"] = {o: _diff(runs["base"], runs["large"], o) for o in OBSERVABLES}
     out["agree"] = all(abs(d["z"]) <= z_limit for blk in ("stiffness", "size") for d in out[blk].values())
     return out
-
-
-def progress_bar(desc: str = "dem-shear"):
-    """A ``progress(strain_done, strain_total)`` callback drawing a tqdm bar on
-    stderr, or ``None`` when stderr is not a terminal (or tqdm is missing)."""
-    if not sys.stderr.isatty():
-        return None
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return None
-    state = {}
-
-    def cb(done, total):
-        bar = state.get("bar")
-        if bar is None:
-            bar = state["bar"] = tqdm(total=float(total), desc=desc, unit="strain", file=sys.stderr,
-                                      bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} [{elapsed}<{remaining}]")
-        bar.update(min(done, total) - bar.n)
-        if done >= total:
-            bar.close()
-            state.pop("bar")
-    return cb

@@ -76,13 +76,15 @@ def _run_dem_shear(problem, seed, progress):
     import warnings as _warnings
     from ...errors import GranmcWarning, InputError
     from ...errors import merge_warnings
+    from ...problem import progress_callback
     from ...results import Run
     from .._lammps import DemUnavailable
-    from .check import hard_sphere_check, progress_bar
+    from ..progress import progress_bar
+    from .check import hard_sphere_check
     from .run import run_dem_shear
     sc = problem.scene
     case = problem.case(seed)
-    progress = progress_bar() if progress is None else progress
+    progress = progress_callback(progress, True, progress_bar)
     check = None
     with _warnings.catch_warnings():
         _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
