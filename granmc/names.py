@@ -11,8 +11,17 @@ every name has its implementation.
 """
 from .registry import Entry, Family
 
-#: g0(nu) contact-value models (granmc.theory.g0)
-G0_NAMES = ("carnahan-starling", "lun-savage", "torquato", "ma-ahmadi")
+#: g0(nu) contact-value models (granmc.theory.g0.get_g0 builds ``impl(**params)``)
+G0 = Family("g0", (
+    Entry("carnahan-starling", "Carnahan-Starling (seed eq 10); finite at every nu < 1",
+          "granmc.theory.g0:CarnahanStarling"),
+    Entry("lun-savage", "Lun & Savage (1986), (1 - nu/nu_max)^(-2.5 nu_max); diverges at nu_max "
+          "(0.64)", "granmc.theory.g0:LunSavage", optional=("nu_max",)),
+    Entry("torquato", "Torquato (1995): Carnahan-Starling below freezing (0.49), diverges at 0.64",
+          "granmc.theory.g0:Torquato"),
+    Entry("ma-ahmadi", "Ma & Ahmadi (1986); diverges at 0.64356", "granmc.theory.g0:MaAhmadi"),
+))
+G0_NAMES = G0.names
 DEFAULT_G0 = "carnahan-starling"
 #: pair distributions: linearised (38) or untruncated (37) (granmc.theory.f2)
 F2_KINDS = ("linear", "exact")
@@ -55,12 +64,7 @@ PATHS = ("auto", "scaling", "general")
 
 #: one line per name, for ``granmc list`` and the docs
 DESCRIPTIONS = {
-    "g0": {
-        "carnahan-starling": "Carnahan-Starling (seed eq 10); finite at every nu < 1",
-        "lun-savage": "Lun & Savage (1986), (1 - nu/nu_max)^(-2.5 nu_max); diverges at nu_max (0.64)",
-        "torquato": "Torquato (1995): Carnahan-Starling below freezing (0.49), diverges at 0.64",
-        "ma-ahmadi": "Ma & Ahmadi (1986); diverges at 0.64356",
-    },
+    "g0": G0.descriptions(),
     "f2": {
         "linear": "the linearised pair distribution (38) of Jenkins & Savage",
         "exact": "the untruncated Maxwellian pair product (37) (plain sampler only)",

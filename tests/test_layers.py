@@ -179,14 +179,14 @@ def test_checker_resolves_imports(tmp_path, src, where, target):
     assert [t for _, t in imports_of(mod, fake, modules())] == [target]
 
 
-@pytest.mark.parametrize("family", ["CLOSURES", "WALLS"])
-def test_plug_in_implementations_live_in_the_flow_layer(family):
+@pytest.mark.parametrize("family, layer", [("CLOSURES", "flow"), ("WALLS", "flow"), ("G0", "theory")])
+def test_plug_in_implementations_live_in_their_builders_layer(family, layer):
     """A family's entries name their implementations as strings (the base
     layer imports none of them); each must load, and from the layer of the
-    builder that calls it (make_closure, make_wall: granmc.flow)."""
+    builder that calls it (make_closure, make_wall: flow; get_g0: theory)."""
     import granmc.names as names
     for entry in getattr(names, family):
         module = entry.impl.partition(":")[0]
-        assert layer_of(module) == "flow", entry
+        assert layer_of(module) == layer, entry
         assert callable(entry.load()), entry
 

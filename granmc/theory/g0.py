@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..names import DEFAULT_G0, G0_NAMES
+from ..names import DEFAULT_G0, G0
 
 __all__ = ["G0Model", "CarnahanStarling", "LunSavage", "Torquato", "MaAhmadi", "G0_MODELS",
            "DEFAULT_G0", "get_g0", "invert_increasing",
@@ -265,8 +265,8 @@ class MaAhmadi(G0Model):
         return dnum / d ** a + num * a * 3.0 * nu * nu / nm**3 / d ** (a + 1.0)
 
 
-G0_MODELS = {m.name: m for m in (CarnahanStarling, LunSavage, Torquato, MaAhmadi)}
-assert tuple(G0_MODELS) == G0_NAMES, "granmc.names.G0_NAMES lists the models"
+#: name -> class, derived from the family :data:`granmc.names.G0`
+G0_MODELS = {e.name: e.load() for e in G0}
 
 
 def get_g0(model=None, nu_max: float | None = None) -> G0Model:
@@ -281,14 +281,13 @@ def get_g0(model=None, nu_max: float | None = None) -> G0Model:
             raise InputError(f"nu_max={nu_max!r} contradicts the given g0 model {model!r}")
         return model
     name = DEFAULT_G0 if model is None else model
-    if name not in G0_MODELS:
-        raise InputError(f"g0 must be one of {', '.join(G0_MODELS)}, got {model!r}")
-    if name == "lun-savage":
-        return LunSavage() if nu_max is None else LunSavage(nu_max)
-    if nu_max is not None:
-        raise InputError(f"nu_max applies only to g0 'lun-savage'; {name!r} diverges at its own "
-                         f"fixed {G0_MODELS[name].nu_max:g}")
-    return G0_MODELS[name]()
+    if name not in G0:
+        raise InputError(f"g0 must be one of {', '.join(G0.names)}, got {model!r}")
+    entry = G0.get(name)
+    if nu_max is not None and not entry.takes("nu_max"):
+        raise InputError(f"nu_max applies only to g0 {', '.join(repr(n) for n in G0.with_param('nu_max'))}; "
+                         f"{name!r} diverges at its own fixed {entry.load().nu_max:g}")
+    return entry.load()() if nu_max is None else entry.load()(nu_max)
 
 
 _CS = CarnahanStarling()
