@@ -253,6 +253,46 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    definition, rows, cols, flt, groups, failed, notes = _plot_rows(path, x, ys, hue, where)
+    if log is not None:
+        for n in notes:
+            log(n)
+
+    has_se = {y: y + "_stderr" in cols and any(
+        isinstance(_num(r[y + "_stderr"]), float) and math.isfinite(_num(r[y + "_stderr"]))
+        and _num(r[y + "_stderr"]) > 0 for rs in groups.values() for r in rs) for y in ys}
+    has_closed = {y: y + "_closed" in cols for y in ys}
+    panels = []                                   # (kind, y)
+    for y in ys:
+        panels.append(("main", y))
+        if has_se[y] and has_closed[y]:
+            panels.append(("z", y))
+    ratios = [3.0 if k == "main" else 1.3 for k, _ in panels]
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False,
+                             figsize=(6.8, 1.3 + sum(ratios)), gridspec_kw={"height_ratios": ratios})
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    order = sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))
+    xs_all = []
+    for ax, (kind, y) in zip(axes[:, 0], panels):
+        xs_all += _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed)
+    xa = axes[-1, 0]
+    xa.set_xlabel(label(x))
+    fx = [v for v in xs_all if isinstance(v, float) and math.isfinite(v)]
+    if fx and min(fx) > 0 and max(fx) / min(fx) >= 100:
+        xa.set_xscale("log")
+    if title is None:
+        title = _title(definition, flt, x, ys, hue, failed, notes)
+    fig.suptitle(title, fontsize=8.5)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _plot_rows(path, x, ys, hue, where):
+    """The rows to draw: ``(definition, rows, columns, filters, groups by hue,
+    failed rows, notes)``; InputError for a missing column, a sweep that
+    varies an input neither x, hue nor fixed, or no row without an error."""
     definition, rows = read_rows(path)
     if not rows:
         raise InputError(f"{path} has no rows yet")
@@ -284,106 +324,88 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
                               + (f" ({_short_plain(hue)} = {_fmt(r[hue])})" if hue else "")
                               for r in failed[:6]) + (", ..." if len(failed) > 6 else "")
         notes.append(f"no solution at {len(failed)} of {len(rows)} points: {where_bad}")
-    if log is not None:
-        for n in notes:
-            log(n)
+    return definition, rows, cols, flt, groups, failed, notes
 
-    has_se = {y: y + "_stderr" in cols and any(
-        isinstance(_num(r[y + "_stderr"]), float) and math.isfinite(_num(r[y + "_stderr"]))
-        and _num(r[y + "_stderr"]) > 0 for rs in groups.values() for r in rs) for y in ys}
-    has_closed = {y: y + "_closed" in cols for y in ys}
-    panels = []                                   # (kind, y)
-    for y in ys:
-        panels.append(("main", y))
-        if has_se[y] and has_closed[y]:
-            panels.append(("z", y))
-    ratios = [3.0 if k == "main" else 1.3 for k, _ in panels]
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False,
-                             figsize=(6.8, 1.3 + sum(ratios)), gridspec_kw={"height_ratios": ratios})
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    order = sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))
+
+
+def _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed) -> list:
+    """One panel: the values of ``y`` (``kind`` "main") or their z-scores ("z")
+    against ``x``, one colour per hue group; returns the x values drawn."""
     xs_all = []
-    for ax, (kind, y) in zip(axes[:, 0], panels):
-        zmax, zn = 0.0, 0
-        for k, (h, rs) in enumerate(order):
-            rs = sorted(rs, key=lambda r: _num(r[x]))
-            xs = [_num(r[x]) for r in rs]
-            xs_all += xs
-            vs = [_num(r[y]) for r in rs]
-            se = [_num(r[y + "_stderr"]) for r in rs] if has_se[y] else None
-            c = colors[k % len(colors)]
-            tag = f"{_short(hue)} = {_fmt(h)}" if hue else None
-            if kind == "z":
-                z = z_scores(vs, [_num(r[y + "_closed"]) for r in rs], se)
-                ax.plot(xs, z, "o-", ms=3.5, lw=0.8, color=c, zorder=3)
-                fz = [abs(t) for t in z if math.isfinite(t)]
-                zmax, zn = max([zmax, *fz]), zn + len(fz)
-                continue
-            if has_closed[y]:
-                ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.2, zorder=2,
-                        label=(f"{tag}: closed form (40)-(42)" if tag else "closed form (40)-(42)"))
-            # bars drawn above small open markers, with caps, so that an SE
-            # larger than the marker is seen; points joined when there is no
-            # closed-form line to guide the eye
-            ax.errorbar(xs, vs, yerr=se if has_se[y] else None, fmt="o" if has_closed[y] else "o-",
-                        ms=3.5, mfc="white", mew=1.0, lw=0.8, elinewidth=1.2, capsize=3.5,
-                        barsabove=True, color=c, zorder=3,
-                        label=(f"{tag}: MC ± 1 SE" if tag else "MC ± 1 SE") if has_se[y] else (
-                            tag or "solution"))
+    zmax, zn = 0.0, 0
+    for k, (h, rs) in enumerate(order):
+        rs = sorted(rs, key=lambda r: _num(r[x]))
+        xs = [_num(r[x]) for r in rs]
+        xs_all += xs
+        vs = [_num(r[y]) for r in rs]
+        se = [_num(r[y + "_stderr"]) for r in rs] if has_se[y] else None
+        c = colors[k % len(colors)]
+        tag = f"{_short(hue)} = {_fmt(h)}" if hue else None
         if kind == "z":
-            ax.axhspan(-2, 2, color="0.92", zorder=0)
-            ax.axhspan(-1, 1, color="0.84", zorder=0)
-            ax.axhline(0, color="0.3", lw=0.8, zorder=1)
-            lim = max(3.0, 1.15 * zmax)
-            ax.set_ylim(-lim, lim)
-            ax.set_ylabel("z = (MC − closed)/SE", fontsize=8)
-            ax.text(0.01, 0.95, f"{_short(y)}: max |z| = {zmax:.2g} over {zn} points "
-                    f"(shaded: |z| < 1, < 2)", transform=ax.transAxes, fontsize=7, va="top")
-        else:
-            ax.set_ylabel(label(y))
-            if has_se[y]:
-                # say so when every bar hides inside its marker (a legend
-                # entry, which never covers a point), rather than leave the
-                # reader wondering whether there are any
-                pairs = [(_num(r[y]), _num(r[y + "_stderr"])) for rs in groups.values() for r in rs]
-                pairs = [(v, e) for v, e in pairs if isinstance(v, float) and isinstance(e, float)
-                         and math.isfinite(v) and math.isfinite(e)]
-                lo, hi = ax.get_ylim()
-                if pairs and max(e for _, e in pairs) < 0.01 * (hi - lo):
-                    rel = max((e / abs(v) for v, e in pairs if v != 0), default=math.nan)
-                    ax.plot([], [], " ", label=f"bars smaller than markers: SE/|value| ≤ {100 * rel:.2g} %")
+            z = z_scores(vs, [_num(r[y + "_closed"]) for r in rs], se)
+            ax.plot(xs, z, "o-", ms=3.5, lw=0.8, color=c, zorder=3)
+            fz = [abs(t) for t in z if math.isfinite(t)]
+            zmax, zn = max([zmax, *fz]), zn + len(fz)
+            continue
+        if has_closed[y]:
+            ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.2, zorder=2,
+                    label=(f"{tag}: closed form (40)-(42)" if tag else "closed form (40)-(42)"))
+        # bars drawn above small open markers, with caps, so that an SE
+        # larger than the marker is seen; points joined when there is no
+        # closed-form line to guide the eye
+        ax.errorbar(xs, vs, yerr=se if has_se[y] else None, fmt="o" if has_closed[y] else "o-",
+                    ms=3.5, mfc="white", mew=1.0, lw=0.8, elinewidth=1.2, capsize=3.5,
+                    barsabove=True, color=c, zorder=3,
+                    label=(f"{tag}: MC ± 1 SE" if tag else "MC ± 1 SE") if has_se[y] else (
+                        tag or "solution"))
+    if kind == "z":
+        ax.axhspan(-2, 2, color="0.92", zorder=0)
+        ax.axhspan(-1, 1, color="0.84", zorder=0)
+        ax.axhline(0, color="0.3", lw=0.8, zorder=1)
+        lim = max(3.0, 1.15 * zmax)
+        ax.set_ylim(-lim, lim)
+        ax.set_ylabel("z = (MC − closed)/SE", fontsize=8)
+        ax.text(0.01, 0.95, f"{_short(y)}: max |z| = {zmax:.2g} over {zn} points "
+                f"(shaded: |z| < 1, < 2)", transform=ax.transAxes, fontsize=7, va="top")
+    else:
+        ax.set_ylabel(label(y))
+        if has_se[y]:
+            # say so when every bar hides inside its marker (a legend
+            # entry, which never covers a point), rather than leave the
+            # reader wondering whether there are any
+            pairs = [(_num(r[y]), _num(r[y + "_stderr"])) for rs in groups.values() for r in rs]
+            pairs = [(v, e) for v, e in pairs if isinstance(v, float) and isinstance(e, float)
+                     and math.isfinite(v) and math.isfinite(e)]
+            lo, hi = ax.get_ylim()
+            if pairs and max(e for _, e in pairs) < 0.01 * (hi - lo):
+                rel = max((e / abs(v) for v, e in pairs if v != 0), default=math.nan)
+                ax.plot([], [], " ", label=f"bars smaller than markers: SE/|value| ≤ {100 * rel:.2g} %")
+        ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
+    if failed:
+        fx = [_num(r[x]) for r in failed]
+        ax.plot(fx, [0.03] * len(fx), "x", color="tab:red", ms=7, mew=1.6, clip_on=False,
+                transform=ax.get_xaxis_transform(), zorder=4,
+                label=f"no solution ({len(failed)})" if kind == "main" else None)
+        if kind == "main":
             ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
-        if failed:
-            fx = [_num(r[x]) for r in failed]
-            ax.plot(fx, [0.03] * len(fx), "x", color="tab:red", ms=7, mew=1.6, clip_on=False,
-                    transform=ax.get_xaxis_transform(), zorder=4,
-                    label=f"no solution ({len(failed)})" if kind == "main" else None)
-            if kind == "main":
-                ax.legend(fontsize=7, ncol=2 if len(order) > 2 else 1)
-        ax.grid(alpha=0.3)
-    xa = axes[-1, 0]
-    xa.set_xlabel(label(x))
-    fx = [v for v in xs_all if isinstance(v, float) and math.isfinite(v)]
-    if fx and min(fx) > 0 and max(fx) / min(fx) >= 100:
-        xa.set_xscale("log")
+    ax.grid(alpha=0.3)
+    return xs_all
+
+
+def _title(definition, flt, x, ys, hue, failed, notes) -> str:
+    """The figure's default title: what is drawn, the fixed inputs, the units."""
     base = definition.get("base", {})
     reduced = base.get("sigma", 1.0) in (1.0, None) and base.get("mass", 1.0) in (1.0, None)
-    if title is None:
-        what = ", ".join(_short_plain(y) for y in ys)
-        head = (f"granmc sweep ({definition.get('kind')}): {what} against {_short_plain(x)}"
-                + (f", one colour per {_short_plain(hue)}" if hue else ""))
-        fixed = _fixed_inputs(definition, flt, x, hue)
-        items = ([f"fixed: {fixed[0]}", *fixed[1:]] if fixed else []) + (
-            ["reduced units m = σ = 1"] if reduced else [])
-        lines = [head] + _wrap_items(items, 95)
-        if failed:
-            lines.append(notes[-1])
-        title = "\n".join(lines)
-    fig.suptitle(title, fontsize=8.5)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    what = ", ".join(_short_plain(y) for y in ys)
+    head = (f"granmc sweep ({definition.get('kind')}): {what} against {_short_plain(x)}"
+            + (f", one colour per {_short_plain(hue)}" if hue else ""))
+    fixed = _fixed_inputs(definition, flt, x, hue)
+    items = ([f"fixed: {fixed[0]}", *fixed[1:]] if fixed else []) + (
+        ["reduced units m = σ = 1"] if reduced else [])
+    lines = [head] + _wrap_items(items, 95)
+    if failed:
+        lines.append(notes[-1])
+    return "\n".join(lines)
 
 
 def _wrap_items(items, width: int) -> list[str]:
