@@ -269,6 +269,44 @@ _MID_VALUES = ("v_one", "vx", "vy", "vz", "v_vxx", "v_vyy", "v_vzz", "v_vxy", "v
 _WALL_VALUES = ("v_one", "vx", "vy", "vz", "v_vxx", "v_vyy", "v_vzz")
 
 
+def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_steps, prof_file,
+              z_central, wall_layer, U) -> list:
+    """The LAMMPS commands after the cell is built: contacts, integration, the
+    moving walls, and every running average the analysis reads."""
+    avg = f"{nevery} {nrep} {block_steps}"
+    zw = -0.5 * L + wall_layer
+    return [*_contact_cmds(contact, wall_contact),
+            f"neighbor {skin} bin", "neigh_modify delay 0 every 1 check yes",
+            f"timestep {dt!r}",
+            "fix integ flow nve",
+            f"fix mvb wallb move linear {-U!r} 0 0", f"fix mvt wallt move linear {U!r} 0 0",
+            "variable one atom 1.0",
+            "variable vxx atom vx*vx", "variable vyy atom vy*vy", "variable vzz atom vz*vz",
+            "variable vxy atom vx*vy", "variable vxz atom vx*vz", "variable vyz atom vy*vz",
+            "compute sa flow stress/atom NULL virial",
+            f"compute cb flow chunk/atom bin/1d z {-0.5 * L!r} {dz!r} "
+            f"bound z {-0.5 * L!r} {0.5 * L!r} discard yes units box",
+            # written to a file (full precision) and read at the end: fetching
+            # n_bins x 17 global values one by one cost 20 % of the run
+            f"fix prof flow ave/chunk {avg} cb {' '.join(_PROF_VALUES)} norm all ave one "
+            f"format \" %.17g\" file {prof_file}",
+            f"region mid block INF INF INF INF {-z_central!r} {z_central!r} units box",
+            f"region wlb block INF INF INF INF INF {zw!r} units box",
+            f"region wlt block INF INF INF INF {-zw!r} INF units box",
+            f"compute smid flow reduce/region mid sum {' '.join(_MID_VALUES)}",
+            f"compute swb flow reduce/region wlb sum {' '.join(_WALL_VALUES)}",
+            f"compute swt flow reduce/region wlt sum {' '.join(_WALL_VALUES)}",
+            "compute fwb wallb reduce sum fx fy fz", "compute fwt wallt reduce sum fx fy fz",
+            f"fix amid all ave/time {avg} c_smid[*]",
+            f"fix awb all ave/time {avg} c_swb[*]", f"fix awt all ave/time {avg} c_swt[*]",
+            f"fix afb all ave/time {avg} c_fwb[*]", f"fix aft all ave/time {avg} c_fwt[*]",
+            "compute pl flow pair/local dist",
+            "compute dmin flow reduce min c_pl inputs local",
+            "compute dave flow reduce ave c_pl inputs local",
+            "thermo_modify lost error",
+            "run 0 post no"]
+
+
 def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diameter: float, spacing: float,
                        lattice: str, n_flow: int, contact: SpringDashpot, wall_contact: SpringDashpot,
                        strain: float, dt_fraction: float, T0: float, seed, block_strain: float,
@@ -313,38 +351,9 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
         counted = _count(lmp, "flow")
         if counted != n_flow or _count(lmp, "wallb") != nw or _count(lmp, "wallt") != nw:
             raise RuntimeError(f"LAMMPS holds {counted} flow spheres, {n_flow} requested")
-        avg = f"{nevery} {nrep} {block_steps}"
-        zw = -0.5 * L + wall_layer
-        for cmd in [*_contact_cmds(contact, wall_contact),
-                    f"neighbor {skin} bin", "neigh_modify delay 0 every 1 check yes",
-                    f"timestep {dt!r}",
-                    "fix integ flow nve",
-                    f"fix mvb wallb move linear {-U!r} 0 0", f"fix mvt wallt move linear {U!r} 0 0",
-                    "variable one atom 1.0",
-                    "variable vxx atom vx*vx", "variable vyy atom vy*vy", "variable vzz atom vz*vz",
-                    "variable vxy atom vx*vy", "variable vxz atom vx*vz", "variable vyz atom vy*vz",
-                    "compute sa flow stress/atom NULL virial",
-                    f"compute cb flow chunk/atom bin/1d z {-0.5 * L!r} {dz!r} "
-                    f"bound z {-0.5 * L!r} {0.5 * L!r} discard yes units box",
-                    # written to a file (full precision) and read at the end: fetching
-                    # n_bins x 17 global values one by one cost 20 % of the run
-                    f"fix prof flow ave/chunk {avg} cb {' '.join(_PROF_VALUES)} norm all ave one "
-                    f"format \" %.17g\" file {prof_file}",
-                    f"region mid block INF INF INF INF {-z_central!r} {z_central!r} units box",
-                    f"region wlb block INF INF INF INF INF {zw!r} units box",
-                    f"region wlt block INF INF INF INF {-zw!r} INF units box",
-                    f"compute smid flow reduce/region mid sum {' '.join(_MID_VALUES)}",
-                    f"compute swb flow reduce/region wlb sum {' '.join(_WALL_VALUES)}",
-                    f"compute swt flow reduce/region wlt sum {' '.join(_WALL_VALUES)}",
-                    "compute fwb wallb reduce sum fx fy fz", "compute fwt wallt reduce sum fx fy fz",
-                    f"fix amid all ave/time {avg} c_smid[*]",
-                    f"fix awb all ave/time {avg} c_swb[*]", f"fix awt all ave/time {avg} c_swt[*]",
-                    f"fix afb all ave/time {avg} c_fwb[*]", f"fix aft all ave/time {avg} c_fwt[*]",
-                    "compute pl flow pair/local dist",
-                    "compute dmin flow reduce min c_pl inputs local",
-                    "compute dave flow reduce ave c_pl inputs local",
-                    "thermo_modify lost error",
-                    "run 0 post no"]:
+        for cmd in _run_cmds(contact, wall_contact, L=L, dt=dt, skin=skin, dz=dz, nevery=nevery,
+                             nrep=nrep, block_steps=block_steps, prof_file=prof_file,
+                             z_central=z_central, wall_layer=wall_layer, U=U):
             lmp.command(cmd)
         nprof = len(_PROF_VALUES)
         mid = np.empty((n_blocks, len(_MID_VALUES)))
