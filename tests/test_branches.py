@@ -192,15 +192,15 @@ def test_seed_gravity_problem_returns_todays_solution(kind, density):
 def test_deflation_repels_newton_from_a_known_root():
     """From the very start that converges to the dense root, deflated Newton with
     that root deflated converges to the other one (Farrell et al. 2015)."""
-    from granmc.flow.branches import _Deflation, _deflated_newton, _lumped_starts
+    from granmc.flow.branches import _Deflation, _deflated_newton
     from granmc.flow.newton import DEFAULT_POLICY, newton
     from granmc.flow.discrete import CouetteProblem
     p = CouetteProblem(make_closure("lun", 0.95), gap=10.0, n=31, z0=-5.0, dU=4.0, Qb=0.0,
                        Qt=0.0, N=2.0)
-    label, x0 = _lumped_starts(p)[0]
+    label, x0 = p.lumped_starts()[0]
     x1, _, _ = newton(p, x0)
     assert p.fields(x1)["nu"].mean() == pytest.approx(0.4268195, rel=1e-6)
-    d = _Deflation(p.n)
+    d = _Deflation(p)
     d.add(x1)
     xs, it = _deflated_newton(p, x0, d, DEFAULT_POLICY, 60)
     assert xs is not None and p.fields(xs)["nu"].mean() == pytest.approx(0.0224809, rel=1e-5)

@@ -46,8 +46,8 @@ def test_wall_tables_inherit_and_override():
           Q_top=0.1), "Q_top is not an input with physical walls"),
     (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, rho_bar=0.5), "needs gravity"),
     (dict(Q=0.0, N=1.0, branches="none", branch=1), "branch needs branches auto or all"),
-    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, branches="all"),
-     "branches 'all': the steady-state search covers specified walls only"),
+    (dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0, branch=1),
+     "branch (returning a chosen state of the list) is not available with physical walls"),
 ])
 def test_bad_wall_input(values, msg):
     with pytest.raises(InputError) as exc:
@@ -69,10 +69,14 @@ def test_gravity_between_physical_walls_runs_as_a_scene():
     assert run.payload["G"] == 0.003 and "gravity" not in [k["name"] for k in run.skipped]
 
 
-def test_walls_say_no_branch_search_was_run():
+def test_walls_search_unless_told_not_to():
     jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0)
-    run = ShearProblem.from_values(**BASE, **jj, branches="none").run()      # none is accepted
+    run = ShearProblem.from_values(**BASE, **jj, branches="none").run()
     assert [k["name"] for k in run.skipped] == ["gravity", "branch search"]
+    assert run.result.branches == []
+    run = ShearProblem.from_values(**BASE, **jj).run()                      # auto: the search
+    assert "branch search" not in [k["name"] for k in run.skipped]
+    assert run.result.branch_search["method"] == "deflated Newton" and run.result.branches
     run = ShearProblem.from_values(**BASE, Q=0.0, N=1.0).run()
     assert "branch search" not in [k["name"] for k in run.skipped]
 

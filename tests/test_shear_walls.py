@@ -593,3 +593,82 @@ def test_solver_reports_the_stability_of_the_wall_solution():
     assert solve_couette_walls(cl, bottom=JJ, points=41, N=0.05, stability=None, **BASE).branches == []
     with pytest.raises(InputError, match="stability must be one of"):
         solve_couette_walls(cl, bottom=JJ, N=0.05, stability="lid", **BASE)
+
+
+# ---------------------------------------------------------------------------
+# every steady state between wall models
+# ---------------------------------------------------------------------------
+ELASTIC_JJ = JohnsonJacksonWall(0.8, 1.0)          # elastic, rough walls: a dense and a dilute state
+
+
+@pytest.mark.slow
+def test_wall_search_finds_both_states_and_each_solves_the_bvp():
+    """lun, e = 0.95, U = 0.5, N = 0.05 between elastic rough walls: the search
+    finds a dense state (nu 0.30, stable) and a dilute one (nu 0.045, mean
+    free path 0.24 gaps, unstable to a uniform heating mode).  Each is a
+    solution of the boundary-value problem by an independent route:
+    solve_bvp started 10 % off each converges back to it, and its leading
+    eigenvalue keeps its sign under refinement."""
+    from granmc.flow.stability import linear_stability
+    cl = make_closure("lun", 0.95)
+    kw = dict(L=10.0, U=0.5, N=0.05, bottom=ELASTIC_JJ)
+    r = solve_couette_walls(cl, points=401, branches="auto", **kw)
+    assert len(r.branches) == 2 and [b.stable for b in r.branches] == [True, False]
+    dense, dilute = r.branches
+    assert dense.returned and r.S_over_N == dense.S_over_N
+    assert dense.nu_mean == pytest.approx(0.2976, abs=2e-3) and dilute.nu_mean == pytest.approx(0.0446, abs=2e-3)
+    assert dilute.leading_mode.startswith("T, 0 nodes") and dilute.leading_eigenvalue.real > 0
+    for b in (dense, dilute):
+        res = b.result
+        sol = bvp_reference(cl, top=ELASTIC_JJ, start=_start_of(res), **kw)
+        T, u = _bvp_T(sol, res.z)
+        assert np.max(np.abs(T / res.T - 1)) < 2e-4 and res.S == pytest.approx(sol.p[0], rel=2e-4)
+        assert np.max(np.abs(res.T - res.T[::-1])) < 1e-9 * np.max(res.T)      # symmetric walls
+    signs = []
+    for n in (41, 81):
+        rn = solve_couette_walls(cl, points=n, branches="auto", **kw)
+        signs.append([linear_stability(b.result, cl, walls=(ELASTIC_JJ, ELASTIC_JJ))
+                      .leading_eigenvalue.real > 0 for b in rn.branches])
+    assert signs == [[False, True], [False, True]]
+
+
+def test_wall_search_reports_and_refuses():
+    cl = make_closure("lun", 0.95)
+    kw = dict(L=10.0, U=0.5, N=0.05, bottom=ELASTIC_JJ, points=41)
+    r = solve_couette_walls(cl, branches="auto", **kw)
+    (w,) = [w for w in r.warnings if w.code == "multiple-steady-states"]
+    assert w.value == 2 and w.where == {"stable": 1, "returned": 0}
+    assert r.branch_search["method"] == "deflated Newton" and r.branch_search["starts"] >= 2
+    # the single solve is unchanged by the search, bit for bit
+    one = solve_couette_walls(cl, branches="none", stability=None, **kw)
+    assert list(one.T) == list(r.T) and one.S == r.S and one.branches == []
+    # a dilute root outside the continuum theory is named, not counted
+    r = solve_couette_walls(make_closure("lun", 0.95), L=10.0, U=2.0, N=2.0, points=41,
+                            bottom=ELASTIC_JJ, branches="auto")
+    assert len(r.branches) == 1
+    (why,) = r.branch_search["rejected"]
+    assert "outside the continuum theory" in why
+    with pytest.raises(InputError, match="branches must be one of none, auto, all"):
+        solve_couette_walls(cl, branches="every", **kw)
+
+
+def test_wall_search_returns_the_single_solves_state_when_it_is_stable():
+    """Under volume control both states are stable: the one returned is the
+    single solve's, whichever it is (here the dilute one, handed to the search
+    as the single solve's), not simply the densest."""
+    from granmc.flow.couette_walls import _result, _search
+    from granmc.flow.discrete import _logit
+    from granmc.flow.newton import NewtonPolicy
+    cl = make_closure("lun", 0.95)
+    kw = dict(L=10.0, U=0.5, N=0.05, bottom=ELASTIC_JJ, points=41)
+    dilute = solve_couette_walls(cl, branches="auto", **kw).branches[1].result
+    prob = WallCouetteProblem(cl, gap=10.0, n=41, U=0.5, bottom=ELASTIC_JJ, top=ELASTIC_JJ, N=0.05)
+    x = np.concatenate([np.log(dilute.T), _logit(dilute.nu, prob.nu_max), [dilute.S],
+                        [dilute.walls["bottom"]["slip"], dilute.walls["top"]["slip"]]])
+    pol = NewtonPolicy()
+    r0 = _result(prob, x, 0, 0.0, pol, t0=0.0, inputs={})
+    out, xo = _search(r0, prob, x, search="auto", control="volume", policy=pol, t0=0.0, inputs={})
+    assert [b.stable for b in out.branches] == [True, True]
+    assert out.branches[1].returned and out is r0 and xo is x
+    out, _ = _search(r0, prob, x, search="auto", control="pressure", policy=pol, t0=0.0, inputs={})
+    assert out.branches[0].returned and out is not r0          # unstable: the densest stable one

@@ -73,7 +73,7 @@ from scipy.sparse.linalg import spsolve
 
 from .closures import Closure
 from .newton import NewtonPolicy, max_log_T_jump, newton
-from .discrete import CouetteProblem, _logit
+from .discrete import S_RANGE as _S_RANGE, CouetteProblem, _T_on_isobar, _logit
 from .stability import CONTROLS, Stability, stability_of_state
 from ..errors import ConvergenceError, InputError
 from ..theory.validity import RAREFIED_KN, knudsen_number
@@ -85,7 +85,6 @@ __all__ = ["Branch", "BranchSearch", "SEARCHES", "uniform_roots", "search_branch
 SEARCHES = ("auto", "all")
 COARSE_POINTS = 31      # grid of the deflation search and of the eigenproblem
 UNIFORM_GRID = 4001     # points of the uniform-root scan in s = logit(nu/nu_max)
-_S_RANGE = (-40.0, 30.0)
 AUTO_SKIP_DISTANCE = 0.3   # "auto" skips a start this close (deflation norm) to a known solution
 SAME_STATE_DISTANCE = 1e-4  # a candidate this close (deflation norm) to a listed state is that state
 
@@ -189,22 +188,6 @@ def _trap_w(z):
 # --------------------------------------------------------------------------
 # Uniform problems
 # --------------------------------------------------------------------------
-def _T_on_isobar(closure: Closure, nu, N):
-    """T with p(nu, T) = N (vectorised).  p = p(nu, 1) T for every closure with
-    ``T_EXPONENTS["pressure"] == 1``; otherwise bisection in ln T."""
-    nu = np.asarray(nu, float)
-    ex = (closure.T_EXPONENTS or {}).get("pressure")
-    if ex is not None:
-        return (N / closure.pressure(nu, np.ones_like(nu))) ** (1.0 / ex)
-    lo, hi = np.full(nu.shape, -60.0), np.full(nu.shape, 60.0)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        big = closure.pressure(nu, np.exp(mid)) > N
-        hi = np.where(big, mid, hi)
-        lo = np.where(big, lo, mid)
-    return np.exp(0.5 * (lo + hi))
-
-
 def uniform_roots(closure: Closure, shear_rate: float, N: float, *,
                   grid: int = UNIFORM_GRID) -> list[dict]:
     """Every uniform steady state of plane shear at shear rate u' and normal stress N.
@@ -252,17 +235,12 @@ def uniform_roots(closure: Closure, shear_rate: float, N: float, *,
 class _Deflation:
     """m(x) = prod_r (d(x, r)^-p + shift) and grad ln m."""
 
-    def __init__(self, n, power=2.0, shift=1.0):
-        self.n, self.p, self.shift, self.roots = n, power, shift, []
+    def __init__(self, prob, power=2.0, shift=1.0):
+        self._w = prob.deflation_weights
+        self.p, self.shift, self.roots = power, shift, []
 
     def add(self, x):
         self.roots.append(np.array(x, float))
-
-    def _w(self, r):
-        n = self.n
-        w = np.full(len(r), 1.0 / n)
-        w[-1] = 1.0 / max(r[-1] * r[-1], 1e-300)
-        return w
 
     def distance(self, x, r):
         return float(math.sqrt(np.sum(self._w(r) * (x - r) ** 2)))
@@ -340,47 +318,27 @@ def outside_theory(prob: CouetteProblem, x) -> str:
 
 def state_distance(prob: CouetteProblem, x, r) -> float:
     """The deflation norm between two solutions of ``prob`` (module docstring)."""
-    return _Deflation(prob.n).distance(np.asarray(x, float), np.asarray(r, float))
+    return _Deflation(prob).distance(np.asarray(x, float), np.asarray(r, float))
 
 
 def _general_x(prob: CouetteProblem, T, nu, S):
     return np.concatenate([np.log(T), _logit(nu, prob.nu_max), [S]])
 
 
-def _lumped_starts(prob: CouetteProblem, grid: int = 801) -> list:
-    """Uniform starts at every root of the lumped balance of
-    :meth:`CouetteProblem.initial_guess`, dU^2 mu/L - (Qb + Qt) - L gamma = 0 at
-    the mean pressure, scanned in s = logit(nu/nu_max) along the isobar (no
-    pressure inversion: T = Pm/p(nu, 1) where p ~ T)."""
-    cl, gap, Pm = prob.closure, prob.gap, prob.mean_pressure()
-    s = np.linspace(*_S_RANGE, grid)
-    nu = prob.nu_max / (1.0 + np.exp(-s))
-    with np.errstate(all="ignore"):
-        T = _T_on_isobar(cl, nu, Pm)
-        mu = cl.shear_viscosity(nu, T)
-        f = prob.dU ** 2 * mu / gap - (prob.Qb + prob.Qt) - gap * cl.dissipation(nu, T)
-    ok = np.isfinite(f) & np.isfinite(T) & (T > 0)
-    idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
-    out = []
-    for k, i in enumerate(idx[::-1]):           # densest first
-        t = f[i] / (f[i] - f[i + 1])
-        si = s[i] + t * (s[i + 1] - s[i])
-        Ti = math.exp(math.log(T[i]) + t * (math.log(T[i + 1]) - math.log(T[i])))
-        nui = prob.nu_max / (1.0 + math.exp(-si))
-        S = prob.dU * float(cl.shear_viscosity(np.array([nui]), np.array([Ti]))[0]) / gap
-        x = np.concatenate([np.full(prob.n, math.log(Ti)), np.full(prob.n, si), [S]])
-        out.append((f"lumped start {k + 1} of {len(idx)} (nu = {nui:.3g})", x))
-    return out
-
-
-def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: NewtonPolicy,
+def search_branches(gen, known: list, *, search: str, policy: NewtonPolicy,
                     coarse_points: int = COARSE_POINTS, info: BranchSearch | None = None) -> list:
     """Deflated-Newton search for further solutions of ``gen`` (module docstring).
 
     Parameters
     ----------
-    gen : CouetteProblem
-        The problem on the requested grid.
+    gen : problem
+        The problem on the requested grid: any discrete Couette problem with
+        the interface of :mod:`granmc.flow.newton` plus ``with_points(n)``
+        (the problem on n vertices), ``from_grid(other, x)`` (a solution of
+        ``other`` on its grid), ``lumped_starts()`` (labelled uniform starts)
+        and ``deflation_weights(r)`` (the weights of the deflation norm);
+        :class:`~granmc.flow.discrete.CouetteProblem` between plates,
+        :class:`~granmc.flow.wall_problem.WallProblem` between wall models.
     known : list of ndarray
         Solutions already known (unknown vectors of ``gen``).
     search : {"auto", "all"}
@@ -392,10 +350,10 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
     """
     info = info or BranchSearch(method="deflated Newton", search=search)
     nc = min(gen.n, coarse_points)
-    pc = gen.replace(n=nc) if nc < gen.n else gen
-    defl = _Deflation(pc.n)
+    pc = gen.with_points(nc) if nc < gen.n else gen
+    defl = _Deflation(pc)
     for x in known:
-        xc = pc.interpolate(gen, x) if pc is not gen else x
+        xc = pc.from_grid(gen, x) if pc is not gen else x
         try:
             xc, it, _ = newton(pc, xc, policy)
             info.newton_iterations += it
@@ -403,11 +361,11 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             pass
         defl.add(xc)
     starts = []
-    starts += _lumped_starts(pc)
+    starts += pc.lumped_starts()
     max_iter, per_start = (15, 1) if search == "auto" else (60, 4)
     if search == "all":
         y_ref = np.mean(known[0][:gen.n]) if known else 0.0
-        x_ref = pc.interpolate(gen, known[0]) if known and pc is not gen else (
+        x_ref = pc.from_grid(gen, known[0]) if known and pc is not gen else (
             known[0] if known else starts[0][1])
         for k in range(-6, 7):
             x = x_ref.copy()
@@ -444,7 +402,7 @@ def search_branches(gen: CouetteProblem, known: list, *, search: str, policy: Ne
             # refine on the requested grid
             if pc is not gen:
                 try:
-                    xf, it, _ = newton(gen, gen.interpolate(pc, xs), policy)
+                    xf, it, _ = newton(gen, gen.from_grid(pc, xs), policy)
                     info.newton_iterations += it
                 except ConvergenceError as exc:
                     fc = pc.fields(xs)

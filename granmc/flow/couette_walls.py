@@ -135,7 +135,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                         policy: NewtonPolicy | None = None, branch: str = "dense",
                         G: float = 0.0, density: str = "mean",
                         rho_bar: float | None = None,
-                        stability: str | None = "pressure") -> ShearResult:
+                        stability: str | None = "pressure",
+                        branches: str = "none") -> ShearResult:
     """Plane Couette flow between wall models, z in [-L/2, L/2], with or without gravity.
 
     Parameters
@@ -173,7 +174,17 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         that resolves it (:func:`wall_stability`): ``result.branches`` holds
         the one state with its verdict, and a state that is not stable carries
         ``unstable-steady-state`` (or ``marginal-stability``).  The search for
-        other steady states is not run between wall models.  None: no test.
+        other steady states is not run unless ``branches`` asks for it.
+        None: no test.
+    branches : {"none", "auto", "all"}
+        ``"auto"``/``"all"``: the deflated-Newton search for other steady
+        states between the same walls (as between plates,
+        :mod:`granmc.flow.branches`; starts at every root of the walls'
+        lumped balance), each tested for stability under ``stability``
+        (default pressure control): ``result.branches`` lists them densest
+        first and the returned one is the single solve's if it is stable,
+        else the densest stable one (``multiple-steady-states`` when there
+        are several).  ``"none"`` (default): the single solve.
 
     Returns
     -------
@@ -197,6 +208,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     G, rho_bar = _check_gravity(closure, G, density, rho_bar, N, gap, path)
     if stability is not None and stability not in CONTROLS:
         raise InputError(f"stability must be one of {', '.join(CONTROLS)} or None; got {stability!r}")
+    if branches not in ("none",) + _br.SEARCHES:
+        raise InputError(f"branches must be one of none, {', '.join(_br.SEARCHES)}; got {branches!r}")
     t0 = time.perf_counter()
     if (N is not None and isinstance(bottom, SpecifiedWall) and isinstance(top, SpecifiedWall)
             and bottom.Q == top.Q and G == 0.0):
@@ -224,13 +237,20 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                 branch=branch, gravity=G, density=density, rho_bar=rho_bar)
     x, it, res = _solve(prob, policy)
     r = _result(prob, x, it, res, policy, t0=t0, inputs=inputs)
-    if stability is not None:
+    single = r
+    if branches != "none":
+        r, x = _search(r, prob, x, search=branches, control=stability or "pressure",
+                       policy=policy, t0=t0, inputs=inputs)
+    elif stability is not None:
         _attach_stability(r, prob, x, stability, policy)
-    if propagate:
+    if propagate and r is single:
         r = _sol.with_stderr(closure, r, lambda c: solve_couette_walls(
             c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
             propagate=False, path=path, policy=policy, branch=branch, G=G, density=density,
-            rho_bar=rho_bar, stability=None))
+            rho_bar=rho_bar, stability=None, branches="none"))
+    elif propagate:
+        r = _sol.with_stderr(closure, r, lambda c: _resolve_from(c, prob, x, policy, t0=t0,
+                                                                 inputs=inputs))
     r.seconds = time.perf_counter() - t0
     return r
 
@@ -301,11 +321,6 @@ def _result(prob: WallProblem, x, it, res, policy, *, t0, inputs) -> ShearResult
     return r
 
 
-def _interpolate(to: WallProblem, frm: WallProblem, x):
-    """The unknowns x of ``frm`` on the grid of ``to`` (same walls and load)."""
-    return np.concatenate([to.core.interpolate(frm.core, x[:frm.ncore]), x[frm.ncore:]])
-
-
 def wall_stability(prob: WallProblem, x, *, control: str = "pressure",
                    policy: NewtonPolicy | None = None, points: int = _br.COARSE_POINTS):
     """Linear stability of the solution x of a wall problem.
@@ -318,8 +333,8 @@ def wall_stability(prob: WallProblem, x, *, control: str = "pressure",
     """
     policy = policy or NewtonPolicy()
     pb, xb = _br.coarsest_resolved(prob, x, policy=policy, points=points,
-                                   coarse=lambda n: prob._with(n=n),
-                                   interpolate=lambda pc: _interpolate(pc, prob, x))
+                                   coarse=prob.with_points,
+                                   interpolate=lambda pc: pc.from_grid(prob, x))
     f = pb.fields(xb)
     T, nu, S = f["T"], f["nu"], f["S"]
     up = S / pb.closure.shear_viscosity(nu, T)
@@ -344,6 +359,64 @@ def _attach_stability(r: ShearResult, prob: WallProblem, x, control: str, policy
     info.seconds = time.perf_counter() - ts
     r.branch_search = info.to_dict()
     r.warnings = list(r.warnings) + _sol.stability_warnings(b, control)
+
+
+def _search(r: ShearResult, prob: WallProblem, x, *, search: str, control: str, policy, t0,
+            inputs):
+    """Every steady state the deflated-Newton search finds between the walls
+    (:func:`granmc.flow.branches.search_branches`, the acceptance rule of the
+    plates: resolved, inside the continuum theory, not a listed state), each
+    tested for stability; returns ``(result, x)`` of the one returned: the
+    single solve's if it is stable, else the densest stable one, else the
+    single solve's (with its warning)."""
+    ts = time.perf_counter()
+    info = _br.BranchSearch(method="deflated Newton", search=search, guarantee=(
+        "none: a deflation search is not a proof that no other steady state exists"))
+    entries = [(x, r, "default solve")]
+    for xn, label in _br.search_branches(prob, [x], search=search, policy=policy, info=info):
+        try:
+            xn, it, res = newton(prob, xn, policy)
+            info.newton_iterations += it
+            rn = _result(prob, xn, it, res, policy, t0=t0, inputs=inputs)
+        except ConvergenceError as exc:
+            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
+            continue
+        why = _br.outside_theory(prob, xn)
+        d = min(_br.state_distance(prob, xn, e[0]) for e in entries)
+        if why or d < _br.SAME_STATE_DISTANCE:
+            info.reject(f"{label}: " + (why or f"the same state as one already listed (distance {d:.2g})"))
+            continue
+        entries.append((xn, rn, label))
+    blist = sorted(((_br.make_branch(re_, wall_stability(prob, xe, control=control, policy=policy),
+                                     label), xe) for xe, re_, label in entries),
+                   key=lambda bx: -bx[0].nu_mean)
+    branches = [b for b, _ in blist]
+    for i, b in enumerate(branches):
+        b.index = i
+    default = next(i for i, b in enumerate(branches) if b.result is r)
+    stable = [i for i, b in enumerate(branches) if b.stable]
+    pick = default if branches[default].stable or not stable else stable[0]
+    branches[pick].returned = True
+    out = branches[pick].result
+    out.branches = branches
+    info.seconds = time.perf_counter() - ts
+    out.branch_search = info.to_dict()
+    if len(branches) > 1:
+        rule = ("the single solve's, linearly stable" if pick == default and branches[pick].stable
+                else "the single solve's (none is stable)" if pick == default
+                else "the densest linearly stable one")
+        out.warnings = list(out.warnings) + [_sol.multiple_states_warning(branches, pick, rule,
+                                                                          control)]
+    out.warnings = list(out.warnings) + _sol.stability_warnings(branches[pick], control)
+    return out, blist[pick][1]
+
+
+def _resolve_from(closure, prob: WallProblem, x, policy, *, t0, inputs) -> ShearResult:
+    """The solution of ``prob`` with another closure, by Newton from x (the
+    error propagation of a state the search picked)."""
+    p = prob._with(closure=closure)
+    xn, it, res = newton(p, x, policy)
+    return _result(p, xn, it, res, policy, t0=t0, inputs=inputs)
 
 
 def _check_gravity(closure, G, density, rho_bar, N, gap, path):

@@ -350,6 +350,45 @@ class CouetteProblem(_Base):
         s = np.interp(self.z, other.z, other.split(x_other)[1])
         return np.concatenate([np.log(T), s, [f["S"]]])
 
+    # --- the steady-state search's interface (granmc.flow.branches) -------------
+    def with_points(self, n):
+        return self.replace(n=n)
+
+    def from_grid(self, other, x_other):
+        return self.interpolate(other, x_other)
+
+    def lumped_starts(self, grid: int = 801) -> list:
+        """Uniform starts at every root of the lumped balance of
+        :meth:`initial_guess`, dU^2 mu/L - (Qb + Qt) - L gamma = 0 at the mean
+        pressure, scanned in s = logit(nu/nu_max) along the isobar (no
+        pressure inversion: T = Pm/p(nu, 1) where p ~ T), densest first."""
+        prob = self
+        cl, gap, Pm = prob.closure, prob.gap, prob.mean_pressure()
+        s = np.linspace(*S_RANGE, grid)
+        nu = prob.nu_max / (1.0 + np.exp(-s))
+        with np.errstate(all="ignore"):
+            T = _T_on_isobar(cl, nu, Pm)
+            mu = cl.shear_viscosity(nu, T)
+            f = prob.dU ** 2 * mu / gap - (prob.Qb + prob.Qt) - gap * cl.dissipation(nu, T)
+        ok = np.isfinite(f) & np.isfinite(T) & (T > 0)
+        idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
+        out = []
+        for k, i in enumerate(idx[::-1]):           # densest first
+            t = f[i] / (f[i] - f[i + 1])
+            si = s[i] + t * (s[i + 1] - s[i])
+            Ti = math.exp(math.log(T[i]) + t * (math.log(T[i + 1]) - math.log(T[i])))
+            nui = prob.nu_max / (1.0 + math.exp(-si))
+            S = prob.dU * float(cl.shear_viscosity(np.array([nui]), np.array([Ti]))[0]) / gap
+            x = np.concatenate([np.full(prob.n, math.log(Ti)), np.full(prob.n, si), [S]])
+            out.append((f"lumped start {k + 1} of {len(idx)} (nu = {nui:.3g})", x))
+        return out
+
+    def deflation_weights(self, r):
+        """1/n on ln T and s (RMS differences), 1/S^2 on S (a relative difference)."""
+        w = np.full(len(r), 1.0 / self.n)
+        w[-1] = 1.0 / max(r[-1] * r[-1], 1e-300)
+        return w
+
     def residual(self, x, jac=False):
         cl, n, h = self.closure, self.n, self.h
         y, s, S = self.split(x)
@@ -440,3 +479,23 @@ class CouetteProblem(_Base):
                 f"no solution below the packing limit: the solid fraction reaches the g0 model's "
                 f"divergence nu_max = {self.nu_max:g} ({self.closure.g0.name})", "packing",
                 nu_max=self.nu_max)
+
+
+# the logistic variable s = logit(nu/nu_max) scanned by the uniform starts and roots
+S_RANGE = (-40.0, 30.0)
+
+
+def _T_on_isobar(closure: Closure, nu, N):
+    """T with p(nu, T) = N (vectorised).  p = p(nu, 1) T for every closure with
+    ``T_EXPONENTS["pressure"] == 1``; otherwise bisection in ln T."""
+    nu = np.asarray(nu, float)
+    ex = (closure.T_EXPONENTS or {}).get("pressure")
+    if ex is not None:
+        return (N / closure.pressure(nu, np.ones_like(nu))) ** (1.0 / ex)
+    lo, hi = np.full(nu.shape, -60.0), np.full(nu.shape, 60.0)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        big = closure.pressure(nu, np.exp(mid)) > N
+        hi = np.where(big, mid, hi)
+        lo = np.where(big, lo, mid)
+    return np.exp(0.5 * (lo + hi))

@@ -175,11 +175,8 @@ def _check_walls(sc, fail, given) -> bool:
         if ("N" in sc) == ("nu_mean" in sc):
             fail("N", "give exactly one of N (pressure control) and nu_mean (volume control)")
         if "branch" in sc:
-            fail("branch", "is not available with physical walls yet")
-        if "branches" in given and sc["branches"] != "none":
-            fail("branches", f"{sc['branches']!r}: the steady-state search covers specified walls "
-                             "only; with physical walls the solver returns one solution "
-                             "(give branches none, or leave it out)")
+            fail("branch", "(returning a chosen state of the list) is not available with physical "
+                           "walls yet: the stable one is returned")
     else:
         if "nu_mean" in sc:
             fail("nu_mean", "needs physical walls (wall johnson-jackson or bumpy); with specified "
@@ -296,7 +293,8 @@ class ShearProblem(Problem):
                                        points=sc["points"], path=sc["path"],
                                        G=sc.get("gravity", 0.0), density=sc.get("density", "mean"),
                                        rho_bar=sc.get("rho_bar"),
-                                       stability=None if sc["branches"] == "none" else "pressure")
+                                       stability=None if sc["branches"] == "none" else "pressure",
+                                       branches=sc["branches"])
         branch = dict(branches=sc["branches"], select=sc.get("branch"))
         if "gravity" in sc:
             return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
@@ -341,11 +339,9 @@ class ShearProblem(Problem):
         skipped = [] if grav else [{"name": "gravity", "kind": "physics",
                                     "reason": "gravity not given: the symmetric problem, P_zz = N "
                                               "uniform"}]
-        if self.walls() is not None:
+        if self.walls() is not None and sc["branches"] == "none":
             skipped.append({"name": "branch search", "kind": "method",
-                            "reason": "physical walls: one Newton solve and its stability test "
-                                      "(none with branches none); the search for other steady "
-                                      "states covers specified walls only"})
+                            "reason": "branches none: one Newton solve, no stability test"})
         return Run(kind="couette", result=res, payload=d, text=couette_text(res, d), method=method,
                    computed=computed, skipped=skipped, warnings=list(res.warnings), scene=sc,
                    command=self.spec.command_line(sc))

@@ -42,7 +42,7 @@ from .discrete import CouetteProblem, ScalingCouetteProblem
 from . import branches as _br
 from . import solution as _sol
 from .solution import ShearResult, lambda_parameter
-from ..errors import ConvergenceError, InputError, WarningRecord
+from ..errors import ConvergenceError, InputError
 from ..theory.state import check_int, check_real
 
 __all__ = ["ConvergenceError", "ShearResult", "solve_couette", "solve_couette_gravity",
@@ -181,7 +181,6 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
     for i, b in enumerate(branches):
         b.index = i
     info.seconds = time.perf_counter() - ts
-    nstab = sum(b.stable for b in branches)
     start = next(i for i, b in enumerate(branches) if b.result is r)
     if select is None and keep_start:
         select = start
@@ -213,12 +212,8 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
                 "as selected" if select is not None else
                 "the single solve's, linearly stable" if branches[pick].result is r else
                 "the densest linearly stable one")
-        out.warnings = list(out.warnings) + [WarningRecord(
-            "multiple-steady-states",
-            f"{len(branches)} steady states found for these data, {nstab} linearly stable "
-            f"({control} control); returned branch {pick} ({rule}, mean nu = "
-            f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
-            value=len(branches), where={"stable": nstab, "returned": pick})]
+        out.warnings = list(out.warnings) + [_sol.multiple_states_warning(branches, pick, rule,
+                                                                          control)]
     out.warnings = list(out.warnings) + _sol.stability_warnings(branches[pick], control)
     return out, blist[pick][1], gen
 

@@ -28,7 +28,7 @@ from ..theory.validity import check_profile
 from ..names import PATHS
 
 __all__ = ["ShearResult", "lambda_parameter", "finish", "check_common", "with_stderr",
-           "stability_warnings"]
+           "stability_warnings", "multiple_states_warning"]
 
 
 @dataclass
@@ -245,3 +245,15 @@ def stability_warnings(branch, control: str) -> list:
         f"the returned steady state is not linearly stable ({control} control): leading "
         f"eigenvalue {s0.real:.4g} {s0.imag:+.4g}i ({branch.leading_mode})",
         value=s0.real, limit=0.0)]
+
+
+def multiple_states_warning(branches: list, pick: int, rule: str, control: str) -> WarningRecord:
+    """``multiple-steady-states``: how many states the search found, how many
+    are stable, and which one is returned by which ``rule``."""
+    nstab = sum(b.stable for b in branches)
+    return WarningRecord(
+        "multiple-steady-states",
+        f"{len(branches)} steady states found for these data, {nstab} linearly stable "
+        f"({control} control); returned branch {pick} ({rule}, mean nu = "
+        f"{branches[pick].nu_mean:.4g}); the others are in result.branches",
+        value=len(branches), where={"stable": nstab, "returned": pick})

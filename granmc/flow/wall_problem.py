@@ -88,8 +88,9 @@ class WallProblem:
         d = dict(gap=self.gap, n=self.n, U=self.U, bottom=self.bottom, top=self.top,
                  N=self.N_given, nu_mean=self.nu_mean, branch=self.branch, gravity=self.gravity,
                  density=self.density, rho_bar=self.rho_bar)
+        closure = kw.pop("closure", self.closure)
         d.update(kw)
-        return type(self)(self.closure, **d)
+        return type(self)(closure, **d)
 
     def with_gap(self, gap):
         return self._with(gap=gap)
@@ -404,7 +405,10 @@ class WallProblem:
         return nu0, T0, lerp(S), lerp(sb), lerp(st)
 
     def initial_guess(self, refine: bool = True):
-        nu0, T0, S0, sb0, st0 = self.lumped_start(refine)
+        return self._start(*self.lumped_start(refine))
+
+    def _start(self, nu0, T0, S0, sb0, st0):
+        """The unknowns of the uniform state (nu0, T0) with shear stress S0 and slips."""
         self._warm(nu0)
         x = np.empty(self.nunk)
         x[:self.ncore] = self._core_start(nu0, T0)
@@ -414,6 +418,49 @@ class WallProblem:
         if self.volume:
             x[-1] = math.log(float(self.closure.pressure(np.array([nu0]), np.array([T0]))[0]))
         return x
+
+    # --- the steady-state search's interface (granmc.flow.branches), as for the plates
+    def lumped_starts(self, grid: int = 801) -> list:
+        """Uniform starts at every sign change of the lumped balance along the scan
+        of :meth:`WallProblem._scan_states` (``grid`` states), densest first,
+        each interpolated linearly between its two scan states."""
+        lo, hi = ((-40.0, 40.0) if self.volume else (24.0, -16.0))
+        tt, nu, T = self._scan_states(np.linspace(lo, hi, grid))
+        f, S, sb, st = self.lumped_balance(nu, T)
+        ok = np.isfinite(f)
+        idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
+        out = []
+        for i in idx:
+            t = f[i] / (f[i] - f[i + 1])
+
+            def lerp(a, log=False):
+                if log:
+                    return math.exp(math.log(a[i]) + t * (math.log(a[i + 1]) - math.log(a[i])))
+                return float(a[i] + t * (a[i + 1] - a[i]))
+            lg = _logit(nu, self.nu_max)
+            nu0 = (self.nu_mean if self.volume else
+                   float(self.nu_max / (1.0 + math.exp(-lerp(lg)))))
+            out.append((nu0, self._start(nu0, lerp(T, log=True), lerp(S), lerp(sb), lerp(st))))
+        out.sort(key=lambda a: -a[0])
+        return [(f"lumped start {k + 1} of {len(out)} (nu = {nu0:.3g})", x)
+                for k, (nu0, x) in enumerate(out)]
+
+    def deflation_weights(self, r):
+        """1/n on the profile unknowns (RMS differences), 1/S^2 on S and
+        1/U_ref^2 on the slips (relative differences), 1 on ln N."""
+        w = np.full(len(r), 1.0 / self.n)
+        w[self.iS] = 1.0 / max(r[self.iS] * r[self.iS], 1e-300)
+        w[self.ncore:self.ncore + 2] = 1.0 / (self.u_ref * self.u_ref)
+        if self.volume:
+            w[-1] = 1.0
+        return w
+
+    def from_grid(self, other, x):
+        """The unknowns x of ``other`` (same walls and load) on this grid."""
+        return np.concatenate([self.core.interpolate(other.core, x[:other.ncore]), x[other.ncore:]])
+
+    def with_points(self, n):
+        return self._with(n=n)
 
 
 class WallCouetteProblem(WallProblem):
