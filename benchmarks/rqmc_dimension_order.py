@@ -17,7 +17,7 @@ disjoint seeds, so that the choice is not fitted to the seeds it is judged on:
 
 ``order[j]`` is the Sobol' coordinate of variable j (speed u0, k polar u1, k
 azimuth u2, polar u3 and azimuth u4 of h about k).  The points are scipy's
-(``qmc.sobol_points``), permuted; the integrand is the kernel's own.
+(``sobol.sobol_points``), permuted; the integrand is the kernel's own.
 ``--h-first`` evaluates the map as it was before, h first and k about h (the
 columns "h first" in docs/performance.md), for comparison.
 
@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 import granmc as g
-from granmc.integrals import qmc
+from granmc.integrals import qmc, sobol, special
 from granmc.integrals.samplers import _symmetric_value
 from granmc.results import NOUT
 from granmc.theory.f2 import pair_model
@@ -51,11 +51,11 @@ CANDIDATES = [(0, 1, 2, 3, 4), qmc.SPHERICAL_DIMS, (2, 3, 4, 1, 0), (0, 1, 3, 2,
 def _point_h_first(u, e, alpha, Lam, tau, x1, x2, h, k, c1p, c2p, v):
     """The spherical map as it was before k came first: h at (u1, u2), k about h
     (otherwise the kernel's _point_value_spherical, for comparison only)."""
-    g = math.sqrt(2.0) * qmc._chi5_inv_fast(u[0])
-    sh, ch = qmc._sincospi(u[1])
-    sph, cph = qmc._sincospi(2.0 * u[2])
-    st, ct = qmc._sincospi(0.5 * u[3])
-    spk, cpk = qmc._sincospi(2.0 * u[4])
+    g = math.sqrt(2.0) * special._chi5_inv_fast(u[0])
+    sh, ch = special._sincospi(u[1])
+    sph, cph = special._sincospi(2.0 * u[2])
+    st, ct = special._sincospi(0.5 * u[3])
+    spk, cpk = special._sincospi(2.0 * u[4])
     a = st * cpk
     b = st * spk
     wt = (6.0 / (g * g)) * (0.5 * math.pi * sh) * (math.pi * ct * st)
@@ -113,7 +113,7 @@ def _gmean(x):
 def search(h_first=False):
     model = pair_model(STATES["simple shear"])
     seeds = range(1000, 1006)
-    pts = {s: [qmc.sobol_points(5, 14, s, r) for r in range(16)] for s in seeds}
+    pts = {s: [sobol.sobol_points(5, 14, s, r) for r in range(16)] for s in seeds}
     rows = []
     for order in itertools.permutations(range(5)):
         sc = [max_rel_se(model, pts[s], order, (13, 14), h_first) for s in seeds]
@@ -133,7 +133,7 @@ def search(h_first=False):
 def validate(h_first=False):
     seeds = range(2000, 2016)
     ms = (12, 13, 14, 15)
-    pts = {s: [qmc.sobol_points(5, 15, s, r) for r in range(16)] for s in seeds}
+    pts = {s: [sobol.sobol_points(5, 15, s, r) for r in range(16)] for s in seeds}
     print(f"# validation ({'h first' if h_first else 'k first'}): seeds 2000-2015; geometric-mean "
           "max rel SE (fraction of seeds <= 1e-3)")
     print("| state | order | " + " | ".join(f"16 x 2^{m}" for m in ms) + " |")

@@ -7,7 +7,7 @@ from scipy.special import ndtri as sp_ndtri
 from scipy.stats import qmc as sp_qmc
 
 import granmc as g
-from granmc.integrals import qmc
+from granmc.integrals import qmc, sobol, special
 from granmc._numba import get_threads, set_threads
 from granmc.theory.closed_forms import closed_form
 from granmc.theory.f2 import pair_model
@@ -54,7 +54,7 @@ def test_ndtri_matches_scipy():
     rng = np.random.default_rng(0)
     p = np.concatenate([rng.random(20000), np.logspace(-300, -1, 500), 1 - np.logspace(-16, -1, 200),
                         (np.arange(1, 200) + 0.5) * 2.0**-30])
-    a, b = qmc.ndtri(p), sp_ndtri(p)
+    a, b = special.ndtri(p), sp_ndtri(p)
     assert np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)) < 1e-14
 
 
@@ -63,7 +63,7 @@ def test_ndtri_matches_scipy():
 def test_points_are_scipys_sobol(d):
     """The in-kernel generator reproduces Sobol.random_base2 bit for bit (plus the
     half-cell shift), for the engine seeded by the r-th child of SeedSequence(seed)."""
-    x = qmc.sobol_points(d, 11, 5, 3)
+    x = sobol.sobol_points(d, 11, 5, 3)
     y = sp_qmc.Sobol(d, scramble=True, rng=np.random.SeedSequence(5).spawn(4)[3]).random_base2(11)
     assert np.array_equal(x, y + 2.0**-31)
     m1, s1, _ = qmc.rqmc_integrals(pair_model(STATES["mixed"]), m=10, n_scramble=2, seed=5)
@@ -127,7 +127,7 @@ def test_chi5_inverse_matches_scipy():
                         (np.arange(0, 1 << 12) + 0.5) * 2.0**-12, [2.0**-31, 1 - 2.0**-31]])
     ref = chi(5).ppf(u)
     for fast in (False, True):
-        np.testing.assert_allclose(qmc.chi5_inv(u, fast=fast), ref, rtol=1e-14)
+        np.testing.assert_allclose(special.chi5_inv(u, fast=fast), ref, rtol=1e-14)
 
 
 def test_sincospi_matches_mpmath():
@@ -139,7 +139,7 @@ def test_sincospi_matches_mpmath():
     rng = np.random.default_rng(0)
     x = np.concatenate([rng.random(3000) * 2.0, np.arange(0, 129) / 64.0,
                         (np.arange(0, 1 << 9) + 0.5) * 2.0**-8, [2.0**-31, 2.0 - 2.0**-31]])
-    s, c = qmc.sincospi(x)
+    s, c = special.sincospi(x)
     rs = np.array([float(mpmath.sinpi(mpmath.mpf(float(v)))) for v in x])
     rc = np.array([float(mpmath.cospi(mpmath.mpf(float(v)))) for v in x])
     assert np.max(np.abs(s - rs)) <= 2.3e-16 and np.max(np.abs(c - rc)) <= 2.3e-16
@@ -149,12 +149,12 @@ def test_sincospi_matches_mpmath():
 @pytest.mark.parametrize("d", [5, 8, 10])
 def test_scrambled_tables_are_scipys(d):
     """The direction numbers and shifts built without scipy's engine (LMS +
-    digital shift, granmc.integrals.qmc._scrambled_tables_all) are scipy's, bit
+    digital shift, granmc.integrals.sobol._scrambled_tables_all) are scipy's, bit
     for bit, for every scrambling and for seeds small and large."""
     for seed in (0, 5, 2**40 + 3):
-        sv3, shift2 = qmc._scrambled_tables_all(d, seed, 16)
+        sv3, shift2 = sobol._scrambled_tables_all(d, seed, 16)
         for r in range(16):
-            sv, shift = qmc._tables(qmc._sobol(d, seed, r))
+            sv, shift = sobol._tables(sobol._sobol(d, seed, r))
             assert np.array_equal(sv3[r], sv) and np.array_equal(shift2[r], shift), (d, seed, r)
 
 

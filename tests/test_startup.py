@@ -146,7 +146,7 @@ def test_normal_equivalent_z_is_scipy_stats():
 @pytest.mark.parametrize("d", [1, 2, 5, 8, 10, 21])
 def test_direction_numbers_are_scipys(d):
     from scipy.stats import qmc as sp_qmc
-    from granmc.integrals.qmc import _joe_kuo
+    from granmc.integrals.sobol import _joe_kuo
     np.testing.assert_array_equal(_joe_kuo(d), sp_qmc.Sobol(d, scramble=False)._sv.astype(np.int64))
 
 

@@ -27,8 +27,7 @@ The measured orders of the standard error and the per-point costs of the
 maps are in docs/performance.md ("RQMC: measured orders and costs").
 
 The special functions live in :mod:`granmc.integrals.special` and the
-scrambled Sobol' construction in :mod:`granmc.integrals.sobol` (split from this
-module, issue 15; their names stay importable from here).
+scrambled Sobol' construction in :mod:`granmc.integrals.sobol`.
 
 Points.  For each of ``n_scramble`` independent randomizations, a scrambled
 Sobol' point set of 2**m points: the one of ``scipy.stats.qmc.Sobol(d,
@@ -94,19 +93,9 @@ from ..theory.f2 import PairModel, weight_38_kernel
 from ..theory.state import check_int
 from ..results import NOUT
 from .samplers import _cosine_direction, _count, _set_pair, _symmetric_value
-# moved to their own modules (issue 15); the names stay importable from here
-from .special import (  # noqa: F401
-    _A0, _A1, _A2, _A3, _A4, _A5, _A6, _A7, _B1, _B2, _B3, _B4, _B5, _B6, _B7, _C0, _C1, _C2, _C3,
-    _C4, _C5, _C6, _C7, _COS10, _COS12, _COS14, _COS16, _COS2, _COS4, _COS6, _COS8, _D1, _D1_TAB,
-    _D2, _D2_TAB, _D3, _D4, _D5, _D6, _D7, _E0, _E1, _E2, _E3, _E4, _E5, _E6, _E7, _F1, _F2, _F3,
-    _F4, _F5, _F6, _F7, _H_TAB, _N_TAB, _R_TAB, _SIN11, _SIN13, _SIN15, _SIN3, _SIN5, _SIN7, _SIN9,
-    _SQ2PI, _Z_TAB, _build_chi5_table, _chi5_cdf, _chi5_inv, _chi5_inv_fast, _chi5_solve, _ndtri,
-    _ndtri_array, _sincospi, chi5_inv, ndtri, sincospi)
-from .sobol import (  # noqa: F401
-    _POW, _POW_LSB, _child, _ctz, _direction_bits, _fill_points, _joe_kuo, _scrambled_tables,
-    _scrambled_tables_all, _sobol, _sobol_block_start, _tables, sobol_points)
+from .special import _chi5_inv_fast, _ndtri, _sincospi
+from .sobol import _ctz, _scrambled_tables_all, _sobol, _sobol_block_start
 
-# ndtri, chi5_inv, sobol_points are test helpers, not public API
 __all__ = ["rqmc_integrals", "RQMCRun", "rqmc_dimension", "FRAMES", "BLOCK", "M_MIN", "M_MAX",
            "GROUP_POINTS"]
 

@@ -1,7 +1,7 @@
 """Scrambled Sobol' points for the RQMC estimate: scipy's own LMS + digital
 shift construction (30 bits) without its engine objects, and the in-kernel
-point generation in scipy's Gray-code order.  Split from
-:mod:`granmc.integrals.qmc` (issue 15); tests/test_qmc.py checks the tables and
+point generation in scipy's Gray-code order.  Used by
+:mod:`granmc.integrals.qmc`; tests/test_qmc.py checks the tables and
 the points against scipy's ``Sobol`` bit for bit."""
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """Special functions for the RQMC maps, in numba: the normal quantile
 (Wichura's AS 241, PPND16, relative error ~1e-16), sin and cos of pi x by
 exact reduction, and the inverse CDF of the chi distribution with 5 degrees of
-freedom (a quintic Hermite table, accurate to 4e-15).  Split from
-:mod:`granmc.integrals.qmc` (issue 15); tests/test_qmc.py checks each against
+freedom (a quintic Hermite table, accurate to 4e-15).  Used by
+:mod:`granmc.integrals.qmc`; tests/test_qmc.py checks each against
 scipy or mpmath."""
 from __future__ import annotations
 
