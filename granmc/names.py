@@ -25,8 +25,27 @@ G0_NAMES = G0.names
 DEFAULT_G0 = "carnahan-starling"
 #: pair distributions: linearised (38) or untruncated (37) (granmc.theory.f2)
 F2_KINDS = ("linear", "exact")
-#: Monte Carlo samplers (granmc.integrals.estimator), and "auto"
-SAMPLERS = ("plain", "importance", "symmetric", "tilted", "linear-response", "rqmc")
+#: Monte Carlo samplers (granmc.integrals.estimator chooses the integrals of
+#: each; ``impl`` is its sampling kernel), and "auto".  Tags: ``split`` (the
+#: integrand split exactly into its isotropic, grad-u and grad-T parts, so only
+#: the parts the outputs need are computed), ``side-tally`` (a split run
+#: without the grad-T part tallies the negative weights in a side run)
+SAMPLER_FAMILY = Family("sampler", (
+    Entry("plain", "Maxwellian pairs and contact directions drawn uniformly; the reference",
+          "granmc.integrals.samplers:_chunk_plain"),
+    Entry("importance", "contact directions drawn by the collision kernel (k.g)+",
+          "granmc.integrals.samplers:_chunk_importance"),
+    Entry("symmetric", "importance with pairs symmetrised k -> -k (odd terms cancel)",
+          "granmc.integrals.samplers:_chunk_symmetric", tags=frozenset({"split", "side-tally"})),
+    Entry("tilted", "symmetric with the relative speed drawn from g^4 exp(-g^2/4)",
+          "granmc.integrals.samplers:_chunk_symmetric", tags=frozenset({"split", "side-tally"})),
+    Entry("linear-response", "the isotropic, grad-u and grad-T parts of (38) as separate tilted "
+          "integrals", "granmc.integrals.samplers:_chunk_symmetric",
+          tags=frozenset({"split", "side-tally"})),
+    Entry("rqmc", "randomised quasi-Monte Carlo (scrambled Sobol', 16 scramblings) on the tilted "
+          "integrand", "granmc.integrals.qmc:rqmc_integrals", tags=frozenset({"split"})),
+))
+SAMPLERS = SAMPLER_FAMILY.names
 SAMPLER_CHOICES = SAMPLERS + ("auto",)
 DEFAULT_SAMPLER = "auto"
 #: an estimate's sample count when no accuracy target is given, and the cap of
@@ -69,15 +88,8 @@ DESCRIPTIONS = {
         "linear": "the linearised pair distribution (38) of Jenkins & Savage",
         "exact": "the untruncated Maxwellian pair product (37) (plain sampler only)",
     },
-    "sampler": {
-        "plain": "Maxwellian pairs and contact directions drawn uniformly; the reference",
-        "importance": "contact directions drawn by the collision kernel (k.g)+",
-        "symmetric": "importance with pairs symmetrised k -> -k (odd terms cancel)",
-        "tilted": "symmetric with the relative speed drawn from g^4 exp(-g^2/4)",
-        "linear-response": "the isotropic, grad-u and grad-T parts of (38) as separate tilted integrals",
-        "rqmc": "randomised quasi-Monte Carlo (scrambled Sobol', 16 scramblings) on the tilted integrand",
-        "auto": "the fastest to the accuracy asked (docs/performance.md, 'The auto method')",
-    },
+    "sampler": {**SAMPLER_FAMILY.descriptions(),
+                "auto": "the fastest to the accuracy asked (docs/performance.md, 'The auto method')"},
     "closure": CLOSURES.descriptions(),
 }
 #: wall models of the Couette solver (granmc.flow.walls.make_wall builds

@@ -179,11 +179,13 @@ def test_checker_resolves_imports(tmp_path, src, where, target):
     assert [t for _, t in imports_of(mod, fake, modules())] == [target]
 
 
-@pytest.mark.parametrize("family, layer", [("CLOSURES", "flow"), ("WALLS", "flow"), ("G0", "theory")])
+@pytest.mark.parametrize("family, layer", [("CLOSURES", "flow"), ("WALLS", "flow"), ("G0", "theory"),
+                                           ("SAMPLER_FAMILY", "integrals")])
 def test_plug_in_implementations_live_in_their_builders_layer(family, layer):
     """A family's entries name their implementations as strings (the base
     layer imports none of them); each must load, and from the layer of the
-    builder that calls it (make_closure, make_wall: flow; get_g0: theory)."""
+    builder that calls it (make_closure, make_wall: flow; get_g0: theory; the
+    estimator's kernels: integrals)."""
     import granmc.names as names
     for entry in getattr(names, family):
         module = entry.impl.partition(":")[0]

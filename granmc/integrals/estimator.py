@@ -41,7 +41,8 @@ from . import samplers as _s
 from .._numba import compile_seconds
 from ..errors import (ConvergenceWarning, IgnoredInputWarning, InputError, NegativeWeightWarning,
                       WarningRecord, issue)
-from ..names import DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLER, DEFAULT_SAMPLES, SAMPLER_CHOICES, SAMPLERS
+from ..names import (DEFAULT_MAX_SAMPLES, DEFAULT_SAMPLER, DEFAULT_SAMPLES, SAMPLER_CHOICES,
+                     SAMPLER_FAMILY, SAMPLERS)
 from ..results import NOUT, OUTPUT_NAMES, Result, flatten, sym_to_tensor
 from ..theory.closed_forms import ClosedForm, closed_form
 from ..theory.f2 import PairModel, pair_model
@@ -500,7 +501,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 def _integrals(model: PairModel, sampler: str, seed: int, plan: TermPlan):
     """The integrals (engine terms) of a run, and whether a side run must tally
     the negative weights (a split run without the grad-T part cannot)."""
-    side_tally = (sampler in ("symmetric", "tilted", "linear-response")
+    side_tally = (sampler in SAMPLER_FAMILY.with_tag("side-tally")
                   and model.has_temperature_gradient and not plan.use_T)
     if model.kind == "exact":
         return [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})], side_tally

@@ -50,13 +50,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..names import OUTPUT_ALIASES, SAMPLER_FAMILY
 from ..results import NOUT, OUTPUT_NAMES
 
 __all__ = ["TermPlan", "Method", "plan_terms", "choose_sampler", "parse_outputs",
            "SPLIT_SAMPLERS", "AUTO_RQMC_BELOW", "AUTO_RQMC_BELOW_T", "resolve_method", "OUTPUT_ALIASES"]
 
 # samplers on which every output takes its own parts of W sample by sample
-SPLIT_SAMPLERS = ("symmetric", "tilted", "linear-response", "rqmc")
+SPLIT_SAMPLERS = SAMPLER_FAMILY.with_tag("split")
 # rtol below which "auto" takes rqmc (measured crossover, docs/performance.md "The auto
 # method"); lower when the grad-T term is sampled (3 more dimensions, q_z converging ~N^-0.72)
 AUTO_RQMC_BELOW = 5e-3
@@ -68,8 +69,7 @@ AUTO_RQMC_FIRST = 16 << 12
 #: numba is imported; tests/test_planning.py checks it against granmc.integrals.qmc)
 RQMC_MIN_POINTS = 16 << 4
 AUTO_TILTED_FIRST = 1 << 15
-# names accepted in ``outputs`` besides OUTPUT_NAMES
-from ..names import OUTPUT_ALIASES  # noqa: E402  (the words live in granmc.names)
+# names accepted in ``outputs`` besides OUTPUT_NAMES: OUTPUT_ALIASES (granmc.names)
 
 _DIAG = (0, 1, 2, 9)            # P_xx, P_yy, P_zz, gamma
 _OFF = {3: (0, 1), 4: (0, 2), 5: (1, 2)}
