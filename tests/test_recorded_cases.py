@@ -21,9 +21,10 @@ missing (new keys may be added to a result), and:
   ``rtol = SAFETY * 2 ||(D J)^-1||_inf * max(r_ref, r_new, 1e-13)``, the
   forward-error bound of a Newton iterate whose scaled residual is r (D: the
   solver's row scales, J: its Jacobian at the solution, both computed in this
-  run; derivation in ``scripts/record_cases.py``).  The rtol is 3e-11 to 1e-6
+  run; derivation in ``scripts/record_cases.py``).  The rtol is 3.4e-11 to 3.4e-8
   across the cases; the largest difference measured, on the AMD machine
-  against the record and across the rounding matrix, is 5e-5 of the allowed.
+  against the record under four variants of the rounding matrix, is 4.6e-5 of
+  the allowed.
   Counts, seeds and the exit status are still exact; Newton's iteration
   count, the solver's path rather than a result, within 2 (a residual that
   lands within rounding of a stopping threshold takes one step more on

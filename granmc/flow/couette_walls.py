@@ -242,7 +242,8 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         r, x = _search(r, prob, x, search=branches, control=stability or "pressure",
                        policy=policy, t0=t0, inputs=inputs)
     elif stability is not None:
-        _attach_stability(r, prob, x, stability, policy)
+        r, x = _search(r, prob, x, search="none", control=stability, policy=policy, t0=t0,
+                       inputs=inputs)
     if propagate and r is single:
         r = _sol.with_stderr(closure, r, lambda c: solve_couette_walls(
             c, L=gap, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, points=n,
@@ -347,20 +348,6 @@ def wall_stability(prob: WallProblem, x, *, control: str = "pressure",
                               bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U))
 
 
-def _attach_stability(r: ShearResult, prob: WallProblem, x, control: str, policy) -> None:
-    ts = time.perf_counter()
-    st = wall_stability(prob, x, control=control, policy=policy)
-    b = _br.make_branch(r, st, "default solve")
-    b.returned = True
-    r.branches = [b]
-    info = _br.BranchSearch(method="none", search="none", guarantee=(
-        "no search: between wall models only the solution found is tested for stability"))
-    info.coarse_points = st.points
-    info.seconds = time.perf_counter() - ts
-    r.branch_search = info.to_dict()
-    r.warnings = list(r.warnings) + _sol.stability_warnings(b, control)
-
-
 def _search(r: ShearResult, prob: WallProblem, x, *, search: str, control: str, policy, t0,
             inputs):
     """Every steady state the deflated-Newton search finds between the walls
@@ -368,12 +355,17 @@ def _search(r: ShearResult, prob: WallProblem, x, *, search: str, control: str, 
     plates: resolved, inside the continuum theory, not a listed state), each
     tested for stability; returns ``(result, x)`` of the one returned: the
     single solve's if it is stable, else the densest stable one, else the
-    single solve's (with its warning)."""
+    single solve's (with its warning).  ``search="none"``: the single solve's
+    state alone, tested."""
     ts = time.perf_counter()
-    info = _br.BranchSearch(method="deflated Newton", search=search, guarantee=(
-        "none: a deflation search is not a proof that no other steady state exists"))
+    info = (_br.BranchSearch(method="none", search="none", guarantee=(
+        "no search: between wall models only the solution found is tested for stability"))
+        if search == "none" else _br.BranchSearch(method="deflated Newton", search=search, guarantee=(
+            "none: a deflation search is not a proof that no other steady state exists")))
     entries = [(x, r, "default solve")]
-    for xn, label in _br.search_branches(prob, [x], search=search, policy=policy, info=info):
+    found = [] if search == "none" else _br.search_branches(prob, [x], search=search,
+                                                            policy=policy, info=info)
+    for xn, label in found:
         try:
             xn, it, res = newton(prob, xn, policy)
             info.newton_iterations += it
@@ -399,6 +391,8 @@ def _search(r: ShearResult, prob: WallProblem, x, *, search: str, control: str, 
     branches[pick].returned = True
     out = branches[pick].result
     out.branches = branches
+    if search == "none":
+        info.coarse_points = branches[0].stability_points
     info.seconds = time.perf_counter() - ts
     out.branch_search = info.to_dict()
     if len(branches) > 1:

@@ -80,7 +80,6 @@ def _wall_inputs(table, prefix, where):
     )
 
 
-_WALL_KEYS = {i.name for i in _wall_inputs("wall", "", "")} - {"model"}
 WALL_INPUTS = (_wall_inputs("wall", "", "at both walls") + _wall_inputs("wall.bottom", "bottom_",
                "at the bottom wall (overrides [wall])") + _wall_inputs("wall.top", "top_",
                "at the top wall (overrides [wall])"))
@@ -96,6 +95,7 @@ Q_TOP = Input("Q_top", "float", ABSENT, "q_z(L) = +Q_top (gravity)")
 DENSITY = Input("density", "str", ABSENT, "mean or full density (gravity; default mean)",
                 choices=("mean", "full"))
 PLOT = Input("plot", "str", ABSENT, "write the u, T, nu profiles to this PNG file", sweep=False)
+_WALL_KEYS = {i.name for i in WALL_INPUTS if i.table == "wall"} - {"model"}   # a [wall] table's keys
 
 
 def check_closure(sc, fail, given) -> None:

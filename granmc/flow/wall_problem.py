@@ -390,6 +390,12 @@ class WallProblem:
             j = self._bracket(fr)
             if j is not None:
                 tt, nu, T, f, S, sb, st, i = tr, nur, Tr, fr, Sr, sbr, str_, j
+        return self._root_state(i, f, nu, T, S, sb, st)
+
+    def _root_state(self, i, f, nu, T, S, sb, st):
+        """``(nu0, T0, S0, sb0, st0)`` at the sign change of f between scan
+        states i and i + 1, interpolated linearly (T in ln T, nu in its logit:
+        Newton makes them consistent)."""
         t = f[i] / (f[i] - f[i + 1])
 
         def lerp(a, log=False):
@@ -399,7 +405,7 @@ class WallProblem:
         T0 = lerp(T, log=True)
         if self.volume:
             nu0 = self.nu_mean
-        else:   # interpolated in the logit of nu (Newton makes it consistent with T0)
+        else:
             lg = _logit(nu, self.nu_max)
             nu0 = float(self.nu_max / (1.0 + math.exp(-lerp(lg))))
         return nu0, T0, lerp(S), lerp(sb), lerp(st)
@@ -431,16 +437,8 @@ class WallProblem:
         idx = np.nonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) * np.sign(f[1:]) < 0))[0]
         out = []
         for i in idx:
-            t = f[i] / (f[i] - f[i + 1])
-
-            def lerp(a, log=False):
-                if log:
-                    return math.exp(math.log(a[i]) + t * (math.log(a[i + 1]) - math.log(a[i])))
-                return float(a[i] + t * (a[i + 1] - a[i]))
-            lg = _logit(nu, self.nu_max)
-            nu0 = (self.nu_mean if self.volume else
-                   float(self.nu_max / (1.0 + math.exp(-lerp(lg)))))
-            out.append((nu0, self._start(nu0, lerp(T, log=True), lerp(S), lerp(sb), lerp(st))))
+            state = self._root_state(i, f, nu, T, S, sb, st)
+            out.append((state[0], self._start(*state)))
         out.sort(key=lambda a: -a[0])
         return [(f"lumped start {k + 1} of {len(out)} (nu = {nu0:.3g})", x)
                 for k, (nu0, x) in enumerate(out)]

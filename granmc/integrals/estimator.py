@@ -65,6 +65,8 @@ THREAD_CHUNKS = engine.THREAD_CHUNKS
 RQMC_SCRAMBLINGS = 16
 RQMC_ORDER = 1.0   # SE ~ N^-order of rqmc's slowest component, P_xz; see docs/performance.md
 DEFAULT_BATCH = 1 << 18            # first batch of rtol/time_budget runs, unless auto picks one
+# split samplers whose run without the grad-T part tallies the negative weights aside
+_SIDE_TALLY = SAMPLER_FAMILY.with_tag("side-tally")
 _KIND = {"plain": _s.KIND_PLAIN, "importance": _s.KIND_IMPORTANCE, "symmetric": _s.KIND_SYMMETRIC,
          "tilted": _s.KIND_SYMMETRIC}
 _TERMS = {"plain": {}, "importance": {}, "symmetric": {"iso": True},
@@ -501,7 +503,7 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
 def _integrals(model: PairModel, sampler: str, seed: int, plan: TermPlan):
     """The integrals (engine terms) of a run, and whether a side run must tally
     the negative weights (a split run without the grad-T part cannot)."""
-    side_tally = (sampler in SAMPLER_FAMILY.with_tag("side-tally")
+    side_tally = (sampler in _SIDE_TALLY
                   and model.has_temperature_gradient and not plan.use_T)
     if model.kind == "exact":
         return [_Accumulator(model, _s.KIND_EXACT, seed, 0, {})], side_tally
