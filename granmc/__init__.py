@@ -44,6 +44,7 @@ _LAZY = {
     **dict.fromkeys(("CLOSURE_NAMES", "ClosedFormClosure", "make_closure"), ".flow.closures"),
     **dict.fromkeys(("LunClosure", "LunCollisionalClosure"), ".flow.lun"),
     "MCClosure": ".flow.mc_closure",
+    "GarzoDuftyClosure": ".flow.garzo_dufty",
     "CouetteResult": ".flow.solution",
     **dict.fromkeys(("solve_couette", "solve_couette_gravity"), ".flow.couette_plates"),
     **dict.fromkeys(("Input", "Spec"), ".spec"),
@@ -71,6 +72,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .flow.closures import CLOSURE_NAMES, ClosedFormClosure, make_closure
     from .flow.lun import LunClosure, LunCollisionalClosure
     from .flow.mc_closure import MCClosure
+    from .flow.garzo_dufty import GarzoDuftyClosure
     from .flow.solution import CouetteResult
     from .flow.couette_plates import solve_couette, solve_couette_gravity
     from .spec import Input, Spec
@@ -100,7 +102,7 @@ def __dir__():
 __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
            "TransportCoefficients", "estimate", "Estimate", "SAMPLERS", "reference",
            "QuadratureResult", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure", "MCClosure",
-           "make_closure", "CLOSURE_NAMES",
+           "GarzoDuftyClosure", "make_closure", "CLOSURE_NAMES",
            "CouetteResult", "solve_couette", "solve_couette_gravity", "ConvergenceError",
            "InputError", "GranmcWarning", "ConvergenceWarning", "NegativeWeightWarning",
            "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES",

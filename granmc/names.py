@@ -73,6 +73,9 @@ CLOSURES = Family("closure", (
     Entry("lun-mfix", "MFIX's variant of Lun et al.: viscosity x (2 + ALPHA)/3",
           "granmc.flow.lun:LunClosure.mfix", params=("mfix_alpha",),
           tags=frozenset({"lun84"})),
+    Entry("garzo-dufty", "Garzó & Dufty (1999), Enskog for any restitution (first Sonine, a2(e) "
+          "kept), with the heat flux's density-gradient term",
+          "granmc.flow.garzo_dufty:GarzoDuftyClosure.from_inputs", tags=frozenset({"gd99"})),
 ))
 CLOSURE_NAMES = CLOSURES.names
 #: the estimator's relative accuracy for the coefficients of closure "mc"

@@ -3,6 +3,7 @@ homogeneous shear states (docs/dsmc.md, "The error budget").
 
     python scripts/error_budget.py --out budget.jsonl [--dem] [--quick] [--nu 0.1,0.3] [--e 0.7]
     python scripts/error_budget.py --table budget.jsonl [--figure budget.png]
+    python scripts/error_budget.py --table budget.jsonl --closures
 
 Per point (nu, e) of nu in {0.1, ..., 0.5} x e in {0.5, ..., 0.95}:
 
@@ -167,6 +168,64 @@ def table(rows: list) -> str:
     return "\n".join(out)
 
 
+#: the closures of the strong-inelasticity comparison (docs/dsmc.md)
+STRONG_CLOSURES = ("lun", "garzo-dufty")
+
+
+def _prediction(name: str, d: dict):
+    """A closure's homogeneous-shear prediction at the point's state (deterministic, so
+    recomputed for closures added after the point was run; the DSMC's shear rate is 1)."""
+    from granmc.flow.closures import make_closure
+    from granmc.flow.homogeneous import predict_shear
+    return predict_shear(make_closure(name, d["e"]), d["nu"], d.get("shear_rate", 1.0))
+
+
+def closure_table(rows: list, closures=STRONG_CLOSURES) -> str:
+    """Markdown: each closure's T and S/N against the DSMC and against the DEM (in
+    brackets where the DEM run is flagged), then the goals counted."""
+    head = "| nu | e |" + "".join(f" {c} T | S/N | vs DEM T | S/N |" for c in closures) \
+        + " GD mu at the DSMC's T | GD gamma |"
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    hits = {c: {"dsmc": [0, 0], "dsmc_low": [0, 0], "dem": [0, 0]} for c in closures}
+    for d in rows:
+        ds, dem = d["dsmc"], d.get("dem")
+        bad = dem is None or bool(set(dem["warnings"]) & UNRELIABLE_DEM)
+        cells = [f"{d['nu']:.1f}", f"{d['e']:.2f}"]
+        for c in closures:
+            p = _prediction(c, d)
+            t, r = _rel(p.T, ds["T"]), _rel(p.S_over_N, ds["S_over_N"])
+            cells += [f"{t:+.1%}", f"{r:+.1%}"]
+            key = "dsmc" if d["e"] >= 0.7 else ("dsmc_low" if d["e"] == 0.5 else None)
+            if key:
+                lim = 0.03 if key == "dsmc" else 0.10
+                hits[c][key][0] += abs(t) <= lim and abs(r) <= lim
+                hits[c][key][1] += 1
+            if dem is None:
+                cells += ["-", "-"]
+                continue
+            td, rd = _rel(p.T, dem["T"]), _rel(p.S_over_N, dem["S_over_N"])
+            f = (lambda x: f"({x})") if bad else (lambda x: x)
+            cells += [f(f"{td:+.1%}"), f(f"{rd:+.1%}")]
+            if not bad and d["e"] in (0.7, 0.8):
+                hits[c]["dem"][0] += abs(td) <= 0.10 and abs(rd) <= 0.05
+                hits[c]["dem"][1] += 1
+        # T's miss split: the viscosity and the dissipation at the DSMC's own T, against the
+        # DSMC's (steady: S shear_rate = gamma, so its viscosity is gamma/shear_rate^2)
+        from granmc.flow.closures import make_closure
+        gd, rate = make_closure("garzo-dufty", d["e"]), d.get("shear_rate", 1.0)
+        cells += [f"{_rel(float(gd.shear_viscosity(d['nu'], ds['T'])) * rate ** 2, ds['gamma']):+.1%}",
+                  f"{_rel(float(gd.dissipation(d['nu'], ds['T'])), ds['gamma']):+.1%}"]
+        out.append("| " + " | ".join(cells) + " |")
+    out.append("")
+    for c in closures:
+        h = hits[c]
+        out.append(f"* `{c}`: T and S/N within 3 % of the DSMC at {h['dsmc'][0]} of {h['dsmc'][1]} "
+                   f"points with e >= 0.7, within 10 % at {h['dsmc_low'][0]} of {h['dsmc_low'][1]} "
+                   f"at e = 0.5; against the unflagged DEM at e 0.7 and 0.8, T within 10 % and S/N "
+                   f"within 5 % at {h['dem'][0]} of {h['dem'][1]}.")
+    return "\n".join(out)
+
+
 def figure(rows: list, path: str) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -201,6 +260,8 @@ def main(argv=None) -> int:
     p.add_argument("--out")
     p.add_argument("--table")
     p.add_argument("--figure")
+    p.add_argument("--closures", action="store_true",
+                   help="with --table: the strong-inelasticity closures against the DSMC and the DEM")
     p.add_argument("--dem", action="store_true")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--nu", default=",".join(map(str, NUS)), help="a subset of the grid's nu")
@@ -212,7 +273,7 @@ def main(argv=None) -> int:
     src = a.table or a.out
     if src and (a.table or a.figure):
         rows = load(src)
-        print(table(rows))
+        print(closure_table(rows) if a.closures else table(rows))
         if a.figure:
             figure(rows, a.figure)
     return 0

@@ -84,7 +84,7 @@ def test_g0_changes_js_stress_level_not_T():
 
 def test_closure_set_is_full_lun_and_its_collisional_part():
     cs = closure_set(0.9, 0.5, g0="torquato")
-    assert set(cs) == {"closed(alpha=0.5)", "lun", "lun-collisional", "lun-mfix"}
+    assert set(cs) == {"closed(alpha=0.5)", "lun", "lun-collisional", "lun-mfix", "garzo-dufty"}
     nu, T = 0.3, 0.7
     # the full Lun closure exceeds its collisional part by the kinetic (1/g0) terms
     assert cs["lun"].pressure(nu, T) > cs["lun-collisional"].pressure(nu, T)

@@ -54,7 +54,7 @@ def test_result_record(small):
     assert d["steady"]["blocks_used"] > 0 and d["steady"]["n_eff"] > 1
     assert d["run"]["steps"] > 0 and d["run"]["seconds"] > 0
     assert d["inputs"]["stiffness"] == 2e4 and d["inputs"]["nu"] == 0.3
-    assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix",
+    assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix", "garzo-dufty",
                                   "closed(alpha=contact)"}     # J&S at the alpha measured at contact
     assert d["alpha_contact"] > 0 and d["g_contact"] > 1 and d["pairs"]["profile"]["r"]
     # the measured under-estimate of the T and stress SEs is stated on every result

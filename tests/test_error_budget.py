@@ -36,3 +36,21 @@ def test_kill_and_resume(tmp_path):
     tab = subprocess.run([sys.executable, SCRIPT, "--table", str(out)], capture_output=True,
                          text=True, cwd=ROOT, timeout=60)
     assert tab.returncode == 0 and tab.stdout.count("\n| 0.3 |") == 2
+
+
+def test_strong_inelastic_table_in_the_docs_is_the_scripts():
+    """docs/dsmc.md's closure table is what the script prints from docs/error_budget.jsonl,
+    and the stored Lun predictions equal the recomputed ones (the recomputation is sound)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("error_budget", SCRIPT)
+    eb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(eb)
+    rows = eb.load(os.path.join(ROOT, "docs", "error_budget.jsonl"))
+    for d in rows:
+        p = eb._prediction("lun", d)
+        assert p.T == pytest.approx(d["closures"]["lun"]["T"], rel=1e-9)
+        assert p.S_over_N == pytest.approx(d["closures"]["lun"]["S_over_N"], rel=1e-9)
+    text = open(os.path.join(ROOT, "docs", "dsmc.md")).read()
+    start = text.index("<!-- STRONG_INELASTIC_TABLE")
+    body = text[text.index("\n", start) + 1:text.index("<!-- /STRONG_INELASTIC_TABLE -->")].strip()
+    assert body == eb.closure_table(rows).strip()

@@ -53,7 +53,7 @@ def test_scaling_and_general_paths_agree(kind, case):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, cls", [("closed", "general"), ("lun", "general"),
-                                       ("closed", "scaling")])   # full Lun has no scaling structure
+                                       ("garzo-dufty", "general"), ("closed", "scaling")])   # full Lun has no scaling structure
 @pytest.mark.parametrize("mode", ["none", "mean", "full"])
 def test_jacobian_matches_finite_differences(kind, mode, cls):
     """The analytic sparse Jacobian of each problem object, column by column."""
@@ -95,7 +95,7 @@ def test_scaling_path_refuses_a_general_closure():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("g0name", sorted(G0_MODELS))
-@pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "mc"])
+@pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "garzo-dufty", "mc"])
 def test_every_g0_with_every_closure_below_nu_max(kind, g0name):
     cl = _synthetic_mc(g0name) if kind == "mc" else make_closure(kind, 0.9, g0=g0name)
     nu_max = cl.g0.nu_max

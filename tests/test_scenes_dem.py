@@ -39,7 +39,7 @@ def test_json_keys_and_closures(json_run):
         assert k in d
     assert d["scene"]["kind"] == "dem-shear" and d["scene"]["g0"] == "carnahan-starling"
     assert d["T"] > 0 and d["T_stderr"] > 0 and d["S_over_N_stderr"] > 0
-    assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix",
+    assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix", "garzo-dufty",
                                   "closed(alpha=contact)"}
     for block in d["closures"].values():
         s = block["S_over_N"]

@@ -39,8 +39,9 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start, G=0.0, 
                   rho_bar=None):
     """Solve the same boundary-value problem written as first-order ODEs.
 
-    State (ln T, G, u[, m]) with G = kappa T' (so q_z = -G), u the velocity and
-    m = int nu dz (volume control); parameters S (and N).
+    State (ln T, G, u[, m]) with G = kappa T' (so q_z = -G; kappa T' + mu_n n' for a
+    closure with a density-gradient heat flux), u the velocity and m = int nu dz
+    (volume control); parameters S (and N).
         (ln T)' = G/(kappa T),  G' = gamma - S^2/mu,  u' = S/mu,  m' = nu,
     with nu from p(nu, T) = N.  Boundary conditions: the wall traction equals
     -S (bottom) and +S (top) -- or u = -+U for a wall imposing the velocity --
@@ -64,11 +65,19 @@ def bvp_reference(cl, *, L, U, bottom, top, N=None, nu_mean=None, start, G=0.0, 
         T = np.exp(y[0])
         nu = cl.nu_from_pressure(y[3], T) if grav else nu_of(T, Nv)
         mu, kap, gam = cl.shear_viscosity(nu, T), cl.conductivity(nu, T), cl.dissipation(nu, T)
-        out = [y[1] / (kap * T), gam - S * S / mu, S / mu]
+        dP = -G * (RHO_P * nu if density == "full" else np.full_like(nu, rho_bar)) if grav else 0.0 * nu
+        if cl.has_density_flux:
+            # G = kappa T' + mu_n rho_p nu' with p_nu nu' + p_T T' = P' on the pressure profile
+            p_nu, p_T = cl.derivatives(nu, T)["pressure"]
+            mn = cl.density_conductivity(nu, T) * RHO_P
+            dT = (y[1] - mn * dP / p_nu) / (kap - mn * p_T / p_nu)
+        else:
+            dT = y[1] / kap
+        out = [dT / T, gam - S * S / mu, S / mu]
         if vol:
             out.append(nu)
         if grav:
-            out.append(-G * (RHO_P * nu if density == "full" else np.full_like(nu, rho_bar)))
+            out.append(dP)
         return np.vstack(out)
 
     def bc(ya, yb, p):
@@ -115,7 +124,7 @@ def _start_of(r, by=0.1):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("kind", ["closed", "lun", "garzo-dufty"])
 @pytest.mark.parametrize("load", [dict(N=0.05), dict(nu_mean=0.3)])
 @pytest.mark.parametrize("walls", ["symmetric", "asymmetric", "mixed"])
 def test_agrees_with_solve_bvp(kind, load, walls):
@@ -143,7 +152,7 @@ GRAVITY_WALLS = {"jj": (JohnsonJacksonWall(0.5, 0.9), JohnsonJacksonWall(0.5, 0.
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("kind", ["closed", "lun"])
+@pytest.mark.parametrize("kind", ["closed", "lun", "garzo-dufty"])
 @pytest.mark.parametrize("density", ["full", "mean"])
 @pytest.mark.parametrize("walls", sorted(GRAVITY_WALLS))
 def test_gravity_between_physical_walls_agrees_with_solve_bvp(kind, density, walls):
@@ -397,7 +406,7 @@ def test_no_positive_solution_reasons():
     assert ei.value.reason == "no_positive_solution" and "e_w = 1" in str(ei.value)
 
 
-@pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "mc"])
+@pytest.mark.parametrize("kind", ["closed", "lun", "lun-collisional", "lun-mfix", "garzo-dufty", "mc"])
 @pytest.mark.parametrize("pair", sorted(WALL_PAIRS))
 def test_every_closure_with_every_wall_model(kind, pair):
     bottom, top = WALL_PAIRS[pair]

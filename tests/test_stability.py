@@ -31,6 +31,9 @@ def _cases():
     cf = make_closure("closed", 0.9)
     yield "mean", cf, solve_couette_gravity(cf, density="mean", rho_bar=0.8, points=21,
                                             branches="none", **GRAV)
+    # a heat flux with a density-gradient term (mu_n grad n) in both discretisations
+    gd = make_closure("garzo-dufty", 0.8)
+    yield "garzo-dufty", gd, solve_couette(gd, L=20, U=1, Q=0.002, N=1, points=21, branches="none")
 
 
 @pytest.mark.parametrize("control", ["pressure", "volume"])

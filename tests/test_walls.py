@@ -14,7 +14,7 @@ from granmc.flow.walls import (JJ_DISSIPATION_CONST, JJ_SLIP_CONST, RANDOM_CLOSE
                                jj_adiabatic_temperature, make_wall)
 from granmc.theory.g0 import G0_MODELS
 
-CLOSURES = ["closed", "lun", "lun-collisional", "lun-mfix"]
+CLOSURES = ["closed", "lun", "lun-collisional", "lun-mfix", "garzo-dufty"]
 
 
 def test_interface_and_registry():

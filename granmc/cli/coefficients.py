@@ -15,7 +15,9 @@ def register(subparsers) -> None:
                     "where the closure defines them, second_viscosity (lambda, the coefficient "
                     "of (tr D) I in the stress -P; for JS83 the coefficient in eq 42) and "
                     "bulk_viscosity (zeta = lambda + 2 mu/3, the isotropic stress per unit "
-                    "tr D). Values are in the units of --sigma and --mass: the particle "
+                    "tr D); for garzo-dufty also density_conductivity (mu_n of the heat flux "
+                    "q = -kappa grad T - mu_n grad n) and dilatational_cooling (the cooling "
+                    "rate's sink per unit tr D). Values are in the units of --sigma and --mass: the particle "
                     "density is rho_p = m/(pi sigma^3/6) and T is a squared speed.")
     add_inputs(p, COEFFICIENTS_SPEC)
     add_json(p)

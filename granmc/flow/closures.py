@@ -193,14 +193,32 @@ class Closure:
         lam = self.second_viscosity(nu, T)
         return None if lam is None else lam + 2.0 / 3.0 * self.shear_viscosity(nu, T)
 
+    def density_conductivity(self, nu, T):
+        """Coefficient mu_n of the heat flux q = -kappa grad T - mu_n grad n, n = rho_p nu
+        the number density (None: Fourier's law, as in the seed (41) and Lun et al.)."""
+        return None
+
+    @property
+    def has_density_flux(self) -> bool:
+        """True if the heat flux has a density-gradient term (:meth:`density_conductivity`)."""
+        return type(self).density_conductivity is not Closure.density_conductivity
+
+    def dilatational_cooling(self, nu, T):
+        """Energy sink per unit volume and unit tr D beyond the work of the stress, the
+        cooling rate's (3/2) n T zeta_U (None: none, as in the seed's (49))."""
+        return None
+
     # --- evaluation ---------------------------------------------------------
     def coefficients(self, nu, T, *, sigma: float = 1.0, m: float = 1.0) -> dict:
         """All coefficients at (nu, T) in the units of ``sigma`` and ``m``
         (rho_p = m/(pi sigma^3/6)); keys of :data:`COEFFICIENT_NAMES` plus
-        ``second_viscosity`` and ``bulk_viscosity`` where defined.
+        ``second_viscosity``, ``bulk_viscosity``, ``density_conductivity`` and
+        ``dilatational_cooling`` where defined.
 
         Dimensions: p ~ m T/sigma^3; mu, kappa, lambda, zeta ~ m T^{1/2}/sigma^2;
-        gamma ~ m T^{3/2}/sigma^4 (T is a squared speed).
+        gamma ~ m T^{3/2}/sigma^4 (T is a squared speed); where defined,
+        ``density_conductivity`` ~ m T^{3/2} sigma and ``dilatational_cooling``
+        ~ m T/sigma^3.
         """
         nu = self.g0.check(nu)
         T = np.asarray(T, float)
@@ -214,14 +232,16 @@ class Closure:
         Tr = T / sigma ** 2
         unit = m / sigma
         out = {k: getattr(self, k)(nu, Tr) * unit for k in COEFFICIENT_NAMES}
-        for k in ("second_viscosity", "bulk_viscosity"):
+        for k, u in (("second_viscosity", unit), ("bulk_viscosity", unit),
+                     ("density_conductivity", m * sigma ** 4), ("dilatational_cooling", unit)):
             v = getattr(self, k)(nu, Tr)
             if v is not None:
-                out[k] = v * unit
+                out[k] = v * u
         return {k: (float(v) if np.ndim(v) == 0 else v) for k, v in out.items()}
 
     def derivatives(self, nu, T) -> dict:
-        """``{name: (d/dnu, d/dT)}`` for the four coefficients, as arrays.
+        """``{name: (d/dnu, d/dT)}`` for the four coefficients (and
+        ``density_conductivity`` where the closure has one), as arrays.
 
         Generic route: Richardson-extrapolated central differences
         (:func:`richardson_derivative`) with steps 1e-2 of the distance to
@@ -234,7 +254,7 @@ class Closure:
         hn = 1e-2 * np.minimum(nu, self.g0.nu_max - nu)
         hT = 1e-2 * T
         out = {}
-        for name in COEFFICIENT_NAMES:
+        for name in COEFFICIENT_NAMES + (("density_conductivity",) if self.has_density_flux else ()):
             f = getattr(self, name)
             d_nu = richardson_derivative(lambda x: f(x, T), nu, hn)
             if self.T_EXPONENTS is not None:

@@ -370,7 +370,7 @@ CouetteProblem.spec = COUETTE_SPEC
 _NU = Input("nu", "float", REQUIRED, "solid fraction, below the g0 model's divergence", lo=0.0,
             hi=1.0, hi_open=True)
 _ORDER = ("pressure", "shear_viscosity", "conductivity", "dissipation", "second_viscosity",
-          "bulk_viscosity")
+          "bulk_viscosity", "density_conductivity", "dilatational_cooling")
 
 
 def coefficient_values(closure, nu: float, T: float, sigma: float = 1.0, m: float = 1.0) -> dict:
@@ -404,11 +404,12 @@ class CoefficientsProblem(Problem):
                  inputs=dict(closure=sc["closure"], nu=sc["nu"], e=sc["e"], alpha=cl.alpha,
                              T=sc["T"], sigma=sc["sigma"], mass=sc["mass"], g0=cl.g0.name,
                              nu_max=cl.g0.nu_max, mfix_alpha=getattr(cl, "mfix_alpha", None)))
-        lines = [f"closure           {cl.name}", f"g0                {cl.g0.name} (nu_max {cl.g0.nu_max:g})"]
+        width = max([17] + [len(k) for k in _ORDER if k in vals])
+        lines = [f"{'closure':<{width}} {cl.name}", f"{'g0':<{width}} {cl.g0.name} (nu_max {cl.g0.nu_max:g})"]
         for k in _ORDER:
             if k in vals:
                 se = f" +- {vals[k + '_stderr']:.3g}" if k + "_stderr" in vals else ""
-                lines.append(f"{k:<17} {vals[k]:.12g}{se}")
+                lines.append(f"{k:<{width}} {vals[k]:.12g}{se}")
         return Run(kind="coefficients", result=cl, payload=d, text="\n".join(lines), warnings=recs,
                    scene=sc, command=self.spec.command_line(sc))
 

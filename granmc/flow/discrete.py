@@ -7,7 +7,8 @@ Both classes here discretise the same balance laws (section 7):
 * momentum (43), (50):  ``mu u' = S`` (S = -P_xz, constant), u eliminated;
 * momentum (44):        ``P_zz' = -rho G`` (``mode``: ``"none"`` P_zz = N, eq 59;
   ``"mean"`` P_zz = N - rho_bar G z, eq 51; ``"full"`` rho = rho_p nu(z));
-* energy (45), (52):    ``(kappa T')' + S^2/mu - gamma = 0``,
+* energy (45), (52):    ``(kappa T')' + S^2/mu - gamma = 0`` (``(kappa T' + mu_n n')'``
+  for a closure whose heat flux has a density-gradient term, as Garzó-Dufty's),
 
 on a uniform vertex grid with half cells at the walls carrying the prescribed
 energy fluxes, conservative fluxes
@@ -403,6 +404,11 @@ class CouetteSystem(_Base):
         Kp = c[:-1] + c[1:]
         dw = w[1:] - w[:-1]
         F = Kp * dw / h
+        if cl.has_density_flux:        # -q_z = kappa T' + mu_n n', n = rho_p nu
+            mn = cl.density_conductivity(nu, T)
+            Mf = 0.5 * (mn[:-1] + mn[1:])
+            dn = RHO_P * (nu[1:] - nu[:-1])
+            F = F + Mf * dn / h
         div = self._divergence(F)
         prod = S * S / mu
         scale_e = np.maximum(np.abs(prod) + np.abs(gam), 1e-300)
@@ -440,6 +446,13 @@ class CouetteSystem(_Base):
         # F_{i+1/2} = (c_i + c_{i+1}) (w_{i+1} - w_i) / h
         dF = {"yl": (cy[:-1] * dw - Kp * 0.5 * w[:-1]) / h, "yr": (cy[1:] * dw + Kp * 0.5 * w[1:]) / h,
               "sl": cs[:-1] * dw / h, "sr": cs[1:] * dw / h}
+        if cl.has_density_flux:
+            mny, mns = chain("density_conductivity")
+            dnds = RHO_P * dnu_ds
+            dF["yl"] = dF["yl"] + 0.5 * mny[:-1] * dn / h
+            dF["yr"] = dF["yr"] + 0.5 * mny[1:] * dn / h
+            dF["sl"] = dF["sl"] + (0.5 * mns[:-1] * dn - Mf * dnds[:-1]) / h
+            dF["sr"] = dF["sr"] + (0.5 * mns[1:] * dn + Mf * dnds[1:]) / h
         for key, off in (("y", 0), ("s", n)):
             add(i, off + i, cdiv[:-1] * dF[key + "l"])
             add(i, off + i + 1, cdiv[:-1] * dF[key + "r"])

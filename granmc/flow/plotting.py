@@ -33,6 +33,7 @@ _CLOSURE_WORDS = {
     "lun-mfix": "Lun et al. (1984), MFIX variant",
     "lun-collisional": "Lun et al. (1984), collisional part",
     "mc": "Monte Carlo collision integrals",
+    "garzo-dufty": "Garzó & Dufty (1999)",
 }
 
 

@@ -172,6 +172,8 @@ def finish(prob, x, it, res, policy, *, u0, t0, inputs):
     up = S / mu
     u = u0 + np.concatenate([[0.0], np.cumsum(0.5 * prob.h * (up[1:] + up[:-1]))])
     q = -2.0 * kap * w * np.gradient(w, prob.h, edge_order=2)      # -kappa T' = -2 kappa w w'
+    if cl.has_density_flux:                                         # - mu_n n'
+        q = q - cl.density_conductivity(nu, T) * RHO_P * np.gradient(nu, prob.h, edge_order=2)
     q[0] = -prob.Qb
     q[-1] = prob.Qt
     rho_bar = float(np.dot(prob.quad_w, RHO_P * nu) / prob.gap) if prob.mode == "full" else prob.rho_bar

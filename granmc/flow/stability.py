@@ -248,6 +248,9 @@ class TimeDependentCouette:
         # energy: conduction exactly as the steady solver
         c = kap * sT
         Fq = (c[:-1] + c[1:]) * (sT[1:] - sT[:-1]) / h
+        if cl.has_density_flux:     # + mu_n n' at the faces, as the steady solver
+            mn = cl.density_conductivity(nu, T)
+            Fq = Fq + 0.5 * (mn[:-1] + mn[1:]) * (rho[1:] - rho[:-1]) / h
         cond = np.empty(n)
         cond[1:-1] = Fq[1:] - Fq[:-1]
         cond[0] = Fq[0] - Qout[0]
@@ -258,7 +261,9 @@ class TimeDependentCouette:
         uz[1:-1] = (u[2:] - u[:-2]) / (2 * h)
         out = np.empty(self.size)
         b = self.blocks
-        out[b["T"]] = cond + V * (S_v * S_v / mu - gam - Pzz * wz - 1.5 * rho * w_v * Tz)
+        dil = cl.dilatational_cooling(nu, T)     # the cooling rate's tr D part, where it has one
+        sink = gam if dil is None else gam + dil * wz
+        out[b["T"]] = cond + V * (S_v * S_v / mu - sink - Pzz * wz - 1.5 * rho * w_v * Tz)
         mom = np.empty(n)
         mom[1:-1] = S_f[1:] - S_f[:-1] - (V * rho * w_v * uz)[1:-1]
         mom[0], mom[-1] = S_f[0] + tau[0], -S_f[-1] + tau[1]      # w = 0 at the walls

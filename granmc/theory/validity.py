@@ -46,14 +46,20 @@ codes ``negative-weight`` and ``not-converged`` itself; this module adds:
     value = the measure, limit = its threshold; along a profile the worst ratio.
 
 ``inelastic``
-    e < ``INELASTIC_E`` = 0.85.  The closed forms (40)-(42) and every closure
-    granmc has are first order in 1 - e, and the Maxwellian f1 (35) and the
+    e < ``INELASTIC_E`` = 0.85.  The closed forms (40)-(42) and the Lun
+    closures are first order in 1 - e, and the Maxwellian f1 (35) and the
     pair distribution (36) hold only near e = 1 (J&S, section 7).  The
     threshold is measured, in homogeneous shear against the Enskog DSMC (the
     error budget of ``docs/dsmc.md``, ``scripts/error_budget.py``): the full
     Lun et al. (1984) closure, the most complete of them, misses T by 2-4 % at
     e = 0.95, 6-11 % at 0.9, 13-22 % at 0.8 and 39-77 % at 0.5 (nu 0.1-0.5),
-    so 10 % is crossed near e = 0.85.  value = e, limit = 0.85.
+    so 10 % is crossed near e = 0.85.  The Garzó-Dufty closure
+    (``NAVIER_STOKES_ANY_E``) is exact in e at Navier-Stokes order, but in
+    steady shear the shear rate over the collision rate grows with 1 - e and
+    that order is not enough: it over-predicts the DSMC's T by 3-6 % at
+    e = 0.95, 15-32 % at 0.8 and 41-108 % at 0.5, more than Lun's, with a
+    better S/N (docs/dsmc.md).  Its warning says so, at the same threshold.
+    value = e, limit = 0.85.
 
 ``rarefied``
     Along a profile between walls a distance L apart: the Knudsen number
@@ -96,6 +102,8 @@ STRONG_GENERAL = 0.133     # smallest 1% threshold over gradient shapes (pure di
 STRONG_SHEAR_Q = 0.0345    # 1% on the q vector with grad T (q_x ~ G tau missing from (38))
 STRONG_GRAD_T = 2.0        # (37) needs T > 0 at both particle centres: sigma|grad T|/T < 2
 RAREFIED_KN = 1.0          # mean free path / gap: particles cross the gap without colliding
+#: closures whose coefficients are exact in e at Navier-Stokes order (their own inelastic text)
+NAVIER_STOKES_ANY_E = frozenset({"garzo-dufty"})
 INELASTIC_E = 0.85         # Lun's T off the Enskog DSMC by 10 % in homogeneous shear (error budget)
 COLLISIONAL = ("closed", "mc", "lun-collisional", "js")
 VALIDITY_CODES = ("dense", "dilute", "inelastic", "strong-gradient", "rarefied")
@@ -179,7 +187,15 @@ def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", 
                 value=rmax, limit=DILUTE_RATIO, where=w))
 
     # inelastic
-    if e < INELASTIC_E:
+    if e < INELASTIC_E and closure in NAVIER_STOKES_ANY_E:
+        out.append(WarningRecord(
+            "inelastic", f"e = {e:g} < {INELASTIC_E:g}: {closure!r} holds for any e to Navier-Stokes "
+                         "order, but the shear rate of a steady shear flow grows with 1 - e "
+                         "relative to the collision rate, so that order does not suffice: against "
+                         "the Enskog DSMC of homogeneous shear it over-predicts T by 15-32 % at "
+                         "e = 0.8 and 41-108 % at 0.5 (docs/dsmc.md)",
+            value=float(e), limit=INELASTIC_E))
+    elif e < INELASTIC_E:
         out.append(WarningRecord(
             "inelastic", f"e = {e:g} < {INELASTIC_E:g}: the closures are first order in 1 - e and "
                          "the Maxwellian f1 and the pair distribution hold only near e = 1; against "
