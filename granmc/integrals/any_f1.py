@@ -55,7 +55,7 @@ from .rng import _normal, _uniform, chunk_states, run_streams
 __all__ = ["Maxwellian", "Gaussian", "Sonine", "Empirical", "collision_integrals", "F1Integrals"]
 
 _MAXWELLIAN, _GAUSSIAN, _SONINE, _EMPIRICAL = 0, 1, 2, 3
-_NOUT = 10                       # P (6, P_INDEX order), q (3), gamma
+_NOUT = 16                       # P (6, P_INDEX order), q (3), gamma, Lambda (6, P_INDEX order)
 CHUNK = 1 << 16
 
 
@@ -187,6 +187,17 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
             vals[7] = -f * ky * dK
             vals[8] = -f * kz * dK
             vals[9] = f * 0.25 * (1.0 - e * e) * w * w
+            # the pair's mean change of V_i V_j, (Delta_1 + Delta_2)/2 with each particle's
+            # peculiar velocity at its own position: equal on average to particle 1's change in
+            # a homogeneous state, and free of the centre-of-mass velocity's variance
+            d0, d1, d2 = v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]
+            hJ, JJ = 0.5 * J, J * J
+            vals[10] = f * (JJ * kx * kx - 2.0 * hJ * kx * d0)
+            vals[11] = f * (JJ * ky * ky - 2.0 * hJ * ky * d1)
+            vals[12] = f * (JJ * kz * kz - 2.0 * hJ * kz * d2)
+            vals[13] = f * (JJ * kx * ky - hJ * (kx * d1 + d0 * ky))
+            vals[14] = f * (JJ * kx * kz - hJ * (kx * d2 + d0 * kz))
+            vals[15] = f * (JJ * ky * kz - hJ * (ky * d2 + d1 * kz))
         for m in range(_NOUT):
             acc[m] += vals[m]
             acc2[m] += vals[m] * vals[m]
@@ -195,7 +206,12 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
 @dataclass
 class F1Integrals(Result):
     """Collisional P^c (3x3), q^c (3) and gamma for one f1, with standard
-    errors, the sample count and the wall time."""
+    errors, the sample count and the wall time; ``production`` is Lambda (3x3),
+    the collisional rate of change of the kinetic pressure tensor,
+    Lambda_ij = n^2 g0 < int d2k Theta(w) w (V1'_i V1'_j - V1_i V1_j) > (m = 1), estimated
+    with the pair's mean change (lower variance, the same mean in a homogeneous state):
+    in homogeneous shear d P^k_ij/dt + L_ik P^k_kj + L_jk P^k_ki = Lambda_ij, and
+    tr Lambda / 2 = -gamma - P^c : L (tested)."""
 
     P: np.ndarray
     P_stderr: np.ndarray
@@ -203,6 +219,8 @@ class F1Integrals(Result):
     q_stderr: np.ndarray
     gamma: float
     gamma_stderr: float
+    production: np.ndarray
+    production_stderr: np.ndarray
     samples: int
     seconds: float
     negative_fraction: float
@@ -216,11 +234,14 @@ class F1Integrals(Result):
         for a, n in enumerate("xyz"):
             out[f"q_{n}"] = (float(self.q[a]), float(self.q_stderr[a]))
         out["gamma"] = (self.gamma, self.gamma_stderr)
+        for (i, j), n in zip(P_INDEX, ("xx", "yy", "zz", "xy", "xz", "yz")):
+            out[f"Lambda_{n}"] = (float(self.production[i, j]), float(self.production_stderr[i, j]))
         return out
 
     def _payload(self) -> dict:
         return dict(P=self.P, P_stderr=self.P_stderr, q=self.q, q_stderr=self.q_stderr,
-                    gamma=self.gamma, gamma_stderr=self.gamma_stderr, samples=self.samples,
+                    gamma=self.gamma, gamma_stderr=self.gamma_stderr, production=self.production,
+                    production_stderr=self.production_stderr, samples=self.samples,
                     seconds=self.seconds, negative_fraction=self.negative_fraction)
 
 
@@ -273,6 +294,8 @@ def collision_integrals(f1, *, nu: float, e: float, g0: str = "carnahan-starling
     val, err = c * mean, c * se
     return F1Integrals(P=sym_to_tensor(val[:6]), P_stderr=sym_to_tensor(err[:6]), q=val[6:9],
                        q_stderr=err[6:9], gamma=float(val[9]), gamma_stderr=float(err[9]),
+                       production=sym_to_tensor(2.0 * val[10:]),
+                       production_stderr=sym_to_tensor(2.0 * err[10:]),
                        samples=samples, seconds=time.perf_counter() - t0,
                        negative_fraction=float(negs.sum()) / samples,
                        inputs=dict(f1=type(f1).__name__, nu=nu, e=e, g0=model.name, T=T, a2=a2,

@@ -1,0 +1,158 @@
+"""Steady uniform shear of the Enskog equation with an anisotropic Gaussian f1.
+
+In homogeneous simple shear u_x = a z (L_xz = a) the kinetic pressure tensor
+P^k = n <V V> obeys the second-moment balance of the Enskog equation
+
+    d P^k_ij/dt + L_ik P^k_kj + L_jk P^k_ki = Lambda_ij,
+
+with Lambda the collisional rate of change of P^k
+(:attr:`granmc.integrals.any_f1.F1Integrals.production`).  Closing it with
+the anisotropic Gaussian f1 whose covariance is C = P^k/n (Grad's 10-moment
+form; to first order in the anisotropy it is Grad's f1) turns the steady state
+into four equations for C_xx, C_yy, C_zz, C_xz:
+
+    2 a n C_xz = Lambda_xx,   0 = Lambda_yy,   0 = Lambda_zz,   a n C_zz = Lambda_xz.
+
+Lambda is computed by the any-f1 Monte Carlo with the Enskog pair
+distribution, whose partner carries u + a k_z x̂: the shear rate enters to all
+orders, in f1's anisotropy and in the relative velocity at contact, where the
+Navier-Stokes closures (the seed's, Lun's, Garzó-Dufty's) keep only the first.
+The equations are solved with common random numbers (one seed: the same
+normal deviates and contact directions for every C, so the residual is a
+smooth function of C) and repeated on independent seeds, whose spread is the
+standard error.  Trace of the balance: a S = gamma, S = -(P^k_xz + P^c_xz).
+
+The closed-form Grad solution (Santos, Garzó & Dufty 2004) is not here; this
+is the numerical route to the same moments.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError
+from ..integrals.any_f1 import Gaussian, collision_integrals
+from ..theory.state import check_int, check_real
+
+__all__ = ["UniformShearState", "gaussian_uniform_shear"]
+
+
+@dataclass(frozen=True)
+class UniformShearState:
+    """The steady uniform-shear state of the Gaussian-f1 Enskog balance, mean over seeds.
+
+    ``T`` = tr C/3; ``S`` = -P_xz and ``N`` = P_zz (kinetic + collisional);
+    ``N1`` = P_xx - P_zz and ``N2`` = P_zz - P_yy (normal stress differences);
+    each with its standard error over ``seeds`` independent solves of
+    ``samples`` samples.
+    """
+
+    nu: float
+    e: float
+    shear_rate: float
+    T: float
+    S: float
+    N: float
+    S_over_N: float
+    N1: float
+    N2: float
+    stderr: dict
+    C: np.ndarray
+    samples: int
+    seeds: int
+    seconds: float
+    per_seed: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return dict(nu=self.nu, e=self.e, shear_rate=self.shear_rate, T=self.T, S=self.S, N=self.N,
+                    S_over_N=self.S_over_N, N1=self.N1, N2=self.N2, stderr=dict(self.stderr),
+                    C=self.C.tolist(), samples=self.samples, seeds=self.seeds, seconds=self.seconds)
+
+
+def _C_of(x):
+    cxx, cyy, czz = np.exp(x[:3])
+    r = math.tanh(x[3])           # correlation coefficient: C stays positive definite
+    cxz = r * math.sqrt(cxx * czz)
+    return np.array([[cxx, 0.0, cxz], [0.0, cyy, 0.0], [cxz, 0.0, czz]])
+
+
+def _solve_one(nu, e, a, g0, nu_max, samples, seed, T0):
+    from scipy.optimize import root
+    n = 6.0 * nu / math.pi
+    L = np.zeros((3, 3))
+    L[0, 2] = a
+
+    def integrals(x):
+        return collision_integrals(Gaussian(tuple(map(tuple, _C_of(x)))), nu=nu, e=e, g0=g0,
+                                   nu_max=nu_max, grad_u=L, samples=samples, seed=seed)
+
+    def resid(x):
+        C = _C_of(x)
+        lam = integrals(x).production
+        scale = n * a * max(np.trace(C) / 3.0, 1e-300) ** 0.5 * math.sqrt(T0)
+        return np.array([lam[0, 0] - 2.0 * a * n * C[0, 2], lam[1, 1], lam[2, 2],
+                         lam[0, 2] - a * n * C[2, 2]]) / scale
+
+    x0 = np.array([math.log(T0)] * 3 + [math.atanh(-0.2)])
+    sol = root(resid, x0, method="hybr", options=dict(xtol=1e-10))
+    if not sol.success or np.max(np.abs(sol.fun)) > 1e-6:
+        raise ConvergenceError(f"the Gaussian uniform-shear balance did not converge at nu = {nu:g}, "
+                               f"e = {e:g} (seed {seed}): {sol.message}", "not_converged")
+    I = integrals(sol.x)
+    C = _C_of(sol.x)
+    P = n * C + I.P
+    return dict(T=float(np.trace(C) / 3.0), S=float(-P[0, 2]), N=float(P[2, 2]),
+                S_over_N=float(-P[0, 2] / P[2, 2]), N1=float(P[0, 0] - P[2, 2]),
+                N2=float(P[2, 2] - P[1, 1]), C=C, gamma=I.gamma)
+
+
+def gaussian_uniform_shear(nu: float, e: float, shear_rate: float = 1.0, *,
+                           g0: str = "carnahan-starling", nu_max: float | None = None,
+                           samples: int = 1 << 19, seeds: int = 4, seed: int = 0,
+                           T_start: float | None = None) -> UniformShearState:
+    """Solve the steady Gaussian-f1 Enskog balance of uniform shear (module docstring).
+
+    Parameters
+    ----------
+    nu, e : float
+        Solid fraction and restitution (0 < e < 1: an elastic fluid has no steady shear).
+    shear_rate : float
+        a = du_x/dz (reduced units m = sigma = 1).
+    g0, nu_max :
+        The contact value model of the Enskog pair distribution.
+    samples : int
+        Monte Carlo samples of each evaluation of Lambda.
+    seeds : int
+        Independent solves (seeds ``seed``, ``seed + 1``, ...); their spread gives the
+        standard errors (at least 2).
+    T_start : float, optional
+        First guess of T (default: the Garzó-Dufty prediction).
+
+    Returns
+    -------
+    UniformShearState
+    """
+    from .closures import make_closure
+    from .homogeneous import predict_shear
+    nu = check_real("nu", nu, lo=0.0, hi=0.7405, lo_open=True, hi_open=True)
+    e = check_real("e", e, lo=0.0, hi=1.0, hi_open=True)
+    shear_rate = check_real("shear_rate", shear_rate, lo=0.0, lo_open=True)
+    samples = check_int("samples", samples, 1 << 12, accept_float=True)
+    seeds = check_int("seeds", seeds, 2)
+    if T_start is None:
+        T_start = predict_shear(make_closure("garzo-dufty", e, g0=g0, nu_max=nu_max), nu, shear_rate).T
+    T_start = check_real("T_start", T_start, lo=0.0, lo_open=True)
+    t0 = time.perf_counter()
+    runs = [_solve_one(nu, e, shear_rate, g0, nu_max, samples, seed + k, T_start) for k in range(seeds)]
+    keys = ("T", "S", "N", "S_over_N", "N1", "N2")
+    mean = {k: float(np.mean([r[k] for r in runs])) for k in keys}
+    se = {k: float(np.std([r[k] for r in runs], ddof=1) / math.sqrt(seeds)) for k in keys}
+    C = np.mean([r["C"] for r in runs], axis=0)
+    if not all(math.isfinite(v) for v in mean.values()):
+        raise InputError("non-finite uniform-shear state")
+    return UniformShearState(nu=nu, e=e, shear_rate=shear_rate, stderr=se, C=C, samples=samples,
+                             seeds=seeds, seconds=time.perf_counter() - t0,
+                             per_seed=[{k: r[k] for k in keys} for r in runs], **mean)

@@ -1,0 +1,104 @@
+"""The Gaussian-f1 Enskog uniform-shear state on the error budget's grid, against its DSMC.
+
+    python scripts/uniform_shear_grid.py --out uniform_shear.jsonl [--quick] [--nu 0.3] [--e 0.8]
+    python scripts/uniform_shear_grid.py --table uniform_shear.jsonl
+
+Per point (nu, e) of nu in {0.1, ..., 0.5} x e in {0.5, ..., 0.95}: the steady state of
+granmc.flow.uniform_shear.gaussian_uniform_shear (4 seeds of 2^20 samples; --quick: 2 of
+2^16), appended as one JSON line and fsynced, so a kill loses nothing finished and a
+rerun skips the points already there.  The table compares T and S/N with the DSMC of
+docs/error_budget.jsonl, beside the Navier-Stokes closures (lun, garzo-dufty).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from error_budget import (ES, NUS, UNRELIABLE_DEM, _done, _prediction, _rel, append_row,  # noqa: E402
+                          load)
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BUDGET = os.path.join(ROOT, "docs", "error_budget.jsonl")
+
+
+def point(nu: float, e: float, quick: bool) -> dict:
+    from granmc.flow.uniform_shear import gaussian_uniform_shear
+    s = gaussian_uniform_shear(nu, e, samples=1 << (16 if quick else 20), seeds=2 if quick else 4,
+                               seed=7000 + int(round(100 * nu)) * 100 + int(round(100 * e)))
+    return s.to_dict()
+
+
+def run(path: str, quick: bool, nus, es) -> None:
+    done = _done(path)
+    todo = [(nu, e) for nu in nus for e in es if (nu, e) not in done]
+    print(f"uniform shear: {len(done)} points already in {path}, {len(todo)} to run", file=sys.stderr)
+    for i, (nu, e) in enumerate(todo):
+        row = point(nu, e, quick)
+        append_row(path, row)
+        print(f"  nu {nu:g} e {e:g}: {row['seconds']:.1f} s ({i + 1}/{len(todo)})", file=sys.stderr)
+
+
+def table(rows: list, budget: list) -> str:
+    """Markdown: the Gaussian-f1 state (with its SE) and two Navier-Stokes closures against the DSMC."""
+    dsmc = {(d["nu"], d["e"]): d for d in budget}
+    head = ("| nu | e | Gaussian T | S/N | N1/N | N2/N | vs DEM T | S/N | garzo-dufty T | S/N | lun T | S/N |")
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    within, low, dem_ok = [0, 0], [0, 0], [0, 0]
+    for r in rows:
+        d = dsmc.get((r["nu"], r["e"]))
+        if d is None:
+            continue
+        ds, se = d["dsmc"], r["stderr"]
+        t, q = _rel(r["T"], ds["T"]), _rel(r["S_over_N"], ds["S_over_N"])
+        cells = [f"{r['nu']:.1f}", f"{r['e']:.2f}",
+                 f"{t:+.1%} ± {se['T'] / ds['T']:.1%}", f"{q:+.1%} ± {se['S_over_N'] / ds['S_over_N']:.1%}",
+                 f"{r['N1'] / r['N']:+.3f}", f"{r['N2'] / r['N']:+.3f}"]
+        dem = d.get("dem")
+        if dem is None:
+            cells += ["-", "-"]
+        else:
+            bad = bool(set(dem["warnings"]) & UNRELIABLE_DEM)
+            td, qd = _rel(r["T"], dem["T"]), _rel(r["S_over_N"], dem["S_over_N"])
+            f = (lambda x: f"({x})") if bad else (lambda x: x)
+            cells += [f(f"{td:+.1%}"), f(f"{qd:+.1%}")]
+            if not bad and r["e"] in (0.7, 0.8):
+                dem_ok[0] += abs(td) <= 0.10 and abs(qd) <= 0.05
+                dem_ok[1] += 1
+        for c in ("garzo-dufty", "lun"):
+            p = _prediction(c, d)
+            cells += [f"{_rel(p.T, ds['T']):+.1%}", f"{_rel(p.S_over_N, ds['S_over_N']):+.1%}"]
+        if r["e"] >= 0.7:
+            within[0] += abs(t) <= 0.03 and abs(q) <= 0.03
+            within[1] += 1
+        elif r["e"] == 0.5:
+            low[0] += abs(t) <= 0.10 and abs(q) <= 0.10
+            low[1] += 1
+        out.append("| " + " | ".join(cells) + " |")
+    out += ["", f"* Gaussian f1: T and S/N within 3 % of the DSMC at {within[0]} of {within[1]} "
+                f"points with e >= 0.7, within 10 % at {low[0]} of {low[1]} at e = 0.5; against the "
+                f"unflagged DEM at e 0.7 and 0.8, T within 10 % and S/N within 5 % at {dem_ok[0]} "
+                f"of {dem_ok[1]}."]
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out")
+    p.add_argument("--table")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--nu", default=",".join(map(str, NUS)))
+    p.add_argument("--e", default=",".join(map(str, ES)))
+    a = p.parse_args(argv)
+    if a.out:
+        run(a.out, a.quick, [float(x) for x in a.nu.split(",")], [float(x) for x in a.e.split(",")])
+    if a.table:
+        print(table(load(a.table), load(BUDGET)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
