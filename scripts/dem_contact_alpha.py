@@ -36,7 +36,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import numpy as np  # noqa: E402
 
-from error_budget import _done, append_row, load  # noqa: E402
+from error_budget import add_grid_args, grid_of, grid_seed, load, run_grid  # noqa: E402
 
 NUS = (0.1, 0.2, 0.3, 0.4, 0.5)
 ES = (0.7, 0.8, 0.9, 0.95)
@@ -103,13 +103,8 @@ def point(nu: float, e: float, *, quick: bool, seed: int) -> dict:
 
 
 def run(path: str, *, quick: bool, nus=NUS, es=ES) -> None:
-    done = _done(path)
-    todo = [(nu, e) for nu in nus for e in es if (nu, e) not in done]
-    print(f"contact alpha: {len(done)} points already in {path}, {len(todo)} to run", file=sys.stderr)
-    for i, (nu, e) in enumerate(todo):
-        row = point(nu, e, quick=quick, seed=5000 + int(round(100 * nu)) * 100 + int(round(100 * e)))
-        append_row(path, row)
-        print(f"  nu {nu:g} e {e:g}: {row['seconds']:.1f} s ({i + 1}/{len(todo)})", file=sys.stderr)
+    run_grid(path, "contact alpha",
+             lambda nu, e: point(nu, e, quick=quick, seed=grid_seed(5000, nu, e)), nus, es)
 
 
 def _f(x, se=None, fmt="{:.2f}"):
@@ -142,12 +137,11 @@ def main(argv=None) -> int:
     p.add_argument("--out")
     p.add_argument("--table")
     p.add_argument("--quick", action="store_true")
-    p.add_argument("--nu", default=",".join(map(str, NUS)), help="a subset of the grid's nu")
-    p.add_argument("--e", default=",".join(map(str, ES)), help="a subset of the grid's e")
+    add_grid_args(p, NUS, ES)
     a = p.parse_args(argv)
     if a.out:
-        run(a.out, quick=a.quick, nus=[float(x) for x in a.nu.split(",")],
-            es=[float(x) for x in a.e.split(",")])
+        nus, es = grid_of(a)
+        run(a.out, quick=a.quick, nus=nus, es=es)
     if a.table:
         print(table(load(a.table)))
     return 0

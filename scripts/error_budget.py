@@ -118,14 +118,36 @@ def _done(path: str) -> set:
     return out
 
 
-def run(path: str, *, quick: bool, dem: bool, nus=NUS, es=ES) -> None:
+def grid_seed(base: int, nu: float, e: float) -> int:
+    """The seed of one grid point: its own stream whatever the points run before it."""
+    return base + int(round(100 * nu)) * 100 + int(round(100 * e))
+
+
+def run_grid(path: str, label: str, point_of, nus, es) -> None:
+    """``point_of(nu, e)`` (a row with ``seconds``) at every grid point not yet in ``path``,
+    each row appended durably as it finishes (the grid scripts share this)."""
     done = _done(path)
     todo = [(nu, e) for nu in nus for e in es if (nu, e) not in done]
-    print(f"error budget: {len(done)} points already in {path}, {len(todo)} to run", file=sys.stderr)
+    print(f"{label}: {len(done)} points already in {path}, {len(todo)} to run", file=sys.stderr)
     for i, (nu, e) in enumerate(todo):
-        row = point(nu, e, quick=quick, dem=dem, seed=1000 + int(round(100 * nu)) * 100 + int(round(100 * e)))
+        row = point_of(nu, e)
         append_row(path, row)
         print(f"  nu {nu:g} e {e:g}: {row['seconds']:.1f} s ({i + 1}/{len(todo)})", file=sys.stderr)
+
+
+def add_grid_args(p: argparse.ArgumentParser, nus=NUS, es=ES) -> None:
+    p.add_argument("--nu", default=",".join(map(str, nus)), help="a subset of the grid's nu")
+    p.add_argument("--e", default=",".join(map(str, es)), help="a subset of the grid's e")
+
+
+def grid_of(a) -> tuple:
+    """The (nus, es) of parsed ``--nu`` and ``--e``."""
+    return [float(x) for x in a.nu.split(",")], [float(x) for x in a.e.split(",")]
+
+
+def run(path: str, *, quick: bool, dem: bool, nus=NUS, es=ES) -> None:
+    run_grid(path, "error budget",
+             lambda nu, e: point(nu, e, quick=quick, dem=dem, seed=grid_seed(1000, nu, e)), nus, es)
 
 
 def _rel(a, b):
@@ -186,6 +208,7 @@ def closure_table(rows: list, closures=STRONG_CLOSURES) -> str:
     head = "| nu | e |" + "".join(f" {c} T | S/N | vs DEM T | S/N |" for c in closures) \
         + " GD mu at the DSMC's T | GD gamma |"
     out = [head, "|" + "---|" * (head.count("|") - 1)]
+    from granmc.flow.closures import make_closure
     hits = {c: {"dsmc": [0, 0], "dsmc_low": [0, 0], "dem": [0, 0]} for c in closures}
     for d in rows:
         ds, dem = d["dsmc"], d.get("dem")
@@ -211,7 +234,6 @@ def closure_table(rows: list, closures=STRONG_CLOSURES) -> str:
                 hits[c]["dem"][1] += 1
         # T's miss split: the viscosity and the dissipation at the DSMC's own T, against the
         # DSMC's (steady: S shear_rate = gamma, so its viscosity is gamma/shear_rate^2)
-        from granmc.flow.closures import make_closure
         gd, rate = make_closure("garzo-dufty", d["e"]), d.get("shear_rate", 1.0)
         cells += [f"{_rel(float(gd.shear_viscosity(d['nu'], ds['T'])) * rate ** 2, ds['gamma']):+.1%}",
                   f"{_rel(float(gd.dissipation(d['nu'], ds['T'])), ds['gamma']):+.1%}"]
@@ -264,12 +286,11 @@ def main(argv=None) -> int:
                    help="with --table: the strong-inelasticity closures against the DSMC and the DEM")
     p.add_argument("--dem", action="store_true")
     p.add_argument("--quick", action="store_true")
-    p.add_argument("--nu", default=",".join(map(str, NUS)), help="a subset of the grid's nu")
-    p.add_argument("--e", default=",".join(map(str, ES)), help="a subset of the grid's e")
+    add_grid_args(p)
     a = p.parse_args(argv)
     if a.out:
-        run(a.out, quick=a.quick, dem=a.dem, nus=[float(x) for x in a.nu.split(",")],
-            es=[float(x) for x in a.e.split(",")])
+        nus, es = grid_of(a)
+        run(a.out, quick=a.quick, dem=a.dem, nus=nus, es=es)
     src = a.table or a.out
     if src and (a.table or a.figure):
         rows = load(src)

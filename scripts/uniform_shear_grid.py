@@ -18,8 +18,8 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from error_budget import (ES, NUS, UNRELIABLE_DEM, _done, _prediction, _rel, append_row,  # noqa: E402
-                          load)
+from error_budget import (UNRELIABLE_DEM, _prediction, _rel, add_grid_args, grid_of,  # noqa: E402
+                          grid_seed, load, run_grid)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BUDGET = os.path.join(ROOT, "docs", "error_budget.jsonl")
@@ -28,18 +28,8 @@ BUDGET = os.path.join(ROOT, "docs", "error_budget.jsonl")
 def point(nu: float, e: float, quick: bool) -> dict:
     from granmc.flow.uniform_shear import gaussian_uniform_shear
     s = gaussian_uniform_shear(nu, e, samples=1 << (16 if quick else 20), seeds=2 if quick else 4,
-                               seed=7000 + int(round(100 * nu)) * 100 + int(round(100 * e)))
+                               seed=grid_seed(7000, nu, e))
     return s.to_dict()
-
-
-def run(path: str, quick: bool, nus, es) -> None:
-    done = _done(path)
-    todo = [(nu, e) for nu in nus for e in es if (nu, e) not in done]
-    print(f"uniform shear: {len(done)} points already in {path}, {len(todo)} to run", file=sys.stderr)
-    for i, (nu, e) in enumerate(todo):
-        row = point(nu, e, quick)
-        append_row(path, row)
-        print(f"  nu {nu:g} e {e:g}: {row['seconds']:.1f} s ({i + 1}/{len(todo)})", file=sys.stderr)
 
 
 def table(rows: list, budget: list) -> str:
@@ -90,11 +80,10 @@ def main(argv=None) -> int:
     p.add_argument("--out")
     p.add_argument("--table")
     p.add_argument("--quick", action="store_true")
-    p.add_argument("--nu", default=",".join(map(str, NUS)))
-    p.add_argument("--e", default=",".join(map(str, ES)))
+    add_grid_args(p)
     a = p.parse_args(argv)
     if a.out:
-        run(a.out, a.quick, [float(x) for x in a.nu.split(",")], [float(x) for x in a.e.split(",")])
+        run_grid(a.out, "uniform shear", lambda nu, e: point(nu, e, a.quick), *grid_of(a))
     if a.table:
         print(table(load(a.table), load(BUDGET)))
     return 0

@@ -23,14 +23,17 @@ SHEAR[0, 2] = 1.0
 def test_production_trace_is_minus_dissipation_minus_collisional_work(f1):
     """tr Lambda / 2 = -gamma - P^c : L (the peculiar energy lost in collisions): with the
     pair's mean change of V V it holds sample by sample, so to rounding."""
-    I = collision_integrals(f1, nu=0.3, e=0.7, grad_u=SHEAR, samples=1 << 17, seed=5)
+    I = collision_integrals(f1, nu=0.3, e=0.7, grad_u=SHEAR, samples=1 << 17, seed=5, production=True)
     assert 0.5 * np.trace(I.production) == pytest.approx(-I.gamma - np.sum(I.P * SHEAR), rel=1e-10)
     assert np.all(I.production_stderr > 0)
+    # off by default: the same P, q and gamma, bit for bit, without Lambda
+    J = collision_integrals(f1, nu=0.3, e=0.7, grad_u=SHEAR, samples=1 << 17, seed=5)
+    assert J.production is None and np.array_equal(J.P, I.P) and J.gamma == I.gamma
 
 
 def test_production_at_rest_is_isotropic():
     """No shear, a Maxwellian: Lambda = -(2/3) gamma I within its standard errors."""
-    I = collision_integrals(Maxwellian(1.3), nu=0.2, e=0.8, samples=1 << 20, seed=2)
+    I = collision_integrals(Maxwellian(1.3), nu=0.2, e=0.8, samples=1 << 20, seed=2, production=True)
     lam, se = I.production, I.production_stderr
     for i in range(3):
         assert abs(lam[i, i] + 2.0 / 3.0 * I.gamma) < 4 * (se[i, i] + I.gamma_stderr)
@@ -50,25 +53,25 @@ def test_dsmc_f1_is_steady_under_its_own_production():
     n = 6 * 0.3 / math.pi
     Pk = n * (V.T @ V) / len(V)
     I = collision_integrals(Empirical(V), nu=0.3, e=0.8,
-                            grad_u=SHEAR, samples=1 << 22, seed=1)
+                            grad_u=SHEAR, samples=1 << 22, seed=1, production=True)
     lam = I.production
     scale = abs(lam[0, 0])
-    # measured at N = 2000: Lambda_xx 5 % (4 SE) below 2 P^k_xz, Lambda_zz 4 % of it above 0,
-    # the trace exact; the cause of that residual is not found (docs/dsmc.md)
-    assert abs(lam[0, 0] - 2 * Pk[0, 2]) < 0.10 * scale
-    assert abs(lam[0, 2] - Pk[2, 2]) < 0.05 * abs(Pk[2, 2])
-    assert abs(lam[1, 1]) < 0.08 * scale and abs(lam[2, 2]) < 0.08 * scale
+    # measured here: Lambda_xx 4.9 % (4 SE) below 2 P^k_xz, Lambda_zz 3.6 % of it above 0,
+    # xz 1.3 %, yy 0.3 %, the trace exact; the cause of the residual is not found (docs/dsmc.md)
+    assert abs(lam[0, 0] - 2 * Pk[0, 2]) < 0.07 * scale
+    assert abs(lam[0, 2] - Pk[2, 2]) < 0.03 * abs(Pk[2, 2])
+    assert abs(lam[1, 1]) < 0.06 * scale and abs(lam[2, 2]) < 0.06 * scale
 
 
 @pytest.mark.slow
 def test_near_elastic_shear_is_navier_stokes():
     """At e = 0.99 the reduced shear rate is small and the Gaussian-f1 state is the
-    Navier-Stokes one: T and S/N within 3 % of Garzó-Dufty's (c* is -0.003 there, the reduced
-    shear rate squared 0.01; the seeds' SE of T is 1 %)."""
+    Navier-Stokes one: T within 3 % and S/N within 2 % of Garzó-Dufty's (c* is -0.003 there,
+    the reduced shear rate squared 0.01; the seeds' SE of T is 1.6 %; measured +0.4 % and +0.8 %)."""
     s = gaussian_uniform_shear(0.3, 0.99, samples=1 << 20, seeds=3, seed=11)
     p = predict_shear(make_closure("garzo-dufty", 0.99), 0.3, 1.0)
     assert s.T == pytest.approx(p.T, rel=0.03)
-    assert s.S_over_N == pytest.approx(p.S_over_N, rel=0.03)
+    assert s.S_over_N == pytest.approx(p.S_over_N, rel=0.02)
 
 
 def test_balance_trace_and_symmetry():

@@ -143,9 +143,7 @@ class GarzoDuftyClosure(Closure):
         self.c_star = cumulant_c(self.e)
         # the viscosity, conductivity and the Sonine denominators stay positive on a
         # grid up to the g0 model's divergence (their kinetic parts may be negative)
-        nu = self.g0.nu_max * (1.0 - np.logspace(-6, 0, 400)[::-1] * (1 - 1e-9))
-        nu = nu[(nu > 0) & (nu < self.g0.nu_max)]
-        s = self._starred(nu)
+        s = self._starred(self.g0.nu_max * (1.0 - np.geomspace(1.0 - 1e-9, 1e-6, 400)))
         if not (np.all(s["eta"] > 0) and np.all(s["kappa"] > 0)):
             raise InputError(f"the Garzó-Dufty viscosity or conductivity is not positive for "
                              f"e = {self.e:g} with g0 model {self.g0.name!r}")

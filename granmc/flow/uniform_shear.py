@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError
 from ..integrals.any_f1 import Gaussian, collision_integrals
 from ..theory.state import check_int, check_real
 
@@ -87,7 +87,7 @@ def _solve_one(nu, e, a, g0, nu_max, samples, seed, T0):
 
     def integrals(x):
         return collision_integrals(Gaussian(tuple(map(tuple, _C_of(x)))), nu=nu, e=e, g0=g0,
-                                   nu_max=nu_max, grad_u=L, samples=samples, seed=seed)
+                                   nu_max=nu_max, grad_u=L, samples=samples, seed=seed, production=True)
 
     def resid(x):
         C = _C_of(x)
@@ -151,8 +151,6 @@ def gaussian_uniform_shear(nu: float, e: float, shear_rate: float = 1.0, *,
     mean = {k: float(np.mean([r[k] for r in runs])) for k in keys}
     se = {k: float(np.std([r[k] for r in runs], ddof=1) / math.sqrt(seeds)) for k in keys}
     C = np.mean([r["C"] for r in runs], axis=0)
-    if not all(math.isfinite(v) for v in mean.values()):
-        raise InputError("non-finite uniform-shear state")
     return UniformShearState(nu=nu, e=e, shear_rate=shear_rate, stderr=se, C=C, samples=samples,
                              seeds=seeds, seconds=time.perf_counter() - t0,
                              per_seed=[{k: r[k] for k in keys} for r in runs], **mean)

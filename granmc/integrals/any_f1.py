@@ -55,7 +55,8 @@ from .rng import _normal, _uniform, chunk_states, run_streams
 __all__ = ["Maxwellian", "Gaussian", "Sonine", "Empirical", "collision_integrals", "F1Integrals"]
 
 _MAXWELLIAN, _GAUSSIAN, _SONINE, _EMPIRICAL = 0, 1, 2, 3
-_NOUT = 16                       # P (6, P_INDEX order), q (3), gamma, Lambda (6, P_INDEX order)
+_NOUT = 10                       # P (6, P_INDEX order), q (3), gamma
+_NOUT_LAMBDA = 16                # ... and Lambda (6, P_INDEX order), with production=True
 CHUNK = 1 << 16
 
 
@@ -143,7 +144,8 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
     10 integrands (before the factor (1/2) n^2 g0); aniso = alpha/(pi T)^(1/2)."""
     v1 = np.empty(3)
     v2 = np.empty(3)
-    vals = np.empty(_NOUT)
+    nout = acc.shape[0]             # _NOUT, or _NOUT_LAMBDA when Lambda is wanted
+    vals = np.empty(nout)
     four_pi = 4.0 * math.pi
     for _ in range(n):
         i = _draw(rng, kind, L, T, V, v1)
@@ -170,7 +172,7 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
         g1_ = v1[1] - v2[1] - Gk1
         g2_ = v1[2] - v2[2] - Gk2
         w = kx * g0_ + ky * g1_ + kz * g2_
-        for m in range(_NOUT):
+        for m in range(nout):
             vals[m] = 0.0
         if w > 0.0:
             J = 0.5 * (1.0 + e) * w
@@ -187,18 +189,19 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
             vals[7] = -f * ky * dK
             vals[8] = -f * kz * dK
             vals[9] = f * 0.25 * (1.0 - e * e) * w * w
-            # the pair's mean change of V_i V_j, (Delta_1 + Delta_2)/2 with each particle's
-            # peculiar velocity at its own position: equal on average to particle 1's change in
-            # a homogeneous state, and free of the centre-of-mass velocity's variance
-            d0, d1, d2 = v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]
-            hJ, JJ = 0.5 * J, J * J
-            vals[10] = f * (JJ * kx * kx - 2.0 * hJ * kx * d0)
-            vals[11] = f * (JJ * ky * ky - 2.0 * hJ * ky * d1)
-            vals[12] = f * (JJ * kz * kz - 2.0 * hJ * kz * d2)
-            vals[13] = f * (JJ * kx * ky - hJ * (kx * d1 + d0 * ky))
-            vals[14] = f * (JJ * kx * kz - hJ * (kx * d2 + d0 * kz))
-            vals[15] = f * (JJ * ky * kz - hJ * (ky * d2 + d1 * kz))
-        for m in range(_NOUT):
+            if nout > _NOUT:
+                # the pair's mean change of V_i V_j, (Delta_1 + Delta_2)/2 with each particle's
+                # peculiar velocity at its own position: equal on average to particle 1's change in
+                # a homogeneous state, and free of the centre-of-mass velocity's variance
+                d0, d1, d2 = v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]
+                hJ, JJ = 0.5 * J, J * J
+                vals[10] = f * (JJ * kx * kx - 2.0 * hJ * kx * d0)
+                vals[11] = f * (JJ * ky * ky - 2.0 * hJ * ky * d1)
+                vals[12] = f * (JJ * kz * kz - 2.0 * hJ * kz * d2)
+                vals[13] = f * (JJ * kx * ky - hJ * (kx * d1 + d0 * ky))
+                vals[14] = f * (JJ * kx * kz - hJ * (kx * d2 + d0 * kz))
+                vals[15] = f * (JJ * ky * kz - hJ * (ky * d2 + d1 * kz))
+        for m in range(nout):
             acc[m] += vals[m]
             acc2[m] += vals[m] * vals[m]
 
@@ -206,7 +209,8 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
 @dataclass
 class F1Integrals(Result):
     """Collisional P^c (3x3), q^c (3) and gamma for one f1, with standard
-    errors, the sample count and the wall time; ``production`` is Lambda (3x3),
+    errors, the sample count and the wall time; ``production`` (None unless
+    asked for) is Lambda (3x3),
     the collisional rate of change of the kinetic pressure tensor,
     Lambda_ij = n^2 g0 < int d2k Theta(w) w (V1'_i V1'_j - V1_i V1_j) > (m = 1), estimated
     with the pair's mean change (lower variance, the same mean in a homogeneous state):
@@ -219,8 +223,8 @@ class F1Integrals(Result):
     q_stderr: np.ndarray
     gamma: float
     gamma_stderr: float
-    production: np.ndarray
-    production_stderr: np.ndarray
+    production: np.ndarray | None
+    production_stderr: np.ndarray | None
     samples: int
     seconds: float
     negative_fraction: float
@@ -234,7 +238,8 @@ class F1Integrals(Result):
         for a, n in enumerate("xyz"):
             out[f"q_{n}"] = (float(self.q[a]), float(self.q_stderr[a]))
         out["gamma"] = (self.gamma, self.gamma_stderr)
-        for (i, j), n in zip(P_INDEX, ("xx", "yy", "zz", "xy", "xz", "yz")):
+        for (i, j), n in zip(P_INDEX if self.production is not None else (),
+                             ("xx", "yy", "zz", "xy", "xz", "yz")):
             out[f"Lambda_{n}"] = (float(self.production[i, j]), float(self.production_stderr[i, j]))
         return out
 
@@ -247,9 +252,10 @@ class F1Integrals(Result):
 
 def collision_integrals(f1, *, nu: float, e: float, g0: str = "carnahan-starling",
                         nu_max: float | None = None, grad_u=None, alpha: float = 0.0,
-                        samples: int = 1 << 20, seed: int = 0) -> F1Integrals:
+                        samples: int = 1 << 20, seed: int = 0,
+                        production: bool = False) -> F1Integrals:
     """P^c, q^c and gamma of ``f1`` with the Enskog pair distribution, or the
-    seed's (36)-(38) with ``alpha``.
+    seed's (36)-(38) with ``alpha``; with ``production`` also Lambda.
 
     Parameters
     ----------
@@ -267,6 +273,10 @@ def collision_integrals(f1, *, nu: float, e: float, g0: str = "carnahan-starling
     samples : int
         Pair-and-direction samples, in chunks of 2^16 on their own streams
         spawned from ``seed`` (the numbers do not depend on the thread count).
+    production : bool
+        Also estimate Lambda (:class:`F1Integrals`), for the second-moment balance
+        of :mod:`granmc.flow.uniform_shear`; off by default, since it costs six more
+        integrands per sample and changes no other number.
     """
     model = get_g0(g0, nu_max)
     nu = check_real("nu", nu, lo=0.0, hi=min(model.nu_max, DENSEST_PACKING), lo_open=True,
@@ -278,13 +288,14 @@ def collision_integrals(f1, *, nu: float, e: float, g0: str = "carnahan-starling
     if G.shape != (3, 3) or not np.all(np.isfinite(G)):
         raise InputError("grad_u must be a finite 3x3 matrix")
     kind, L, a2, T, V = f1._params()
+    nout = _NOUT_LAMBDA if production else _NOUT
     t0 = time.perf_counter()
     nch = -(-samples // CHUNK)
     counts = np.full(nch, CHUNK, dtype=np.int64)
     counts[-1] = samples - CHUNK * (nch - 1)
     acc, acc2, negs = run_streams(_chunk, chunk_states(seed, 0, nch), counts,
                                   (kind, np.ascontiguousarray(L), a2, T, V, e, G,
-                                   alpha / math.sqrt(math.pi * T)), (_NOUT, _NOUT, 1))
+                                   alpha / math.sqrt(math.pi * T)), (nout, nout, 1))
     s, s2 = acc.sum(axis=0), acc2.sum(axis=0)
     mean = s / samples
     var = np.maximum(s2 / samples - mean * mean, 0.0)
@@ -294,8 +305,8 @@ def collision_integrals(f1, *, nu: float, e: float, g0: str = "carnahan-starling
     val, err = c * mean, c * se
     return F1Integrals(P=sym_to_tensor(val[:6]), P_stderr=sym_to_tensor(err[:6]), q=val[6:9],
                        q_stderr=err[6:9], gamma=float(val[9]), gamma_stderr=float(err[9]),
-                       production=sym_to_tensor(2.0 * val[10:]),
-                       production_stderr=sym_to_tensor(2.0 * err[10:]),
+                       production=sym_to_tensor(2.0 * val[_NOUT:]) if production else None,
+                       production_stderr=sym_to_tensor(2.0 * err[_NOUT:]) if production else None,
                        samples=samples, seconds=time.perf_counter() - t0,
                        negative_fraction=float(negs.sum()) / samples,
                        inputs=dict(f1=type(f1).__name__, nu=nu, e=e, g0=model.name, T=T, a2=a2,
