@@ -45,7 +45,7 @@ _LAZY = {
     **dict.fromkeys(("LunClosure", "LunCollisionalClosure"), ".flow.lun"),
     "MCClosure": ".flow.mc_closure",
     "GarzoDuftyClosure": ".flow.garzo_dufty",
-    "gaussian_uniform_shear": ".flow.uniform_shear",
+    **dict.fromkeys(("gaussian_uniform_shear", "grad_uniform_shear"), ".flow.uniform_shear"),
     "CouetteResult": ".flow.solution",
     **dict.fromkeys(("solve_couette", "solve_couette_gravity"), ".flow.couette_plates"),
     **dict.fromkeys(("Input", "Spec"), ".spec"),
@@ -74,7 +74,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .flow.lun import LunClosure, LunCollisionalClosure
     from .flow.mc_closure import MCClosure
     from .flow.garzo_dufty import GarzoDuftyClosure
-    from .flow.uniform_shear import gaussian_uniform_shear
+    from .flow.uniform_shear import gaussian_uniform_shear, grad_uniform_shear
     from .flow.solution import CouetteResult
     from .flow.couette_plates import solve_couette, solve_couette_gravity
     from .spec import Input, Spec
@@ -104,7 +104,7 @@ def __dir__():
 __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
            "TransportCoefficients", "estimate", "Estimate", "SAMPLERS", "reference",
            "QuadratureResult", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure", "MCClosure",
-           "GarzoDuftyClosure", "gaussian_uniform_shear", "make_closure", "CLOSURE_NAMES",
+           "GarzoDuftyClosure", "gaussian_uniform_shear", "grad_uniform_shear", "make_closure", "CLOSURE_NAMES",
            "CouetteResult", "solve_couette", "solve_couette_gravity", "ConvergenceError",
            "InputError", "GranmcWarning", "ConvergenceWarning", "NegativeWeightWarning",
            "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES",

@@ -85,6 +85,10 @@ MFIX_ALPHA = 1.6
 #: solver paths of the Couette solver (granmc.flow.couette_plates)
 PATHS = ("auto", "scaling", "general")
 
+#: the f1 of the uniform-shear rheology a homogeneous-shear scene predicts beside its simulation
+#: (granmc.flow.uniform_shear.uniform_shear_prediction)
+UNIFORM_SHEAR_F1 = ("grad", "gaussian", "none")
+
 #: one line per name, for ``granmc list`` and the docs
 DESCRIPTIONS = {
     "g0": G0.descriptions(),

@@ -7,7 +7,9 @@ Per point (nu, e) of nu in {0.1, ..., 0.5} x e in {0.5, ..., 0.95}: the steady s
 granmc.flow.uniform_shear.gaussian_uniform_shear (4 seeds of 2^20 samples; --quick: 2 of
 2^16), appended as one JSON line and fsynced, so a kill loses nothing finished and a
 rerun skips the points already there.  The table compares T and S/N with the DSMC of
-docs/error_budget.jsonl, beside the Navier-Stokes closures (lun, garzo-dufty).
+docs/error_budget.jsonl, beside the same balance closed with Grad's f1
+(granmc.flow.uniform_shear.grad_uniform_shear, deterministic, computed here) and the
+Navier-Stokes closures (lun, garzo-dufty).
 """
 from __future__ import annotations
 
@@ -33,16 +35,21 @@ def point(nu: float, e: float, quick: bool) -> dict:
 
 
 def table(rows: list, budget: list) -> str:
-    """Markdown: the Gaussian-f1 state (with its SE) and two Navier-Stokes closures against the DSMC."""
+    """Markdown: the Gaussian-f1 state (with its SE), the Grad-f1 state and two Navier-Stokes
+    closures against the DSMC."""
+    from granmc.flow.uniform_shear import grad_uniform_shear
     dsmc = {(d["nu"], d["e"]): d for d in budget}
-    head = ("| nu | e | Gaussian T | S/N | N1/N | N2/N | vs DEM T | S/N | garzo-dufty T | S/N | lun T | S/N |")
+    head = ("| nu | e | Gaussian T | S/N | N1/N | N2/N | vs DEM T | S/N | Grad T | S/N | Pi/p "
+            "| garzo-dufty T | S/N | lun T | S/N |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
     within, low, dem_ok = [0, 0], [0, 0], [0, 0]
+    g_within, g_low, g_dem = [0, 0], [0, 0], [0, 0]
     for r in rows:
         d = dsmc.get((r["nu"], r["e"]))
         if d is None:
             continue
         ds, se = d["dsmc"], r["stderr"]
+        g = grad_uniform_shear(r["nu"], r["e"], r["shear_rate"])
         t, q = _rel(r["T"], ds["T"]), _rel(r["S_over_N"], ds["S_over_N"])
         cells = [f"{r['nu']:.1f}", f"{r['e']:.2f}",
                  f"{t:+.1%} ± {se['T'] / ds['T']:.1%}", f"{q:+.1%} ± {se['S_over_N'] / ds['S_over_N']:.1%}",
@@ -58,6 +65,16 @@ def table(rows: list, budget: list) -> str:
             if not bad and r["e"] in (0.7, 0.8):
                 dem_ok[0] += abs(td) <= 0.10 and abs(qd) <= 0.05
                 dem_ok[1] += 1
+                g_dem[0] += abs(_rel(g.T, dem["T"])) <= 0.10 and abs(_rel(g.S_over_N, dem["S_over_N"])) <= 0.05
+                g_dem[1] += 1
+        gt, gq = _rel(g.T, ds["T"]), _rel(g.S_over_N, ds["S_over_N"])
+        cells += [f"{gt:+.1%}", f"{gq:+.1%}", f"{g.anisotropy:.2f}"]
+        if r["e"] >= 0.7:
+            g_within[0] += abs(gt) <= 0.03 and abs(gq) <= 0.03
+            g_within[1] += 1
+        elif r["e"] == 0.5:
+            g_low[0] += abs(gt) <= 0.10 and abs(gq) <= 0.10
+            g_low[1] += 1
         for c in ("garzo-dufty", "lun"):
             p = _prediction(c, d)
             cells += [f"{_rel(p.T, ds['T']):+.1%}", f"{_rel(p.S_over_N, ds['S_over_N']):+.1%}"]
@@ -71,7 +88,10 @@ def table(rows: list, budget: list) -> str:
     out += ["", f"* Gaussian f1: T and S/N within 3 % of the DSMC at {within[0]} of {within[1]} "
                 f"points with e >= 0.7, within 10 % at {low[0]} of {low[1]} at e = 0.5; against the "
                 f"unflagged DEM at e 0.7 and 0.8, T within 10 % and S/N within 5 % at {dem_ok[0]} "
-                f"of {dem_ok[1]}."]
+                f"of {dem_ok[1]}.",
+            f"* Grad f1: T and S/N within 3 % of the DSMC at {g_within[0]} of {g_within[1]} points "
+            f"with e >= 0.7, within 10 % at {g_low[0]} of {g_low[1]} at e = 0.5; against the unflagged DEM at e 0.7 "
+            f"and 0.8, T within 10 % and S/N within 5 % at {g_dem[0]} of {g_dem[1]}."]
     return "\n".join(out)
 
 

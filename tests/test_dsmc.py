@@ -207,3 +207,32 @@ def test_ctrl_c_stops_within_a_second(tmp_path):
     _, err = proc.communicate(timeout=30)
     assert time.perf_counter() - t0 < 1.5
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("f1", ["grad", "none"])
+def test_shear_scene_prints_the_uniform_shear_rheology_its_f1_asks_for(f1):
+    """The f1 key: 'grad' adds the Grad-f1 uniform-shear state beside the closures (its
+    values are grad_uniform_shear's, compared with this DSMC), 'none' adds nothing and says
+    it skipped it."""
+    from granmc.flow.uniform_shear import grad_uniform_shear
+    from granmc.scenes import problem, resolve
+    run = problem(resolve({"kind": "dsmc-shear", "nu": 0.3, "e": 0.7, "particles": 300,
+                           "collisions": 60, "replicas": 2, "f1": f1})).run()
+    name = "uniform-shear(grad)"
+    if f1 == "none":
+        assert name not in run.payload["theory"] and name not in run.text
+        assert any(s["name"] == "uniform-shear" for s in run.skipped)
+        return
+    entry = run.payload["theory"][name]
+    g = grad_uniform_shear(0.3, 0.7)
+    assert entry["T"]["predicted"] == g.T and entry["S_over_N"]["predicted"] == g.S_over_N
+    p = g.N + (g.N1 - g.N2) / 3.0
+    assert entry["N2"]["predicted"] == pytest.approx(g.N2 / p, rel=1e-12)
+    assert name in run.text and any(c["name"] == name for c in run.computed)
+
+
+def test_shear_scene_refuses_an_unknown_f1():
+    from granmc.errors import InputError
+    from granmc.scenes import resolve
+    with pytest.raises(InputError, match="f1"):
+        resolve({"kind": "dsmc-shear", "nu": 0.3, "e": 0.7, "f1": "sonine"})

@@ -40,7 +40,12 @@ def test_json_keys_and_closures(json_run):
     assert d["scene"]["kind"] == "dem-shear" and d["scene"]["g0"] == "carnahan-starling"
     assert d["T"] > 0 and d["T_stderr"] > 0 and d["S_over_N_stderr"] > 0
     assert set(d["closures"]) == {"closed(alpha=1)", "lun", "lun-collisional", "lun-mfix", "garzo-dufty",
-                                  "closed(alpha=contact)"}
+                                  "closed(alpha=contact)", "uniform-shear(grad)"}
+    # the default f1 = "grad": the Grad uniform-shear state at the scene's state, beside the DEM
+    from granmc.flow.uniform_shear import grad_uniform_shear
+    g = grad_uniform_shear(0.3, 0.9)
+    assert d["closures"]["uniform-shear(grad)"]["T"]["predicted"] == g.T
+    assert d["closures"]["uniform-shear(grad)"]["T"]["dem"] == d["T"]
     for block in d["closures"].values():
         s = block["S_over_N"]
         assert s["dem"] == d["S_over_N"] and s["predicted"] > 0

@@ -8,7 +8,7 @@ is the interface (``granmc run``).  Pure Python at import.
 """
 from __future__ import annotations
 
-from ..names import DEFAULT_G0, G0_NAMES
+from ..names import DEFAULT_G0, G0_NAMES, UNIFORM_SHEAR_F1
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
 
@@ -47,13 +47,18 @@ SHEAR_INPUTS = _common("shear") + (
     Input("shear_rate", "float", 1.0, "a = du_x/dz of the uniform shear flow", lo=0.0, lo_open=True,
           unit="1/time"),
     Input("alpha", "float", 1.0, "anisotropy of the J&S prediction beside it, eq (36)", lo=0.0),
+    Input("f1", "str", "grad", "f1 of the uniform-shear rheology predicted beside: grad (closed "
+          "form, ~30 ms), gaussian (Monte Carlo, ~40 s), none", choices=UNIFORM_SHEAR_F1, sweep=False),
 )
+#: the problem's own inputs, not fields of DsmcCase
+PROBLEM_FIELDS = ("f1",)
 
 
 def make_case(sc: dict, flow: str, seed: int | None = None):
     """The :class:`granmc.dsmc.DsmcCase` of a resolved scene (``seed`` overrides)."""
     from .case import DsmcCase
-    names = [i.dest for i in (COOLING_INPUTS if flow == "cooling" else SHEAR_INPUTS)]
+    names = [i.dest for i in (COOLING_INPUTS if flow == "cooling" else SHEAR_INPUTS)
+             if i.dest not in PROBLEM_FIELDS]
     kw = {k: sc[k] for k in names if k in sc}
     if seed is not None:
         kw["seed"] = int(seed) % (2 ** 31)
@@ -91,6 +96,9 @@ class DsmcProblem(Problem):
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
             res = run_dsmc(case, progress)
+        rheology = _rheology(self.scene, case, res) if case.flow == "shear" else None
+        if rheology is not None:
+            res.theory[rheology[0]] = rheology[1]
         d = res.to_dict()
         method = {"engine": "DSMC of the Enskog equation (granmc.dsmc): exact thinning of the "
                             "collision process, Strang splitting of the shear streaming",
@@ -101,9 +109,27 @@ class DsmcProblem(Problem):
                      "reason": f"{case.replicas} x {case.particles} particles, {case.collisions:g} "
                                "collisions per particle"},
                     {"name": "theory", "kind": "prediction", "reason": what}]
+        skipped = []
+        if rheology is not None:
+            computed.append({"name": rheology[0], "kind": "prediction",
+                             "reason": "the Enskog second-moment balance of uniform shear with "
+                                       f"{self.scene['f1']} f1 (granmc.flow.uniform_shear)"})
+        elif case.flow == "shear":
+            skipped.append({"name": "uniform-shear", "kind": "prediction", "reason": "f1 = 'none'"})
         return Run(kind=self.spec.kind, result=res, payload=d, text=text(res), method=method,
-                   computed=computed, skipped=[], warnings=list(res.warnings), scene=self.scene,
+                   computed=computed, skipped=skipped, warnings=list(res.warnings), scene=self.scene,
                    command=None)
+
+
+def _rheology(sc, case, res):
+    """(name, comparison) of the uniform-shear rheology with the scene's f1, or None; N1 and
+    N2 over the pressure, as the DSMC reports them."""
+    from ..flow.uniform_shear import rheology_beside
+    from .analysis import _compare
+    f, g = res.values, res.stderr
+    measured = {k: (f[k], g[k]) for k in ("T", "S_over_N", "N1", "N2")}
+    measured.update(S=(-f["P"][0, 2], g["P"][0, 2]), N=(f["P"][2, 2], g["P"][2, 2]))
+    return rheology_beside(sc["f1"], case, measured, lambda p, v, se: _compare(p, v, se, res.se_dof))
 
 
 class DsmcCoolingProblem(DsmcProblem):
@@ -142,13 +168,14 @@ def text(res) -> str:
                                  f"{res.se_dof} dof; z normal-equivalent"))
     lines = [f"{a:<9} {b}" for a, b in rows]
     if c.flow == "shear":
-        lines.append(f"\n{'closure':<18} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7}")
+        w = max([18] + [len(k) + 1 for k in res.theory])
+        lines.append(f"\n{'closure':<{w}} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7}")
         for name, d in res.theory.items():
             if "error" in d:
-                lines.append(f"{name:<18} {d['error']}")
+                lines.append(f"{name:<{w}} {d['error']}")
                 continue
             t, sn = d["T"], d["S_over_N"]
-            lines.append(f"{name:<18} {t['predicted']:9.4g} {t['rel_dev']:+7.1%} "
+            lines.append(f"{name:<{w}} {t['predicted']:9.4g} {t['rel_dev']:+7.1%} "
                          f"{sn['predicted']:8.4f} {sn['rel_dev']:+7.1%} {sn['z']:+7.1f}")
     else:
         lines.append(f"\n{'theory':<11} {'zeta':>9} {'dev':>7} {'z':>7} {'a2':>9} {'z':>7}")

@@ -8,7 +8,7 @@ Pure Python at import.
 """
 from __future__ import annotations
 
-from ...names import DEFAULT_G0, G0_NAMES
+from ...names import DEFAULT_G0, G0_NAMES, UNIFORM_SHEAR_F1
 from ...problem import Problem
 from ...spec import ABSENT, REQUIRED, Input, Spec
 
@@ -37,9 +37,13 @@ DEM_INPUTS = (
           "scatter / sqrt(replicas), Student t with replicas - 1 dof", lo=1),
     Input("hard_sphere_check", "bool", False, "also run x5 stiffness and 2N particles and compare "
           "(3 runs)"),
+    Input("f1", "str", "grad", "f1 of the uniform-shear rheology predicted beside: grad (closed "
+          "form, ~30 ms), gaussian (Monte Carlo, ~40 s), none", choices=UNIFORM_SHEAR_F1, sweep=False),
 )
-#: the DemShear fields among the inputs (hard_sphere_check is the problem's)
-CASE_FIELDS = tuple(i.dest for i in DEM_INPUTS if i.dest != "hard_sphere_check")
+#: the problem's own inputs, not fields of DemShear
+PROBLEM_FIELDS = ("hard_sphere_check", "f1")
+#: the DemShear fields among the inputs
+CASE_FIELDS = tuple(i.dest for i in DEM_INPUTS if i.dest not in PROBLEM_FIELDS)
 
 
 def check_dem(sc, fail, given) -> None:
@@ -97,6 +101,9 @@ def _run_dem_shear(problem, seed, progress):
         except DemUnavailable as exc:     # one line with the install command, exit 2
             raise InputError(str(exc)) from None
     d = res.to_dict()
+    rheology = _rheology(sc, case, res)
+    if rheology is not None:
+        d["closures"][rheology[0]] = rheology[1]
     recs = list(res.warnings)
     if check is not None:
         d["hard_sphere_check"] = {k: check[k] for k in ("stiffness", "size", "agree")}
@@ -112,8 +119,15 @@ def _run_dem_shear(problem, seed, progress):
                            f"{case.replicas} x {case.particles} spheres to strain {case.strain:g}: P, T, S/N "
                            f"means of the replicas, SEs from their scatter (t, {case.replicas - 1} dof)"},
                 {"name": "closures", "kind": "prediction",
-                 "reason": f"{', '.join(d['closures'])}: production = dissipation at nu = {case.nu:g}"}]
+                 "reason": f"{', '.join(k for k in d['closures'] if not k.startswith('uniform-shear'))}: "
+                           f"production = dissipation at nu = {case.nu:g}"}]
+    if rheology is not None:
+        computed.append({"name": rheology[0], "kind": "prediction",
+                         "reason": "the Enskog second-moment balance of uniform shear with "
+                                   f"{sc['f1']} f1 (granmc.flow.uniform_shear)"})
     skipped = []
+    if rheology is None:
+        skipped.append({"name": "uniform-shear", "kind": "prediction", "reason": "f1 = 'none'"})
     if check is None:
         skipped.append({"name": "hard_sphere_check", "kind": "check",
                         "reason": "not requested (hard_sphere_check = true runs x5 stiffness and 2N)"})
@@ -122,6 +136,17 @@ def _run_dem_shear(problem, seed, progress):
                          "reason": f"x5 stiffness and 2N runs: agree = {check['agree']}"})
     return Run(kind="dem-shear", result=res, payload=d, text=_text(res, d), method=method,
                computed=computed, skipped=skipped, warnings=recs, scene=sc, command=None)
+
+
+def _rheology(sc, case, res):
+    """(name, comparison) of the uniform-shear rheology with the scene's f1, or None."""
+    from ...flow.uniform_shear import rheology_beside
+    from .analysis import _compare
+    dof = res.se_dof if res.replicas > 1 else None
+    P, Pse = res.P, res.P_stderr
+    measured = dict(T=(res.T, res.T_stderr), S=(-P[0, 2], Pse[0, 2]), N=(P[2, 2], Pse[2, 2]),
+                    S_over_N=(res.S_over_N, res.S_over_N_stderr))
+    return rheology_beside(sc["f1"], case, measured, lambda p, v, se: _compare(p, v, se, dof))
 
 
 def _text(res, d) -> str:
@@ -138,14 +163,15 @@ def _text(res, d) -> str:
         rows.append(("replicas", f"{res.replicas} independent runs: SE = scatter / sqrt({res.replicas}), "
                                     f"t with {res.se_dof} dof; z normal-equivalent"))
     lines = [f"{a:<9} {b}" for a, b in rows]
-    lines.append(f"\n{'closure':<18} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7} "
+    w = max([18] + [len(k) + 1 for k in d["closures"]])
+    lines.append(f"\n{'closure':<{w}} {'T':>9} {'dev':>7} {'S/N':>8} {'dev':>7} {'z':>7} "
                  f"{'N':>9} {'dev':>7}")
     for name, c in d["closures"].items():
         if "error" in c:
-            lines.append(f"{name:<18} {c['error']}")
+            lines.append(f"{name:<{w}} {c['error']}")
             continue
         t, s, n = c["T"], c["S_over_N"], c["N"]
-        lines.append(f"{name:<18} {t['predicted']:9.4g} {t['rel_dev']:+7.1%} {s['predicted']:8.4f} "
+        lines.append(f"{name:<{w}} {t['predicted']:9.4g} {t['rel_dev']:+7.1%} {s['predicted']:8.4f} "
                      f"{s['rel_dev']:+7.1%} {s['z']:+7.1f} {n['predicted']:9.4g} {n['rel_dev']:+7.1%}")
     if "hard_sphere_check" in d:
         hs = d["hard_sphere_check"]
