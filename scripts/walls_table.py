@@ -60,7 +60,7 @@ def run(out, strain, replicas):
 
 def table(out) -> str:
     rows = [json.loads(line) for line in open(out) if line.strip()]
-    keys = ["lun/bumpy", "lun-mfix/bumpy", "closed/bumpy", "lun/johnson-jackson-fit"]
+    keys = ["lun/bumpy", "lun-mfix/bumpy", "garzo-dufty/bumpy", "closed/bumpy", "lun/johnson-jackson-fit"]
     head = "| nu_mean | e | s | DEM S/N | " + " | ".join(f"{k}: S/N, T_c dev" for k in keys) + " |"
     lines = [head, "|" + "---|" * (4 + len(keys))]
     for r in rows:

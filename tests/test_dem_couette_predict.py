@@ -118,3 +118,17 @@ def test_entries_compare_the_dems_observables():
     assert e["T_centre"]["rel_dev"] == pytest.approx((e["T_centre"]["predicted"] - Tc_dem) / Tc_dem, rel=1e-12)
     assert math.isfinite(e["T_centre"]["z"])
     assert e["profile_rms"] == {"nu": 0.0, "u": 0.0, "T": 0.0}
+
+
+def test_walls_doc_table_is_the_script_output():
+    """docs/walls.md's shear-cell table is what scripts/walls_table.py prints from its rows,
+    Garzó-Dufty column included."""
+    import importlib.util
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location("walls_table", os.path.join(root, "scripts", "walls_table.py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    table = m.table(os.path.join(root, "docs", "walls_table.jsonl"))
+    assert "garzo-dufty/bumpy" in table.splitlines()[0]
+    assert table in open(os.path.join(root, "docs", "walls.md")).read()
