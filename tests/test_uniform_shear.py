@@ -118,3 +118,17 @@ def test_against_the_dsmc_far_from_elastic():
     s = gaussian_uniform_shear(0.3, 0.5, samples=1 << 19, seeds=2, seed=21)
     assert s.T == pytest.approx(ds["T"], rel=0.03)
     assert s.S_over_N == pytest.approx(ds["S_over_N"], rel=0.03)
+
+
+def test_closure_map_summary_in_the_howto_is_the_script_output():
+    """docs/howto/closure.md quotes scripts/plot_closure_map.py --summary verbatim."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("plot_closure_map",
+                                                  os.path.join(ROOT, "scripts", "plot_closure_map.py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    text = open(os.path.join(ROOT, "docs", "howto", "closure.md")).read()
+    start = text.index("<!-- CLOSURE_MAP_SUMMARY")
+    body = text[text.index("\n", start) + 1:text.index("<!-- /CLOSURE_MAP_SUMMARY -->")].strip()
+    assert body == m.summary(m.scores(m.load(m.BUDGET))).strip()
+    assert os.path.exists(os.path.join(ROOT, "docs", "closure_map.png"))
