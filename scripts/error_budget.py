@@ -4,6 +4,7 @@ homogeneous shear states (docs/dsmc.md, "The error budget").
     python scripts/error_budget.py --out budget.jsonl [--dem] [--quick] [--nu 0.1,0.3] [--e 0.7]
     python scripts/error_budget.py --table budget.jsonl [--figure budget.png]
     python scripts/error_budget.py --table budget.jsonl --closures
+    python scripts/error_budget.py --normal-stresses budget.jsonl
 
 Per point (nu, e) of nu in {0.1, ..., 0.5} x e in {0.5, ..., 0.95}:
 
@@ -47,16 +48,11 @@ ES = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
 
 def point(nu: float, e: float, *, quick: bool, dem: bool, seed: int) -> dict:
-    from granmc.dsmc import DsmcCase, run_dsmc
     from granmc.flow.closures import make_closure
     from granmc.integrals.any_f1 import Empirical, Maxwellian, collision_integrals
     t0 = time.perf_counter()
-    coll = 100 if quick else 600
-    case = DsmcCase("shear", nu=nu, e=e, particles=500 if quick else 1000,
-                    collisions=coll if quick else max(coll, 40 / (1 - e)), replicas=4, seed=seed)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        r = run_dsmc(case, snapshots=10)
+    r = _dsmc(nu, e, quick=quick, seed=seed)
+    case = r.case
     v, s = r.values, r.stderr
     T, a = v["T"], case.shear_rate
     L = np.zeros((3, 3))
@@ -73,7 +69,8 @@ def point(nu: float, e: float, *, quick: bool, dem: bool, seed: int) -> dict:
         a2=v["a2"], a2_stderr=s["a2"],
         Pc_xz=v["P_collisional"][0, 2], Pc_xz_stderr=s["P_collisional"][0, 2],
         Pc_zz=v["P_collisional"][2, 2], Pc_zz_stderr=s["P_collisional"][2, 2],
-        gamma=v["gamma"], gamma_stderr=s["gamma"], warnings=r.warning_codes))
+        gamma=v["gamma"], gamma_stderr=s["gamma"], N1=v["N1"], N1_stderr=s["N1"], N2=v["N2"],
+        N2_stderr=s["N2"], warnings=r.warning_codes))
     for name, I in (("empirical", emp), ("maxwellian", mxw)):
         row[name] = dict(Pc_xz=I.P[0, 2], Pc_xz_stderr=I.P_stderr[0, 2], Pc_zz=I.P[2, 2],
                          Pc_zz_stderr=I.P_stderr[2, 2], gamma=I.gamma, gamma_stderr=I.gamma_stderr)
@@ -91,6 +88,49 @@ def point(nu: float, e: float, *, quick: bool, dem: bool, seed: int) -> dict:
                               S_over_N_stderr=d.S_over_N_stderr, warnings=d.warning_codes)
     row["seconds"] = time.perf_counter() - t0
     return row
+
+
+def _dsmc(nu: float, e: float, *, quick: bool, seed: int):
+    """The point's Enskog DSMC (the same case and seed whenever it is rerun)."""
+    from granmc.dsmc import DsmcCase, run_dsmc
+    coll = 100 if quick else 600
+    case = DsmcCase("shear", nu=nu, e=e, particles=500 if quick else 1000,
+                    collisions=coll if quick else max(coll, 40 / (1 - e)), replicas=4, seed=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return run_dsmc(case, snapshots=10)
+
+
+def add_normal_stresses(path: str, *, quick: bool = False) -> None:
+    """Add the DSMC's normal-stress differences N1 = (P_xx - P_zz)/p and N2 = (P_zz - P_yy)/p
+    to the rows of ``path`` that lack them (rows written before the budget stored them), by
+    rerunning each point's DSMC with its own seed.  The rerun must reproduce the stored T and
+    S/N to 1e-12 (the DSMC is deterministic in its seed): otherwise it is another run and the
+    row is left alone, with a message.  The file is rewritten (temporary file, fsync, rename)
+    after each point, so a kill loses nothing finished and a rerun resumes."""
+    rows = load(path)
+    todo = [i for i, d in enumerate(rows) if "N1" not in d["dsmc"]]
+    print(f"normal stresses: {len(rows) - len(todo)} rows have them, {len(todo)} to run", file=sys.stderr)
+    for n, i in enumerate(todo):
+        d = rows[i]
+        t0 = time.perf_counter()
+        r = _dsmc(d["nu"], d["e"], quick=quick, seed=d["seed"])
+        ds = d["dsmc"]
+        same = all(abs(r.values[k] / ds[k] - 1) <= 1e-12 for k in ("T", "S_over_N"))
+        if not same:
+            print(f"  nu {d['nu']:g} e {d['e']:g}: the rerun gives T {r.values['T']!r}, not "
+                  f"{ds['T']!r}: not the stored run, left alone", file=sys.stderr)
+            continue
+        ds.update(N1=r.values["N1"], N1_stderr=r.stderr["N1"], N2=r.values["N2"],
+                  N2_stderr=r.stderr["N2"])
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.writelines(json.dumps(x, default=float) + "\n" for x in rows)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+        print(f"  nu {d['nu']:g} e {d['e']:g}: {time.perf_counter() - t0:.1f} s "
+              f"({n + 1}/{len(todo)})", file=sys.stderr)
 
 
 #: DEM warnings that make its state another one than the DSMC's
@@ -284,10 +324,15 @@ def main(argv=None) -> int:
     p.add_argument("--figure")
     p.add_argument("--closures", action="store_true",
                    help="with --table: the strong-inelasticity closures against the DSMC and the DEM")
+    p.add_argument("--normal-stresses", metavar="BUDGET",
+                   help="add the DSMC's N1/p and N2/p to the rows of BUDGET that lack them "
+                        "(each point's DSMC rerun with its seed; resumable)")
     p.add_argument("--dem", action="store_true")
     p.add_argument("--quick", action="store_true")
     add_grid_args(p)
     a = p.parse_args(argv)
+    if a.normal_stresses:
+        add_normal_stresses(a.normal_stresses, quick=a.quick)
     if a.out:
         nus, es = grid_of(a)
         run(a.out, quick=a.quick, dem=a.dem, nus=nus, es=es)

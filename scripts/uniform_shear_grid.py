@@ -1,7 +1,7 @@
 """The Gaussian-f1 Enskog uniform-shear state on the error budget's grid, against its DSMC.
 
     python scripts/uniform_shear_grid.py --out uniform_shear.jsonl [--quick] [--nu 0.3] [--e 0.8]
-    python scripts/uniform_shear_grid.py --table uniform_shear.jsonl
+    python scripts/uniform_shear_grid.py --table uniform_shear.jsonl [--normal-stresses]
 
 Per point (nu, e) of nu in {0.1, ..., 0.5} x e in {0.5, ..., 0.95}: the steady state of
 granmc.flow.uniform_shear.gaussian_uniform_shear (4 seeds of 2^20 samples; --quick: 2 of
@@ -95,17 +95,60 @@ def table(rows: list, budget: list) -> str:
     return "\n".join(out)
 
 
+def normal_table(rows: list, budget: list) -> str:
+    """Markdown: the normal-stress differences over the pressure, N1/p = (P_xx - P_zz)/p and
+    N2/p = (P_zz - P_yy)/p (p = tr P/3, as the DSMC reports them), of the Gaussian-f1 and
+    Grad-f1 states against the DSMC (the Navier-Stokes closures have N1 = N2 = 0)."""
+    from granmc.flow.uniform_shear import grad_uniform_shear
+    dsmc = {(d["nu"], d["e"]): d["dsmc"] for d in budget}
+    head = ("| nu | e | DSMC N1/p | Gaussian | Grad | DSMC N2/p | Gaussian | Grad |")
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    worst = {k: [0.0, 0.0] for k in ("Gaussian N1", "Grad N1", "Gaussian N2", "Grad N2")}
+    ratio = {"Gaussian": [], "Grad": []}
+    for r in rows:
+        ds = dsmc.get((r["nu"], r["e"]))
+        if ds is None or "N1" not in ds:
+            continue
+        g = grad_uniform_shear(r["nu"], r["e"], r["shear_rate"])
+        p = r["N"] + (r["N1"] - r["N2"]) / 3.0
+        gauss = {"N1": r["N1"] / p, "N2": r["N2"] / p}
+        grad = {"N1": g.N1 / g.pressure, "N2": g.N2 / g.pressure}
+        cells = [f"{r['nu']:.1f}", f"{r['e']:.2f}"]
+        for k in ("N1", "N2"):
+            cells += [f"{ds[k]:+.4f} ± {ds[k + '_stderr']:.1g}",
+                      f"{gauss[k]:+.4f} ± {r['stderr'][k] / p:.1g}", f"{grad[k]:+.4f}"]
+            for name, v in (("Gaussian", gauss[k]), ("Grad", grad[k])):
+                w = worst[f"{name} {k}"][0 if r["e"] >= 0.7 else 1]
+                worst[f"{name} {k}"][0 if r["e"] >= 0.7 else 1] = max(w, abs(v - ds[k]))
+        for k in ("N1", "N2"):
+            if abs(ds[k]) > 0.05:       # large enough for a relative error to mean something
+                ratio["Gaussian"].append((k, abs(gauss[k] / ds[k] - 1)))
+                ratio["Grad"].append((k, abs(grad[k] / ds[k] - 1)))
+        out.append("| " + " | ".join(cells) + " |")
+    out.append("")
+    for name in ("Gaussian", "Grad"):
+        rel = {k: [x for j, x in ratio[name] if j == k] for k in ("N1", "N2")}
+        out.append(f"* {name} f1: |N1/p - DSMC| at most {worst[name + ' N1'][0]:.3f} with e >= 0.7 "
+                   f"({worst[name + ' N1'][1]:.3f} below), |N2/p - DSMC| at most "
+                   f"{worst[name + ' N2'][0]:.3f} ({worst[name + ' N2'][1]:.3f}); where the DSMC's "
+                   f"|N/p| > 0.05, N1 within {max(rel['N1']):.1%} ({len(rel['N1'])} points) and N2 "
+                   f"within {max(rel['N2']):.1%} ({len(rel['N2'])} points).")
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out")
     p.add_argument("--table")
+    p.add_argument("--normal-stresses", action="store_true",
+                   help="with --table: N1/p and N2/p against the DSMC")
     p.add_argument("--quick", action="store_true")
     add_grid_args(p)
     a = p.parse_args(argv)
     if a.out:
         run_grid(a.out, "uniform shear", lambda nu, e: point(nu, e, a.quick), *grid_of(a))
     if a.table:
-        print(table(load(a.table), load(BUDGET)))
+        print((normal_table if a.normal_stresses else table)(load(a.table), load(BUDGET)))
     return 0
 
 

@@ -107,6 +107,26 @@ def test_docs_table_is_the_scripts():
     start = text.index("<!-- UNIFORM_SHEAR_TABLE")
     body = text[text.index("\n", start) + 1:text.index("<!-- /UNIFORM_SHEAR_TABLE -->")].strip()
     assert body == m.table(rows, m.load(m.BUDGET)).strip()
+    start = text.index("<!-- NORMAL_STRESS_TABLE")
+    body = text[text.index("\n", start) + 1:text.index("<!-- /NORMAL_STRESS_TABLE -->")].strip()
+    assert body == m.normal_table(rows, m.load(m.BUDGET)).strip()
+    assert sum(ln.startswith("| 0.") for ln in body.splitlines()) == 30   # every point has N1, N2
+
+
+def test_budget_rows_carry_the_dsmcs_normal_stresses():
+    """Every DSMC row of the budget has N1/p and N2/p, and rerunning one point's DSMC with its
+    seed reproduces the stored row (which is how they were added)."""
+    import importlib.util
+    rows = [json.loads(line) for line in open(os.path.join(ROOT, "docs", "error_budget.jsonl"))]
+    assert all({"N1", "N1_stderr", "N2", "N2_stderr"} <= set(d["dsmc"]) for d in rows)
+    spec = importlib.util.spec_from_file_location("error_budget",
+                                                  os.path.join(ROOT, "scripts", "error_budget.py"))
+    eb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(eb)
+    d = next(d for d in rows if d["nu"] == 0.5 and d["e"] == 0.8)
+    r = eb._dsmc(d["nu"], d["e"], quick=False, seed=d["seed"])
+    for k in ("T", "S_over_N", "N1", "N2"):
+        assert r.values[k] == pytest.approx(d["dsmc"][k], rel=1e-12), k
 
 
 @pytest.mark.slow
