@@ -156,8 +156,11 @@ def test_shear_result_profile_check():
     res = g.solve_couette(g.make_closure("closed", 0.9), L=20, U=1, Q=0.002, N=1)
     recs = V.check_profile(res.z, res.u, res.T, res.nu, e=0.9, closure="closed")
     d = [r for r in recs if r.code == "dense"][0]
-    i = int(np.argmax(res.nu))
-    assert d.value == res.nu[i] and d.where["z"] == res.z[i]
+    # a symmetric profile: its two mirror maxima differ by rounding only (by an ulp or not,
+    # depending on the BLAS kernel), and the first of those within 1e-12 is the one reported
+    i = int(np.flatnonzero(res.nu >= res.nu.max() * (1 - 1e-12))[0])
+    assert d.value == res.nu[i] == pytest.approx(res.nu.max(), rel=1e-12)
+    assert d.where["z"] == res.z[i] == res.z[0]
 
 
 # ------------------------------------------------------------- through granmc run (every code, incl. the estimator's)
@@ -183,7 +186,7 @@ def test_run_reports_estimator_codes(tmp_path, capsys):
 
 
 def test_run_couette_reports_worst_z(tmp_path, capsys):
-    rc, d = _run(tmp_path, capsys, 'kind = "couette"\ne = 0.9\nL = 20\nU = 1\nN = 1\ngravity = 0.002\n'
+    rc, d = _run(tmp_path, capsys, 'kind = "couette"\ne = 0.9\nL = 20\nU = 3\nN = 1\ngravity = 0.001\n'
                                    'Q_bottom = 0.001\nQ_top = 0.002\ndensity = "full"')
     dense = [w for w in d["warnings"] if w["code"] == "dense"][0]
     i = int(np.argmax(d["nu"]))
