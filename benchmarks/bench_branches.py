@@ -14,7 +14,7 @@ from granmc.flow.closures import make_closure
 from granmc.flow.couette_plates import solve_couette, solve_couette_gravity
 
 REPS = int(sys.argv[1]) if len(sys.argv) > 1 else 5
-GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+GRAV = dict(L=20, U=8, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)   # U = 1 packs past 0.7405
 
 CASES = [
     ("lun e=0.95 uniform (two roots)", lambda **k: solve_couette(make_closure("lun", 0.95), L=10, U=2,

@@ -19,10 +19,13 @@ import numpy as np
 
 from granmc.flow.closures import ClosedFormClosure, make_closure
 from granmc.flow.mc_closure import MCClosure
+from granmc.errors import ConvergenceError
 from granmc.flow.couette_plates import solve_couette, solve_couette_gravity
 from granmc.theory.g0 import G0_MODELS
 
 E, ALPHA, L, U, N, Q = 0.9, 1.0, 20.0, 1.0, 1.0, 0.002
+#: gravity at U = 1 packs the bed past the densest packing (refused); U = 8 keeps nu 0.38-0.52
+UG = 8.0
 CF = ClosedFormClosure(E, ALPHA)
 
 
@@ -58,7 +61,7 @@ def main():
         print(f"{n:7d} {abs(r.S_over_N / x - 1):12.2e} {eT:14.3e} {order:>6} {r.iterations:6d} {t * 1e3:10.2f}")
     print()
     G, rb = 0.002, 1.5
-    kw = dict(L=L, U=U, N=N, G=G, Q_bottom=0.001, Q_top=0.002, density="mean", rho_bar=rb)
+    kw = dict(L=L, U=UG, N=N, G=G, Q_bottom=0.001, Q_top=0.002, density="mean", rho_bar=rb)
     ns = (51, 101, 201, 401, 801, 1601)
     res = {}
     for n in ns:
@@ -76,7 +79,7 @@ def main():
         prev = err
         print(f"{n:7d} {sn:16.12f} {err:10.2e} {order:>6} {it:6d} {t * 1e3:10.2f}")
     print()
-    t, r = median_time(lambda: solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=0.001,
+    t, r = median_time(lambda: solve_couette_gravity(CF, L=L, U=UG, N=N, G=G, Q_bottom=0.001,
                                                      Q_top=0.002, density="full", points=201), reps=3)
     print(f"gravity, full density, 201 points: S/N={r.S_over_N:.10g} rho_bar={r.rho_bar:.6g} "
           f"median {t * 1e3:.1f} ms ({r.iterations} Newton iterations incl. continuation)")
@@ -92,10 +95,10 @@ def paths_table():
     print(f"{'problem':>14} {'points':>7} {'scaling ms':>11} {'general ms':>11} {'ratio':>6} {'|dS/N|/S/N':>11}")
     cases = {
         "flat": lambda n, p: solve_couette(CF, L=L, U=U, Q=Q, N=N, points=n, path=p),
-        "gravity mean": lambda n, p: solve_couette_gravity(CF, L=L, U=U, N=N, G=0.002, Q_bottom=0.001,
+        "gravity mean": lambda n, p: solve_couette_gravity(CF, L=L, U=UG, N=N, G=0.002, Q_bottom=0.001,
                                                            Q_top=0.002, density="mean", rho_bar=1.5,
                                                            points=n, path=p),
-        "gravity full": lambda n, p: solve_couette_gravity(CF, L=L, U=U, N=N, G=0.002, Q_bottom=0.001,
+        "gravity full": lambda n, p: solve_couette_gravity(CF, L=L, U=UG, N=N, G=0.002, Q_bottom=0.001,
                                                            Q_top=0.002, density="full", points=n, path=p),
     }
     for name, fn in cases.items():
@@ -121,9 +124,14 @@ def closure_g0_table():
         for g in names:
             cl = make_closure(kind, E, g0=g)
             f = solve_couette(cl, L=L, U=U, Q=Q, N=N, points=201)
-            h = solve_couette_gravity(cl, L=L, U=U, N=N, G=0.002, Q_bottom=0.001, Q_top=0.002,
-                                      density="full", points=201)
-            cells.append(f"{f.S_over_N:.5f}  {h.S_over_N:.5f}  {h.nu.max():.4f}")
+            try:
+                h = solve_couette_gravity(cl, L=L, U=U, N=N, G=0.002, Q_bottom=0.001, Q_top=0.002,
+                                          density="full", points=201)
+                cells.append(f"{f.S_over_N:.5f}  {h.S_over_N:.5f}  {h.nu.max():.4f}")
+            except ConvergenceError as exc:    # past the densest packing: no flow
+                if exc.reason != "packing":
+                    raise
+                cells.append(f"{f.S_over_N:.5f}   refused  (packing)")
         print(f"{kind:>16} | " + " | ".join(f"{c:>26}" for c in cells))
 
 

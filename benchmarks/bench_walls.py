@@ -63,7 +63,7 @@ def main(reps: int = 7):
           f"{'bumpy/spec':>11}")
     for kind in ("closed", "lun-collisional", "lun", "lun-mfix"):
         cl = make_closure(kind, 0.9)
-        for load in (dict(N=1.0), dict(nu_mean=0.3)):
+        for load in (dict(N=0.1), dict(nu_mean=0.3)):     # N = 1 packs these walls past 0.7405
             jj = lambda: solve_couette_walls(cl, L=L, U=U, bottom=JJ, points=POINTS, **load, **SINGLE)
             ref = jj()                                                       # warm-up
             Qjj = -ref.walls["bottom"]["energy_flux"]

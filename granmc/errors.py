@@ -42,7 +42,8 @@ class ConvergenceError(RuntimeError):
     where the continuation ends), ``"max_iter"`` (Newton did not converge),
     ``"singular"`` (singular Jacobian), ``"no_descent"`` (the damped Newton
     step stalled), ``"under_resolved"`` (the grid cannot resolve the
-    profile), ``"packing"`` (the profile would pass the g0 model's divergence)
+    profile), ``"packing"`` (the profile would pass the g0 model's divergence or
+    the densest packing of spheres, 0.7405)
     or ``"not_converged"`` (a Monte Carlo closure missed its accuracy target);
     ``details`` holds the diagnostics.
     """

@@ -9,7 +9,9 @@ mu u'^2 = gamma on p = N, polished to rounding).  Stability: the linearised
 balance laws on a gap L = 10 (granmc.flow.stability), both controls:
 "pressure" (the default of solve_couette: L, U, Q = 0 and N held) decides the
 line style; "volume" (closed cell, mass conserved) is marked with open circles
-where it differs.  Reduced units: particle diameter sigma = 1, mass m = 1, so u'
+where it differs.  Roots denser than the densest packing of spheres (0.7405), which
+Carnahan-Starling's g0 (finite up to nu = 1) admits, are not flows and are not drawn.
+Reduced units: particle diameter sigma = 1, mass m = 1, so u'
 is in units of (T_unit)^1/2/sigma and N in m T_unit/sigma^3 with T_unit the unit of
 the granular temperature.
 """
@@ -24,6 +26,7 @@ import numpy as np  # noqa: E402
 from granmc.flow.branches import uniform_roots  # noqa: E402
 from granmc.flow.closures import make_closure  # noqa: E402
 from granmc.flow.stability import stability_of_state  # noqa: E402
+from granmc.theory.inputs import DENSEST_PACKING  # noqa: E402
 
 E, L, POINTS = 0.9, 10.0, 21
 NS = (0.1, 1.0, 10.0)
@@ -59,6 +62,8 @@ def main(out="docs/bifurcation.png"):
         for up in ups:
             roots = sorted(uniform_roots(cl, up, N), key=lambda r: -r["nu"])
             for k, rt in enumerate(roots):
+                if rt["nu"] > DENSEST_PACKING:       # not a flow of spheres: not drawn
+                    continue
                 rows.append((up, k, rt["S_over_N"], rt["nu"], stable(cl, rt, up, N, "pressure"),
                              stable(cl, rt, up, N, "volume")))
         for k in sorted({r[1] for r in rows}):
@@ -82,7 +87,12 @@ def main(out="docs/bifurcation.png"):
     ax2.set_xscale("log")
     ax2.set_yscale("log")
     ax2.axhline(0.64, color="0.6", lw=0.8, ls=":")
-    ax2.text(1.2e-2, 0.45, "random close packing 0.64", fontsize=8, color="0.4")
+    ax2.axhline(DENSEST_PACKING, color="tab:red", lw=0.8, ls="--")
+    # both labels at the left, where no branch reaches these densities
+    ax2.text(1.1e-2, 0.55, "random close packing 0.64", fontsize=8, color="0.4", ha="left", va="top")
+    ax2.text(1.1e-2, 0.82, f"densest packing {DENSEST_PACKING:.4f}: denser roots not drawn",
+             fontsize=8, color="tab:red", ha="left", va="bottom")
+    ax2.set_ylim(None, 2.0)
     ax2.set_xlabel(r"shear rate $u' = 2U/L$  [$T_u^{1/2}/\sigma$]")
     ax2.set_ylabel(r"solid fraction $\nu$")
     ax2.set_title("dense (upper) and dilute (lower) branch")

@@ -67,7 +67,7 @@ CASES = [
     ("couette-gravity-mean", ["couette", "--e", "0.9", "--L", "10", "--U", "1", "--N", "1", "--points", "41",
                             "--gravity", "0.01", "--rho-bar", "0.5", "--Q-bottom", "0.001",
                             "--Q-top", "0.001"]),
-    ("couette-gravity-full", ["couette", "--e", "0.9", "--L", "10", "--U", "1", "--N", "1", "--points", "41",
+    ("couette-gravity-full", ["couette", "--e", "0.9", "--L", "10", "--U", "4", "--N", "1", "--points", "41",
                             "--gravity", "0.01", "--density", "full", "--Q", "0.001"]),
     ("coefficients-lun", ["coefficients", "--closure", "lun", "--nu", "0.3", "--e", "0.9", "--T", "2"]),
     ("coefficients-mc", ["coefficients", "--closure", "mc", "--nu", "0.3", "--e", "0.9", "--mc-rtol",

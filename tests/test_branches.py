@@ -17,7 +17,7 @@ from granmc.theory.validity import RAREFIED_KN, mean_free_path
 TABLE = [(0.95, 0.4, 2.0, (0.0225, 0.2346), (0.4268, 0.2055)),
          (0.99, 0.4, 40.0, (0.0053, 0.1101), (0.5914, 0.0962)),
          (0.9, 0.1, 1.0, (0.0014, 0.3439), (0.7276, 0.3024))]   # truncated, not rounded: docs/errata.md
-GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+GRAV = dict(L=20, U=8, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)   # nu 0.38-0.52
 
 
 def _independent_root(cl, up, N, nu0):
@@ -272,3 +272,12 @@ def test_state_distance_and_same_state_rule():
     assert state_distance(prob, xs[0], xs[0]) == 0.0
     assert state_distance(prob, xs[0] * (1.0 + 1e-12), xs[0]) < 1e-9 < SAME_STATE_DISTANCE
     assert state_distance(prob, xs[1], xs[0]) > 1e3 * SAME_STATE_DISTANCE
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+def test_search_far_on_the_dilute_side_warns_nothing():
+    """The deflated search's trials reach s << 0 in nu = nu_max/(1 + exp(-s)): exp overflows
+    to inf and nu is its limit 0; no numpy overflow warning reaches the user."""
+    r = solve_couette_gravity(make_closure("lun", 0.9), density="mean", rho_bar=0.8,
+                              branches="all", **GRAV)
+    assert len(r.branches) == 2 and [b.stable for b in r.branches] == [True, False]

@@ -405,6 +405,10 @@ BUMPY_BOTTOM = ["couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1", "-
      "error: give exactly one of N (pressure control) and nu_mean"),
     (["sweep", "--nu", "0.1,0.2", "--e", "0.9", "--samples", "1e4", "--out", "s.xlsx"],
      "the sweep file must end in .csv or .parquet"),
+    (["coefficients", "--closure", "closed", "--nu", "0.3", "--e", "0.9", "--T", "1e300"],
+     "dissipation overflow float64 at T=1e+300"),
+    (["coefficients", "--closure", "garzo-dufty", "--nu", "0.3", "--e", "0.5", "--T", "1e-300"],
+     "the coefficients' units leave float64 at T=1e-300"),
 ])
 def test_extremes_and_mixes_one_line_exit_2(argv, fragment, capsys, tmp_path, monkeypatch):
     from granmc.cli import main
@@ -433,3 +437,61 @@ def test_rqmc_says_it_rounded_the_sample_count(capsys):
     assert rc == 0 and "[samples-rounded]" in err and "samples 100000 became 131072" in err
     main(["estimate", "--nu", "0.3", "--e", "0.9", "--samples", "131072", "--sampler", "rqmc"])
     assert "samples-rounded" not in capsys.readouterr().err
+
+
+#: extremes and corners of every command a user can type; each must end with a
+#: documented status and print nothing but granmc's own lines
+_COUETTE = ["couette", "--e", "0.9", "--L", "20", "--U", "1", "--Q", "0.002", "--N", "1", "--points", "21"]
+_CORNERS = (
+    [["coefficients", "--closure", cl, "--nu", "0.3", "--e", "0.9", "--T", T]
+     for cl in ("closed", "lun", "lun-collisional", "lun-mfix", "garzo-dufty")
+     for T in ("1e-200", "1e-100", "1e100", "1e200", "1e300")]
+    + [["coefficients", "--closure", "lun", "--g0", g0, "--nu", nu, "--e", "0.5"]
+       for g0 in ("carnahan-starling", "lun-savage", "torquato", "ma-ahmadi")
+       for nu in ("1e-300", "1e-8", "0.6399", "0.74")]
+    + [_COUETTE[:2] + [e] + _COUETTE[3:] for e in ("0", "1e-12", "1")]
+    + [_COUETTE[:6] + [U] + _COUETTE[7:] for U in ("1e-8", "1e8")]
+    + [_COUETTE[:10] + [N] + _COUETTE[11:] for N in ("1e-8", "1e8")]
+    + [_COUETTE[:4] + [L] + _COUETTE[5:] for L in ("1e-4", "1e4")]
+    + [["couette", "--e", "0.9", "--L", "20", "--U", "8", "--N", "1", "--gravity", "0.002",
+        "--density", "mean", "--rho-bar", "0.8", "--Q-bottom", "0.001", "--Q-top", "0.002",
+        "--closure", "lun", "--branches", "all"]]
+    + [["estimate", *a, "--samples", "2000"] for a in (
+        ["--nu", "1e-300"], ["--nu", "0.7404"], ["--e", "0"], ["--T", "1e-100"], ["--T", "1e100"],
+        ["--sigma", "1e-30"], ["--mass", "1e30"], ["--shear", "1e50"], ["--grad-T", "1e50,0,0"])]
+)
+
+
+@pytest.mark.parametrize("argv", _CORNERS, ids=lambda a: " ".join(a[:1] + a[3:9]))
+def test_no_library_warning_reaches_the_user(argv):
+    """Huge, tiny and boundary values of every command: a documented status, and no
+    warning of numpy, scipy or numba (overflow in an intermediate, a singular matrix) on
+    the user's terminal: only granmc's own one-line warnings and errors."""
+    import contextlib
+    import io
+    import warnings
+    from granmc.cli import main
+    from granmc.errors import GranmcWarning
+    out, err = io.StringIO(), io.StringIO()
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(argv)
+    assert rc in (0, 2, 3, 4), (rc, err.getvalue())
+    foreign = [f"{w.category.__name__}: {w.message} ({w.filename}:{w.lineno})" for w in seen
+               if not issubclass(w.category, GranmcWarning)]
+    assert foreign == []
+    assert all(ln.startswith("granmc: ") for ln in err.getvalue().splitlines() if ln.strip())
+
+
+def test_a_state_past_the_densest_packing_is_refused(capsys):
+    """Perfectly inelastic spheres between slow plates pack the centre to nu = 0.897 under
+    Carnahan-Starling's g0 (finite up to nu = 1): that is no flow of spheres, and the
+    command says so (exit 3, reason packing), not 'not converged'."""
+    from granmc.cli import main
+    rc = main(_COUETTE[:2] + ["0"] + _COUETTE[3:] + ["--json"])
+    out, err = capsys.readouterr()
+    d = json.loads(out)
+    assert rc == 3 and d["converged"] is False and d["reason"] == "packing"
+    assert err.startswith("granmc: couette: refused: no physical steady state: nu reaches 0.8968")
+    assert "densest packing of spheres 0.7405" in err and err.count("\n") == 1

@@ -18,8 +18,9 @@ from granmc.theory.g0 import G0_MODELS
 from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py
 
 FLAT = dict(L=20, U=1, Q=0.002, N=1)
-GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+GRAV = dict(L=20, U=8, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)   # nu 0.38-0.52: below packing
 README_FULL = dict(GRAV, density="full")
+SLOW_FULL = dict(README_FULL, U=1)
 
 
 def _synthetic_mc(g0=None):
@@ -112,13 +113,15 @@ def test_every_g0_with_every_closure_below_nu_max(kind, g0name):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["closed", "lun", "lun-mfix"])
 @pytest.mark.parametrize("g0name", ["lun-savage", "torquato", "ma-ahmadi"])
-def test_readme_dense_full_density_example_stays_below_packing(kind, g0name):
-    """The README's example gives nu up to 0.88 with Carnahan-Starling; a g0 that
-    diverges at packing keeps the profile below nu_max."""
-    cs = solve_couette_gravity(make_closure(kind, 0.9), points=201, **README_FULL)
-    assert cs.nu.max() > 0.8
+def test_slow_plates_under_gravity_pack_only_as_far_as_g0_allows(kind, g0name):
+    """Slow plates (U = 1) under gravity: Carnahan-Starling's g0, finite up to nu = 1, would
+    pack the bed to nu ~ 0.88, past the densest packing of spheres, and the solver refuses
+    it; a g0 that diverges at packing keeps the profile just below its nu_max."""
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette_gravity(make_closure(kind, 0.9), points=201, **SLOW_FULL)
+    assert ei.value.reason == "packing" and "densest packing of spheres" in str(ei.value)
     cl = make_closure(kind, 0.9, g0=g0name)
-    r = solve_couette_gravity(cl, points=201, **README_FULL)
+    r = solve_couette_gravity(cl, points=201, **SLOW_FULL)
     assert r.nu.max() < cl.g0.nu_max
     assert r.nu.max() > 0.9 * cl.g0.nu_max       # dense: close to, but below, packing
 
@@ -168,7 +171,7 @@ def test_energy_balance_to_rounding(kind):
     g = solve_couette_gravity(cl, points=101, **README_FULL)
     gam = cl.dissipation(g.nu, g.T)
     integ = np.sum(0.5 * (gam[1:] + gam[:-1]) * np.diff(g.z))
-    assert g.S * 1.0 == pytest.approx(0.001 + 0.002 + integ, rel=1e-11)
+    assert g.S * README_FULL["U"] == pytest.approx(0.001 + 0.002 + integ, rel=1e-11)
 
 
 @pytest.mark.slow
@@ -332,7 +335,7 @@ def test_cli_shear_new_flags(capsys):
     assert rc == 0 and d["closure"] == "lun-mfix" and d["g0"] == "lun-savage"
     assert max(d["nu"]) < 0.6 and d["inputs"]["nu_max"] == 0.6 and [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == []
     ref = solve_couette_gravity(make_closure("lun-mfix", 0.9, g0="lun-savage", nu_max=0.6,
-                                             mfix_alpha=1.2), points=41, **README_FULL)
+                                             mfix_alpha=1.2), points=41, **SLOW_FULL)
     assert d["S_over_N"] == ref.S_over_N
 
 

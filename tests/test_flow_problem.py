@@ -60,17 +60,17 @@ def test_gravity_between_physical_walls_runs_as_a_scene():
     from granmc.flow.closures import make_closure
     from granmc.flow.couette_walls import solve_couette_walls
     from granmc.flow.walls import JohnsonJacksonWall
-    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=0.05, gravity=0.003,
-              density="full", closure="lun", points=41)
+    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=0.02, gravity=0.001,
+              density="full", closure="lun", points=41)          # nu 0.11-0.38
     run = CouetteProblem.from_values(**BASE, **jj).run()
-    ref = solve_couette_walls(make_closure("lun", 0.9), L=20.0, U=1.0, N=0.05, G=0.003,
+    ref = solve_couette_walls(make_closure("lun", 0.9), L=20.0, U=1.0, N=0.02, G=0.001,
                               density="full", bottom=JohnsonJacksonWall(0.5, 0.9), points=41)
     assert run.result.S_over_N == ref.S_over_N and list(run.result.T) == list(ref.T)
-    assert run.payload["G"] == 0.003 and "gravity" not in [k["name"] for k in run.skipped]
+    assert run.payload["G"] == 0.001 and "gravity" not in [k["name"] for k in run.skipped]
 
 
 def test_walls_search_unless_told_not_to():
-    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=1.0)
+    jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, N=0.1)
     run = CouetteProblem.from_values(**BASE, **jj, branches="none").run()
     assert [k["name"] for k in run.skipped] == ["gravity", "branch search"]
     assert run.result.branches == []

@@ -249,13 +249,17 @@ def test_profile_labels_units_title_and_packing(tmp_path, monkeypatch):
 def test_profile_gravity_marks_g0_nu_max(tmp_path, monkeypatch):
     from granmc.flow.closures import ClosedFormClosure
     from granmc.flow.couette_plates import solve_couette, solve_couette_gravity
-    g = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), L=20, U=1, N=1, G=0.002, Q_bottom=0.001,
+    g = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), L=20, U=3, N=1, G=0.001, Q_bottom=0.001,
                               Q_top=0.002, density="full", points=81)
+    assert 0.64 < g.nu.max() < 0.7405                       # dense, not impossible
     fig = _profile_fig(g, tmp_path, monkeypatch)
     title = fig._suptitle.get_text()
-    assert "gravity" in title and "G = 0.002 (full density)" in title and "ρ̄ = " in title
+    assert "gravity" in title and "G = 0.001 (full density)" in title and "ρ̄ = " in title
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert any("carnahan-starling diverges: ν_max = 1" in t for t in legend)   # nu reaches 0.88
+    # Carnahan-Starling's g0 is finite up to 1: the limit marked is the densest packing
+    assert any("densest packing of spheres ν = 0.7405" in t for t in legend), legend
+    assert not any("carnahan-starling diverges" in t for t in legend)
+    assert any("random close packing ν = 0.64" in t for t in legend)
     # a dilute profile far from both limits marks neither
     dil = solve_couette(ClosedFormClosure(0.9, 1.0), L=10, U=1, Q=0.001, N=0.05, points=41)
     assert dil.nu.max() < 0.49

@@ -11,8 +11,12 @@ from granmc.flow.couette_plates import ConvergenceError, solve_couette, solve_co
 from granmc import cli
 from granmc.theory.validity import VALIDITY_CODES  # the validity report is checked in test_validity.py
 
-E, ALPHA, L, U, N = 0.9, 1.0, 20.0, 1.0, 1.0
+# U and N chosen so that every state below stays under random close packing (nu <= 0.64):
+# with the seed's closure nu follows from N/U^2 at fixed Q/(U N), lambda and S/N
+E, ALPHA, L, U, N = 0.9, 1.0, 20.0, 3.0, 1.0 / 3.0
 CF = ClosedFormClosure(E, ALPHA)
+#: gravity: a faster plate keeps the bed below packing (nu 0.38-0.52 at G = 0.002)
+UG, NG = 8.0, 1.0
 
 
 def s_over_n_66(e, alpha, Q, U, N):
@@ -105,7 +109,7 @@ def test_second_order_gravity_S_over_N():
     """With gravity S/N is not grid-exact; its observed order is 2."""
     vals = []
     for n in (51, 101, 201, 401):
-        r = solve_couette_gravity(CF, L=L, U=U, N=N, G=0.002, Q_bottom=0.001, Q_top=0.002,
+        r = solve_couette_gravity(CF, L=L, U=UG, N=NG, G=0.002, Q_bottom=0.001, Q_top=0.002,
                                   density="mean", rho_bar=1.5, points=n)
         vals.append(r.S_over_N)
     d = np.diff(vals)
@@ -130,8 +134,12 @@ def test_no_positive_solution_near_pi_squared():
     # (66) + (61): lambda = pi^2 at Q* below
     x = math.sqrt((3 * (1 - E) + math.pi ** 2 / L ** 2) / (5 * math.pi / 6))
     Qstar = U * N * (x - 6 * (1 - E) * 3 / (5 * math.pi) / x)
-    r = solve_couette(CF, L=L, U=U, Q=0.97 * Qstar, N=N, points=801)
-    assert 0.9 * math.pi ** 2 < r.lam < math.pi ** 2 and np.all(r.T > 0)
+    r = solve_couette(CF, L=L, U=U, Q=0.8 * Qstar, N=N, points=801)
+    assert 0.75 * math.pi ** 2 < r.lam < math.pi ** 2 and np.all(r.T > 0)
+    # as lambda -> pi^2 the walls' T -> 0, so at any N the walls pass the densest packing first
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette(CF, L=L, U=U, Q=0.97 * Qstar, N=N, points=801)
+    assert ei.value.reason == "packing" and "denser than the densest packing" in str(ei.value)
     with pytest.raises(ConvergenceError) as ei:
         solve_couette(CF, L=L, U=U, Q=1.05 * Qstar, N=N, points=201)
     assert ei.value.reason == "no_positive_solution"
@@ -139,7 +147,7 @@ def test_no_positive_solution_near_pi_squared():
 
 
 def test_edge_cases_U0_e1():
-    r = solve_couette(CF, L=4.0, U=0.0, Q=-0.01, N=N, points=201)
+    r = solve_couette(CF, L=4.0, U=0.0, Q=-0.01, N=0.1, points=201)     # nu <= 0.45
     assert r.S == 0.0 and r.lam < 0 and np.all(r.T > 0) and np.allclose(r.u, 0)
     w_exact = np.cosh(math.sqrt(3 * (1 - E)) * r.z)
     assert np.allclose(np.sqrt(r.T) / np.sqrt(r.T[100]), w_exact, rtol=1e-4)
@@ -149,7 +157,7 @@ def test_edge_cases_U0_e1():
         solve_couette(CF, L=L, U=0.0, Q=0.0, N=N)
     el = ClosedFormClosure(1.0, ALPHA)
     r = solve_couette(el, L=L, U=U, Q=0.002, N=N, points=201)
-    assert r.S_over_N == pytest.approx(0.002, rel=1e-12)        # (66) with e = 1
+    assert r.S_over_N == pytest.approx(0.002 / (U * N), rel=1e-12)   # (66) with e = 1
     with pytest.raises(ConvergenceError):
         solve_couette(el, L=L, U=U, Q=0.0, N=N)
     # U < 0 by symmetry
@@ -170,14 +178,14 @@ def test_bad_inputs(kw, name):
 
 def test_gravity_bad_inputs():
     with pytest.raises(ValueError, match="rho_bar"):
-        solve_couette_gravity(CF, L=L, U=U, N=N, G=0.01, Q_bottom=0, Q_top=0, density="mean")
+        solve_couette_gravity(CF, L=L, U=UG, N=NG, G=0.01, Q_bottom=0, Q_top=0, density="mean")
     with pytest.raises(ValueError, match="rho_bar"):
-        solve_couette_gravity(CF, L=L, U=U, N=N, G=0.01, Q_bottom=0, Q_top=0, density="full",
+        solve_couette_gravity(CF, L=L, U=UG, N=NG, G=0.01, Q_bottom=0, Q_top=0, density="full",
                               rho_bar=1.0)
     with pytest.raises(ValueError, match="N must exceed"):
-        solve_couette_gravity(CF, L=L, U=U, N=N, G=1.0, Q_bottom=0, Q_top=0, rho_bar=1.0)
+        solve_couette_gravity(CF, L=L, U=UG, N=NG, G=1.0, Q_bottom=0, Q_top=0, rho_bar=1.0)
     with pytest.raises(ValueError, match="G"):
-        solve_couette_gravity(CF, L=L, U=U, N=N, G=-1.0, Q_bottom=0, Q_top=0, rho_bar=1.0)
+        solve_couette_gravity(CF, L=L, U=UG, N=NG, G=-1.0, Q_bottom=0, Q_top=0, rho_bar=1.0)
 
 
 @pytest.mark.slow
@@ -186,13 +194,13 @@ def test_bessel_mean_density_vs_mpmath():
     import mpmath as mp   # in the test extra
     mp.mp.dps = 40
     G, rb, Qb, Qt = 0.002, 1.5, 0.001, 0.002
-    r = solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=Qb, Q_top=Qt, density="mean",
+    r = solve_couette_gravity(CF, L=L, U=UG, N=NG, G=G, Q_bottom=Qb, Q_top=Qt, density="mean",
                               rho_bar=rb, points=401)
     c = math.sqrt(3 * (1 - E))
     sc = CF.scaling()
     assert sc.k_hat == pytest.approx(1 / math.sqrt(math.pi))
     mu = math.sqrt(5 * math.pi / (2 * (2 + ALPHA))) * r.S / (rb * G)          # (56)
-    s_of = lambda z: c * (N / (rb * G) - z)                                   # (54)
+    s_of = lambda z: c * (NG / (rb * G) - z)                                   # (54)
     s0, s1 = s_of(0.0), s_of(L)
     # K_{i mu}(s) is real for real s; Re I_{i mu} is the second real solution.  Both are
     # normalised at s0 (their magnitudes differ by ~exp(pi mu) for mu ~ 180).
@@ -203,20 +211,20 @@ def test_bessel_mean_density_vs_mpmath():
     dK0, dK1 = mp.diff(K, s0), mp.diff(K, s1)
     dI0, dI1 = mp.diff(I, s0), mp.diff(I, s1)
     # dw/dz = -c dw/ds; 2 k_hat P w'(0) = Qb, -2 k_hat P(L) w'(L) = Qt
-    P1 = N - rb * G * L
-    M = mp.matrix([[-2 * sc.k_hat * N * c * dK0, -2 * sc.k_hat * N * c * dI0],
+    P1 = NG - rb * G * L
+    M = mp.matrix([[-2 * sc.k_hat * NG * c * dK0, -2 * sc.k_hat * NG * c * dI0],
                    [2 * sc.k_hat * P1 * c * dK1, 2 * sc.k_hat * P1 * c * dI1]])
     A, B = mp.lu_solve(M, mp.matrix([Qb, Qt]))
     w = lambda z: A * K(s_of(z)) + B * I(s_of(z))
     idx = np.linspace(0, 400, 9).astype(int)
     wex = np.array([float(w(r.z[i])) for i in idx])
     assert np.max(np.abs(np.sqrt(r.T[idx]) / wex - 1)) < 2e-4
-    # the velocity condition closes the eigenproblem: int S w/(mu_hat P) dz = U.
+    # the velocity condition closes the eigenproblem: int S w/(mu_hat P) dz = UG.
     # Gauss-Legendre on [0, L/2] and [L/2, L] (the integrand is analytic there):
     # 12 and 16 nodes per half agree to ~1e-16, and mp.quad's tanh-sinh (266
     # Bessel evaluations, 10 s) agreed with 8 nodes to 1e-17, far inside the 2e-4
     # the check allows; the agreement of the two node counts is asserted
-    f = lambda z: r.S * w(z) / (sc.mu_hat * (N - rb * G * z))
+    f = lambda z: r.S * w(z) / (sc.mu_hat * (NG - rb * G * z))
 
     def gauss(nodes):
         x, wt = np.polynomial.legendre.leggauss(nodes)
@@ -224,17 +232,17 @@ def test_bessel_mean_density_vs_mpmath():
                        for a in (0.0, L / 2) for xj, wj in zip(x, wt))
     Uex, U12 = gauss(16), gauss(12)
     assert abs(Uex - U12) <= 1e-12 * abs(Uex)
-    assert float(Uex) == pytest.approx(U, rel=2e-4)
+    assert float(Uex) == pytest.approx(UG, rel=2e-4)
 
 
 def test_bessel_mean_density_vs_scipy_ode():
     from scipy.integrate import solve_bvp
     G, rb, Qb, Qt = 0.002, 1.5, 0.001, 0.002
-    r = solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=Qb, Q_top=Qt, density="mean",
+    r = solve_couette_gravity(CF, L=L, U=UG, N=NG, G=G, Q_bottom=Qb, Q_top=Qt, density="mean",
                               rho_bar=rb, points=401)
     sc = CF.scaling()
     S = r.S
-    P = lambda z: N - rb * G * z
+    P = lambda z: NG - rb * G * z
 
     def f(z, y):   # y = [w, 2 k_hat P w', u]
         w, F, u = y
@@ -246,16 +254,16 @@ def test_bessel_mean_density_vs_scipy_ode():
     sol = solve_bvp(f, bc, r.z, y0, tol=1e-9, max_nodes=100000)
     assert sol.success
     assert np.max(np.abs(sol.sol(r.z)[0] / np.sqrt(r.T) - 1)) < 2e-4
-    assert sol.sol(L)[2] == pytest.approx(U, rel=2e-4)
+    assert sol.sol(L)[2] == pytest.approx(UG, rel=2e-4)
 
 
 def test_full_density_vs_mean():
     """Full variable density vs the mean-density approximation (51) at the same rho_bar."""
     out = {}
     for G in (0.0005, 0.002):
-        f = solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=0.001, Q_top=0.002,
+        f = solve_couette_gravity(CF, L=L, U=UG, N=NG, G=G, Q_bottom=0.001, Q_top=0.002,
                                   density="full", points=201)
-        m = solve_couette_gravity(CF, L=L, U=U, N=N, G=G, Q_bottom=0.001, Q_top=0.002,
+        m = solve_couette_gravity(CF, L=L, U=UG, N=NG, G=G, Q_bottom=0.001, Q_top=0.002,
                                   density="mean", rho_bar=f.rho_bar, points=201)
         # exact hydrostatics: P(0) - P(L) = G int rho dz = rho_bar G L (both)
         assert f.P_zz[0] - f.P_zz[-1] == pytest.approx(f.rho_bar * G * L, rel=1e-10)
@@ -281,15 +289,15 @@ def _cli(argv, capsys):
 
 
 def test_cli_json_keys(capsys):
-    rc, out, err = _cli(["couette", "--e", "0.9", "--alpha", "1", "--L", "20", "--U", "1",
-                         "--Q", "0.002", "--N", "1", "--points", "51", "--json"], capsys)
+    rc, out, err = _cli(["couette", "--e", "0.9", "--alpha", "1", "--L", "20", "--U", "3",
+                         "--Q", "0.002", "--N", "0.333", "--points", "51", "--json"], capsys)
     assert rc == 0
     d = json.loads(out)
     for k in ("S", "N", "S_over_N", "lambda", "z", "u", "T", "nu", "q_z", "warnings",
               "iterations", "residual", "inputs", "closure", "g0", "path"):
         assert k in d
     assert len(d["T"]) == 51 and [w for w in d["warnings"] if w["code"] not in VALIDITY_CODES] == [] and d["inputs"]["Q"] == 0.002
-    rc, out, err = _cli(["couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1",
+    rc, out, err = _cli(["couette", "--e", "0.9", "--L", "20", "--U", "8", "--N", "1",
                          "--gravity", "0.002", "--Q-bottom", "0.001", "--Q-top", "0.002",
                          "--density", "full", "--points", "51", "--json"], capsys)
     assert rc == 0 and json.loads(out)["rho_bar"] > 0
@@ -328,7 +336,7 @@ def test_grid_sequencing_gives_the_same_solution(monkeypatch):
     on the fine one; forcing the continuation onto the fine grid must give the
     same discrete solution (to the Newton tolerance)."""
     from granmc.flow.newton import NewtonPolicy
-    kw = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full", points=401,
+    kw = dict(L=20, U=UG, N=NG, G=0.002, Q_bottom=0.001, Q_top=0.002, density="full", points=401,
               propagate=False)
     a = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), **kw)
     b = solve_couette_gravity(ClosedFormClosure(0.9, 1.0), policy=NewtonPolicy(coarse_points=10_000),

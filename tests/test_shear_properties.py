@@ -89,13 +89,23 @@ def test_solve_couette_scaling_invariances(e, alpha, L, U, Q, N, c):
         a = g.solve_couette(cl, L=L, U=U, Q=Q, N=N, points=41)
     except ConvergenceError:
         return
-    b = g.solve_couette(cl, L=L, U=c * U, Q=c * Q, N=N, points=41)
-    np.testing.assert_allclose(b.T, c * c * a.T, rtol=1e-7)
-    assert b.S == pytest.approx(a.S, rel=1e-7)
-    d = g.solve_couette(cl, L=L, U=U, Q=c * Q, N=c * N, points=41)
-    np.testing.assert_allclose(d.T, a.T, rtol=1e-7)
-    assert d.S == pytest.approx(c * a.S, rel=1e-7)
-    assert d.S_over_N == pytest.approx(a.S_over_N, rel=1e-7)
+    def scaled(**kw):
+        # T scales exactly; nu follows N/T, so a scaled state may pass the densest
+        # packing, and then it is refused (for that reason only)
+        try:
+            return g.solve_couette(cl, L=L, points=41, **kw)
+        except ConvergenceError as exc:
+            assert exc.reason == "packing", exc
+            return None
+    b = scaled(U=c * U, Q=c * Q, N=N)
+    if b is not None:
+        np.testing.assert_allclose(b.T, c * c * a.T, rtol=1e-7)
+        assert b.S == pytest.approx(a.S, rel=1e-7)
+    d = scaled(U=U, Q=c * Q, N=c * N)
+    if d is not None:
+        np.testing.assert_allclose(d.T, a.T, rtol=1e-7)
+        assert d.S == pytest.approx(c * a.S, rel=1e-7)
+        assert d.S_over_N == pytest.approx(a.S_over_N, rel=1e-7)
 
 
 @pytest.mark.slow

@@ -185,14 +185,14 @@ def test_gravity_between_specified_walls_is_the_gravity_solver(density):
     -U, +U against 0, 2U): the same discrete solution, to rounding."""
     cl = make_closure("lun", 0.9)
     grav = dict(density=density, rho_bar=0.5 if density == "mean" else None)
-    ref = solve_couette_gravity(cl, L=20.0, U=2.0, N=1.0, G=0.002, Q_bottom=0.001, Q_top=0.002,
+    ref = solve_couette_gravity(cl, L=20.0, U=8.0, N=1.0, G=0.002, Q_bottom=0.001, Q_top=0.002,
                                 points=101, branches="none", **grav)
-    r = solve_couette_walls(cl, L=20.0, U=1.0, N=1.0, G=0.002, bottom=SpecifiedWall(0.001),
+    r = solve_couette_walls(cl, L=20.0, U=4.0, N=1.0, G=0.002, bottom=SpecifiedWall(0.001),
                             top=SpecifiedWall(0.002), points=101, **grav)
     assert r.S_over_N == pytest.approx(ref.S_over_N, rel=1e-12)
     np.testing.assert_allclose(r.T, ref.T, rtol=1e-11)
     np.testing.assert_allclose(r.nu, ref.nu, rtol=1e-11)
-    np.testing.assert_allclose(r.u + 1.0, ref.u, atol=1e-11)
+    np.testing.assert_allclose(r.u + 4.0, ref.u, atol=1e-11)
     assert r.rho_bar == pytest.approx(ref.rho_bar, rel=1e-12) and r.walls["top"]["energy_flux"] == -0.002
 
 
@@ -363,10 +363,10 @@ def test_adiabatic_frictionless_wall_is_a_symmetry_plane():
     below, the profile is half of the symmetric U = 0 solution of today's
     solver (the discrete rows coincide), and e_w -> 1 converges to it."""
     cl = make_closure("closed", 0.9)
-    Q, L = -0.002, 20.0
-    full = solve_couette(cl, L=L, U=0.0, Q=Q, N=1.0, points=201)
+    Q, L, N = -0.01, 4.0, 0.1          # nu <= 0.45 (L = 20 packs the cold centre past 0.74)
+    full = solve_couette(cl, L=L, U=0.0, Q=Q, N=N, points=201)
     top = JohnsonJacksonWall(0.0, 1.0)
-    half = solve_couette_walls(cl, L=L / 2, U=1.0, bottom=SpecifiedWall(Q), top=top, N=1.0,
+    half = solve_couette_walls(cl, L=L / 2, U=1.0, bottom=SpecifiedWall(Q), top=top, N=N,
                                points=101)
     np.testing.assert_allclose(half.T, full.T[:101], rtol=1e-10)
     assert half.S == 0.0 or abs(half.S) < 1e-12
@@ -374,7 +374,7 @@ def test_adiabatic_frictionless_wall_is_a_symmetry_plane():
     devs = []
     for eps in (1e-3, 1e-4):
         r = solve_couette_walls(cl, L=L / 2, U=1.0, bottom=SpecifiedWall(Q),
-                                top=JohnsonJacksonWall(0.0, 1.0 - eps), N=1.0, points=101)
+                                top=JohnsonJacksonWall(0.0, 1.0 - eps), N=N, points=101)
         devs.append(np.max(np.abs(r.T / half.T - 1)))
     assert devs[0] / devs[1] == pytest.approx(10.0, rel=0.05)    # linear in 1 - e_w
 
@@ -488,14 +488,16 @@ def test_mirror_and_reversal_symmetry():
 
 def test_under_resolution_is_reported_as_such():
     """A cosh profile with T from 4e-3 at the walls to 1e-15 in the centre:
-    101 points cannot resolve it (the error says so), 401 can."""
+    101 points cannot resolve it (the error says so); 401 can, and the resolved state is
+    refused for what it is: the cold centre packs past the densest packing of spheres."""
     cl = make_closure("closed", 0.8)
     kw = dict(L=40.0, U=1.0, bottom=JohnsonJacksonWall(0.01, 0.9), N=10.0)
     with pytest.raises(ConvergenceError) as ei:
         solve_couette_walls(cl, points=101, **kw)
     assert ei.value.reason == "under_resolved" and "increase points" in str(ei.value)
-    r = solve_couette_walls(cl, points=401, **kw)
-    assert r.lam < 0 and r.T.min() < 1e-10 * r.T.max()
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette_walls(cl, points=401, **kw)
+    assert ei.value.reason == "packing" and "at z = 0," in str(ei.value)
 
 
 # ---------------------------------------------------------------------------

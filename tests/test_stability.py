@@ -13,7 +13,7 @@ from granmc.flow.discrete import CouetteSystem
 from granmc.flow.couette_plates import solve_couette, solve_couette_gravity
 from granmc.flow.stability import TimeDependentCouette, linear_stability
 
-GRAV = dict(L=20, U=1, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)
+GRAV = dict(L=20, U=8, N=1, G=0.002, Q_bottom=0.001, Q_top=0.002)   # nu 0.38-0.52
 
 
 def _tdc(r, cl, control):
@@ -33,7 +33,7 @@ def _cases():
                                             branches="none", **GRAV)
     # a heat flux with a density-gradient term (mu_n grad n) in both discretisations
     gd = make_closure("garzo-dufty", 0.8)
-    yield "garzo-dufty", gd, solve_couette(gd, L=20, U=1, Q=0.002, N=1, points=21, branches="none")
+    yield "garzo-dufty", gd, solve_couette(gd, L=20, U=3, Q=0.002, N=1 / 3, points=21, branches="none")
 
 
 @pytest.mark.parametrize("control", ["pressure", "volume"])

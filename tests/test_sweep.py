@@ -453,7 +453,7 @@ def test_registering_a_new_kind(tmp_path):
 def test_point_specific_input_error_is_an_error_row(tmp_path, capsys):
     # rho_bar G L >= N at the larger G only: that point gets an error row, the sweep goes on
     out = tmp_path / "g.csv"
-    assert sweep_cli("--base", "couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1",
+    assert sweep_cli("--base", "couette", "--e", "0.9", "--L", "20", "--U", "8", "--N", "1",
                      "--gravity", "0.001,0.1", "--Q", "0.001", "--rho-bar", "0.5",
                      "--out", str(out), "--workers", "1") == 0
     a, b = rows_of(out)

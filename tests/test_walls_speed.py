@@ -28,7 +28,7 @@ from granmc.flow.walls import JohnsonJacksonWall, SpecifiedWall, WallResponse
 JJ = JohnsonJacksonWall(0.5, 0.9)
 PAIRS = {"jj": (JJ, JJ), "jj+specified": (JohnsonJacksonWall(0.3, 0.85), SpecifiedWall(0.0)),
          "two-jj": (JohnsonJacksonWall(0.5, 0.9), JohnsonJacksonWall(0.35, 0.93))}
-LOADS = {"N": dict(N=1.0), "nu_mean": dict(nu_mean=0.3)}
+LOADS = {"N": dict(N=0.1), "nu_mean": dict(nu_mean=0.3)}   # N = 1 packs these walls past 0.74
 SCALING = ("closed", "lun-collisional")
 
 

@@ -81,7 +81,9 @@ def _not_converged(exc, args) -> int:
             import shlex
             d.update(scene=sc, command="granmc " + shlex.join(cmd) if cmd else None)
         emit_json(d)
-    print(f"granmc: {getattr(args, 'command', '')}: not converged: {exc}", file=sys.stderr)
+    # a state past packing converged, and is no flow: it is refused, not unconverged
+    label = "refused" if exc.reason == "packing" else "not converged"
+    print(f"granmc: {getattr(args, 'command', '')}: {label}: {exc}", file=sys.stderr)
     return EXIT_NOT_CONVERGED
 
 

@@ -231,12 +231,23 @@ class Closure:
         # p = 2(1+e) rho_p nu^2 g0 T with rho_p = 6 m/(pi sigma^3))
         Tr = T / sigma ** 2
         unit = m / sigma
-        out = {k: getattr(self, k)(nu, Tr) * unit for k in COEFFICIENT_NAMES}
-        for k, u in (("second_viscosity", unit), ("bulk_viscosity", unit),
-                     ("density_conductivity", m * sigma ** 4), ("dilatational_cooling", unit)):
-            v = getattr(self, k)(nu, Tr)
-            if v is not None:
-                out[k] = v * u
+        with np.errstate(over="ignore", invalid="ignore"):   # overflow is refused below
+            out = {k: getattr(self, k)(nu, Tr) * unit for k in COEFFICIENT_NAMES}
+            for k, u in (("second_viscosity", unit), ("bulk_viscosity", unit),
+                         ("density_conductivity", m * sigma ** 4), ("dilatational_cooling", unit)):
+                v = getattr(self, k)(nu, Tr)
+                if v is not None:
+                    out[k] = v * u
+        bad = [k for k, v in out.items() if not np.all(np.isfinite(v))]
+        # the units' scales m T^k / sigma^(2k+1), in logarithms so that the check cannot
+        # itself overflow: a coefficient that underflows to 0 is as wrong as an inf
+        lg = [math.log(m) + k * math.log(float(t)) - (2 * k + 1) * math.log(sigma)
+              for k in (0.5, 1.0, 1.5) for t in (np.min(T), np.max(T))]
+        if bad or min(lg) < math.log(np.finfo(float).tiny) or max(lg) > math.log(np.finfo(float).max):
+            what = f"{', '.join(bad)} overflow" if bad else "the coefficients' units leave"
+            raise InputError(f"closure {self.name!r}: {what} float64 at T={np.max(T):g}, "
+                             f"sigma={sigma:g}, m={m:g}; m T^k/sigma^(2k+1) (k = 1/2, 1, 3/2) must "
+                             "be a normal float64; rescale the units")
         return {k: (float(v) if np.ndim(v) == 0 else v) for k, v in out.items()}
 
     def derivatives(self, nu, T) -> dict:

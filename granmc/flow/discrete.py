@@ -280,7 +280,10 @@ class CouetteSystem(_Base):
         return x[:n], x[n:2 * n], x[-1]
 
     def nu_of_s(self, s):
-        return self.nu_max / (1.0 + np.exp(-s))
+        # exp(-s) overflows to inf for s << 0 (a Newton trial far on the dilute side):
+        # the quotient is then the right limit, nu = 0, and not worth a warning
+        with np.errstate(over="ignore"):
+            return self.nu_max / (1.0 + np.exp(-s))
 
     def fields(self, x):
         y, s, S = self.split(x)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ..paths import check_output_path
+from ..theory.inputs import DENSEST_PACKING
 
 __all__ = ["plot_profiles", "RCP", "PROFILE_LABELS", "profile_title"]
 
@@ -122,7 +123,12 @@ def plot_profiles(res, path: str, title: str | None = None, *, flag: str = "--pl
         same = g0max is not None and abs(g0max - RCP) < 1e-9
         marks.append((RCP, "random close packing ν = 0.64" + (f" = ν_max of g0 {res.g0}" if same else ""),
                       "tab:red", "--"))
-    if g0max is not None and abs(g0max - RCP) >= 1e-9 and numax >= g0max - _NEAR and math.isfinite(g0max):
+    if g0max is not None and g0max > DENSEST_PACKING:
+        # a g0 finite past the densest packing (Carnahan-Starling): that packing is the limit
+        if numax >= DENSEST_PACKING - _NEAR:
+            marks.append((DENSEST_PACKING, f"densest packing of spheres ν = {DENSEST_PACKING:.4f}",
+                          "k", ":"))
+    elif g0max is not None and abs(g0max - RCP) >= 1e-9 and numax >= g0max - _NEAR and math.isfinite(g0max):
         marks.append((g0max, f"g0 {res.g0} diverges: ν_max = {g0max:g}", "k", ":"))
     for x, lab, c, ls in marks:
         ax[2].axvline(x, color=c, ls=ls, lw=1.3, label=lab)

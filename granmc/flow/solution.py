@@ -23,6 +23,7 @@ from .newton import NewtonPolicy, max_log_T_jump
 from .discrete import CouetteSystem, ScalingCouetteSystem
 from ..errors import ConvergenceError, InputError, WarningRecord
 from ..results import Result
+from ..theory.inputs import DENSEST_PACKING
 from ..theory.state import check_int, check_real
 from ..theory.validity import check_profile
 from ..names import PATHS
@@ -166,6 +167,15 @@ def finish(prob, x, it, res, policy, *, u0, t0, inputs):
             f"{math.exp(jump):.3g} between neighbouring grid points (min T = {T.min():.3g}); "
             "increase points, or the T > 0 branch does not exist for these data",
             "under_resolved", lam=lam)
+    if nu.max() > DENSEST_PACKING:
+        # a g0 finite past the densest packing of spheres (Carnahan-Starling) lets the
+        # equations continue into states no sphere packing has: not a flow, refused
+        raise ConvergenceError(
+            f"no physical steady state: nu reaches {nu.max():.4g} at z = {prob.z[int(nu.argmax())]:g}, "
+            f"denser than the densest packing of spheres {DENSEST_PACKING:.4f}; a g0 that "
+            "diverges at packing (torquato, lun-savage), or a hotter flow (faster walls, a lower "
+            "N), stays below it",
+            "packing")
     mu = cl.shear_viscosity(nu, T)
     kap = cl.conductivity(nu, T)
     w = np.sqrt(T)
