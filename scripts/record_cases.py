@@ -164,6 +164,11 @@ EXACT_KEYS = {"seed", "samples", "point", "z_dof", "rc"}
 # step is accepted or halved by rounding, another CPU takes one step more or
 # less (run-couette_g0_packing.toml: 23 here, 24 under OpenBLAS Sandybridge).
 ITERATION_SLACK = 2
+# A stability eigenvalue comes from a dense eigensolver, whose error is not the Newton
+# solve's: its backward error is about n eps rho(M^-1 A), 2.4e-13 for the recorded gravity
+# cases (n = 91 unknowns, spectral radius 12), times the eigenvalue's condition number.
+# Two OpenBLAS kernels were measured 6.6e-13 apart; the floor allows 15x that.
+EIGEN_ATOL = 1e-11
 
 
 def _solve_sensitivity(prob, x, res):
@@ -260,7 +265,7 @@ def compare_numbers(ref, new, rtol):
                 bad[k] = (v, w, 0.0)
         elif not isinstance(w, (int, float)) or isinstance(w, bool):
             bad[k] = (v, w, 0.0)
-        elif leaf == "iterations":
+        elif leaf == "iterations" or leaf.endswith("_iterations"):   # also the search's total
             if abs(w - v) > ITERATION_SLACK:
                 bad[k] = (v, w, ITERATION_SLACK)
         elif leaf == "residual":
@@ -271,6 +276,8 @@ def compare_numbers(ref, new, rtol):
                 bad[k] = (v, w, 0.0)
         else:
             allowed = rtol * scales.get(f, abs(v))
+            if "eigenvalue" in leaf:
+                allowed = max(allowed, EIGEN_ATOL)
             d = abs(float(w) - float(v))
             if not d <= allowed:
                 bad[k] = (v, w, allowed)
