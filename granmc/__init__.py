@@ -36,7 +36,8 @@ _LAZY = {
                      "ValidityWarning", "WarningRecord"), ".errors"),
     "OUTPUT_NAMES": ".results",
     "FlowState": ".theory.state",
-    "g0": ".theory.g0",
+    **dict.fromkeys(("g0", "get_g0", "G0Model", "CarnahanStarling", "LunSavage", "Torquato",
+                     "MaAhmadi", "DENSEST_PACKING"), ".theory.g0"),
     **dict.fromkeys(("closed_form", "transport_coefficients", "kappa", "ClosedForm",
                      "TransportCoefficients"), ".theory.closed_forms"),
     **dict.fromkeys(("estimate", "Estimate", "SAMPLERS"), ".integrals.estimator"),
@@ -52,10 +53,14 @@ _LAZY = {
     "Run": ".results",
     "StateProblem": ".integrals.problem",
     **dict.fromkeys(("CouetteProblem", "CoefficientsProblem"), ".flow.couette"),
-    "make_wall": ".flow.walls",
+    **dict.fromkeys(("make_wall", "SpecifiedWall", "JohnsonJacksonWall", "WallModel",
+                     "WallResponse"), ".flow.walls"),
+    "BumpyWall": ".flow.bumpy",
     "solve_couette_walls": ".flow.couette_walls",
     "find_steady_states": ".flow.couette_plates",
-    **dict.fromkeys(("DsmcCase", "run_dsmc"), ".dsmc"),
+    **dict.fromkeys(("DsmcCase", "DsmcResult", "run_dsmc"), ".dsmc"),
+    **dict.fromkeys(("DemShear", "DemShearResult", "run_dem_shear", "DemCouette",
+                     "DemCouetteResult", "run_dem_couette", "DemUnavailable"), ".dem"),
     "collision_integrals": ".integrals.any_f1",
 }
 
@@ -65,7 +70,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
                          InputError, NegativeWeightWarning, ValidityWarning, WarningRecord)
     from .results import OUTPUT_NAMES
     from .theory.state import FlowState
-    from .theory.g0 import g0
+    from .theory.g0 import (g0, get_g0, G0Model, CarnahanStarling, LunSavage, Torquato, MaAhmadi,
+                            DENSEST_PACKING)
     from .theory.closed_forms import (closed_form, transport_coefficients, kappa, ClosedForm,
                                       TransportCoefficients)
     from .integrals.estimator import estimate, Estimate, SAMPLERS
@@ -81,10 +87,13 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .results import Run
     from .integrals.problem import StateProblem
     from .flow.couette import CouetteProblem, CoefficientsProblem
-    from .flow.walls import make_wall
+    from .flow.walls import make_wall, SpecifiedWall, JohnsonJacksonWall, WallModel, WallResponse
+    from .flow.bumpy import BumpyWall
     from .flow.couette_walls import solve_couette_walls
     from .flow.couette_plates import find_steady_states
-    from .dsmc import DsmcCase, run_dsmc
+    from .dsmc import DsmcCase, DsmcResult, run_dsmc
+    from .dem import (DemShear, DemShearResult, run_dem_shear, DemCouette, DemCouetteResult,
+                      run_dem_couette, DemUnavailable)
     from .integrals.any_f1 import collision_integrals
 
 
@@ -101,7 +110,8 @@ def __dir__():
     return sorted(set(globals()) | set(__all__))
 
 
-__all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
+__all__ = ["FlowState", "g0", "get_g0", "G0Model", "CarnahanStarling", "LunSavage", "Torquato",
+           "MaAhmadi", "DENSEST_PACKING", "closed_form", "transport_coefficients", "kappa", "ClosedForm",
            "TransportCoefficients", "estimate", "Estimate", "SAMPLERS", "reference",
            "QuadratureResult", "ClosedFormClosure", "LunClosure", "LunCollisionalClosure", "MCClosure",
            "GarzoDuftyClosure", "gaussian_uniform_shear", "grad_uniform_shear", "make_closure", "CLOSURE_NAMES",
@@ -109,5 +119,8 @@ __all__ = ["FlowState", "g0", "closed_form", "transport_coefficients", "kappa", 
            "InputError", "GranmcWarning", "ConvergenceWarning", "NegativeWeightWarning",
            "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES",
            "Input", "Spec", "Run", "StateProblem", "CouetteProblem", "CoefficientsProblem",
-           "make_wall", "solve_couette_walls", "find_steady_states", "DsmcCase", "run_dsmc",
+           "make_wall", "SpecifiedWall", "JohnsonJacksonWall", "BumpyWall", "WallModel", "WallResponse",
+           "solve_couette_walls", "find_steady_states", "DsmcCase", "DsmcResult", "run_dsmc",
+           "DemShear", "DemShearResult", "run_dem_shear", "DemCouette", "DemCouetteResult",
+           "run_dem_couette", "DemUnavailable",
            "collision_integrals", "__version__"]

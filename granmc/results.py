@@ -89,6 +89,30 @@ class Result:
         d["warnings"] = [w.to_dict() for w in self.warnings]
         return jsonable(d)
 
+    def __repr__(self) -> str:
+        """One line: the scalar fields, arrays by their shape, the warnings by their codes
+        (a profile's 201 points belong in ``to_dict()``, not on the console)."""
+        import dataclasses
+        names = ([f.name for f in dataclasses.fields(self) if f.repr]
+                 if dataclasses.is_dataclass(self) else list(vars(self)))
+        parts = []
+        for k in names:
+            if k in ("inputs", "warnings"):
+                continue
+            v = getattr(self, k, None)
+            if isinstance(v, np.ndarray) and v.ndim > 0:
+                if v.size <= 9:
+                    txt = np.array2string(v, precision=6, separator=', ', max_line_width=10 ** 6)
+                    parts.append(f"{k}={' '.join(txt.split())}")
+                else:
+                    parts.append(f"{k}=<array {'x'.join(map(str, v.shape))}>")
+            elif isinstance(v, (bool, int, float, str, np.floating, np.integer)) or v is None:
+                parts.append(f"{k}={v:.6g}" if isinstance(v, (float, np.floating)) else f"{k}={v!r}")
+            elif isinstance(v, (list, tuple, dict)):
+                parts.append(f"{k}=<{type(v).__name__} of {len(v)}>")
+        parts.append(f"warnings={self.warning_codes}")
+        return f"{type(self).__name__}({', '.join(parts)})"
+
 
 # --------------------------------------------------------------------------
 # A problem's run: the result plus its record

@@ -18,7 +18,9 @@ OUT = os.path.join(ROOT, "docs", "reference", "api.rst")
 #: the layer each defining module belongs to, in the package's import order
 GROUPS = [("granmc.theory", "Theory: states, g0, closed forms (40)-(42)"),
           ("granmc.integrals", "Collision integrals: Monte Carlo and quadrature"),
-          ("granmc.flow", "Flow: closures and the Couette solver (section 7)"),
+          ("granmc.flow", "Flow: closures, wall models and the Couette solver (section 7)"),
+          ("granmc.dsmc", "The Enskog equation by DSMC"),
+          ("granmc.dem", "Discrete-element checks (LAMMPS)"),
           ("granmc.errors", "Errors and warnings"),
           ("granmc", "Constants")]
 

@@ -345,3 +345,17 @@ def test_grid_sequencing_gives_the_same_solution(monkeypatch):
     assert a.S_over_N == pytest.approx(b.S_over_N, rel=1e-12)
     np.testing.assert_allclose(a.T, b.T, rtol=1e-9)
     np.testing.assert_allclose(a.nu, b.nu, rtol=1e-9)
+
+
+def test_results_print_short():
+    """repr of a result is one line of its scalars: a profile's 201 points stay in to_dict()."""
+    from granmc.integrals.estimator import estimate
+    from granmc.theory.state import FlowState
+    r = solve_couette(CF, L=L, U=U, Q=0.002, N=N, points=201)
+    e = estimate(FlowState(nu=0.3, e=0.9), samples=4096, seed=1)
+    for x in (r, e):
+        text = repr(x)
+        assert "\n" not in text and len(text) < 900, text
+        assert "warnings=[" in text
+    assert f"S_over_N={r.S_over_N:.6g}" in repr(r) and "T=<array 201>" in repr(r)
+    assert "gamma=" in repr(e) and "samples=4096" in repr(e)

@@ -170,7 +170,7 @@ def _distribution(reps: list) -> dict:
                 speed_maxwellian=smaxw, tail=tail, samples=float(h[0].sum()))
 
 
-@dataclass
+@dataclass(repr=False)
 class DsmcResult(Result):
     """The Enskog DSMC of one homogeneous state, with standard errors.
 

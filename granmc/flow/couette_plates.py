@@ -370,9 +370,13 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
         P_zz = p(nu, T); ``rho_bar`` must not be given and is reported.
     G : float
         Gravitational acceleration (>= 0).
-    Other parameters as :func:`solve_couette` (``branches``, ``select``,
-    ``stability`` included; with gravity the problem is never uniform, so
-    ``branches="auto"`` runs the deflated-Newton search).
+    closure, L, U, N, points, tol, max_iter, propagate, path, policy, branch, branches, select, stability
+        As in :func:`solve_couette`.  With gravity the problem is never uniform,
+        so ``branches="auto"`` runs the deflated-Newton search.
+    Q_bottom, Q_top : float
+        The energy fluxes from the flow into the bottom and the top plate (a
+        negative value heats the flow): the work of the top plate, S U, equals
+        Q_bottom + Q_top plus the dissipation.
 
     Raises
     ------

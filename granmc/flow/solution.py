@@ -32,7 +32,7 @@ __all__ = ["CouetteResult", "lambda_parameter", "finish", "check_common", "with_
            "stability_warnings", "multiple_states_warning"]
 
 
-@dataclass
+@dataclass(repr=False)
 class CouetteResult(Result):
     """Solution of the plane shear flow (follows :class:`granmc.results.Result`).
 

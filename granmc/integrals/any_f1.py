@@ -206,7 +206,7 @@ def _chunk(rng, n, kind, L, a2, T, V, e, G, aniso, acc, acc2, negs):
             acc2[m] += vals[m] * vals[m]
 
 
-@dataclass
+@dataclass(repr=False)
 class F1Integrals(Result):
     """Collisional P^c (3x3), q^c (3) and gamma for one f1, with standard
     errors, the sample count and the wall time; ``production`` (None unless

@@ -96,7 +96,7 @@ def normal_equivalent_z(t, dof: int | None):
     return np.where(t == 0, 0.0, z)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Estimate(Result):
     """A Monte Carlo estimate with its uncertainty and the closed-form comparison.
 

@@ -122,7 +122,7 @@ _PANEL_NODES = 32
 _CHUNK_POINTS = 400_000   # quadrature points per vectorised block
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class QuadratureResult(Result):
     """Collisional P, q and gamma from :func:`reference`.
 

@@ -345,7 +345,7 @@ def _assemble(Sx, Sy, Sz, D, R, slip_hat, e_w):
 
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class WallIntegrals(Result):
     """The reduced wall integrals (:data:`WALL_OUTPUTS`) with uncertainties.
 

@@ -119,7 +119,7 @@ def transport_coefficients(nu: float, e: float, alpha: float, T: float,
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ClosedForm(Result):
     """P (3x3), q (3) and gamma from eqs (40)-(42) for one :class:`FlowState`.
 

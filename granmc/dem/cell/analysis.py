@@ -218,7 +218,7 @@ _WALL_KEYS = ("slip", "T", "nu", "shear_stress", "normal_stress")
 _PROFILE_KEYS = ("nu", "u", "T", "P_kinetic", "P_collisional")
 
 
-@dataclass
+@dataclass(repr=False)
 class DemCouetteResult(Result):
     """The shear cell's stresses, profiles and wall states, with standard errors.
 
@@ -241,7 +241,7 @@ class DemCouetteResult(Result):
     the farthest layered bin), with ``*_stderr``.  ``momentum_balance``: for S
     and N, ``diff`` = wall value - central value with the SE of the paired
     difference and ``z`` (0 within SE in a steady state; warning
-    ``momentum-imbalance`` when |z| > 4).  SEs: within-run
+    ``momentum-imbalance`` when ``|z| > 4``).  SEs: within-run
     (autocorrelation-corrected) for one replica, between-replica sd/sqrt(R)
     (Student t, ``se_dof`` = R - 1) for R >= 2, as in ``DemShearResult``.
     """

@@ -82,7 +82,7 @@ class DemCouette:
     bin_width : float
         Width of the z bins of the profiles (the number of bins is L/bin_width rounded).
     wall_band : float
-        The central region, where S and N are measured, is |z| <= (L - sigma_w)/2 - wall_band.
+        The central region, where S and N are measured, is ``|z| <= (L - sigma_w)/2 - wall_band``.
     """
 
     e: float

@@ -23,7 +23,7 @@ __all__ = ["DemShearResult", "analyse", "combine_replicas"]
 _COMP = ("xx", "yy", "zz", "xy", "xz", "yz")     # LAMMPS order = granmc.results.P_INDEX
 
 
-@dataclass
+@dataclass(repr=False)
 class DemShearResult(Result):
     """Stresses and temperature of a DEM case, with standard errors.
 
