@@ -127,3 +127,25 @@ def test_cli_estimate_stops_on_sigint(exit_seconds):
     rc, _, dt = _interrupt(cmd, wait_for_line=False, after=7.0)
     assert rc == 130
     assert dt < 2.0 + exit_seconds, f"exited {dt:.2f} s after SIGINT (exit alone {exit_seconds:.2f})"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("after", [0.8, 2.0, 3.5])
+def test_cli_sweep_one_worker_stops_cleanly_on_sigint(after, tmp_path):
+    """Ctrl-C in ``granmc sweep --workers 1`` at any moment (starting up, between points,
+    inside a point): status 130 and the one line 'granmc: interrupted' on stderr (no
+    'Exception ignored in threading' block), and every finished row stays in the file."""
+    out = tmp_path / "s.csv"
+    cmd = [sys.executable, "-m", "granmc", "sweep", "--nu", "0.1,0.2,0.3,0.4,0.5", "--e",
+           "0.7,0.8,0.9", "--samples", "2e7", "--out", str(out), "--workers", "1"]
+    p = subprocess.Popen(cmd, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(after)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.strip().splitlines() == ["granmc: interrupted"], err
+    if out.exists():                     # rows written before the interrupt are whole
+        import csv
+        rows = list(csv.reader(ln for ln in out.read_text().splitlines() if not ln.startswith("#")))
+        assert all(len(r) == len(rows[0]) for r in rows), rows

@@ -33,7 +33,7 @@ __all__ = ["main", "console_main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXI
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import coefficients, couette, estimate, listing, plot, run, sweep
+    from . import coefficients, compile, couette, estimate, listing, plot, run, sweep
     p = Parser(prog="granmc", description="Kinetic theory of rapid granular flow (Jenkins & Savage 1983).")
     p.add_argument("--version", action="version", version=f"granmc {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
@@ -44,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.register(sub)
     run.register(sub)
     listing.register(sub)
+    compile.register(sub)
     return p
 
 
