@@ -103,3 +103,115 @@ def test_block_runs(rel, line, marks, code, tmp_path, monkeypatch):
     finally:
         runners._RUNNERS.clear()
         runners._RUNNERS.update(saved)
+
+
+def _output_after(path: Path, line: int) -> str | None:
+    """The ```text block right after the python block whose fence is at ``line``
+    (blank lines between), or None: what the page says the block prints."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    j = line
+    while lines[j].strip() != "```":
+        j += 1
+    j += 1
+    while j < len(lines) and not lines[j].strip():
+        j += 1
+    if j >= len(lines) or lines[j].strip() != "```text":
+        return None
+    k = j + 1
+    while lines[k].strip() != "```":
+        k += 1
+    return "\n".join(lines[j + 1:k]) + "\n"
+
+
+_NUMBER = re.compile(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?%?")
+
+
+@pytest.mark.slow
+def test_tutorial_runs_top_to_bottom_in_one_folder_and_prints_what_it_shows(tmp_path, monkeypatch,
+                                                                             capsys):
+    """docs/tutorial.md, every block in order in one folder, after the README's sweep example
+    ran there (their files must not collide): each block prints exactly the ```text block
+    the page shows under it (Monte Carlo with a fixed seed: bit for bit on any x86-64 CPU);
+    a LAMMPS block, whose last digits depend on the CPU, prints the same lines with the
+    numbers masked."""
+    import shlex
+    from granmc.cli import main
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    sweep = next(ln for ln in readme.splitlines() if ln.startswith("granmc sweep "))
+    assert main(shlex.split(sweep)[1:] + ["--quiet"]) == 0
+    capsys.readouterr()
+    page = ROOT / "docs" / "tutorial.md"
+    blocks = fenced_blocks(page)
+    shown = 0
+    with reusing_lammps_shear_runs():
+        for line, marks, code in blocks:
+            if "lammps" in marks:
+                pytest.importorskip("lammps")
+            exec(compile("\n" * line + code, str(page), "exec"), {"__name__": "__docs__"})
+            printed = capsys.readouterr().out
+            want = _output_after(page, line)
+            assert want is not None, f"tutorial.md:{line}: the block's output is not shown"
+            shown += 1
+            if "lammps" in marks:
+                printed, want = _NUMBER.sub("#", printed), _NUMBER.sub("#", want)
+            assert printed == want, f"tutorial.md:{line}"
+    assert shown == len(blocks) == 3
+
+
+def shell_examples(path: Path) -> list[tuple[int, str, str]]:
+    """``(line, command, shown output)`` of each one-line ``granmc ...`` block that the
+    page follows with a short paragraph saying it "prints" and a block of that output."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out, i = [], 0
+    while i + 2 < len(lines):
+        if lines[i].strip() == "```" and lines[i + 1].startswith("granmc ") and lines[i + 2].strip() == "```":
+            j, para = i + 3, []
+            while j < len(lines) and not lines[j].startswith("```"):
+                para.append(lines[j])
+                j += 1
+            if j < len(lines) and lines[j].strip() == "```" and "prints" in " ".join(para) and len(para) <= 3:
+                k = j + 1
+                while lines[k].strip() != "```":
+                    k += 1
+                out.append((i + 2, lines[i + 1], "\n".join(lines[j + 1:k]) + "\n"))
+                i = k
+        i += 1
+    return out
+
+
+SHELL = [pytest.param(p.relative_to(ROOT).as_posix(), line, cmd, want, id=f"{p.relative_to(ROOT).as_posix()}:{line}")
+         for p in DOC_FILES for line, cmd, want in shell_examples(p)]
+
+
+def _tokens(text: str) -> list:
+    """Words exactly, numbers as floats (a solver's last digits vary between CPUs)."""
+    out = []
+    for tok in text.split():
+        try:
+            out.append(float(tok.rstrip(",)").lstrip("(")))
+        except ValueError:
+            out.append(tok)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rel, line, cmd, want", [p.values for p in SHELL], ids=[p.id for p in SHELL])
+def test_shown_command_output_is_what_it_prints(rel, line, cmd, want, tmp_path, monkeypatch, capsys):
+    """A page's ``granmc ...`` example prints what the page shows under it (stdout, then
+    granmc's own lines on stderr): words exactly, every number to 1e-6 relative."""
+    import shlex
+    from granmc.cli import main
+    assert len(SHELL) >= 2
+    monkeypatch.chdir(tmp_path)
+    rc = main(shlex.split(cmd)[1:])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    got, exp = _tokens(cap.out + cap.err), _tokens(want)
+    assert len(got) == len(exp), f"{rel}:{line}\n{cap.out}{cap.err}"
+    for g, w in zip(got, exp):
+        if isinstance(w, float) and isinstance(g, float):
+            assert g == pytest.approx(w, rel=1e-6, abs=1e-12), (rel, line, g, w)
+        else:
+            assert g == w, (rel, line, g, w)

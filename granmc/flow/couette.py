@@ -305,7 +305,9 @@ class CouetteProblem(Problem):
                                        points=sc["points"], path=sc["path"],
                                        G=sc.get("gravity", 0.0), density=sc.get("density", "mean"),
                                        rho_bar=sc.get("rho_bar"),
-                                       stability=None if sc["branches"] == "none" else "pressure",
+                                       # a closed cell (nu_mean given) keeps its mass: test it so
+                                       stability=None if sc["branches"] == "none" else
+                                       ("volume" if sc.get("nu_mean") is not None else "pressure"),
                                        branches=sc["branches"])
         branch = dict(branches=sc["branches"], select=sc.get("branch"))
         if "gravity" in sc:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import warnings
+
 import numpy as np
 
 from ...errors import ConvergenceError, ValidityWarning, WarningRecord, issue
@@ -322,7 +324,10 @@ def _pooled_pairs(reps: list) -> dict | None:
     ps = [r.pairs for r in reps if r.pairs]
     if len(ps) != len(reps):
         return None
-    prof = {k: np.nanmean([p["profile"][k] for p in ps], axis=0).tolist() for k in ("r", "g", "alpha")}
+    with warnings.catch_warnings():
+        # a shell that no replica's pairs reached is all-NaN: its mean is NaN, as it should be
+        warnings.simplefilter("ignore", RuntimeWarning)
+        prof = {k: np.nanmean([p["profile"][k] for p in ps], axis=0).tolist() for k in ("r", "g", "alpha")}
     out = dict(profile=prof, snapshots=sum(p["snapshots"] for p in ps))
     names = [k for k in ps[0] if k not in ("profile", "snapshots") and not k.endswith("_stderr")]
     for k in names:
