@@ -186,21 +186,23 @@ def plot(sh, mx):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     G = np.array([r["G"] for r in sh])
+    tex = {"Pxz": r"$P_{xz}$", "Pzz": r"$P_{zz}$", "Pxx": r"$P_{xx}$", "gamma": r"$\gamma$",
+           "qz": r"$q_z$"}
     for c, m in (("Pxz", "o"), ("Pzz", "s"), ("Pxx", "^"), ("gamma", "d")):
-        ax[0].loglog(G, [abs(r[c]["rel"]) for r in sh], m + "-", label=c)
-    ax[0].loglog(G, 0.01 * np.ones_like(G), "k:", label="1%")
-    ax[0].set_xlabel("σG/√T")
-    ax[0].set_ylabel("|linear − exact| / |exact|")
+        ax[0].loglog(G, [abs(r[c]["rel"]) for r in sh], m + "-", label=tex[c])
+    ax[0].loglog(G, 0.01 * np.ones_like(G), "k:", label="1 %")
     ax[0].set_title("simple shear")
-    ax[0].legend()
     for c, m in (("qz", "o"), ("gamma", "d")):
-        ax[1].loglog(G, [abs(r[c]["rel"]) for r in mx], m + "-", label=c)
+        ax[1].loglog(G, [abs(r[c]["rel"]) for r in mx], m + "-", label=tex[c])
     ax[1].loglog(G, [abs(r["qx"]["exact"] / r["qz"]["exact"]) for r in mx], "x--",
-                 label="|q_x/q_z| (exact; 0 linear)")
-    ax[1].loglog(G, 0.01 * np.ones_like(G), "k:")
-    ax[1].set_xlabel("σG/√T")
-    ax[1].set_title(f"shear + σ∇T/T = {TAU_MIXED} along z")
-    ax[1].legend()
+                 label=r"$|q_x/q_z|$ (exact f2; 0 with the linear one)")
+    ax[1].loglog(G, 0.01 * np.ones_like(G), "k:", label="1 %")
+    ax[1].set_title(rf"shear and a temperature gradient, $\sigma\,\partial_z T/T$ = {TAU_MIXED}")
+    for a in ax:
+        a.set_xlabel(r"shear rate $\sigma G/\sqrt{T}$")
+        a.set_ylabel(r"$|$linear (38) $-$ exact (37)$|\;/\;|$exact$|$")
+        a.grid(alpha=0.3, which="major")
+        a.legend(fontsize=9)
     fig.tight_layout()
     fig.savefig(PNG, dpi=110)
 

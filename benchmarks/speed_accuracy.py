@@ -175,11 +175,17 @@ def plot(rows, out):
                 line, = ax.loglog(t, [r["rel_stderr"] for r in sel], "-", label=s)
                 ax.loglog(t, [max(r["rel_error"], 1e-12) for r in sel], "o", ms=4,
                           color=line.get_color(), alpha=0.7)
-        ax.set_title(f"{cname}: {comp}")
+        sub = {"P_xz": "$P_{xz}$", "P_zz": "$P_{zz}$", "q_z": "$q_z$"}[comp]
+        ax.set_title(f"{cname}: {sub}")
         ax.set_xlabel("wall time [s]")
-        ax.set_ylabel("relative SE (line), |error| vs quadrature (dots)")
+        ax.set_ylabel("relative error")
         ax.grid(True, which="both", alpha=0.3)
-    axes.flat[0].legend(fontsize=8)
+    # what the two marks mean, once, beside the samplers' colours
+    from matplotlib.lines import Line2D
+    h, labels = axes.flat[0].get_legend_handles_labels()
+    h += [Line2D([], [], color="0.4", ls="-"), Line2D([], [], color="0.4", ls="", marker="o", ms=4)]
+    labels += ["standard error (estimated)", "|estimate - quadrature| (actual)"]
+    axes.flat[0].legend(h, labels, fontsize=8)
     fig.tight_layout()
     path = os.path.join(out, "speed_accuracy.png")
     fig.savefig(path, dpi=110)

@@ -17,6 +17,7 @@ import numpy as np
 
 from granmc import make_closure
 from granmc.flow.branches import uniform_roots
+from granmc.flow.plotting import show_or_save
 
 closure = make_closure("lun", 0.9, g0="lun-savage")
 Ns = np.logspace(-2, 1, 40)
@@ -44,3 +45,6 @@ fig.tight_layout()
 counts = np.bincount(np.unique(pts[:, 0], return_counts=True)[1])
 print("number of roots per N:", {k: int(v) for k, v in enumerate(counts) if v},
       f"of {len(Ns)} N; smallest N with a root: {pts[:, 0].min():.3g}")
+
+# as a script: a window, or branches.png where no window can open
+show_or_save(fig, "branches.png")

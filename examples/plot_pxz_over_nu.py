@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import granmc
+from granmc.flow.plotting import show_or_save
 
 nus = np.linspace(0.05, 0.5, 10)
 mc, se, cf = [], [], []
@@ -38,3 +39,6 @@ fig.tight_layout()
 
 z = (np.array(mc) - np.array(cf)) / np.array(se)
 print("largest |MC - closed form| / SE:", f"{np.max(np.abs(z)):.2f}")
+
+# as a script: a window, or pxz_over_nu.png where no window can open
+show_or_save(fig, "pxz_over_nu.png")

@@ -12,6 +12,7 @@ compilation when the numba cache is cold, and is dropped).
 import matplotlib.pyplot as plt
 
 import granmc
+from granmc.flow.plotting import show_or_save
 
 state = granmc.FlowState.simple_shear(0.3, 0.9, alpha=1.0, T=1.0, G=0.2)
 fig, ax = plt.subplots(figsize=(6, 4))
@@ -30,3 +31,6 @@ ax.set_title("granmc.estimate at ν = 0.3, e = 0.9, shear 0.2")
 ax.legend(fontsize=8)
 ax.grid(alpha=0.3, which="both")
 fig.tight_layout()
+
+# as a script: a window, or speed_accuracy.png where no window can open
+show_or_save(fig, "speed_accuracy.png")

@@ -159,12 +159,13 @@ def plot(pts, path):
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for e in sorted({p[0] for p in pts}):
         q = [p for p in pts if p[0] == e]
-        for k, (i, lab) in enumerate(((2, "from S/N"), (4, "from T"))):
+        for k, (i, lab) in enumerate(((2, "$S/N$"), (4, "$T$"))):
             ax[k].errorbar([p[1] for p in q], [p[i] for p in q], yerr=[p[i + 1] for p in q],
                            marker="o", capsize=3, label=f"e = {e:g}")
-            ax[k].set_title(f"J&S alpha {lab} of the DEM")
+            ax[k].set_title(rf"the J&S $\alpha$ that reproduces {lab} of the DEM")
             ax[k].set_xlabel(r"solid fraction $\nu$")
-    ax[0].set_ylabel(r"$\alpha$")
+    ax[0].set_ylabel(r"$\alpha$ from $S/N$ (closed forms (40)-(42))")
+    ax[1].set_ylabel(r"$\alpha$ from $T$ (closed forms (40)-(42))")
     ax[1].set_yscale("log" if min(p[4] for p in pts) > 0 else "symlog")
     for a in ax:
         a.axhline(1.0, color="k", lw=0.6, ls="--")

@@ -3,6 +3,7 @@ import math
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -292,3 +293,50 @@ def test_profile_draws_propagated_se_band(tmp_path, monkeypatch):
     legend = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "± 1 SE (MC closure)" in legend and "S/N = " in fig._suptitle.get_text()
     assert " ± 0.001" in fig._suptitle.get_text()
+
+
+def test_sweep_plot_draws_the_closed_form_as_a_curve(tmp_path):
+    """granmc plot: the closed form of a state sweep is evaluated on a fine grid between
+    the sweep's points (not drawn as straight segments between them), and the curve goes
+    through the closed forms the file stores."""
+    pytest.importorskip("matplotlib", reason="granmc plot needs the plot extra (the test extra has it)")
+    from granmc.cli import main
+    from granmc.sweeps.plotting import _closed_on_fine_grid
+    from granmc.sweeps.store import read_rows
+    out = tmp_path / "s.csv"
+    assert main(["sweep", "--nu", "0.1:0.5:3", "--e", "0.8", "--shear", "0.3", "--samples", "2e3",
+                 "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    definition, rows = read_rows(str(out))
+    fine = _closed_on_fine_grid(definition, rows, "nu", "P_xz")
+    assert fine is not None
+    grid, vals = fine
+    assert len(grid) == 161 and grid[0] == 0.1 and grid[-1] == pytest.approx(0.5)
+    for r in rows:          # the grid's ends and the midpoint 0.3 are sweep points
+        i = int(np.argmin(np.abs(np.asarray(grid) - float(r["nu"]))))
+        assert vals[i] == pytest.approx(float(r["P_xz_closed"]), rel=1e-12)
+    # and it is a curve: P_xz ~ nu^2 g0 is far from linear between 0.1 and 0.3
+    mid = vals[40]          # nu = 0.2
+    assert abs(mid - 0.5 * (vals[0] + vals[80])) > 0.01 * abs(vals[80])
+    assert plt_out(tmp_path, out)
+
+
+def plt_out(tmp_path, csv_path):
+    from granmc.cli import main
+    png = tmp_path / "s.png"
+    return main(["plot", str(csv_path), "--x", "nu", "--y", "P_xz", "--out", str(png)]) == 0 and png.exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", sorted(p.name for p in (Path(__file__).resolve().parents[1] / "examples").glob("plot_*.py")))
+def test_gallery_example_run_as_a_script_saves_its_figure(script, tmp_path):
+    """``python examples/plot_x.py`` on a machine without a display writes x.png and says
+    so (with a display, it opens the figure): a user running an example gets a figure."""
+    import subprocess
+    import sys
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(root))
+    p = subprocess.run([sys.executable, str(root / "examples" / script)], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    png = script[len("plot_"):-len(".py")] + ".png"
+    assert (tmp_path / png).stat().st_size > 10_000 and f"wrote {png}" in p.stdout

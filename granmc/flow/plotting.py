@@ -14,7 +14,7 @@ import numpy as np
 from ..paths import check_output_path
 from ..theory.inputs import DENSEST_PACKING
 
-__all__ = ["plot_profiles", "RCP", "PROFILE_LABELS", "profile_title"]
+__all__ = ["plot_profiles", "RCP", "PROFILE_LABELS", "profile_title", "show_or_save"]
 
 #: random close packing of monodisperse spheres
 RCP = 0.64
@@ -152,3 +152,24 @@ def plot_profiles(res, path: str, title: str | None = None, *, flag: str = "--pl
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return str(path)
+
+
+#: matplotlib backends that draw into files only: no window to open
+_FILE_BACKENDS = ("agg", "pdf", "ps", "svg", "cairo", "template", "pgf")
+
+
+def show_or_save(fig, path: str) -> str | None:
+    """Show ``fig`` in a window, or save it to ``path`` where matplotlib has no window
+    to open (a headless machine, ``MPLBACKEND=Agg``); the gallery's build, which collects
+    figures by itself, gets neither.  Returns the path written, or None."""
+    import sys
+    if "sphinx_gallery" in sys.modules:
+        return None
+    import matplotlib.pyplot as plt
+    if plt.get_backend().lower() in _FILE_BACKENDS:
+        check_output_path("path", path)
+        fig.savefig(path, dpi=110)
+        print(f"wrote {path}")
+        return path
+    plt.show()
+    return None

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..errors import InputError
 from ..paths import check_output_path
 from .store import read_rows
@@ -274,7 +276,8 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     order = sorted(groups.items(), key=lambda kv: (str(type(kv[0])), kv[0]))
     xs_all = []
     for ax, (kind, y) in zip(axes[:, 0], panels):
-        xs_all += _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed)
+        xs_all += _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed,
+                              definition)
     xa = axes[-1, 0]
     xa.set_xlabel(label(x))
     fx = [v for v in xs_all if isinstance(v, float) and math.isfinite(v)]
@@ -328,7 +331,41 @@ def _plot_rows(path, x, ys, hue, where):
 
 
 
-def _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed) -> list:
+def _closed_on_fine_grid(definition, rs, x, y, n: int = 161):
+    """``(x values, closed form of y)`` on ``n`` points spanning a hue group's x range, for a
+    sweep of homogeneous states (kind ``state``) over a numeric input: the group's first
+    point with x replaced, through the sweep's own runner and the closed forms (40)-(42).
+    None when the sweep is of another kind, or its state cannot be rebuilt that way."""
+    if not definition or definition.get("kind") != "state":
+        return None
+    from ..results import OUTPUT_NAMES
+    from ..theory.closed_forms import closed_form
+    from .grid import Sweep
+    from .runners import get
+    if y not in OUTPUT_NAMES:
+        return None
+    try:
+        sw = Sweep(definition["kind"], definition["base"], definition["axes"], definition.get("seed", 0))
+        params = sw.point(int(rs[0]["point"])).params
+        xs = [_num(r[x]) for r in rs]
+        lo, hi = min(xs), max(xs)
+        if not (isinstance(lo, float) and isinstance(hi, float) and hi > lo) or x not in params:
+            return None
+        grid = np.geomspace(lo, hi, n) if lo > 0 and hi / lo >= 100 else np.linspace(lo, hi, n)
+        runner, k = get("state"), OUTPUT_NAMES.index(y)
+        vals = [float(closed_form(runner.build({**params, x: float(v)}).state()).flat()[k])
+                for v in grid]
+    except Exception:                     # a state the sweep's inputs do not rebuild: no curve
+        return None
+    # the curve must pass through the stored closed forms, or it is not theirs
+    stored = [_num(r[y + "_closed"]) for r in rs]
+    at = np.interp(xs, grid, vals)
+    if not np.allclose(at, stored, rtol=1e-3, atol=1e-12 * max(1.0, np.max(np.abs(stored)))):
+        return None
+    return grid, vals
+
+
+def _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, failed, definition=None) -> list:
     """One panel: the values of ``y`` (``kind`` "main") or their z-scores ("z")
     against ``x``, one colour per hue group; returns the x values drawn."""
     xs_all = []
@@ -348,7 +385,11 @@ def _draw_panel(ax, kind, y, x, hue, order, colors, has_se, has_closed, groups, 
             zmax, zn = max([zmax, *fz]), zn + len(fz)
             continue
         if has_closed[y]:
-            ax.plot(xs, [_num(r[y + "_closed"]) for r in rs], "-", color=c, lw=1.2, zorder=2,
+            # the closed form is a curve: drawn on a fine grid where the sweep's state can be
+            # rebuilt, else through the sweep's own points
+            fine = _closed_on_fine_grid(definition, rs, x, y)
+            cx, cy = fine if fine is not None else (xs, [_num(r[y + "_closed"]) for r in rs])
+            ax.plot(cx, cy, "-", color=c, lw=1.2, zorder=2,
                     label=(f"{tag}: closed form (40)-(42)" if tag else "closed form (40)-(42)"))
         # bars drawn above small open markers, with caps, so that an SE
         # larger than the marker is seen; points joined when there is no
