@@ -62,3 +62,4 @@ sphinx_gallery_conf = {
 
 html_theme = "furo"
 html_title = f"granmc {release}"
+highlight_language = "text"          # unmarked blocks are commands and their output: no guessed colours

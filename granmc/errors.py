@@ -53,6 +53,12 @@ class ConvergenceError(RuntimeError):
         self.reason = reason
         self.details = details
 
+    def in_terms_of(self, hint: str) -> str:
+        """The message with the library's way to act on it (``details["hint"]``, e.g.
+        ``select=N``) said as ``hint`` (``--branch N`` on the command line)."""
+        own = self.details.get("hint")
+        return str(self).replace(own, hint) if own else str(self)
+
 
 class GranmcWarning(UserWarning):
     """Base class of every warning granmc issues."""

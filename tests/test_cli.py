@@ -495,3 +495,24 @@ def test_a_state_past_the_densest_packing_is_refused(capsys):
     assert rc == 3 and d["converged"] is False and d["reason"] == "packing"
     assert err.startswith("granmc: couette: refused: no physical steady state: nu reaches 0.8968")
     assert "densest packing of spheres 0.7405" in err and err.count("\n") == 1
+
+
+def test_a_message_speaks_the_language_of_its_interface(capsys, tmp_path):
+    """No stable state: the library says select=N, the command line --branch N, a scene
+    branch = N; none of them names the others' spelling."""
+    import granmc
+    from granmc.cli import main
+    from granmc.errors import ConvergenceError
+    args = dict(L=30, U=1, Q=0.0005, N=0.05)
+    with pytest.raises(ConvergenceError) as ei:
+        granmc.solve_couette(granmc.make_closure("lun", 0.95), **args)
+    assert "select=N returns state N" in str(ei.value) and "--branch" not in str(ei.value)
+    argv = ["couette", "--closure", "lun", "--e", "0.95"] + [x for k, v in args.items() for x in (f"--{k}", str(v))]
+    assert main(argv) == 3
+    err = capsys.readouterr().err
+    assert "--branch N returns state N" in err and "select=" not in err
+    scene = tmp_path / "s.toml"
+    scene.write_text('kind = "couette"\nclosure = "lun"\ne = 0.95\nL = 30\nU = 1\nQ = 0.0005\nN = 0.05\n')
+    assert main(["run", str(scene)]) == 3
+    err = capsys.readouterr().err
+    assert "branch = N in the scene returns state N" in err and "select=" not in err and "--branch" not in err

@@ -162,3 +162,23 @@ def test_readme_main_job_is_inside_the_theory(capsys):
     line = next(ln for ln in _readme_code_lines() if ".venv/bin/granmc estimate " in ln)
     argv = shlex.split(line.split(".venv/bin/granmc ", 1)[1]) + ["--samples", "4096", "--strict"]
     assert main(argv) == 0, capsys.readouterr().err
+
+
+def test_every_page_has_one_title():
+    """A page with two top-level headings shows each in the site's navigation as if it
+    were a page (performance.md's pasted benchmark headers did, and the commands page's
+    one section per command): one '# ' heading per page, outside code blocks."""
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    bad = {}
+    for p in sorted(docs.rglob("*.md")):
+        if {"_build", "gallery"} & set(p.relative_to(docs).parts):
+            continue
+        inside, titles = False, 0
+        for line in p.read_text(encoding="utf-8").splitlines():
+            if line.startswith("```"):
+                inside = not inside
+            elif not inside and line.startswith("# "):
+                titles += 1
+        if titles != 1:
+            bad[p.relative_to(docs).as_posix()] = titles
+    assert bad == {}

@@ -73,8 +73,10 @@ def _compile_notice_on() -> None:
 
 
 def _not_converged(exc, args) -> int:
+    # the library's keyword said as this interface says it
+    how = "branch = N in the scene" if getattr(args, "command", "") == "run" else "--branch N"
     if getattr(args, "json", False):       # the one not-converged JSON of every command
-        d = {"converged": False, "reason": exc.reason, "error": str(exc), "warnings": []}
+        d = {"converged": False, "reason": exc.reason, "error": exc.in_terms_of(how), "warnings": []}
         sc = getattr(args, "scene_dict", None)
         if sc is not None:
             from ..scenes import get_kind
@@ -84,7 +86,7 @@ def _not_converged(exc, args) -> int:
         emit_json(d)
     # a state past packing converged, and is no flow: it is refused, not unconverged
     label = "refused" if exc.reason == "packing" else "not converged"
-    print(f"granmc: {getattr(args, 'command', '')}: {label}: {exc}", file=sys.stderr)
+    print(f"granmc: {getattr(args, 'command', '')}: {label}: {exc.in_terms_of(how)}", file=sys.stderr)
     return EXIT_NOT_CONVERGED
 
 

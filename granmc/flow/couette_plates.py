@@ -49,6 +49,10 @@ __all__ = ["ConvergenceError", "CouetteResult", "solve_couette", "solve_couette_
            "find_steady_states",
            "lambda_parameter", "PATHS", "BRANCH_MODES"]
 
+#: how the library asks for steady state N; the command line and scenes say it their way
+#: (:meth:`granmc.errors.ConvergenceError.in_terms_of`)
+SELECT_HINT = "select=N"
+
 from ..names import PATHS  # noqa: E402  (the words live in granmc.names)
 BRANCH_MODES = ("auto", "all", "none")
 
@@ -200,8 +204,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
                 f"no linearly stable steady state: {len(branches)} steady state(s) found, none "
                 f"stable under {control} control (largest Re s = " +
                 ", ".join(f"{b.leading_eigenvalue.real:.3g}" for b in branches) +
-                "); ask for state N anyway with --branch N (a scene's branch = N, the library's select=N)", "no_stable_state",
-                branches=[b.to_dict() for b in branches], branch_objects=branches)
+                f"); {SELECT_HINT} returns state N anyway", "no_stable_state",
+                branches=[b.to_dict() for b in branches], branch_objects=branches,
+                hint=SELECT_HINT)
         pick = today[0] if today else stable[0]
     branches[pick].returned = True
     out = branches[pick].result
