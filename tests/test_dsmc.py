@@ -236,3 +236,28 @@ def test_shear_scene_refuses_an_unknown_f1():
     from granmc.scenes import resolve
     with pytest.raises(InputError, match="f1"):
         resolve({"kind": "dsmc-shear", "nu": 0.3, "e": 0.7, "f1": "sonine"})
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    (dict(nu=1e-31), "steady temperature of order 1e+61"),          # hung in the kernel
+    (dict(nu=0.3, shear_rate=1e300), "of order 1e+600"),            # was an OverflowError
+    (dict(nu=0.3, shear_rate=1e-40), "of order 1e-80"),
+])
+def test_states_whose_speeds_leave_float64_are_refused(kw, fragment):
+    """A temperature far outside 1e+-60 makes the kernel's squared speeds overflow (or a
+    run loop never end): an input error that says how to rescale, not a hang or a crash."""
+    with pytest.raises(InputError, match="rescale the units") as ei:
+        DsmcCase("shear", e=0.9, **kw)
+    assert fragment in str(ei.value)
+    DsmcCase("shear", nu=1e-25, e=0.9)          # 1e+49: inside, accepted
+
+
+def test_a_state_past_random_close_packing_is_flagged_dense():
+    """However exactly the DSMC solves the Enskog equation, the equation's binary
+    collisions and contact value g0 lose their meaning past random close packing: the
+    result says so (it said nothing at nu = 0.7)."""
+    r = run_dsmc(DsmcCase("shear", nu=0.7, e=0.9, particles=100, collisions=16, replicas=2))
+    dense = [w for w in r.warnings if w.code == "dense"]
+    assert len(dense) == 1 and dense[0].value == 0.7 and dense[0].limit == 0.64
+    r = run_dsmc(DsmcCase("shear", nu=0.3, e=0.9, particles=100, collisions=16, replicas=2))
+    assert "dense" not in r.warning_codes

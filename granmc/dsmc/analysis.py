@@ -226,7 +226,11 @@ def analyse(case: DsmcCase, raw: dict) -> DsmcResult:
     reps = [_replica(case, raw["tallies"][r], raw["hist"][r], raw["speed"][r])
             for r in range(case.replicas)]
     vals, ses, dof = _combine(case, reps)
-    warnings = []
+    from ..theory.validity import check_dense
+    # the Enskog equation itself (binary collisions, the contact value g0) fails past random
+    # close packing, however exactly the DSMC solves it
+    warnings = [issue(w, ValidityWarning, stacklevel=3)
+                for w in check_dense(case.nu, g0=case.g0, nu_max=case.nu_max)]
     bad = [i for i, r in enumerate(reps) if not r["ok"]]
     if bad:
         warnings.append(issue(WarningRecord(

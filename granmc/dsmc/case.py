@@ -15,6 +15,9 @@ __all__ = ["DsmcCase", "FLOWS"]
 FLOWS = ("shear", "cooling")
 
 
+#: the decades either side of 1 that a run's temperature may span (speeds ~ 1e+-30)
+TEMPERATURE_DECADES = 60
+
 @dataclass(frozen=True)
 class DsmcCase:
     """A homogeneous state of inelastic hard spheres, solved by DSMC of the
@@ -89,6 +92,18 @@ class DsmcCase:
         check_real("time_step", self.time_step, lo=0.0, hi=0.5, lo_open=True)
         check_real("block_collisions", self.block_collisions, lo=0.0, lo_open=True)
         check_real("alpha", self.alpha, lo=0.0)
+        # speeds must stay far inside float64 (the kernel squares and sums them): the steady
+        # temperature of shear is of order (shear_rate / (n g0))^2, a mean free path times
+        # the shear rate, squared; the cooling state's is T
+        lg = (2.0 * (math.log10(self.shear_rate) - math.log10(self.n * self.g0_value))
+              if self.flow == "shear" else math.log10(self.T))
+        if not -TEMPERATURE_DECADES <= lg <= TEMPERATURE_DECADES:
+            what = (f"nu={self.nu:g} and shear_rate={self.shear_rate:g} give a steady temperature "
+                    f"of order 1e{lg:+.0f}" if self.flow == "shear" else f"T={self.T:g}")
+            fix = (f"a shear_rate near n g0 = {self.n * self.g0_value:.3g} makes it of order 1"
+                   if self.flow == "shear" else "T = 1 sets the unit of speed")
+            raise InputError(f"{what}, outside 1e-{TEMPERATURE_DECADES} .. 1e+{TEMPERATURE_DECADES}: "
+                             f"rescale the units ({fix})")
         if self.collisions < 8 * self.block_collisions:
             raise InputError(f"collisions must be at least 8 blocks of block_collisions="
                              f"{self.block_collisions:g}, got {self.collisions:g}: too few blocks to "

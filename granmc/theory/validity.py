@@ -90,7 +90,7 @@ from ..errors import WarningRecord
 from .g0 import get_g0
 
 __all__ = ["check_state", "check_fields", "check_profile",
-           "DENSE_NU", "DILUTE_RATIO", "STRONG_SHEAR", "STRONG_GENERAL", "STRONG_SHEAR_Q",
+           "check_dense", "DENSE_NU", "DILUTE_RATIO", "STRONG_SHEAR", "STRONG_GENERAL", "STRONG_SHEAR_Q",
            "STRONG_GRAD_T", "RAREFIED_KN", "INELASTIC_E", "COLLISIONAL", "VALIDITY_CODES",
            "mean_free_path",
            "knudsen_number"]
@@ -122,6 +122,25 @@ def _worst(values, z):
     top = np.nanmax(v)
     i = int(np.flatnonzero(v >= top - 1e-12 * abs(top))[0])
     return float(v[i]), (None if z is None else {"z": float(np.asarray(z).reshape(-1)[i])})
+
+
+def check_dense(nu, *, g0=None, nu_max=None, z=None) -> list[WarningRecord]:
+    """The ``dense`` record where nu reaches random close packing (0.64) or the g0 model's
+    validity limit, whichever is lower: g0 and binary collisions lose their meaning there.
+    Any solver of the Enskog equation (its DSMC included) carries it, not only the closures."""
+    model = _g0_model(g0, nu_max)
+    nu = np.atleast_1d(np.asarray(nu, dtype=float))
+    limit = min(DENSE_NU, float(model.nu_max))
+    vmax, w = _worst(nu, z)
+    if vmax < limit:
+        return []
+    why = ("random close packing 0.64" if limit == DENSE_NU
+           else f"the validity limit nu_max = {model.nu_max:g} of g0 model {model.name!r}")
+    where = f" at z = {w['z']:.4g}" if w else ""
+    return [WarningRecord(
+        "dense", f"nu = {vmax:.4g}{where} is at or past {why}: g0 and binary "
+                 "collisions lose their meaning there (nu > 0.74 is impossible for spheres)",
+        value=vmax, limit=limit, where=w)]
 
 
 def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", g0=None,
@@ -159,16 +178,7 @@ def check_fields(nu, T, e, *, shear=None, grad_T=None, closure: str = "closed", 
     out: list[WarningRecord] = []
     where_txt = (lambda w: f" at z = {w['z']:.4g}" if w else "")
 
-    # dense
-    limit = min(DENSE_NU, float(model.nu_max))
-    vmax, w = _worst(nu, z)
-    if vmax >= limit:
-        why = ("random close packing 0.64" if limit == DENSE_NU
-               else f"the validity limit nu_max = {model.nu_max:g} of g0 model {model.name!r}")
-        out.append(WarningRecord(
-            "dense", f"nu = {vmax:.4g}{where_txt(w)} is at or past {why}: g0 and binary "
-                     "collisions lose their meaning there (nu > 0.74 is impossible for spheres)",
-            value=vmax, limit=limit, where=w))
+    out += check_dense(nu, g0=model, z=z)
 
     # dilute
     if closure in COLLISIONAL:

@@ -21,6 +21,9 @@ __all__ = ["DemShear", "V_REF_FACTOR", "LUN_CLOSURES"]
 V_REF_FACTOR = 4.0
 
 
+#: the longest run accepted, in time steps (the default stiffness takes about 1.6e4 per unit strain)
+MAX_STEPS = 1e10
+
 @dataclass(frozen=True)
 class DemShear:
     """A homogeneous simple shear u_x = shear_rate * z of frictionless inelastic spheres.
@@ -95,6 +98,15 @@ class DemShear:
         self.g0_model().check(self.nu)     # refuses an unknown model, a stray nu_max, nu >= nu_max
         if self.stiffness is not None and self.max_overlap is not None:
             raise InputError("give stiffness or max_overlap, not both")
+        # the run's length in LAMMPS steps (its time step is a fraction of the contact time):
+        # LAMMPS counts steps in a 64-bit integer, and a run of more than MAX_STEPS would
+        # not end anyway
+        steps = self.strain / (self.shear_rate * self.contact().contact_time / self.dt_fraction)
+        if not steps <= MAX_STEPS:
+            raise InputError(f"the run would take {steps:.3g} time steps (strain {self.strain:g} at "
+                             f"shear rate {self.shear_rate:g}, time step = contact time/"
+                             f"{self.dt_fraction:g}); at most {MAX_STEPS:.0e}: a softer stiffness "
+                             "(or max_overlap) or a shorter strain")
         if self.block_strain * 8 > self.strain:
             raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
                              f"got strain={self.strain:g}")
