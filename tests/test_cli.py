@@ -516,3 +516,46 @@ def test_a_message_speaks_the_language_of_its_interface(capsys, tmp_path):
     assert main(["run", str(scene)]) == 3
     err = capsys.readouterr().err
     assert "branch = N in the scene returns state N" in err and "select=" not in err and "--branch" not in err
+
+
+#: every scene kind at a huge, a tiny and a boundary value of one of its inputs
+_SCENE_CORNERS = [
+    ('kind = "state"\nnu = 1e-300\n[accuracy]\nsamples = 2000', 0),
+    ('kind = "state"\nnu = 0.3\nT = 1e300', 2),
+    ('kind = "couette"\ne = 0.9\nL = 20\nU = 1e300\nQ = 0.002\nN = 1', 2),
+    ('kind = "couette"\ne = 0\nL = 20\nU = 1\nQ = 0.002\nN = 1', 3),           # past packing: refused
+    ('kind = "coefficients"\nclosure = "lun"\nnu = 0.3\ne = 0.9\nT = 1e300', 2),
+    ('kind = "dsmc-shear"\nnu = 1e-50\ne = 0.9', 2),                         # hung before
+    ('kind = "dsmc-shear"\nnu = 0.3\ne = 0.9\nshear_rate = 1e300', 2),        # OverflowError before
+    ('kind = "dsmc-cooling"\nnu = 0.3\ne = 0.9\nT = 1e-300', 2),
+    ('kind = "dsmc-shear"\nnu = 0.74049\ne = 0.9', 2),
+    ('kind = "dem-shear"\nnu = 0.3\ne = 0.9\nstiffness = 1e300', 2),          # LAMMPS error before
+    ('kind = "dem-shear"\nnu = 1e-300\ne = 0.9', 2),
+    ('kind = "dem-couette"\nnu_mean = 0.3\ne = 0.8\ne_wall = 0.8\nL = 1e300\nU = 1\nLx = 6\nLy = 6', 2),
+]
+
+
+@pytest.mark.parametrize("text, want", _SCENE_CORNERS, ids=[t.split("\n")[0][8:-1] + "-" + t.split("\n")[-1]
+                                                           for t, _ in _SCENE_CORNERS])
+def test_every_scene_kind_at_its_extremes_answers_in_one_line(text, want, tmp_path):
+    """granmc run on each kind at an extreme: the documented status (2 for bad input, one
+    line; 3 for a refused state), never an internal error or a hang, and no numpy, scipy,
+    numba or LAMMPS text on the terminal."""
+    import contextlib
+    import io
+    import warnings
+    from granmc.cli import main
+    from granmc.errors import GranmcWarning
+    scene = tmp_path / "s.toml"
+    scene.write_text(text + "\n")
+    out, err = io.StringIO(), io.StringIO()
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(["run", str(scene)])
+    assert rc == want, err.getvalue()
+    assert [w for w in seen if not issubclass(w.category, GranmcWarning)] == []
+    lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
+    assert all(ln.startswith("granmc: ") for ln in lines), lines
+    if want == 2:
+        assert len(lines) == 1 and lines[0].startswith("granmc: error: "), lines

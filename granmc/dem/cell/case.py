@@ -36,6 +36,9 @@ __all__ = ["DemCouette", "PASS_MARGIN"]
 #: 0.01 sigma, so a smaller margin would let fast spheres squeeze through
 PASS_MARGIN = 0.05
 
+#: the most flow spheres a shear cell may hold (the docs' cells hold 100-400)
+MAX_FLOW_SPHERES = 1e6
+
 @dataclass(frozen=True)
 class DemCouette:
     """Plane Couette flow of frictionless inelastic spheres (sigma = m = 1) between bumpy walls.
@@ -151,6 +154,13 @@ class DemCouette:
             check_real("nu_mean", self.nu_mean, lo=0.0, hi=0.6, lo_open=True)
         else:
             check_int("particles", self.particles, 20)
+        # the cell's size in spheres, before anything is built for it (L = 1e300 spun the
+        # start lattice's loop forever)
+        n_est = (self.nu_mean * self.flow_volume / (math.pi / 6.0) if self.nu_mean is not None
+                 else float(self.particles))
+        if not n_est <= MAX_FLOW_SPHERES:
+            raise InputError(f"this cell holds {n_est:.3g} flow spheres; at most {MAX_FLOW_SPHERES:.0e} "
+                             "(a LAMMPS run of more would not end on this scale): a smaller Lx, Ly or L")
         if self.n_flow < 20:
             raise InputError(f"nu_mean={self.nu_mean:g} gives {self.n_flow} flow spheres in this cell; "
                              "at least 20 are needed (raise nu_mean, Lx, Ly or L)")

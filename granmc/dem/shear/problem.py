@@ -15,7 +15,9 @@ from ...spec import ABSENT, REQUIRED, Input, Spec
 __all__ = ["DEM_SHEAR_SPEC", "DemShearProblem", "DEM_INPUTS"]
 
 DEM_INPUTS = (
-    Input("nu", "float", REQUIRED, "solid fraction", lo=0.0, hi=0.6, lo_open=True),
+    # below 1e-3 a periodic cell of these spheres is mostly empty: its collisions are too rare
+    # for a steady state within any strain LAMMPS can run (and n^2 g0 underflows at 1e-300)
+    Input("nu", "float", REQUIRED, "solid fraction", lo=1e-3, hi=0.6),
     Input("e", "float", REQUIRED, "restitution of a binary collision", lo=0.0, hi=1.0, lo_open=True,
           hi_open=True),
     Input("particles", "int", 1000, "number of spheres", lo=50),
