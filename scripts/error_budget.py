@@ -242,6 +242,16 @@ def _prediction(name: str, d: dict):
     return predict_shear(make_closure(name, d["e"]), d["nu"], d.get("shear_rate", 1.0))
 
 
+def tally_goal(hits: dict, e: float, t: float, q: float) -> None:
+    """Count one point toward the goals against the DSMC: T and S/N (relative errors t, q)
+    within 3 % at e >= 0.7 (``hits["dsmc"]``), within 10 % at e = 0.5 (``hits["dsmc_low"]``);
+    each entry is [met, points]."""
+    key, lim = ("dsmc", 0.03) if e >= 0.7 else (("dsmc_low", 0.10) if e == 0.5 else (None, 0.0))
+    if key:
+        hits[key][0] += abs(t) <= lim and abs(q) <= lim
+        hits[key][1] += 1
+
+
 def closure_table(rows: list, closures=STRONG_CLOSURES) -> str:
     """Markdown: each closure's T and S/N against the DSMC and against the DEM (in
     brackets where the DEM run is flagged), then the goals counted."""
@@ -258,11 +268,7 @@ def closure_table(rows: list, closures=STRONG_CLOSURES) -> str:
             p = _prediction(c, d)
             t, r = _rel(p.T, ds["T"]), _rel(p.S_over_N, ds["S_over_N"])
             cells += [f"{t:+.1%}", f"{r:+.1%}"]
-            key = "dsmc" if d["e"] >= 0.7 else ("dsmc_low" if d["e"] == 0.5 else None)
-            if key:
-                lim = 0.03 if key == "dsmc" else 0.10
-                hits[c][key][0] += abs(t) <= lim and abs(r) <= lim
-                hits[c][key][1] += 1
+            tally_goal(hits[c], d["e"], t, r)
             if dem is None:
                 cells += ["-", "-"]
                 continue

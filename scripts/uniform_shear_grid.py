@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from error_budget import (UNRELIABLE_DEM, _prediction, _rel, add_grid_args, grid_of,  # noqa: E402
-                          grid_seed, load, run_grid)
+                          grid_seed, load, run_grid, tally_goal)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BUDGET = os.path.join(ROOT, "docs", "error_budget.jsonl")
@@ -42,8 +42,8 @@ def table(rows: list, budget: list) -> str:
     head = ("| nu | e | Gaussian T | S/N | N1/N | N2/N | vs DEM T | S/N | Grad T | S/N | Pi/p "
             "| garzo-dufty T | S/N | lun T | S/N |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
-    within, low, dem_ok = [0, 0], [0, 0], [0, 0]
-    g_within, g_low, g_dem = [0, 0], [0, 0], [0, 0]
+    goals = {f: {"dsmc": [0, 0], "dsmc_low": [0, 0]} for f in ("Gaussian", "Grad")}
+    dem_ok, g_dem = [0, 0], [0, 0]
     for r in rows:
         d = dsmc.get((r["nu"], r["e"]))
         if d is None:
@@ -69,29 +69,19 @@ def table(rows: list, budget: list) -> str:
                 g_dem[1] += 1
         gt, gq = _rel(g.T, ds["T"]), _rel(g.S_over_N, ds["S_over_N"])
         cells += [f"{gt:+.1%}", f"{gq:+.1%}", f"{g.anisotropy:.2f}"]
-        if r["e"] >= 0.7:
-            g_within[0] += abs(gt) <= 0.03 and abs(gq) <= 0.03
-            g_within[1] += 1
-        elif r["e"] == 0.5:
-            g_low[0] += abs(gt) <= 0.10 and abs(gq) <= 0.10
-            g_low[1] += 1
+        tally_goal(goals["Grad"], r["e"], gt, gq)
+        tally_goal(goals["Gaussian"], r["e"], t, q)
         for c in ("garzo-dufty", "lun"):
             p = _prediction(c, d)
             cells += [f"{_rel(p.T, ds['T']):+.1%}", f"{_rel(p.S_over_N, ds['S_over_N']):+.1%}"]
-        if r["e"] >= 0.7:
-            within[0] += abs(t) <= 0.03 and abs(q) <= 0.03
-            within[1] += 1
-        elif r["e"] == 0.5:
-            low[0] += abs(t) <= 0.10 and abs(q) <= 0.10
-            low[1] += 1
         out.append("| " + " | ".join(cells) + " |")
-    out += ["", f"* Gaussian f1: T and S/N within 3 % of the DSMC at {within[0]} of {within[1]} "
-                f"points with e >= 0.7, within 10 % at {low[0]} of {low[1]} at e = 0.5; against the "
-                f"unflagged DEM at e 0.7 and 0.8, T within 10 % and S/N within 5 % at {dem_ok[0]} "
-                f"of {dem_ok[1]}.",
-            f"* Grad f1: T and S/N within 3 % of the DSMC at {g_within[0]} of {g_within[1]} points "
-            f"with e >= 0.7, within 10 % at {g_low[0]} of {g_low[1]} at e = 0.5; against the unflagged DEM at e 0.7 "
-            f"and 0.8, T within 10 % and S/N within 5 % at {g_dem[0]} of {g_dem[1]}."]
+    out.append("")
+    for name, dem_hits in (("Gaussian", dem_ok), ("Grad", g_dem)):
+        hi, lo = goals[name]["dsmc"], goals[name]["dsmc_low"]
+        out.append(f"* {name} f1: T and S/N within 3 % of the DSMC at {hi[0]} of {hi[1]} points "
+                   f"with e >= 0.7, within 10 % at {lo[0]} of {lo[1]} at e = 0.5; against the "
+                   f"unflagged DEM at e 0.7 and 0.8, T within 10 % and S/N within 5 % at "
+                   f"{dem_hits[0]} of {dem_hits[1]}.")
     return "\n".join(out)
 
 
@@ -103,36 +93,36 @@ def normal_table(rows: list, budget: list) -> str:
     dsmc = {(d["nu"], d["e"]): d["dsmc"] for d in budget}
     head = ("| nu | e | DSMC N1/p | Gaussian | Grad | DSMC N2/p | Gaussian | Grad |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
-    worst = {k: [0.0, 0.0] for k in ("Gaussian N1", "Grad N1", "Gaussian N2", "Grad N2")}
-    ratio = {"Gaussian": [], "Grad": []}
+    # per f1 and difference: the largest |error| with e >= 0.7 and below, and the relative
+    # errors where the DSMC's value is large enough (|N/p| > 0.05) for them to mean something
+    worst = {f: {k: [0.0, 0.0] for k in ("N1", "N2")} for f in ("Gaussian", "Grad")}
+    rel = {f: {"N1": [], "N2": []} for f in ("Gaussian", "Grad")}
     for r in rows:
         ds = dsmc.get((r["nu"], r["e"]))
         if ds is None or "N1" not in ds:
             continue
         g = grad_uniform_shear(r["nu"], r["e"], r["shear_rate"])
         p = r["N"] + (r["N1"] - r["N2"]) / 3.0
-        gauss = {"N1": r["N1"] / p, "N2": r["N2"] / p}
-        grad = {"N1": g.N1 / g.pressure, "N2": g.N2 / g.pressure}
+        pred = {"Gaussian": {"N1": r["N1"] / p, "N2": r["N2"] / p},
+                "Grad": {"N1": g.N1 / g.pressure, "N2": g.N2 / g.pressure}}
         cells = [f"{r['nu']:.1f}", f"{r['e']:.2f}"]
+        band = 0 if r["e"] >= 0.7 else 1
         for k in ("N1", "N2"):
             cells += [f"{ds[k]:+.4f} ± {ds[k + '_stderr']:.1g}",
-                      f"{gauss[k]:+.4f} ± {r['stderr'][k] / p:.1g}", f"{grad[k]:+.4f}"]
-            for name, v in (("Gaussian", gauss[k]), ("Grad", grad[k])):
-                w = worst[f"{name} {k}"][0 if r["e"] >= 0.7 else 1]
-                worst[f"{name} {k}"][0 if r["e"] >= 0.7 else 1] = max(w, abs(v - ds[k]))
-        for k in ("N1", "N2"):
-            if abs(ds[k]) > 0.05:       # large enough for a relative error to mean something
-                ratio["Gaussian"].append((k, abs(gauss[k] / ds[k] - 1)))
-                ratio["Grad"].append((k, abs(grad[k] / ds[k] - 1)))
+                      f"{pred['Gaussian'][k]:+.4f} ± {r['stderr'][k] / p:.1g}", f"{pred['Grad'][k]:+.4f}"]
+            for f in ("Gaussian", "Grad"):
+                worst[f][k][band] = max(worst[f][k][band], abs(pred[f][k] - ds[k]))
+                if abs(ds[k]) > 0.05:
+                    rel[f][k].append(abs(pred[f][k] / ds[k] - 1))
         out.append("| " + " | ".join(cells) + " |")
     out.append("")
-    for name in ("Gaussian", "Grad"):
-        rel = {k: [x for j, x in ratio[name] if j == k] for k in ("N1", "N2")}
-        out.append(f"* {name} f1: |N1/p - DSMC| at most {worst[name + ' N1'][0]:.3f} with e >= 0.7 "
-                   f"({worst[name + ' N1'][1]:.3f} below), |N2/p - DSMC| at most "
-                   f"{worst[name + ' N2'][0]:.3f} ({worst[name + ' N2'][1]:.3f}); where the DSMC's "
-                   f"|N/p| > 0.05, N1 within {max(rel['N1']):.1%} ({len(rel['N1'])} points) and N2 "
-                   f"within {max(rel['N2']):.1%} ({len(rel['N2'])} points).")
+    for f in ("Gaussian", "Grad"):
+        w, e = worst[f], rel[f]
+        out.append(f"* {f} f1: |N1/p - DSMC| at most {w['N1'][0]:.3f} with e >= 0.7 "
+                   f"({w['N1'][1]:.3f} below), |N2/p - DSMC| at most "
+                   f"{w['N2'][0]:.3f} ({w['N2'][1]:.3f}); where the DSMC's "
+                   f"|N/p| > 0.05, N1 within {max(e['N1']):.1%} ({len(e['N1'])} points) and N2 "
+                   f"within {max(e['N2']):.1%} ({len(e['N2'])} points).")
     return "\n".join(out)
 
 
