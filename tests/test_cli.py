@@ -477,7 +477,7 @@ def test_no_library_warning_reaches_the_user(argv):
         warnings.simplefilter("always")
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             rc = main(argv)
-    assert rc in (0, 2, 3, 4), (rc, err.getvalue())
+    assert rc in (0, 2, 3, 4, 5), (rc, err.getvalue())
     foreign = [f"{w.category.__name__}: {w.message} ({w.filename}:{w.lineno})" for w in seen
                if not issubclass(w.category, GranmcWarning)]
     assert foreign == []
@@ -503,17 +503,17 @@ def test_a_message_speaks_the_language_of_its_interface(capsys, tmp_path):
     import granmc
     from granmc.cli import main
     from granmc.errors import ConvergenceError
-    args = dict(L=30, U=1, Q=0.0005, N=0.05)
+    args = dict(L=30, U=1, Q=0.001, N=0.05)
     with pytest.raises(ConvergenceError) as ei:
         granmc.solve_couette(granmc.make_closure("lun", 0.95), **args)
     assert "select=N returns state N" in str(ei.value) and "--branch" not in str(ei.value)
     argv = ["couette", "--closure", "lun", "--e", "0.95"] + [x for k, v in args.items() for x in (f"--{k}", str(v))]
-    assert main(argv) == 3
+    assert main(argv) == 5
     err = capsys.readouterr().err
     assert "--branch N returns state N" in err and "select=" not in err
     scene = tmp_path / "s.toml"
-    scene.write_text('kind = "couette"\nclosure = "lun"\ne = 0.95\nL = 30\nU = 1\nQ = 0.0005\nN = 0.05\n')
-    assert main(["run", str(scene)]) == 3
+    scene.write_text('kind = "couette"\nclosure = "lun"\ne = 0.95\nL = 30\nU = 1\nQ = 0.001\nN = 0.05\n')
+    assert main(["run", str(scene)]) == 5
     err = capsys.readouterr().err
     assert "branch = N in the scene returns state N" in err and "select=" not in err and "--branch" not in err
 

@@ -67,9 +67,8 @@ def test_exit_statuses_come_from_the_cli_docstring():
     import gen_cli_doc
     rows, _ = gen_cli_doc.exit_statuses()
     from granmc.cli import common
-    assert {int(s) for s, _ in rows} == {common.EXIT_OK, common.EXIT_USAGE, common.EXIT_NOT_CONVERGED,
-                                          common.EXIT_STRICT, common.EXIT_BUG, common.EXIT_IO,
-                                          common.EXIT_INTERRUPTED}
+    codes = {getattr(common, k) for k in dir(common) if k.startswith("EXIT_")}
+    assert {int(s) for s, _ in rows} == codes and len(codes) == 8
 
 
 GALLERY = sorted((ROOT / "examples").glob("plot_*.py"))

@@ -7,6 +7,8 @@ Exit status
 3  a solver found no acceptable solution (``ConvergenceError``)
 4  ``--strict`` and the result carries at least one warning (the output is
    printed first)
+5  steady states were found and none is linearly stable (each is listed on
+   stderr with its stability; ``--branch N`` returns state N)
 70 an unexpected exception: a bug in granmc (one line on stderr saying so)
 74 the output could not be written (e.g. a full disk; one line on stderr)
 130 interrupted
@@ -24,11 +26,11 @@ import sys
 
 from .._version import __version__
 from ..errors import ConvergenceError, InputError
-from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_IO, EXIT_NOT_CONVERGED, EXIT_OK, EXIT_STRICT,
-                     EXIT_USAGE, Parser, UsageError, emit_json)
+from .common import (EXIT_BUG, EXIT_INTERRUPTED, EXIT_IO, EXIT_NO_STABLE, EXIT_NOT_CONVERGED, EXIT_OK,
+                     EXIT_STRICT, EXIT_USAGE, Parser, UsageError, emit_json)
 
 __all__ = ["main", "console_main", "build_parser", "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED",
-           "EXIT_STRICT", "EXIT_BUG", "EXIT_IO", "EXIT_INTERRUPTED"]
+           "EXIT_STRICT", "EXIT_NO_STABLE", "EXIT_BUG", "EXIT_IO", "EXIT_INTERRUPTED"]
 
 
 
@@ -77,6 +79,8 @@ def _not_converged(exc, args) -> int:
     how = "branch = N in the scene" if getattr(args, "command", "") == "run" else "--branch N"
     if getattr(args, "json", False):       # the one not-converged JSON of every command
         d = {"converged": False, "reason": exc.reason, "error": exc.in_terms_of(how), "warnings": []}
+        if exc.reason == "no_stable_state":
+            d["branches"] = exc.details.get("branches", [])
         sc = getattr(args, "scene_dict", None)
         if sc is not None:
             from ..scenes import get_kind
@@ -84,9 +88,18 @@ def _not_converged(exc, args) -> int:
             import shlex
             d.update(scene=sc, command="granmc " + shlex.join(cmd) if cmd else None)
         emit_json(d)
+    cmd = getattr(args, "command", "")
+    if exc.reason == "no_stable_state":      # states converged: they are listed, not lost
+        print(f"granmc: {cmd}: {exc.in_terms_of(how)}", file=sys.stderr)
+        for b in exc.details.get("branches", []):
+            sym = f", {b['symmetry']}" if b.get("symmetry") else ""
+            print(f"granmc:   [{b['index']}] S/N {b['S_over_N']:.6g}  nu {b['nu_min']:.4g}..{b['nu_max']:.4g}"
+                  f"{sym}  unstable (max Re {b['leading_eigenvalue_real']:.3g}, {b['leading_mode']})",
+                  file=sys.stderr)
+        return EXIT_NO_STABLE
     # a state past packing converged, and is no flow: it is refused, not unconverged
     label = "refused" if exc.reason == "packing" else "not converged"
-    print(f"granmc: {getattr(args, 'command', '')}: {label}: {exc.in_terms_of(how)}", file=sys.stderr)
+    print(f"granmc: {cmd}: {label}: {exc.in_terms_of(how)}", file=sys.stderr)
     return EXIT_NOT_CONVERGED
 
 

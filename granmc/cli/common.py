@@ -14,13 +14,14 @@ import sys
 from ..errors import InputError
 
 __all__ = ["Parser", "UsageError", "emit_json", "emit", "print_warnings", "add_strict", "add_json",
-           "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED", "EXIT_STRICT", "EXIT_BUG",
+           "EXIT_OK", "EXIT_USAGE", "EXIT_NOT_CONVERGED", "EXIT_STRICT", "EXIT_NO_STABLE", "EXIT_BUG",
            "EXIT_IO", "EXIT_INTERRUPTED"]
 
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_NOT_CONVERGED = 3
 EXIT_STRICT = 4
+EXIT_NO_STABLE = 5
 EXIT_BUG = 70
 EXIT_IO = 74            # sysexits' EX_IOERR, beside EX_SOFTWARE (70) for bugs
 EXIT_INTERRUPTED = 130

@@ -114,7 +114,12 @@ class Branch:
     control : str
         Vertical control of the stability test ("pressure" or "volume").
     index : int
-        Position in the list (0 = densest).
+        Position in the list (0 = densest; a mirror pair side by side, the state
+        denser at the bottom first).
+    symmetry : str
+        With a mirror-symmetric problem (no gravity, the same conditions at both
+        walls): ``"symmetric"`` or ``"asymmetric, mirror image of [k]"``; ``""``
+        otherwise.
     """
 
     S: float
@@ -134,6 +139,7 @@ class Branch:
     marginal: bool = False
     stability_points: int = 0
     returned: bool = False
+    symmetry: str = ""
 
     @property
     def nu_mean(self) -> float:
@@ -148,7 +154,7 @@ class Branch:
                 "leading_eigenvalue_imag": float(self.leading_eigenvalue.imag),
                 "leading_mode": self.leading_mode, "found_by": self.found_by,
                 "control": self.control, "stability_points": self.stability_points,
-                "returned": self.returned}
+                "returned": self.returned, "symmetry": self.symmetry}
 
 
 @dataclass
@@ -166,15 +172,33 @@ class BranchSearch:
     seconds: float = 0.0
     guarantee: str = ""
     rejected: list = field(default_factory=list)
+    reasons: dict = field(default_factory=dict)
 
-    def reject(self, what: str):
+    def reject(self, what: str, why: str = "other"):
+        """Record a refused candidate: ``what`` in words, ``why`` a short reason code."""
         self.candidates_rejected += 1
         self.rejected.append(what)
+        self.reasons[why] = self.reasons.get(why, 0) + 1
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
         d["rejected"] = list(self.rejected)
+        d["reasons"] = dict(self.reasons)
         return d
+
+
+def searched(info: BranchSearch) -> str:
+    """What a search tried, in a few words (for a message)."""
+    parts = [info.method if not info.uniform_scan_points else
+             f"uniform root scan on {info.uniform_scan_points} points"]
+    if info.deflated_runs:
+        parts.append(f"{info.deflated_runs} deflated Newton runs from {info.starts} starts "
+                     "(lumped starts and steps along every unstable mode)")
+    if info.candidates_rejected:
+        why = ", ".join(f"{k} {v}" for k, v in sorted(info.reasons.items()))
+        parts.append(f"{info.candidates_rejected} candidate(s) refused ({why}; each in "
+                     "branch_search.rejected)")
+    return ", ".join(parts)
 
 
 def _trap_w(z):
@@ -386,17 +410,17 @@ def search_branches(gen, known: list, *, search: str, policy: NewtonPolicy,
                 break
             why = outside_theory(pc, xs)
             if why:     # refused as found: its fate must not hinge on a near-singular polish
-                info.reject(f"{label}: {why}")
+                info.reject(f"{label}: {why}", "outside the theory")
                 defl.add(xs)
                 continue
             try:
                 xs, it, _ = newton(pc, xs, policy)
                 info.newton_iterations += it
             except ConvergenceError as exc:
-                info.reject(f"{label}: coarse polish failed ({exc.reason})")
+                info.reject(f"{label}: coarse polish failed ({exc.reason})", exc.reason)
                 break
             if min((defl.distance(xs, r) for r in defl.roots), default=1.0) < 1e-6:
-                info.reject(f"{label}: converged to a known solution")
+                info.reject(f"{label}: converged to a known solution", "known")
                 break
             defl.add(xs)
             # refine on the requested grid
@@ -408,7 +432,7 @@ def search_branches(gen, known: list, *, search: str, policy: NewtonPolicy,
                     fc = pc.fields(xs)
                     info.reject(f"{label}: a solution on {pc.n} points (nu {fc['nu'].min():.3g}"
                                 f"-{fc['nu'].max():.3g}, T {fc['T'].min():.3g}-{fc['T'].max():.3g}) "
-                                f"that Newton does not converge on {gen.n} points ({exc.reason})")
+                                f"that Newton does not converge on {gen.n} points ({exc.reason})", exc.reason)
                     continue
             else:
                 xf = xs
@@ -450,9 +474,161 @@ def stability_on_grid(gen: CouetteSystem, x, *, control: str, policy: NewtonPoli
     up = S / mu
     u = u0 + np.concatenate([[0.0], np.cumsum(0.5 * prob.h * (up[1:] + up[:-1]))])
     P = np.asarray(f["P"], float) * np.ones(prob.n)
-    return stability_of_state(prob.closure, prob.z, nu, u, T, Qb=prob.Qb, Qt=prob.Qt, N=prob.N,
-                              gravity=prob.gravity, mode=prob.mode, rho_bar=prob.rho_bar,
-                              P_zz=P if prob.mode != "full" else None, control=control)
+    st = stability_of_state(prob.closure, prob.z, nu, u, T, Qb=prob.Qb, Qt=prob.Qt, N=prob.N,
+                            gravity=prob.gravity, mode=prob.mode, rho_bar=prob.rho_bar,
+                            P_zz=P if prob.mode != "full" else None, control=control)
+    st.vector.update(problem=prob, x=xs)    # the steady state the modes belong to
+    return st
+
+
+# --------------------------------------------------------------------------
+# Branch switching and the mirror symmetry
+# --------------------------------------------------------------------------
+SWITCH_STEP = 0.1   # a step along an unstable mode: max |d ln T| of the start
+SWITCH_ITERATIONS = 60
+
+
+def is_symmetric_state(prob, x) -> bool:
+    """Whether the solution x of a mirror-symmetric problem is its own mirror image
+    (deflation norm below ``SAME_STATE_DISTANCE``)."""
+    return state_distance(prob, prob.mirror(x), x) < SAME_STATE_DISTANCE
+
+
+SWITCH_ROUNDS = 2   # states found by switching are followed once more
+
+
+def explore(gen, entries: list, add, stability, *, policy: NewtonPolicy, info: BranchSearch,
+            switch: bool = True) -> list:
+    """Test every entry for stability, switch branches from the unstable ones
+    (:func:`switch_branches`), test the new ones, and list them all.
+
+    ``entries``: ``[x, result, label]`` lists, extended in place by ``add(x, label)``
+    (the caller's acceptance rule); ``stability(x)`` the caller's stability test.
+    Returns ``[(Branch, x)]`` in the order of :func:`ordered_branches`.
+    """
+    stabs = [stability(e[0]) for e in entries]
+    follow = 0
+    for _ in range(SWITCH_ROUNDS if switch else 0):
+        states = [(e[0], e[2], st if i >= follow else None)
+                  for i, (e, st) in enumerate(zip(entries, stabs))]
+        follow = len(entries)
+        for xn, label in switch_branches(gen, states, policy=policy, info=info):
+            add(xn, label)
+        stabs += [stability(e[0]) for e in entries[len(stabs):]]
+        if len(entries) == follow:
+            break
+    return ordered_branches(gen, entries, stabs)
+
+
+def ordered_branches(gen, entries: list, stabs: list) -> list:
+    """``[(Branch, x)]`` densest first (largest mean nu); the two states of a
+    mirror pair (equal mean nu) side by side, the one denser at the bottom
+    first, so the order does not hang on rounding; each marked with its symmetry."""
+    xs = [e[0] for e in entries]
+    sym = gen.symmetric()
+    partner = [None] * len(xs)
+    if sym:
+        for i, x in enumerate(xs):
+            xm = gen.mirror(x)
+            d = [state_distance(gen, xm, r) for r in xs]
+            j = int(np.argmin(d))
+            partner[i] = j if d[j] < SAME_STATE_DISTANCE else -1
+    bl = [make_branch(e[1], st, e[2]) for e, st in zip(entries, stabs)]
+    key = []
+    for i, b in enumerate(bl):
+        j = partner[i]
+        group = max(b.nu_mean, bl[j].nu_mean) if j is not None and j >= 0 else b.nu_mean
+        nu = b.result.nu
+        key.append((-group, 0 if nu[0] >= nu[-1] else 1, i))
+    order = sorted(range(len(bl)), key=lambda i: key[i])
+    where = {i: k for k, i in enumerate(order)}
+    out = []
+    for k, i in enumerate(order):
+        b = bl[i]
+        b.index = k
+        j = partner[i]
+        b.symmetry = ("" if j is None else "symmetric" if j == i else
+                      "asymmetric (its mirror image was not found)" if j < 0 else
+                      f"asymmetric, mirror image of [{where[j]}]")
+        out.append((b, xs[i]))
+    return out
+
+
+def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSearch) -> list:
+    """New steady states beside the known ones, from their unstable modes and mirror images.
+
+    Parameters
+    ----------
+    gen : problem
+        The problem on the requested grid (the interface of :func:`search_branches`
+        plus ``symmetric()``, ``mirror(x)`` and ``perturbed(x, dlnT, dnu)``).
+    states : list of (x, label, Stability or None)
+        Known solutions of ``gen`` and their stability (from
+        :func:`stability_on_grid`: the Stability carries the grid problem, its
+        solution and the unstable modes' profiles); None: a state whose modes
+        are not followed (again).
+
+    Each unstable mode of a state is followed both ways: Newton, deflated by
+    every known state, from the state moved by ``SWITCH_STEP`` along the mode
+    on its stability grid (branch switching at a bifurcation reached from the
+    unstable side: an unstable state's unstable manifold leads to the states
+    it loses its stability to).  With a mirror-symmetric problem the mirror
+    image of every asymmetric state is a state too.
+
+    Returns
+    -------
+    list of (x, found_by)
+        Candidates on the requested grid (the caller applies the acceptance rule).
+    """
+    found = []
+    known = [x for x, _, _ in states]
+
+    def new(x):
+        return min((state_distance(gen, x, r) for r in known), default=1.0) >= SAME_STATE_DISTANCE
+
+    for x, label, st in states:
+        if st is None:
+            continue
+        modes = st.vector.get("unstable") or []
+        pb, xb = st.vector.get("problem"), st.vector.get("x")
+        if not modes or pb is None:
+            continue
+        defl = _Deflation(pb)
+        for r in known:
+            defl.add(pb.from_grid(gen, r) if pb is not gen else r)
+        for k, (s0, dlnT, dnu) in enumerate(modes):
+            for sign in (1.0, -1.0):
+                x0 = pb.perturbed(xb, sign * SWITCH_STEP * dlnT, sign * SWITCH_STEP * dnu)
+                info.deflated_runs += 1
+                info.starts += 1
+                xs, it = _deflated_newton(pb, x0, defl, policy, SWITCH_ITERATIONS)
+                info.newton_iterations += it
+                if xs is None:
+                    continue
+                try:
+                    xs, it, _ = newton(pb, xs, policy)
+                    info.newton_iterations += it
+                except ConvergenceError:
+                    continue
+                if min(defl.distance(xs, r) for r in defl.roots) < 1e-6:
+                    continue
+                defl.add(xs)
+                try:
+                    xf = xs if pb is gen else newton(gen, gen.from_grid(pb, xs), policy)[0]
+                except ConvergenceError:
+                    continue
+                if new(xf):
+                    what = f"unstable mode {k + 1} (Re s = {s0.real:.3g})" if len(modes) > 1 else \
+                        f"the unstable mode (Re s = {s0.real:.3g})"
+                    found.append((xf, f"branch switching along {what} of the state found by {label}"))
+                    known.append(xf)
+    if gen.symmetric():
+        for x, label in [(x, lab) for x, lab, _ in states] + list(found):
+            xm = gen.mirror(x)
+            if new(xm):
+                found.append((xm, f"mirror image of the state found by {label}"))
+                known.append(xm)
+    return found
 
 
 def make_branch(result, st: Stability, found_by: str) -> Branch:

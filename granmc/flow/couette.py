@@ -263,7 +263,8 @@ def couette_text(res, d: dict) -> str:
         rows.append(("branches", f"{len(res.branches)} steady states, {nst} stable"))
         for b in res.branches:
             ev = b.leading_eigenvalue
-            rows.append(("", f"[{b.index}] S/N {b.S_over_N:.10g}  nu {b.nu_min:.4g}..{b.nu_max:.4g}  "
+            sym = f" {b.symmetry}" if b.symmetry and b.symmetry != "symmetric" else ""
+            rows.append(("", f"[{b.index}] S/N {b.S_over_N:.10g}  nu {b.nu_min:.4g}..{b.nu_max:.4g}{sym}  "
                              f"{'stable' if b.stable else 'unstable'} (max Re {ev.real:.3g})  {b.found_by}"))
     rows.append(("solved", f"in {res.iterations} Newton iterations ({res.path} path, "
                            f"residual {res.residual:.2e})"))

@@ -141,15 +141,15 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
             info.newton_iterations += it
             rn = _sol.finish(gen, xn, it, res, policy, u0=u0, t0=t0, inputs=inputs)
         except ConvergenceError as exc:
-            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
+            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})", exc.reason)
             return
         why = _br.outside_theory(gen, xn)
         if why:
-            info.reject(f"{label}: {why}")
+            info.reject(f"{label}: {why}", "outside the theory")
             return
         d = min(_br.state_distance(gen, xn, e[0]) for e in entries)
         if d < _br.SAME_STATE_DISTANCE:
-            info.reject(f"{label}: the same state as one already listed (distance {d:.2g})")
+            info.reject(f"{label}: the same state as one already listed (distance {d:.2g})", "known")
             return
         entries.append([xn, _flip(rn) if flip else rn, label])
 
@@ -176,14 +176,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
                                     info=info)
         for xn, label in found:
             add(xn, label)
-    blist = []
-    for xe, re_, label in entries:
-        st = _br.stability_on_grid(gen, xe, control=control, policy=policy, u0=u0)
-        blist.append((_br.make_branch(re_, st, label), xe))
-    blist.sort(key=lambda bx: -bx[0].nu_mean)
+    blist = _br.explore(gen, entries, add, lambda xe: _br.stability_on_grid(
+        gen, xe, control=control, policy=policy, u0=u0), policy=policy, info=info)
     branches = [b for b, _ in blist]
-    for i, b in enumerate(branches):
-        b.index = i
     info.seconds = time.perf_counter() - ts
     start = next(i for i, b in enumerate(branches) if b.result is r)
     if select is None and keep_start:
@@ -204,7 +199,8 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
                 f"no linearly stable steady state: {len(branches)} steady state(s) found, none "
                 f"stable under {control} control (largest Re s = " +
                 ", ".join(f"{b.leading_eigenvalue.real:.3g}" for b in branches) +
-                f"); {SELECT_HINT} returns state N anyway", "no_stable_state",
+                f"); searched: {_br.searched(info)}; {SELECT_HINT} returns state N anyway",
+                "no_stable_state",
                 branches=[b.to_dict() for b in branches], branch_objects=branches,
                 hint=SELECT_HINT)
         pick = today[0] if today else stable[0]

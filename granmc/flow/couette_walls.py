@@ -342,10 +342,12 @@ def wall_stability(prob: WallSystem, x, *, control: str = "pressure",
     u = -pb.U + float(xb[pb.ncore]) + np.concatenate(
         [[0.0], np.cumsum(0.5 * pb.h * (up[1:] + up[:-1]))])
     P = np.asarray(f["P"], float) * np.ones(pb.n)
-    return stability_of_state(pb.closure, pb.z, nu, u, T, Qb=0.0, Qt=0.0, N=pb.N_of(xb),
-                              gravity=pb.gravity, mode=pb.mode, rho_bar=pb.rho_bar,
-                              P_zz=P if pb.mode != "full" else None, control=control,
-                              bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U))
+    st = stability_of_state(pb.closure, pb.z, nu, u, T, Qb=0.0, Qt=0.0, N=pb.N_of(xb),
+                            gravity=pb.gravity, mode=pb.mode, rho_bar=pb.rho_bar,
+                            P_zz=P if pb.mode != "full" else None, control=control,
+                            bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U))
+    st.vector.update(problem=pb, x=xb)     # the steady state the modes belong to
+    return st
 
 
 def _search(r: CouetteResult, prob: WallSystem, x, *, search: str, control: str, policy, t0,
@@ -362,29 +364,32 @@ def _search(r: CouetteResult, prob: WallSystem, x, *, search: str, control: str,
         "no search: between wall models only the solution found is tested for stability"))
         if search == "none" else _br.BranchSearch(method="deflated Newton", search=search, guarantee=(
             "none: a deflation search is not a proof that no other steady state exists")))
-    entries = [(x, r, "default solve")]
+    entries = [[x, r, "default solve"]]
     found = [] if search == "none" else _br.search_branches(prob, [x], search=search,
                                                             policy=policy, info=info)
-    for xn, label in found:
+
+    def add(xn, label):
         try:
             xn, it, res = newton(prob, xn, policy)
             info.newton_iterations += it
             rn = _result(prob, xn, it, res, policy, t0=t0, inputs=inputs)
         except ConvergenceError as exc:
-            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})")
-            continue
+            info.reject(f"{label}: refused by the solver ({exc.reason}: {exc})", exc.reason)
+            return
         why = _br.outside_theory(prob, xn)
         d = min(_br.state_distance(prob, xn, e[0]) for e in entries)
         if why or d < _br.SAME_STATE_DISTANCE:
-            info.reject(f"{label}: " + (why or f"the same state as one already listed (distance {d:.2g})"))
-            continue
-        entries.append((xn, rn, label))
-    blist = sorted(((_br.make_branch(re_, wall_stability(prob, xe, control=control, policy=policy),
-                                     label), xe) for xe, re_, label in entries),
-                   key=lambda bx: -bx[0].nu_mean)
+            info.reject(f"{label}: " + (why or f"the same state as one already listed (distance {d:.2g})"),
+                        "outside the theory" if why else "known")
+            return
+        entries.append([xn, rn, label])
+
+    for xn, label in found:
+        add(xn, label)
+    blist = _br.explore(prob, entries, add, lambda xe: wall_stability(
+        prob, xe, control=control, policy=policy), policy=policy, info=info,
+        switch=search != "none")
     branches = [b for b, _ in blist]
-    for i, b in enumerate(branches):
-        b.index = i
     default = next(i for i, b in enumerate(branches) if b.result is r)
     stable = [i for i, b in enumerate(branches) if b.stable]
     pick = default if branches[default].stable or not stable else stable[0]

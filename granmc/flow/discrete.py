@@ -78,6 +78,27 @@ class _Base:
     def log_T(self, x):
         return x[:self.n]
 
+    # --- the mirror symmetry and steps along a mode (granmc.flow.branches) -------
+    def symmetric(self) -> bool:
+        """Whether the problem is its own mirror image under the half-turn
+        (x, z) -> (-x, -z): no gravity and equal fluxes through both plates
+        (the plates then swap, u(z) -> -u(-z), and S, T(-z), nu(-z) solve it)."""
+        return self.gravity == 0.0 and self.mode == "none" and self.Qb == self.Qt
+
+    def mirror(self, x):
+        """The mirror image of the unknowns x: every profile reversed, S kept."""
+        x = np.array(x, float)
+        for sl in self._profile_blocks():
+            x[sl] = x[sl][::-1]
+        return x
+
+    def perturbed(self, x, dlnT, dnu):
+        """x moved by the relative temperature change ``dlnT`` and the solid-fraction
+        change ``dnu`` (vertex profiles on this grid), to first order."""
+        x = np.array(x, float)
+        x[:self.n] += dlnT
+        return self._perturb_nu(x, dnu)
+
     def _divergence(self, F):
         n, h = self.n, self.h
         div = np.empty(n)
@@ -150,6 +171,13 @@ class ScalingCouetteSystem(_Base):
         if self.mode == "full":
             return x[:n], x[n:2 * n], x[-1]
         return x[:n], self.Pfix, x[-1]
+
+    def _profile_blocks(self):
+        n = self.n
+        return [slice(0, n)] + ([slice(n, 2 * n)] if self.mode == "full" else [])
+
+    def _perturb_nu(self, x, dnu):
+        return x          # nu follows from P and T: a step in T carries it
 
     def nu_of(self, P, T):
         return nu_from_phi(P / (self.sc.a_p * T), self.closure.g0)
@@ -278,6 +306,14 @@ class CouetteSystem(_Base):
     def split(self, x):
         n = self.n
         return x[:n], x[n:2 * n], x[-1]
+
+    def _profile_blocks(self):
+        return [slice(0, self.n), slice(self.n, 2 * self.n)]
+
+    def _perturb_nu(self, x, dnu):
+        nu = self.nu_of_s(x[self.n:2 * self.n])
+        x[self.n:2 * self.n] += dnu / (nu * (1.0 - nu / self.nu_max))     # ds/dnu
+        return x
 
     def nu_of_s(self, s):
         # exp(-s) overflows to inf for s << 0 (a Newton trial far on the dilute side):

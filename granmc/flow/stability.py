@@ -359,6 +359,34 @@ class TimeDependentCouette:
         return f"{best}, {nodes} node{'s' if nodes != 1 else ''}, {kind}"
 
 
+def mode_profiles(tdc: TimeDependentCouette, X, v):
+    """The real vertex profiles ``(dlnT, dnu)`` of eigenvector v (phase-aligned
+    on its largest relative temperature entry), scaled to max |dlnT| = 1."""
+    nu, _, _, T = tdc.unpack(X)
+    dlnT = v[tdc.blocks["T"]] / T
+    dnu = v[tdc.blocks["nu"]]
+    k = int(np.argmax(np.abs(dlnT)))
+    ph = np.conj(dlnT[k]) / abs(dlnT[k]) if abs(dlnT[k]) > 0 else 1.0
+    dlnT, dnu = np.real(dlnT * ph), np.real(dnu * ph)
+    a = float(np.max(np.abs(dlnT)))
+    return (dlnT / a, dnu / a) if a > 0 else (dlnT, dnu)
+
+
+#: at most this many unstable modes of a state are kept (with their profiles)
+#: for the branch switching of granmc.flow.branches
+UNSTABLE_MODES_KEPT = 3
+
+
+def _unstable_modes(tdc, X, s, order, spec, vec_of):
+    out = []
+    for k in order[:UNSTABLE_MODES_KEPT]:
+        if not s[k].real > _ZERO_RTOL * spec:
+            break
+        dlnT, dnu = mode_profiles(tdc, X, vec_of(k))
+        out.append((complex(s[k]), dlnT, dnu))
+    return out
+
+
 def _mass_content(tdc: TimeDependentCouette, v) -> float:
     """|sum V dnu| / sum V |dnu| of an eigenvector (1 for a uniform nu change)."""
     dn = v[tdc.blocks["nu"]]
@@ -393,7 +421,10 @@ def _sparse_stability(tdc, X, control):
     return Stability(stable=bool(s0.real < -_ZERO_RTOL * spec), leading_eigenvalue=s0,
                      leading_mode=tdc.describe(X, vecs[:, lead], s0), eigenvalues=s[order],
                      control=control, points=tdc.n, discarded=discarded,
-                     vector={"X": X, "v": vecs[:, lead]}, method=f"sparse ({k} nearest 0)")
+                     vector={"X": X, "v": vecs[:, lead],
+                             "unstable": _unstable_modes(tdc, X, s, order, spec,
+                                                         lambda j: vecs[:, j])},
+                     method=f"sparse ({k} nearest 0)")
 
 
 def _eigvec(A, M, s0, scale):
@@ -466,10 +497,13 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     # |Re s| within 1e-9 of the spectral scale: neutral to the discretisation's
     # rounding (e -> 1 with no wall flux: the temperature level is free)
     marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * spec)
+    v0 = _eigvec(A, Md, s0, spec)
+    modes = _unstable_modes(tdc, X, s, order, spec,
+                            lambda j: v0 if j == lead else _eigvec(A, Md, s[j], spec))
     return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
-                     leading_mode=tdc.describe(X, v0 := _eigvec(A, Md, s0, spec), s0),
+                     leading_mode=tdc.describe(X, v0, s0),
                      eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,
-                     vector={"X": X, "v": v0})
+                     vector={"X": X, "v": v0, "unstable": modes})
 
 
 def linear_stability(result, closure: Closure, *, control: str = "pressure",

@@ -101,6 +101,27 @@ class WallSystem:
     def with_gravity(self, gravity):
         return self._with(gravity=gravity)
 
+    # --- the mirror symmetry and steps along a mode (granmc.flow.branches) -------
+    def symmetric(self) -> bool:
+        """Whether the problem is its own mirror image under the half-turn
+        (x, z) -> (-x, -z): no gravity and the same wall model at both walls."""
+        return self.gravity == 0.0 and self.bottom == self.top
+
+    def mirror(self, x):
+        """The mirror image of x: the core's profiles reversed, S kept, and the
+        slips swapped with their signs (s = u_flow - u_wall: s_b' = -s_t)."""
+        x = np.array(x, float)
+        x[:self.ncore] = self.core.mirror(x[:self.ncore])
+        sb, st = x[self.ncore], x[self.ncore + 1]
+        x[self.ncore], x[self.ncore + 1] = -st, -sb
+        return x
+
+    def perturbed(self, x, dlnT, dnu):
+        """x with its profiles moved by ``dlnT`` and ``dnu`` (the slips kept)."""
+        x = np.array(x, float)
+        x[:self.ncore] = self.core.perturbed(x[:self.ncore], dlnT, dnu)
+        return x
+
     # --- the interface of granmc.flow.newton ---------------------------------
     def log_T(self, x):
         return x[:self.n]
