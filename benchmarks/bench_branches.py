@@ -23,6 +23,8 @@ CASES = [
                                                           Q=0.002, N=1, **k)),
     ("lun e=0.9 flat dilute N=0.03", lambda **k: solve_couette(make_closure("lun", 0.9), L=20, U=1,
                                                                 Q=3e-5, N=0.03, **k)),
+    ("lun e=0.95 band Q=5e-4 L=30", lambda **k: solve_couette(make_closure("lun", 0.95), L=30,
+                                                               U=1, Q=5e-4, N=0.05, **k)),
     ("closed gravity mean", lambda **k: solve_couette_gravity(make_closure("closed", 0.9),
                                                               density="mean", rho_bar=0.8,
                                                               **GRAV, **k)),

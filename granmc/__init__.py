@@ -58,6 +58,8 @@ _LAZY = {
     "BumpyWall": ".flow.bumpy",
     "solve_couette_walls": ".flow.couette_walls",
     "find_steady_states": ".flow.couette_plates",
+    **dict.fromkeys(("linear_stability", "Stability"), ".flow.stability"),
+    **dict.fromkeys(("integrate_couette", "Transient", "along_mode", "uniform_start"), ".flow.transient"),
     **dict.fromkeys(("DsmcCase", "DsmcResult", "run_dsmc"), ".dsmc"),
     **dict.fromkeys(("DemShear", "DemShearResult", "run_dem_shear", "DemCouette",
                      "DemCouetteResult", "run_dem_couette", "DemUnavailable"), ".dem"),
@@ -91,6 +93,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs only; never executed
     from .flow.bumpy import BumpyWall
     from .flow.couette_walls import solve_couette_walls
     from .flow.couette_plates import find_steady_states
+    from .flow.stability import linear_stability, Stability
+    from .flow.transient import integrate_couette, Transient, along_mode, uniform_start
     from .dsmc import DsmcCase, DsmcResult, run_dsmc
     from .dem import (DemShear, DemShearResult, run_dem_shear, DemCouette, DemCouetteResult,
                       run_dem_couette, DemUnavailable)
@@ -120,7 +124,8 @@ __all__ = ["FlowState", "g0", "get_g0", "G0Model", "CarnahanStarling", "LunSavag
            "ValidityWarning", "IgnoredInputWarning", "WarningRecord", "OUTPUT_NAMES",
            "Input", "Spec", "Run", "StateProblem", "CouetteProblem", "CoefficientsProblem",
            "make_wall", "SpecifiedWall", "JohnsonJacksonWall", "BumpyWall", "WallModel", "WallResponse",
-           "solve_couette_walls", "find_steady_states", "DsmcCase", "DsmcResult", "run_dsmc",
+           "solve_couette_walls", "find_steady_states", "linear_stability", "Stability",
+           "integrate_couette", "Transient", "along_mode", "uniform_start", "DsmcCase", "DsmcResult", "run_dsmc",
            "DemShear", "DemShearResult", "run_dem_shear", "DemCouette", "DemCouetteResult",
            "run_dem_couette", "DemUnavailable",
            "collision_integrals", "__version__"]

@@ -70,7 +70,7 @@ from .closures import RHO_P, Closure
 from ..errors import InputError
 
 __all__ = ["CONTROLS", "Stability", "TimeDependentCouette", "linear_stability",
-           "stability_of_state"]
+           "stability_of_state", "system_of_result", "mode_profiles"]
 
 CONTROLS = ("pressure", "volume")
 
@@ -461,6 +461,12 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                                N=N, gravity=gravity, mode=mode, rho_bar=rho_bar, control=control,
                                P_ref=P_zz, bottom=bottom, top=top)
     X = tdc.pack(nu, u, T)
+    st = _stability(tdc, X, control, method)
+    st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
+    return st
+
+
+def _stability(tdc, X, control, method):
     if method == "auto":
         method = "dense" if tdc.size <= DENSE_MAX else "sparse"
     if method == "sparse":
@@ -506,6 +512,29 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                      vector={"X": X, "v": v0, "unstable": modes})
 
 
+def system_of_result(result, closure: Closure, *, control: str = "pressure", walls=None):
+    """``(TimeDependentCouette, X)``: the time-dependent system of a
+    :class:`~granmc.flow.couette_plates.CouetteResult` and its steady state on
+    the result's grid (an equilibrium: F(X) = 0 to rounding); arguments as
+    :func:`linear_stability`."""
+    inp = result.inputs
+    kw = dict(N=result.N, gravity=result.gravity, mode=result.density or "none",
+              rho_bar=result.rho_bar, control=control)
+    if result.walls is not None:
+        if walls is None:
+            raise InputError("a solution between wall models needs walls=(bottom, top), the "
+                             "models it was solved with")
+        U = float(inp["U"])
+        kw.update(Qb=0.0, Qt=0.0, bottom=walls[0], top=walls[1], u_bottom=-U, u_top=U)
+    else:
+        Qb, Qt = (inp["Q_bottom"], inp["Q_top"]) if result.gravity else (inp["Q"], inp["Q"])
+        kw.update(Qb=Qb, Qt=Qt, u_bottom=float(result.u[0]), u_top=float(result.u[-1]))
+    P = result.P_zz
+    P_ref = None if kw["mode"] == "full" or P is None else np.asarray(P, float) * np.ones(len(result.z))
+    tdc = TimeDependentCouette(closure, result.z, P_ref=P_ref, **kw)
+    return tdc, tdc.pack(result.nu, result.u, result.T)
+
+
 def linear_stability(result, closure: Closure, *, control: str = "pressure",
                      walls=None) -> Stability:
     """Linear stability of a :class:`~granmc.flow.couette_plates.CouetteResult` (on its own grid).
@@ -522,22 +551,7 @@ def linear_stability(result, closure: Closure, *, control: str = "pressure",
         The bottom and top wall models of a solution between wall models
         (:func:`granmc.flow.couette_walls.solve_couette_walls`); required for one.
     """
-    inp = result.inputs
-    if result.walls is not None:
-        if walls is None:
-            raise InputError("a solution between wall models needs walls=(bottom, top), the "
-                             "models it was solved with")
-        U = float(inp["U"])
-        return stability_of_state(closure, result.z, result.nu, result.u, result.T, Qb=0.0,
-                                  Qt=0.0, N=result.N, gravity=result.gravity,
-                                  mode=result.density or "none", rho_bar=result.rho_bar,
-                                  P_zz=result.P_zz, control=control, bottom=walls[0],
-                                  top=walls[1], wall_speeds=(-U, U))
-    if result.gravity:
-        Qb, Qt = inp["Q_bottom"], inp["Q_top"]
-    else:
-        Qb = Qt = inp["Q"]
-    mode = result.density or "none"
-    return stability_of_state(closure, result.z, result.nu, result.u, result.T, Qb=Qb, Qt=Qt,
-                              N=result.N, gravity=result.gravity, mode=mode,
-                              rho_bar=result.rho_bar, P_zz=result.P_zz, control=control)
+    tdc, X = system_of_result(result, closure, control=control, walls=walls)
+    st = _stability(tdc, X, control, "auto")
+    st.vector["system"] = tdc
+    return st
