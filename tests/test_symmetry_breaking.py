@@ -103,3 +103,33 @@ def test_without_search_no_switching():
     r = solve_couette(cl, branches="none", **BAND)
     assert r.branches is None or r.branches == [] or len(r.branches) <= 1
     assert abs(r.nu[0] - r.nu[-1]) < 1e-9      # the symmetric start stays symmetric
+
+
+def test_a_verdict_near_the_pitchfork_is_settled_by_refinement():
+    """Q = 3.176e-4 lies between the 31-point grid's threshold and the converged
+    one: 31 points say unstable (+2.3e-8), 61 and 121 agree on stable; the
+    verdict reported is the 61-point grid's, with the numbers."""
+    cl = make_closure("lun", 0.95)
+    B = find_steady_states(cl, L=30, U=1, Q=3.176e-4, N=0.05)
+    b = B[0]
+    assert b.symmetry == "symmetric" and b.stable and b.settled and b.stability_points == 61
+    (n1, s1), (n2, s2), (n3, s3) = b.resolution
+    assert (n1, n2, n3) == (31, 61, 121) and s1 > 0 > s2 and s3 < 0
+    assert b.leading_eigenvalue.real == s2
+    assert b.to_dict()["resolution"][0] == [31, s1]
+
+
+def test_a_verdict_no_grid_pair_settles_is_marginal():
+    from granmc.flow.stability import Stability
+
+    def fake(points, s):
+        return Stability(stable=s < 0, leading_eigenvalue=complex(s), leading_mode="T", eigenvalues=np.array([s]),
+                         control="pressure", points=points)
+    flip = br.settle_verdict(fake(31, 1e-8), lambda n: fake(n, 1e-8 * (-1) ** round(np.log2((n - 1) / 30))))
+    assert not flip.stable and flip.marginal and not flip.settled
+    assert [n for n, _ in flip.resolution] == [31, 61, 121, 241, 481]
+    ok = br.settle_verdict(fake(31, -1e-6), lambda n: fake(n, -1.1e-6))
+    assert ok.stable and ok.settled and ok.points == 31 and len(ok.resolution) == 2
+    # the refined state cannot be solved: the first verdict stands, unchecked but not overruled
+    alone = br.settle_verdict(fake(31, -1e-6), lambda n: None)
+    assert alone.stable and not alone.settled and alone.resolution == [(31, -1e-6)]

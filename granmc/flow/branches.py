@@ -116,6 +116,12 @@ class Branch:
     index : int
         Position in the list (0 = densest; a mirror pair side by side, the state
         denser at the bottom first).
+    resolution : list of (int, float)
+        The grid-convergence check of the verdict: (points, leading Re s) on each
+        grid tried (:func:`settle_verdict`); ``stability_points`` is the grid
+        whose verdict is reported.
+    settled : bool
+        Two successive grids agreed on the verdict (if not: ``marginal``).
     symmetry : str
         With a mirror-symmetric problem (no gravity, the same conditions at both
         walls): ``"symmetric"`` or ``"asymmetric, mirror image of [k]"``; ``""``
@@ -140,6 +146,8 @@ class Branch:
     stability_points: int = 0
     returned: bool = False
     symmetry: str = ""
+    resolution: list = field(default_factory=list)
+    settled: bool = True
 
     @property
     def nu_mean(self) -> float:
@@ -154,7 +162,9 @@ class Branch:
                 "leading_eigenvalue_imag": float(self.leading_eigenvalue.imag),
                 "leading_mode": self.leading_mode, "found_by": self.found_by,
                 "control": self.control, "stability_points": self.stability_points,
-                "returned": self.returned, "symmetry": self.symmetry}
+                "returned": self.returned, "symmetry": self.symmetry,
+                "resolution": [[int(n), float(r)] for n, r in self.resolution],
+                "settled": self.settled}
 
 
 @dataclass
@@ -460,14 +470,85 @@ def coarsest_resolved(prob, x, *, policy: NewtonPolicy, points: int, coarse, int
     return prob, x
 
 
+def solved_on(prob, x, n: int, *, policy: NewtonPolicy, coarse, interpolate):
+    """``(problem, solution)`` on exactly n vertices (Newton from the interpolated
+    solution x of ``prob``), or None if Newton fails or does not resolve it there."""
+    if n == prob.n:
+        return prob, x
+    pc = coarse(n)
+    try:
+        xc, _, _ = newton(pc, interpolate(pc), policy)
+    except ConvergenceError:
+        return None
+    return (pc, xc) if max_log_T_jump(pc, xc) <= policy.log_T_jump_limit else None
+
+
+#: the finest grid of the verdict's refinement (the eigenproblem goes sparse past
+#: DENSE_MAX unknowns, ~330 points)
+RESOLUTION_MAX_POINTS = 481
+
+
+def _agree(a: Stability, b: Stability) -> bool:
+    """Two grids' verdicts agree: both neutral to rounding, or the leading Re s of
+    the same sign with a change between the grids below the finer one's |Re s|
+    (so that the Richardson extrapolation, second order, keeps the sign)."""
+    if a.marginal and b.marginal:
+        return True
+    s1, s2 = a.leading_eigenvalue.real, b.leading_eigenvalue.real
+    return bool(np.sign(s1) == np.sign(s2) != 0 and abs(s2 - s1) < abs(s2))
+
+
+def settle_verdict(first: Stability, at_points) -> Stability:
+    """The stability verdict with its grid-convergence check.
+
+    The verdict of ``first`` (on its grid of n points) is settled when the grid
+    of 2n - 1 points agrees (:func:`_agree`); otherwise the grid is refined
+    (4n - 3, ...) until two successive grids agree, up to
+    ``RESOLUTION_MAX_POINTS``.  ``at_points(m)`` is the stability on m points
+    (None if the state cannot be solved there).  The Stability returned is the
+    coarser of the agreeing pair, with ``resolution`` (the leading Re s on each
+    grid tried) and ``settled``; a verdict that no pair settles is returned from
+    the finest grid as not stable and ``marginal``, with the numbers.
+    """
+    hist = [(first.points, first.leading_eigenvalue.real)]
+    cur = first
+    while True:
+        m = 2 * cur.points - 1
+        nxt = at_points(m) if m <= RESOLUTION_MAX_POINTS else None
+        if nxt is None:
+            break
+        hist.append((nxt.points, nxt.leading_eigenvalue.real))
+        if _agree(cur, nxt):
+            cur.resolution, cur.settled = hist, True
+            return cur
+        cur = nxt
+    cur.resolution, cur.settled = hist, False
+    if len(hist) > 1:
+        cur.stable, cur.marginal = False, True
+    return cur
+
+
 def stability_on_grid(gen: CouetteSystem, x, *, control: str, policy: NewtonPolicy,
-                      points: int = COARSE_POINTS, u0: float = 0.0) -> Stability:
+                      points: int = COARSE_POINTS, u0: float = 0.0, settle: bool = True) -> Stability:
     """Linear stability of the solution x of ``gen``, on ``points`` vertices
     (the steady state re-solved there by Newton from its interpolation; the
-    requested grid if that fails or is not coarser)."""
+    requested grid if that fails or is not coarser), with the verdict settled
+    by grid refinement (:func:`settle_verdict`) unless ``settle=False``."""
     prob, xs = coarsest_resolved(gen, x, policy=policy, points=points,
                                  coarse=lambda n: gen.replace(n=n),
                                  interpolate=lambda pc: pc.interpolate(gen, x))
+    st = _plate_stability(prob, xs, control, u0)
+    if not settle:
+        return st
+
+    def at(n):
+        got = solved_on(gen, x, n, policy=policy, coarse=lambda m: gen.replace(n=m),
+                        interpolate=lambda pc: pc.interpolate(gen, x))
+        return None if got is None else _plate_stability(*got, control, u0)
+    return settle_verdict(st, at)
+
+
+def _plate_stability(prob, xs, control, u0) -> Stability:
     f = prob.fields(xs)
     T, nu, S = f["T"], f["nu"], f["S"]
     mu = prob.closure.shear_viscosity(nu, T)
@@ -554,6 +635,16 @@ def ordered_branches(gen, entries: list, stabs: list) -> list:
     return out
 
 
+def breaks_mirror_symmetry(dlnT, dnu, rtol: float = 1e-6) -> bool:
+    """Whether a mode of a symmetric state is antisymmetric under the mirror
+    (its profiles change sign when reversed): the modes that break the symmetry."""
+    def odd(a):
+        a = np.asarray(a, float)
+        scale = float(np.max(np.abs(a)))
+        return scale == 0 or float(np.max(np.abs(a + a[::-1]))) <= rtol * scale
+    return odd(dlnT) and odd(dnu)
+
+
 def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSearch) -> list:
     """New steady states beside the known ones, from their unstable modes and mirror images.
 
@@ -568,12 +659,18 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
         solution and the unstable modes' profiles); None: a state whose modes
         are not followed (again).
 
-    Each unstable mode of a state is followed both ways: Newton, deflated by
-    every known state, from the state moved by ``SWITCH_STEP`` along the mode
-    on its stability grid (branch switching at a bifurcation reached from the
-    unstable side: an unstable state's unstable manifold leads to the states
-    it loses its stability to).  With a mirror-symmetric problem the mirror
-    image of every asymmetric state is a state too.
+    With a mirror-symmetric problem, each unstable mode of a symmetric state
+    that breaks the symmetry (:func:`breaks_mirror_symmetry`) is followed both
+    ways: Newton, deflated by every known state, from the state moved by
+    ``SWITCH_STEP`` along the mode on its stability grid (branch switching at
+    a symmetry-breaking bifurcation reached from the unstable side: the
+    unstable manifold leads to the states the symmetric one lost its stability
+    to).  The mirror image of every asymmetric state is a state too.
+    Symmetric unstable modes, and the modes of a problem without the
+    symmetry, are not followed (the deflated search covers those states; a
+    step along them costs a failed deflated run of up to
+    ``SWITCH_ITERATIONS`` iterations where, as in the uniform problems, no
+    other state lies there).
 
     Returns
     -------
@@ -589,9 +686,11 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
     for x, label, st in states:
         if st is None:
             continue
-        modes = st.vector.get("unstable") or []
         pb, xb = st.vector.get("problem"), st.vector.get("x")
-        if not modes or pb is None:
+        if pb is None or not gen.symmetric() or not is_symmetric_state(pb, xb):
+            continue
+        modes = [m for m in st.vector.get("unstable") or [] if breaks_mirror_symmetry(*m[1:])]
+        if not modes:
             continue
         defl = _Deflation(pb)
         for r in known:
@@ -638,7 +737,8 @@ def make_branch(result, st: Stability, found_by: str) -> Branch:
                   stable=st.stable, leading_eigenvalue=st.leading_eigenvalue,
                   leading_mode=st.leading_mode, found_by=found_by, result=result,
                   control=st.control, stability_points=st.points,
-                  marginal=getattr(st, "marginal", False))
+                  marginal=getattr(st, "marginal", False),
+                  resolution=list(st.resolution), settled=st.settled)
 
 
 def check_search_args(search: str, control: str):

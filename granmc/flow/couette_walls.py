@@ -323,19 +323,33 @@ def _result(prob: WallSystem, x, it, res, policy, *, t0, inputs) -> CouetteResul
 
 
 def wall_stability(prob: WallSystem, x, *, control: str = "pressure",
-                   policy: NewtonPolicy | None = None, points: int = _br.COARSE_POINTS):
+                   policy: NewtonPolicy | None = None, points: int = _br.COARSE_POINTS,
+                   settle: bool = True):
     """Linear stability of the solution x of a wall problem.
 
     As :func:`granmc.flow.branches.stability_on_grid` does for the plates: on
     the coarsest grid of ``points``, 2 points - 1, ... vertices on which
     Newton from the interpolated solution converges and resolves the profile
     (else on the problem's own grid), with the walls' models in the wall half
-    cells of the time-dependent system (:class:`~granmc.flow.stability.TimeDependentCouette`).
+    cells of the time-dependent system (:class:`~granmc.flow.stability.TimeDependentCouette`),
+    the verdict settled by grid refinement (:func:`granmc.flow.branches.settle_verdict`).
     """
     policy = policy or NewtonPolicy()
     pb, xb = _br.coarsest_resolved(prob, x, policy=policy, points=points,
                                    coarse=prob.with_points,
                                    interpolate=lambda pc: pc.from_grid(prob, x))
+    st = _wall_stability(pb, xb, control)
+    if not settle:
+        return st
+
+    def at(n):
+        got = _br.solved_on(prob, x, n, policy=policy, coarse=prob.with_points,
+                            interpolate=lambda pc: pc.from_grid(prob, x))
+        return None if got is None else _wall_stability(*got, control)
+    return _br.settle_verdict(st, at)
+
+
+def _wall_stability(pb: WallSystem, xb, control):
     f = pb.fields(xb)
     T, nu, S = f["T"], f["nu"], f["S"]
     up = S / pb.closure.shear_viscosity(nu, T)

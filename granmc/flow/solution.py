@@ -252,6 +252,13 @@ def stability_warnings(branch, control: str) -> list:
     s0 = branch.leading_eigenvalue
     if branch.stable:
         return []
+    if branch.marginal and not getattr(branch, "settled", True) and len(branch.resolution) > 1:
+        nums = ", ".join(f"{r:.3g} ({n} points)" for n, r in branch.resolution)
+        return [WarningRecord(
+            "marginal-stability",
+            f"the returned steady state's stability is not settled by grid refinement "
+            f"({control} control): the leading Re s is {nums}; no two successive grids agree "
+            "on its sign", value=s0.real, limit=0.0)]
     if branch.marginal:
         return [WarningRecord(
             "marginal-stability",

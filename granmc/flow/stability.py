@@ -116,6 +116,8 @@ class Stability:
     method: str = "dense"
     vector: dict = field(default_factory=dict, repr=False)
     marginal: bool = False      # not stable, but the leading Re s is zero to rounding
+    resolution: list = field(default_factory=list)    # (points, leading Re s) per grid checked
+    settled: bool = True        # the verdict agreed on a refined grid (granmc.flow.branches)
 
 
 class TimeDependentCouette:
@@ -429,12 +431,14 @@ def _sparse_stability(tdc, X, control):
 
 def _eigvec(A, M, s0, scale):
     """Right eigenvector of A v = s0 M v by inverse iteration (s0 known to rounding)."""
+    # A is banded (the stencil reaches one vertex): a sparse LU costs O(size)
+    from scipy.sparse.linalg import splu
     shift = complex(s0) + 1e-9 * max(scale, 1e-300) * (1 + 1j)
-    K = A.astype(complex) - shift * M
-    lu = sla.lu_factor(K, check_finite=False)
+    Ms = sps.csc_matrix(M)
+    lu = splu(sps.csc_matrix(A).astype(complex) - shift * Ms)
     v = np.ones(A.shape[0], complex) + 0.1j * np.arange(A.shape[0]) / A.shape[0]
     for _ in range(3):
-        v = sla.lu_solve(lu, M @ v, check_finite=False)
+        v = lu.solve(Ms @ v)
         v /= np.linalg.norm(v)
     return v
 
@@ -466,6 +470,24 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     return st
 
 
+def _constrained_eigvals(A, m):
+    """Eigenvalues of ``A v = s diag(m) v`` with zero rows of m (constraints): the
+    constraints eliminated (Schur complement, s M_d v_d = (A_dd - A_dc A_cc^-1 A_cd) v_d),
+    a standard eigenproblem three times cheaper than the QZ of the pencil; one
+    infinite eigenvalue per constraint.  QZ when A_cc is singular."""
+    c = m == 0
+    if not np.any(c):
+        return sla.eigvals(A / m[:, None])
+    d = ~c
+    try:
+        with np.errstate(all="raise"):
+            Y = sla.solve(A[np.ix_(c, c)], A[np.ix_(c, d)], check_finite=True)
+    except (sla.LinAlgError, FloatingPointError, ValueError):
+        return sla.eigvals(A, np.diag(m))
+    Sd = A[np.ix_(d, d)] - A[np.ix_(d, c)] @ Y
+    return np.concatenate([sla.eigvals(Sd / m[d][:, None]), np.full(int(c.sum()), np.inf)])
+
+
 def _stability(tdc, X, control, method):
     if method == "auto":
         method = "dense" if tdc.size <= DENSE_MAX else "sparse"
@@ -479,7 +501,7 @@ def _stability(tdc, X, control, method):
         s = sla.eigvals(A / m[:, None])
         keep = np.isfinite(s)
     else:
-        s = sla.eigvals(A, Md)
+        s = _constrained_eigvals(A, m)
         keep = np.isfinite(s)
         # constraint rows give infinite eigenvalues; LAPACK may return them as huge
         # finite numbers: drop anything beyond 1e8 x the largest finite M^-1 A scale
