@@ -603,7 +603,7 @@ def test_solver_reports_the_stability_of_the_wall_solution():
     assert b.leading_eigenvalue.real == pytest.approx(fine.leading_eigenvalue.real, rel=2e-3)
     assert solve_couette_walls(cl, bottom=JJ, points=41, N=0.05, stability=None, **BASE).branches == []
     with pytest.raises(InputError, match="stability must be one of"):
-        solve_couette_walls(cl, bottom=JJ, N=0.05, stability="lid", **BASE)
+        solve_couette_walls(cl, bottom=JJ, N=0.05, stability="servo", **BASE)
 
 
 # ---------------------------------------------------------------------------

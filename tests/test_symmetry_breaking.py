@@ -133,3 +133,16 @@ def test_a_verdict_no_grid_pair_settles_is_marginal():
     # the refined state cannot be solved: the first verdict stands, unchecked but not overruled
     alone = br.settle_verdict(fake(31, -1e-6), lambda n: None)
     assert alone.stable and not alone.settled and alone.resolution == [(31, -1e-6)]
+
+
+@pytest.mark.parametrize("control", ["volume", "lid"])
+def test_near_the_pitchfork_the_mass_mode_alone_is_discarded(control):
+    """Mass-conserving controls have one zero eigenvalue (the mass mode).  Near the
+    pitchfork the antisymmetric mode's eigenvalue (-6.0e-9 here) is as close to 0;
+    it was mixed with the mass mode by inverse iteration and discarded too, so the
+    verdict came from a -1e-3 mode.  One mode is discarded, and the
+    antisymmetric one leads, with one node."""
+    cl = make_closure("lun", 0.95)
+    b = find_steady_states(cl, L=30, U=1, Q=3.176e-4, N=0.05, stability=control)[0]
+    assert b.leading_eigenvalue.real == pytest.approx(-5.97e-9, rel=0.02)
+    assert b.leading_mode == "T, 1 node, real" and b.stable

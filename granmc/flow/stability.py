@@ -72,7 +72,7 @@ from ..errors import InputError
 __all__ = ["CONTROLS", "Stability", "TimeDependentCouette", "linear_stability",
            "stability_of_state", "system_of_result", "mode_profiles"]
 
-CONTROLS = ("pressure", "volume")
+CONTROLS = ("pressure", "volume", "lid")
 
 # eigenvalues with |Re s| below this fraction of the spectral scale count as zero
 # (neither stable nor unstable): reported, and treated as not stable
@@ -154,7 +154,7 @@ class TimeDependentCouette:
 
     def __init__(self, closure: Closure, z, *, u_bottom, u_top, Qb, Qt, N, gravity=0.0,
                  mode="none", rho_bar=None, control="pressure", P_ref=None, bottom=None,
-                 top=None):
+                 top=None, lid_load=None):
         if control not in CONTROLS:
             raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
         self.closure, self.control = closure, control
@@ -172,10 +172,18 @@ class TimeDependentCouette:
         V[0] = V[-1] = 0.5 * self.h
         self.V = V
         self.P_ref = None if P_ref is None else np.asarray(P_ref, float)
+        self.moving = control in ("volume", "lid")     # w is an unknown, mass is conserved
+        if control == "lid":
+            if lid_load is None:
+                lid_load = N if mode == "none" or self.P_ref is None else float(self.P_ref[-1])
+            self.lid_load = float(lid_load)
+            self.gap0 = float(self.z[-1] - self.z[0])
+            self.xi = (self.z - self.z[0]) / self.gap0       # the mapped coordinate, fixed
         # blocks of X: nu (n), u (interior vertices, and a wall's with a wall model),
-        # [w (n-1) faces,] T (n)
+        # [w (n-1) faces,] T (n) [, L (the gap, lid control)]
         nu_u = self.u_hi - self.u_lo
-        sizes = [("nu", n), ("u", nu_u)] + ([("w", n - 1)] if control == "volume" else []) + [("T", n)]
+        sizes = ([("nu", n), ("u", nu_u)] + ([("w", n - 1)] if self.moving else []) + [("T", n)]
+                 + ([("L", 1)] if control == "lid" else []))
         self.blocks, off = {}, 0
         for name, m in sizes:
             self.blocks[name] = slice(off, off + m)
@@ -183,16 +191,30 @@ class TimeDependentCouette:
         self.size = off
         pos = np.empty(off, int)
         for name, m in sizes:
-            pos[self.blocks[name]] = np.arange(m) + (self.u_lo if name == "u" else 0)
+            pos[self.blocks[name]] = np.arange(m) + (self.u_lo if name == "u" else
+                                                     n - 1 if name == "L" else 0)
         self.pos = pos      # vertex position of each unknown and of each equation row
 
     # ------------------------------------------------------------------
-    def pack(self, nu, u, T, w=None):
+    def pack(self, nu, u, T, w=None, L=None):
         parts = [np.asarray(nu, float), np.asarray(u, float)[self.u_lo:self.u_hi]]
-        if self.control == "volume":
+        if self.moving:
             parts.append(np.zeros(self.n - 1) if w is None else np.asarray(w, float))
         parts.append(np.asarray(T, float))
+        if self.control == "lid":
+            parts.append([self.gap0 if L is None else float(L)])
         return np.concatenate(parts)
+
+    def gap(self, X) -> float:
+        """The gap of state X (the lid's height above the bottom wall; fixed otherwise)."""
+        return float(X[self.blocks["L"]][0]) if self.control == "lid" else float(self.z[-1] - self.z[0])
+
+    def _geometry(self, X):
+        """Cell width h and cell sizes V of state X (the lid stretches the grid uniformly)."""
+        if self.control != "lid":
+            return self.h, self.V
+        L = self.gap(X)
+        return L / (self.n - 1), self.V * (L / self.gap0)
 
     def unpack(self, X):
         b = self.blocks
@@ -204,18 +226,22 @@ class TimeDependentCouette:
         """Diagonal of M(X): cell volume (mass), rho V (x-momentum), rho_f (z-momentum,
         per unit face length h), 3/2 rho V (energy); zero on the constraint rows."""
         nu, _, _, _ = self.unpack(X)
+        h, V = self._geometry(X)
         rho = RHO_P * nu
         b, m = self.blocks, np.empty(self.size)
-        m[b["nu"]] = self.V if self.control == "volume" else 0.0
-        m[b["u"]] = (rho * self.V)[self.u_lo:self.u_hi]
+        m[b["nu"]] = V if self.moving else 0.0
+        m[b["u"]] = (rho * V)[self.u_lo:self.u_hi]
         if "w" in b:
-            m[b["w"]] = 0.5 * (rho[1:] + rho[:-1]) * self.h
-        m[b["T"]] = 1.5 * rho * self.V
+            m[b["w"]] = 0.5 * (rho[1:] + rho[:-1]) * h
+        m[b["T"]] = 1.5 * rho * V
+        if "L" in b:
+            m[b["L"]] = 1.0
         return m
 
     def rhs(self, X):
         """F(X), the right-hand side of M dX/dt = F (integrated over each cell)."""
-        cl, n, h, V = self.closure, self.n, self.h, self.V
+        cl, n = self.closure, self.n
+        h, V = self._geometry(X)
         nu, u, w, T = self.unpack(X)
         rho = RHO_P * nu
         sT = np.sqrt(T)
@@ -230,17 +256,27 @@ class TimeDependentCouette:
         S_v = np.empty(n)
         S_v[1:-1] = 0.5 * (S_f[1:] + S_f[:-1])
         S_v[0], S_v[-1] = S_f[0], S_f[-1]
-        # vertical velocity: vertex mean and divergence (w = 0 at the walls)
+        # vertical velocity: vertex mean and divergence (w = 0 at the bottom wall; at
+        # the top, 0 or the lid's velocity W)
+        if self.moving:
+            visc = cl.bulk_viscosity(nu, T)
+            eta = (0.0 if visc is None else visc) + 4.0 / 3.0 * mu
+        W = 0.0
+        if self.control == "lid":
+            # the massless lid carries its load: P_zz = p - eta w_z = load in the top half
+            # cell, w_z = (W - w_{n-3/2}) / V_{n-1}, so W follows explicitly
+            W = float(w[-1] + V[-1] * (p[-1] - self.lid_load) / eta[-1])
         w_v = np.empty(n)
         w_v[1:-1] = 0.5 * (w[1:] + w[:-1])
-        w_v[0] = w_v[-1] = 0.0
+        w_v[0], w_v[-1] = 0.0, W
         # d w/dz over each cell: (w_{i+1/2} - w_{i-1/2}) / V_i, wall half cells included
-        wz = (np.concatenate([w, [0.0]]) - np.concatenate([[0.0], w])) / V
-        if self.control == "volume":
-            visc = cl.bulk_viscosity(nu, T)
-            Pzz = p - ((0.0 if visc is None else visc) + 4.0 / 3.0 * mu) * wz
+        wz = (np.concatenate([w, [W]]) - np.concatenate([[0.0], w])) / V
+        if self.moving:
+            Pzz = p - eta * wz
         else:
             Pzz = p                  # w = 0: no viscous normal stress, no compression work
+        # the lid stretches the grid (z = z0 + xi L): advection is relative to it
+        wr_v = w_v - self.xi * W if W else w_v
         # the walls: traction and energy flux of a wall model at the wall vertex
         tau, Qout = [0.0, 0.0], [self.Qb, self.Qt]
         for k, (wall, i, uw) in enumerate(((self.bottom, 0, self.ub), (self.top, n - 1, self.ut))):
@@ -265,15 +301,20 @@ class TimeDependentCouette:
         b = self.blocks
         dil = cl.dilatational_cooling(nu, T)     # the cooling rate's tr D part, where it has one
         sink = gam if dil is None else gam + dil * wz
-        out[b["T"]] = cond + V * (S_v * S_v / mu - sink - Pzz * wz - 1.5 * rho * w_v * Tz)
+        out[b["T"]] = cond + V * (S_v * S_v / mu - sink - Pzz * wz - 1.5 * rho * wr_v * Tz)
         mom = np.empty(n)
-        mom[1:-1] = S_f[1:] - S_f[:-1] - (V * rho * w_v * uz)[1:-1]
+        mom[1:-1] = S_f[1:] - S_f[:-1] - (V * rho * wr_v * uz)[1:-1]
         mom[0], mom[-1] = S_f[0] + tau[0], -S_f[-1] + tau[1]      # w = 0 at the walls
         out[b["u"]] = mom[self.u_lo:self.u_hi]
-        if self.control == "volume":
-            J = rho_f * w
+        if self.moving:
+            # mass flux through the faces relative to the grid (zero at both walls)
+            wr_f = w - 0.5 * (self.xi[1:] + self.xi[:-1]) * W if W else w
+            J = rho_f * wr_f
             Jw = np.concatenate([[0.0], J, [0.0]])
             out[b["nu"]] = -(Jw[1:] - Jw[:-1]) / RHO_P
+            if self.control == "lid":     # d(nu V)/dt = -dJ: V changes with the gap as V W / L
+                out[b["nu"]] -= nu * V * W / self.gap(X)
+                out[b["L"]] = W
             G = self.gravity
             body = (self.rho_bar if self.mode == "mean" else rho_f) * G
             out[b["w"]] = -(Pzz[1:] - Pzz[:-1]) - h * body
@@ -297,6 +338,8 @@ class TimeDependentCouette:
         if "w" in b:
             s[b["w"]] = np.sqrt(0.5 * (T[1:] + T[:-1]))
         s[b["T"]] = T
+        if "L" in b:
+            s[b["L"]] = self.gap(X)
         return s
 
     def jacobian(self, X, rel_step=1e-6, sparse=False):
@@ -308,23 +351,31 @@ class TimeDependentCouette:
         A = np.zeros((self.size, self.size)) if not sparse else None
         ri, ci, vv = [], [], []
         ncol, reach = 3, 1
+        # with the lid, the unknowns that set the lid's velocity (the top vertex, the
+        # last face, the gap) reach every row: their columns are differenced alone
+        every = (self.pos >= self.n - 2) if self.control == "lid" else np.zeros(self.size, bool)
+        all_rows = np.arange(self.size)
+        groups = [[j] for j in np.nonzero(every)[0]]
         for name, sl in self.blocks.items():
             idx = np.arange(sl.start, sl.stop)
-            for c in range(ncol):
-                cols = idx[self.pos[idx] % ncol == c]
-                if not len(cols):
-                    continue
-                Xp, Xm = X.copy(), X.copy()
-                Xp[cols] += step[cols]
-                Xm[cols] -= step[cols]
-                dF = self.rhs(Xp) - self.rhs(Xm)
-                for j in cols:
-                    rows = np.nonzero(np.abs(self.pos - self.pos[j]) <= reach)[0]
-                    if sparse:
-                        ri.append(rows); ci.append(np.full(len(rows), j))
-                        vv.append(dF[rows] / (2.0 * step[j]))
-                    else:
-                        A[rows, j] = dF[rows] / (2.0 * step[j])
+            idx = idx[~every[idx]]
+            groups += [idx[self.pos[idx] % ncol == c] for c in range(ncol)]
+        for cols in groups:
+            cols = np.asarray(cols, int)
+            if not len(cols):
+                continue
+            Xp, Xm = X.copy(), X.copy()
+            Xp[cols] += step[cols]
+            Xm[cols] -= step[cols]
+            dF = self.rhs(Xp) - self.rhs(Xm)
+            for j in cols:
+                rows = (all_rows if every[j] else
+                        np.nonzero(np.abs(self.pos - self.pos[j]) <= reach)[0])
+                if sparse:
+                    ri.append(rows); ci.append(np.full(len(rows), j))
+                    vv.append(dF[rows] / (2.0 * step[j]))
+                else:
+                    A[rows, j] = dF[rows] / (2.0 * step[j])
         if sparse:
             return sps.csc_matrix((np.concatenate(vv), (np.concatenate(ri), np.concatenate(ci))),
                                   shape=(self.size, self.size))
@@ -389,11 +440,19 @@ def _unstable_modes(tdc, X, s, order, spec, vec_of):
     return out
 
 
-def _mass_content(tdc: TimeDependentCouette, v) -> float:
-    """|sum V dnu| / sum V |dnu| of an eigenvector (1 for a uniform nu change)."""
+def _mass_content(tdc: TimeDependentCouette, v, X=None) -> float:
+    """|d(mass)| / sum |V dnu| of an eigenvector (1 for a uniform nu change at fixed
+    gap): d(mass) = sum V dnu, plus sum nu V dL / L with the lid."""
     dn = v[tdc.blocks["nu"]]
-    den = float(np.sum(tdc.V * np.abs(dn)))
-    return abs(complex(np.sum(tdc.V * dn))) / den if den > 0 else 0.0
+    V = tdc.V if X is None else tdc._geometry(X)[1]
+    dm = complex(np.sum(V * dn))
+    den = float(np.sum(V * np.abs(dn)))
+    if tdc.control == "lid" and X is not None:
+        nu = X[tdc.blocks["nu"]]
+        dL = complex(v[tdc.blocks["L"]][0])
+        dm += complex(np.sum(nu * V)) * dL / tdc.gap(X)
+        den += float(np.sum(nu * V)) * abs(dL) / tdc.gap(X)
+    return abs(dm) / den if den > 0 else 0.0
 
 
 DENSE_MAX = 1000
@@ -411,9 +470,10 @@ def _sparse_stability(tdc, X, control):
     s, vecs = eigs(A, k=k, M=sps.diags(m).tocsc(), sigma=sigma, which="LM")
     keep = np.isfinite(s)
     discarded = 0
-    if control == "volume":
-        for j in np.nonzero(keep)[0]:
-            if abs(s[j]) < 1e-8 * spec and _mass_content(tdc, vecs[:, j]) > 1e-6:
+    if control in ("volume", "lid"):
+        near = [j for j in np.nonzero(keep)[0] if abs(s[j]) < 1e-8 * spec]
+        for j in sorted(near, key=lambda j: abs(s[j]))[:1]:     # one mass mode (dense path)
+            if _mass_content(tdc, vecs[:, j], X) > 1e-6:
                 keep[j] = False
                 discarded += 1
     ks = np.nonzero(keep)[0]
@@ -433,7 +493,9 @@ def _eigvec(A, M, s0, scale):
     """Right eigenvector of A v = s0 M v by inverse iteration (s0 known to rounding)."""
     # A is banded (the stencil reaches one vertex): a sparse LU costs O(size)
     from scipy.sparse.linalg import splu
-    shift = complex(s0) + 1e-9 * max(scale, 1e-300) * (1 + 1j)
+    # an offset far below the gaps between eigenvalues (a near-degenerate pair at a
+    # bifurcation is 1e-9 of the scale apart), far above rounding
+    shift = complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j)
     Ms = sps.csc_matrix(M)
     lu = splu(sps.csc_matrix(A).astype(complex) - shift * Ms)
     v = np.ones(A.shape[0], complex) + 0.1j * np.arange(A.shape[0]) / A.shape[0]
@@ -446,7 +508,7 @@ def _eigvec(A, M, s0, scale):
 def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
                        rho_bar=None, P_zz=None, control="pressure",
                        method: str = "auto", bottom=None, top=None,
-                       wall_speeds=None) -> Stability:
+                       wall_speeds=None, lid_load=None) -> Stability:
     """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
 
     The fields must be a discrete steady state of the steady solver on that
@@ -463,7 +525,7 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     ub, ut = (float(u[0]), float(u[-1])) if wall_speeds is None else map(float, wall_speeds)
     tdc = TimeDependentCouette(closure, z, u_bottom=ub, u_top=ut, Qb=Qb, Qt=Qt,
                                N=N, gravity=gravity, mode=mode, rho_bar=rho_bar, control=control,
-                               P_ref=P_zz, bottom=bottom, top=top)
+                               P_ref=P_zz, bottom=bottom, top=top, lid_load=lid_load)
     X = tdc.pack(nu, u, T)
     st = _stability(tdc, X, control, method)
     st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
@@ -496,7 +558,7 @@ def _stability(tdc, X, control, method):
     A = tdc.jacobian(X)
     m = tdc.mass_diagonal(X)
     Md = np.diag(m)
-    if control == "volume":
+    if control in ("volume", "lid"):
         # M is diagonal and positive: a standard eigenproblem of M^{-1} A
         s = sla.eigvals(A / m[:, None])
         keep = np.isfinite(s)
@@ -509,12 +571,15 @@ def _stability(tdc, X, control, method):
         keep &= np.abs(np.where(np.isfinite(s), s, 0.0)) < 1e8 * max(scale, 1e-300)
     discarded = int(np.sum(~keep))
     spec = float(np.max(np.abs(s[keep]))) if np.any(keep) else 1.0
-    if control == "volume":
+    if control in ("volume", "lid"):
         # the mass mode: |s| ~ 0 with an eigenvector that carries mass; every
         # other eigenvector conserves it (sum_i V_i dnu_i = 0 since s != 0)
+        # There is one mass mode; near a bifurcation a physical eigenvalue also
+        # approaches 0 and inverse iteration mixes the two, so only the candidate
+        # nearest 0 is tested (and discarded if it carries mass).
         cand = [k for k in np.nonzero(keep)[0] if abs(s[k]) < 1e-8 * spec]
-        for k in cand:
-            if _mass_content(tdc, _eigvec(A, Md, s[k], spec)) > 1e-6:
+        for k in sorted(cand, key=lambda k: abs(s[k]))[:1]:
+            if _mass_content(tdc, _eigvec(A, Md, s[k], spec), X) > 1e-6:
                 keep[k] = False
                 discarded += 1
     ks = np.nonzero(keep)[0]
