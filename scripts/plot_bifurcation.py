@@ -6,10 +6,10 @@ Run:  python scripts/plot_bifurcation.py [out.png]     (default docs/bifurcation
 
 Steady states: granmc.flow.branches.uniform_roots (every root of
 mu u'^2 = gamma on p = N, polished to rounding).  Stability: the linearised
-balance laws on a gap L = 10 (granmc.flow.stability), both controls:
-"pressure" (the default of solve_couette: L, U, Q = 0 and N held) decides the
-line style; "volume" (closed cell, mass conserved) is marked with open circles
-where it differs.  Roots denser than the densest packing of spheres (0.7405), which
+balance laws on a gap L = 10 (granmc.flow.stability), two controls:
+"lid" (the default of solve_couette: a massless lid carries N, mass conserved,
+the gap free) decides the line style; "reservoir" (L, U, Q = 0 and N held, mass
+exchanged with a reservoir) is marked with open circles where it differs.  Roots denser than the densest packing of spheres (0.7405), which
 Carnahan-Starling's g0 (finite up to nu = 1) admits, are not flows and are not drawn.
 Reduced units: particle diameter sigma = 1, mass m = 1, so u'
 is in units of (T_unit)^1/2/sigma and N in m T_unit/sigma^3 with T_unit the unit of
@@ -64,8 +64,8 @@ def main(out="docs/bifurcation.png"):
             for k, rt in enumerate(roots):
                 if rt["nu"] > DENSEST_PACKING:       # not a flow of spheres: not drawn
                     continue
-                rows.append((up, k, rt["S_over_N"], rt["nu"], stable(cl, rt, up, N, "pressure"),
-                             stable(cl, rt, up, N, "volume")))
+                rows.append((up, k, rt["S_over_N"], rt["nu"], stable(cl, rt, up, N, "lid"),
+                             stable(cl, rt, up, N, "reservoir")))
         for k in sorted({r[1] for r in rows}):
             br = [r for r in rows if r[1] == k]
             x = np.array([r[0] for r in br])
@@ -96,9 +96,9 @@ def main(out="docs/bifurcation.png"):
     ax2.set_xlabel(r"shear rate $u' = 2U/L$  [$T_u^{1/2}/\sigma$]")
     ax2.set_ylabel(r"solid fraction $\nu$")
     ax2.set_title("dense (upper) and dilute (lower) branch")
-    ax1.plot([], [], "k-", label="stable (pressure control)")
-    ax1.plot([], [], "k--", label="unstable (pressure control)")
-    ax1.plot([], [], "ko", mfc="none", ms=4, label=f"stability differs, volume control (L = {L:g})")
+    ax1.plot([], [], "k-", label="stable (loaded lid)")
+    ax1.plot([], [], "k--", label="unstable (loaded lid)")
+    ax1.plot([], [], "ko", mfc="none", ms=4, label=f"stability differs, reservoir control (L = {L:g})")
     ax1.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 0.0), framealpha=0.9)
     ax1.set_ylim(0.2, None)
     fig.tight_layout()

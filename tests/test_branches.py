@@ -44,7 +44,8 @@ def test_uniform_root_table_both_branches(e, up, N, dil, den):
     # a gap of at least twice the dilute root's mean free path: the root is
     # then inside the continuum theory (Knudsen number <= 1/2) and counts
     L = max(10.0, 2.0 * float(mean_free_path(dil[0], cl.g0)))
-    found = find_steady_states(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    found = find_steady_states(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101,
+                               stability="reservoir")
     assert len(found) == 2
     dense, dilute = found                            # densest first
     for b, (nu_p, sn_p) in ((dilute, dil), (dense, den)):
@@ -61,11 +62,12 @@ def test_uniform_root_table_both_branches(e, up, N, dil, den):
         # is unstable to: no stable state, said so
         assert not dense.stable and dense.leading_eigenvalue.real > 0
         with pytest.raises(ConvergenceError, match="no linearly stable steady state"):
-            solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+            solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101, stability="reservoir")
         return
-    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101)
+    r = solve_couette(cl, L=L, U=0.5 * up * L, Q=0.0, N=N, points=101, stability="reservoir")
     dense, dilute = r.branches
-    # the default (pressure) control: the dense root stable, the dilute one not
+    # against a reservoir: the dense root stable, the dilute one not (a lid stabilises it:
+    # tests/test_lid.py)
     assert dense.stable and not dilute.stable
     assert dilute.leading_mode.startswith("T, 0 nodes") and dilute.leading_eigenvalue.real > 0
     # returned: the dense root, which the single solve finds too
@@ -127,7 +129,7 @@ def test_branches_none_is_the_single_solve():
 
 def test_select_and_explicit_start():
     cl = make_closure("lun", 0.95)
-    kw = dict(L=10, U=2, Q=0, N=2, points=51)
+    kw = dict(L=10, U=2, Q=0, N=2, points=51, stability="reservoir")
     r = solve_couette(cl, select=1, **kw)
     assert r.nu.max() < 0.03 and r.branches[1].returned
     assert "unstable-steady-state" in r.warning_codes
@@ -279,5 +281,5 @@ def test_search_far_on_the_dilute_side_warns_nothing():
     """The deflated search's trials reach s << 0 in nu = nu_max/(1 + exp(-s)): exp overflows
     to inf and nu is its limit 0; no numpy overflow warning reaches the user."""
     r = solve_couette_gravity(make_closure("lun", 0.9), density="mean", rho_bar=0.8,
-                              branches="all", **GRAV)
+                              branches="all", stability="reservoir", **GRAV)
     assert len(r.branches) == 2 and [b.stable for b in r.branches] == [True, False]

@@ -505,14 +505,16 @@ def test_a_message_speaks_the_language_of_its_interface(capsys, tmp_path):
     from granmc.errors import ConvergenceError
     args = dict(L=30, U=1, Q=0.001, N=0.05)
     with pytest.raises(ConvergenceError) as ei:
-        granmc.solve_couette(granmc.make_closure("lun", 0.95), **args)
+        granmc.solve_couette(granmc.make_closure("lun", 0.95), stability="reservoir", **args)
     assert "select=N returns state N" in str(ei.value) and "--branch" not in str(ei.value)
-    argv = ["couette", "--closure", "lun", "--e", "0.95"] + [x for k, v in args.items() for x in (f"--{k}", str(v))]
+    argv = ["couette", "--closure", "lun", "--e", "0.95", "--stability", "reservoir"] + [
+        x for k, v in args.items() for x in (f"--{k}", str(v))]
     assert main(argv) == 5
     err = capsys.readouterr().err
     assert "--branch N returns state N" in err and "select=" not in err
     scene = tmp_path / "s.toml"
-    scene.write_text('kind = "couette"\nclosure = "lun"\ne = 0.95\nL = 30\nU = 1\nQ = 0.001\nN = 0.05\n')
+    scene.write_text('kind = "couette"\nclosure = "lun"\ne = 0.95\nL = 30\nU = 1\nQ = 0.001\nN = 0.05\n'
+                     'stability = "reservoir"\n')
     assert main(["run", str(scene)]) == 5
     err = capsys.readouterr().err
     assert "branch = N in the scene returns state N" in err and "select=" not in err and "--branch" not in err

@@ -123,9 +123,12 @@ def test_every_wall_input_is_a_flag_a_scene_key_and_a_sweep_parameter():
 
 def test_a_closed_cell_is_tested_as_one():
     """nu_mean given (volume control): the returned state's stability is tested with the
-    mass held fixed, not against a reservoir at N; N given: pressure control."""
+    mass held fixed, not against a reservoir at N; N given: a loaded lid; either
+    overridden by stability."""
     jj = dict(wall="johnson-jackson", specularity=0.5, e_wall=0.9, closure="lun")
     vol = CouetteProblem.from_values(**BASE, **jj, nu_mean=0.3).run().result
     assert [b.control for b in vol.branches] == ["volume"]
     pres = CouetteProblem.from_values(**BASE, **jj, N=0.1).run().result
-    assert [b.control for b in pres.branches] == ["pressure"]
+    assert [b.control for b in pres.branches] == ["lid"]
+    res = CouetteProblem.from_values(**BASE, **jj, N=0.1, stability="reservoir").run().result
+    assert [b.control for b in res.branches] == ["reservoir"]

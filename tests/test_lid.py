@@ -80,7 +80,7 @@ def test_the_lid_stabilises_the_dilute_uniform_state():
     cl = make_closure("lun", 0.95)
     r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=31)
     dil = min(r.branches, key=lambda b: b.nu_mean).result
-    res = linear_stability(dil, cl, control="pressure").leading_eigenvalue.real
+    res = linear_stability(dil, cl, control="reservoir").leading_eigenvalue.real
     lid = linear_stability(dil, cl, control="lid")
     assert res == pytest.approx(0.0591, abs=5e-4)
     assert lid.leading_eigenvalue.real == pytest.approx(-0.0393, abs=5e-4) and lid.stable

@@ -66,7 +66,7 @@ def test_solve_couette_domain(kind, e, alpha, L, U, Q, N, points):
     try:
         r = g.solve_couette(c, L=L, U=U, Q=Q, N=N, points=points)
     except ConvergenceError as exc:
-        assert exc.reason in ("no_positive_solution", "max_iter", "singular", "no_descent",
+        assert exc.reason in ("no_positive_solution", "no_stable_state", "max_iter", "singular", "no_descent",
                               "under_resolved", "continuation", "packing")
         return
     _check_profile(r, L, U, N, points)
@@ -91,11 +91,12 @@ def test_solve_couette_scaling_invariances(e, alpha, L, U, Q, N, c):
         return
     def scaled(**kw):
         # T scales exactly; nu follows N/T, so a scaled state may pass the densest
-        # packing, and then it is refused (for that reason only)
+        # packing, and then it is refused; or it is another state, which a loaded lid
+        # may not hold (no stable state): refused for these reasons only
         try:
             return g.solve_couette(cl, L=L, points=41, **kw)
         except ConvergenceError as exc:
-            assert exc.reason == "packing", exc
+            assert exc.reason in ("packing", "no_stable_state"), exc
             return None
     b = scaled(U=c * U, Q=c * Q, N=N)
     if b is not None:
@@ -125,7 +126,7 @@ def test_solve_couette_gravity_domain(e, alpha, L, U, Qb, Qt, N, G, rho_frac, de
         assert density == "mean" and N - rho_bar * G * L <= 0, str(exc)
         return
     except ConvergenceError as exc:
-        assert exc.reason in ("no_positive_solution", "max_iter", "singular", "no_descent",
+        assert exc.reason in ("no_positive_solution", "no_stable_state", "max_iter", "singular", "no_descent",
                               "under_resolved", "continuation", "packing")
         return
     _check_profile(r, L, U, N, points)

@@ -518,7 +518,7 @@ def _tdc(r, walls, control, cl):
 
 
 @pytest.mark.parametrize("case", sorted(STABILITY_CASES))
-@pytest.mark.parametrize("control", ["pressure", "volume"])
+@pytest.mark.parametrize("control", ["reservoir", "volume", "lid"])
 def test_wall_steady_state_is_an_equilibrium_of_the_time_dependent_system(case, control):
     """The time-dependent system with the walls' traction and flux in the wall
     half cells (stability.py) is an independent code of the wall rows: the
@@ -547,10 +547,13 @@ def test_wall_stability_converges_at_second_order():
     from granmc.flow.stability import linear_stability
     cl = make_closure("lun", 0.9)
     walls, load = STABILITY_CASES["jj-pressure"]
-    s = [linear_stability(solve_couette_walls(cl, bottom=walls[0], top=walls[1], points=n, **BASE,
-                                              **load, stability=None), cl, walls=walls)
-         .leading_eigenvalue.real for n in (41, 81, 161)]
+    rs = [solve_couette_walls(cl, bottom=walls[0], top=walls[1], points=n, **BASE, **load,
+                              stability=None) for n in (41, 81, 161)]
+    s = [linear_stability(r, cl, walls=walls, control="reservoir").leading_eigenvalue.real for r in rs]
     assert s[0] < 0 and abs((s[0] - s[1]) / (s[1] - s[2]) - 4.0) < 0.1
+    # the lid: at least second order (measured ratios 4.5 and, with 321 points, 5.4)
+    s = [linear_stability(r, cl, walls=walls, control="lid").leading_eigenvalue.real for r in rs]
+    assert s[0] < 0 and 4.0 < (s[0] - s[1]) / (s[1] - s[2]) < 6.0
 
 
 @pytest.mark.slow
@@ -616,14 +619,15 @@ ELASTIC_JJ = JohnsonJacksonWall(0.8, 1.0)          # elastic, rough walls: a den
 def test_wall_search_finds_both_states_and_each_solves_the_bvp():
     """lun, e = 0.95, U = 0.5, N = 0.05 between elastic rough walls: the search
     finds a dense state (nu 0.30, stable) and a dilute one (nu 0.045, mean
-    free path 0.24 gaps, unstable to a uniform heating mode).  Each is a
+    free path 0.24 gaps, unstable to a uniform heating mode against a
+    reservoir; a loaded lid stabilises it).  Each is a
     solution of the boundary-value problem by an independent route:
     solve_bvp started 10 % off each converges back to it, and its leading
     eigenvalue keeps its sign under refinement."""
     from granmc.flow.stability import linear_stability
     cl = make_closure("lun", 0.95)
     kw = dict(L=10.0, U=0.5, N=0.05, bottom=ELASTIC_JJ)
-    r = solve_couette_walls(cl, points=401, branches="auto", **kw)
+    r = solve_couette_walls(cl, points=401, branches="auto", stability="reservoir", **kw)
     assert len(r.branches) == 2 and [b.stable for b in r.branches] == [True, False]
     dense, dilute = r.branches
     assert dense.returned and r.S_over_N == dense.S_over_N
@@ -646,9 +650,12 @@ def test_wall_search_finds_both_states_and_each_solves_the_bvp():
 def test_wall_search_reports_and_refuses():
     cl = make_closure("lun", 0.95)
     kw = dict(L=10.0, U=0.5, N=0.05, bottom=ELASTIC_JJ, points=41)
-    r = solve_couette_walls(cl, branches="auto", **kw)
+    r = solve_couette_walls(cl, branches="auto", stability="reservoir", **kw)
     (w,) = [w for w in r.warnings if w.code == "multiple-steady-states"]
     assert w.value == 2 and w.where == {"stable": 1, "returned": 0}
+    # under a loaded lid both are stable (the dilute one grows against a reservoir only)
+    lid = solve_couette_walls(cl, branches="auto", **kw)
+    assert [b.stable for b in lid.branches] == [True, True] and lid.branches[0].returned
     assert r.branch_search["method"] == "deflated Newton" and r.branch_search["starts"] >= 2
     # the single solve is unchanged by the search, bit for bit
     one = solve_couette_walls(cl, branches="none", stability=None, **kw)
@@ -681,5 +688,5 @@ def test_wall_search_returns_the_single_solves_state_when_it_is_stable():
     out, xo = _search(r0, prob, x, search="auto", control="volume", policy=pol, t0=0.0, inputs={})
     assert [b.stable for b in out.branches] == [True, True]
     assert out.branches[1].returned and out is r0 and xo is x
-    out, _ = _search(r0, prob, x, search="auto", control="pressure", policy=pol, t0=0.0, inputs={})
+    out, _ = _search(r0, prob, x, search="auto", control="reservoir", policy=pol, t0=0.0, inputs={})
     assert out.branches[0].returned and out is not r0          # unstable: the densest stable one

@@ -21,7 +21,8 @@ def _tdc(r, cl, control):
     Qb, Qt = (inp["Q_bottom"], inp["Q_top"]) if r.gravity else (inp["Q"], inp["Q"])
     return TimeDependentCouette(cl, r.z, u_bottom=r.u[0], u_top=r.u[-1], Qb=Qb, Qt=Qt, N=r.N,
                                 gravity=r.gravity, mode=r.density or "none", rho_bar=r.rho_bar,
-                                control=control, P_ref=r.P_zz if r.density != "full" else None)
+                                control=control, P_ref=r.P_zz if r.density != "full" else None,
+                                lid_load=float(r.P_zz[-1]))
 
 
 def _cases():
@@ -36,7 +37,7 @@ def _cases():
     yield "garzo-dufty", gd, solve_couette(gd, L=20, U=3, Q=0.002, N=1 / 3, points=21, branches="none")
 
 
-@pytest.mark.parametrize("control", ["pressure", "volume"])
+@pytest.mark.parametrize("control", ["reservoir", "volume", "lid"])
 def test_steady_state_is_an_equilibrium_and_coloured_jacobian_is_exact(control):
     """F(X0) = 0 to rounding for the steady solver's solution (same discretisation),
     and the coloured Jacobian equals the column-by-column one."""
@@ -76,7 +77,7 @@ def test_uniform_modes_in_closed_form(e, L, U, N):
         d = 1e-5 * T
         s_p = (f_on_isobar(T + d) - f_on_isobar(T - d)) / (2 * d) / (1.5 * rho)
         s_v = -float(cl.dissipation(np.array([nu]), T)[0]) / (1.5 * rho * T)
-        ev_p = linear_stability(r, cl, control="pressure").eigenvalues
+        ev_p = linear_stability(r, cl, control="reservoir").eigenvalues
         ev_v = linear_stability(r, cl, control="volume").eigenvalues
         assert np.min(np.abs(ev_p - s_p)) < 1e-7 * abs(s_p)
         assert np.min(np.abs(ev_v - s_v)) < 1e-7 * abs(s_v)
@@ -98,8 +99,9 @@ def test_planted_unstable_state_is_called_unstable():
     assert abs(f["nu"][0] - 0.0224809) < 1e-6 and np.ptp(f["nu"]) < 1e-12
     r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=21, branch="dilute", branches="none")
     assert np.allclose(r.nu, f["nu"], rtol=1e-9)
-    st = linear_stability(r, cl)
+    st = linear_stability(r, cl, control="reservoir")
     assert not st.stable and st.leading_eigenvalue.real > 0.05
+    assert linear_stability(r, cl).stable           # a loaded lid stabilises it (test_lid.py)
     r = solve_couette(cl, L=10, U=2, Q=0, N=2, points=21, branches="none")
     assert linear_stability(r, cl).stable
 
@@ -128,7 +130,7 @@ def _implicit_euler(tdc, X0, dX, dt, steps, A):
 
 
 @pytest.mark.parametrize("control, branch", [
-    ("pressure", "dilute"), ("pressure", "dense"),
+    ("reservoir", "dilute"), ("reservoir", "dense"),
     pytest.param("volume", "dense", marks=pytest.mark.slow)])
 def test_leading_eigenvalue_matches_time_integration(control, branch):
     """Growth (dilute, pressure control) or decay rate of a small random perturbation

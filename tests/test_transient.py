@@ -30,9 +30,9 @@ def _rate(tr, X, t_from):
 @pytest.fixture(scope="module")
 def band():
     cl = make_closure("lun", 0.95)
-    r = solve_couette(cl, **BAND)
+    r = solve_couette(cl, stability="reservoir", **BAND)
     sym = next(b for b in r.branches if b.symmetry == "symmetric" and b.nu_mean > 0.3)
-    st = linear_stability(sym.result, cl)
+    st = linear_stability(sym.result, cl, control="reservoir")
     return cl, r, sym, st
 
 
@@ -47,7 +47,7 @@ def test_a_steady_state_is_an_equilibrium(band):
 def test_growth_rate_of_the_unstable_mode_is_the_leading_eigenvalue(band):
     cl, r, sym, st = band
     s0 = st.leading_eigenvalue.real
-    assert s0 > 0 and st.vector["system"].control == "pressure"
+    assert s0 > 0 and st.vector["system"].control == "reservoir"
     tr = integrate_couette(st.vector["system"], along_mode(st, 1e-6), 4e5, rtol=1e-9, atol=1e-12)
     assert _rate(tr, st.vector["X"], 1e5) == pytest.approx(s0, rel=0.01)
 

@@ -74,7 +74,7 @@ from scipy.sparse.linalg import spsolve
 from .closures import Closure
 from .newton import NewtonPolicy, max_log_T_jump, newton
 from .discrete import S_RANGE as _S_RANGE, CouetteSystem, _T_on_isobar, _logit
-from .stability import CONTROLS, Stability, stability_of_state
+from .stability import Stability, check_control, stability_of_state
 from ..errors import ConvergenceError, InputError
 from ..theory.validity import RAREFIED_KN, knudsen_number
 
@@ -112,7 +112,7 @@ class Branch:
     result : CouetteResult
         The full solution on the requested grid.
     control : str
-        Vertical control of the stability test ("pressure" or "volume").
+        Vertical control of the stability test ("lid", "volume" or "reservoir").
     index : int
         Position in the list (0 = densest; a mirror pair side by side, the state
         denser at the bottom first).
@@ -140,7 +140,7 @@ class Branch:
     leading_mode: str
     found_by: str
     result: object = field(repr=False)
-    control: str = "pressure"
+    control: str = "lid"
     index: int = 0
     marginal: bool = False
     stability_points: int = 0
@@ -557,7 +557,8 @@ def _plate_stability(prob, xs, control, u0) -> Stability:
     P = np.asarray(f["P"], float) * np.ones(prob.n)
     st = stability_of_state(prob.closure, prob.z, nu, u, T, Qb=prob.Qb, Qt=prob.Qt, N=prob.N,
                             gravity=prob.gravity, mode=prob.mode, rho_bar=prob.rho_bar,
-                            P_zz=P if prob.mode != "full" else None, control=control)
+                            P_zz=P if prob.mode != "full" else None, control=control,
+                            lid_load=float(P[-1]))
     st.vector.update(problem=prob, x=xs)    # the steady state the modes belong to
     return st
 
@@ -565,7 +566,7 @@ def _plate_stability(prob, xs, control, u0) -> Stability:
 # --------------------------------------------------------------------------
 # Branch switching and the mirror symmetry
 # --------------------------------------------------------------------------
-SWITCH_STEP = 0.1   # a step along an unstable mode: max |d ln T| of the start
+SWITCH_STEPS = (0.1, 1.0)   # steps along an unstable mode (max |d ln T| of the start), tried in turn
 SWITCH_ITERATIONS = 60
 
 
@@ -635,9 +636,12 @@ def ordered_branches(gen, entries: list, stabs: list) -> list:
     return out
 
 
-def breaks_mirror_symmetry(dlnT, dnu, rtol: float = 1e-6) -> bool:
+def breaks_mirror_symmetry(dlnT, dnu, rtol: float = 0.1) -> bool:
     """Whether a mode of a symmetric state is antisymmetric under the mirror
-    (its profiles change sign when reversed): the modes that break the symmetry."""
+    (its profiles change sign when reversed, to ``rtol`` of their size): the modes
+    that break the symmetry.  Not to rounding: under the loaded lid the top wall
+    moves and the bottom does not, so the linear problem is a mirror image of
+    itself only without the vertical inertia (its modes are odd to ~1e-4)."""
     def odd(a):
         a = np.asarray(a, float)
         scale = float(np.max(np.abs(a)))
@@ -662,7 +666,8 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
     With a mirror-symmetric problem, each unstable mode of a symmetric state
     that breaks the symmetry (:func:`breaks_mirror_symmetry`) is followed both
     ways: Newton, deflated by every known state, from the state moved by
-    ``SWITCH_STEP`` along the mode on its stability grid (branch switching at
+    ``SWITCH_STEPS[0]`` along the mode on its stability grid (by the next step
+    where that fails: between bumpy walls the asymmetric states lie far) (branch switching at
     a symmetry-breaking bifurcation reached from the unstable side: the
     unstable manifold leads to the states the symmetric one lost its stability
     to).  The mirror image of every asymmetric state is a state too.
@@ -697,11 +702,14 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
             defl.add(pb.from_grid(gen, r) if pb is not gen else r)
         for k, (s0, dlnT, dnu) in enumerate(modes):
             for sign in (1.0, -1.0):
-                x0 = pb.perturbed(xb, sign * SWITCH_STEP * dlnT, sign * SWITCH_STEP * dnu)
-                info.deflated_runs += 1
-                info.starts += 1
-                xs, it = _deflated_newton(pb, x0, defl, policy, SWITCH_ITERATIONS)
-                info.newton_iterations += it
+                for step in SWITCH_STEPS:       # a longer step where the short one fails
+                    x0 = pb.perturbed(xb, sign * step * dlnT, sign * step * dnu)
+                    info.deflated_runs += 1
+                    info.starts += 1
+                    xs, it = _deflated_newton(pb, x0, defl, policy, SWITCH_ITERATIONS)
+                    info.newton_iterations += it
+                    if xs is not None:
+                        break
                 if xs is None:
                     continue
                 try:
@@ -744,5 +752,4 @@ def make_branch(result, st: Stability, found_by: str) -> Branch:
 def check_search_args(search: str, control: str):
     if search not in SEARCHES:
         raise InputError(f"branches must be one of auto, all, none; got {search!r}")
-    if control not in CONTROLS:
-        raise InputError(f"stability must be one of {', '.join(CONTROLS)}; got {control!r}")
+    check_control("stability", control)

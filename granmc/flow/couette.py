@@ -56,6 +56,10 @@ NU_MEAN = Input("nu_mean", "float", ABSENT, "volume control: the gap-averaged so
 BRANCHES = Input("branches", "str", "auto", "steady-state search: auto (uniform problems: every root; "
                  "otherwise deflated Newton within ~3x a solve), all (search longer), none (one solve)",
                  choices=("auto", "all", "none"))
+STABILITY = Input("stability", "str", ABSENT, "vertical control of the stability test: lid (a loaded "
+                  "lid, mass conserved, the gap free; default with N), volume (a closed cell; "
+                  "default with nu_mean), reservoir (N held by exchange with a reservoir at a "
+                  "fixed gap; for comparison)", choices=("lid", "volume", "reservoir"))
 BRANCH = Input("branch", "int", ABSENT, "return steady state number BRANCH of the list in "
                "'branches' (default: the stable one)", lo=0)
 
@@ -197,6 +201,8 @@ def _check_walls(sc, fail, given) -> bool:
             fail("N", "is required (pressure control)")
     if "branch" in sc and sc["branches"] == "none":
         fail("branch", "needs branches auto or all")
+    if "stability" in sc and sc["branches"] == "none" and specified:
+        fail("stability", "needs branches auto or all (branches none solves once, untested)")
     return specified
 
 
@@ -271,6 +277,12 @@ def couette_text(res, d: dict) -> str:
     return "\n".join(f"{a:<9} {b}" for a, b in rows)
 
 
+def _control(sc) -> str:
+    """The stability test's control: as given, else a closed cell's where nu_mean is
+    given, a loaded lid's where N is."""
+    return sc.get("stability") or ("volume" if sc.get("nu_mean") is not None else "lid")
+
+
 def _specified(sc):
     from ..flow.walls import SpecifiedWall
     return SpecifiedWall(sc.get("Q", 0.0))
@@ -308,9 +320,9 @@ class CouetteProblem(Problem):
                                        rho_bar=sc.get("rho_bar"),
                                        # a closed cell (nu_mean given) keeps its mass: test it so
                                        stability=None if sc["branches"] == "none" else
-                                       ("volume" if sc.get("nu_mean") is not None else "pressure"),
+                                       _control(sc),
                                        branches=sc["branches"])
-        branch = dict(branches=sc["branches"], select=sc.get("branch"))
+        branch = dict(branches=sc["branches"], select=sc.get("branch"), stability=_control(sc))
         if "gravity" in sc:
             return solve_couette_gravity(closure, L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
                                          Q_bottom=sc["Q_bottom"], Q_top=sc["Q_top"],
@@ -364,7 +376,8 @@ class CouetteProblem(Problem):
 
 COUETTE_SPEC = Spec(
     "couette", (E, ALPHA, L, U, Q, N, NU_MEAN, POINTS, CLOSURE, G0, NU_MAX, MFIX, PATH, GRAVITY,
-                RHO_BAR, Q_BOTTOM, Q_TOP, DENSITY, BRANCHES, BRANCH, PLOT) + MC_INPUTS + WALL_INPUTS,
+                RHO_BAR, Q_BOTTOM, Q_TOP, DENSITY, BRANCHES, BRANCH, STABILITY, PLOT) + MC_INPUTS
+    + WALL_INPUTS,
     help="plane shear flow between plates, with or without gravity (granmc couette)",
     check=check_couette, build=lambda sc: CouetteProblem(sc), command="couette")
 CouetteProblem.spec = COUETTE_SPEC

@@ -237,7 +237,7 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
                   propagate: bool = True, path: str = "auto",
                   policy: NewtonPolicy | None = None, branch: str | None = None,
                   branches: str = "auto", select: int | None = None,
-                  stability: str = "pressure") -> CouetteResult:
+                  stability: str = "lid") -> CouetteResult:
     """Gravity-free plane Couette flow, eqs (57)-(61), on z in [-L/2, L/2].
 
     Boundary conditions u(+-L/2) = +-U (57) and q_z(+-L/2) = +-Q (58); the
@@ -287,12 +287,13 @@ def solve_couette(closure: Closure, *, L: float, U: float, Q: float, N: float,
         the solution the single solve finds from the ``branch`` start if it is
         linearly stable (so the default result is the single solve's), else
         the densest linearly stable branch.
-    stability : {"pressure", "volume"}
+    stability : {"lid", "volume", "reservoir"}
         Vertical control of the stability test (:mod:`granmc.flow.stability`):
-        ``"pressure"`` (default) holds every datum of the problem (L, U, Q, N)
+        ``"lid"`` (default) a massless lid carrying N (mass conserved, the gap
+        free); ``"volume"`` the closed cell of fixed gap (mass conserved, N
+        free); ``"reservoir"`` holds every datum of the problem (L, U, Q, N)
         fixed, the material exchanging mass with a reservoir at the normal
-        stress; ``"volume"`` is the closed cell of fixed gap (mass conserved,
-        N free).
+        stress (for comparison: no real cell works so).
 
     Returns
     -------
@@ -358,7 +359,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
                           max_iter: int = 50, propagate: bool = True, path: str = "auto",
                           policy: NewtonPolicy | None = None, branch: str | None = None,
                           branches: str = "auto", select: int | None = None,
-                          stability: str = "pressure") -> CouetteResult:
+                          stability: str = "lid") -> CouetteResult:
     """Plane shear flow under gravity, eqs (50)-(56), on z in [0, L].
 
     u(0) = 0, u(L) = U; N = P_zz(0); q_z(0) = -Q_bottom, q_z(L) = +Q_top.
@@ -439,7 +440,7 @@ def solve_couette_gravity(closure: Closure, *, L: float, U: float, N: float, G: 
 def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: float | None = None,
                        G: float = 0.0, Q_bottom: float | None = None, Q_top: float | None = None,
                        density: str = "mean", rho_bar: float | None = None, points: int = 201,
-                       search: str = "auto", stability: str = "pressure", path: str = "auto",
+                       search: str = "auto", stability: str = "lid", path: str = "auto",
                        policy: NewtonPolicy | None = None) -> list:
     """Every steady state found for a plane-Couette problem, with its stability.
 
@@ -454,7 +455,7 @@ def find_steady_states(closure: Closure, *, L: float, U: float, N: float, Q: flo
         ``"auto"``: the uniform root scan (uniform problems), or the deflated
         Newton search from the lumped starts (at most 3x the single solve);
         ``"all"``: more starts, deflations and iterations (module docstring).
-    stability : {"pressure", "volume"}
+    stability : {"lid", "volume", "reservoir"}
         Vertical control of the stability test (:mod:`granmc.flow.stability`).
 
     Returns

@@ -135,7 +135,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                         policy: NewtonPolicy | None = None, branch: str = "dense",
                         G: float = 0.0, density: str = "mean",
                         rho_bar: float | None = None,
-                        stability: str | None = "pressure",
+                        stability: str | None = "lid",
                         branches: str = "none") -> CouetteResult:
     """Plane Couette flow between wall models, z in [-L/2, L/2], with or without gravity.
 
@@ -167,7 +167,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         +U (the gravity solver of :mod:`granmc.flow.couette_plates` holds its bottom
         plate at rest instead).  Solved by continuation in G from the
         gravity-free solution between the same walls, on the general path.
-    stability : {"pressure", "volume"} or None
+    stability : {"lid", "volume", "reservoir"} or None
         Test the solution's linear stability under that vertical control
         (:mod:`granmc.flow.stability`, with the walls' traction and energy flux
         in the wall half cells), on the coarsest grid of 31, 61, ... points
@@ -181,7 +181,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         states between the same walls (as between plates,
         :mod:`granmc.flow.branches`; starts at every root of the walls'
         lumped balance), each tested for stability under ``stability``
-        (default pressure control): ``result.branches`` lists them densest
+        (default the loaded lid): ``result.branches`` lists them densest
         first and the returned one is the single solve's if it is stable,
         else the densest stable one (``multiple-steady-states`` when there
         are several).  ``"none"`` (default): the single solve.
@@ -239,7 +239,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     r = _result(prob, x, it, res, policy, t0=t0, inputs=inputs)
     single = r
     if branches != "none":
-        r, x = _search(r, prob, x, search=branches, control=stability or "pressure",
+        r, x = _search(r, prob, x, search=branches, control=stability or "lid",
                        policy=policy, t0=t0, inputs=inputs)
     elif stability is not None:
         r, x = _search(r, prob, x, search="none", control=stability, policy=policy, t0=t0,
@@ -322,7 +322,7 @@ def _result(prob: WallSystem, x, it, res, policy, *, t0, inputs) -> CouetteResul
     return r
 
 
-def wall_stability(prob: WallSystem, x, *, control: str = "pressure",
+def wall_stability(prob: WallSystem, x, *, control: str = "lid",
                    policy: NewtonPolicy | None = None, points: int = _br.COARSE_POINTS,
                    settle: bool = True):
     """Linear stability of the solution x of a wall problem.
@@ -359,7 +359,8 @@ def _wall_stability(pb: WallSystem, xb, control):
     st = stability_of_state(pb.closure, pb.z, nu, u, T, Qb=0.0, Qt=0.0, N=pb.N_of(xb),
                             gravity=pb.gravity, mode=pb.mode, rho_bar=pb.rho_bar,
                             P_zz=P if pb.mode != "full" else None, control=control,
-                            bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U))
+                            bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U),
+                            lid_load=float(P[-1]))
     st.vector.update(problem=pb, x=xb)     # the steady state the modes belong to
     return st
 

@@ -29,9 +29,29 @@ the semi-discrete system ``M(X) dX/dt = F(X)``:
   hydrostatic recursion (``"full"``), rho_bar G for the paper's mean-density
   approximation (51), nothing for G = 0.
 
-Two controls of the vertical direction (``control``):
+Three controls of the vertical direction (``control``), the ways a shear cell
+is held:
 
-``"pressure"`` (default)
+``"lid"`` (default where N is given)
+    The bottom wall fixed, the top wall a massless lid carrying the load N
+    (the top value of the steady P_zz): mass is conserved and the gap L(t) is
+    free, as in an annular cell under a dead load or a DEM cell with a servo
+    wall.  The grid stretches with the gap, z = z0 + xi L(t) with xi fixed,
+    so every advection is relative to it (w - xi dL/dt) and d(nu V)/dt picks
+    up -nu V W / L; the lid's velocity W = dL/dt follows from its balance
+    P_zz = N in the top half cell, P_zz = p - eta (W - w_{n-3/2}) / V_{n-1},
+    eta = zeta + 4 mu / 3; the compression work -P_zz w_z is in the energy.
+    A dilation widens the gap and lowers the shear rate (u' ~ 1/L), which the
+    reservoir model misses.  Checked against the homogeneous dilation's
+    closed form (tests/test_lid.py), to which the uniform mode tends as L^2.
+``"volume"`` (default where nu_mean is given)
+    Both plates fixed and impermeable: mass is conserved, N is an outcome.
+    The state of a closed shear cell of gap L.  The linear system then has an
+    exact zero eigenvalue whose eigenvector changes the total mass (the
+    neighbouring steady state of another mass); it is not a motion of the
+    closed cell and is discarded (every other eigenvector carries no mass).
+    The lid control has the same mass mode, discarded the same way.
+``"reservoir"``
     Every datum of the steady problem held fixed: the gap L, the wall speeds,
     the wall fluxes and the normal stress, which stays at its steady profile
     (P_zz = N, the hydrostatic profile, or (51)) at every instant; material is
@@ -39,21 +59,18 @@ Two controls of the vertical direction (``control``):
     pressure rows are constraints (zero rows of the mass matrix: infinite
     eigenvalues, discarded).  The uniform mode of this system is the
     one-line argument of docs/couette.md: a uniform state is stable to it
-    where heating minus dissipation falls as nu grows along the isobar.
-``"volume"``
-    Both plates fixed and impermeable: mass is conserved, N is an outcome.
-    The state of a closed shear cell of gap L.  The linear system then has an
-    exact zero eigenvalue whose eigenvector changes the total mass (the
-    neighbouring steady state of another mass); it is not a motion of the
-    closed cell and is discarded (every other eigenvector carries no mass).
+    where heating minus dissipation falls as nu grows along the isobar.  No
+    real cell works this way; it is kept for comparison (it was called
+    "pressure").
 
-Not modelled: a load-controlled lid (N fixed and mass conserved, the gap
-free), the tr D term of gamma, the kinetic-theory wall conditions.
+Left out: the vertical advection of vertical momentum, rho w w_z (second
+order in w: no effect on the linear stability; in the time-dependent solver
+an error of that order).
 
 The Jacobian A = dF/dX at the steady state is computed by coloured central
 differences (the stencil reaches one vertex; colours five apart), and the
-generalised eigenproblem ``A v = s M v`` is solved densely
-(:func:`scipy.linalg.eig`).  Stable iff every kept eigenvalue has Re s < 0.
+generalised eigenproblem ``A v = s M v`` is solved densely (the reservoir's
+constraint rows eliminated first; :func:`scipy.linalg.eigvals`).  Stable iff every kept eigenvalue has Re s < 0.
 The derivation and the checks are in ``docs/couette.md`` ("Steady states and
 their stability").
 """
@@ -69,10 +86,10 @@ from scipy.sparse.linalg import eigs
 from .closures import RHO_P, Closure
 from ..errors import InputError
 
-__all__ = ["CONTROLS", "Stability", "TimeDependentCouette", "linear_stability",
+__all__ = ["CONTROLS", "check_control", "Stability", "TimeDependentCouette", "linear_stability",
            "stability_of_state", "system_of_result", "mode_profiles"]
 
-CONTROLS = ("pressure", "volume", "lid")
+CONTROLS = ("lid", "volume", "reservoir")
 
 # eigenvalues with |Re s| below this fraction of the spectral scale count as zero
 # (neither stable nor unstable): reported, and treated as not stable
@@ -96,7 +113,7 @@ class Stability:
     eigenvalues : ndarray
         Kept eigenvalues, largest real part first.
     control : str
-        ``"pressure"`` or ``"volume"`` (module docstring).
+        ``"lid"``, ``"volume"`` or ``"reservoir"`` (module docstring).
     points : int
         Grid vertices of the eigenproblem.
     discarded : int
@@ -136,9 +153,12 @@ class TimeDependentCouette:
         Normal stress (at the bottom plate with gravity).
     gravity, mode, rho_bar :
         As :class:`~granmc.flow.discrete.CouetteSystem`.
-    control : {"pressure", "volume"}
+    control : {"lid", "volume", "reservoir"}
     P_ref : ndarray, optional
-        Steady P_zz profile held by the ``"pressure"`` control.
+        Steady P_zz profile (held by the ``"reservoir"`` control; its top value is
+        the lid's load).
+    lid_load : float, optional
+        The load on the lid (default: the top value of ``P_ref``, else N).
     bottom, top : WallModel, optional
         Wall models (:mod:`granmc.flow.walls`) in place of the plates.  A wall
         that does not impose the velocity makes the velocity of its vertex an
@@ -153,10 +173,9 @@ class TimeDependentCouette:
     """
 
     def __init__(self, closure: Closure, z, *, u_bottom, u_top, Qb, Qt, N, gravity=0.0,
-                 mode="none", rho_bar=None, control="pressure", P_ref=None, bottom=None,
+                 mode="none", rho_bar=None, control="lid", P_ref=None, bottom=None,
                  top=None, lid_load=None):
-        if control not in CONTROLS:
-            raise InputError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
+        check_control("control", control)
         self.closure, self.control = closure, control
         self.bottom, self.top = bottom, top
         free_b = bottom is not None and not bottom.imposes_velocity
@@ -175,7 +194,10 @@ class TimeDependentCouette:
         self.moving = control in ("volume", "lid")     # w is an unknown, mass is conserved
         if control == "lid":
             if lid_load is None:
-                lid_load = N if mode == "none" or self.P_ref is None else float(self.P_ref[-1])
+                if mode == "full" and self.P_ref is None:
+                    raise InputError("the lid control with the full density needs lid_load, the "
+                                     "steady P_zz at the top wall")
+                lid_load = N if mode == "none" else float(self.P_ref[-1])
             self.lid_load = float(lid_load)
             self.gap0 = float(self.z[-1] - self.z[0])
             self.xi = (self.z - self.z[0]) / self.gap0       # the mapped coordinate, fixed
@@ -412,6 +434,23 @@ class TimeDependentCouette:
         return f"{best}, {nodes} node{'s' if nodes != 1 else ''}, {kind}"
 
 
+def _top_pressure(closure, nu, T) -> float:
+    """The steady P_zz at the top wall (w = 0: the pressure there), the lid's load."""
+    return float(closure.pressure(np.asarray(nu, float)[-1:], np.asarray(T, float)[-1:])[0])
+
+
+def check_control(name: str, control) -> str:
+    """``control`` if it is one of :data:`CONTROLS`; an InputError naming ``name`` otherwise
+    (the former name of the reservoir control, ``"pressure"``, is answered with its new one)."""
+    if control == "pressure":
+        raise InputError(f"{name} 'pressure' is called 'reservoir' now (material exchanged with a "
+                         "reservoir at the held pressure, the gap fixed); a loaded lid (N carried, "
+                         "mass conserved, the gap free) is 'lid', the default where N is given")
+    if control not in CONTROLS:
+        raise InputError(f"{name} must be one of {', '.join(CONTROLS)}, got {control!r}")
+    return control
+
+
 def mode_profiles(tdc: TimeDependentCouette, X, v):
     """The real vertex profiles ``(dlnT, dnu)`` of eigenvector v (phase-aligned
     on its largest relative temperature entry), scaled to max |dlnT| = 1."""
@@ -506,7 +545,7 @@ def _eigvec(A, M, s0, scale):
 
 
 def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
-                       rho_bar=None, P_zz=None, control="pressure",
+                       rho_bar=None, P_zz=None, control="lid",
                        method: str = "auto", bottom=None, top=None,
                        wall_speeds=None, lid_load=None) -> Stability:
     """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
@@ -525,7 +564,8 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     ub, ut = (float(u[0]), float(u[-1])) if wall_speeds is None else map(float, wall_speeds)
     tdc = TimeDependentCouette(closure, z, u_bottom=ub, u_top=ut, Qb=Qb, Qt=Qt,
                                N=N, gravity=gravity, mode=mode, rho_bar=rho_bar, control=control,
-                               P_ref=P_zz, bottom=bottom, top=top, lid_load=lid_load)
+                               P_ref=P_zz, bottom=bottom, top=top,
+                               lid_load=_top_pressure(closure, nu, T) if lid_load is None else lid_load)
     X = tdc.pack(nu, u, T)
     st = _stability(tdc, X, control, method)
     st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
@@ -599,7 +639,7 @@ def _stability(tdc, X, control, method):
                      vector={"X": X, "v": v0, "unstable": modes})
 
 
-def system_of_result(result, closure: Closure, *, control: str = "pressure", walls=None):
+def system_of_result(result, closure: Closure, *, control: str = "lid", walls=None):
     """``(TimeDependentCouette, X)``: the time-dependent system of a
     :class:`~granmc.flow.couette_plates.CouetteResult` and its steady state on
     the result's grid (an equilibrium: F(X) = 0 to rounding); arguments as
@@ -618,11 +658,12 @@ def system_of_result(result, closure: Closure, *, control: str = "pressure", wal
         kw.update(Qb=Qb, Qt=Qt, u_bottom=float(result.u[0]), u_top=float(result.u[-1]))
     P = result.P_zz
     P_ref = None if kw["mode"] == "full" or P is None else np.asarray(P, float) * np.ones(len(result.z))
-    tdc = TimeDependentCouette(closure, result.z, P_ref=P_ref, **kw)
+    tdc = TimeDependentCouette(closure, result.z, P_ref=P_ref,
+                               lid_load=_top_pressure(closure, result.nu, result.T), **kw)
     return tdc, tdc.pack(result.nu, result.u, result.T)
 
 
-def linear_stability(result, closure: Closure, *, control: str = "pressure",
+def linear_stability(result, closure: Closure, *, control: str = "lid",
                      walls=None) -> Stability:
     """Linear stability of a :class:`~granmc.flow.couette_plates.CouetteResult` (on its own grid).
 
@@ -632,7 +673,7 @@ def linear_stability(result, closure: Closure, *, control: str = "pressure",
         A steady state (any path; the fields are what matter).
     closure : Closure
         The closure it was solved with.
-    control : {"pressure", "volume"}
+    control : {"lid", "volume", "reservoir"}
         Vertical control (module docstring).
     walls : (WallModel, WallModel), optional
         The bottom and top wall models of a solution between wall models
