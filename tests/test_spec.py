@@ -30,7 +30,8 @@ def test_scene_keys_sweep_parameters_and_flags_are_one_set(kind):
     # every input is a scene key; the sweepable ones are the sweep parameters by flat name
     assert sweepable == {i.dest for i in spec.inputs if i.sweep}
     # f1: which uniform-shear rheology a homogeneous-shear run prints beside it (not a row column)
-    assert {i.dest for i in spec.inputs if not i.sweep} <= {"seed", "threads", "plot", "f1"}
+    assert {i.dest for i in spec.inputs if not i.sweep} <= {"seed", "threads", "plot", "f1", "follow",
+                                                            "to", "follow_points"}
     assert len(keys) == len(spec.inputs)
     if spec.command:
         own = {"-h", "--help", "--json", "--strict"}

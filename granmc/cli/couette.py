@@ -14,7 +14,7 @@ def register(sub) -> None:
         description="Finite-difference solution of plane shear flow, with or without gravity. "
                     "Reduced units: m = sigma = 1, rho_p = 6/pi. The inputs are those of a "
                     "kind = \"couette\" scene. Exit status: 0 ok, 2 bad input, 3 no solution / not "
-                    "converged, 4 --strict with warnings.")
+                    "converged, 4 --strict with warnings, 5 no stable steady state (listed on stderr).")
     add_inputs(p, COUETTE_SPEC)
     add_json(p)
     add_strict(p)

@@ -619,9 +619,12 @@ def ordered_branches(gen, entries: list, stabs: list) -> list:
     key = []
     for i, b in enumerate(bl):
         j = partner[i]
-        group = max(b.nu_mean, bl[j].nu_mean) if j is not None and j >= 0 else b.nu_mean
+        pair = j is not None and j >= 0
+        group = max(b.nu_mean, bl[j].nu_mean) if pair else b.nu_mean
         nu = b.result.nu
-        key.append((-group, 0 if nu[0] >= nu[-1] else 1, i))
+        # mean nu to 9 digits (under volume control every state has the same one, to
+        # rounding), then the pair kept together, the state denser at the bottom first
+        key.append((-round(group, 9), min(i, j) if pair else i, 0 if nu[0] >= nu[-1] else 1))
     order = sorted(range(len(bl)), key=lambda i: key[i])
     where = {i: k for k, i in enumerate(order)}
     out = []

@@ -60,6 +60,12 @@ STABILITY = Input("stability", "str", ABSENT, "vertical control of the stability
                   "lid, mass conserved, the gap free; default with N), volume (a closed cell; "
                   "default with nu_mean), reservoir (N held by exchange with a reservoir at a "
                   "fixed gap; for comparison)", choices=("lid", "volume", "reservoir"))
+FOLLOW = Input("follow", "str", ABSENT, "follow the returned steady state in this input by "
+               "pseudo-arclength continuation to the value 'to', locating folds, pitchforks and Hopf "
+               "points (plates without gravity)", choices=("Q", "N", "U", "L"), sweep=False)
+TO = Input("to", "float", ABSENT, "the end value of the continuation in 'follow'", sweep=False)
+FOLLOW_POINTS = Input("follow_points", "int", ABSENT, "grid of the continuation and its "
+                      "eigenproblems (default 61)", lo=11, hi=2001, sweep=False)
 BRANCH = Input("branch", "int", ABSENT, "return steady state number BRANCH of the list in "
                "'branches' (default: the stable one)", lo=0)
 
@@ -203,6 +209,19 @@ def _check_walls(sc, fail, given) -> bool:
         fail("branch", "needs branches auto or all")
     if "stability" in sc and sc["branches"] == "none" and specified:
         fail("stability", "needs branches auto or all (branches none solves once, untested)")
+    if ("follow" in sc) != ("to" in sc):
+        fail("to" if "follow" in sc else "follow", "is required with " + ("follow" if "follow" in sc else "to"))
+    if "follow_points" in sc and "follow" not in sc:
+        fail("follow_points", "needs follow")
+    if "follow" in sc:
+        sc.setdefault("follow_points", 61)
+        if not specified or "gravity" in sc:
+            fail("follow", "is available between plates without gravity (specified walls, no "
+                           "gravity) for now")
+        elif sc["to"] == sc[sc["follow"]]:
+            fail("to", f"must differ from the start value {sc['follow']} = {sc[sc['follow']]:g}")
+        elif sc["follow"] in ("N", "L") and not sc["to"] > 0:
+            fail("to", f"must be > 0 for {sc['follow']}")
     return specified
 
 
@@ -277,6 +296,35 @@ def couette_text(res, d: dict) -> str:
     return "\n".join(f"{a:<9} {b}" for a, b in rows)
 
 
+def continuation_dict(c, points: int, control: str) -> dict:
+    """The JSON of a :class:`~granmc.flow.continuation.Continuation`."""
+    return {"parameter": c.parameter, "points": points, "control": control, "steps": c.steps,
+            "rejected": c.rejected, "stopped": c.stopped, "seconds": c.seconds,
+            "branch": [dict(value=p.lam, unstable=p.unstable, leading_real=p.leading.real,
+                            leading_imag=p.leading.imag, symmetric=p.symmetric, **p.summary)
+                       for p in c.points],
+            "bifurcations": [dict(kind=b.kind, value=b.lam, tolerance=b.lam_tol,
+                                  eigenvalue_real=b.eigenvalue.real, eigenvalue_imag=b.eigenvalue.imag,
+                                  frequency=b.frequency, **b.summary) for b in c.bifurcations]}
+
+
+def continuation_text(c, points: int, control: str, start: int = 0) -> str:
+    """The text of a continuation: the branch and its bifurcations."""
+    lines = [f"{'follow':<9} [{start}] in {c.parameter} on {points} points ({control} control): "
+             f"{c.steps} steps, {len(c.bifurcations)} bifurcation(s); stopped: {c.stopped}"]
+    lines.append(f"{'':<9} {c.parameter:>12} {'S/N':>12} {'nu_mean':>9} {'nu_bottom':>9} {'nu_top':>9} "
+                 f"{'unstable':>8} {'max Re s':>10}")
+    for p in c.points:
+        s = p.summary
+        lines.append(f"{'':<9} {p.lam:12.6g} {s['S_over_N']:12.8g} {s['nu_mean']:9.5g} "
+                     f"{s['nu_bottom']:9.5g} {s['nu_top']:9.5g} {p.unstable:8d} {p.leading.real:10.3g}")
+    for b in c.bifurcations:
+        extra = f", frequency {b.frequency:.4g}" if b.kind == "hopf" else ""
+        lines.append(f"{'critical':<9} {b.kind} at {c.parameter} = {b.lam:.8g} +- {b.lam_tol:.2g} "
+                     f"({points}-point grid{extra})")
+    return "\n".join(lines)
+
+
 def _control(sc) -> str:
     """The stability test's control: as given, else a closed cell's where nu_mean is
     given, a loaded lid's where N is."""
@@ -331,6 +379,14 @@ class CouetteProblem(Problem):
         return solve_couette(closure, L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
                              points=sc["points"], path=sc["path"], **branch)
 
+    def follow(self, res, *, seed: int | None = None):
+        """The continuation of the returned state ``res`` in ``follow`` to ``to``."""
+        from ..flow.continuation import follow_couette
+        sc = self.scene
+        return follow_couette(self.closure(seed=seed), L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
+                              parameter=sc["follow"], to=sc["to"], start=res, control=_control(sc),
+                              points=sc["follow_points"])
+
     def run(self, *, seed: int | None = None, progress=None):
         """Solve (and plot when ``plot`` is set); a :class:`granmc.results.Run`."""
         import warnings as _warnings
@@ -344,6 +400,16 @@ class CouetteProblem(Problem):
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in res.warnings
             res = self.solve(seed=seed)
         d = res.to_dict()
+        text_more = ""
+        if "follow" in sc:
+            # every steady state listed at the start value is followed
+            starts = [(b.index, b.result) for b in res.branches] if getattr(res, "branches", None) \
+                else [(0, res)]
+            conts = [(k, self.follow(r, seed=seed)) for k, r in starts]
+            d["continuation"] = [dict(start=k, **continuation_dict(c, sc["follow_points"], _control(sc)))
+                                 for k, c in conts]
+            text_more = "".join(f"\n{continuation_text(c, sc['follow_points'], _control(sc), k)}"
+                                for k, c in conts)
         if "plot" in sc:
             from ..flow.plotting import plot_profiles
             plot_profiles(res, sc["plot"], flag="plot")
@@ -369,14 +435,16 @@ class CouetteProblem(Problem):
         if _physical_walls(sc) and sc["branches"] == "none":
             skipped.append({"name": "branch search", "kind": "method",
                             "reason": "branches none: one Newton solve, no stability test"})
-        return Run(kind="couette", result=res, payload=d, text=couette_text(res, d), method=method,
+        return Run(kind="couette", result=res, payload=d, text=couette_text(res, d) + text_more,
+                   method=method,
                    computed=computed, skipped=skipped, warnings=list(res.warnings), scene=sc,
                    command=self.spec.command_line(sc))
 
 
 COUETTE_SPEC = Spec(
     "couette", (E, ALPHA, L, U, Q, N, NU_MEAN, POINTS, CLOSURE, G0, NU_MAX, MFIX, PATH, GRAVITY,
-                RHO_BAR, Q_BOTTOM, Q_TOP, DENSITY, BRANCHES, BRANCH, STABILITY, PLOT) + MC_INPUTS
+                RHO_BAR, Q_BOTTOM, Q_TOP, DENSITY, BRANCHES, BRANCH, STABILITY, FOLLOW, TO,
+                FOLLOW_POINTS, PLOT) + MC_INPUTS
     + WALL_INPUTS,
     help="plane shear flow between plates, with or without gravity (granmc couette)",
     check=check_couette, build=lambda sc: CouetteProblem(sc), command="couette")

@@ -1,0 +1,111 @@
+"""Pseudo-arclength continuation (granmc.flow.continuation): a pitchfork, a fold
+and a Hopf point located along a branch, each against an independent value."""
+import numpy as np
+import pytest
+
+from granmc.errors import InputError
+from granmc.flow.branches import uniform_roots
+from granmc.flow.closures import make_closure
+from granmc.flow.continuation import follow_couette
+from granmc.flow.couette_plates import solve_couette
+
+BAND = dict(L=30, U=1, N=0.05)
+
+
+def _pitchfork(points):
+    cl = make_closure("lun", 0.95)
+    r = solve_couette(cl, Q=2.5e-4, **BAND)
+    c = follow_couette(cl, Q=2.5e-4, parameter="Q", to=6e-4, start=r, points=points, **BAND)
+    (b,) = c.bifurcations
+    assert b.kind == "pitchfork" and b.lam_tol < 1e-4 * b.lam      # as far as the corrector goes
+    return b.lam
+
+
+def test_the_band_case_has_a_supercritical_pitchfork_in_Q():
+    """On the symmetric branch the antisymmetric mode crosses zero at Q_c; the
+    value converges at second order in the grid (3.1701e-4, 3.1787e-4,
+    3.1808e-4 on 31, 61, 121 points: Richardson 3.1815e-4), and the
+    branch search agrees on either side: no asymmetric state below Q_c, a
+    stable mirror pair above it."""
+    q31, q61 = _pitchfork(31), _pitchfork(61)
+    assert q31 == pytest.approx(3.1701e-4, rel=2e-4) and q61 == pytest.approx(3.1787e-4, rel=2e-4)
+    cl = make_closure("lun", 0.95)
+    below = solve_couette(cl, Q=0.98 * q61, points=61, **BAND).branches
+    above = solve_couette(cl, Q=1.05 * q61, points=61, **BAND).branches
+    assert not any(b.symmetry.startswith("asym") for b in below)
+    assert sum(b.symmetry.startswith("asym") and b.stable for b in above) == 2
+
+
+@pytest.mark.slow
+def test_the_pitchfork_converges_at_second_order():
+    q = [_pitchfork(n) for n in (31, 61, 121)]
+    assert (q[1] - q[0]) / (q[2] - q[1]) == pytest.approx(4.0, rel=0.05)
+    assert q[2] + (q[2] - q[1]) / 3 == pytest.approx(3.1815e-4, rel=1e-4)
+
+
+def test_a_fold_of_the_uniform_branch_in_U():
+    """The dense uniform branch (Lun, e 0.9, N 1, L 10) folds back onto the dilute
+    one at u' = 2U/L = 0.777194, the value a bisection on the number of uniform
+    roots (no continuation) gives."""
+    cl = make_closure("lun", 0.9)
+    c = follow_couette(cl, L=10, U=1, Q=0, N=1, parameter="U", to=5, points=21)
+    (b,) = c.bifurcations
+    lo, hi = 0.5, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if len(uniform_roots(cl, mid, 1.0)) >= 2 else (lo, mid)
+    assert b.kind == "fold" and 2 * b.lam / 10 == pytest.approx(lo, rel=1e-6)
+    lam = c.lam
+    assert lam.max() == pytest.approx(b.lam, rel=1e-3) and lam[-1] < lam.max()   # it came back
+
+
+def test_a_hopf_point_of_the_loaded_lid():
+    """Under the lid the closed-form closure's state (e 0.95, L 10, U 1, Q 0.001)
+    has an oscillatory mode (the layer's breathing, near its quarter-wave
+    acoustic frequency) that turns unstable as N falls to 0.0502: a Hopf point,
+    with the frequency of the crossing pair."""
+    cl = make_closure("closed", 0.95)
+    r = solve_couette(cl, L=10, U=1, Q=0.001, N=0.05, points=41, select=0)
+    c = follow_couette(cl, L=10, U=1, Q=0.001, N=0.05, parameter="N", to=0.2, start=r, points=41)
+    (b,) = c.bifurcations
+    assert b.kind == "hopf" and b.lam == pytest.approx(0.050235, rel=1e-4)
+    assert b.frequency == pytest.approx(0.1096, rel=1e-3) and abs(b.eigenvalue.real) < 1e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("N, grows", [(0.05, True), (0.0505, False)])
+def test_the_time_dependent_solver_sees_the_hopf_point(N, grows):
+    """Below the Hopf point the breathing oscillation grows, above it decays: the
+    envelope of the temperature perturbation over its last period against its first."""
+    from granmc.flow.stability import linear_stability
+    from granmc.flow.transient import along_mode, integrate_couette
+    cl = make_closure("closed", 0.95)
+    rr = solve_couette(cl, L=10, U=1, Q=0.001, N=N, points=41, branches="none")
+    st = linear_stability(rr, cl)
+    s0 = st.leading_eigenvalue
+    assert (s0.real > 0) == grows and abs(s0.imag) > 0.1
+    tr = integrate_couette(st.vector["system"], along_mode(st, 1e-6), 4000, rtol=1e-7, atol=1e-10)
+    sl = tr.system.blocks["T"]
+    a = np.max(np.abs(tr.X[:, sl] - st.vector["X"][sl]), axis=1)
+    period = 2 * np.pi / abs(s0.imag)
+    first, last = a[tr.t < period].max(), a[tr.t > tr.t[-1] - period].max()
+    assert (last > first) == grows
+
+
+def test_refuses_bad_input():
+    cl = make_closure("lun", 0.95)
+    with pytest.raises(InputError, match="parameter"):
+        follow_couette(cl, Q=5e-4, parameter="e", to=0.9, **BAND)
+    with pytest.raises(InputError, match="to must be > 0"):
+        follow_couette(cl, Q=5e-4, parameter="N", to=-1.0, **BAND)
+
+
+def test_the_command_line_prints_the_critical_value(capsys):
+    from granmc.cli import main
+    rc = main(["couette", "--closure", "lun", "--e", "0.95", "--L", "30", "--U", "1", "--Q", "0.00025",
+               "--N", "0.05", "--follow", "Q", "--to", "0.0006", "--follow-points", "31"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "critical  pitchfork at Q = 0.0003170" in out
+    assert main(["couette", "--closure", "lun", "--e", "0.95", "--L", "30", "--U", "1", "--Q", "0.00025",
+                 "--N", "0.05", "--follow", "Q"]) == 2
+    assert "to" in capsys.readouterr().err
