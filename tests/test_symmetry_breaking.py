@@ -135,6 +135,9 @@ def test_a_verdict_no_grid_pair_settles_is_marginal():
     assert [n for n, _ in flip.resolution] == [31, 61, 121, 241, 481]
     ok = br.settle_verdict(fake(31, -1e-6), lambda n: fake(n, -1.1e-6))
     assert ok.stable and ok.settled and ok.points == 31 and len(ok.resolution) == 2
+    # the same sign is not enough: a change larger than the value leaves it unsettled
+    drift = br.settle_verdict(fake(31, -1e-6), lambda n: fake(n, -1e-9 if n == 61 else -1.1e-9))
+    assert drift.points == 61 and drift.settled and len(drift.resolution) == 3
     # the refined state cannot be solved: the first verdict stands, unchecked but not overruled
     alone = br.settle_verdict(fake(31, -1e-6), lambda n: None)
     assert alone.stable and not alone.settled and alone.resolution == [(31, -1e-6)]
