@@ -109,3 +109,33 @@ def test_the_command_line_prints_the_critical_value(capsys):
     assert main(["couette", "--closure", "lun", "--e", "0.95", "--L", "30", "--U", "1", "--Q", "0.00025",
                  "--N", "0.05", "--follow", "Q"]) == 2
     assert "to" in capsys.readouterr().err
+
+
+def test_a_pitchfork_between_bumpy_walls_in_the_mean_solid_fraction():
+    """A closed cell between bumpy walls (Lun, e 0.9, e_w 0.86, s = sigma_w = 1,
+    L 20, U 1): the symmetric state loses its stability to the antisymmetric
+    mode at nu_mean = 0.30899 (41 points); the branch search agrees on either
+    side (no asymmetric state at 0.29, a stable mirror pair at 0.35)."""
+    from granmc.flow.bumpy import BumpyWall
+    from granmc.flow.continuation import follow_couette_walls
+    from granmc.flow.couette_walls import solve_couette_walls
+    cl = make_closure("lun", 0.9, g0="lun-savage")
+    w = BumpyWall(1.0, 1.0, 0.86)
+    kw = dict(L=20, U=1, bottom=w, top=w)
+    c = follow_couette_walls(cl, nu_mean=0.3, parameter="nu_mean", to=0.5, points=41, **kw)
+    (b,) = c.bifurcations
+    assert b.kind == "pitchfork" and b.lam == pytest.approx(0.30899, abs=2e-5)
+    below = solve_couette_walls(cl, nu_mean=0.29, points=41, branches="auto", **kw).branches
+    above = solve_couette_walls(cl, nu_mean=0.35, points=41, branches="auto", **kw).branches
+    assert not any(x.symmetry.startswith("asym") for x in below)
+    assert sum(x.symmetry.startswith("asym") and x.stable for x in above) == 2
+    with pytest.raises(InputError, match="only where it is given"):
+        follow_couette_walls(cl, nu_mean=0.3, parameter="N", to=0.1, **kw)
+
+
+def test_the_command_line_refuses_an_input_the_problem_has_not(capsys):
+    from granmc.cli import main
+    rc = main(["couette", "--e", "0.9", "--L", "20", "--U", "1", "--nu-mean", "0.3", "--closure", "lun",
+               "--wall", "bumpy", "--wall-spacing", "1", "--wall-diameter", "1", "--e-wall", "0.86",
+               "--follow", "Q", "--to", "0.001"])
+    assert rc == 2 and "not an input of this problem" in capsys.readouterr().err

@@ -46,7 +46,8 @@ from ..errors import ConvergenceError, InputError
 #: a state this close to its mirror image (deflation norm) is symmetric
 SYMMETRIC_BELOW = 1e-4
 
-__all__ = ["Point", "Bifurcation", "Continuation", "continue_branch", "follow_couette", "PARAMETERS"]
+__all__ = ["Point", "Bifurcation", "Continuation", "continue_branch", "follow_couette",
+           "follow_couette_walls", "PARAMETERS", "WALL_PARAMETERS"]
 
 
 @dataclass
@@ -350,6 +351,61 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
         f = prob.fields(x)
         return dict(S_over_N=float(f["S"]) / prob.N, nu_mean=float(np.dot(prob.quad_w, f["nu"]) / prob.gap),
                     nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]))
+
+    return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
+                           asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x),
+                           summary=summary, **kw)
+
+
+#: inputs of the problem between wall models a branch can be followed in
+WALL_PARAMETERS = ("N", "nu_mean", "U", "L")
+
+
+def follow_couette_walls(closure, *, L: float, U: float, bottom, top, parameter: str, to: float,
+                         N: float | None = None, nu_mean: float | None = None, start=None,
+                         control: str | None = None, points: int = 61, **kw) -> Continuation:
+    """As :func:`follow_couette`, between wall models (no gravity): the problem of
+    :func:`~granmc.flow.couette_walls.solve_couette_walls` under its load (N) or
+    its mass (``nu_mean``), followed in ``parameter`` (N with N given, nu_mean with
+    nu_mean given, U or L).  ``control``: default the lid with N, the closed cell
+    with nu_mean."""
+    from . import branches as br
+    from .couette_walls import solve_couette_walls, wall_stability
+    from .newton import NewtonPolicy, newton
+    from .wall_system import WallCouetteSystem
+    if parameter not in WALL_PARAMETERS:
+        raise InputError(f"parameter must be one of {', '.join(WALL_PARAMETERS)}, got {parameter!r}")
+    if (N is None) == (nu_mean is None):
+        raise InputError("give exactly one of N and nu_mean")
+    if parameter in ("N", "nu_mean") and (N if parameter == "N" else nu_mean) is None:
+        raise InputError(f"{parameter} is followed only where it is given")
+    control = control or ("volume" if nu_mean is not None else "lid")
+    base = dict(L=float(L), U=float(U), N=N, nu_mean=nu_mean)
+    lam0 = float(base[parameter])
+
+    def make(lam, n=points):
+        d = dict(base, **{parameter: lam})
+        return WallCouetteSystem(closure, gap=d["L"], n=n, U=d["U"], bottom=bottom, top=top,
+                                 N=d["N"], nu_mean=d["nu_mean"])
+    policy = NewtonPolicy()
+    r = start if start is not None else solve_couette_walls(
+        closure, L=L, U=U, bottom=bottom, top=top, N=N, nu_mean=nu_mean, branches="auto",
+        stability=control)
+    big = make(lam0, len(r.z))
+    xb = np.concatenate([np.log(r.T), br._logit(r.nu, big.nu_max), [abs(r.S)],
+                         [r.walls["bottom"]["slip"], r.walls["top"]["slip"]]]
+                        + ([[math.log(r.N)]] if nu_mean is not None else []))
+    p0 = make(lam0)
+    x0, _, _ = newton(p0, p0.from_grid(big, xb), policy)
+
+    def stability(prob, x):
+        return wall_stability(prob, x, control=control, policy=policy, points=prob.n, settle=False)
+
+    def summary(prob, x):
+        f = prob.fields(x)
+        return dict(S_over_N=float(f["S"]) / prob.N_of(x),
+                    nu_mean=float(np.dot(prob.quad_w, f["nu"]) / prob.gap),
+                    nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]), N=prob.N_of(x))
 
     return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
                            asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x),

@@ -60,9 +60,10 @@ STABILITY = Input("stability", "str", ABSENT, "vertical control of the stability
                   "lid, mass conserved, the gap free; default with N), volume (a closed cell; "
                   "default with nu_mean), reservoir (N held by exchange with a reservoir at a "
                   "fixed gap; for comparison)", choices=("lid", "volume", "reservoir"))
-FOLLOW = Input("follow", "str", ABSENT, "follow the returned steady state in this input by "
+FOLLOW = Input("follow", "str", ABSENT, "follow every listed steady state in this input by "
                "pseudo-arclength continuation to the value 'to', locating folds, pitchforks and Hopf "
-               "points (plates without gravity)", choices=("Q", "N", "U", "L"), sweep=False)
+               "points (no gravity; Q between plates, nu_mean between physical walls)",
+               choices=("Q", "N", "nu_mean", "U", "L"), sweep=False)
 TO = Input("to", "float", ABSENT, "the end value of the continuation in 'follow'", sweep=False)
 FOLLOW_POINTS = Input("follow_points", "int", ABSENT, "grid of the continuation and its "
                       "eigenproblems (default 61)", lo=11, hi=2001, sweep=False)
@@ -215,13 +216,17 @@ def _check_walls(sc, fail, given) -> bool:
         fail("follow_points", "needs follow")
     if "follow" in sc:
         sc.setdefault("follow_points", 61)
-        if not specified or "gravity" in sc:
-            fail("follow", "is available between plates without gravity (specified walls, no "
-                           "gravity) for now")
+        if "gravity" in sc:
+            fail("follow", "is available without gravity for now")
+        elif sc["follow"] not in sc:
+            fail("follow", f"{sc['follow']} is not an input of this problem "
+                           f"({'between physical walls: N or nu_mean, U, L' if not specified else 'between plates: Q, N, U, L'})")
         elif sc["to"] == sc[sc["follow"]]:
             fail("to", f"must differ from the start value {sc['follow']} = {sc[sc['follow']]:g}")
         elif sc["follow"] in ("N", "L") and not sc["to"] > 0:
             fail("to", f"must be > 0 for {sc['follow']}")
+        elif sc["follow"] == "nu_mean" and not 0 < sc["to"] < 1:
+            fail("to", "must be in (0, 1) for nu_mean")
     return specified
 
 
@@ -381,8 +386,14 @@ class CouetteProblem(Problem):
 
     def follow(self, res, *, seed: int | None = None):
         """The continuation of the returned state ``res`` in ``follow`` to ``to``."""
-        from ..flow.continuation import follow_couette
+        from ..flow.continuation import follow_couette, follow_couette_walls
         sc = self.scene
+        walls = self.walls()
+        if walls is not None:
+            return follow_couette_walls(self.closure(seed=seed), L=sc["L"], U=sc["U"], bottom=walls[0],
+                                        top=walls[1], N=sc.get("N"), nu_mean=sc.get("nu_mean"),
+                                        parameter=sc["follow"], to=sc["to"], start=res,
+                                        control=_control(sc), points=sc["follow_points"])
         return follow_couette(self.closure(seed=seed), L=sc["L"], U=sc["U"], Q=sc["Q"], N=sc["N"],
                               parameter=sc["follow"], to=sc["to"], start=res, control=_control(sc),
                               points=sc["follow_points"])
