@@ -113,3 +113,24 @@ def test_refuses_bad_input_and_says_when_it_cannot_finish(band):
     with pytest.raises(ConvergenceError) as ei:
         integrate_couette(sys_, along_mode(st, 1e-3), 1e7, max_steps=3)
     assert ei.value.reason == "max_steps"
+
+
+def test_under_the_lid_the_band_case_lands_on_an_asymmetric_state_of_its_own_gap():
+    """Under the loaded lid the mass is kept and the gap is free: the perturbed
+    symmetric state ends on an asymmetric state at a gap of 29.917 (not 30), which
+    the steady solver at that gap lists, to 1e-9 in nu."""
+    cl = make_closure("lun", 0.95)
+    r = solve_couette(cl, **BAND)
+    sym = next(b for b in r.branches if b.symmetry == "symmetric" and b.nu_mean > 0.3)
+    st = linear_stability(sym.result, cl)
+    assert st.control == "lid" and st.leading_eigenvalue.real > 0
+    tr = integrate_couette(st.vector["system"], along_mode(st, 1e-3), 1e7, rtol=1e-7, atol=1e-10,
+                           steady_rate=1e-13, store=50)
+    assert tr.steady
+    Lf = tr.system.gap(tr.X[-1])
+    assert Lf == pytest.approx(29.917, abs=2e-3)
+    f = tr.fields()
+    at = solve_couette(cl, **dict(BAND, L=Lf))
+    d = [np.max(np.abs(b.result.nu - f["nu"])) for b in at.branches]
+    hit = at.branches[int(np.argmin(d))]
+    assert min(d) < 1e-8 and hit.symmetry.startswith("asymmetric") and hit.stable
