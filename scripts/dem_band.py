@@ -28,13 +28,17 @@ STRAIN, REPLICAS, SEED = 4000.0, 2, 11
 def run(out):
     import granmc
     r = granmc.run_dem_couette(granmc.DemCouette(strain=STRAIN, replicas=REPLICAS, seed=SEED, **CASE))
+    keep = ("z", "nu", "nu_stderr", "u", "u_stderr", "T", "T_stderr")
+
+    def r6(v):      # six digits: the profiles' standard errors are far larger
+        return [float(f"{x:.6g}") if x == x else None for x in np.asarray(v, float)]
     d = {"case": dict(CASE, strain=STRAIN, replicas=REPLICAS, seed=SEED),
-         "profiles": {k: np.asarray(v).tolist() for k, v in r.profiles.items()},
-         "replicas": [{k: np.asarray(v).tolist() for k, v in rr.profiles.items()}
-                      for rr in (r.replica_results or [])],
-         "steady": r.steady, "warnings": [w.code + ": " + w.message for w in r.warnings]}
+         "profiles": {k: r6(r.profiles[k]) for k in keep},
+         "replicas": [{k: r6(rr.profiles[k]) for k in keep} for rr in (r.replica_results or [])],
+         "steady": {k: r.steady[k] for k in ("rule", "cut_strain", "n_eff")},
+         "warnings": [w.code + ": " + w.message for w in r.warnings]}
     with open(out, "w") as f:
-        json.dump(d, f, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
+        json.dump(d, f, indent=0)
     print(f"wrote {out}")
 
 

@@ -139,3 +139,25 @@ def test_the_command_line_refuses_an_input_the_problem_has_not(capsys):
                "--wall", "bumpy", "--wall-spacing", "1", "--wall-diameter", "1", "--e-wall", "0.86",
                "--follow", "Q", "--to", "0.001"])
     assert rc == 2 and "not an input of this problem" in capsys.readouterr().err
+
+
+def test_the_dem_band_table_in_the_docs_is_the_scripts_output(tmp_path, monkeypatch):
+    """docs/couette.md's DEM-against-continuum table is what scripts/dem_band.py
+    prints from the stored run (docs/dem_band.json); the stored run has broken
+    the symmetry in both replicas."""
+    import json
+    import pathlib
+    import subprocess
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[1]
+    d = json.loads((root / "docs" / "dem_band.json").read_text())
+    assert d["case"]["strain"] == 4000.0 and len(d["replicas"]) == 2
+    work = tmp_path / "docs"
+    work.mkdir()
+    out = subprocess.run([sys.executable, str(root / "scripts" / "dem_band.py"),
+                          str(root / "docs" / "dem_band.json")], cwd=tmp_path, capture_output=True,
+                         text=True, check=True).stdout
+    page = (root / "docs" / "couette.md").read_text(encoding="utf-8")
+    rows = [ln for ln in out.splitlines() if ln.startswith(("DEM replica", "continuum ["))]
+    assert len(rows) == 5 and all(ln in page for ln in rows)
+    assert all(abs(float(ln.split()[3])) > 0.1 for ln in rows[:2])
