@@ -641,8 +641,8 @@ def test_wall_search_finds_both_states_and_each_solves_the_bvp():
         assert np.max(np.abs(res.T - res.T[::-1])) < 1e-9 * np.max(res.T)      # symmetric walls
     signs = []
     for n in (41, 81):
-        rn = solve_couette_walls(cl, points=n, branches="auto", **kw)
-        signs.append([linear_stability(b.result, cl, walls=(ELASTIC_JJ, ELASTIC_JJ))
+        rn = solve_couette_walls(cl, points=n, branches="auto", stability="reservoir", **kw)
+        signs.append([linear_stability(b.result, cl, walls=(ELASTIC_JJ, ELASTIC_JJ), control="reservoir")
                       .leading_eigenvalue.real > 0 for b in rn.branches])
     assert signs == [[False, True], [False, True]]
 
