@@ -56,7 +56,9 @@ def continuum():
 def asymmetry(z, nu, L, band=3.0):
     lo = (z > -L / 2 + band) & (z < -L / 6)
     hi = (z < L / 2 - band) & (z > L / 6)
-    return float(np.nanmean(nu[hi]) - np.nanmean(nu[lo]))
+    # to the four printed digits, without the sign of a rounding-level zero (a symmetric
+    # state's A is +-1e-12 by the CPU's rounding)
+    return round(float(np.nanmean(nu[hi]) - np.nanmean(nu[lo])), 4) + 0.0
 
 
 def main(path="docs/dem_band.json"):
