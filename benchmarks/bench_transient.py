@@ -5,8 +5,9 @@ Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_transient.py [REPS]
 For each case and grid: the median wall time (of REPS) of one integration,
 its accepted and rejected steps and Jacobians, and the cost per unit of
 reduced time (seconds of wall time per 1000 time units), all in this one run.
-Cases: the growth of the unstable mode of the shear-banding state (reservoir
-control, over one e-folding 1/s0 = 1.8e5), its landing on the asymmetric state
+Cases (all under the reservoir control, the one the tests' rates and landings are
+checked under): the growth of the unstable mode of the shear-banding state (over
+one e-folding 1/s0 = 1.8e5), its landing on the asymmetric state
 (to a rate of 1e-13), and the start-up of a closed cell (volume control:
 acoustic modes, so far shorter steps) to a steady state.
 """
@@ -26,9 +27,9 @@ REPS = int(sys.argv[1]) if len(sys.argv) > 1 else 3
 
 def band(points):
     cl = make_closure("lun", 0.95)
-    r = solve_couette(cl, L=30, U=1, Q=5e-4, N=0.05, points=points)
+    r = solve_couette(cl, L=30, U=1, Q=5e-4, N=0.05, points=points, stability="reservoir")
     sym = next(b for b in r.branches if b.symmetry == "symmetric" and b.nu_mean > 0.3)
-    return linear_stability(sym.result, cl)
+    return linear_stability(sym.result, cl, control="reservoir")
 
 
 def cases(points):

@@ -39,8 +39,8 @@ def test_the_band_case_returns_a_stable_asymmetric_state(points):
     assert np.allclose(m.result.T, ret[0].result.T[::-1], rtol=1e-8, atol=0)
     assert m.S == pytest.approx(ret[0].S, rel=1e-10) and m.stable
     # (not exactly: the lid at the top and the fixed bottom are mirror images only
-    # without the vertical inertia)
-    assert m.leading_eigenvalue.real == pytest.approx(ret[0].leading_eigenvalue.real, rel=1e-4)
+    # without the vertical inertia; measured 1.2e-6 apart)
+    assert m.leading_eigenvalue.real == pytest.approx(ret[0].leading_eigenvalue.real, rel=1e-5)
 
 
 def test_the_asymmetric_state_solves_the_problem_and_its_mirror():
@@ -94,7 +94,7 @@ def test_no_stable_state_lists_what_was_searched():
         solve_couette(cl, L=30, U=1, Q=0.001, N=0.05, stability="reservoir")
     msg = str(ei.value)
     assert ei.value.reason == "no_stable_state"
-    assert "steps along every unstable mode" in msg and "refused" in msg
+    assert "steps along every symmetry-breaking unstable mode" in msg and "refused" in msg
     assert all(b["symmetry"] == "symmetric" for b in ei.value.details["branches"])
     B = find_steady_states(cl, L=30, U=1, Q=0.001, N=0.05, stability="reservoir")
     assert [b.stable for b in B] == [False, False]

@@ -203,7 +203,7 @@ def searched(info: BranchSearch) -> str:
              f"uniform root scan on {info.uniform_scan_points} points"]
     if info.deflated_runs:
         parts.append(f"{info.deflated_runs} deflated Newton runs from {info.starts} starts "
-                     "(lumped starts and steps along every unstable mode)")
+                     "(lumped starts and steps along every symmetry-breaking unstable mode)")
     if info.candidates_rejected:
         why = ", ".join(f"{k} {v}" for k, v in sorted(info.reasons.items()))
         parts.append(f"{info.candidates_rejected} candidate(s) refused ({why}; each in "
@@ -644,7 +644,8 @@ def breaks_mirror_symmetry(dlnT, dnu, rtol: float = 0.1) -> bool:
     (its profiles change sign when reversed, to ``rtol`` of their size): the modes
     that break the symmetry.  Not to rounding: under the loaded lid the top wall
     moves and the bottom does not, so the linear problem is a mirror image of
-    itself only without the vertical inertia (its modes are odd to ~1e-4)."""
+    itself only without the vertical inertia (the bumpy-wall case's unstable
+    mode is odd to 2e-6 of its size); 0.1 tells an odd mode from an even one."""
     def odd(a):
         a = np.asarray(a, float)
         scale = float(np.max(np.abs(a)))

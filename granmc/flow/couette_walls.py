@@ -23,7 +23,7 @@ from .closures import RHO_P, Closure
 from .newton import NewtonPolicy, max_log_T_jump, newton
 from .couette_plates import solve_couette
 from .solution import CouetteResult
-from .stability import CONTROLS, stability_of_state
+from .stability import check_control, stability_of_state
 from .walls import SpecifiedWall, WallModel
 from ..errors import ConvergenceError, InputError
 from ..theory.state import check_real
@@ -135,7 +135,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
                         policy: NewtonPolicy | None = None, branch: str = "dense",
                         G: float = 0.0, density: str = "mean",
                         rho_bar: float | None = None,
-                        stability: str | None = "lid",
+                        stability: str | None = "auto",
                         branches: str = "none") -> CouetteResult:
     """Plane Couette flow between wall models, z in [-L/2, L/2], with or without gravity.
 
@@ -167,8 +167,10 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         +U (the gravity solver of :mod:`granmc.flow.couette_plates` holds its bottom
         plate at rest instead).  Solved by continuation in G from the
         gravity-free solution between the same walls, on the general path.
-    stability : {"lid", "volume", "reservoir"} or None
+    stability : {"auto", "lid", "volume", "reservoir"} or None
         Test the solution's linear stability under that vertical control
+        (``"auto"``: the closed cell's, volume, where ``nu_mean`` is given, a
+        loaded lid's where N is)
         (:mod:`granmc.flow.stability`, with the walls' traction and energy flux
         in the wall half cells), on the coarsest grid of 31, 61, ... points
         that resolves it (:func:`wall_stability`): ``result.branches`` holds
@@ -181,7 +183,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
         states between the same walls (as between plates,
         :mod:`granmc.flow.branches`; starts at every root of the walls'
         lumped balance), each tested for stability under ``stability``
-        (default the loaded lid): ``result.branches`` lists them densest
+        (``stability=None``: as ``"auto"``): ``result.branches`` lists them densest
         first and the returned one is the single solve's if it is stable,
         else the densest stable one (``multiple-steady-states`` when there
         are several).  ``"none"`` (default): the single solve.
@@ -206,8 +208,10 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     gap, U, N, nu_mean, n, policy = _check_walls(closure, L, U, bottom, top, N, nu_mean, points,
                                                  tol, max_iter, path, policy, branch)
     G, rho_bar = _check_gravity(closure, G, density, rho_bar, N, gap, path)
-    if stability is not None and stability not in CONTROLS:
-        raise InputError(f"stability must be one of {', '.join(CONTROLS)} or None; got {stability!r}")
+    if stability == "auto":
+        stability = "volume" if nu_mean is not None else "lid"
+    if stability is not None:
+        check_control("stability", stability)
     if branches not in ("none",) + _br.SEARCHES:
         raise InputError(f"branches must be one of none, {', '.join(_br.SEARCHES)}; got {branches!r}")
     t0 = time.perf_counter()
@@ -239,7 +243,7 @@ def solve_couette_walls(closure: Closure, *, L: float, U: float, bottom: WallMod
     r = _result(prob, x, it, res, policy, t0=t0, inputs=inputs)
     single = r
     if branches != "none":
-        r, x = _search(r, prob, x, search=branches, control=stability or "lid",
+        r, x = _search(r, prob, x, search=branches, control=stability or ("volume" if nu_mean is not None else "lid"),
                        policy=policy, t0=t0, inputs=inputs)
     elif stability is not None:
         r, x = _search(r, prob, x, search="none", control=stability, policy=policy, t0=t0,

@@ -567,9 +567,7 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                                P_ref=P_zz, bottom=bottom, top=top,
                                lid_load=_top_pressure(closure, nu, T) if lid_load is None else lid_load)
     X = tdc.pack(nu, u, T)
-    st = _stability(tdc, X, control, method)
-    st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
-    return st
+    return _stability(tdc, X, control, method)
 
 
 def _constrained_eigvals(A, m):
@@ -591,6 +589,12 @@ def _constrained_eigvals(A, m):
 
 
 def _stability(tdc, X, control, method):
+    st = _spectrum(tdc, X, control, method)
+    st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
+    return st
+
+
+def _spectrum(tdc, X, control, method):
     if method == "auto":
         method = "dense" if tdc.size <= DENSE_MAX else "sparse"
     if method == "sparse":
@@ -680,6 +684,4 @@ def linear_stability(result, closure: Closure, *, control: str = "lid",
         (:func:`granmc.flow.couette_walls.solve_couette_walls`); required for one.
     """
     tdc, X = system_of_result(result, closure, control=control, walls=walls)
-    st = _stability(tdc, X, control, "auto")
-    st.vector["system"] = tdc
-    return st
+    return _stability(tdc, X, control, "auto")

@@ -203,6 +203,8 @@ def integrate_couette(system, X0, t_end: float, *, rtol: float = 1e-6, atol: flo
             continue
         if it > 4:
             age = JACOBIAN_REUSE         # slow convergence: a fresh Jacobian next step
+        # the second step has only the linear predictor, whose error is ~ as large as
+        # the corrector's own: half the difference (the first, backward Euler, is kept)
         ratio = ERROR_RATIO if Xprev is not None and Xpp is not None else 0.5
         err = float(np.max(np.abs(Xn - pred) * ratio / tol_w(Xn)))
         if err > 1.0 and Xprev is not None:
@@ -249,7 +251,7 @@ def along_mode(stability, amplitude: float, mode: int = 0):
     sys_, X, v = stability.vector["system"], stability.vector["X"], stability.vector["v"]
     if mode:
         from .stability import _eigvec
-        A, m = sys_.jacobian(X), sys_.mass_diagonal(X)
+        A, m = sys_.jacobian(X, sparse=True), sys_.mass_diagonal(X)
         s_k = stability.vector["unstable"][mode][0]
         v = _eigvec(A, np.diag(m), s_k, abs(s_k))
     T = X[sys_.blocks["T"]]
