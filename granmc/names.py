@@ -113,7 +113,7 @@ WALLS = Family("wall", (
           optional=("nu_max",)),
     Entry("bumpy", "a wall of fixed spheres: slip stress and energy flux as collision integrals "
           "with the wall spheres (granmc.integrals.wall)", "granmc.flow.bumpy:BumpyWall",
-          params=("e_wall", "diameter", "spacing"), optional=("lattice",)),
+          params=("e_wall", "diameter", "spacing"), optional=("lattice", "integrals", "contact")),
 ))
 WALL_NAMES = WALLS.names
 WALL_LATTICES = ("square", "hexagonal")

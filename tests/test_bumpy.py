@@ -160,8 +160,10 @@ def test_registered_and_made_by_name():
     w = make_wall("bumpy", diameter=1.0, spacing=1.0, e_wall=0.86, lattice="hexagonal")
     assert isinstance(w, BumpyWall) and w.to_dict()["model"] == "bumpy"
     assert w.params() == {"diameter": 1.0, "spacing": 1.0, "e_wall": 0.86,
-                          "lattice": "hexagonal", "contact": "contact-theorem"}
+                          "lattice": "hexagonal", "contact": "contact-theorem",
+                          "integrals": "one-collision"}
     assert w == BumpyWall(1.0, 1.0, 0.86, "hexagonal") and hash(w) == hash(BumpyWall(1.0, 1.0, 0.86, "hexagonal"))
+    assert w != BumpyWall(1.0, 1.0, 0.86, "hexagonal", integrals="traced")
 
 
 @pytest.mark.parametrize("kw, word", [

@@ -37,8 +37,20 @@ Contact factor chi_w (``contact=``):
     flow sphere).  It is smaller than the contact theorem's by a factor
     g0/(1 + 4 nu g0) (0.53 at nu = 0.4).
 
-Both are stated per wall, use only ``closure.g0`` and have analytic
-nu-derivatives; the DEM shear cell measures the density at contact to decide.
+``"normal-balance"``
+    n_c such that the wall's normal traction n_c T A_z(s_hat) equals the
+    flow's normal stress at the wall, the closure's p(nu, T) (the steady
+    shear flow has no viscous normal stress): n_c = p / (T A_z(s_hat)).
+    The normal momentum balance at the wall is then part of the boundary
+    condition, and the traction and the energy flux are p times the wall's
+    friction coefficient A_x/A_z and p T^{1/2} (slip work - dissipation)/A_z:
+    what the wall does per unit load, which the contact factor cannot
+    change.  At e_w = 1 and no slip it is the contact theorem's n_c for a
+    closure whose p is the elastic hard-sphere pressure.
+
+The first two are stated per wall, use only ``closure.g0`` and have analytic
+nu-derivatives; the third uses the closure's pressure.  The DEM shear cell
+measures the normal traction and the friction coefficient to decide.
 """
 from __future__ import annotations
 
@@ -57,10 +69,14 @@ from ..theory.state import check_real
 from .closures import RHO_P, Closure
 from .walls import JJ_SLIP_CONST, WallModel, WallResponse
 
-__all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "S_MAX", "TABLE_DEGREE",
-           "TABLE_RTOL"]
+__all__ = ["BumpyWall", "WallTable", "wall_table", "CONTACT_FACTORS", "INTEGRALS", "S_MAX",
+           "TABLE_DEGREE", "TABLE_RTOL"]
 
-CONTACT_FACTORS = ("contact-theorem", "g0")
+CONTACT_FACTORS = ("contact-theorem", "g0", "normal-balance")
+#: the wall integrals: the one-collision quadrature (every exposed cap point sees
+#: the full Maxwellian) or the traced flights (shadowing and every collision,
+#: :mod:`granmc.flow.bumpy_traced`)
+INTEGRALS = ("one-collision", "traced")
 S_MAX = 16.0                 # |s_hat| of the inner table; the outer one covers 1/|s_hat| <= 1/S_MAX
 TABLE_DEGREE = 64            # first Chebyshev degree of the inner table (even terms used) ...
 OUTER_DEGREE = 24            # ... and of the outer one ...
@@ -152,6 +168,23 @@ class WallTable:
         _reduced_array(self.cx, self.cd, self.ox, self.od, self.s_max,
                        np.ascontiguousarray(s, dtype=float).ravel(), out)
         return tuple(o.reshape(s.shape) for o in out)
+
+    def normal_and_slope(self, s) -> tuple[float, float]:
+        """(Sz, dSz/ds) at the scalar s (the Chebyshev derivative of the fit)."""
+        a = abs(float(s))
+        S = self.s_max
+        if a <= S:
+            x = a / S
+            y = 2.0 * x * x - 1.0
+            Sz = float(_cheb.chebval(y, self.cz))
+            d = float(_cheb.chebval(y, _cheb.chebder(self.cz))) * 4.0 * x / S
+        else:
+            t = 2.0 * S / a - 1.0
+            g = float(_cheb.chebval(t, self.oz))
+            gt = float(_cheb.chebval(t, _cheb.chebder(self.oz)))
+            Sz = a * a * g
+            d = 2.0 * a * g - 2.0 * S * gt
+        return Sz, (d if s >= 0 else -d)
 
     def normal(self, s):
         """Sz(s) (the normal traction per (1 + e_w) n_c T)."""
@@ -262,6 +295,14 @@ class BumpyWall(WallModel):
     lattice : {"square", "hexagonal"}
     contact : {"contact-theorem", "g0"}
         The contact factor chi_w (module docstring).
+    integrals : {"one-collision", "traced"}
+        The collision integrals: the one-collision quadrature table (every
+        exposed cap point sees the full Maxwellian; exact in equilibrium) or
+        the traced flights, with the flights a neighbouring wall sphere blocks
+        removed and every further collision of a particle before it leaves
+        (:mod:`granmc.flow.bumpy_traced`, docs/walls_bumpy.md section 8).
+        With ``"traced"`` n_c is the density of the incoming Maxwellian at
+        the tops of the contact spheres, given by the same contact factor.
 
     The names are a scene's [wall] keys (``diameter``, ``spacing``,
     ``e_wall``, ``lattice``): one name from scene to object.
@@ -275,11 +316,15 @@ class BumpyWall(WallModel):
     name = "bumpy"
 
     def __init__(self, diameter: float, spacing: float, e_wall: float,
-                 lattice: str = "square", contact: str = "contact-theorem"):
+                 lattice: str = "square", contact: str = "contact-theorem",
+                 integrals: str = "one-collision"):
         if lattice not in LATTICES:
             raise InputError(f"lattice must be one of {LATTICES}, got {lattice!r}")
         if contact not in CONTACT_FACTORS:
             raise InputError(f"contact must be one of {CONTACT_FACTORS}, got {contact!r}")
+        if integrals not in INTEGRALS:
+            raise InputError(f"integrals must be one of {INTEGRALS}, got {integrals!r}")
+        self.integrals = integrals
         sw = check_real("diameter", diameter, lo=0.0, lo_open=True)
         s = check_spacing("spacing", spacing, sw, lattice)
         self.e_wall = check_real("e_wall", e_wall, lo=0.0, hi=1.0, lo_open=True)
@@ -300,7 +345,8 @@ class BumpyWall(WallModel):
 
     def params(self) -> dict:
         return {"diameter": self.diameter, "spacing": self.spacing,
-                "e_wall": self.e_wall, "lattice": self.lattice, "contact": self.contact}
+                "e_wall": self.e_wall, "lattice": self.lattice, "contact": self.contact,
+                "integrals": self.integrals}
 
     def check_gap(self, L: float) -> None:
         """The gap between the planes of wall-sphere centres must exceed
@@ -309,12 +355,67 @@ class BumpyWall(WallModel):
         check_real("L", L, lo=1.0 + self.diameter, lo_open=True)
 
     @property
-    def table(self) -> WallTable:
+    def table(self):
+        """The :class:`WallTable` (one-collision) or the
+        :class:`~granmc.flow.bumpy_traced.TracedTable` of this wall."""
+        if self.integrals == "traced":
+            from .bumpy_traced import traced_table
+            return traced_table(self.geometry, self.e_wall)
         return wall_table(self.geometry)
 
+    def _table_error(self) -> float:
+        tab = self.table
+        return tab.max_rel_se if self.integrals == "traced" else tab.max_rel_error
+
+    def reduced(self, s_hat):
+        """(A_x, dA_x/ds, A_D, dA_D/ds) at s_hat: the traction per n_c T and the
+        dissipation per n_c T^{3/2} with the e_w factors in (one-collision:
+        A_x = (1 + e_w) Sx, A_D = (1 - e_w^2) D/2)."""
+        tab = self.table
+        if self.integrals == "traced":
+            from .bumpy_traced import _traced_kernel
+            if np.ndim(s_hat) == 0:
+                r = _traced_kernel(tab.ci, tab.di, tab.zi, tab.co, tab.do, tab.zo, tab.s_max,
+                                   float(s_hat))
+            else:
+                r = tab(s_hat)
+            return r[0], r[1], r[2], r[3]
+        a, b = 1.0 + self.e_wall, 0.5 * (1.0 - self.e_wall ** 2)
+        if np.ndim(s_hat) == 0:
+            Sx, dSx, D, dD = _reduced_kernel(tab.cx, tab.cd, tab.ox, tab.od, tab.s_max, float(s_hat))
+        else:
+            Sx, dSx, D, dD = tab(s_hat)
+        return a * Sx, a * dSx, b * D, b * dD
+
+    def reduced_normal(self, s_hat) -> tuple[float, float]:
+        """(A_z, dA_z/ds) at the scalar s_hat: the normal traction per n_c T."""
+        tab = self.table
+        if self.integrals == "traced":
+            r = tab(float(s_hat))
+            return r[4], r[5]
+        Sz, dSz = tab.normal_and_slope(float(s_hat))
+        a = 1.0 + self.e_wall
+        return a * Sz, a * dSz
+
     # ------------------------------------------------------------ contact factor
-    def contact_factor(self, nu, closure: Closure):
-        """(chi_w, d chi_w / d nu) at nu: n_c = rho_p nu chi_w."""
+    def contact_factor(self, nu, closure: Closure, T=None, slip=None):
+        """(chi_w, d chi_w / d nu) at nu: n_c = rho_p nu chi_w.  With
+        ``contact="normal-balance"`` chi_w depends on T and the slip too (give
+        them; the derivative is then at fixed T and slip)."""
+        if self.contact == "normal-balance":
+            if T is None or slip is None:
+                raise InputError("the normal-balance contact factor needs T and slip")
+            nu_a = np.atleast_1d(np.asarray(nu, float))
+            T_a = np.broadcast_to(np.asarray(T, float), nu_a.shape)
+            sl_a = np.broadcast_to(np.asarray(slip, float), nu_a.shape)
+            chi, dchi = np.empty(nu_a.shape), np.empty(nu_a.shape)
+            for i, (n, t, u) in enumerate(zip(nu_a.ravel(), T_a.ravel(), sl_a.ravel())):
+                Az, _ = self.reduced_normal(u / math.sqrt(t))
+                p = float(np.asarray(closure.pressure(np.array([n]), np.array([t])))[0])
+                dp = float(np.asarray(closure._dp_dnu(np.array([n]), np.array([t]))).ravel()[0])
+                chi.flat[i] = p / (RHO_P * n * t * Az)
+                dchi.flat[i] = (dp * n - p) / (RHO_P * n * n * t * Az)
+            return (_f(chi.reshape(np.shape(nu))), _f(dchi.reshape(np.shape(nu))))
         g0 = closure.g0
         nu = g0.check(nu)
         g = g0._value(nu)
@@ -323,16 +424,66 @@ class BumpyWall(WallModel):
             return g, dg
         return 1.0 + 4.0 * nu * g, 4.0 * (g + nu * dg)
 
-    def contact_density(self, nu, closure: Closure):
+    def contact_density(self, nu, closure: Closure, T=None, slip=None):
         """n_c = rho_p nu chi_w: the number density of flow centres at contact
         with the caps that the model assumes (for the DEM comparison)."""
-        chi, _ = self.contact_factor(nu, closure)
+        chi, _ = self.contact_factor(nu, closure, T, slip)
         return RHO_P * np.asarray(nu, float) * chi
+
+    def _response_balance(self, nu, T, slip, closure: Closure) -> WallResponse:
+        """The response with ``contact="normal-balance"``: traction p F_x(s),
+        F_x = A_x/A_z, and flux p T^{1/2} G(s), G = (-s A_x - A_D)/A_z, with
+        p = closure.pressure(nu, T) and s = slip/T^{1/2}."""
+        shape = np.broadcast(np.asarray(nu), np.asarray(T), np.asarray(slip)).shape
+        nu_a, T_a, sl_a = (np.array(np.broadcast_to(np.asarray(x, float), shape)).ravel()
+                           for x in (nu, T, slip))
+        if np.any(~np.isfinite(T_a)) or np.any(T_a <= 0):
+            raise InputError(f"T must be > 0 at a bumpy wall, got {np.min(T_a):g}")
+        if np.any(~np.isfinite(sl_a)):
+            raise InputError("slip must be finite")
+        closure.g0.check(nu_a)
+        p = np.asarray(closure.pressure(nu_a, T_a), float) * np.ones(nu_a.shape)
+        p_nu = np.asarray(closure._dp_dnu(nu_a, T_a), float) * np.ones(nu_a.shape)
+        h = 1e-6 * T_a              # p is linear in T for the closures here; differenced anyway
+        p_T = (np.asarray(closure.pressure(nu_a, T_a + h), float)
+               - np.asarray(closure.pressure(nu_a, T_a - h), float)) / (2 * h)
+        out = {k: np.empty(nu_a.shape) for k in ("tau", "flux", "tn", "tT", "ts", "fn", "fT", "fs")}
+        err = self._table_error()
+        se_t, se_f = np.empty(nu_a.shape), np.empty(nu_a.shape)
+        for i in range(nu_a.size):
+            sT = math.sqrt(T_a[i])
+            s_ = sl_a[i] / sT
+            Ax, dAx, AD, dAD = self.reduced(s_)
+            Az, dAz = self.reduced_normal(s_)
+            F, dF = Ax / Az, (dAx * Az - Ax * dAz) / (Az * Az)
+            H = -s_ * Ax - AD
+            dH = -(Ax + s_ * dAx) - dAD
+            G, dG = H / Az, (dH * Az - H * dAz) / (Az * Az)
+            ds_dT = -0.5 * s_ / T_a[i]
+            out["tau"][i] = p[i] * F
+            out["tn"][i] = p_nu[i] * F
+            out["tT"][i] = p_T[i] * F + p[i] * dF * ds_dT
+            out["ts"][i] = p[i] * dF / sT
+            out["flux"][i] = p[i] * sT * G
+            out["fn"][i] = p_nu[i] * sT * G
+            out["fT"][i] = p_T[i] * sT * G + p[i] * G / (2 * sT) + p[i] * sT * dG * ds_dT
+            out["fs"][i] = p[i] * dG
+            se_t[i] = 2 * err * abs(out["tau"][i])
+            se_f[i] = 2 * err * p[i] * sT * (abs(s_ * Ax) + abs(AD)) / Az
+        g = (lambda a: float(a[0])) if shape == () else (lambda a: a.reshape(shape))
+        return WallResponse(
+            shear_stress=g(out["tau"]), energy_flux=g(out["flux"]),
+            dshear_dnu=g(out["tn"]), dshear_dT=g(out["tT"]), dshear_dslip=g(out["ts"]),
+            dflux_dnu=g(out["fn"]), dflux_dT=g(out["fT"]), dflux_dslip=g(out["fs"]),
+            # the fits' errors of the numerator and of A_z, added
+            stderr={"shear_stress": g(se_t), "energy_flux": g(se_f)})
 
     # ------------------------------------------------------------ the response
     def response(self, nu, T, slip, closure: Closure) -> WallResponse:
         """Traction and energy flux of the wall at (nu, T, slip), with the six
         partial derivatives (analytic from the table's Chebyshev derivative)."""
+        if self.contact == "normal-balance":
+            return self._response_balance(nu, T, slip, closure)
         if _scalar(nu) and _scalar(T) and _scalar(slip):
             return self._response_scalar(float(nu), float(T), float(slip), closure)
         chi, dchi = self.contact_factor(nu, closure)
@@ -343,28 +494,26 @@ class BumpyWall(WallModel):
             raise InputError(f"T must be > 0 at a bumpy wall, got {np.min(T):g}")
         if np.any(~np.isfinite(slip)):
             raise InputError("slip must be finite")
-        e = self.e_wall
         sT = np.sqrt(T)
         sh = slip / sT
-        Sx, dSx, D, dD = self.table(sh)
+        Ax, dAx, AD, dAD = self.reduced(sh)
         nc = RHO_P * nu * chi
         dnc = RHO_P * (chi + nu * dchi)
-        a = 1.0 + e
-        b = 0.5 * (1.0 - e * e)
-        tau = nc * a * T * Sx
-        H = -a * sh * Sx - b * D                       # energy flux per n_c T^{3/2}
-        dH = -a * (Sx + sh * dSx) - b * dD
+        tau = nc * T * Ax
+        H = -sh * Ax - AD                              # energy flux per n_c T^{3/2}
+        dH = -(Ax + sh * dAx) - dAD
         flux = nc * T * sT * H
-        err = self.table.max_rel_error
+        err = self._table_error()
         resp = WallResponse(
             shear_stress=_f(tau), energy_flux=_f(flux),
-            dshear_dnu=_f(dnc * a * T * Sx), dshear_dT=_f(nc * a * (Sx - 0.5 * sh * dSx)),
-            dshear_dslip=_f(nc * a * sT * dSx),
+            dshear_dnu=_f(dnc * T * Ax), dshear_dT=_f(nc * (Ax - 0.5 * sh * dAx)),
+            dshear_dslip=_f(nc * sT * dAx),
             dflux_dnu=_f(dnc * T * sT * H), dflux_dT=_f(nc * sT * (1.5 * H - 0.5 * sh * dH)),
             dflux_dslip=_f(nc * T * dH),
-            # a bound from the table's fit (slip work and dissipation separately), not an SE
+            # one-collision: a bound from the table's fit; traced: the fit's largest
+            # relative standard error (slip work and dissipation separately)
             stderr={"shear_stress": _f(err * np.abs(tau)),
-                    "energy_flux": _f(err * nc * T * sT * (np.abs(a * sh * Sx) + np.abs(b * D)))})
+                    "energy_flux": _f(err * nc * T * sT * (np.abs(sh * Ax) + np.abs(AD)))})
         return resp
 
     def _response_scalar(self, nu: float, T: float, slip: float, closure: Closure) -> WallResponse:
@@ -385,45 +534,47 @@ class BumpyWall(WallModel):
             chi, dchi = 1.0 + 4.0 * nu * g, 4.0 * (g + nu * dg)
         sT = math.sqrt(T)
         sh = slip / sT
-        tab = self.table
-        Sx, dSx, D, dD = _reduced_kernel(tab.cx, tab.cd, tab.ox, tab.od, tab.s_max, sh)
-        err = tab.max_rel_error
-        e = self.e_wall
+        Ax, dAx, AD, dAD = self.reduced(sh)
+        err = self._table_error()
         nc = RHO_P * nu * chi
         dnc = RHO_P * (chi + nu * dchi)
-        a = 1.0 + e
-        b = 0.5 * (1.0 - e * e)
-        H = -a * sh * Sx - b * D
-        dH = -a * (Sx + sh * dSx) - b * dD
+        H = -sh * Ax - AD
+        dH = -(Ax + sh * dAx) - dAD
         T32 = T * sT
-        tau = nc * a * T * Sx
+        tau = nc * T * Ax
         return WallResponse(
             shear_stress=tau, energy_flux=nc * T32 * H,
-            dshear_dnu=dnc * a * T * Sx, dshear_dT=nc * a * (Sx - 0.5 * sh * dSx),
-            dshear_dslip=nc * a * sT * dSx,
+            dshear_dnu=dnc * T * Ax, dshear_dT=nc * (Ax - 0.5 * sh * dAx),
+            dshear_dslip=nc * sT * dAx,
             dflux_dnu=dnc * T32 * H, dflux_dT=nc * sT * (1.5 * H - 0.5 * sh * dH),
             dflux_dslip=nc * T * dH,
             stderr={"shear_stress": err * abs(tau),
-                    "energy_flux": err * nc * T32 * (abs(a * sh * Sx) + abs(b * D))})
+                    "energy_flux": err * nc * T32 * (abs(sh * Ax) + abs(AD))})
 
     def normal_stress(self, nu, T, slip, closure: Closure):
         """The normal traction the wall exerts on the flow (along +z for the
-        bottom wall): n_c T (1 + e_w) Sz(s_hat)."""
-        chi, _ = self.contact_factor(nu, closure)
+        bottom wall): n_c T A_z(s_hat) (one-collision: A_z = (1 + e_w) Sz; with
+        ``contact="normal-balance"`` the closure's pressure by construction)."""
+        chi, _ = self.contact_factor(nu, closure, T, slip)
         T = np.asarray(T, float)
         sh = np.asarray(slip, float) / np.sqrt(T)
-        Sz = self.table.normal(sh)
-        return _f(RHO_P * np.asarray(nu, float) * chi * T * (1.0 + self.e_wall) * Sz)
+        if self.integrals == "traced":
+            Az = self.table(sh)[4]
+        else:
+            Az = (1.0 + self.e_wall) * self.table.normal(sh)
+        return _f(RHO_P * np.asarray(nu, float) * chi * T * Az)
 
     def equivalent_specularity(self, nu, closure: Closure, nu_w: float) -> float:
         """The Johnson-Jackson specularity phi whose slip stress equals this
         wall's at small slip: -(pi sqrt(3)/6) phi rho_p nu g0 sqrt(T) u_s/nu_w
         = -(1 + e_w) n_c sqrt(T) u_s 2 phi0 Mxx (docs/walls_bumpy.md), i.e.
         phi = 2 phi0 (1 + e_w) Mxx nu_w chi_w / (JJ_SLIP_CONST g0)."""
-        chi, _ = self.contact_factor(nu, closure)
-        Mxx = self.geometry.moments()["Mxx"]
-        return _f(2.0 * PHI0 * (1.0 + self.e_wall) * Mxx * nu_w * chi
-                  / (JJ_SLIP_CONST * closure.g0(nu)))
+        chi, _ = self.contact_factor(nu, closure, 1.0, 0.0)     # at s_hat = 0 (chi is T-free there)
+        if self.integrals == "traced":
+            slope = -float(self.reduced(0.0)[1])        # -dA_x/ds at s = 0, from the fit
+        else:
+            slope = 2.0 * PHI0 * (1.0 + self.e_wall) * self.geometry.moments()["Mxx"]
+        return _f(slope * nu_w * chi / (JJ_SLIP_CONST * closure.g0(nu)))
 
 
 _SCALARS = (float, int, np.floating, np.integer)

@@ -88,6 +88,14 @@ def _wall_inputs(table, prefix, where):
               "centre)", lo=0.0, lo_open=True, table=table, dest=d("wall_spacing"), unit="sigma"),
         Input("lattice", "str", ABSENT, f"lattice of bumpy {where} (default square)",
               choices=WALL_LATTICES, table=table, dest=d("wall_lattice")),
+        Input("integrals", "str", ABSENT, f"collision integrals of bumpy {where}: one-collision "
+              "(default; every exposed cap point sees the full Maxwellian) or traced (flights "
+              "traced through every collision, shadowing included)",
+              choices=("one-collision", "traced"), table=table, dest=d("wall_integrals")),
+        Input("contact", "str", ABSENT, f"contact density of bumpy {where}: contact-theorem "
+              "(default; n (1 + 4 nu g0)), g0 (n g0), normal-balance (the wall's normal traction "
+              "equals the flow's pressure)", choices=("contact-theorem", "g0", "normal-balance"),
+              table=table, dest=d("wall_contact")),
     )
 
 
