@@ -16,7 +16,7 @@ from ... import series as steady
 from ..contact import SOFT_CONTACT_LIMIT
 from .case import DemCouette
 
-__all__ = ["DemCouetteResult", "LAYER_REL", "ASYM_REL"]
+__all__ = ["DemCouetteResult", "LAYER_REL", "ASYM_REL", "STEADY_Z", "STEADINESS", "drift"]
 
 #: a bin's nu is "layered" when it departs from the 1-sigma moving average by more
 #: than LAYER_REL * (central nu) and by more than 4 SE
@@ -24,6 +24,16 @@ LAYER_REL = 0.10
 #: mirror bins differ ("inhomogeneous") when |u(z) + u(-z)| > ASYM_REL * U, or
 #: |nu(z) - nu(-z)| > ASYM_REL * nu, and by more than 4 SE
 ASYM_REL = 0.10
+#: the steadiness tests (momentum balance, drift of the central and the wall shear
+#: stress between the two halves of the kept run) fail at ``|z|`` above this; z uses the
+#: within-run standard errors, pooled over replicas, so the tests have power at
+#: replicas = 2 (docs/walls.md, "Steady state")
+STEADY_Z = 3.0
+#: the quantities the steadiness tests are made on, with what each is
+STEADINESS = {"balance_S": "the wall traction minus the central shear stress",
+              "balance_N": "the wall's normal traction minus the central normal stress",
+              "drift_S": "the drift of the central shear stress (second half minus first half of the kept run)",
+              "drift_S_wall": "the drift of the wall traction (second half minus first half of the kept run)"}
 
 
 
@@ -71,8 +81,80 @@ def _central_T_series(case, raw, sl=slice(None)):
     return (c * var).sum(-1) / c.sum(-1)
 
 
-def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
-    """One run -> (values, stderrs, info, warnings); values/stderrs map names to floats or arrays."""
+def drift(x) -> tuple[float, float]:
+    """(second-half mean - first-half mean, its SE) of the block series x, each
+    half's SE autocorrelation-corrected (:func:`granmc.series.mean_se`): 0 within
+    SE in a steady state, the signature of a transient the cut left in."""
+    x = np.asarray(x, float)
+    h = x.size // 2
+    a, b = steady.mean_se(x[:h]), steady.mean_se(x[h:])
+    return float(b.mean - a.mean), float(math.hypot(a.stderr, b.stderr))
+
+
+#: the cut keeps at least RELAX_CUTS relaxation times of the run out: for the kept
+#: run as long again, the transient's share of the mean is below
+#: exp(-4)/4 = 0.5 % of its amplitude (0.4 % of S in the cell of docs/walls.md)
+RELAX_CUTS = 4.0
+
+
+def relaxation(strain, S) -> dict | None:
+    """The slow relaxation of the central shear stress: a least-squares fit of
+    S(t) = S_inf + A exp(-t/tau) to the block series (strain t; the replicas'
+    mean), from strain 2 on (after the thermal start-up).  Returns ``{tau,
+    tau_stderr, amplitude, amplitude_stderr, S_inf}``, or None when there is no
+    transient to measure (the fit fails, or A is within 3 SE of 0, or tau is not
+    within (2 blocks, the run)): then the MSER cut and the drift tests decide."""
+    from scipy.optimize import curve_fit
+    t, y = np.asarray(strain, float), np.asarray(S, float)
+    keep = t >= 2.0
+    t, y = t[keep], y[keep]
+    if t.size < 20:
+        return None
+    f = lambda t, a, b, tau: a + b * np.exp(-t / tau)        # noqa: E731
+    tail = y[t.size // 2:].mean()
+    import warnings as _w
+    from scipy.optimize import OptimizeWarning
+    try:
+        # an unidentifiable fit (no transient) has no covariance: refused below
+        with np.errstate(all="ignore"), _w.catch_warnings():
+            _w.simplefilter("ignore", OptimizeWarning)
+            p, cov = curve_fit(f, t, y, p0=(tail, y[:max(2, t.size // 20)].mean() - tail,
+                                            0.1 * t[-1]), maxfev=4000)
+    except (RuntimeError, ValueError):
+        return None
+    se = np.sqrt(np.abs(np.diag(cov))) if np.all(np.isfinite(cov)) else np.full(3, np.inf)
+    # the residuals are autocorrelated: the fit's SEs are inflated by sqrt(2 tau_int)
+    tau_int = steady.autocorr_time(y - f(t, *p))[0]
+    se = se * math.sqrt(max(1.0, 2.0 * tau_int))
+    dt = float(t[1] - t[0])
+    if not (abs(p[1]) > 3 * se[1] and 2 * dt < p[2] < t[-1]):
+        return None
+    return dict(tau=float(p[2]), tau_stderr=float(se[2]), amplitude=float(p[1]),
+                amplitude_stderr=float(se[1]), S_inf=float(p[0]))
+
+
+#: how often the cut may move on by a quarter of the kept run (``advance``)
+MAX_ADVANCE = 2
+
+
+def shear_series(case: DemCouette, raw: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The block series of the central shear stress S and of the wall traction
+    (the mean of the two walls') of one run."""
+    A = case.Lx * case.Ly
+    Vc = A * 2.0 * case.z_central
+    mid = raw["mid"]
+    fb, ft = raw["force_bottom"], raw["force_top"]
+    return -(mid[:, 8] / Vc - mid[:, 14] / Vc), (fb[:, 0] - ft[:, 0]) / (2 * A)
+
+
+def _analyse(case: DemCouette, raw: dict, advance: int = 0,
+             min_cut: int = 0) -> tuple[dict, dict, dict, list]:
+    """One run -> (values, stderrs, info, warnings); values/stderrs map names to floats or arrays.
+
+    ``min_cut``: the cut is at least this block (the measured relaxation's,
+    :func:`relaxation`); ``advance``: the cut then moved on by ``advance``
+    quarters of the run it keeps (:func:`granmc.dem.cell.run.run_dem_couette`
+    advances it while the drift tests fail)."""
     warnings = []
     A = case.Lx * case.Ly
     Vc = A * 2.0 * case.z_central
@@ -101,6 +183,12 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
             "not-steady", "the MSER cut (central S, N, T and the wall traction) fell at the end of the "
                           "searched first half of the run: the transient may not be over; run a longer strain",
             value=cut / n, limit=0.45))
+    # the MSER cut can fall inside the slow relaxation of the velocity profile (tens of
+    # strain units; measured in docs/walls.md, "Steady state"): where the kept run's two
+    # halves still differ, the cut moves on by a quarter of the kept run, twice at most
+    cut_mser = cut
+    base = max(cut_mser, min(min_cut, n // 2))
+    cut = base + advance * (n - base) // 4
     sl = slice(cut, None)
     val, se = {}, {}
 
@@ -126,6 +214,10 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
     for name, a, b in (("S", Sw_t, S_t[sl]), ("N", Nw_t, N_t[sl])):
         m = steady.mean_se(a - b)
         put(f"balance_{name}", m.mean, m.stderr)
+    # drift: the MSER cut can fall inside a slow transient (the velocity profile relaxes
+    # over tens of strain units); the two halves of the kept run then differ
+    for name, x in (("S", S_t[sl]), ("S_wall", Sw_t)):
+        put(f"drift_{name}", *drift(x))
     # profiles
     cnt = raw["prof_count"][sl]
     prof = raw["prof"][sl]
@@ -199,7 +291,11 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
                             "the stresses of these soft spheres are several % below the hard-sphere ones "
                             "(docs/dem.md); raise stiffness", value=ov_mean, limit=SOFT_CONTACT_LIMIT,
             where=dict(overlap_max=ov_max)))
-    info = dict(steady=dict(rule="MSER on the central S, N, T and the wall traction; the latest cut", cut_block=cut,
+    info = dict(steady=dict(rule="MSER on the central S, N, T and the wall traction, the latest cut; moved on by "
+                                 "a quarter of the kept run (twice at most) while the central or the wall S "
+                                 "drifts between the kept run's halves by more than %g pooled SE" % STEADY_Z,
+                            cut_block=cut, cut_block_mser=cut_mser, cut_block_relaxation=min_cut,
+                            advance=advance,
                             cut_strain=float(raw["strain"][cut - 1]) if cut > 0 else 0.0, blocks=n,
                             blocks_used=n - cut, n_eff=n_eff,
                             tau_blocks=dict(S=sS.tau, N=sN.tau, S_over_N=sSN.tau)),
@@ -213,7 +309,8 @@ def _analyse(case: DemCouette, raw: dict) -> tuple[dict, dict, dict, list]:
 # the result
 # ---------------------------------------------------------------------------
 _SCALARS = ("S", "N", "S_over_N", "S_kinetic", "S_collisional", "N_kinetic", "N_collisional",
-            "S_wall", "N_wall", "S_over_N_wall", "T_centre", "nu_centre", "balance_S", "balance_N")
+            "S_wall", "N_wall", "S_over_N_wall", "T_centre", "nu_centre", "balance_S", "balance_N",
+            "drift_S", "drift_S_wall")
 _WALL_KEYS = ("slip", "T", "nu", "shear_stress", "normal_stress")
 _PROFILE_KEYS = ("nu", "u", "T", "P_kinetic", "P_collisional")
 
@@ -240,8 +337,13 @@ class DemCouetteResult(Result):
     along x and z) and ``layered_band`` (distance from the wall-centre plane to
     the farthest layered bin), with ``*_stderr``.  ``momentum_balance``: for S
     and N, ``diff`` = wall value - central value with the SE of the paired
-    difference and ``z`` (0 within SE in a steady state; warning
-    ``momentum-imbalance`` when ``|z| > 4``).  SEs: within-run
+    difference, ``z`` on the within-run SEs pooled over replicas and
+    ``z_between`` on the between-replica SE.  ``steadiness``: the steadiness
+    tests (:data:`STEADINESS`: momentum balance of S and N, drift of the
+    central and the wall shear stress between the halves of the kept run),
+    each with ``value``, ``stderr`` (within-run, pooled), ``z``, and ``steady``
+    (every ``|z| <=`` :data:`STEADY_Z`; else warning ``momentum-imbalance`` or
+    ``not-steady``); :attr:`is_steady`.  SEs: within-run
     (autocorrelation-corrected) for one replica, between-replica sd/sqrt(R)
     (Student t, ``se_dof`` = R - 1) for R >= 2, as in ``DemShearResult``.
     """
@@ -273,6 +375,12 @@ class DemCouetteResult(Result):
     replica_means: dict | None = None
     replica_results: list | None = field(default=None, repr=False, compare=False)
     series: dict | None = field(default=None, repr=False, compare=False)
+    steadiness: dict | None = None
+
+    @property
+    def is_steady(self) -> bool:
+        """Whether every steadiness test passed (``steadiness``; docs/walls.md, "Steady state")."""
+        return bool(self.steadiness and self.steadiness["steady"])
 
     @property
     def inputs(self) -> dict:
@@ -302,7 +410,8 @@ class DemCouetteResult(Result):
                     profiles=self.profiles, walls=self.walls, momentum_balance=self.momentum_balance,
                     overlap_max=self.overlap_max,
                     overlap_mean=self.overlap_mean, steady=self.steady, run=self.run,
-                    replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means)
+                    replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means,
+                    steadiness=self.steadiness)
 
 
 def _layered_band(case, z, nu, nu_se, nu_c, k_se=4.0) -> dict:
@@ -329,8 +438,21 @@ def _layered_band(case, z, nu, nu_se, nu_c, k_se=4.0) -> dict:
     return out
 
 
+def _steadiness(val, se, within_scalar):
+    """The steadiness tests: each quantity of :data:`STEADINESS` (0 in a steady state)
+    with its within-run SE (pooled over replicas: sqrt(sum se_r^2)/R) and z."""
+    tests = {}
+    for k, what in STEADINESS.items():
+        d = float(val[k])
+        s = float(within_scalar[k] if within_scalar else se[k])
+        tests[k] = dict(value=d, stderr=s, z=d / s if s > 0 else math.nan, what=what)
+    ok = all(not (math.isfinite(t["z"]) and abs(t["z"]) > STEADY_Z) for t in tests.values())
+    return dict(tests=tests, steady=ok, threshold=STEADY_Z,
+                rule="|z| <= %g for each test, z with the within-run SEs pooled over replicas" % STEADY_Z)
+
+
 def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, reps=None, series=None,
-           within=None):
+           within=None, within_scalar=None, relax=None):
     z = np.asarray(infos[0]["z_bins"])
     prof = {"z": z}
     for k in _PROFILE_KEYS:
@@ -355,19 +477,37 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
     for k in ("S_kinetic", "S_collisional", "N_kinetic", "N_collisional"):
         centre[k], centre[k + "_stderr"] = float(val[k]), float(se[k])
     centre["z_range"] = [-case.z_central, case.z_central]
+    steadiness = _steadiness(val, se, within_scalar)
+    # the MSER rule's own verdict (a cut at the end of the searched half) counts too
+    tests_ok = steadiness["steady"]
+    steadiness["relaxation"] = relax
+    if relax is not None and 2 * RELAX_CUTS * relax["tau"] > case.strain:
+        warnings.append(WarningRecord(
+            "not-steady", f"the central shear stress relaxes over tau = {relax['tau']:.3g} strain units "
+                          f"(measured on this run): a run keeping {RELAX_CUTS:g} tau out and as long "
+                          f"again needs strain >= {2 * RELAX_CUTS * relax['tau']:.3g}, not {case.strain:g}",
+            value=relax["tau"], limit=case.strain / (2 * RELAX_CUTS)))
+    steadiness["mser_ok"] = not any(w.code == "not-steady" for w in warnings)
+    steadiness["steady"] = tests_ok and steadiness["mser_ok"]
     balance = {}
     for k in ("S", "N"):
         d, s = float(val[f"balance_{k}"]), float(se[f"balance_{k}"])
-        # with R >= 2 the ratio is Student t with R - 1 dof: its normal-equivalent z
+        t = steadiness["tests"][f"balance_{k}"]
+        # z: the within-run SEs pooled over replicas (normal); z_between: the
+        # between-replica t (R - 1 dof) on the normal scale, powerless at R = 2
         zb = float(normal_equivalent_z(d / s, dof)) if s > 0 else math.nan
-        balance[k] = dict(diff=d, stderr=s, z=zb, z_dof=dof)
-    worst_b = max(balance.items(), key=lambda kv: abs(kv[1]["z"]) if math.isfinite(kv[1]["z"]) else 0.0)
-    if math.isfinite(worst_b[1]["z"]) and abs(worst_b[1]["z"]) > 4:
+        balance[k] = dict(diff=d, stderr=s, z=t["z"], within_stderr=t["stderr"], z_between=zb,
+                          z_dof=dof)
+    worst = max(steadiness["tests"].items(),
+                key=lambda kv: abs(kv[1]["z"]) if math.isfinite(kv[1]["z"]) else 0.0)
+    if not tests_ok:
+        k, t = worst
+        code = "momentum-imbalance" if k.startswith("balance") else "not-steady"
         warnings.append(WarningRecord(
-            "momentum-imbalance", f"the wall traction differs from the central {worst_b[0]} by "
-                                  f"{worst_b[1]['z']:.1f} SE: the flow is not steady (the velocity profile "
-                                  "is still relaxing); run a longer strain",
-            value=worst_b[1]["diff"], limit=0.0, where=dict(observable=worst_b[0])))
+            code, f"{t['what']} is {t['value']:.3g}, {t['z']:+.1f} within-run SE from 0 (|z| > "
+                  f"{STEADY_Z:g}): the cell is not steady (the velocity profile is still relaxing); "
+                  "the averages include the transient: run a longer strain (max_strain extends it)",
+            value=t["value"], limit=0.0, where=dict(test=k, z=t["z"])))
     # validity on the final profiles
     edge = 0.5 * case.L - case.z_central
     bmax = max(band.values())
@@ -431,4 +571,4 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
         momentum_balance=balance, overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]),
         steady=steady_info, run=run,
         warnings=records, replicas=R, se_dof=dof, replica_means=replica_means, replica_results=reps,
-        series=series)
+        series=series, steadiness=steadiness)

@@ -72,7 +72,14 @@ class DemCouette:
         k_n of every contact; default ``DEFAULT_STIFFNESS * (2U/L)**2`` (the
         homogeneous engine's default at the nominal shear rate).
     strain : float
-        Nominal strain 2 U t / L of the run.
+        Nominal strain 2 U t / L of the run.  The default is eight relaxation
+        times of the central shear stress (tau = 19-21 measured at nu_mean 0.3,
+        e 0.8, L 10; docs/walls.md, "Steady state"): four cut, four kept.
+    max_strain : float, optional
+        While the run is not steady (``DemCouetteResult.is_steady``), it is rerun
+        with the same seeds -- an extension of the same trajectories -- at the
+        strain its measured relaxation asks for (at least twice the last), up to
+        this strain.
     replicas : int
         Independent runs R (default 4: the within-run SEs of N and of the slip
         are too small, docs/dem.md); seeds, SEs and Student-t dof as in ``DemShear``.
@@ -100,7 +107,8 @@ class DemCouette:
     wall_spacing: float = 1.0
     wall_lattice: str = "square"
     stiffness: float | None = None
-    strain: float = 30.0
+    strain: float = 160.0
+    max_strain: float | None = None
     replicas: int = 4
     seed: int = 0
     dt_fraction: float = 50.0
@@ -121,6 +129,8 @@ class DemCouette:
                 check_real(inp.dest, v, lo=inp.lo, hi=inp.hi, lo_open=inp.lo_open, hi_open=inp.hi_open)
             elif v not in inp.allowed():
                 raise InputError(f"{inp.dest} must be one of {', '.join(inp.allowed())}, got {v!r}")
+        if self.max_strain is not None and self.max_strain < self.strain:
+            raise InputError(f"max_strain must be >= strain={self.strain:g}, got {self.max_strain:g}")
         if self.block_strain * 8 > self.strain:
             raise InputError(f"strain must be at least 8 blocks of block_strain={self.block_strain:g}, "
                              f"got strain={self.strain:g}")

@@ -37,7 +37,11 @@ DEM_COUETTE_INPUTS = (
     Input("wall_lattice", "str", "square", "lattice of the wall spheres", choices=WALL_LATTICES),
     Input("stiffness", "float", ABSENT, "k_n, force per unit overlap (default 2e4 (2U/L)^2)", lo=0.0,
           lo_open=True),
-    Input("strain", "float", 30.0, "nominal strain 2 U t / L", lo=0.0, lo_open=True),
+    Input("strain", "float", 160.0, "nominal strain 2 U t / L (default: 8 relaxation times of the "
+          "central shear stress measured at nu_mean 0.3, docs/walls.md 'Steady state')", lo=0.0,
+          lo_open=True),
+    Input("max_strain", "float", ABSENT, "while a run is not steady, rerun it (same seeds: an "
+          "extension) up to this strain", lo=0.0, lo_open=True),
     Input("replicas", "int", 4, "independent runs (seeds spawned from seed); SEs from their scatter",
           lo=1),
     Input("seed", "int", 0, "seed of positions and velocities", lo=0, sweep=False),
@@ -117,6 +121,13 @@ def _couette_cell_text(res, d) -> str:
         w = d["walls"][side]
         rows.append((f"{side}", f"slip {pm(w['slip'], w['slip_stderr'])}  T {pm(w['T'], w['T_stderr'])}"
                                 f"  nu {pm(w['nu'], w['nu_stderr'])}"))
+    st = d.get("steadiness")
+    if st:
+        worst = max(st["tests"].items(), key=lambda kv: abs(kv[1]["z"]) if kv[1]["z"] == kv[1]["z"] else 0)
+        tau = st.get("relaxation")
+        rows.append(("steady", ("yes" if st["steady"] else "NO") + f" (largest |z| {abs(worst[1]['z']):.2f}, "
+                     f"{worst[0]}; " + (f"relaxation tau {tau['tau']:.3g} strain" if tau else
+                                       "no relaxation measured") + ")"))
     lines = [f"{a:<9} {b}" for a, b in rows]
     for key, p in (d.get("predictions") or {}).items():
         if "error" in p:

@@ -8,13 +8,45 @@ import warnings as _warnings
 import numpy as np
 
 from ...errors import InputError, ValidityWarning, WarningRecord
-from .analysis import _SCALARS, _analyse, _build, DemCouetteResult
+from .analysis import (MAX_ADVANCE, RELAX_CUTS, STEADINESS, STEADY_Z, _SCALARS, _analyse, _build,
+                       DemCouetteResult, relaxation, shear_series)
 from .case import DemCouette
 
 __all__ = ["run_dem_couette"]
 
 
+def _pooled_z(done, key) -> float:
+    """mean_r value_r / (sqrt(sum_r se_r^2) / R): the replicas' within-run SEs pooled."""
+    s = math.sqrt(sum(d[1][key] ** 2 for d in done))
+    return sum(d[0][key] for d in done) / s if s > 0 else 0.0
+
+
 def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
+    """Run the shear cell ``case`` (:func:`_run_once`), extended while it is not
+    steady up to ``case.max_strain``: rerun with the same seeds (the same
+    trajectories, longer) at the strain its measured relaxation asks for, at
+    least twice the last; the result's ``steadiness["strains"]`` lists them."""
+    import dataclasses
+    strains = [case.strain]
+    while True:
+        with _warnings.catch_warnings(record=True) as caught:
+            _warnings.simplefilter("always")
+            r = _run_once(case, progress)
+        if r.is_steady or case.max_strain is None or case.strain >= case.max_strain:
+            for w in caught:          # the final run's warnings only
+                _warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            break
+        relax = r.steadiness.get("relaxation")
+        need = 2 * case.strain
+        if relax is not None:
+            need = max(need, 1.25 * 2 * RELAX_CUTS * relax["tau"])
+        case = dataclasses.replace(case, strain=min(case.max_strain, need))
+        strains.append(case.strain)
+    r.steadiness["strains"] = strains
+    return r
+
+
+def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
     """Run the shear cell ``case`` with LAMMPS and analyse it.
 
     With ``case.replicas`` = R >= 2, R independent runs seeded by
@@ -44,12 +76,24 @@ def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
             dt_fraction=case.dt_fraction, T0=case.start_temperature(), seed=seed,
             block_strain=case.block_strain, n_bins=case.n_bins, z_central=case.z_central,
             wall_layer=case.wall_layer, progress=prog)
-        val, se, info, warns = _analyse(case, raw)
-        info["z_bins"] = raw["z_bins"]
-        runs.append((val, se, info, warns, raw))
+        runs.append(raw)
+    # the cut moves on while the pooled drift tests fail (the MSER cut can fall inside
+    # the velocity profile's slow relaxation): the same advance for every replica
+    # the relaxation time of the central S, measured on the replicas' mean series:
+    # the cut keeps RELAX_CUTS of them out
+    relax = relaxation(runs[0]["strain"], np.mean([shear_series(case, raw)[0] for raw in runs], axis=0))
+    min_cut = 0
+    if relax is not None:
+        min_cut = int(np.searchsorted(runs[0]["strain"], RELAX_CUTS * relax["tau"]))
+    for advance in range(MAX_ADVANCE + 1):
+        done = [_analyse(case, raw, advance, min_cut) for raw in runs]
+        if all(abs(_pooled_z(done, k)) <= STEADY_Z for k in ("drift_S", "drift_S_wall")):
+            break
+    runs = [(val, se, dict(info, z_bins=raw["z_bins"]), warns, raw)
+            for (val, se, info, warns), raw in zip(done, runs)]
     if R == 1:
         val, se, info, warns, raw = runs[0]
-        return _build(case, val, se, [info], list(warns), R=1, series=raw)
+        return _build(case, val, se, [info], list(warns), R=1, series=raw, relax=relax)
     vals = {k: np.array([r[0][k] for r in runs], dtype=float) for k in runs[0][0]}
     val = {k: v.mean(axis=0) for k, v in vals.items()}
     se = {k: v.std(axis=0, ddof=1) / math.sqrt(R) for k, v in vals.items()}
@@ -70,5 +114,9 @@ def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
         reps = [_build(case, r[0], r[1], [r[2]], list(r[3]), R=1) for r in runs]
     within = {k: np.sqrt(np.sum(np.array([r[1]["profile_" + k] for r in runs]) ** 2, axis=0)) / R
               for k in ("nu", "u")}
+    # the steadiness tests pool the replicas' within-run SEs (many blocks each): a
+    # between-replica SE has R - 1 dof, no power for a 3-SE test at R = 2
+    within_scalar = {k: math.sqrt(sum(r[1][k] ** 2 for r in runs)) / R for k in STEADINESS}
     return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps,
-                  within=within)
+                  relax=relax,
+                  within=within, within_scalar=within_scalar)
