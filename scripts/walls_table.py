@@ -3,10 +3,15 @@ bumpy walls over nu_mean, e and the wall spacing, each next to the granmc
 Couette solution of the same cell for every closure and wall model
 (granmc.dem.cell.predict).
 
-    python scripts/walls_table.py [--out docs/walls_table.json] [--strain 20] [--replicas 2]
+    python scripts/walls_table.py [--out docs/walls_table.jsonl] [--strain 160] [--max-strain 480]
+                                  [--replicas 2]
 
-Each finished point is appended to the JSON-lines file at once (rerunning
-skips the points already there); then the markdown table is printed.
+Every cell is run to a steady state: a run the steadiness tests reject (momentum
+balance, drift, the measured relaxation time; docs/walls.md, "Steady state") is
+extended with the same seeds up to ``--max-strain``; a point still not steady
+is kept but marked, and left out of the counts.  Each finished point is appended
+to the JSON-lines file at once (rerunning skips the points already there); then
+the markdown tables are printed.
 """
 from __future__ import annotations
 
@@ -29,7 +34,7 @@ def points():
         yield dict(zip(GRID, combo))
 
 
-def run(out, strain, replicas):
+def run(out, strain, replicas, max_strain=None):
     from granmc.dem import DemCouette, run_dem_couette
     from granmc.dem.cell.predict import predict_cell
     done = set()
@@ -40,7 +45,7 @@ def run(out, strain, replicas):
         key = json.dumps(p, sort_keys=True)
         if key in done:
             continue
-        case = DemCouette(**FIXED, **p, strain=strain, replicas=replicas, seed=7)
+        case = DemCouette(**FIXED, **p, strain=strain, replicas=replicas, seed=7, max_strain=max_strain)
         t0 = time.time()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -50,6 +55,9 @@ def run(out, strain, replicas):
                "dem": {"S_over_N": [r.S_over_N, r.S_over_N_stderr], "N": [r.N, r.N_stderr],
                        "T_centre": [r.centre["T"], r.centre["T_stderr"]],
                        "slip": [r.walls["bottom"]["slip"], r.walls["bottom"]["slip_stderr"]]},
+               "steady": r.is_steady, "strains": r.steadiness["strains"],
+               "relaxation": r.steadiness["relaxation"],
+               "steadiness": {k: t["z"] for k, t in r.steadiness["tests"].items()},
                "warnings": [w.code for w in r.warnings], "predictions": pred}
         with open(out, "a") as f:           # one complete line per finished point
             f.write(json.dumps(row) + "\n")
@@ -58,20 +66,55 @@ def run(out, strain, replicas):
         print(f"{p}: {row['seconds']:.0f} s", file=sys.stderr)
 
 
+TABLE_CLOSURES = ("lun", "lun-mfix", "garzo-dufty", "closed")
+WALL_VARIANTS = (("bumpy", "one-collision"), ("bumpy-traced", "traced"),
+                 ("bumpy-traced-balance", "traced + normal balance"))
+
+
+def _dev(e, q):
+    return "failed" if "error" in e else f"{e[q]['rel_dev']:+.0%}"
+
+
 def table(out) -> str:
+    """The markdown tables: per point, S/N and T_c deviations of each closure with
+    the one-collision and the traced bumpy wall; the wall friction coefficient;
+    the counts (S/N within 10 %, T_c within 15 %) over the steady points."""
     rows = [json.loads(line) for line in open(out) if line.strip()]
-    keys = ["lun/bumpy", "lun-mfix/bumpy", "garzo-dufty/bumpy", "closed/bumpy", "lun/johnson-jackson-fit"]
-    head = "| nu_mean | e | s | DEM S/N | " + " | ".join(f"{k}: S/N, T_c dev" for k in keys) + " |"
-    lines = [head, "|" + "---|" * (4 + len(keys))]
+    keys = [f"{c}/{w}" for c in TABLE_CLOSURES for w, _ in WALL_VARIANTS] + ["lun/johnson-jackson-fit"]
+    head = ("| nu_mean | e | s | strain | DEM S/N | "
+            + " | ".join(f"{k}: S/N, T_c" for k in keys) + " |")
+    lines = [head, "|" + "---|" * (5 + len(keys))]
     for r in rows:
         p, d = r["point"], r["dem"]
-        cells = []
-        for k in keys:
-            e = r["predictions"].get(k, {})
-            cells.append("failed" if "error" in e else
-                         f"{e['S_over_N']['rel_dev']:+.0%}, {e['T_centre']['rel_dev']:+.0%}")
+        mark = "" if r.get("steady", True) else " (not steady)"
+        cells = [("failed" if "error" in r["predictions"].get(k, {"error": 1}) else
+                  f"{_dev(r['predictions'][k], 'S_over_N')}, {_dev(r['predictions'][k], 'T_centre')}")
+                 for k in keys]
         lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | "
+                     f"{r['strains'][-1] if 'strains' in r else r['strain']:g}{mark} | "
                      f"{d['S_over_N'][0]:.3f} ± {d['S_over_N'][1]:.3f} | " + " | ".join(cells) + " |")
+    lines += ["", "| nu_mean | e | s | DEM \\|tau_x\\|/tau_z | "
+              + " | ".join(w for _, w in WALL_VARIANTS) + " |", "|---|---|---|---|" + "---|" * len(WALL_VARIANTS)]
+    for r in rows:
+        p = r["point"]
+        f = [r["predictions"].get(f"lun/{w}", {}).get("friction") for w, _ in WALL_VARIANTS]
+        if f[0] is None:
+            continue
+        lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | "
+                     f"{f[0]['dem']:.3f} ± {f[0]['dem_stderr']:.3f} | "
+                     + " | ".join("failed" if x is None else f"{x['predicted']:.3f} ({x['rel_dev']:+.0%})"
+                                  for x in f) + " |")
+    steady = [r for r in rows if r.get("steady", True)]
+    lines += ["", f"Counts over the {len(steady)} steady points (S/N within 10 %, T_c within 15 %):", "",
+              "| closure | " + " | ".join(f"{w} S/N | {w} T_c" for _, w in WALL_VARIANTS) + " |",
+              "|---|" + "---|---|" * len(WALL_VARIANTS)]
+    for c in TABLE_CLOSURES:
+        cnt = []
+        for w, _ in WALL_VARIANTS:
+            es = [r["predictions"].get(f"{c}/{w}", {"error": 1}) for r in steady]
+            cnt.append(sum("error" not in e and abs(e["S_over_N"]["rel_dev"]) <= 0.10 for e in es))
+            cnt.append(sum("error" not in e and abs(e["T_centre"]["rel_dev"]) <= 0.15 for e in es))
+        lines.append(f"| {c} | " + " | ".join(f"{k}/{len(steady)}" for k in cnt) + " |")
     return "\n".join(lines)
 
 
@@ -79,10 +122,11 @@ if __name__ == "__main__":
     sys.path.insert(0, ROOT)
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "walls_table.jsonl"))
-    ap.add_argument("--strain", type=float, default=20.0)
+    ap.add_argument("--strain", type=float, default=160.0)
+    ap.add_argument("--max-strain", type=float, default=480.0)
     ap.add_argument("--replicas", type=int, default=2)
     ap.add_argument("--table-only", action="store_true")
     a = ap.parse_args()
     if not a.table_only:
-        run(a.out, a.strain, a.replicas)
+        run(a.out, a.strain, a.replicas, a.max_strain)
     print(table(a.out))

@@ -242,7 +242,13 @@ def test_predictions_beside_the_cell(small):
     from granmc.dem.cell.predict import pooled, predict_cell
     r = small
     pred = predict_cell(r.case, r, closures=("lun",), points=61)
-    assert set(pred) == {"lun/bumpy", "lun/johnson-jackson-fit", "lun/johnson-jackson-bumpy-phi"}
+    assert set(pred) == {"lun/bumpy", "lun/bumpy-traced", "lun/bumpy-traced-balance",
+                         "lun/johnson-jackson-fit", "lun/johnson-jackson-bumpy-phi"}
+    # the normal balance: the model wall's normal traction is the solution's N
+    nb = pred["lun/bumpy-traced-balance"]
+    assert nb["normal_traction"]["predicted"] == pytest.approx(nb["N"]["predicted"], rel=1e-8)
+    assert nb["friction"]["dem"] == pytest.approx(
+        abs(r.walls["bottom"]["shear_stress"]) / r.walls["bottom"]["normal_stress"], rel=1e-12)
     fit = pred["lun/johnson-jackson-fit"]
     assert 0.0 < fit["specularity"] <= 1.0 and fit["specularity_stderr"] > 0
     # phi is fitted to the layer's slip: the fitted slip is the DEM's

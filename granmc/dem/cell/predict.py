@@ -5,7 +5,12 @@ solves the same cell (:func:`granmc.flow.couette_walls.solve_couette_walls`)
 for every closure and wall model and compares it with the DEM:
 
 * ``bumpy`` walls (:class:`granmc.flow.bumpy.BumpyWall`, the cell's own
-  geometry and e_w): **no fitted parameter**;
+  geometry and e_w): **no fitted parameter**; with the one-collision integrals
+  (``"<closure>/bumpy"``), with the traced ones (``"<closure>/bumpy-traced"``,
+  shadowing and every collision), and with the traced ones and the normal
+  balance as the contact condition (``"<closure>/bumpy-traced-balance"``), each
+  with the wall friction coefficient ``|tau_x|/tau_z`` and the normal traction
+  beside the DEM's;
 * ``johnson-jackson`` walls with the specularity phi fitted to the DEM slip
   (``"<closure>/johnson-jackson-fit"``, phi and its SE reported), and with the
   phi the bumpy model predicts at the DEM's wall density
@@ -117,7 +122,18 @@ def _observables(sol, dem) -> dict:
     return dict(T_centre=T_c, slip=u_w - w["u_wall"], T_wall=T_w)
 
 
-def _entry(sol, dem, case, dof) -> dict:
+def _friction(dem, dof):
+    """The DEM wall's friction coefficient ``|tau_x|/tau_z`` (bottom wall) with its SE
+    (the two SEs combined as if independent: an upper bound where the tractions
+    fluctuate together)."""
+    w = dem.walls["bottom"]
+    tx, tz = abs(w["shear_stress"]), w["normal_stress"]
+    f = tx / tz
+    se = f * math.hypot(w["shear_stress_stderr"] / tx, w["normal_stress_stderr"] / tz)
+    return f, se
+
+
+def _entry(sol, dem, case, dof, wall=None, closure=None) -> dict:
     w = dem.walls["bottom"]
     z = sol.z
     ob = _observables(sol, dem)
@@ -141,6 +157,13 @@ def _entry(sol, dem, case, dof) -> dict:
             d = (pred - np.asarray(prof[k], float)[keep]) / scale
             rms[k] = float(np.sqrt(np.mean(d * d)))
     out["profile_rms"] = rms
+    if wall is not None and hasattr(wall, "normal_stress"):
+        # the wall friction coefficient: independent of the contact factor
+        b = sol.walls["bottom"]
+        tz = float(wall.normal_stress(b["nu"], b["T"], b["slip"], closure))
+        f, se = _friction(dem, dof)
+        out["friction"] = _compare(abs(b["shear_stress"]) / tz, f, se, dof)
+        out["normal_traction"] = _compare(tz, w["normal_stress"], w["normal_stress_stderr"], dof)
     return out
 
 
@@ -178,10 +201,15 @@ def predict_cell(case, dem, *, closures=CLOSURES, points: int = 121) -> dict:
     for name in closures:
         cl = make_closure(name, case.e)
         bumpy = BumpyWall(case.wall_diameter, case.wall_spacing, e_w, case.wall_lattice)
-        try:
-            out[f"{name}/bumpy"] = _entry(_solve(cl, case, bumpy, points), dem, case, dof)
-        except (ConvergenceError, InputError) as exc:
-            out[f"{name}/bumpy"] = {"error": str(exc)}
+        geo = (case.wall_diameter, case.wall_spacing, e_w, case.wall_lattice)
+        for key, wall in (("bumpy", bumpy),
+                          ("bumpy-traced", BumpyWall(*geo, integrals="traced")),
+                          ("bumpy-traced-balance", BumpyWall(*geo, integrals="traced",
+                                                             contact="normal-balance"))):
+            try:
+                out[f"{name}/{key}"] = _entry(_solve(cl, case, wall, points), dem, case, dof, wall, cl)
+            except (ConvergenceError, InputError) as exc:
+                out[f"{name}/{key}"] = {"error": str(exc)}
         try:
             phi, se = _fit_phi(cl, case, dem, e_w, points)
             e = _entry(_solve(cl, case, JohnsonJacksonWall(phi, e_w), points), dem, case, dof)
