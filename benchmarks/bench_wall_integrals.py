@@ -9,7 +9,11 @@ ratios are comparable):
    BumpyWall per element of a 100-element array, and for comparison the
    Johnson-Jackson and specified walls (scalars);
 3. the two integral routes: one quadrature evaluation (default order 32) and the MC
-   kernel's throughput (samples/s, 1 thread, after JIT warm-up).
+   kernel's throughput (samples/s, 1 thread, after JIT warm-up);
+4. the traced flights (docs/walls_bumpy.md section 8): their throughput (flights/s,
+   1 thread) per geometry and slip, the traced table's build (disk cache bypassed),
+   the traced wall's response() cost, and a Couette solve between each kind of
+   bumpy wall (one-collision, traced, traced with the normal balance).
 
 Usage: python benchmarks/bench_wall_integrals.py [--repeats 5]
 """
@@ -83,6 +87,40 @@ def main():
     rates = [(1 << 22) / wall_mc(g, 0.7, 0.9, samples=1 << 22, seed=r, threads=1).seconds
              for r in range(R)]
     print(f"MC kernel, 1 thread: {statistics.median(rates) / 1e6:.2f} M samples/s")
+    traced(R, cl)
+
+
+def traced(R, cl):
+    from granmc.flow import bumpy_traced
+    from granmc.flow.couette_walls import solve_couette_walls
+    from granmc.integrals.wall_traced import wall_traced_mc
+    print("\n4. traced flights (1 thread; flights per second, collisions per flight)")
+    print(f"{'geometry':<34} {'s_hat':>6} {'M flights/s':>12} {'coll/flight':>12}")
+    wall_traced_mc(GEOMS[0], 0.5, 0.8, samples=1 << 15, threads=1)
+    for g in GEOMS:
+        for sh in (0.5, 4.0):
+            runs = [wall_traced_mc(g, sh, 0.8, samples=1 << 20, seed=r, threads=1) for r in range(R)]
+            rate = statistics.median((1 << 20) / r.seconds for r in runs)
+            print(f"{g.lattice + f' sigma_w={g.sigma_w:g} s={g.spacing:g}':<34} {sh:>6g} "
+                  f"{rate / 1e6:>12.2f} {runs[0].collisions_per_entry:>12.3f}")
+    t0 = time.perf_counter()
+    tab = bumpy_traced._build(GEOMS[0], 0.86, bumpy_traced.TABLE_SAMPLES, bumpy_traced.TABLE_SEED)
+    print(f"traced table build, square s=1, e_w=0.86 (72 x 2^17 flights, default threads): "
+          f"{time.perf_counter() - t0:.2f} s, max rel SE {tab.max_rel_se:.2e}")
+    walls = {"one-collision": BumpyWall(1.0, 1.0, 0.86),
+             "traced": BumpyWall(1.0, 1.0, 0.86, integrals="traced"),
+             "traced + normal balance": BumpyWall(1.0, 1.0, 0.86, integrals="traced",
+                                                  contact="normal-balance")}
+    print(f"{'wall':<26} {'response us':>12} {'solve s':>8}  (L 20, U 1, lun e 0.9, nu_mean 0.3)")
+    for name, w in walls.items():
+        w.response(0.3, 1.0, 0.5, cl)
+        us = statistics.median(per_call(lambda: w.response(0.3, 1.0, 0.5, cl), 5000)
+                               for _ in range(R)) * 1e6
+        f = (lambda w=w: solve_couette_walls(cl, L=20.0, U=1.0, bottom=w, top=None, nu_mean=0.3,
+                                             propagate=False))
+        f()
+        sec = statistics.median(per_call(f, 1) for _ in range(R))
+        print(f"{name:<26} {us:>12.2f} {sec:>8.3f}")
 
 
 if __name__ == "__main__":
