@@ -186,6 +186,9 @@ def test_normal_balance_contact(integrals, table):
     for nu, T, slip in ((0.3, 0.5, 0.7), (0.1, 0.02, -0.4), (0.45, 2.0, 30.0)):
         p = float(cl.pressure(np.array([nu]), np.array([T]))[0])
         assert float(nb.normal_stress(nu, T, slip, cl)) == pytest.approx(p, rel=1e-12)
+        # the density it implies carries p through the contact-theorem wall's A_z
+        Az = float(ct.normal_stress(nu, T, slip, cl)) / (float(ct.contact_density(nu, cl)) * T)
+        assert float(nb.contact_density(nu, cl, T, slip)) * T * Az == pytest.approx(p, rel=1e-12)
         r, rc = nb.response(nu, T, slip, cl), ct.response(nu, T, slip, cl)
         mu_w = rc.shear_stress / float(ct.normal_stress(nu, T, slip, cl))
         assert r.shear_stress == pytest.approx(p * mu_w, rel=1e-10)

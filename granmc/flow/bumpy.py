@@ -169,34 +169,24 @@ class WallTable:
                        np.ascontiguousarray(s, dtype=float).ravel(), out)
         return tuple(o.reshape(s.shape) for o in out)
 
-    def normal_and_slope(self, s) -> tuple[float, float]:
-        """(Sz, dSz/ds) at the scalar s (the Chebyshev derivative of the fit)."""
-        a = abs(float(s))
+    def normal_and_slope(self, s):
+        """(Sz, dSz/ds) at s, scalar or array (the fit and its Chebyshev derivative)."""
+        s = np.asarray(s, dtype=float)
+        a = np.abs(s)
         S = self.s_max
-        if a <= S:
-            x = a / S
-            y = 2.0 * x * x - 1.0
-            Sz = float(_cheb.chebval(y, self.cz))
-            d = float(_cheb.chebval(y, _cheb.chebder(self.cz))) * 4.0 * x / S
-        else:
-            t = 2.0 * S / a - 1.0
-            g = float(_cheb.chebval(t, self.oz))
-            gt = float(_cheb.chebval(t, _cheb.chebder(self.oz)))
-            Sz = a * a * g
-            d = 2.0 * a * g - 2.0 * S * gt
-        return Sz, (d if s >= 0 else -d)
+        inner = a <= S
+        x = np.where(inner, a / S, 0.0)
+        y = 2.0 * x * x - 1.0
+        t = np.where(inner, 1.0, 2.0 * S / np.maximum(a, S) - 1.0)
+        g = _cheb.chebval(t, self.oz)
+        Sz = np.where(inner, _cheb.chebval(y, self.cz), a * a * g)
+        d = np.where(inner, _cheb.chebval(y, _cheb.chebder(self.cz)) * 4.0 * x / S,
+                     2.0 * a * g - 2.0 * S * _cheb.chebval(t, _cheb.chebder(self.oz)))
+        return _f(Sz), _f(np.where(s < 0, -d, d))
 
     def normal(self, s):
         """Sz(s) (the normal traction per (1 + e_w) n_c T)."""
-        s = np.asarray(s, dtype=float)
-        a = np.atleast_1d(np.abs(s))
-        out = np.empty(a.shape)
-        inner = a <= self.s_max
-        x = a[inner] / self.s_max
-        out[inner] = _cheb.chebval(2.0 * x * x - 1.0, self.cz)
-        ao = a[~inner]
-        out[~inner] = ao * ao * _cheb.chebval(2.0 * self.s_max / ao - 1.0, self.oz)
-        return float(out[0]) if s.ndim == 0 else out.reshape(s.shape)
+        return self.normal_and_slope(s)[0]
 
 
 def _cheb_points(n):
@@ -387,13 +377,13 @@ class BumpyWall(WallModel):
             Sx, dSx, D, dD = tab(s_hat)
         return a * Sx, a * dSx, b * D, b * dD
 
-    def reduced_normal(self, s_hat) -> tuple[float, float]:
-        """(A_z, dA_z/ds) at the scalar s_hat: the normal traction per n_c T."""
+    def reduced_normal(self, s_hat):
+        """(A_z, dA_z/ds) at s_hat (scalar or array): the normal traction per n_c T."""
         tab = self.table
         if self.integrals == "traced":
-            r = tab(float(s_hat))
+            r = tab(s_hat)
             return r[4], r[5]
-        Sz, dSz = tab.normal_and_slope(float(s_hat))
+        Sz, dSz = tab.normal_and_slope(s_hat)
         a = 1.0 + self.e_wall
         return a * Sz, a * dSz
 
@@ -405,17 +395,14 @@ class BumpyWall(WallModel):
         if self.contact == "normal-balance":
             if T is None or slip is None:
                 raise InputError("the normal-balance contact factor needs T and slip")
-            nu_a = np.atleast_1d(np.asarray(nu, float))
-            T_a = np.broadcast_to(np.asarray(T, float), nu_a.shape)
-            sl_a = np.broadcast_to(np.asarray(slip, float), nu_a.shape)
-            chi, dchi = np.empty(nu_a.shape), np.empty(nu_a.shape)
-            for i, (n, t, u) in enumerate(zip(nu_a.ravel(), T_a.ravel(), sl_a.ravel())):
-                Az, _ = self.reduced_normal(u / math.sqrt(t))
-                p = float(np.asarray(closure.pressure(np.array([n]), np.array([t])))[0])
-                dp = float(np.asarray(closure._dp_dnu(np.array([n]), np.array([t]))).ravel()[0])
-                chi.flat[i] = p / (RHO_P * n * t * Az)
-                dchi.flat[i] = (dp * n - p) / (RHO_P * n * n * t * Az)
-            return (_f(chi.reshape(np.shape(nu))), _f(dchi.reshape(np.shape(nu))))
+            shape = np.broadcast(np.asarray(nu), np.asarray(T), np.asarray(slip)).shape
+            n, t, u = (np.broadcast_to(np.asarray(x, float), shape).ravel() for x in (nu, T, slip))
+            Az = np.asarray(self.reduced_normal(u / np.sqrt(t))[0], float)
+            p = np.asarray(closure.pressure(n, t), float) * np.ones(n.shape)
+            dp = np.asarray(closure._dp_dnu(n, t), float) * np.ones(n.shape)
+            chi = p / (RHO_P * n * t * Az)
+            dchi = (dp * n - p) / (RHO_P * n * n * t * Az)
+            return _f(chi.reshape(shape)), _f(dchi.reshape(shape))
         g0 = closure.g0
         nu = g0.check(nu)
         g = g0._value(nu)
@@ -447,36 +434,26 @@ class BumpyWall(WallModel):
         h = 1e-6 * T_a              # p is linear in T for the closures here; differenced anyway
         p_T = (np.asarray(closure.pressure(nu_a, T_a + h), float)
                - np.asarray(closure.pressure(nu_a, T_a - h), float)) / (2 * h)
-        out = {k: np.empty(nu_a.shape) for k in ("tau", "flux", "tn", "tT", "ts", "fn", "fT", "fs")}
         err = self._table_error()
-        se_t, se_f = np.empty(nu_a.shape), np.empty(nu_a.shape)
-        for i in range(nu_a.size):
-            sT = math.sqrt(T_a[i])
-            s_ = sl_a[i] / sT
-            Ax, dAx, AD, dAD = self.reduced(s_)
-            Az, dAz = self.reduced_normal(s_)
-            F, dF = Ax / Az, (dAx * Az - Ax * dAz) / (Az * Az)
-            H = -s_ * Ax - AD
-            dH = -(Ax + s_ * dAx) - dAD
-            G, dG = H / Az, (dH * Az - H * dAz) / (Az * Az)
-            ds_dT = -0.5 * s_ / T_a[i]
-            out["tau"][i] = p[i] * F
-            out["tn"][i] = p_nu[i] * F
-            out["tT"][i] = p_T[i] * F + p[i] * dF * ds_dT
-            out["ts"][i] = p[i] * dF / sT
-            out["flux"][i] = p[i] * sT * G
-            out["fn"][i] = p_nu[i] * sT * G
-            out["fT"][i] = p_T[i] * sT * G + p[i] * G / (2 * sT) + p[i] * sT * dG * ds_dT
-            out["fs"][i] = p[i] * dG
-            se_t[i] = 2 * err * abs(out["tau"][i])
-            se_f[i] = 2 * err * p[i] * sT * (abs(s_ * Ax) + abs(AD)) / Az
+        sT = np.sqrt(T_a)
+        s_ = sl_a / sT
+        Ax, dAx, AD, dAD = (np.asarray(v, float) for v in self.reduced(s_))
+        Az, dAz = (np.asarray(v, float) for v in self.reduced_normal(s_))
+        F, dF = Ax / Az, (dAx * Az - Ax * dAz) / (Az * Az)      # the friction coefficient
+        H = -s_ * Ax - AD
+        dH = -(Ax + s_ * dAx) - dAD
+        G, dG = H / Az, (dH * Az - H * dAz) / (Az * Az)
+        ds_dT = -0.5 * s_ / T_a
         g = (lambda a: float(a[0])) if shape == () else (lambda a: a.reshape(shape))
         return WallResponse(
-            shear_stress=g(out["tau"]), energy_flux=g(out["flux"]),
-            dshear_dnu=g(out["tn"]), dshear_dT=g(out["tT"]), dshear_dslip=g(out["ts"]),
-            dflux_dnu=g(out["fn"]), dflux_dT=g(out["fT"]), dflux_dslip=g(out["fs"]),
+            shear_stress=g(p * F), energy_flux=g(p * sT * G),
+            dshear_dnu=g(p_nu * F), dshear_dT=g(p_T * F + p * dF * ds_dT), dshear_dslip=g(p * dF / sT),
+            dflux_dnu=g(p_nu * sT * G),
+            dflux_dT=g(p_T * sT * G + p * G / (2 * sT) + p * sT * dG * ds_dT),
+            dflux_dslip=g(p * dG),
             # the fits' errors of the numerator and of A_z, added
-            stderr={"shear_stress": g(se_t), "energy_flux": g(se_f)})
+            stderr={"shear_stress": g(2 * err * np.abs(p * F)),
+                    "energy_flux": g(2 * err * p * sT * (np.abs(s_ * Ax) + np.abs(AD)) / Az)})
 
     # ------------------------------------------------------------ the response
     def response(self, nu, T, slip, closure: Closure) -> WallResponse:
@@ -555,13 +532,13 @@ class BumpyWall(WallModel):
         """The normal traction the wall exerts on the flow (along +z for the
         bottom wall): n_c T A_z(s_hat) (one-collision: A_z = (1 + e_w) Sz; with
         ``contact="normal-balance"`` the closure's pressure by construction)."""
-        chi, _ = self.contact_factor(nu, closure, T, slip)
+        if self.contact == "normal-balance":
+            shape = np.broadcast(np.asarray(nu), np.asarray(T), np.asarray(slip)).shape
+            n, t = (np.broadcast_to(np.asarray(x, float), shape).ravel() for x in (nu, T))
+            return _f(np.asarray(closure.pressure(n, t), float).reshape(shape))
+        chi, _ = self.contact_factor(nu, closure)
         T = np.asarray(T, float)
-        sh = np.asarray(slip, float) / np.sqrt(T)
-        if self.integrals == "traced":
-            Az = self.table(sh)[4]
-        else:
-            Az = (1.0 + self.e_wall) * self.table.normal(sh)
+        Az = self.reduced_normal(np.asarray(slip, float) / np.sqrt(T))[0]
         return _f(RHO_P * np.asarray(nu, float) * chi * T * Az)
 
     def equivalent_specularity(self, nu, closure: Closure, nu_w: float) -> float:

@@ -104,7 +104,8 @@ def relaxation(strain, S) -> dict | None:
     tau_stderr, amplitude, amplitude_stderr, S_inf}``, or None when there is no
     transient to measure (the fit fails, or A is within 3 SE of 0, or tau is not
     within (2 blocks, the run)): then the MSER cut and the drift tests decide."""
-    from scipy.optimize import curve_fit
+    import warnings as _w
+    from scipy.optimize import OptimizeWarning, curve_fit
     t, y = np.asarray(strain, float), np.asarray(S, float)
     keep = t >= 2.0
     t, y = t[keep], y[keep]
@@ -112,8 +113,6 @@ def relaxation(strain, S) -> dict | None:
         return None
     f = lambda t, a, b, tau: a + b * np.exp(-t / tau)        # noqa: E731
     tail = y[t.size // 2:].mean()
-    import warnings as _w
-    from scipy.optimize import OptimizeWarning
     try:
         # an unidentifiable fit (no transient) has no covariance: refused below
         with np.errstate(all="ignore"), _w.catch_warnings():
@@ -138,8 +137,9 @@ MAX_ADVANCE = 2
 
 
 def shear_series(case: DemCouette, raw: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The block series of the central shear stress S and of the wall traction
-    (the mean of the two walls') of one run."""
+    """The block series of the central shear stress S = -(P^k_xz + P^c_xz) and of
+    the wall traction (the mean of the two walls': the force ON each wall's atoms,
+    S = F_b,x / A = -F_t,x / A) of one run."""
     A = case.Lx * case.Ly
     Vc = A * 2.0 * case.z_central
     mid = raw["mid"]
@@ -162,11 +162,10 @@ def _analyse(case: DemCouette, raw: dict, advance: int = 0,
     # central-region stress, compressive positive: P = (sum v v - sum W) / V_c
     Pk_xz, Pk_zz = mid[:, 8] / Vc, mid[:, 6] / Vc
     Pc_xz, Pc_zz = -mid[:, 14] / Vc, -mid[:, 12] / Vc
-    S_t, N_t = -(Pk_xz + Pc_xz), Pk_zz + Pc_zz
+    S_t, Sw_all = shear_series(case, raw)
+    N_t = Pk_zz + Pc_zz
     T_t = _central_T_series(case, raw)
-    # wall forces (force ON each wall's atoms): S = F_b,x / A = -F_t,x / A, N = -F_b,z / A = F_t,z / A
     fb, ft = raw["force_bottom"], raw["force_top"]
-    Sw_all = (fb[:, 0] - ft[:, 0]) / (2 * A)
     Nw_all = (ft[:, 2] - fb[:, 2]) / (2 * A)
     # the cut: the slowest transient is the velocity profile's (slip builds up over a
     # momentum-diffusion time across the gap); while it lasts the central S exceeds the
@@ -478,7 +477,6 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
         centre[k], centre[k + "_stderr"] = float(val[k]), float(se[k])
     centre["z_range"] = [-case.z_central, case.z_central]
     steadiness = _steadiness(val, se, within_scalar)
-    # the MSER rule's own verdict (a cut at the end of the searched half) counts too
     tests_ok = steadiness["steady"]
     steadiness["relaxation"] = relax
     if relax is not None and 2 * RELAX_CUTS * relax["tau"] > case.strain:
@@ -487,8 +485,10 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
                           f"(measured on this run): a run keeping {RELAX_CUTS:g} tau out and as long "
                           f"again needs strain >= {2 * RELAX_CUTS * relax['tau']:.3g}, not {case.strain:g}",
             value=relax["tau"], limit=case.strain / (2 * RELAX_CUTS)))
-    steadiness["mser_ok"] = not any(w.code == "not-steady" for w in warnings)
-    steadiness["steady"] = tests_ok and steadiness["mser_ok"]
+    # the cut's own verdicts: MSER's minimum at the end of its searched half, or a run
+    # shorter than 2 RELAX_CUTS measured relaxation times
+    steadiness["cut_ok"] = not any(w.code == "not-steady" for w in warnings)
+    steadiness["steady"] = tests_ok and steadiness["cut_ok"]
     balance = {}
     for k in ("S", "N"):
         d, s = float(val[f"balance_{k}"]), float(se[f"balance_{k}"])

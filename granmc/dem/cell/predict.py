@@ -200,8 +200,8 @@ def predict_cell(case, dem, *, closures=CLOSURES, points: int = 121) -> dict:
     out = {}
     for name in closures:
         cl = make_closure(name, case.e)
-        bumpy = BumpyWall(case.wall_diameter, case.wall_spacing, e_w, case.wall_lattice)
         geo = (case.wall_diameter, case.wall_spacing, e_w, case.wall_lattice)
+        bumpy = BumpyWall(*geo)
         for key, wall in (("bumpy", bumpy),
                           ("bumpy-traced", BumpyWall(*geo, integrals="traced")),
                           ("bumpy-traced-balance", BumpyWall(*geo, integrals="traced",

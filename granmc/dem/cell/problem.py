@@ -9,6 +9,8 @@ Pure Python at import.
 """
 from __future__ import annotations
 
+import math
+
 from ...names import WALL_LATTICES
 from ...problem import Problem
 from ...spec import ABSENT, REQUIRED, Input, Spec
@@ -123,7 +125,7 @@ def _couette_cell_text(res, d) -> str:
                                 f"  nu {pm(w['nu'], w['nu_stderr'])}"))
     st = d.get("steadiness")
     if st:
-        worst = max(st["tests"].items(), key=lambda kv: abs(kv[1]["z"]) if kv[1]["z"] == kv[1]["z"] else 0)
+        worst = max(st["tests"].items(), key=lambda kv: abs(kv[1]["z"]) if math.isfinite(kv[1]["z"]) else 0.0)
         tau = st.get("relaxation")
         rows.append(("steady", ("yes" if st["steady"] else "NO") + f" (largest |z| {abs(worst[1]['z']):.2f}, "
                      f"{worst[0]}; " + (f"relaxation tau {tau['tau']:.3g} strain" if tau else

@@ -15,10 +15,17 @@ from .case import DemCouette
 __all__ = ["run_dem_couette"]
 
 
+def _pooled(done, key) -> tuple[float, float]:
+    """(mean_r value_r, sqrt(sum_r se_r^2) / R): the replica mean of ``key`` with the
+    replicas' within-run SEs pooled (``done``: the replicas' (values, stderrs, ...))."""
+    R = len(done)
+    return (sum(d[0][key] for d in done) / R,
+            math.sqrt(sum(d[1][key] ** 2 for d in done)) / R)
+
+
 def _pooled_z(done, key) -> float:
-    """mean_r value_r / (sqrt(sum_r se_r^2) / R): the replicas' within-run SEs pooled."""
-    s = math.sqrt(sum(d[1][key] ** 2 for d in done))
-    return sum(d[0][key] for d in done) / s if s > 0 else 0.0
+    m, s = _pooled(done, key)
+    return m / s if s > 0 else 0.0
 
 
 def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
@@ -77,14 +84,14 @@ def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
             block_strain=case.block_strain, n_bins=case.n_bins, z_central=case.z_central,
             wall_layer=case.wall_layer, progress=prog)
         runs.append(raw)
-    # the cut moves on while the pooled drift tests fail (the MSER cut can fall inside
-    # the velocity profile's slow relaxation): the same advance for every replica
     # the relaxation time of the central S, measured on the replicas' mean series:
     # the cut keeps RELAX_CUTS of them out
     relax = relaxation(runs[0]["strain"], np.mean([shear_series(case, raw)[0] for raw in runs], axis=0))
     min_cut = 0
     if relax is not None:
         min_cut = int(np.searchsorted(runs[0]["strain"], RELAX_CUTS * relax["tau"]))
+    # then the cut moves on while the pooled drift tests fail (the MSER cut can fall
+    # inside the velocity profile's slow relaxation): the same advance for every replica
     for advance in range(MAX_ADVANCE + 1):
         done = [_analyse(case, raw, advance, min_cut) for raw in runs]
         if all(abs(_pooled_z(done, k)) <= STEADY_Z for k in ("drift_S", "drift_S_wall")):
@@ -116,7 +123,7 @@ def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
               for k in ("nu", "u")}
     # the steadiness tests pool the replicas' within-run SEs (many blocks each): a
     # between-replica SE has R - 1 dof, no power for a 3-SE test at R = 2
-    within_scalar = {k: math.sqrt(sum(r[1][k] ** 2 for r in runs)) / R for k in STEADINESS}
+    within_scalar = {k: _pooled(runs, k)[1] for k in STEADINESS}
     return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps,
                   relax=relax,
                   within=within, within_scalar=within_scalar)
