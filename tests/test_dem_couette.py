@@ -249,6 +249,21 @@ def test_predictions_beside_the_cell(small):
     assert nb["normal_traction"]["predicted"] == pytest.approx(nb["N"]["predicted"], rel=1e-8)
     assert nb["friction"]["dem"] == pytest.approx(
         abs(r.walls["bottom"]["shear_stress"]) / r.walls["bottom"]["normal_stress"], rel=1e-12)
+    # the wall's collisions beside the cell's, at the solution's wall state and at the DEM's
+    for key in ("lun/bumpy", "lun/bumpy-traced", "lun/bumpy-traced-balance"):
+        for where in ("collisions", "collisions_at_dem_state"):
+            col = pred[key][where]
+            assert set(col) == {"contact_density", "collision_rate", "rate_per_density", "impulse"}
+            assert col["collision_rate"]["dem"] == r.wall_contacts["collision_rate"]
+            assert col["impulse"]["dem"] == r.wall_contacts["impulse"]
+            assert col["rate_per_density"]["dem"] == pytest.approx(
+                r.wall_contacts["collision_rate"] / r.wall_contacts["contact_density"], rel=1e-12)
+            assert col["rate_per_density"]["predicted"] * col["contact_density"]["predicted"] == pytest.approx(
+                col["collision_rate"]["predicted"], rel=1e-12)
+    a = pred["lun/bumpy-traced"]["collisions_at_dem_state"]
+    b = pred["lun/bumpy-traced-balance"]["collisions_at_dem_state"]
+    assert a["impulse"]["predicted"] == b["impulse"]["predicted"]          # n_c does not enter
+    assert a["contact_density"]["predicted"] != b["contact_density"]["predicted"]
     fit = pred["lun/johnson-jackson-fit"]
     assert 0.0 < fit["specularity"] <= 1.0 and fit["specularity_stderr"] > 0
     # phi is fitted to the layer's slip: the fitted slip is the DEM's

@@ -286,3 +286,35 @@ def test_result_protocol():
     assert set(d["values"]) == set(WALL_OUTPUTS) and d["samples"] == 1000 and d["warnings"] == []
     assert d["inputs"]["lattice"] == "square" and r.seconds >= 0
     assert set(r.components()) == set(WALL_OUTPUTS)
+
+
+@pytest.mark.parametrize("integrals", ["one-collision", "traced"])
+@pytest.mark.parametrize("contact", ["contact-theorem", "normal-balance"])
+def test_bumpy_wall_collisions(integrals, contact):
+    """BumpyWall.collisions: rate x impulse is the wall's normal traction; the
+    impulse does not depend on n_c; the rate per unit density is the integrals'
+    rate (quadrature, or the traced flights' own estimate) times T^1/2."""
+    from granmc.flow.bumpy import BumpyWall
+    from granmc.flow.closures import make_closure
+    from granmc.integrals.wall import reduced_integrals
+    cl = make_closure("lun", 0.9)
+    w = BumpyWall(1.0, 1.2, 0.8, integrals=integrals, contact=contact)
+    nu, T, slip = 0.3, 0.05, 0.25
+    c = w.collisions(nu, T, slip, cl)
+    tz = float(w.normal_stress(nu, T, slip, cl))
+    if integrals == "one-collision" and contact == "contact-theorem":
+        assert c["rate"] * c["impulse"] == pytest.approx(tz, rel=1e-9)
+        R = reduced_integrals(w.geometry, slip / math.sqrt(T))["R"]
+        assert c["rate_per_density"] == pytest.approx(math.sqrt(T) * R, rel=1e-12)
+        assert c["rate_stderr"] == 0.0
+    elif integrals == "traced" and contact == "contact-theorem":
+        # the table's normal traction against the flights' own rate x impulse
+        assert c["rate"] * c["impulse"] == pytest.approx(tz, rel=4 * c["impulse_stderr"] / c["impulse"] + 2e-3)
+        assert 0 < c["rate_stderr"] < 1e-2 * c["rate"]
+    assert c["contact_density"] == pytest.approx(float(w.contact_density(nu, cl, T, slip)), rel=1e-12)
+    assert c["rate"] == pytest.approx(c["contact_density"] * c["rate_per_density"], rel=1e-12)
+    other = BumpyWall(1.0, 1.2, 0.8, integrals=integrals,
+                      contact="g0" if contact == "contact-theorem" else "contact-theorem").collisions(nu, T, slip, cl)
+    assert other["impulse"] == c["impulse"] and other["contact_density"] != c["contact_density"]
+    with pytest.raises(InputError, match="T must be > 0"):
+        w.collisions(nu, 0.0, slip, cl)

@@ -541,6 +541,44 @@ class BumpyWall(WallModel):
         Az = self.reduced_normal(np.asarray(slip, float) / np.sqrt(T))[0]
         return _f(RHO_P * np.asarray(nu, float) * chi * T * Az)
 
+    #: flights of the traced estimate of :meth:`collisions`
+    TRACED_COLLISION_SAMPLES = 1 << 18
+
+    def collisions(self, nu: float, T: float, slip: float, closure: Closure) -> dict:
+        """The wall's collisions at the state (nu, T, slip), scalars: for the
+        comparison with a shear cell's contact counts.
+
+        Returns ``contact_density`` n_c (section 4 of docs/walls_bumpy.md),
+        ``rate``: collisions per unit wall area and time, n_c T^{1/2} R(s_hat)
+        (one-collision: R the quadrature's; traced: every collision of the
+        traced flights, per unit density of the incoming Maxwellian), ``rate_per_density``
+        = rate / n_c and ``impulse`` per collision = normal traction / rate =
+        T^{1/2} A_z / R, which n_c does not enter; each with ``*_stderr``
+        (0 for the quadrature; the traced flights': ``TRACED_COLLISION_SAMPLES``,
+        seed 0)."""
+        T, nu, slip = float(T), float(nu), float(slip)
+        if not (math.isfinite(T) and T > 0):
+            raise InputError(f"T must be > 0 at a bumpy wall, got {T:g}")
+        s_hat = abs(slip) / math.sqrt(T)
+        if self.integrals == "traced":
+            from ..integrals.wall_traced import wall_traced_mc
+            r = wall_traced_mc(self.geometry, s_hat, self.e_wall, samples=self.TRACED_COLLISION_SAMPLES)
+            R, R_se = r["rate"], r.se("rate")
+            Az, Az_se = r["tau_z"], r.se("tau_z")
+            # the impulse's SE: R and A_z from the same flights, combined as if
+            # independent (an upper bound: they are positively correlated)
+            imp_rel = math.hypot(R_se / R, Az_se / Az)
+        else:
+            red = reduced_integrals(self.geometry, s_hat)
+            R, R_se = red["R"], 0.0
+            Az, imp_rel = (1.0 + self.e_wall) * red["Sz"], 0.0
+        n_c = float(np.asarray(self.contact_density(nu, closure, T, slip), float))
+        sT = math.sqrt(T)
+        return dict(contact_density=n_c, contact_density_stderr=0.0,
+                    rate=n_c * sT * R, rate_stderr=n_c * sT * R_se,
+                    rate_per_density=sT * R, rate_per_density_stderr=sT * R_se,
+                    impulse=sT * Az / R, impulse_stderr=sT * Az / R * imp_rel)
+
     def equivalent_specularity(self, nu, closure: Closure, nu_w: float) -> float:
         """The Johnson-Jackson specularity phi whose slip stress equals this
         wall's at small slip: -(pi sqrt(3)/6) phi rho_p nu g0 sqrt(T) u_s/nu_w

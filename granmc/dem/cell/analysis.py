@@ -15,6 +15,7 @@ from ...results import Result
 from ... import series as steady
 from ..contact import SOFT_CONTACT_LIMIT
 from .case import DemCouette
+from .layer import GAP_EDGES, VREL_EDGES, ideal_layer, wall_contact_values
 
 __all__ = ["DemCouetteResult", "LAYER_REL", "ASYM_REL", "STEADY_Z", "STEADINESS", "drift"]
 
@@ -275,6 +276,9 @@ def _analyse(case: DemCouette, raw: dict, advance: int = 0,
         for comp, q in (("shear_stress", 0), ("normal_stress", 2)):
             m = steady.mean_se(-F[:, q])          # the stress the wall exerts on the flow
             put(f"{side}_{comp}", m.mean, m.stderr)
+    # the flow-wall contacts and the first layer (granmc.dem.cell.layer)
+    for name, (v, s) in wall_contact_values(case, raw, sl).items():
+        put("contacts_" + name, v, s)
     n_eff = min(sS.n_eff, sN.n_eff, sSN.n_eff)
     if n_eff < 10:
         warnings.append(WarningRecord(
@@ -375,6 +379,7 @@ class DemCouetteResult(Result):
     replica_results: list | None = field(default=None, repr=False, compare=False)
     series: dict | None = field(default=None, repr=False, compare=False)
     steadiness: dict | None = None
+    wall_contacts: dict | None = None
 
     @property
     def is_steady(self) -> bool:
@@ -410,7 +415,7 @@ class DemCouetteResult(Result):
                     overlap_max=self.overlap_max,
                     overlap_mean=self.overlap_mean, steady=self.steady, run=self.run,
                     replicas=self.replicas, se_dof=self.se_dof, replica_means=self.replica_means,
-                    steadiness=self.steadiness)
+                    steadiness=self.steadiness, wall_contacts=self.wall_contacts)
 
 
 def _layered_band(case, z, nu, nu_se, nu_c, k_se=4.0) -> dict:
@@ -476,6 +481,7 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
     for k in ("S_kinetic", "S_collisional", "N_kinetic", "N_collisional"):
         centre[k], centre[k + "_stderr"] = float(val[k]), float(se[k])
     centre["z_range"] = [-case.z_central, case.z_central]
+    contacts = _wall_contacts(case, val, se)
     steadiness = _steadiness(val, se, within_scalar)
     tests_ok = steadiness["steady"]
     steadiness["relaxation"] = relax
@@ -571,4 +577,22 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
         momentum_balance=balance, overlap_max=f(val["overlap_max"]), overlap_mean=f(val["overlap_mean"]),
         steady=steady_info, run=run,
         warnings=records, replicas=R, se_dof=dof, replica_means=replica_means, replica_results=reps,
-        series=series, steadiness=steadiness)
+        series=series, steadiness=steadiness, wall_contacts=contacts)
+
+
+def _wall_contacts(case, val, se) -> dict:
+    """The ``wall_contacts`` of the result (:mod:`granmc.dem.cell.layer`), both walls pooled."""
+    out = {}
+    for k in val:
+        if k.startswith("contacts_"):
+            name = k[len("contacts_"):]
+            v, s = val[k], se[k]
+            if np.ndim(v):
+                out[name], out[name + "_stderr"] = np.asarray(v, float), np.asarray(s, float)
+            else:
+                out[name], out[name + "_stderr"] = float(v), float(s)
+    ideal = ideal_layer(case.wall_spacing, case.wall_lattice, case.wall_diameter, case.wall_layer)
+    out.update(registry_ideal=ideal["registry"], sunk_fraction_ideal=ideal["sunk_fraction"],
+               gap_edges=GAP_EDGES.copy(), vrel_edges=VREL_EDGES.copy(),
+               contact_time=case.wall_contact().contact_time)
+    return out

@@ -47,7 +47,14 @@ Measurement, sampled every ``nevery`` steps and averaged over blocks:
   central region <v_z | z> = 0, so no local mean is subtracted for xz, zz);
 * the layer next to each wall (the centres within one diameter above the
   lowest reachable height): count, sum v and sum v_i^2;
-* the total force on each wall's atoms (``compute reduce sum fx fy fz``).
+* the total force on each wall's atoms (``compute reduce sum fx fy fz``);
+* the flow-wall contacts (``compute contact/atom`` of the flow spheres with the
+  wall group): per wall, the number of contacts, of flow spheres touching the
+  wall and of those touching two or more wall spheres at once;
+* at the end of every block, a snapshot of the flow spheres near each wall
+  (centres below ``layer_height`` above the wall-centre plane): their position
+  in the wall's frame, height and velocity relative to the wall
+  (:mod:`granmc.dem.cell.layer` analyses them).
 """
 from __future__ import annotations
 
@@ -267,6 +274,8 @@ _PROF_VALUES = ("vx", "vy", "vz", "v_vxx", "v_vyy", "v_vzz", "v_vxy", "v_vxz", "
 _MID_VALUES = ("v_one", "vx", "vy", "vz", "v_vxx", "v_vyy", "v_vzz", "v_vxy", "v_vxz", "v_vyz",
                "c_sa[1]", "c_sa[2]", "c_sa[3]", "c_sa[4]", "c_sa[5]", "c_sa[6]")
 _WALL_VALUES = ("v_one", "vx", "vy", "vz", "v_vxx", "v_vyy", "v_vzz")
+#: per wall (bottom, top): contacts, flow spheres touching the wall, those touching >= 2 wall spheres
+_CONTACT_VALUES = ("v_kb", "v_kt", "v_ob", "v_ot", "v_mb", "v_mt")
 
 
 def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_steps, prof_file,
@@ -300,6 +309,16 @@ def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_ste
             f"fix amid all ave/time {avg} c_smid[*]",
             f"fix awb all ave/time {avg} c_swb[*]", f"fix awt all ave/time {avg} c_swt[*]",
             f"fix afb all ave/time {avg} c_fwb[*]", f"fix aft all ave/time {avg} c_fwt[*]",
+            # flow-wall contacts; z < 0 is the bottom wall's half of the cell
+            "compute kf flow contact/atom walls",
+            "variable kb atom c_kf*(z<0)", "variable kt atom c_kf*(z>0)",
+            "variable ob atom (c_kf>=1)*(z<0)", "variable ot atom (c_kf>=1)*(z>0)",
+            "variable mb atom (c_kf>=2)*(z<0)", "variable mt atom (c_kf>=2)*(z>0)",
+            f"compute skf flow reduce sum {' '.join(_CONTACT_VALUES)}",
+            # sampled about every contact time: a flow-wall contact lasts sqrt(2) of one,
+            # so the mean count is as sharp, at a tenth of the compute's cost (22 % of the run
+            # when sampled with the rest)
+            f"fix akf all ave/time {_contact_avg(nevery, nrep, block_steps)} c_skf[*]",
             "compute pl flow pair/local dist",
             "compute dmin flow reduce min c_pl inputs local",
             "compute dave flow reduce ave c_pl inputs local",
@@ -307,10 +326,18 @@ def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_ste
             "run 0 post no"]
 
 
+def _contact_avg(nevery: int, nrep: int, block_steps: int) -> str:
+    """Nevery Nrepeat Nfreq of the contact counts' average: every k nevery steps,
+    k the largest divisor of nrep up to 10."""
+    k = max(d for d in range(1, 11) if nrep % d == 0)
+    return f"{k * nevery} {nrep // k} {block_steps}"
+
+
 def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diameter: float, spacing: float,
                        lattice: str, n_flow: int, contact: SpringDashpot, wall_contact: SpringDashpot,
                        strain: float, dt_fraction: float, T0: float, seed, block_strain: float,
-                       n_bins: int, z_central: float, wall_layer: float, progress=None) -> dict:
+                       n_bins: int, z_central: float, wall_layer: float, layer_height: float | None = None,
+                       progress=None) -> dict:
     """Run one Couette simulation and return the raw block series.
 
     Returns a dict with, per block b (n blocks): ``prof_count`` (n, n_bins)
@@ -324,7 +351,12 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     total force on each wall's atoms, ``overlap_max``/``overlap_mean``
     (flow-flow pairs, at each block end), ``strain`` (n,), and the run
     parameters.  ``wall_layer`` is the height above the wall-centre plane
-    below which a flow centre counts as in the wall layer.
+    below which a flow centre counts as in the wall layer.  ``wall_contacts``
+    (n, 6): the mean number of flow-wall contacts at the bottom and top wall,
+    of flow spheres touching each wall, and of those touching two or more wall
+    spheres.  ``layer``: the snapshots of :func:`_layer_snapshot` at each block
+    end, rows (block, side, x, y, h, v_x, v_y, v_z) in the wall's frame (side 0
+    bottom, 1 top); centres below ``layer_height`` (default ``wall_layer``).
     """
     from .._lammps import new_lammps, read_overlaps
     from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
@@ -364,6 +396,9 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
         ov_max = np.empty(n_blocks)
         ov_mean = np.empty(n_blocks)
         ncon = np.empty(n_blocks)
+        kw = np.empty((n_blocks, len(_CONTACT_VALUES)))
+        snaps = []
+        h_snap = wall_layer if layer_height is None else float(layer_height)
 
         def vec(fid, n):
             return [lmp.extract_fix(fid, LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, i) for i in range(n)]
@@ -376,6 +411,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
             fb[b] = vec("afb", 3)
             ft[b] = vec("aft", 3)
             ncon[b], ov_max[b], ov_mean[b] = read_overlaps(lmp)
+            kw[b] = vec("akf", len(_CONTACT_VALUES))
+            snaps.append(_layer_snapshot(lmp, b, (b + 1) * block_steps * dt, L=L, Lx=Lx, U=U, height=h_snap))
             if progress is not None:
                 progress((b + 1) * block_steps / steps_per_strain, strain)
         counted_end = _count(lmp, "flow")
@@ -394,9 +431,36 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     prof = arr[:, :, 3:].copy()
     return dict(prof_count=prof_count, prof=prof, mid=mid, wall_bottom=wb, wall_top=wt,
                 force_bottom=fb, force_top=ft, overlap_max=ov_max, overlap_mean=ov_mean, contacts=ncon,
+                wall_contacts=kw, layer=np.concatenate(snaps), layer_height=h_snap,
                 strain=np.arange(1, n_blocks + 1) * block_steps / steps_per_strain, z_bins=z_bins,
                 steps=n_blocks * block_steps, dt=dt, block_steps=block_steps, nevery=nevery,
                 n_flow=counted, n_wall=2 * nw, seconds=wall, bin_width=dz)
+
+
+def _layer_snapshot(lmp, block: int, t: float, *, L: float, Lx: float, U: float, height: float) -> np.ndarray:
+    """Rows (block, side, x, y, h, v_x, v_y, v_z) of the flow spheres whose centres
+    lie below ``height`` above a wall-centre plane, in that wall's frame: x
+    shifted back by the wall's displacement u_w t (``fix move linear`` moves
+    every wall sphere by exactly that, so the wall's sites are those of
+    :func:`wall_sites`) and wrapped into [0, Lx); v_x - u_w; h the height above
+    the wall-centre plane.  Side 0 is the bottom wall, 1 the top."""
+    n = int(lmp.get_natoms())
+    typ = np.asarray(lmp.numpy.extract_atom("type")[:n])
+    x = np.asarray(lmp.numpy.extract_atom("x")[:n])[typ == 1]
+    v = np.asarray(lmp.numpy.extract_atom("v")[:n])[typ == 1]
+    out = []
+    for side, uw, h in ((0, -U, x[:, 2] + 0.5 * L), (1, U, 0.5 * L - x[:, 2])):
+        sel = h < height
+        k = int(sel.sum())
+        rows = np.empty((k, 8))
+        rows[:, 0], rows[:, 1] = block, side
+        rows[:, 2] = np.mod(x[sel, 0] - uw * t, Lx)
+        rows[:, 3] = x[sel, 1]
+        rows[:, 4] = h[sel]
+        rows[:, 5] = v[sel, 0] - uw
+        rows[:, 6:8] = v[sel, 1:3]
+        out.append(rows)
+    return np.concatenate(out)
 
 
 def _read_chunk_file(path: str, n_chunks: int, n_cols: int) -> np.ndarray:

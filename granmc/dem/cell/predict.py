@@ -10,7 +10,11 @@ for every closure and wall model and compares it with the DEM:
   shadowing and every collision), and with the traced ones and the normal
   balance as the contact condition (``"<closure>/bumpy-traced-balance"``), each
   with the wall friction coefficient ``|tau_x|/tau_z`` and the normal traction
-  beside the DEM's;
+  beside the DEM's, and the wall's collisions (``collisions``: density at
+  contact, collision rate, rate per unit contact density, impulse per
+  collision, :meth:`granmc.flow.bumpy.BumpyWall.collisions`) beside the
+  cell's measured ones (:mod:`granmc.dem.cell.layer`), at the solution's wall
+  state and at the DEM's own (``collisions_at_dem_state``: the wall model alone);
 * ``johnson-jackson`` walls with the specularity phi fitted to the DEM slip
   (``"<closure>/johnson-jackson-fit"``, phi and its SE reported), and with the
   phi the bumpy model predicts at the DEM's wall density
@@ -51,7 +55,7 @@ import numpy as np
 from ...errors import ConvergenceError, InputError
 from ...names import CLOSURES as _FAMILY
 
-__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled"]
+__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled", "dem_wall_state"]
 
 #: every deterministic closure (the Monte Carlo one's noise would blur the comparison)
 CLOSURES = _FAMILY.with_tag("estimator", present=False)
@@ -164,7 +168,37 @@ def _entry(sol, dem, case, dof, wall=None, closure=None) -> dict:
         f, se = _friction(dem, dof)
         out["friction"] = _compare(abs(b["shear_stress"]) / tz, f, se, dof)
         out["normal_traction"] = _compare(tz, w["normal_stress"], w["normal_stress_stderr"], dof)
+    if wall is not None and hasattr(wall, "collisions") and getattr(dem, "wall_contacts", None):
+        b = sol.walls["bottom"]
+        out["collisions"] = _collisions(wall.collisions(b["nu"], b["T"], b["slip"], closure), dem, dof)
+        st = dem_wall_state(dem)
+        out["collisions_at_dem_state"] = _collisions(wall.collisions(st["nu"], st["T"], st["slip"], closure),
+                                                     dem, dof)
     return out
+
+
+def dem_wall_state(dem) -> dict:
+    """The DEM's wall-layer state, both walls pooled by the cell's symmetry: the
+    mean nu, T and |slip| of the two wall layers."""
+    w = dem.walls
+    return dict(nu=0.5 * (w["bottom"]["nu"] + w["top"]["nu"]), T=0.5 * (w["bottom"]["T"] + w["top"]["T"]),
+                slip=0.5 * (abs(w["bottom"]["slip"]) + abs(w["top"]["slip"])))
+
+
+def _collisions(model: dict, dem, dof) -> dict:
+    """The wall model's collisions (:meth:`granmc.flow.bumpy.BumpyWall.collisions`)
+    against the shear cell's (``dem.wall_contacts``, :mod:`granmc.dem.cell.layer`):
+    the density at contact, the collision rate, the rate per unit contact density
+    (kinematics alone) and the impulse per collision (n_c-free)."""
+    c = dem.wall_contacts
+    n, ns = c["contact_density"], c["contact_density_stderr"]
+    r, rs = c["collision_rate"], c["collision_rate_stderr"]
+    rpd = r / n
+    rpd_se = rpd * math.hypot(rs / r, ns / n)
+    return {"contact_density": _compare(model["contact_density"], n, ns, dof),
+            "collision_rate": _compare(model["rate"], r, rs, dof),
+            "rate_per_density": _compare(model["rate_per_density"], rpd, rpd_se, dof),
+            "impulse": _compare(model["impulse"], c["impulse"], c["impulse_stderr"], dof)}
 
 
 def _fit_phi(closure, case, dem, e_w, points):

@@ -11,6 +11,7 @@ from ...errors import InputError, ValidityWarning, WarningRecord
 from .analysis import (MAX_ADVANCE, RELAX_CUTS, STEADINESS, STEADY_Z, _SCALARS, _analyse, _build,
                        DemCouetteResult, relaxation, shear_series)
 from .case import DemCouette
+from .layer import GAP_EDGES
 
 __all__ = ["run_dem_couette"]
 
@@ -26,6 +27,13 @@ def _pooled(done, key) -> tuple[float, float]:
 def _pooled_z(done, key) -> float:
     m, s = _pooled(done, key)
     return m / s if s > 0 else 0.0
+
+
+def layer_height(case: DemCouette) -> float:
+    """Height above a wall-centre plane below which the run's snapshots keep the flow
+    centres: the wall layer, and at least the gap bins of the density at contact
+    above the highest contact point (:mod:`granmc.dem.cell.layer`)."""
+    return max(case.wall_layer, 0.5 * (1.0 + case.wall_diameter) + float(GAP_EDGES[-1]))
 
 
 def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
@@ -82,7 +90,7 @@ def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
             contact=case.contact(), wall_contact=case.wall_contact(), strain=case.strain,
             dt_fraction=case.dt_fraction, T0=case.start_temperature(), seed=seed,
             block_strain=case.block_strain, n_bins=case.n_bins, z_central=case.z_central,
-            wall_layer=case.wall_layer, progress=prog)
+            wall_layer=case.wall_layer, layer_height=layer_height(case), progress=prog)
         runs.append(raw)
     # the relaxation time of the central S, measured on the replicas' mean series:
     # the cut keeps RELAX_CUTS of them out
