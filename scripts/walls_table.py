@@ -36,7 +36,7 @@ def points():
 
 def run(out, strain, replicas, max_strain=None):
     from granmc.dem import DemCouette, run_dem_couette
-    from granmc.dem.cell.predict import predict_cell
+    from granmc.dem.cell.predict import dem_wall_state, predict_cell
     done = set()
     if os.path.exists(out):
         with open(out) as f:
@@ -58,7 +58,9 @@ def run(out, strain, replicas, max_strain=None):
                "steady": r.is_steady, "strains": r.steadiness["strains"],
                "relaxation": r.steadiness["relaxation"],
                "steadiness": {k: t["z"] for k, t in r.steadiness["tests"].items()},
-               "warnings": [w.code for w in r.warnings], "predictions": pred}
+               "warnings": [w.code for w in r.warnings], "predictions": pred,
+               "wall_contacts": {k: v for k, v in r.wall_contacts.items() if not hasattr(v, "__len__")},
+               "wall_state": dem_wall_state(r)}
         with open(out, "a") as f:           # one complete line per finished point
             f.write(json.dumps(row) + "\n")
             f.flush()
@@ -86,7 +88,11 @@ def table(out) -> str:
     lines = [head, "|" + "---|" * (5 + len(keys))]
     for r in rows:
         p, d = r["point"], r["dem"]
-        mark = "" if r.get("steady", True) else " (not steady)"
+        if not r.get("steady", True):      # a run that is not steady is not reported
+            lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | "
+                         f"{r['strains'][-1]:g}: not steady, not reported |" + " |" * (1 + len(keys)))
+            continue
+        mark = ""
         cells = [("failed" if "error" in r["predictions"].get(k, {"error": 1}) else
                   f"{_dev(r['predictions'][k], 'S_over_N')}, {_dev(r['predictions'][k], 'T_centre')}")
                  for k in keys]
@@ -98,12 +104,13 @@ def table(out) -> str:
     for r in rows:
         p = r["point"]
         f = [r["predictions"].get(f"lun/{w}", {}).get("friction") for w, _ in WALL_VARIANTS]
-        if f[0] is None:
+        if f[0] is None or not r.get("steady", True):
             continue
         lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | "
                      f"{f[0]['dem']:.3f} ± {f[0]['dem_stderr']:.3f} | "
                      + " | ".join("failed" if x is None else f"{x['predicted']:.3f} ({x['rel_dev']:+.0%})"
                                   for x in f) + " |")
+    lines += ["", collisions_table(rows), "", slip_table(rows)]
     steady = [r for r in rows if r.get("steady", True)]
     lines += ["", f"Counts over the {len(steady)} steady points (S/N within 10 %, T_c within 15 %):", "",
               "| closure | " + " | ".join(f"{w} S/N | {w} T_c" for _, w in WALL_VARIANTS) + " |",
@@ -115,6 +122,63 @@ def table(out) -> str:
             cnt.append(sum("error" not in e and abs(e["S_over_N"]["rel_dev"]) <= 0.10 for e in es))
             cnt.append(sum("error" not in e and abs(e["T_centre"]["rel_dev"]) <= 0.15 for e in es))
         lines.append(f"| {c} | " + " | ".join(f"{k}/{len(steady)}" for k in cnt) + " |")
+    return "\n".join(lines)
+
+
+def slip_table(rows) -> str:
+    """The Lun predictions' layer slip, N and T_wall deviations and the model wall's
+    normal traction over the solution's N (1: momentum balance at the wall)."""
+    lines = ["| nu_mean | e | s | DEM slip | " + " | ".join(f"{w}: slip, N, T_wall, tau_z/N" for w, _ in WALL_VARIANTS)
+             + " |", "|---|---|---|---|" + "---|" * len(WALL_VARIANTS)]
+    for r in rows:
+        if not r.get("steady", True):
+            continue
+        p = r["point"]
+        cells = []
+        for w, _ in WALL_VARIANTS:
+            e = r["predictions"].get(f"lun/{w}", {"error": 1})
+            if "error" in e:
+                cells.append("failed")
+                continue
+            ratio = e["normal_traction"]["predicted"] / e["N"]["predicted"]
+            cells.append(f"{e['slip']['rel_dev']:+.0%}, {e['N']['rel_dev']:+.0%}, {e['T_wall']['rel_dev']:+.0%}, "
+                         f"{ratio:.2f}")
+        lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | {r['dem']['slip'][0]:.3f} | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def collisions_table(rows) -> str:
+    """The wall's collisions, DEM against the Lun closure's bumpy walls at the DEM's
+    own wall state (the wall model alone): the density at contact, the rate per unit
+    contact density (one-collision only: the traced rate is per unit density of the
+    incoming Maxwellian above the tops) and the impulse per collision (neither depends
+    on n_c)."""
+    head = ("| nu_mean | e | s | DEM n_c | contact theorem n_c | normal balance n_c"
+            + " | DEM rate/n_c | one-collision | DEM impulse | one-collision | traced "
+              "| multiple contacts |")
+    lines = [head, "|" + "---|" * 12]
+    for r in rows:
+        c = r.get("wall_contacts")
+        if not c or not r.get("steady", True):
+            continue
+        p = r["point"]
+        at = [r["predictions"].get(f"lun/{w}", {}).get("collisions_at_dem_state") for w, _ in WALL_VARIANTS]
+        if any(a is None for a in at):
+            continue
+        n0 = at[0]["contact_density"]
+        # the contact theorem's n_c is the same for the one-collision and the traced wall
+        cells = [f"{a['contact_density']['predicted']:.2f} ({a['contact_density']['rel_dev']:+.0%})"
+                 for a in (at[0], at[2])]
+        # the traced integrals' rate is per unit density of the incoming Maxwellian above the
+        # tops, not per unit density at contact: only the one-collision rate compares
+        rpd = [f"{a['rate_per_density']['predicted']:.4f} ({a['rate_per_density']['rel_dev']:+.0%})" for a in at[:1]]
+        imp = [f"{a['impulse']['predicted']:.3f} ({a['impulse']['rel_dev']:+.0%})" for a in at[:2]]
+        lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | "
+                     f"{n0['dem']:.2f} ± {n0['dem_stderr']:.2f} | " + " | ".join(cells) + " | "
+                     f"{at[0]['rate_per_density']['dem']:.4f} ± {at[0]['rate_per_density']['dem_stderr']:.4f} | "
+                     + " | ".join(rpd) + f" | {at[0]['impulse']['dem']:.3f} ± {at[0]['impulse']['dem_stderr']:.3f} | "
+                     + " | ".join(imp) + f" | {c['multiple_contact_fraction']:.3f} |")
     return "\n".join(lines)
 
 

@@ -132,3 +132,19 @@ def test_walls_doc_table_is_the_script_output():
     table = m.table(os.path.join(root, "docs", "walls_table.jsonl"))
     assert "garzo-dufty/bumpy" in table.splitlines()[0]
     assert table in open(os.path.join(root, "docs", "walls.md")).read()
+
+
+def test_layering_doc_table_is_the_script_output():
+    """docs/walls.md's layering table is what scripts/layering.py prints from its rows, and
+    its figures exist."""
+    import importlib.util
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location("layering", os.path.join(root, "scripts", "layering.py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    table = m.table(os.path.join(root, "docs", "layering.jsonl"))
+    assert len(table.splitlines()) == 2 + len(m.CELLS)
+    assert table in open(os.path.join(root, "docs", "walls.md")).read()
+    for f in ("layering_nu.png", "layering_registry.png", "layering_velocity_gap.png"):
+        assert os.path.getsize(os.path.join(root, "docs", f)) > 10_000
