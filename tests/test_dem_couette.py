@@ -286,3 +286,12 @@ def test_predictions_beside_the_cell(small):
     uw, Tw = pooled(sol, r.walls["bottom"]["z_range"])
     assert pred["lun/bumpy"]["slip"]["predicted"] == uw - r.walls["bottom"]["u_wall"]
     assert pred["lun/bumpy"]["T_wall"]["predicted"] == Tw
+    # the wall model alone, at the DEM's own wall state (both walls pooled by the symmetry)
+    from granmc.dem.cell.predict import dem_wall_state
+    st = dem_wall_state(r)
+    assert st["slip"] == pytest.approx(0.5 * (r.walls["bottom"]["slip"] - r.walls["top"]["slip"]), rel=1e-12)
+    assert st["slip"] > 0 and st["nu"] == pytest.approx(0.5 * (r.walls["bottom"]["nu"] + r.walls["top"]["nu"]))
+    m = BumpyWall(c.wall_diameter, c.wall_spacing, c.e_wall, c.wall_lattice).collisions(
+        st["nu"], st["T"], st["slip"], make_closure("lun", c.e))
+    at = pred["lun/bumpy"]["collisions_at_dem_state"]
+    assert at["impulse"]["predicted"] == m["impulse"] and at["collision_rate"]["predicted"] == m["rate"]
