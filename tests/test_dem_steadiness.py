@@ -126,3 +126,41 @@ def test_max_strain_extends_the_same_trajectories():
     with pytest.warns(Warning):
         b = run_dem_couette(DemCouette(**CELL, strain=24))
     assert a.S == b.S and a.S_wall == b.S_wall and a.case.strain == 24
+
+
+def test_diffusion_time_is_the_formula_and_a_floor_of_the_measured_relaxation():
+    """tau_floor = (2U/L) rho (L - sigma_w)^2 / (pi^2 mu): and in every cell of the walls
+    table where the fit measured the relaxation, the measured tau is 1-2.5 times it."""
+    import json
+    import os
+    from granmc.dem import DemCouette
+    from granmc.dem.cell.analysis import diffusion_time
+    from granmc.flow.closures import make_closure
+    c = DemCouette(**dict(CELL, strain=160))
+    mu = float(make_closure("lun", 0.8).shear_viscosity(0.3, 0.05))
+    assert diffusion_time(c, 0.3, 0.05) == pytest.approx(0.2 * (6 / math.pi) * 0.3 * 81 / (math.pi ** 2 * mu),
+                                                        rel=1e-12)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    rows = [json.loads(x) for x in open(os.path.join(root, "docs", "walls_table.jsonl")) if x.strip()]
+    ratios = []
+    for r in rows:
+        if r["relaxation"] is None:
+            continue
+        case = DemCouette(**dict(CELL, **r["point"], strain=160))
+        ratios.append(r["relaxation"]["tau"] / diffusion_time(case, r["point"]["nu_mean"], r["dem"]["T_centre"][0]))
+    assert len(ratios) >= 3 and all(1.0 < x < 2.5 for x in ratios)
+
+
+@pytest.mark.slow
+def test_a_run_too_short_to_measure_its_relaxation_is_refused():
+    """At e = 0.95 the fit finds no transient; strain 10 passes every steadiness test,
+    but it is shorter than 8 of the continuum's diffusion times (about 5 strain units):
+    refused with the strain it needs."""
+    pytest.importorskip("lammps")
+    from granmc.dem import DemCouette, run_dem_couette
+    case = DemCouette(**dict(CELL, e=0.95, strain=10, replicas=1))
+    with pytest.warns(Warning, match="momentum-diffusion time"):
+        r = run_dem_couette(case)
+    assert r.steadiness["relaxation"] is None
+    assert 3 < r.steadiness["diffusion_time"] < 8
+    assert not r.is_steady and not r.steadiness["cut_ok"]

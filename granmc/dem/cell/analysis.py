@@ -17,7 +17,7 @@ from ..contact import SOFT_CONTACT_LIMIT
 from .case import DemCouette
 from .layer import GAP_EDGES, VREL_EDGES, ideal_layer, wall_contact_values
 
-__all__ = ["DemCouetteResult", "LAYER_REL", "ASYM_REL", "STEADY_Z", "STEADINESS", "drift"]
+__all__ = ["DemCouetteResult", "LAYER_REL", "ASYM_REL", "STEADY_Z", "STEADINESS", "drift", "diffusion_time"]
 
 #: a bin's nu is "layered" when it departs from the 1-sigma moving average by more
 #: than LAYER_REL * (central nu) and by more than 4 SE
@@ -131,6 +131,21 @@ def relaxation(strain, S) -> dict | None:
         return None
     return dict(tau=float(p[2]), tau_stderr=float(se[2]), amplitude=float(p[1]),
                 amplitude_stderr=float(se[1]), S_inf=float(p[0]))
+
+
+def diffusion_time(case: DemCouette, nu: float, T: float) -> float:
+    """The continuum's momentum-diffusion time across the cell, in strain units: the
+    slowest decay of the velocity profile between no-slip walls, 1/rate with rate =
+    pi^2 mu / (rho (L - sigma_w)^2), times the shear rate 2U/L; mu the Lun closure's
+    shear viscosity at the centre's (nu, T), rho = rho_p nu.  A floor for the
+    relaxation time where the run cannot measure it: slip lengthens the decay, and
+    the measured tau of the central S was 1.16-2.1 times this (at nu_mean and the
+    centre's T) in the three cells of docs/walls.md where the fit found it
+    (docs/walls.md, "Steady state")."""
+    from ...flow.closures import RHO_P, make_closure
+    mu = float(np.asarray(make_closure("lun", case.e).shear_viscosity(nu, T), float))
+    gap = case.L - case.wall_diameter
+    return case.shear_rate * RHO_P * nu * gap * gap / (math.pi ** 2 * mu)
 
 
 #: how often the cut may move on by a quarter of the kept run (``advance``)
@@ -456,7 +471,7 @@ def _steadiness(val, se, within_scalar):
 
 
 def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, reps=None, series=None,
-           within=None, within_scalar=None, relax=None):
+           within=None, within_scalar=None, relax=None, tau_floor=None):
     z = np.asarray(infos[0]["z_bins"])
     prof = {"z": z}
     for k in _PROFILE_KEYS:
@@ -485,6 +500,16 @@ def _build(case, val, se, infos, warnings, *, R, dof=None, replica_means=None, r
     steadiness = _steadiness(val, se, within_scalar)
     tests_ok = steadiness["steady"]
     steadiness["relaxation"] = relax
+    steadiness["diffusion_time"] = tau_floor
+    if relax is None and tau_floor is not None and 2 * RELAX_CUTS * tau_floor > case.strain:
+        # no transient measured, but the run is too short for one to be ruled out
+        warnings.append(WarningRecord(
+            "not-steady", f"the relaxation of the central shear stress could not be measured on this run, "
+                          f"and the continuum's momentum-diffusion time across the gap is {tau_floor:.3g} "
+                          f"strain units (a floor: the measured relaxation times were 1.16-2.1 times it): a run "
+                          f"keeping {RELAX_CUTS:g} of them out and as long again needs strain >= "
+                          f"{2 * RELAX_CUTS * tau_floor:.3g}, not {case.strain:g}",
+            value=tau_floor, limit=case.strain / (2 * RELAX_CUTS)))
     if relax is not None and 2 * RELAX_CUTS * relax["tau"] > case.strain:
         warnings.append(WarningRecord(
             "not-steady", f"the central shear stress relaxes over tau = {relax['tau']:.3g} strain units "

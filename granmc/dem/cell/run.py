@@ -9,7 +9,7 @@ import numpy as np
 
 from ...errors import InputError, ValidityWarning, WarningRecord
 from .analysis import (MAX_ADVANCE, RELAX_CUTS, STEADINESS, STEADY_Z, _SCALARS, _analyse, _build,
-                       DemCouetteResult, relaxation, shear_series)
+                       DemCouetteResult, diffusion_time, relaxation, shear_series)
 from .case import DemCouette
 from .layer import GAP_EDGES
 
@@ -53,8 +53,9 @@ def run_dem_couette(case: DemCouette, progress=None) -> DemCouetteResult:
             break
         relax = r.steadiness.get("relaxation")
         need = 2 * case.strain
-        if relax is not None:
-            need = max(need, 1.25 * 2 * RELAX_CUTS * relax["tau"])
+        tau = relax["tau"] if relax is not None else r.steadiness.get("diffusion_time")
+        if tau is not None:
+            need = max(need, 1.25 * 2 * RELAX_CUTS * tau)
         case = dataclasses.replace(case, strain=min(case.max_strain, need))
         strains.append(case.strain)
     r.steadiness["strains"] = strains
@@ -106,9 +107,16 @@ def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
             break
     runs = [(val, se, dict(info, z_bins=raw["z_bins"]), warns, raw)
             for (val, se, info, warns), raw in zip(done, runs)]
+    # where the fit finds no transient, the continuum's diffusion time is the floor
+    tau_floor = None
+    if relax is None:
+        nu_c = float(np.mean([r[0]["nu_centre"] for r in runs]))
+        T_c = float(np.mean([r[0]["T_centre"] for r in runs]))
+        if nu_c > 0 and T_c > 0:
+            tau_floor = diffusion_time(case, nu_c, T_c)
     if R == 1:
         val, se, info, warns, raw = runs[0]
-        return _build(case, val, se, [info], list(warns), R=1, series=raw, relax=relax)
+        return _build(case, val, se, [info], list(warns), R=1, series=raw, relax=relax, tau_floor=tau_floor)
     vals = {k: np.array([r[0][k] for r in runs], dtype=float) for k in runs[0][0]}
     val = {k: v.mean(axis=0) for k, v in vals.items()}
     se = {k: v.std(axis=0, ddof=1) / math.sqrt(R) for k, v in vals.items()}
@@ -133,5 +141,5 @@ def _run_once(case: DemCouette, progress=None) -> DemCouetteResult:
     # between-replica SE has R - 1 dof, no power for a 3-SE test at R = 2
     within_scalar = {k: _pooled(runs, k)[1] for k in STEADINESS}
     return _build(case, val, se, [r[2] for r in runs], warnings, R=R, dof=R - 1, replica_means=means, reps=reps,
-                  relax=relax,
+                  relax=relax, tau_floor=tau_floor,
                   within=within, within_scalar=within_scalar)
