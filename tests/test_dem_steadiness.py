@@ -153,14 +153,15 @@ def test_diffusion_time_is_the_formula_and_a_floor_of_the_measured_relaxation():
 
 @pytest.mark.slow
 def test_a_run_too_short_to_measure_its_relaxation_is_refused():
-    """At e = 0.95 the fit finds no transient; strain 10 passes every steadiness test,
-    but it is shorter than 8 of the continuum's diffusion times (about 5 strain units):
-    refused with the strain it needs."""
+    """At e = 0.95 the fit finds no transient; strain 30 passes every steadiness test,
+    but it is shorter than 8 of the continuum's diffusion times (about 5 strain units;
+    longer than 4): refused with the strain it needs."""
     pytest.importorskip("lammps")
     from granmc.dem import DemCouette, run_dem_couette
-    case = DemCouette(**dict(CELL, e=0.95, strain=10, replicas=1))
+    case = DemCouette(**dict(CELL, e=0.95, strain=30, replicas=1))
     with pytest.warns(Warning, match="momentum-diffusion time"):
         r = run_dem_couette(case)
     assert r.steadiness["relaxation"] is None
-    assert 3 < r.steadiness["diffusion_time"] < 8
+    assert 30 / 8 < r.steadiness["diffusion_time"] < 30 / 4
+    assert all(abs(t["z"]) <= STEADY_Z for t in r.steadiness["tests"].values())
     assert not r.is_steady and not r.steadiness["cut_ok"]
