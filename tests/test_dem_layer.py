@@ -216,3 +216,26 @@ def test_a_lammps_cell_in_the_walls_frame():
     assert 0 < w["multiple_contact_fraction"] < 0.5
     n_layer = 6 / math.pi * 0.5 * (r.walls["bottom"]["nu"] + r.walls["top"]["nu"])
     assert n_layer < w["contact_density"] < 3.5
+
+
+@pytest.mark.slow
+def test_the_scene_reports_the_walls_collisions_and_first_layer(tmp_path, capsys):
+    """granmc run on a dem-couette scene: the text has the contact and first-layer lines,
+    and each bumpy prediction its impulse and n_c at the DEM's wall; the JSON the numbers."""
+    pytest.importorskip("lammps")
+    import json
+    from granmc.cli import main
+    scene = tmp_path / "cell.toml"
+    scene.write_text('kind = "dem-couette"\nnu_mean = 0.3\ne = 0.9\ne_wall = 0.8\nL = 8.0\nU = 4.0\n'
+                     'Lx = 6.0\nLy = 6.0\nwall_band = 1.5\nstrain = 2.0\nreplicas = 1\nseed = 3\n')
+    rc = main(["run", str(scene)])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "contacts  rate" in out and "layer 1   registry" in out
+    assert "at the DEM's wall: impulse" in out
+    rc = main(["run", str(scene), "--json"])
+    d = json.loads(capsys.readouterr().out)
+    c = d["wall_contacts"]
+    assert c["collision_rate"] > 0 and c["impulse"] > 0 and c["contact_density"] > 0
+    assert len(c["density_by_gap"]) == len(GAP_EDGES) - 1
+    assert d["predictions"]["lun/bumpy"]["collisions_at_dem_state"]["impulse"]["dem"] == c["impulse"]

@@ -104,7 +104,8 @@ class DemCouetteProblem(Problem):
                            f"{case.wall_diameter:g}"}
         computed = [{"name": "dem", "kind": "simulation",
                      "reason": f"{case.replicas} x {case.n_flow} flow spheres to strain {case.strain:g}: "
-                               "S, N, S/N in the central region, profiles, wall slip and temperature"}]
+                               "S, N, S/N in the central region, profiles, wall slip and temperature, "
+                               "the wall's collisions and the first layer"}]
         if predictions:
             computed.append({"name": "predictions", "kind": "prediction",
                              "reason": f"{', '.join(predictions)}: the granmc Couette solution of "
@@ -123,6 +124,14 @@ def _couette_cell_text(res, d) -> str:
         w = d["walls"][side]
         rows.append((f"{side}", f"slip {pm(w['slip'], w['slip_stderr'])}  T {pm(w['T'], w['T_stderr'])}"
                                 f"  nu {pm(w['nu'], w['nu_stderr'])}"))
+    c = d.get("wall_contacts")
+    if c:
+        rows.append(("contacts", f"rate {pm(c['collision_rate'], c['collision_rate_stderr'])}  impulse "
+                                 f"{pm(c['impulse'], c['impulse_stderr'])}  n_c "
+                                 f"{pm(c['contact_density'], c['contact_density_stderr'])}"))
+        rows.append(("layer 1", f"registry {c['registry']:.3g} (uniform {c['registry_ideal']:.3g})  sunk "
+                                f"{c['sunk_fraction']:.3g} (uniform {c['sunk_fraction_ideal']:.3g})  "
+                                f"multiple contacts {c['multiple_contact_fraction']:.3g}"))
     st = d.get("steadiness")
     if st:
         worst = max(st["tests"].items(), key=lambda kv: abs(kv[1]["z"]) if math.isfinite(kv[1]["z"]) else 0.0)
@@ -136,7 +145,12 @@ def _couette_cell_text(res, d) -> str:
             lines.append(f"{key:<24} {p['error']}")
             continue
         s = p["S_over_N"]
-        lines.append(f"{key:<24} S/N {s['predicted']:.4f} ({s['rel_dev']:+.1%})")
+        extra = ""
+        if "collisions_at_dem_state" in p:
+            a = p["collisions_at_dem_state"]
+            extra = (f"  at the DEM's wall: impulse {a['impulse']['rel_dev']:+.1%}, n_c "
+                     f"{a['contact_density']['rel_dev']:+.1%}")
+        lines.append(f"{key:<24} S/N {s['predicted']:.4f} ({s['rel_dev']:+.1%}){extra}")
     return "\n".join(lines)
 
 
