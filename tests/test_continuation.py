@@ -161,3 +161,43 @@ def test_the_dem_band_table_in_the_docs_is_the_scripts_output(tmp_path, monkeypa
     rows = [ln for ln in out.splitlines() if ln.startswith(("DEM replica", "continuum ["))]
     assert len(rows) == 5 and all(ln in page for ln in rows)
     assert all(abs(float(ln.split()[3])) > 0.1 for ln in rows[:2])
+
+
+def test_a_fold_under_weak_gravity_tends_to_the_gravity_free_one():
+    """Under gravity (full density, adiabatic plates, Lun e 0.9, N 1, L 10) the dense
+    branch folds in U too; as G -> 0 the fold tends, linearly in G, to the
+    gravity-free fold at a shear rate U/L = 0.777194 (the bisection on the number of
+    uniform roots of the fold test above: no continuation in it)."""
+    from granmc.flow.continuation import follow_couette_gravity
+    cl = make_closure("lun", 0.9)
+    kw = dict(L=10, U=1, N=1, Q_bottom=0, Q_top=0, density="full", parameter="U", to=12, points=21)
+    folds = {}
+    for G in (1e-4, 1e-3):
+        c = follow_couette_gravity(cl, G=G, **kw)
+        (b,) = c.bifurcations
+        assert b.kind == "fold" and b.lam_tol < 1e-5
+        folds[G] = b.lam
+    lo, hi = 0.5, 1.0
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if len(uniform_roots(cl, mid, 1.0)) >= 2 else (lo, mid)
+    f0 = folds[1e-4] - (folds[1e-3] - folds[1e-4]) / 9          # linear extrapolation to G = 0
+    assert f0 == pytest.approx(10 * lo, rel=2e-6)
+    assert folds[1e-3] < folds[1e-4] < 10 * lo                 # gravity lowers it
+
+
+def test_gravity_continuation_refuses_bad_input(capsys):
+    from granmc.cli import main
+    from granmc.flow.continuation import follow_couette_gravity
+    cl = make_closure("lun", 0.9)
+    kw = dict(L=10, U=1, N=1, G=1e-3, Q_bottom=0, Q_top=0, density="full")
+    with pytest.raises(InputError, match="parameter"):
+        follow_couette_gravity(cl, parameter="Q", to=1.0, **kw)
+    with pytest.raises(InputError, match="to must be >= 0 for G"):
+        follow_couette_gravity(cl, parameter="G", to=-1.0, **kw)
+    base = ["couette", "--closure", "lun", "--e", "0.9", "--L", "10", "--U", "1", "--N", "1",
+            "--gravity", "1e-3", "--Q-bottom", "0", "--Q-top", "0", "--density", "full"]
+    assert main(base + ["--follow", "Q", "--to", "1"]) == 2
+    assert "under gravity: gravity, N, U, L, Q_bottom, Q_top" in capsys.readouterr().err
+    assert main(base + ["--follow", "gravity", "--to", "-1"]) == 2
+    assert "must be >= 0 for gravity" in capsys.readouterr().err

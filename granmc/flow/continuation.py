@@ -357,6 +357,59 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
                            summary=summary, **kw)
 
 
+#: inputs of the plate problem under gravity a branch can be followed in
+GRAVITY_PARAMETERS = ("G", "N", "U", "L", "Q_bottom", "Q_top")
+
+
+def follow_couette_gravity(closure, *, L: float, U: float, N: float, G: float, Q_bottom: float,
+                           Q_top: float, density: str = "mean", rho_bar: float | None = None,
+                           parameter: str, to: float, start=None, control: str = "lid",
+                           points: int = 61, **kw) -> Continuation:
+    """As :func:`follow_couette`, under gravity: the problem of
+    :func:`~granmc.flow.couette_plates.solve_couette_gravity` (eqs 50-56; u = 0
+    at the bottom plate, N = P_zz there), followed in ``parameter``: G, N, U, L,
+    Q_bottom or Q_top.  Gravity breaks the mirror symmetry, so no crossing is a
+    pitchfork; folds and Hopf points are located as without gravity.  With
+    ``density="mean"`` the pressure at the top plate, N - rho_bar G L, must stay
+    positive along the way: the run stops where a step cannot be solved."""
+    from . import branches as br
+    from .couette_plates import solve_couette_gravity
+    from .discrete import CouetteSystem
+    from .newton import NewtonPolicy, newton
+    if parameter not in GRAVITY_PARAMETERS:
+        raise InputError(f"parameter must be one of {', '.join(GRAVITY_PARAMETERS)}, got {parameter!r}")
+    base = dict(L=float(L), U=float(U), N=float(N), G=float(G), Q_bottom=float(Q_bottom),
+                Q_top=float(Q_top))
+    lam0 = base[parameter]
+    if parameter in ("N", "L") and not to > 0:
+        raise InputError(f"to must be > 0 for {parameter}, got {to!r}")
+    if parameter == "G" and not to >= 0:
+        raise InputError(f"to must be >= 0 for G, got {to!r}")
+
+    def make(lam, n=points):
+        d = dict(base, **{parameter: lam})
+        return CouetteSystem(closure, gap=d["L"], n=n, z0=0.0, dU=abs(d["U"]), Qb=d["Q_bottom"],
+                             Qt=d["Q_top"], N=d["N"], gravity=d["G"], mode=density, rho_bar=rho_bar)
+    policy = NewtonPolicy()
+    r = start if start is not None else solve_couette_gravity(
+        closure, density=density, rho_bar=rho_bar, stability=control, **base)
+    big = make(lam0, len(r.z))
+    p0 = make(lam0)
+    x0, _, _ = newton(p0, p0.interpolate(big, br._general_x(big, r.T, r.nu, abs(r.S))), policy)
+
+    def stability(prob, x):
+        return br.stability_on_grid(prob, x, control=control, policy=policy, points=prob.n, u0=0.0,
+                                    settle=False)
+
+    def summary(prob, x):
+        f = prob.fields(x)
+        return dict(S_over_N=float(f["S"]) / prob.N, nu_mean=float(np.dot(prob.quad_w, f["nu"]) / prob.gap),
+                    nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]))
+
+    return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
+                           summary=summary, **kw)
+
+
 #: inputs of the problem between wall models a branch can be followed in
 WALL_PARAMETERS = ("N", "nu_mean", "U", "L")
 

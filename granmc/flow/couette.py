@@ -62,8 +62,9 @@ STABILITY = Input("stability", "str", ABSENT, "vertical control of the stability
                   "fixed gap; for comparison)", choices=("lid", "volume", "reservoir"))
 FOLLOW = Input("follow", "str", ABSENT, "follow every listed steady state in this input by "
                "pseudo-arclength continuation to the value 'to', locating folds, pitchforks and Hopf "
-               "points (no gravity; Q between plates, nu_mean between physical walls)",
-               choices=("Q", "N", "nu_mean", "U", "L"), sweep=False)
+               "points (Q between plates, nu_mean between physical walls; under gravity between "
+               "plates: gravity, N, U, L, Q_bottom, Q_top)",
+               choices=("Q", "N", "nu_mean", "U", "L", "gravity", "Q_bottom", "Q_top"), sweep=False)
 TO = Input("to", "float", ABSENT, "the end value of the continuation in 'follow'", sweep=False)
 FOLLOW_POINTS = Input("follow_points", "int", ABSENT, "grid of the continuation and its "
                       "eigenproblems (default 61)", lo=11, hi=2001, sweep=False)
@@ -224,8 +225,11 @@ def _check_walls(sc, fail, given) -> bool:
         fail("follow_points", "needs follow")
     if "follow" in sc:
         sc.setdefault("follow_points", 61)
-        if "gravity" in sc:
-            fail("follow", "is available without gravity for now")
+        if "gravity" in sc and not specified:
+            fail("follow", "is available under gravity between plates only (not between physical walls)")
+        elif "gravity" in sc and sc["follow"] not in ("gravity", "N", "U", "L", "Q_bottom", "Q_top"):
+            fail("follow", f"{sc['follow']} is not an input of this problem (under gravity: gravity, N, U, "
+                           "L, Q_bottom, Q_top)")
         elif sc["follow"] not in sc:
             fail("follow", f"{sc['follow']} is not an input of this problem "
                            f"({'between physical walls: N or nu_mean, U, L' if not specified else 'between plates: Q, N, U, L'})")
@@ -233,6 +237,8 @@ def _check_walls(sc, fail, given) -> bool:
             fail("to", f"must differ from the start value {sc['follow']} = {sc[sc['follow']]:g}")
         elif sc["follow"] in ("N", "L") and not sc["to"] > 0:
             fail("to", f"must be > 0 for {sc['follow']}")
+        elif sc["follow"] == "gravity" and not sc["to"] >= 0:
+            fail("to", "must be >= 0 for gravity")
         elif sc["follow"] == "nu_mean" and not 0 < sc["to"] < 1:
             fail("to", "must be in (0, 1) for nu_mean")
     return specified
@@ -394,9 +400,15 @@ class CouetteProblem(Problem):
 
     def follow(self, res, *, seed: int | None = None):
         """The continuation of the returned state ``res`` in ``follow`` to ``to``."""
-        from ..flow.continuation import follow_couette, follow_couette_walls
+        from ..flow.continuation import follow_couette, follow_couette_gravity, follow_couette_walls
         sc = self.scene
         walls = self.walls()
+        if "gravity" in sc and walls is None:
+            return follow_couette_gravity(
+                self.closure(seed=seed), L=sc["L"], U=sc["U"], N=sc["N"], G=sc["gravity"],
+                Q_bottom=sc["Q_bottom"], Q_top=sc["Q_top"], density=sc["density"], rho_bar=sc.get("rho_bar"),
+                parameter="G" if sc["follow"] == "gravity" else sc["follow"], to=sc["to"], start=res,
+                control=_control(sc), points=sc["follow_points"])
         if walls is not None:
             return follow_couette_walls(self.closure(seed=seed), L=sc["L"], U=sc["U"], bottom=walls[0],
                                         top=walls[1], N=sc.get("N"), nu_mean=sc.get("nu_mean"),
