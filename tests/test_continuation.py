@@ -201,3 +201,18 @@ def test_gravity_continuation_refuses_bad_input(capsys):
     assert "under gravity: gravity, N, U, L, Q_bottom, Q_top" in capsys.readouterr().err
     assert main(base + ["--follow", "gravity", "--to", "-1"]) == 2
     assert "must be >= 0 for gravity" in capsys.readouterr().err
+
+
+def test_a_branch_followed_in_G_is_the_direct_solution_at_each_G():
+    """Each point of the continuation in G is the solver's own steady state there (a
+    direct solve on the same grid, from its default start)."""
+    from granmc.flow.continuation import follow_couette_gravity
+    from granmc.flow.couette_plates import solve_couette_gravity
+    cl = make_closure("lun", 0.9)
+    kw = dict(L=10, U=1, N=1, Q_bottom=-1e-3, Q_top=2e-3, density="full")
+    c = follow_couette_gravity(cl, G=1e-4, parameter="G", to=3e-3, points=21, **kw)
+    assert not c.bifurcations and c.lam.min() == pytest.approx(1e-4) and c.lam.max() >= 3e-3
+    for p in (c.points[len(c.points) // 2], c.points[-2]):
+        r = solve_couette_gravity(cl, G=p.lam, points=21, branches="none", propagate=False, **kw)
+        assert p.summary["S_over_N"] == pytest.approx(r.S_over_N, rel=1e-7)
+        assert p.summary["nu_bottom"] == pytest.approx(r.nu[0], rel=1e-7)
