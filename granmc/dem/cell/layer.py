@@ -16,8 +16,11 @@ From the contact counts of the run (:func:`granmc.dem.cell.engine.run_lammps_cou
 * **density at contact** n_c: the number density of flow centres at a gap g
   (centre distance to the nearest wall sphere minus (1 + sigma_w)/2) in bins
   of :data:`GAP_EDGES`, each bin's volume exact (:func:`shell_volumes`),
-  extrapolated linearly to g = 0 over the first :data:`GAP_FIT` bins (the
-  extrapolation is linear in the counts, so its SE is a block average's);
+  extrapolated to g = 0 by a quadratic over the first :data:`GAP_FIT` bins
+  (the profile is convex: a straight line over 0.15 sigma fell 4-6 % short of
+  the quadratic's intercept, and of a straight line over the first 0.075
+  sigma, which agrees with it within 1 %); the extrapolation is linear in the
+  counts, so its SE is a block average's;
 * **the first layer** (centres below one diameter above the lowest reachable
   height, as the wall layer of the analysis): its registry over the hollows
   R = <psi>/psi_hollow with psi the mean of cos(G.r) over the lattice's
@@ -45,8 +48,9 @@ __all__ = ["GAP_EDGES", "GAP_FIT", "SUNK_DEPTH", "VREL_EDGES", "lattice_basis", 
 
 #: gap bins (sigma) of the density next to the wall spheres
 GAP_EDGES = np.round(np.arange(0.0, 0.3001, 0.025), 10)
-#: bins of the linear extrapolation of the density to contact
-GAP_FIT = 6
+#: bins of the extrapolation of the density to contact, and its polynomial degree
+GAP_FIT = 8
+GAP_DEGREE = 2
 #: a first-layer centre is sunk into a hollow when below (1 + sigma_w)/2 - SUNK_DEPTH
 SUNK_DEPTH = 0.1
 #: bins of (v_x - u_w)/U in the first layer
@@ -211,8 +215,8 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     dens = np.zeros((nb, len(dV)))
     np.add.at(dens, (blk[ok], k[ok]), 1.0)
     dens /= 2.0 * A * dV
-    X = np.column_stack([np.ones(GAP_FIT), g_mid[:GAP_FIT]])
-    w = np.linalg.pinv(X)[0]
+    X = np.vander(g_mid[:GAP_FIT], GAP_DEGREE + 1, increasing=True)
+    w = np.linalg.pinv(X)[0]            # the intercept's weights
     m = steady.mean_se(dens[:, :GAP_FIT] @ w)
     out["contact_density"] = (m.mean, m.stderr)
     per_bin = [steady.mean_se(dens[:, j]) for j in range(len(dV))]
