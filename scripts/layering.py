@@ -5,7 +5,7 @@ the wall's collisions, beside the continuum (Lun closure, bumpy walls, no fitted
 parameter).
 
     python scripts/layering.py [--out docs/layering.jsonl] [--strain 160] [--max-strain 480]
-                               [--replicas 2] [--figures docs]
+                               [--replicas 4] [--figures docs]
 
 Each finished cell is appended to the JSON-lines file at once (rerunning skips
 the cells already there); then the figures are drawn (matplotlib) and the
@@ -185,7 +185,7 @@ if __name__ == "__main__":
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "layering.jsonl"))
     ap.add_argument("--strain", type=float, default=160.0)
     ap.add_argument("--max-strain", type=float, default=480.0)
-    ap.add_argument("--replicas", type=int, default=2)
+    ap.add_argument("--replicas", type=int, default=4)
     ap.add_argument("--figures", default=os.path.join(ROOT, "docs"))
     ap.add_argument("--table-only", action="store_true")
     a = ap.parse_args()
