@@ -38,21 +38,9 @@ CELLS = [
 CLOSURE = "lun"
 
 
-def _plain(x):
-    import numpy as np
-    if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    return x
-
-
 def run(out, strain, replicas, max_strain):
     from granmc.dem import DemCouette, run_dem_couette
+    from granmc.results import jsonable
     from granmc.dem.cell.predict import _solve, dem_wall_state, predict_cell
     from granmc.flow.bumpy import BumpyWall
     from granmc.flow.closures import make_closure
@@ -84,7 +72,7 @@ def run(out, strain, replicas, max_strain):
                    profiles={k: r.profiles[k] for k in ("z", "nu", "nu_stderr", "u", "u_stderr", "T", "T_stderr")},
                    continuum=sols, predictions={k: v for k, v in pred.items() if "bumpy" in k and "johnson" not in k})
         with open(out, "a") as f:
-            f.write(json.dumps(_plain(row)) + "\n")
+            f.write(json.dumps(jsonable(row), allow_nan=False) + "\n")
             f.flush()
             os.fsync(f.fileno())
         print(f"{label}: {row['seconds']:.0f} s", file=sys.stderr)

@@ -561,10 +561,8 @@ class BumpyWall(WallModel):
             raise InputError(f"T must be > 0 at a bumpy wall, got {T:g}")
         s_hat = abs(slip) / math.sqrt(T)
         if self.integrals == "traced":
-            from ..integrals.wall_traced import wall_traced_mc
-            r = wall_traced_mc(self.geometry, s_hat, self.e_wall, samples=self.TRACED_COLLISION_SAMPLES)
-            R, R_se = r["rate"], r.se("rate")
-            Az, Az_se = r["tau_z"], r.se("tau_z")
+            R, R_se, Az, Az_se = _traced_rate_and_normal(self.geometry, s_hat, self.e_wall,
+                                                         self.TRACED_COLLISION_SAMPLES)
             # the impulse's SE: R and A_z from the same flights, combined as if
             # independent (an upper bound: they are positively correlated)
             imp_rel = math.hypot(R_se / R, Az_se / Az)
@@ -593,6 +591,15 @@ class BumpyWall(WallModel):
 
 
 _SCALARS = (float, int, np.floating, np.integer)
+
+
+@lru_cache(maxsize=256)
+def _traced_rate_and_normal(geom: WallGeometry, s_hat: float, e_w: float, samples: int):
+    """(rate, its SE, tau_z, its SE) of the traced flights at s_hat (seed 0): kept,
+    since a shear cell's predictions ask for the same wall state once per closure."""
+    from ..integrals.wall_traced import wall_traced_mc
+    r = wall_traced_mc(geom, s_hat, e_w, samples=samples)
+    return r["rate"], r.se("rate"), r["tau_z"], r.se("tau_z")
 
 
 def _scalar(x) -> bool:

@@ -324,7 +324,6 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
     from . import branches as br
     from .couette_plates import solve_couette
     from .discrete import CouetteSystem
-    from .newton import NewtonPolicy, newton
     if parameter not in PARAMETERS:
         raise InputError(f"parameter must be one of {', '.join(PARAMETERS)}, got {parameter!r}")
     base = dict(L=float(L), U=float(U), Q=float(Q), N=float(N))
@@ -332,20 +331,29 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
     if parameter in ("N", "L") and not to > 0:
         raise InputError(f"to must be > 0 for {parameter}, got {to!r}")
 
-    def make(lam):
+    def make(lam, n=points):
         d = dict(base, **{parameter: lam})
-        return CouetteSystem(closure, gap=d["L"], n=points, z0=-0.5 * d["L"], dU=2.0 * abs(d["U"]),
+        return CouetteSystem(closure, gap=d["L"], n=n, z0=-0.5 * d["L"], dU=2.0 * abs(d["U"]),
                              Qb=d["Q"], Qt=d["Q"], N=d["N"])
-    policy = NewtonPolicy()
     r = start if start is not None else solve_couette(closure, stability=control, **base)
-    big = CouetteSystem(closure, gap=base["L"], n=len(r.z), z0=-0.5 * base["L"], dU=2.0 * abs(base["U"]),
-                        Qb=base["Q"], Qt=base["Q"], N=base["N"])
+    return _follow_plates(make, lam0, to, r, parameter=parameter, control=control,
+                          u0=lambda prob: -0.5 * prob.dU, asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x), **kw)
+
+
+def _follow_plates(make, lam0, to, r, *, parameter, control, u0, asymmetry=None, **kw) -> Continuation:
+    """The continuation of a plate problem (``make(lam, n)`` its discrete system)
+    from the steady state ``r`` (interpolated onto ``make(lam0)``'s grid);
+    ``u0(prob)`` the bottom plate's speed."""
+    from . import branches as br
+    from .newton import NewtonPolicy, newton
+    policy = NewtonPolicy()
+    big = make(lam0, len(r.z))
     p0 = make(lam0)
     x0, _, _ = newton(p0, p0.interpolate(big, br._general_x(big, r.T, r.nu, abs(r.S))), policy)
 
     def stability(prob, x):
-        return br.stability_on_grid(prob, x, control=control, policy=policy, points=prob.n,
-                                    u0=-0.5 * prob.dU, settle=False)
+        return br.stability_on_grid(prob, x, control=control, policy=policy, points=prob.n, u0=u0(prob),
+                                    settle=False)
 
     def summary(prob, x):
         f = prob.fields(x)
@@ -353,8 +361,7 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
                     nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]))
 
     return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
-                           asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x),
-                           summary=summary, **kw)
+                           asymmetry=asymmetry, summary=summary, **kw)
 
 
 #: inputs of the plate problem under gravity a branch can be followed in
@@ -372,10 +379,8 @@ def follow_couette_gravity(closure, *, L: float, U: float, N: float, G: float, Q
     pitchfork; folds and Hopf points are located as without gravity.  With
     ``density="mean"`` the pressure at the top plate, N - rho_bar G L, must stay
     positive along the way: the run stops where a step cannot be solved."""
-    from . import branches as br
     from .couette_plates import solve_couette_gravity
     from .discrete import CouetteSystem
-    from .newton import NewtonPolicy, newton
     if parameter not in GRAVITY_PARAMETERS:
         raise InputError(f"parameter must be one of {', '.join(GRAVITY_PARAMETERS)}, got {parameter!r}")
     base = dict(L=float(L), U=float(U), N=float(N), G=float(G), Q_bottom=float(Q_bottom),
@@ -390,24 +395,9 @@ def follow_couette_gravity(closure, *, L: float, U: float, N: float, G: float, Q
         d = dict(base, **{parameter: lam})
         return CouetteSystem(closure, gap=d["L"], n=n, z0=0.0, dU=abs(d["U"]), Qb=d["Q_bottom"],
                              Qt=d["Q_top"], N=d["N"], gravity=d["G"], mode=density, rho_bar=rho_bar)
-    policy = NewtonPolicy()
     r = start if start is not None else solve_couette_gravity(
         closure, density=density, rho_bar=rho_bar, stability=control, **base)
-    big = make(lam0, len(r.z))
-    p0 = make(lam0)
-    x0, _, _ = newton(p0, p0.interpolate(big, br._general_x(big, r.T, r.nu, abs(r.S))), policy)
-
-    def stability(prob, x):
-        return br.stability_on_grid(prob, x, control=control, policy=policy, points=prob.n, u0=0.0,
-                                    settle=False)
-
-    def summary(prob, x):
-        f = prob.fields(x)
-        return dict(S_over_N=float(f["S"]) / prob.N, nu_mean=float(np.dot(prob.quad_w, f["nu"]) / prob.gap),
-                    nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]))
-
-    return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
-                           summary=summary, **kw)
+    return _follow_plates(make, lam0, to, r, parameter=parameter, control=control, u0=lambda prob: 0.0, **kw)
 
 
 #: inputs of the problem between wall models a branch can be followed in

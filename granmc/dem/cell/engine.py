@@ -316,8 +316,8 @@ def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_ste
             "variable mb atom (c_kf>=2)*(z<0)", "variable mt atom (c_kf>=2)*(z>0)",
             f"compute skf flow reduce sum {' '.join(_CONTACT_VALUES)}",
             # sampled about every contact time: a flow-wall contact lasts sqrt(2) of one,
-            # so the mean count is as sharp, at a tenth of the compute's cost (22 % of the run
-            # when sampled with the rest)
+            # so the mean count is as sharp, at a tenth of the compute's cost (22 % of the run, one
+            # loaded measurement, when sampled with the rest)
             f"fix akf all ave/time {_contact_avg(nevery, nrep, block_steps)} c_skf[*]",
             "compute pl flow pair/local dist",
             "compute dmin flow reduce min c_pl inputs local",

@@ -162,9 +162,9 @@ def _ratio(a, b):
     return steady.ratio_se(a, b)
 
 
-def _per_block(block, n, weights):
-    """sum of ``weights`` per block (0..n-1)."""
-    return np.bincount(block, weights=weights, minlength=n)[:n]
+def _per_block(block, n, weights=None):
+    """Sum of ``weights`` (default: the count) per block 0..n-1."""
+    return np.bincount(block, weights=weights, minlength=n)[:n].astype(float)
 
 
 def wall_contact_values(case, raw: dict, sl: slice) -> dict:
@@ -207,7 +207,7 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     vrel = np.where(top, -L[:, 5], L[:, 5])
     gap = gap_to_wall(f, h, case.wall_spacing, case.wall_lattice, case.wall_diameter)
     # density at contact: per block, the count in each gap bin over its volume, then
-    # the linear extrapolation's fixed weights
+    # the quadratic extrapolation's fixed weights
     dV = shell_volumes(case.wall_spacing, case.wall_lattice, case.wall_diameter)
     g_mid = 0.5 * (GAP_EDGES[1:] + GAP_EDGES[:-1])
     k = np.searchsorted(GAP_EDGES, gap, side="right") - 1
@@ -224,12 +224,13 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     # the first layer
     c = 0.5 * (1.0 + case.wall_diameter)
     first = h < case.wall_layer
-    cnt = _per_block(blk[first], nb, np.ones(int(first.sum())))
+    cnt = _per_block(blk[first], nb)
     psi, hollow = _phases(f[first], case.wall_lattice)
     r = _ratio(_per_block(blk[first], nb, psi / hollow), cnt)
     out["registry"] = (r.mean, r.stderr)
     sunk = first & (h < c - SUNK_DEPTH)
-    r = _ratio(_per_block(blk[sunk], nb, np.ones(int(sunk.sum()))), cnt)
+    cnt_sunk = _per_block(blk[sunk], nb)
+    r = _ratio(cnt_sunk, cnt)
     out["sunk_fraction"] = (r.mean, r.stderr)
     v1 = vrel[first]
     r = _ratio(_per_block(blk[first], nb, v1), cnt)
@@ -247,8 +248,7 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     else:
         gauss = math.nan
     out["slow_fraction_gauss"] = (gauss, math.nan)
-    r = _ratio(_per_block(blk[sunk], nb, vrel[sunk]),
-                        _per_block(blk[sunk], nb, np.ones(int(sunk.sum()))))
+    r = _ratio(_per_block(blk[sunk], nb, vrel[sunk]), cnt_sunk)
     out["sunk_slip"] = (r.mean, r.stderr)
     hist, _ = np.histogram(v1 / case.U, bins=VREL_EDGES)
     width = np.diff(VREL_EDGES)
