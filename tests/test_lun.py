@@ -132,3 +132,20 @@ def test_bad_inputs():
         LunClosure(1.1)
     with pytest.raises(ValueError, match="mfix_alpha"):
         LunClosure(0.9, mfix_alpha=float("nan"))
+
+
+@pytest.mark.parametrize("bad", [0.64, 0.7, -0.01, float("nan"), float("inf")])
+def test_every_coefficient_refuses_a_solid_fraction_outside_the_g0_range(bad):
+    """Each coefficient, and all of them at once (``transport``), raise an
+    InputError naming the range where nu is outside [0, nu_max) of the g0 model,
+    rather than return the NaN or negative number the formula would give."""
+    from granmc.errors import InputError
+    cl = LunClosure(0.9, g0="lun-savage")           # nu_max = 0.64
+    nu, T = np.array([0.3, bad]), np.array([1.0, 1.0])
+    calls = [cl.pressure, cl.shear_viscosity, cl.conductivity, cl.dissipation,
+             cl.bulk_viscosity, lambda n, t: cl.transport(n, t, bulk=True)]
+    for f in calls:
+        with pytest.raises(InputError, match=r"nu must be in \[0, 0.64\)"):
+            f(nu, T)
+    p, mu, kap, gam, zeta = cl.transport(nu[:1], T[:1], bulk=True)
+    assert np.isfinite([p, mu, kap, gam, zeta]).all()

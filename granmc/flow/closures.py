@@ -208,6 +208,14 @@ class Closure:
         cooling rate's (3/2) n T zeta_U (None: none, as in the seed's (49))."""
         return None
 
+    def transport(self, nu, T, *, bulk: bool = False) -> tuple:
+        """``(p, mu, kappa, gamma, zeta)`` at (nu, T): the four coefficients and,
+        with ``bulk``, the bulk viscosity (else None), each equal to its own
+        method's value; the solvers' inner loops call this once where a closure
+        shares work between them (g0 evaluated once)."""
+        return (self.pressure(nu, T), self.shear_viscosity(nu, T), self.conductivity(nu, T),
+                self.dissipation(nu, T), self.bulk_viscosity(nu, T) if bulk else None)
+
     # --- evaluation ---------------------------------------------------------
     def coefficients(self, nu, T, *, sigma: float = 1.0, m: float = 1.0) -> dict:
         """All coefficients at (nu, T) in the units of ``sigma`` and ``m``
@@ -305,6 +313,9 @@ class Closure:
         return f"{type(self).__name__}(e={self.e:g}, alpha={self.alpha}, g0={self.g0!r})"
 
 
+_SCALING_OWN = ("_eval", "pressure", "shear_viscosity", "conductivity", "dissipation")
+
+
 class ScalingClosure(Closure):
     """A closure of the form ``a Phi(nu) T^k`` (k = 1, 1/2, 1/2, 3/2), with
     analytic derivatives.  Subclasses set ``self.a`` (keys a_p, a_mu, a_k,
@@ -316,8 +327,16 @@ class ScalingClosure(Closure):
              "dissipation": "a_g"}
     a_lambda = None
 
-    def _eval(self, key, k, nu, T):
-        return self.a[key] * phi(nu, self.g0) * np.asarray(T, float) ** k
+    def _eval(self, key, k, nu, T, ph=None):
+        return self.a[key] * (phi(nu, self.g0) if ph is None else ph) * np.asarray(T, float) ** k
+
+    def transport(self, nu, T, *, bulk: bool = False) -> tuple:
+        if any(getattr(type(self), k) is not getattr(ScalingClosure, k) for k in _SCALING_OWN):
+            return super().transport(nu, T, bulk=bulk)     # a subclass computes one its own way
+        ph = phi(nu, self.g0)
+        return (self._eval("a_p", 1.0, nu, T, ph), self._eval("a_mu", 0.5, nu, T, ph),
+                self._eval("a_k", 0.5, nu, T, ph), self._eval("a_g", 1.5, nu, T, ph),
+                self.bulk_viscosity(nu, T) if bulk else None)
 
     def pressure(self, nu, T):
         return self._eval("a_p", 1.0, nu, T)

@@ -435,10 +435,7 @@ class CouetteSystem(_Base):
         T = np.exp(y)
         nu = self.nu_of_s(s)
         w = np.sqrt(T)
-        kap = cl.conductivity(nu, T)
-        mu = cl.shear_viscosity(nu, T)
-        gam = cl.dissipation(nu, T)
-        p = cl.pressure(nu, T)
+        p, mu, kap, gam, _ = cl.transport(nu, T)
         c = kap * w
         Kp = c[:-1] + c[1:]
         dw = w[1:] - w[:-1]

@@ -130,7 +130,7 @@ class LunClosure(Closure):
 
     def _x(self, nu):
         nu = np.asarray(nu, float)
-        if np.any(~(nu >= 0)) or np.any(nu >= self.g0.nu_max):
+        if not ((nu >= 0) & (nu < self.g0.nu_max)).all():
             self.g0.check(nu)               # raises InputError naming the range
         g = self.g0._value(nu)
         return nu, g, nu * g
@@ -166,9 +166,29 @@ class LunClosure(Closure):
         out["dissipation"] = (cg * (x + nu * dx) * T * sT, 1.5 * cg * nu * x * sT)
         return out
 
+    # each coefficient from (nu, g0, x = nu g0): transport() evaluates g0 once for all
+    def _p(self, nu, x, T):
+        return RHO_P * nu * np.asarray(T, float) * (1.0 + 4.0 * self.eta * x)
+
+    def _mu(self, nu, g, x, T):
+        eta = self.eta
+        ms = self._mu_star(T)
+        return self.c_v * (ms / (eta * (2.0 - eta) * g) * (1.0 + 1.6 * eta * x)
+                           * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * x)
+                           + 0.6 * eta * self._mu_b(nu, x, T))
+
+    def _kappa(self, g, x, T):
+        eta = self.eta
+        ks = 75.0 * RHO_P * np.sqrt(math.pi * np.asarray(T, float)) / (48.0 * eta * (41.0 - 33.0 * eta))
+        return ks / g * ((1.0 + 2.4 * eta * x) * (1.0 + 2.4 * eta * eta * (4.0 * eta - 3.0) * x)
+                         + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * (eta * x) ** 2)
+
+    def _gamma(self, nu, x, T):
+        return 12.0 * (1.0 - self.e ** 2) * RHO_P * nu * x * np.asarray(T, float) ** 1.5 / math.sqrt(math.pi)
+
     def pressure(self, nu, T):
         nu, g, x = self._x(nu)
-        return RHO_P * nu * np.asarray(T, float) * (1.0 + 4.0 * self.eta * x)
+        return self._p(nu, x, T)
 
     def _mu_star(self, T):
         return 5.0 * RHO_P * np.sqrt(math.pi * np.asarray(T, float)) / 96.0
@@ -178,26 +198,26 @@ class LunClosure(Closure):
 
     def shear_viscosity(self, nu, T):
         nu, g, x = self._x(nu)
-        eta = self.eta
-        ms = self._mu_star(T)
-        return self.c_v * (ms / (eta * (2.0 - eta) * g) * (1.0 + 1.6 * eta * x)
-                           * (1.0 + 1.6 * eta * (3.0 * eta - 2.0) * x)
-                           + 0.6 * eta * self._mu_b(nu, x, T))
+        return self._mu(nu, g, x, T)
 
     def conductivity(self, nu, T):
         nu, g, x = self._x(nu)
-        eta = self.eta
-        ks = 75.0 * RHO_P * np.sqrt(math.pi * np.asarray(T, float)) / (48.0 * eta * (41.0 - 33.0 * eta))
-        return ks / g * ((1.0 + 2.4 * eta * x) * (1.0 + 2.4 * eta * eta * (4.0 * eta - 3.0) * x)
-                         + 64.0 / (25.0 * math.pi) * (41.0 - 33.0 * eta) * (eta * x) ** 2)
+        return self._kappa(g, x, T)
 
     def dissipation(self, nu, T):
         nu, g, x = self._x(nu)
-        return 12.0 * (1.0 - self.e ** 2) * RHO_P * nu * x * np.asarray(T, float) ** 1.5 / math.sqrt(math.pi)
+        return self._gamma(nu, x, T)
 
     def bulk_viscosity(self, nu, T):
         nu, g, x = self._x(nu)
         return self.eta * self._mu_b(nu, x, T)
+
+    def transport(self, nu, T, *, bulk: bool = False):
+        if type(self) is not LunClosure:
+            return super().transport(nu, T, bulk=bulk)
+        nu, g, x = self._x(nu)
+        return (self._p(nu, x, T), self._mu(nu, g, x, T), self._kappa(g, x, T), self._gamma(nu, x, T),
+                self.eta * self._mu_b(nu, x, T) if bulk else None)
 
     def second_viscosity(self, nu, T):
         return self.bulk_viscosity(nu, T) - 2.0 / 3.0 * self.shear_viscosity(nu, T)
