@@ -208,6 +208,31 @@ def test_deflation_repels_newton_from_a_known_root():
     assert xs is not None and p.fields(xs)["nu"].mean() == pytest.approx(0.0224809, rel=1e-5)
 
 
+def test_a_stalled_deflated_run_is_abandoned_and_a_converging_one_is_not():
+    """The default search gives up a deflated run whose steps the line search keeps
+    cutting (on a problem with one steady state: the gravity case, its only
+    start); a run that converges is untouched (the start above, with stopping on);
+    and the search still lists every state that "all" finds."""
+    from granmc.flow.branches import STAGNATION_STEPS, _Deflation, _deflated_newton
+    from granmc.flow.newton import DEFAULT_POLICY, newton
+    from granmc.flow.discrete import CouetteSystem
+    p = CouetteSystem(make_closure("lun", 0.95), gap=10.0, n=31, z0=-5.0, dU=4.0, Qb=0.0,
+                       Qt=0.0, N=2.0)
+    label, x0 = p.lumped_starts()[0]
+    d = _Deflation(p)
+    d.add(newton(p, x0)[0])
+    xs, it = _deflated_newton(p, x0, d, DEFAULT_POLICY, 60, stop_stagnant=True)
+    assert xs is not None and p.fields(xs)["nu"].mean() == pytest.approx(0.0224809, rel=1e-5)
+    cf = ClosedFormClosure(0.9, 1.0)
+    auto = solve_couette_gravity(cf, density="mean", rho_bar=0.8, branches="auto", select=0, **GRAV)
+    full = solve_couette_gravity(cf, density="mean", rho_bar=0.8, branches="all", select=0, **GRAV)
+    a, f = auto.branch_search, full.branch_search
+    assert len(auto.branches) == len(full.branches) == 1
+    assert a["deflated_runs"] == 1 and a["newton_iterations"] < 15      # the run stopped early
+    assert f["deflated_runs"] > 1
+    assert STAGNATION_STEPS <= a["newton_iterations"]
+
+
 def test_several_stable_returns_the_single_solves_state():
     """Volume control: both uniform roots of the table's first row are stable; the one
     returned is the single solve's (the dense root), as with branches='none'."""

@@ -158,3 +158,49 @@ def test_leading_eigenvalue_matches_time_integration(control, branch):
     rate = math.log(norms[-1] / norms[k0]) / ((steps - 1 - k0) * dt)
     expected = -math.log(1 - s.real * dt) / dt
     assert rate == pytest.approx(expected, rel=1e-4), (rate, expected, s)   # measured: 3e-6
+
+
+
+def _tracked_cases():
+    lun, cf = make_closure("lun", 0.9), make_closure("closed", 0.9)
+    gd, band = make_closure("garzo-dufty", 0.8), make_closure("lun", 0.95)
+    yield "flat", lun, lambda n: solve_couette(lun, L=20, U=1, Q=0.002, N=1, points=n, branches="none")
+    yield "full", lun, lambda n: solve_couette_gravity(lun, density="full", points=n, branches="none", **GRAV)
+    yield "mean", cf, lambda n: solve_couette_gravity(cf, density="mean", rho_bar=0.8, points=n,
+                                                      branches="none", **GRAV)
+    yield "garzo-dufty", gd, lambda n: solve_couette(gd, L=20, U=3, Q=0.002, N=1 / 3, points=n,
+                                                     branches="none")
+    # the shear-banding case's symmetric state: an unstable antisymmetric mode
+    yield "band", band, lambda n: solve_couette(band, L=30, U=1, Q=0.0005, N=0.05, points=n, branches="none")
+
+
+@pytest.mark.parametrize("control", ["reservoir", "volume", "lid"])
+def test_a_refined_grid_tracks_the_coarse_leading_eigenvalues(control):
+    """The grid check's refined grid computes only the eigenvalues that continue
+    the coarser grid's leading ones (shifted inverse iteration); they are the
+    dense spectrum's, the leading one included, with the same verdict; and a
+    coarse value that leads the iteration onto the mass mode falls back to
+    every eigenvalue."""
+    from granmc.flow.stability import TRACKED_MODES, _stability, system_of_result
+    for name, cl, solve in _tracked_cases():
+        coarse = linear_stability(solve(31), cl, control=control)
+        tdc, X = system_of_result(solve(61), cl, control=control)
+        full = _stability(tdc, X, control, "dense")
+        tracked = _stability(tdc, X, control, "dense", near=coarse)
+        assert tracked.method.startswith("tracked"), (name, tracked.method)
+        assert tracked.leading_eigenvalue == pytest.approx(full.leading_eigenvalue, rel=1e-7), name
+        assert tracked.stable == full.stable and tracked.marginal == full.marginal
+        assert TRACKED_MODES <= len(tracked.eigenvalues) <= 2 * TRACKED_MODES
+        for s in tracked.eigenvalues:
+            assert np.min(np.abs(full.eigenvalues - s)) <= 1e-7 * abs(s), name
+        if name == "band":
+            assert not full.stable and tracked.vector["unstable"][0][0] == tracked.leading_eigenvalue
+        # two coarse values that lead to the same eigenvalue: a mode was lost
+        s0 = complex(full.leading_eigenvalue)
+        coarse.eigenvalues = np.array([s0, s0 * (1 + 1e-4) + 1e-4j * abs(s0)])
+        back = _stability(tdc, X, control, "dense", near=coarse)
+        assert back.method == "dense" and back.leading_eigenvalue == full.leading_eigenvalue
+        if control != "reservoir":
+            coarse.eigenvalues = np.array([0.0])      # the mass mode's value
+            back = _stability(tdc, X, control, "dense", near=coarse)
+            assert back.method == "dense" and back.leading_eigenvalue == full.leading_eigenvalue

@@ -38,6 +38,13 @@ def test_the_band_case_returns_a_stable_asymmetric_state(points):
     assert np.allclose(m.result.nu, ret[0].result.nu[::-1], rtol=1e-8, atol=0)
     assert np.allclose(m.result.T, ret[0].result.T[::-1], rtol=1e-8, atol=0)
     assert m.S == pytest.approx(ret[0].S, rel=1e-10) and m.stable
+    # one of the pair is found by following the mode, the other is its mirror image
+    # (the mode followed the other way is that move's mirror: not searched again)
+    how = sorted(b.found_by.split(" along")[0] for b in (m, ret[0]))
+    assert how == ["branch switching", "mirror image of the state found by branch switching"]
+    # two lumped starts and one move along the mode (5 runs, 93 Newton iterations, when the
+    # mirror move was searched as well)
+    assert r.branch_search["deflated_runs"] <= 3
     # (not exactly: the lid at the top and the fixed bottom are mirror images only
     # without the vertical inertia; measured 1.2e-6 apart)
     assert m.leading_eigenvalue.real == pytest.approx(ret[0].leading_eigenvalue.real, rel=1e-5)
@@ -130,17 +137,41 @@ def test_a_verdict_no_grid_pair_settles_is_marginal():
     def fake(points, s):
         return Stability(stable=s < 0, leading_eigenvalue=complex(s), leading_mode="T", eigenvalues=np.array([s]),
                          control="reservoir", points=points)
-    flip = br.settle_verdict(fake(31, 1e-8), lambda n: fake(n, 1e-8 * (-1) ** round(np.log2((n - 1) / 30))))
+    flip = br.settle_verdict(fake(31, 1e-8), lambda n, near: fake(n, 1e-8 * (-1) ** round(np.log2((n - 1) / 30))))
     assert not flip.stable and flip.marginal and not flip.settled
     assert [n for n, _ in flip.resolution] == [31, 61, 121, 241, 481]
-    ok = br.settle_verdict(fake(31, -1e-6), lambda n: fake(n, -1.1e-6))
+    ok = br.settle_verdict(fake(31, -1e-6), lambda n, near: fake(n, -1.1e-6))
     assert ok.stable and ok.settled and ok.points == 31 and len(ok.resolution) == 2
     # the same sign is not enough: a change larger than the value leaves it unsettled
-    drift = br.settle_verdict(fake(31, -1e-6), lambda n: fake(n, -1e-9 if n == 61 else -1.1e-9))
+    drift = br.settle_verdict(fake(31, -1e-6), lambda n, near: fake(n, -1e-9 if n == 61 else -1.1e-9))
     assert drift.points == 61 and drift.settled and len(drift.resolution) == 3
     # the refined state cannot be solved: the first verdict stands, unchecked but not overruled
-    alone = br.settle_verdict(fake(31, -1e-6), lambda n: None)
+    alone = br.settle_verdict(fake(31, -1e-6), lambda n, near: None)
     assert alone.stable and not alone.settled and alone.resolution == [(31, -1e-6)]
+
+
+def test_a_verdict_from_a_refined_grid_has_every_eigenvalue():
+    """The refined grids of the check follow the coarser grid's leading eigenvalues
+    only; where the verdict is reported from one of them, every eigenvalue there
+    is computed (``near=None``), and a coarse verdict the first refinement settles
+    is never recomputed."""
+    from granmc.flow.stability import Stability
+
+    def fake(points, s, method):
+        return Stability(stable=s < 0, leading_eigenvalue=complex(s), leading_mode="T", eigenvalues=np.array([s]),
+                         control="reservoir", points=points, method=method)
+    calls = []
+
+    def at(n, near):
+        calls.append((n, near is None))
+        s = -1e-9 if n == 61 else -1.1e-9
+        return fake(n, s, "dense" if near is None else "tracked (1 leading of the coarser grid)")
+    drift = br.settle_verdict(fake(31, -1e-6, "dense"), at)
+    assert drift.points == 61 and drift.method == "dense" and drift.settled
+    assert calls == [(61, False), (121, False), (61, True)]
+    calls.clear()
+    ok = br.settle_verdict(fake(31, -1e-6, "dense"), lambda n, near: at(121, near) and fake(n, -1.1e-6, "tracked"))
+    assert ok.points == 31 and ok.method == "dense" and len(calls) == 1
 
 
 @pytest.mark.parametrize("control", ["volume", "lid"])

@@ -291,9 +291,23 @@ class _Deflation:
         return lm, grad
 
 
-def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter: int):
-    """Damped deflated Newton; returns (x or None, iterations)."""
+#: a deflated run of the default search stops once this many successive steps
+#: each needed at least STAGNATION_HALVINGS halvings of the line search (steps
+#: below 1/256 of Newton's): its steps shrink geometrically, and it does not
+#: converge (measured on the cases of benchmarks/bench_branches.py and of the
+#: tests: no run that found a state needed more than 4 halvings, every run that
+#: stalled so failed; docs/couette.md)
+STAGNATION_HALVINGS = 8
+STAGNATION_STEPS = 3
+
+
+def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter: int,
+                     stop_stagnant: bool = False):
+    """Damped deflated Newton; returns (x or None, iterations).  ``stop_stagnant``:
+    give up after ``STAGNATION_STEPS`` successive steps shortened by the line
+    search ``STAGNATION_HALVINGS`` times or more."""
     x = np.array(x0, float)
+    stagnant = 0
     if not prob.admissible(x):
         return None, 0
     n = prob.n
@@ -317,7 +331,7 @@ def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter:
         t = min(1.0, policy.log_T_step_cap / big) if big > 0 else 1.0
         f0 = math.exp(lm) * prob.merit(R, se)
         accepted = False
-        for _ in range(policy.line_search_halvings):
+        for halvings in range(policy.line_search_halvings):
             xt = x + t * step
             if prob.admissible(xt):
                 with np.errstate(all="ignore"):
@@ -333,6 +347,9 @@ def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter:
                         break
             t *= 0.5
         if not accepted:
+            return None, it
+        stagnant = stagnant + 1 if halvings >= STAGNATION_HALVINGS else 0
+        if stop_stagnant and stagnant >= STAGNATION_STEPS:
             return None, it
         x = xt
         R, J, se = prob.residual(x, jac=True)
@@ -414,7 +431,7 @@ def search_branches(gen, known: list, *, search: str, policy: NewtonPolicy,
             continue     # auto: this start already lies by a known solution
         for _ in range(per_start):
             info.deflated_runs += 1
-            xs, it = _deflated_newton(pc, x0, defl, policy, max_iter)
+            xs, it = _deflated_newton(pc, x0, defl, policy, max_iter, stop_stagnant=search == "auto")
             info.newton_iterations += it
             if xs is None:
                 break
@@ -498,30 +515,45 @@ def _agree(a: Stability, b: Stability) -> bool:
     return bool(np.sign(s1) == np.sign(s2) != 0 and abs(s2 - s1) < abs(s2))
 
 
+def _with_every_eigenvalue(st: Stability, first: Stability, at_points) -> Stability:
+    """``st``, recomputed with every eigenvalue if a refined grid tracked only its
+    leading ones (the verdict reported from a refined grid: near a threshold)."""
+    if st is first or not st.method.startswith("tracked"):
+        return st
+    full = at_points(st.points, None)
+    return st if full is None else full
+
+
 def settle_verdict(first: Stability, at_points) -> Stability:
     """The stability verdict with its grid-convergence check.
 
     The verdict of ``first`` (on its grid of n points) is settled when the grid
     of 2n - 1 points agrees (:func:`_agree`); otherwise the grid is refined
     (4n - 3, ...) until two successive grids agree, up to
-    ``RESOLUTION_MAX_POINTS``.  ``at_points(m)`` is the stability on m points
-    (None if the state cannot be solved there).  The Stability returned is the
-    coarser of the agreeing pair, with ``resolution`` (the leading Re s on each
-    grid tried) and ``settled``; a verdict that no pair settles is returned from
-    the finest grid as not stable and ``marginal``, with the numbers.
+    ``RESOLUTION_MAX_POINTS``.  ``at_points(m, near)`` is the stability on m
+    points (None if the state cannot be solved there), ``near`` the coarser
+    grid's: the refined grids compute only the eigenvalues that continue its
+    leading ones (:func:`granmc.flow.stability.stability_of_state`), every
+    eigenvalue where ``near`` is None.  The Stability returned is the coarser
+    of the agreeing pair (with every eigenvalue), with ``resolution`` (the
+    leading Re s on each grid tried) and ``settled``; a verdict that no pair
+    settles is returned from the finest grid as not stable and ``marginal``,
+    with the numbers.
     """
     hist = [(first.points, first.leading_eigenvalue.real)]
     cur = first
     while True:
         m = 2 * cur.points - 1
-        nxt = at_points(m) if m <= RESOLUTION_MAX_POINTS else None
+        nxt = at_points(m, cur) if m <= RESOLUTION_MAX_POINTS else None
         if nxt is None:
             break
         hist.append((nxt.points, nxt.leading_eigenvalue.real))
         if _agree(cur, nxt):
+            cur = _with_every_eigenvalue(cur, first, at_points)
             cur.resolution, cur.settled = hist, True
             return cur
         cur = nxt
+    cur = _with_every_eigenvalue(cur, first, at_points)
     cur.resolution, cur.settled = hist, False
     if len(hist) > 1:
         cur.stable, cur.marginal = False, True
@@ -541,14 +573,14 @@ def stability_on_grid(gen: CouetteSystem, x, *, control: str, policy: NewtonPoli
     if not settle:
         return st
 
-    def at(n):
+    def at(n, near):
         got = solved_on(gen, x, n, policy=policy, coarse=lambda m: gen.replace(n=m),
                         interpolate=lambda pc: pc.interpolate(gen, x))
-        return None if got is None else _plate_stability(*got, control, u0)
+        return None if got is None else _plate_stability(*got, control, u0, near)
     return settle_verdict(st, at)
 
 
-def _plate_stability(prob, xs, control, u0) -> Stability:
+def _plate_stability(prob, xs, control, u0, near=None) -> Stability:
     f = prob.fields(xs)
     T, nu, S = f["T"], f["nu"], f["S"]
     mu = prob.closure.shear_viscosity(nu, T)
@@ -558,7 +590,7 @@ def _plate_stability(prob, xs, control, u0) -> Stability:
     st = stability_of_state(prob.closure, prob.z, nu, u, T, Qb=prob.Qb, Qt=prob.Qt, N=prob.N,
                             gravity=prob.gravity, mode=prob.mode, rho_bar=prob.rho_bar,
                             P_zz=P if prob.mode != "full" else None, control=control,
-                            lid_load=float(P[-1]))
+                            lid_load=float(P[-1]), near=near)
     st.vector.update(problem=prob, x=xs)    # the steady state the modes belong to
     return st
 
@@ -705,7 +737,12 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
         for r in known:
             defl.add(pb.from_grid(gen, r) if pb is not gen else r)
         for k, (s0, dlnT, dnu) in enumerate(modes):
+            mirrored = False
             for sign in (1.0, -1.0):
+                if sign < 0 and mirrored:
+                    # the symmetric state moved the other way is the mirror image of the
+                    # move just followed: its state is the mirror image (listed below)
+                    break
                 for step in SWITCH_STEPS:       # a longer step where the short one fails
                     x0 = pb.perturbed(xb, sign * step * dlnT, sign * step * dnu)
                     info.deflated_runs += 1
@@ -724,6 +761,9 @@ def switch_branches(gen, states: list, *, policy: NewtonPolicy, info: BranchSear
                 if min(defl.distance(xs, r) for r in defl.roots) < 1e-6:
                     continue
                 defl.add(xs)
+                if not is_symmetric_state(pb, xs):
+                    defl.add(pb.mirror(xs))
+                    mirrored = True
                 try:
                     xf = xs if pb is gen else newton(gen, gen.from_grid(pb, xs), policy)[0]
                 except ConvergenceError:

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConvergenceError, InputError
+from ..errors import InputError
 
 #: a state this close to its mirror image (deflation norm) is symmetric
 SYMMETRIC_BELOW = 1e-4

@@ -346,14 +346,14 @@ def wall_stability(prob: WallSystem, x, *, control: str = "lid",
     if not settle:
         return st
 
-    def at(n):
+    def at(n, near):
         got = _br.solved_on(prob, x, n, policy=policy, coarse=prob.with_points,
                             interpolate=lambda pc: pc.from_grid(prob, x))
-        return None if got is None else _wall_stability(*got, control)
+        return None if got is None else _wall_stability(*got, control, near)
     return _br.settle_verdict(st, at)
 
 
-def _wall_stability(pb: WallSystem, xb, control):
+def _wall_stability(pb: WallSystem, xb, control, near=None):
     f = pb.fields(xb)
     T, nu, S = f["T"], f["nu"], f["S"]
     up = S / pb.closure.shear_viscosity(nu, T)
@@ -364,7 +364,7 @@ def _wall_stability(pb: WallSystem, xb, control):
                             gravity=pb.gravity, mode=pb.mode, rho_bar=pb.rho_bar,
                             P_zz=P if pb.mode != "full" else None, control=control,
                             bottom=pb.bottom, top=pb.top, wall_speeds=(-pb.U, pb.U),
-                            lid_load=float(P[-1]))
+                            lid_load=float(P[-1]), near=near)
     st.vector.update(problem=pb, x=xb)     # the steady state the modes belong to
     return st
 

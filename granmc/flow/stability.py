@@ -120,7 +120,9 @@ class Stability:
         Eigenvalues discarded (infinite ones of the constraint rows, the
         mass mode of the volume control).
     method : str
-        ``"dense"`` (every eigenvalue) or ``"sparse (k nearest 0)"``.
+        ``"dense"`` (every eigenvalue), ``"sparse (k nearest 0)"`` or, on a
+        grid check's refined grid, ``"tracked (k leading of the n-point grid)"``
+        (only the eigenvalues continuing the coarser grid's k leading ones).
     """
 
     stable: bool
@@ -135,6 +137,10 @@ class Stability:
     marginal: bool = False      # not stable, but the leading Re s is zero to rounding
     resolution: list = field(default_factory=list)    # (points, leading Re s) per grid checked
     settled: bool = True        # the verdict agreed on a refined grid (granmc.flow.branches)
+
+
+#: the Jacobian's colouring of each layout of the unknowns (TimeDependentCouette._colouring)
+_COLOURINGS: dict = {}
 
 
 class TimeDependentCouette:
@@ -261,93 +267,110 @@ class TimeDependentCouette:
         return m
 
     def rhs(self, X):
-        """F(X), the right-hand side of M dX/dt = F (integrated over each cell)."""
-        cl, n = self.closure, self.n
-        h, V = self._geometry(X)
-        nu, u, w, T = self.unpack(X)
+        """F(X), the right-hand side of M dX/dt = F (integrated over each cell);
+        X may be a batch of states, one per column (each column's F exactly as
+        alone: the Jacobian's differences in one call)."""
+        X = np.asarray(X, float)
+        if X.ndim == 1:
+            return self._rhs(X[:, None])[:, 0]
+        return self._rhs(X)
+
+    def _rhs(self, X):
+        cl, n, k = self.closure, self.n, X.shape[1]
+        b = self.blocks
+        if self.control == "lid":
+            L = X[b["L"]][0]
+            h, V = L / (n - 1), self.V[:, None] * (L / self.gap0)
+        else:
+            h, V = self.h, self.V[:, None]
+        nu, T = X[b["nu"]], X[b["T"]]
+        u = np.concatenate([np.full((self.u_lo, k), self.ub), X[b["u"]],
+                            np.full((n - self.u_hi, k), self.ut)])
+        w = X[b["w"]] if "w" in b else np.zeros((n - 1, k))
         rho = RHO_P * nu
         sT = np.sqrt(T)
-        mu = cl.shear_viscosity(nu, T)
-        kap = cl.conductivity(nu, T)
-        gam = cl.dissipation(nu, T)
-        p = cl.pressure(nu, T)
+        # the closures see 1-D arrays, as everywhere else
+        nf, Tf = nu.reshape(-1), T.reshape(-1)
+
+        def field(a):
+            return None if a is None else np.reshape(a, (n, k))
+        p, mu, kap, gam, visc = map(field, cl.transport(nf, Tf, bulk=self.moving))
         rho_f = 0.5 * (rho[1:] + rho[:-1])
         # x-momentum: face stresses with the harmonic-mean viscosity
         mu_f = 2.0 / (1.0 / mu[1:] + 1.0 / mu[:-1])
         S_f = mu_f * (u[1:] - u[:-1]) / h
-        S_v = np.empty(n)
+        S_v = np.empty((n, k))
         S_v[1:-1] = 0.5 * (S_f[1:] + S_f[:-1])
         S_v[0], S_v[-1] = S_f[0], S_f[-1]
         # vertical velocity: vertex mean and divergence (w = 0 at the bottom wall; at
         # the top, 0 or the lid's velocity W)
         if self.moving:
-            visc = cl.bulk_viscosity(nu, T)
             eta = (0.0 if visc is None else visc) + 4.0 / 3.0 * mu
-        W = 0.0
+        W = np.zeros(k)
         if self.control == "lid":
             # the massless lid carries its load: P_zz = p - eta w_z = load in the top half
             # cell, w_z = (W - w_{n-3/2}) / V_{n-1}, so W follows explicitly
-            W = float(w[-1] + V[-1] * (p[-1] - self.lid_load) / eta[-1])
-        w_v = np.empty(n)
+            W = w[-1] + V[-1] * (p[-1] - self.lid_load) / eta[-1]
+        w_v = np.empty((n, k))
         w_v[1:-1] = 0.5 * (w[1:] + w[:-1])
         w_v[0], w_v[-1] = 0.0, W
         # d w/dz over each cell: (w_{i+1/2} - w_{i-1/2}) / V_i, wall half cells included
-        wz = (np.concatenate([w, [W]]) - np.concatenate([[0.0], w])) / V
+        wz = (np.concatenate([w, W[None]]) - np.concatenate([np.zeros((1, k)), w])) / V
         if self.moving:
             Pzz = p - eta * wz
         else:
             Pzz = p                  # w = 0: no viscous normal stress, no compression work
         # the lid stretches the grid (z = z0 + xi L): advection is relative to it
-        wr_v = w_v - self.xi * W if W else w_v
+        wr_v = w_v - self.xi[:, None] * W if self.control == "lid" else w_v
         # the walls: traction and energy flux of a wall model at the wall vertex
-        tau, Qout = [0.0, 0.0], [self.Qb, self.Qt]
-        for k, (wall, i, uw) in enumerate(((self.bottom, 0, self.ub), (self.top, n - 1, self.ut))):
+        tau, Qout = [np.zeros(k), np.zeros(k)], [np.full(k, float(self.Qb)), np.full(k, float(self.Qt))]
+        for m, (wall, i, uw) in enumerate(((self.bottom, 0, self.ub), (self.top, n - 1, self.ut))):
             if wall is not None:
-                r = wall.response(float(nu[i]), float(T[i]), float(u[i] - uw), cl)
-                tau[k], Qout[k] = float(r.shear_stress), -float(r.energy_flux)
+                for j in range(k):
+                    r = wall.response(float(nu[i, j]), float(T[i, j]), float(u[i, j] - uw), cl)
+                    tau[m][j], Qout[m][j] = float(r.shear_stress), -float(r.energy_flux)
         # energy: conduction exactly as the steady solver
         c = kap * sT
         Fq = (c[:-1] + c[1:]) * (sT[1:] - sT[:-1]) / h
         if cl.has_density_flux:     # + mu_n n' at the faces, as the steady solver
-            mn = cl.density_conductivity(nu, T)
+            mn = field(cl.density_conductivity(nf, Tf))
             Fq = Fq + 0.5 * (mn[:-1] + mn[1:]) * (rho[1:] - rho[:-1]) / h
-        cond = np.empty(n)
+        cond = np.empty((n, k))
         cond[1:-1] = Fq[1:] - Fq[:-1]
         cond[0] = Fq[0] - Qout[0]
         cond[-1] = -Qout[1] - Fq[-1]
-        Tz = np.zeros(n)
+        Tz = np.zeros((n, k))
         Tz[1:-1] = (T[2:] - T[:-2]) / (2 * h)
-        uz = np.zeros(n)
+        uz = np.zeros((n, k))
         uz[1:-1] = (u[2:] - u[:-2]) / (2 * h)
-        out = np.empty(self.size)
-        b = self.blocks
-        dil = cl.dilatational_cooling(nu, T)     # the cooling rate's tr D part, where it has one
+        out = np.empty((self.size, k))
+        dil = field(cl.dilatational_cooling(nf, Tf))   # the cooling rate's tr D part, where it has one
         sink = gam if dil is None else gam + dil * wz
         out[b["T"]] = cond + V * (S_v * S_v / mu - sink - Pzz * wz - 1.5 * rho * wr_v * Tz)
-        mom = np.empty(n)
+        mom = np.empty((n, k))
         mom[1:-1] = S_f[1:] - S_f[:-1] - (V * rho * wr_v * uz)[1:-1]
         mom[0], mom[-1] = S_f[0] + tau[0], -S_f[-1] + tau[1]      # w = 0 at the walls
         out[b["u"]] = mom[self.u_lo:self.u_hi]
         if self.moving:
             # mass flux through the faces relative to the grid (zero at both walls)
-            wr_f = w - 0.5 * (self.xi[1:] + self.xi[:-1]) * W if W else w
+            wr_f = w - 0.5 * (self.xi[1:] + self.xi[:-1])[:, None] * W if self.control == "lid" else w
             J = rho_f * wr_f
-            Jw = np.concatenate([[0.0], J, [0.0]])
+            Jw = np.concatenate([np.zeros((1, k)), J, np.zeros((1, k))])
             out[b["nu"]] = -(Jw[1:] - Jw[:-1]) / RHO_P
             if self.control == "lid":     # d(nu V)/dt = -dJ: V changes with the gap as V W / L
-                out[b["nu"]] -= nu * V * W / self.gap(X)
+                out[b["nu"]] -= nu * V * W / L
                 out[b["L"]] = W
             G = self.gravity
             body = (self.rho_bar if self.mode == "mean" else rho_f) * G
             out[b["w"]] = -(Pzz[1:] - Pzz[:-1]) - h * body
         else:
             if self.mode == "full":
-                r = np.empty(n)
+                r = np.empty((n, k))
                 r[0] = (p[0] - self.N) / self.N
                 r[1:] = (p[1:] - p[:-1] + h * self.gravity * rho_f) / self.N
                 out[b["nu"]] = r
             else:
-                out[b["nu"]] = p / self.P_ref - 1.0
+                out[b["nu"]] = p / self.P_ref[:, None] - 1.0
         return out
 
     # ------------------------------------------------------------------
@@ -364,6 +387,34 @@ class TimeDependentCouette:
             s[b["L"]] = self.gap(X)
         return s
 
+    def _colouring(self):
+        """The groups of columns perturbed together and, per group, the (row, column)
+        entries its difference fills: the stencil of every row reaches one vertex,
+        so unknowns three vertices apart share a group (computed once per layout)."""
+        key = (self.n, self.control, self.u_lo, self.u_hi)
+        if key not in _COLOURINGS:
+            ncol, reach = 3, 1
+            # with the lid, the unknowns that set the lid's velocity (the top vertex, the
+            # last face, the gap) reach every row: their columns are differenced alone
+            every = (self.pos >= self.n - 2) if self.control == "lid" else np.zeros(self.size, bool)
+            all_rows = np.arange(self.size)
+            groups = [[j] for j in np.nonzero(every)[0]]
+            for name, sl in self.blocks.items():
+                idx = np.arange(sl.start, sl.stop)
+                idx = idx[~every[idx]]
+                groups += [idx[self.pos[idx] % ncol == c] for c in range(ncol)]
+            out = []
+            for cols in groups:
+                cols = np.asarray(cols, int)
+                if not len(cols):
+                    continue
+                ri = [all_rows if every[j] else np.nonzero(np.abs(self.pos - self.pos[j]) <= reach)[0]
+                      for j in cols]
+                ci = [np.full(len(r), j) for r, j in zip(ri, cols)]
+                out.append((cols, np.concatenate(ri), np.concatenate(ci)))
+            _COLOURINGS[key] = out
+        return _COLOURINGS[key]
+
     def jacobian(self, X, rel_step=1e-6, sparse=False):
         """dF/dX by central differences, coloured: the stencil of every row reaches
         one vertex (tested against :meth:`jacobian_dense_fd`), so unknowns three
@@ -372,32 +423,21 @@ class TimeDependentCouette:
         step = rel_step * self.scales(X)
         A = np.zeros((self.size, self.size)) if not sparse else None
         ri, ci, vv = [], [], []
-        ncol, reach = 3, 1
-        # with the lid, the unknowns that set the lid's velocity (the top vertex, the
-        # last face, the gap) reach every row: their columns are differenced alone
-        every = (self.pos >= self.n - 2) if self.control == "lid" else np.zeros(self.size, bool)
-        all_rows = np.arange(self.size)
-        groups = [[j] for j in np.nonzero(every)[0]]
-        for name, sl in self.blocks.items():
-            idx = np.arange(sl.start, sl.stop)
-            idx = idx[~every[idx]]
-            groups += [idx[self.pos[idx] % ncol == c] for c in range(ncol)]
-        for cols in groups:
-            cols = np.asarray(cols, int)
-            if not len(cols):
-                continue
-            Xp, Xm = X.copy(), X.copy()
-            Xp[cols] += step[cols]
-            Xm[cols] -= step[cols]
-            dF = self.rhs(Xp) - self.rhs(Xm)
-            for j in cols:
-                rows = (all_rows if every[j] else
-                        np.nonzero(np.abs(self.pos - self.pos[j]) <= reach)[0])
-                if sparse:
-                    ri.append(rows); ci.append(np.full(len(rows), j))
-                    vv.append(dF[rows] / (2.0 * step[j]))
-                else:
-                    A[rows, j] = dF[rows] / (2.0 * step[j])
+        groups = self._colouring()
+        G = len(groups)
+        # every perturbed state in one batch: +step in column g, -step in G + g
+        Xb = np.repeat(X[:, None], 2 * G, axis=1)
+        for g, (cols, _, _) in enumerate(groups):
+            Xb[cols, g] += step[cols]
+            Xb[cols, G + g] -= step[cols]
+        F = self.rhs(Xb)
+        for g, (cols, rows, colj) in enumerate(groups):
+            dF = F[:, g] - F[:, G + g]
+            vals = dF[rows] / (2.0 * step[colj])
+            if sparse:
+                ri.append(rows); ci.append(colj); vv.append(vals)
+            else:
+                A[rows, colj] = vals
         if sparse:
             return sps.csc_matrix((np.concatenate(vv), (np.concatenate(ri), np.concatenate(ci))),
                                   shape=(self.size, self.size))
@@ -535,8 +575,11 @@ def _eigvec(A, M, s0, scale):
     # an offset far below the gaps between eigenvalues (a near-degenerate pair at a
     # bifurcation is 1e-9 of the scale apart), far above rounding
     shift = complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j)
-    Ms = sps.csc_matrix(M)
-    lu = splu(sps.csc_matrix(A).astype(complex) - shift * Ms)
+    # A and M as given (dense or sparse); M diagonal: the pencil's diagonal shifted alone
+    As = A.tocsc() if sps.issparse(A) else sps.csc_matrix(A)
+    m = M.diagonal() if sps.issparse(M) else np.diag(M)
+    Ms = sps.diags(m).tocsc()
+    lu = splu((As.astype(complex) - shift * Ms).tocsc())
     v = np.ones(A.shape[0], complex) + 0.1j * np.arange(A.shape[0]) / A.shape[0]
     for _ in range(3):
         v = lu.solve(Ms @ v)
@@ -547,7 +590,7 @@ def _eigvec(A, M, s0, scale):
 def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0, mode="none",
                        rho_bar=None, P_zz=None, control="lid",
                        method: str = "auto", bottom=None, top=None,
-                       wall_speeds=None, lid_load=None) -> Stability:
+                       wall_speeds=None, lid_load=None, near: Stability | None = None) -> Stability:
     """Linear stability of the steady fields (nu, u, T) on the uniform grid z.
 
     The fields must be a discrete steady state of the steady solver on that
@@ -559,7 +602,10 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
     ``method``: ``"dense"`` computes every eigenvalue (LAPACK); ``"sparse"``
     the ``SPARSE_K`` nearest zero (ARPACK shift-invert), assuming the rightmost
     is among them -- true for the diffusive spectra met here, not proved;
-    ``"auto"``: dense up to ``DENSE_MAX`` unknowns.
+    ``"auto"``: dense up to ``DENSE_MAX`` unknowns.  ``near``, the stability of
+    the same state on a coarser grid: only the eigenvalues that continue its
+    ``TRACKED_MODES`` leading ones are computed (shifted inverse iteration; the
+    grid check of a verdict), every eigenvalue where one of them does not settle.
     """
     ub, ut = (float(u[0]), float(u[-1])) if wall_speeds is None else map(float, wall_speeds)
     tdc = TimeDependentCouette(closure, z, u_bottom=ub, u_top=ut, Qb=Qb, Qt=Qt,
@@ -567,7 +613,7 @@ def stability_of_state(closure: Closure, z, nu, u, T, *, Qb, Qt, N, gravity=0.0,
                                P_ref=P_zz, bottom=bottom, top=top,
                                lid_load=_top_pressure(closure, nu, T) if lid_load is None else lid_load)
     X = tdc.pack(nu, u, T)
-    return _stability(tdc, X, control, method)
+    return _stability(tdc, X, control, method, near)
 
 
 def _constrained_eigvals(A, m):
@@ -588,8 +634,95 @@ def _constrained_eigvals(A, m):
     return np.concatenate([sla.eigvals(Sd / m[d][:, None]), np.full(int(c.sum()), np.inf)])
 
 
-def _stability(tdc, X, control, method):
-    st = _spectrum(tdc, X, control, method)
+#: a refined grid of the verdict's grid check follows this many of the coarser
+#: grid's leading eigenvalues (one of each conjugate pair; at least UNSTABLE_MODES_KEPT)
+TRACKED_MODES = 3
+_TRACK_ITERATIONS = 40
+
+
+def _shifted_inverse_iteration(lu, Ms, sigma, v, scale):
+    """The eigenvalue of ``A v = s M v`` nearest ``sigma`` and its eigenvector, by
+    inverse iteration with ``lu`` the factors of A - sigma M; None if it does not settle."""
+    s_old = None
+    for _ in range(_TRACK_ITERATIONS):
+        w = lu.solve(Ms @ v)
+        ww = complex(np.vdot(w, w)).real
+        if not np.isfinite(ww) or ww == 0.0:
+            return None
+        s = sigma + complex(np.vdot(w, v)) / ww        # v = (s - sigma) w for an eigenvector
+        v = w / np.sqrt(ww)
+        if s_old is not None and abs(s - s_old) <= 1e-10 * abs(s) + 1e-14 * scale:
+            return s, v
+        s_old = s
+    return None
+
+
+def _tracked_spectrum(tdc, X, control, near: Stability):
+    """The stability on this grid from the eigenvalues that continue ``near``'s
+    leading ones (its grid coarser): each found by shifted inverse iteration from
+    the coarser grid's value, one sparse LU each, instead of every eigenvalue.
+    None where one does not settle, lands on the mass mode or on another's
+    eigenvalue: the caller then computes every eigenvalue."""
+    from scipy.sparse.linalg import splu
+    guesses = []
+    for g in near.eigenvalues:
+        g = complex(g)
+        if len(guesses) == TRACKED_MODES:
+            break
+        if not any(abs(g - np.conj(h)) <= 1e-8 * abs(g) for h in guesses):
+            guesses.append(g)
+    if not guesses:
+        return None
+    A = tdc.jacobian(X, sparse=True)
+    m = tdc.mass_diagonal(X)
+    pos = m > 0
+    scale = float(np.max(np.abs(A.diagonal()[pos]) / m[pos])) if np.any(pos) else 1.0
+    Ms = sps.diags(m).tocsc().astype(complex)
+    Ac = A.astype(complex)
+    found = []
+    for g in guesses:
+        # off the eigenvalue itself (a grid-independent one would make A - sigma M singular)
+        sigma = g + 1e-9 * max(abs(g), 1e-6 * scale) * (1 + 1j)
+        try:
+            lu = splu((Ac - sigma * Ms).tocsc())
+        except RuntimeError:
+            return None
+        v0 = np.ones(tdc.size, complex) + 0.1j * np.arange(tdc.size) / tdc.size
+        got = _shifted_inverse_iteration(lu, Ms, sigma, v0, scale)
+        if got is None:
+            return None
+        s, v = got
+        if control in ("volume", "lid") and abs(s) < 1e-8 * scale and _mass_content(tdc, v, X) > 1e-6:
+            return None
+        if any(abs(s - t) <= 1e-8 * max(abs(s), 1e-9 * scale) for t, _ in found):
+            return None
+        found.append((s, v))
+    # conjugates of the complex ones (A is real): the same stability, listed as the dense path lists them
+    s_all = [s for s, _ in found]
+    vecs = [v for _, v in found]
+    for s, v in found:
+        if abs(s.imag) > 1e-9 * abs(s):
+            s_all.append(np.conj(s))
+            vecs.append(np.conj(v))
+    s_all = np.array(s_all, complex)
+    order = np.argsort(-s_all.real)
+    lead = int(order[0])
+    s0 = complex(s_all[lead])
+    stable = bool(s0.real < -_ZERO_RTOL * scale)
+    marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * scale)
+    return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
+                     leading_mode=tdc.describe(X, vecs[lead], s0), eigenvalues=s_all[order],
+                     control=control, points=tdc.n, discarded=0,
+                     vector={"X": X, "v": vecs[lead],
+                             "unstable": _unstable_modes(tdc, X, s_all, order, scale,
+                                                         lambda j: vecs[j])},
+                     method=f"tracked ({len(found)} leading of the {near.points}-point grid)")
+
+
+def _stability(tdc, X, control, method, near=None):
+    st = _tracked_spectrum(tdc, X, control, near) if near is not None else None
+    if st is None:
+        st = _spectrum(tdc, X, control, method)
     st.vector["system"] = tdc       # the time-dependent system (granmc.flow.transient)
     return st
 
@@ -599,9 +732,10 @@ def _spectrum(tdc, X, control, method):
         method = "dense" if tdc.size <= DENSE_MAX else "sparse"
     if method == "sparse":
         return _sparse_stability(tdc, X, control)
-    A = tdc.jacobian(X)
+    As = tdc.jacobian(X, sparse=True)     # the banded A for the eigenvectors' LUs
+    A = As.toarray()
     m = tdc.mass_diagonal(X)
-    Md = np.diag(m)
+    Md = sps.diags(m).tocsc()
     if control in ("volume", "lid"):
         # M is diagonal and positive: a standard eigenproblem of M^{-1} A
         s = sla.eigvals(A / m[:, None])
@@ -623,7 +757,7 @@ def _spectrum(tdc, X, control, method):
         # nearest 0 is tested (and discarded if it carries mass).
         cand = [k for k in np.nonzero(keep)[0] if abs(s[k]) < 1e-8 * spec]
         for k in sorted(cand, key=lambda k: abs(s[k]))[:1]:
-            if _mass_content(tdc, _eigvec(A, Md, s[k], spec), X) > 1e-6:
+            if _mass_content(tdc, _eigvec(As, Md, s[k], spec), X) > 1e-6:
                 keep[k] = False
                 discarded += 1
     ks = np.nonzero(keep)[0]
@@ -634,9 +768,9 @@ def _spectrum(tdc, X, control, method):
     # |Re s| within 1e-9 of the spectral scale: neutral to the discretisation's
     # rounding (e -> 1 with no wall flux: the temperature level is free)
     marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * spec)
-    v0 = _eigvec(A, Md, s0, spec)
+    v0 = _eigvec(As, Md, s0, spec)
     modes = _unstable_modes(tdc, X, s, order, spec,
-                            lambda j: v0 if j == lead else _eigvec(A, Md, s[j], spec))
+                            lambda j: v0 if j == lead else _eigvec(As, Md, s[j], spec))
     return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
                      leading_mode=tdc.describe(X, v0, s0),
                      eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,
