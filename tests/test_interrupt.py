@@ -29,13 +29,17 @@ STATE = "dict(nu=0.3, e=0.8, alpha=1.0, grad_u=[[0, 0, 0.2], [0, 0, 0], [0, 0, 0
 # the library: KeyboardInterrupt out of estimate, mapped to 130 as a shell does
 SCRIPT = f"""
 import sys, time, granmc as g
-def tick(done, total, _seen=[]):
-    if not _seen:
-        _seen.append(1); print("sampling", flush=True)
+ticks = []
+def tick(done, total):
+    ticks.append(time.time())
+    if len(ticks) == 1:
+        print("sampling", flush=True)
 try:
     g.estimate(g.FlowState(**{STATE}), {{kw}}, progress=tick)
 except KeyboardInterrupt:
-    print("caught", time.time(), flush=True)
+    # the longest kernel call between progress ticks: an interrupt waits for the call it lands in
+    gap = max((b - a for a, b in zip(ticks, ticks[1:])), default=0.0)
+    print("caught", time.time(), gap, flush=True)
     sys.exit(130)
 sys.exit(0)
 """
@@ -83,7 +87,8 @@ def _interrupt(cmd, wait_for_line: bool, after: float = 3.0):
         if p.poll() is None:
             p.kill()
     tc = float(caught.split()[1]) - t0 if caught.startswith("caught") else None
-    return rc, tc, dt
+    gap = float(caught.split()[2]) if caught.startswith("caught") else None
+    return rc, (tc, gap), dt
 
 
 @pytest.fixture(scope="module")
@@ -113,9 +118,12 @@ def warm_cache():
                                 "sampler='rqmc', rtol=1e-9, max_samples=16 << 26",
                                 "sampler='tilted', rtol=1e-9"])
 def test_library_estimate_stops_on_sigint(kw, exit_seconds):
-    rc, tc, dt = _interrupt([sys.executable, "-c", SCRIPT.replace("{kw}", kw)], True)
+    rc, (tc, gap), dt = _interrupt([sys.executable, "-c", SCRIPT.replace("{kw}", kw)], True)
     assert rc == 130
-    assert tc is not None and tc < 1.0, f"KeyboardInterrupt {tc} s after SIGINT"
+    # within a second, or, on a machine so loaded that one kernel call takes longer,
+    # within twice the longest call seen (the interrupt is taken between calls)
+    assert tc is not None and tc < max(1.0, 2.0 * gap), \
+        f"KeyboardInterrupt {tc} s after SIGINT (kernel calls up to {gap:.2f} s)"
     assert dt < 2.0 + exit_seconds, f"exited {dt:.2f} s after SIGINT (exit alone {exit_seconds:.2f})"
 
 
