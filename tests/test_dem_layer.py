@@ -239,3 +239,60 @@ def test_the_scene_reports_the_walls_collisions_and_first_layer(tmp_path, capsys
     assert c["collision_rate"] > 0 and c["impulse"] > 0 and c["contact_density"] > 0
     assert len(c["density_by_gap"]) == len(GAP_EDGES) - 1
     assert d["predictions"]["lun/bumpy"]["collisions_at_dem_state"]["impulse"]["dem"] == c["impulse"]
+
+
+@pytest.mark.parametrize("sw, s, lattice", [(1.0, 1.0, "square"), (1.0, 1.2, "square"), (1.0, 1.0, "hexagonal"),
+                                            (1.5, 1.1, "square"), (1.5, 1.3, "hexagonal")])
+def test_the_models_rate_at_rest_is_the_exposed_area_times_the_maxwellian_flux(sw, s, lattice):
+    """At zero slip the one-collision rate per unit contact density is the
+    one-sided Maxwellian flux sqrt(T / 2 pi) through the exposed contact surface:
+    its area per unit wall area from the layer module's exact shell volumes
+    (dV/dgap at contact), an independent route to the wall quadrature's R(0)."""
+    from granmc.flow.bumpy import BumpyWall
+    from granmc.flow.closures import make_closure
+    d = 1e-4
+    area = float(shell_volumes(s, lattice, sw, edges=np.array([0.0, d]))[0]) / d
+    T = 0.7
+    got = BumpyWall(sw, s, 0.8, lattice).collisions(0.3, T, 0.0, make_closure("lun", 0.9))["rate_per_density"]
+    assert got == pytest.approx(math.sqrt(T / (2 * math.pi)) * area, rel=2e-3)
+
+
+@pytest.mark.slow
+def test_an_elastic_gas_at_rest_gives_the_exact_collision_rate():
+    """Calibration of the contact-count rate and the density at contact: an elastic
+    gas (e = e_w = 1) between walls that barely move is at equilibrium, with
+    Maxwellian velocities independent of the positions, so the rate per unit
+    contact density is exactly sqrt(T / 2 pi) times the exposed contact area.
+    Measured: +4.9 % (1.4 SE) here, +6.5 % (3.5 SE) with 1200 snapshots, +3.8 %
+    and +5.5 % (s = 1.2) in runs five times longer: a bias of about 5 %, not yet
+    explained (docs/dem.md).  The bound, 12 %, holds what is understood and
+    catches gross errors (a wrong contact time or area), not that bias."""
+    pytest.importorskip("lammps")
+    import types
+    from granmc.dem import DemCouette
+    from granmc.dem.contact import SpringDashpot
+    from granmc.dem.cell.engine import run_lammps_couette
+    from granmc.dem.cell.run import layer_height
+    base = DemCouette(e=0.9, e_wall=0.9, L=10.0, U=1.0, Lx=6.0, Ly=6.0, nu_mean=0.3, strain=20, replicas=1, seed=3)
+    c = SpringDashpot.for_overlap(1.0, 0.01, 3.0)           # 1 % overlap at 3 sqrt(T)
+    cw = SpringDashpot(c.stiffness, 1.0, mass=2.0)
+    U, t_run, blocks = 1e-3, 300.0, 300
+    strain = t_run * 2 * U / base.L
+    raw = run_lammps_couette(L=base.L, Lx=base.Lx, Ly=base.Ly, U=U, wall_diameter=1.0, spacing=1.0,
+                             lattice="square", n_flow=base.n_flow, contact=c, wall_contact=cw, strain=strain,
+                             dt_fraction=50.0, T0=1.0, seed=11, block_strain=strain / blocks, n_bins=base.n_bins,
+                             z_central=base.z_central, wall_layer=base.wall_layer, layer_height=layer_height(base))
+    case = types.SimpleNamespace(Lx=base.Lx, Ly=base.Ly, wall_spacing=1.0, wall_lattice="square", wall_diameter=1.0,
+                                 wall_layer=base.wall_layer, U=U, wall_contact=lambda: cw)
+    n = len(raw["strain"])
+    v = wall_contact_values(case, raw, slice(n // 4, n))
+    lay = np.asarray(raw["layer"], float)
+    lay = lay[lay[:, 0] >= n // 4]
+    T = float(np.mean([lay[:, 5].var(), lay[:, 6].var(), lay[:, 7].var()]))
+    assert T == pytest.approx(1.0, rel=0.02)             # no heating, no cooling: at rest
+    (r, r_se), (nc, nc_se) = v["collision_rate"], v["contact_density"]
+    rpd, se = r / nc, r / nc * math.hypot(r_se / r, nc_se / nc)
+    area = float(shell_volumes(1.0, "square", 1.0, edges=np.array([0.0, 1e-4]))[0]) / 1e-4
+    exact = math.sqrt(T / (2 * math.pi)) * area
+    assert se < 0.05 * exact
+    assert abs(rpd / exact - 1.0) < 0.12, (rpd, se, exact)
