@@ -84,6 +84,9 @@ DEFAULT_MC_RTOL = 2e-3
 MFIX_ALPHA = 1.6
 #: solver paths of the Couette solver (granmc.flow.couette_plates)
 PATHS = ("auto", "scaling", "general")
+#: the inputs of the plate problem under gravity a branch can be followed in
+#: (granmc.flow.continuation.follow_couette_gravity; a scene names G "gravity")
+GRAVITY_FOLLOW_PARAMETERS = ("G", "N", "U", "L", "Q_bottom", "Q_top")
 
 #: the f1 of the uniform-shear rheology a homogeneous-shear scene predicts beside its simulation
 #: (granmc.flow.uniform_shear.uniform_shear_prediction)

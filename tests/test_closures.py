@@ -171,3 +171,34 @@ def test_mc_closure_runs_with_the_g0_model(monkeypatch):
     c = MCClosure.from_estimator(0.8, 1.0, samples=20000, seed=3, g0="torquato")
     assert seen and all(g == get_g0("torquato") for g in seen)
     assert c.g0 == get_g0("torquato")
+
+
+def _transport_closures():
+    from granmc.flow.lun import LunClosure
+    yield from (make_closure(n, 0.9) for n in ("lun", "lun-mfix", "closed", "garzo-dufty", "lun-collisional"))
+    yield make_closure("lun", 0.9, g0="lun-savage")
+    yield MCClosure(0.9, 1.0, a_p=1.1, a_mu=0.3, a_k=1.2, a_g=0.9)
+
+    class ScaledMu(ClosedFormClosure):           # a subclass that computes one coefficient its own way
+        def shear_viscosity(self, nu, T):
+            return 2.0 * super().shear_viscosity(nu, T)
+    yield ScaledMu(0.9, 1.0)
+
+    class ScaledP(LunClosure):
+        def pressure(self, nu, T):
+            return 3.0 * super().pressure(nu, T)
+    yield ScaledP(0.9)
+
+
+@pytest.mark.parametrize("cl", list(_transport_closures()), ids=lambda c: type(c).__name__ + "-" + c.name)
+def test_transport_is_each_coefficients_own_value(cl):
+    """``Closure.transport``, the solvers' one call for p, mu, kappa, gamma (and the
+    bulk viscosity), gives each coefficient's own method's value bit for bit, for
+    every closure and for subclasses that override one coefficient."""
+    nu, T = np.linspace(0.01, 0.55, 9), np.linspace(0.05, 3.0, 9)
+    own = (cl.pressure(nu, T), cl.shear_viscosity(nu, T), cl.conductivity(nu, T), cl.dissipation(nu, T),
+           cl.bulk_viscosity(nu, T))
+    got = cl.transport(nu, T, bulk=True)
+    for a, b in zip(own, got):
+        assert (a is None and b is None) or np.array_equal(a, b)
+    assert cl.transport(nu, T)[4] is None

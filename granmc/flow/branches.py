@@ -515,10 +515,10 @@ def _agree(a: Stability, b: Stability) -> bool:
     return bool(np.sign(s1) == np.sign(s2) != 0 and abs(s2 - s1) < abs(s2))
 
 
-def _with_every_eigenvalue(st: Stability, first: Stability, at_points) -> Stability:
+def _with_every_eigenvalue(st: Stability, at_points) -> Stability:
     """``st``, recomputed with every eigenvalue if a refined grid tracked only its
     leading ones (the verdict reported from a refined grid: near a threshold)."""
-    if st is first or not st.method.startswith("tracked"):
+    if not st.method.startswith("tracked"):
         return st
     full = at_points(st.points, None)
     return st if full is None else full
@@ -549,11 +549,11 @@ def settle_verdict(first: Stability, at_points) -> Stability:
             break
         hist.append((nxt.points, nxt.leading_eigenvalue.real))
         if _agree(cur, nxt):
-            cur = _with_every_eigenvalue(cur, first, at_points)
+            cur = _with_every_eigenvalue(cur, at_points)
             cur.resolution, cur.settled = hist, True
             return cur
         cur = nxt
-    cur = _with_every_eigenvalue(cur, first, at_points)
+    cur = _with_every_eigenvalue(cur, at_points)
     cur.resolution, cur.settled = hist, False
     if len(hist) > 1:
         cur.stable, cur.marginal = False, True

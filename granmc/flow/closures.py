@@ -313,7 +313,14 @@ class Closure:
         return f"{type(self).__name__}(e={self.e:g}, alpha={self.alpha}, g0={self.g0!r})"
 
 
-_SCALING_OWN = ("_eval", "pressure", "shear_viscosity", "conductivity", "dissipation")
+def _inherits(obj, cls, names) -> bool:
+    """Whether ``type(obj)`` takes every method in ``names`` from ``cls`` (a subclass
+    that overrides one computes it its own way: a shared ``transport`` would not see it)."""
+    return all(getattr(type(obj), k) is getattr(cls, k) for k in names)
+
+
+#: what ScalingClosure.transport shares with the four coefficient methods
+_SCALING_OWN = ("_eval", "_KEYS", "T_EXPONENTS") + COEFFICIENT_NAMES
 
 
 class ScalingClosure(Closure):
@@ -331,12 +338,11 @@ class ScalingClosure(Closure):
         return self.a[key] * (phi(nu, self.g0) if ph is None else ph) * np.asarray(T, float) ** k
 
     def transport(self, nu, T, *, bulk: bool = False) -> tuple:
-        if any(getattr(type(self), k) is not getattr(ScalingClosure, k) for k in _SCALING_OWN):
-            return super().transport(nu, T, bulk=bulk)     # a subclass computes one its own way
+        if not _inherits(self, ScalingClosure, _SCALING_OWN):
+            return super().transport(nu, T, bulk=bulk)
         ph = phi(nu, self.g0)
-        return (self._eval("a_p", 1.0, nu, T, ph), self._eval("a_mu", 0.5, nu, T, ph),
-                self._eval("a_k", 0.5, nu, T, ph), self._eval("a_g", 1.5, nu, T, ph),
-                self.bulk_viscosity(nu, T) if bulk else None)
+        return tuple(self._eval(self._KEYS[name], self.T_EXPONENTS[name], nu, T, ph)
+                     for name in COEFFICIENT_NAMES) + (self.bulk_viscosity(nu, T) if bulk else None,)
 
     def pressure(self, nu, T):
         return self._eval("a_p", 1.0, nu, T)

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..names import GRAVITY_FOLLOW_PARAMETERS
 
 #: a state this close to its mirror image (deflation norm) is symmetric
 SYMMETRIC_BELOW = 1e-4
@@ -337,7 +338,8 @@ def follow_couette(closure, *, L: float, U: float, Q: float, N: float, parameter
                              Qb=d["Q"], Qt=d["Q"], N=d["N"])
     r = start if start is not None else solve_couette(closure, stability=control, **base)
     return _follow_plates(make, lam0, to, r, parameter=parameter, control=control,
-                          u0=lambda prob: -0.5 * prob.dU, asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x), **kw)
+                          u0=lambda prob: -0.5 * prob.dU,
+                          asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x), **kw)
 
 
 def _follow_plates(make, lam0, to, r, *, parameter, control, u0, asymmetry=None, **kw) -> Continuation:
@@ -365,7 +367,7 @@ def _follow_plates(make, lam0, to, r, *, parameter, control, u0, asymmetry=None,
 
 
 #: inputs of the plate problem under gravity a branch can be followed in
-GRAVITY_PARAMETERS = ("G", "N", "U", "L", "Q_bottom", "Q_top")
+GRAVITY_PARAMETERS = GRAVITY_FOLLOW_PARAMETERS
 
 
 def follow_couette_gravity(closure, *, L: float, U: float, N: float, G: float, Q_bottom: float,

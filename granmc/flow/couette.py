@@ -12,8 +12,8 @@ line's ``--help`` reads the specs.
 """
 from __future__ import annotations
 
-from ..names import (CLOSURE_NAMES, CLOSURES, DEFAULT_MC_RTOL, G0_NAMES, MFIX_ALPHA, PATHS,
-                     WALL_LATTICES, WALL_NAMES, WALLS)
+from ..names import (CLOSURE_NAMES, CLOSURES, DEFAULT_MC_RTOL, G0_NAMES, GRAVITY_FOLLOW_PARAMETERS,
+                     MFIX_ALPHA, PATHS, WALL_LATTICES, WALL_NAMES, WALLS)
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
 from ..theory import inputs as _state
@@ -60,10 +60,12 @@ STABILITY = Input("stability", "str", ABSENT, "vertical control of the stability
                   "lid, mass conserved, the gap free; default with N), volume (a closed cell; "
                   "default with nu_mean), reservoir (N held by exchange with a reservoir at a "
                   "fixed gap; for comparison)", choices=("lid", "volume", "reservoir"))
+#: the inputs a branch under gravity can be followed in (the continuation's, G by its scene key)
+_GRAVITY_FOLLOW = tuple("gravity" if p == "G" else p for p in GRAVITY_FOLLOW_PARAMETERS)
 FOLLOW = Input("follow", "str", ABSENT, "follow every listed steady state in this input by "
                "pseudo-arclength continuation to the value 'to', locating folds, pitchforks and Hopf "
                "points (Q between plates, nu_mean between physical walls; under gravity between "
-               "plates: gravity, N, U, L, Q_bottom, Q_top)",
+               f"plates: {', '.join(_GRAVITY_FOLLOW)})",
                choices=("Q", "N", "nu_mean", "U", "L", "gravity", "Q_bottom", "Q_top"), sweep=False)
 TO = Input("to", "float", ABSENT, "the end value of the continuation in 'follow'", sweep=False)
 FOLLOW_POINTS = Input("follow_points", "int", ABSENT, "grid of the continuation and its "
@@ -227,9 +229,9 @@ def _check_walls(sc, fail, given) -> bool:
         sc.setdefault("follow_points", 61)
         if "gravity" in sc and not specified:
             fail("follow", "is available under gravity between plates only (not between physical walls)")
-        elif "gravity" in sc and sc["follow"] not in ("gravity", "N", "U", "L", "Q_bottom", "Q_top"):
-            fail("follow", f"{sc['follow']} is not an input of this problem (under gravity: gravity, N, U, "
-                           "L, Q_bottom, Q_top)")
+        elif "gravity" in sc and sc["follow"] not in _GRAVITY_FOLLOW:
+            fail("follow", f"{sc['follow']} is not an input of this problem (under gravity: "
+                           f"{', '.join(_GRAVITY_FOLLOW)})")
         elif sc["follow"] not in sc:
             fail("follow", f"{sc['follow']} is not an input of this problem "
                            f"({'between physical walls: N or nu_mean, U, L' if not specified else 'between plates: Q, N, U, L'})")

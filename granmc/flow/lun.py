@@ -13,9 +13,12 @@ import numpy as np
 from ..errors import InputError
 from ..names import MFIX_ALPHA
 from ..theory.state import check_real
-from .closures import RHO_P, Closure, ScalingClosure
+from .closures import RHO_P, Closure, ScalingClosure, _inherits
 
 __all__ = ["LunClosure", "LunCollisionalClosure"]
+
+#: the methods LunClosure.transport stands in for (their helpers it calls itself)
+_LUN_OWN = ("pressure", "shear_viscosity", "conductivity", "dissipation", "bulk_viscosity")
 
 
 class LunCollisionalClosure(ScalingClosure):
@@ -213,7 +216,7 @@ class LunClosure(Closure):
         return self.eta * self._mu_b(nu, x, T)
 
     def transport(self, nu, T, *, bulk: bool = False):
-        if type(self) is not LunClosure:
+        if not _inherits(self, LunClosure, _LUN_OWN):
             return super().transport(nu, T, bulk=bulk)
         nu, g, x = self._x(nu)
         return (self._p(nu, x, T), self._mu(nu, g, x, T), self._kappa(g, x, T), self._gamma(nu, x, T),

@@ -68,7 +68,7 @@ order in w: no effect on the linear stability; in the time-dependent solver
 an error of that order).
 
 The Jacobian A = dF/dX at the steady state is computed by coloured central
-differences (the stencil reaches one vertex; colours five apart), and the
+differences (the stencil reaches one vertex; colours three apart), and the
 generalised eigenproblem ``A v = s M v`` is solved densely (the reservoir's
 constraint rows eliminated first; :func:`scipy.linalg.eigvals`).  Stable iff every kept eigenvalue has Re s < 0.
 The derivation and the checks are in ``docs/couette.md`` ("Steady states and
@@ -568,19 +568,25 @@ def _sparse_stability(tdc, X, control):
                      method=f"sparse ({k} nearest 0)")
 
 
-def _eigvec(A, M, s0, scale):
-    """Right eigenvector of A v = s0 M v by inverse iteration (s0 known to rounding)."""
-    # A is banded (the stencil reaches one vertex): a sparse LU costs O(size)
+def _pencil_lu(A, m, sigma):
+    """The sparse LU of A - sigma diag(m) (complex) and diag(m): A is banded (the
+    stencil reaches one vertex), so the factors cost O(size)."""
     from scipy.sparse.linalg import splu
+    Ms = sps.diags(m).tocsc().astype(complex)
+    return splu((sps.csc_matrix(A).astype(complex) - sigma * Ms).tocsc()), Ms
+
+
+def _start_vector(n):
+    # generic: no eigenvector of these systems is orthogonal to it
+    return np.ones(n, complex) + 0.1j * np.arange(n) / n
+
+
+def _eigvec(A, m, s0, scale):
+    """Right eigenvector of A v = s0 diag(m) v by inverse iteration (s0 known to rounding)."""
     # an offset far below the gaps between eigenvalues (a near-degenerate pair at a
     # bifurcation is 1e-9 of the scale apart), far above rounding
-    shift = complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j)
-    # A and M as given (dense or sparse); M diagonal: the pencil's diagonal shifted alone
-    As = A.tocsc() if sps.issparse(A) else sps.csc_matrix(A)
-    m = M.diagonal() if sps.issparse(M) else np.diag(M)
-    Ms = sps.diags(m).tocsc()
-    lu = splu((As.astype(complex) - shift * Ms).tocsc())
-    v = np.ones(A.shape[0], complex) + 0.1j * np.arange(A.shape[0]) / A.shape[0]
+    lu, Ms = _pencil_lu(A, m, complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j))
+    v = _start_vector(A.shape[0])
     for _ in range(3):
         v = lu.solve(Ms @ v)
         v /= np.linalg.norm(v)
@@ -663,7 +669,6 @@ def _tracked_spectrum(tdc, X, control, near: Stability):
     the coarser grid's value, one sparse LU each, instead of every eigenvalue.
     None where one does not settle, lands on the mass mode or on another's
     eigenvalue: the caller then computes every eigenvalue."""
-    from scipy.sparse.linalg import splu
     guesses = []
     for g in near.eigenvalues:
         g = complex(g)
@@ -677,18 +682,15 @@ def _tracked_spectrum(tdc, X, control, near: Stability):
     m = tdc.mass_diagonal(X)
     pos = m > 0
     scale = float(np.max(np.abs(A.diagonal()[pos]) / m[pos])) if np.any(pos) else 1.0
-    Ms = sps.diags(m).tocsc().astype(complex)
-    Ac = A.astype(complex)
     found = []
     for g in guesses:
         # off the eigenvalue itself (a grid-independent one would make A - sigma M singular)
         sigma = g + 1e-9 * max(abs(g), 1e-6 * scale) * (1 + 1j)
         try:
-            lu = splu((Ac - sigma * Ms).tocsc())
+            lu, Ms = _pencil_lu(A, m, sigma)
         except RuntimeError:
             return None
-        v0 = np.ones(tdc.size, complex) + 0.1j * np.arange(tdc.size) / tdc.size
-        got = _shifted_inverse_iteration(lu, Ms, sigma, v0, scale)
+        got = _shifted_inverse_iteration(lu, Ms, sigma, _start_vector(tdc.size), scale)
         if got is None:
             return None
         s, v = got
@@ -735,7 +737,6 @@ def _spectrum(tdc, X, control, method):
     As = tdc.jacobian(X, sparse=True)     # the banded A for the eigenvectors' LUs
     A = As.toarray()
     m = tdc.mass_diagonal(X)
-    Md = sps.diags(m).tocsc()
     if control in ("volume", "lid"):
         # M is diagonal and positive: a standard eigenproblem of M^{-1} A
         s = sla.eigvals(A / m[:, None])
@@ -757,7 +758,7 @@ def _spectrum(tdc, X, control, method):
         # nearest 0 is tested (and discarded if it carries mass).
         cand = [k for k in np.nonzero(keep)[0] if abs(s[k]) < 1e-8 * spec]
         for k in sorted(cand, key=lambda k: abs(s[k]))[:1]:
-            if _mass_content(tdc, _eigvec(As, Md, s[k], spec), X) > 1e-6:
+            if _mass_content(tdc, _eigvec(As, m, s[k], spec), X) > 1e-6:
                 keep[k] = False
                 discarded += 1
     ks = np.nonzero(keep)[0]
@@ -768,9 +769,9 @@ def _spectrum(tdc, X, control, method):
     # |Re s| within 1e-9 of the spectral scale: neutral to the discretisation's
     # rounding (e -> 1 with no wall flux: the temperature level is free)
     marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * spec)
-    v0 = _eigvec(As, Md, s0, spec)
+    v0 = _eigvec(As, m, s0, spec)
     modes = _unstable_modes(tdc, X, s, order, spec,
-                            lambda j: v0 if j == lead else _eigvec(As, Md, s[j], spec))
+                            lambda j: v0 if j == lead else _eigvec(As, m, s[j], spec))
     return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
                      leading_mode=tdc.describe(X, v0, s0),
                      eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,

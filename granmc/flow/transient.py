@@ -253,7 +253,7 @@ def along_mode(stability, amplitude: float, mode: int = 0):
         from .stability import _eigvec
         A, m = sys_.jacobian(X, sparse=True), sys_.mass_diagonal(X)
         s_k = stability.vector["unstable"][mode][0]
-        v = _eigvec(A, np.diag(m), s_k, abs(s_k))
+        v = _eigvec(A, m, s_k, abs(s_k))
     T = X[sys_.blocks["T"]]
     k = int(np.argmax(np.abs(v[sys_.blocks["T"]] / T)))
     vr = np.real(v * np.conj(v[sys_.blocks["T"]][k]) / abs(v[sys_.blocks["T"]][k]))

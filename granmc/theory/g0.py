@@ -122,7 +122,7 @@ class G0Model:
         """Return ``nu`` as a float array, or raise :class:`InputError` if any
         value is outside [0, nu_max)."""
         a = np.asarray(nu, dtype=float)
-        # one pass (NaN and inf fail both comparisons): called on every closure evaluation
+        # one pass (NaN fails both comparisons, +inf the second): called on every closure evaluation
         if not ((a >= 0) & (a < self.nu_max)).all():
             bad = a[~(np.isfinite(a) & (a >= 0) & (a < self.nu_max))] if a.ndim else a
             first = float(np.ravel(bad)[0])
