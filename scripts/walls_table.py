@@ -153,11 +153,12 @@ def collisions_table(rows) -> str:
     own wall state (the wall model alone): the density at contact, the rate per unit
     contact density (one-collision only: the traced rate is per unit density of the
     incoming Maxwellian above the tops) and the impulse per collision (neither depends
-    on n_c)."""
+    on n_c); the rate is that of arrivals, and the pair contact count over it says
+    how often a soft contact reaches a second wall sphere."""
     head = ("| nu_mean | e | s | DEM n_c | contact theorem n_c | normal balance n_c"
             + " | DEM rate/n_c | one-collision | DEM impulse | one-collision | traced "
-              "| multiple contacts |")
-    lines = [head, "|" + "---|" * 12]
+              "| multiple contacts | pair contacts / arrivals |")
+    lines = [head, "|" + "---|" * 13]
     for r in rows:
         c = r.get("wall_contacts")
         if not c or not r.get("steady", True):
@@ -178,7 +179,8 @@ def collisions_table(rows) -> str:
                      f"{n0['dem']:.2f} ± {n0['dem_stderr']:.2f} | " + " | ".join(cells) + " | "
                      f"{at[0]['rate_per_density']['dem']:.4f} ± {at[0]['rate_per_density']['dem_stderr']:.4f} | "
                      + " | ".join(rpd) + f" | {at[0]['impulse']['dem']:.3f} ± {at[0]['impulse']['dem_stderr']:.3f} | "
-                     + " | ".join(imp) + f" | {c['multiple_contact_fraction']:.3f} |")
+                     + " | ".join(imp) + f" | {c['multiple_contact_fraction']:.3f} | "
+                     f"{c['pair_contact_rate'] / c['collision_rate']:.3f} |")
     return "\n".join(lines)
 
 

@@ -130,6 +130,7 @@ def _synthetic_raw(case, n0, blocks, rng, locked=0, slip=0.4):
     n = blocks
     return dict(strain=np.arange(1, n + 1, dtype=float), layer=np.concatenate(rows),
                 wall_contacts=np.tile([10.0, 12.0, 9.0, 11.0, 1.0, 1.0], (n, 1)),
+                wall_arrivals=np.tile([1.0, 1.1], (n, 1)), arrival_every=20, dt=0.01,
                 force_bottom=np.tile([0.0, 0.0, -2.2], (n, 1)), force_top=np.tile([0.0, 0.0, 2.2], (n, 1)))
 
 
@@ -151,10 +152,12 @@ def test_uniform_density_gives_its_density_at_contact_and_no_order(geom):
     assert abs(v - 0.4) < 4 * s           # both walls mapped onto one: the slip has one sign
     f, _ = out["slow_fraction"]
     assert f == pytest.approx(out["slow_fraction_gauss"][0], abs=0.02)
-    # the contact counts: rate = contacts / (2 A t_cw); impulse = traction / rate
+    # the collision rate = arrivals per sample / (2 A x the sampling interval);
+    # the pair contact rate = contacts / (2 A t_cw); impulse = traction / collision rate
     A = case.Lx * case.Ly
-    assert out["collision_rate"][0] == pytest.approx(22.0 / (2 * A * 0.2), rel=1e-12)
-    assert out["impulse"][0] == pytest.approx((2.2 / A) / (22.0 / (2 * A * 0.2)), rel=1e-12)
+    assert out["collision_rate"][0] == pytest.approx(2.1 / (2 * A * 20 * 0.01), rel=1e-12)
+    assert out["pair_contact_rate"][0] == pytest.approx(22.0 / (2 * A * 0.2), rel=1e-12)
+    assert out["impulse"][0] == pytest.approx((2.2 / A) / (2.1 / (2 * A * 20 * 0.01)), rel=1e-12)
     assert out["multiple_contact_fraction"][0] == pytest.approx(2.0 / 20.0, rel=1e-12)
 
 
@@ -213,6 +216,8 @@ def test_a_lammps_cell_in_the_walls_frame():
     w = r.wall_contacts
     N_w = 0.5 * (r.walls["bottom"]["normal_stress"] - r.walls["top"]["normal_stress"])
     assert w["collision_rate"] * w["impulse"] == pytest.approx(N_w, rel=1e-9)
+    # a soft contact reaching a second wall sphere is one arrival but two contacts
+    assert 1.0 < w["pair_contact_rate"] / w["collision_rate"] < 1.15
     assert 0 < w["multiple_contact_fraction"] < 0.5
     n_layer = 6 / math.pi * 0.5 * (r.walls["bottom"]["nu"] + r.walls["top"]["nu"])
     assert n_layer < w["contact_density"] < 3.5
@@ -259,14 +264,14 @@ def test_the_models_rate_at_rest_is_the_exposed_area_times_the_maxwellian_flux(s
 
 @pytest.mark.slow
 def test_an_elastic_gas_at_rest_gives_the_exact_collision_rate():
-    """Calibration of the contact-count rate and the density at contact: an elastic
+    """Calibration of the collision rate and the density at contact: an elastic
     gas (e = e_w = 1) between walls that barely move is at equilibrium, with
-    Maxwellian velocities independent of the positions, so the rate per unit
-    contact density is exactly sqrt(T / 2 pi) times the exposed contact area.
-    Measured: +4.9 % (1.4 SE) here, +6.5 % (3.5 SE) with 1200 snapshots, +3.8 %
-    and +5.5 % (s = 1.2) in runs five times longer: a bias of about 5 %, not yet
-    explained (docs/dem.md).  The bound, 12 %, holds what is understood and
-    catches gross errors (a wrong contact time or area), not that bias."""
+    Maxwellian velocities independent of the positions, so the rate of arrivals
+    per unit contact density is exactly sqrt(T / 2 pi) times the exposed contact
+    area.  The bound is 4 SE plus 0.3 % for the arrivals that the sampling
+    can miss (ARRIVAL_SAMPLES_PER_CONTACT).  The pair contact count is the
+    arrivals plus the soft contacts that reach a second wall sphere (about
+    +4 %, docs/dem.md): it must lie above."""
     pytest.importorskip("lammps")
     import types
     from granmc.dem import DemCouette
@@ -295,4 +300,38 @@ def test_an_elastic_gas_at_rest_gives_the_exact_collision_rate():
     area = float(shell_volumes(1.0, "square", 1.0, edges=np.array([0.0, 1e-4]))[0]) / 1e-4
     exact = math.sqrt(T / (2 * math.pi)) * area
     assert se < 0.05 * exact
-    assert abs(rpd / exact - 1.0) < 0.12, (rpd, se, exact)
+    assert abs(rpd / exact - 1.0) < 4 * se / exact + 0.003, (rpd, se, exact)
+    assert v["pair_contact_rate"][0] > r
+
+
+@pytest.mark.slow
+def test_the_arrival_count_does_not_depend_on_its_sampling_interval(monkeypatch):
+    """The same trajectory (the computes change none) counted at the default
+    interval and at every nevery steps (14 samples per contact, where the count
+    equals an every-step count in this gas): the same arrivals to 0.5 %."""
+    pytest.importorskip("lammps")
+    from granmc.dem import DemCouette
+    from granmc.dem.contact import SpringDashpot
+    from granmc.dem.cell import engine
+    base = DemCouette(e=0.9, e_wall=0.9, L=10.0, U=1.0, Lx=6.0, Ly=6.0, nu_mean=0.3, strain=20, replicas=1, seed=3)
+    c = SpringDashpot.for_overlap(1.0, 0.01, 3.0)
+    cw = SpringDashpot(c.stiffness, 1.0, mass=2.0)
+    U, t_run = 1e-3, 30.0
+    strain = t_run * 2 * U / base.L
+    steps_per_strain = base.L / (2 * U * c.contact_time / 50.0)
+    block_strain = 1000 / steps_per_strain       # 200 samples of 5 steps: the default takes 2 per interval
+
+    def run():
+        return engine.run_lammps_couette(
+            L=base.L, Lx=base.Lx, Ly=base.Ly, U=U, wall_diameter=1.0, spacing=1.0, lattice="square",
+            n_flow=base.n_flow, contact=c, wall_contact=cw, strain=strain, dt_fraction=50.0, T0=1.0, seed=11,
+            block_strain=block_strain, n_bins=base.n_bins, z_central=base.z_central, wall_layer=base.wall_layer)
+    a = run()
+    monkeypatch.setattr(engine, "arrival_interval", lambda nevery, nrep, t_cw_steps: nevery)
+    b = run()
+    assert a["arrival_every"] > b["arrival_every"] == b["nevery"]
+    assert np.array_equal(a["wall_contacts"], b["wall_contacts"])        # the same trajectory
+    na = a["wall_arrivals"].sum() * a["block_steps"] / a["arrival_every"]     # the totals
+    nb = b["wall_arrivals"].sum() * b["block_steps"] / b["arrival_every"]
+    assert nb > 1000 and abs(na / nb - 1.0) < 0.005
+

@@ -50,7 +50,9 @@ Measurement, sampled every ``nevery`` steps and averaged over blocks:
 * the total force on each wall's atoms (``compute reduce sum fx fy fz``);
 * the flow-wall contacts (``compute contact/atom`` of the flow spheres with the
   wall group): per wall, the number of contacts, of flow spheres touching the
-  wall and of those touching two or more wall spheres at once;
+  wall and of those touching two or more wall spheres at once, and the arrivals
+  (flow spheres touching the wall that did not one sample before, the previous
+  state kept per atom by ``fix store/state``);
 * at the end of every block, a snapshot of the flow spheres near each wall
   (centres below ``layer_height`` above the wall-centre plane): their position
   in the wall's frame, height and velocity relative to the wall
@@ -279,7 +281,7 @@ _CONTACT_VALUES = ("v_kb", "v_kt", "v_ob", "v_ot", "v_mb", "v_mt")
 
 
 def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_steps, prof_file,
-              z_central, wall_layer, U) -> list:
+              z_central, wall_layer, U, arrival_every) -> list:
     """The LAMMPS commands after the cell is built: contacts, integration, the
     moving walls, and every running average the analysis reads."""
     avg = f"{nevery} {nrep} {block_steps}"
@@ -319,11 +321,38 @@ def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_ste
             # so the mean count is as sharp, at a tenth of the compute's cost (22 % of the run, one
             # loaded measurement, when sampled with the rest)
             f"fix akf all ave/time {_contact_avg(nevery, nrep, block_steps)} c_skf[*]",
+            # arrivals at each wall: flow spheres touching it now and not one sample ago
+            # (the previous state kept by store/state, defined after the average so that
+            # the average reads it before it is updated)
+            "variable on atom c_kf>=1",
+            "variable arb atom (c_kf>=1)*(f_kprev<1)*(z<0)", "variable art atom (c_kf>=1)*(f_kprev<1)*(z>0)",
+            "compute sarr flow reduce sum v_arb v_art",
+            f"fix aarr all ave/time {arrival_every} {block_steps // arrival_every} {block_steps} c_sarr[*]",
+            f"fix kprev flow store/state {arrival_every} v_on",
             "compute pl flow pair/local dist",
             "compute dmin flow reduce min c_pl inputs local",
             "compute dave flow reduce ave c_pl inputs local",
             "thermo_modify lost error",
             "run 0 post no"]
+
+
+#: the arrivals at the wall are sampled at least this many times per flow-wall contact
+#: time: a sphere that leaves the wall and touches it again between two samples is
+#: one arrival, and a sliding contact shorter than the interval can fall between two.
+#: Measured: in an elastic gas at nu = 0.3 and T = 1, sampling 14, 3.5, 2 and 1.4
+#: times per contact missed 0, 0.24, 0.58 and 0.95 % of the arrivals counted every
+#: step; in the sheared cell nu_mean = 0.3, e = 0.95, 3.5 times missed 0.74 % of
+#: those counted 14 times (at nu_mean = 0.15, e = 0.8 none)
+ARRIVAL_SAMPLES_PER_CONTACT = 7.0
+
+
+def arrival_interval(nevery: int, nrep: int, t_cw_steps: float) -> int:
+    """Steps between the samples of the arrival count: the largest multiple k nevery
+    (k dividing nrep, so that a block holds whole samples) at most
+    t_cw / ``ARRIVAL_SAMPLES_PER_CONTACT``; nevery where none is."""
+    ks = [k for k in range(1, nrep + 1)
+          if nrep % k == 0 and k * nevery <= t_cw_steps / ARRIVAL_SAMPLES_PER_CONTACT]
+    return nevery * max(ks, default=1)
 
 
 def _contact_avg(nevery: int, nrep: int, block_steps: int) -> str:
@@ -354,7 +383,10 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     below which a flow centre counts as in the wall layer.  ``wall_contacts``
     (n, 6): the mean number of flow-wall contacts at the bottom and top wall,
     of flow spheres touching each wall, and of those touching two or more wall
-    spheres.  ``layer``: the snapshots of :func:`_layer_snapshot` at each block
+    spheres.  ``wall_arrivals`` (n, 2): the mean number, per sample ``arrival_every``
+    steps apart, of flow spheres that touch the bottom and the top wall and did
+    not at the previous sample (arrivals: one per hard-sphere collision).
+    ``layer``: the snapshots of :func:`_layer_snapshot` at each block
     end, rows (block, side, x, y, h, v_x, v_y, v_z) in the wall's frame (side 0
     bottom, 1 top); centres below ``layer_height`` (default ``wall_layer``).
     """
@@ -372,6 +404,7 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     nrep = block_steps // nevery
     dz = L / n_bins
     skin = 0.3
+    arrival_every = arrival_interval(nevery, nrep, wall_contact.contact_time / dt)
 
     tmp = tempfile.TemporaryDirectory(prefix="granmc-couette-")
     prof_file = os.path.join(tmp.name, "profile.txt")
@@ -385,7 +418,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
             raise RuntimeError(f"LAMMPS holds {counted} flow spheres, {n_flow} requested")
         for cmd in _run_cmds(contact, wall_contact, L=L, dt=dt, skin=skin, dz=dz, nevery=nevery,
                              nrep=nrep, block_steps=block_steps, prof_file=prof_file,
-                             z_central=z_central, wall_layer=wall_layer, U=U):
+                             z_central=z_central, wall_layer=wall_layer, U=U,
+                             arrival_every=arrival_every):
             lmp.command(cmd)
         nprof = len(_PROF_VALUES)
         mid = np.empty((n_blocks, len(_MID_VALUES)))
@@ -397,6 +431,7 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
         ov_mean = np.empty(n_blocks)
         ncon = np.empty(n_blocks)
         kw = np.empty((n_blocks, len(_CONTACT_VALUES)))
+        arrivals = np.empty((n_blocks, 2))
         snaps = []
         h_snap = wall_layer if layer_height is None else float(layer_height)
 
@@ -412,6 +447,7 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
             ft[b] = vec("aft", 3)
             ncon[b], ov_max[b], ov_mean[b] = read_overlaps(lmp)
             kw[b] = vec("akf", len(_CONTACT_VALUES))
+            arrivals[b] = vec("aarr", 2)
             snaps.append(_layer_snapshot(lmp, b, (b + 1) * block_steps * dt, L=L, Lx=Lx, U=U, height=h_snap))
             if progress is not None:
                 progress((b + 1) * block_steps / steps_per_strain, strain)
@@ -431,7 +467,8 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     prof = arr[:, :, 3:].copy()
     return dict(prof_count=prof_count, prof=prof, mid=mid, wall_bottom=wb, wall_top=wt,
                 force_bottom=fb, force_top=ft, overlap_max=ov_max, overlap_mean=ov_mean, contacts=ncon,
-                wall_contacts=kw, layer=np.concatenate(snaps), layer_height=h_snap,
+                wall_contacts=kw, wall_arrivals=arrivals, arrival_every=arrival_every,
+                layer=np.concatenate(snaps), layer_height=h_snap,
                 strain=np.arange(1, n_blocks + 1) * block_steps / steps_per_strain, z_bins=z_bins,
                 steps=n_blocks * block_steps, dt=dt, block_steps=block_steps, nevery=nevery,
                 n_flow=counted, n_wall=2 * nw, seconds=wall, bin_width=dz)

@@ -5,14 +5,20 @@ From the contact counts of the run (:func:`granmc.dem.cell.engine.run_lammps_cou
 ``wall_contacts``) and its snapshots of the flow spheres next to each wall
 (``layer``), per run:
 
-* **collision rate** with the wall spheres per unit wall area: the mean number
-  of flow-wall contacts over the contact time t_cw of the flow-wall
-  spring-dashpot (fixed for the linear spring-dashpot, whatever the impact
-  speed), exact for binary contacts; ``multiple_contact_fraction`` (the flow
-  spheres touching two or more wall spheres at once, per sphere touching the
-  wall) says how far contacts are not binary -- a sphere resting in a hollow
-  touches 3 or 4;
-* **impulse per collision**: the wall's normal traction over that rate;
+* **collision rate** with the wall per unit wall area: the arrivals, flow
+  spheres that touch the wall and did not one sample before (``wall_arrivals``,
+  sampled at least 3.5 times per flow-wall contact), per unit time.  An arrival
+  is a crossing of the surface the flow centres reach at contact, so this is the
+  hard-sphere collision rate the wall model has; in an elastic gas at rest it
+  is n_c sqrt(T/2 pi) times that surface's area to 1-2 % (docs/dem.md,
+  "Measurement").  The **pair contact rate** ``pair_contact_rate``, the mean
+  number of flow-wall contacts over the contact time t_cw (a contact lasts t_cw
+  to 0.7 %), is about 4 % above it: during a soft contact a sphere pressed
+  into one wall sphere's contact shell also reaches a neighbour's, a second
+  contact in one collision (absent for hard spheres).
+  ``multiple_contact_fraction`` (the flow spheres touching two or more wall
+  spheres at once, per sphere touching the wall) says how often;
+* **impulse per collision**: the wall's normal traction over the collision rate;
 * **density at contact** n_c: the number density of flow centres at a gap g
   (centre distance to the nearest wall sphere minus (1 + sigma_w)/2) in bins
   of :data:`GAP_EDGES`, each bin's volume exact (:func:`shell_volumes`),
@@ -170,7 +176,7 @@ def _per_block(block, n, weights=None):
 def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     """``{name: (value, stderr)}`` (values may be arrays) of one run's kept blocks
     ``sl``: the module docstring's quantities, both walls pooled.  Names:
-    ``collision_rate``, ``multiple_contact_fraction``, ``impulse``,
+    ``collision_rate``, ``pair_contact_rate``, ``multiple_contact_fraction``, ``impulse``,
     ``contact_density``, ``density_by_gap`` (per :data:`GAP_EDGES` bin),
     ``registry``, ``sunk_fraction``, ``layer_slip`` (mean v_x - u_w of the first
     layer), ``layer_vx_sd``, ``slow_fraction`` (|v_x - u_w| < 0.05 U) and its
@@ -188,7 +194,10 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     contacts = K[:, 0] + K[:, 1]
     touching = K[:, 2] + K[:, 3]
     multi = K[:, 4] + K[:, 5]
-    rate = contacts / (2.0 * A * t_cw)
+    m = steady.mean_se(contacts / (2.0 * A * t_cw))
+    out["pair_contact_rate"] = (m.mean, m.stderr)
+    arrivals = np.asarray(raw["wall_arrivals"], float)[sl]
+    rate = (arrivals[:, 0] + arrivals[:, 1]) / (2.0 * A * raw["arrival_every"] * raw["dt"])
     m = steady.mean_se(rate)
     out["collision_rate"] = (m.mean, m.stderr)
     r = _ratio(multi, touching)
