@@ -318,14 +318,13 @@ def _run_cmds(contact, wall_contact, *, L, dt, skin, dz, nevery, nrep, block_ste
             "variable mb atom (c_kf>=2)*(z<0)", "variable mt atom (c_kf>=2)*(z>0)",
             f"compute skf flow reduce sum {' '.join(_CONTACT_VALUES)}",
             # sampled about every contact time: a flow-wall contact lasts sqrt(2) of one,
-            # so the mean count is as sharp, at a tenth of the compute's cost (22 % of the run, one
-            # loaded measurement, when sampled with the rest)
+            # so the mean count is as sharp (the arrivals below invoke the compute more often)
             f"fix akf all ave/time {_contact_avg(nevery, nrep, block_steps)} c_skf[*]",
             # arrivals at each wall: flow spheres touching it now and not one sample ago
             # (the previous state kept by store/state, defined after the average so that
             # the average reads it before it is updated)
             "variable on atom c_kf>=1",
-            "variable arb atom (c_kf>=1)*(f_kprev<1)*(z<0)", "variable art atom (c_kf>=1)*(f_kprev<1)*(z>0)",
+            "variable arb atom v_on*(f_kprev<1)*(z<0)", "variable art atom v_on*(f_kprev<1)*(z>0)",
             "compute sarr flow reduce sum v_arb v_art",
             f"fix aarr all ave/time {arrival_every} {block_steps // arrival_every} {block_steps} c_sarr[*]",
             f"fix kprev flow store/state {arrival_every} v_on",

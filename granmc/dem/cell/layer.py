@@ -7,15 +7,18 @@ From the contact counts of the run (:func:`granmc.dem.cell.engine.run_lammps_cou
 
 * **collision rate** with the wall per unit wall area: the arrivals, flow
   spheres that touch the wall and did not one sample before (``wall_arrivals``,
-  sampled at least 3.5 times per flow-wall contact), per unit time.  An arrival
-  is a crossing of the surface the flow centres reach at contact, so this is the
-  hard-sphere collision rate the wall model has; in an elastic gas at rest it
+  sampled at least ``ARRIVAL_SAMPLES_PER_CONTACT`` times per flow-wall
+  contact), per unit time.  An arrival is a crossing of the surface the flow
+  centres reach at contact, so this is the hard-sphere collision rate the wall
+  model has; in an elastic gas at rest it
   is n_c sqrt(T/2 pi) times that surface's area to 1-2 % (docs/dem.md,
   "Measurement").  The **pair contact rate** ``pair_contact_rate``, the mean
   number of flow-wall contacts over the contact time t_cw (a contact lasts t_cw
-  to 0.7 %), is about 4 % above it: during a soft contact a sphere pressed
-  into one wall sphere's contact shell also reaches a neighbour's, a second
-  contact in one collision (absent for hard spheres).
+  to 0.7 % at rest), is 4 % above it in the elastic gas and −2 % to +9 % off it
+  in sheared cells (+30 % in the densest): during a soft contact a sphere
+  pressed into one wall sphere's contact shell also reaches a neighbour's, a
+  second contact in one collision (absent for hard spheres), while a contact
+  sliding fast over the wall sphere ends early (an estimate).
   ``multiple_contact_fraction`` (the flow spheres touching two or more wall
   spheres at once, per sphere touching the wall) says how often;
 * **impulse per collision**: the wall's normal traction over the collision rate;
