@@ -69,10 +69,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.sparse.linalg import spsolve
 
 from .closures import Closure
-from .newton import NewtonPolicy, max_log_T_jump, newton
+from .newton import NewtonPolicy, max_log_T_jump, newton, solve_linear
 from .discrete import S_RANGE as _S_RANGE, CouetteSystem, _T_on_isobar, _logit
 from .stability import Stability, check_control, stability_of_state
 from ..errors import ConvergenceError, InputError
@@ -318,7 +317,7 @@ def _deflated_newton(prob, x0, defl: _Deflation, policy: NewtonPolicy, max_iter:
             return x, it - 1
         try:
             with np.errstate(all="ignore"):
-                dx = -spsolve(J, R)
+                dx = -solve_linear(J, R)
         except Exception:
             return None, it
         if not np.all(np.isfinite(dx)):

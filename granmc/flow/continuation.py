@@ -115,14 +115,14 @@ def _bordered(J, Fl, row):
 
 
 def _tangent(make, x, lam, t_prev, w, dlam):
-    from scipy.sparse.linalg import spsolve
+    from .newton import solve_linear
     prob = make(lam)
     _, J, _ = prob.residual(x, jac=True)
     Fl = _F_lam(make, x, lam, dlam)
     K = _bordered(J, Fl, w * t_prev)
     rhs = np.zeros(len(x) + 1)
     rhs[-1] = 1.0
-    t = spsolve(K, rhs)
+    t = solve_linear(K, rhs)
     t /= math.sqrt(float(np.sum(w * t * t)))
     if float(np.sum(w * t * t_prev)) < 0:
         t = -t
@@ -131,7 +131,7 @@ def _tangent(make, x, lam, t_prev, w, dlam):
 
 def _correct(make, y0, t0, ds, w, dlam, tol, max_iter=12):
     """Newton on the bordered system from the predictor; (y, iterations) or (None, it)."""
-    from scipy.sparse.linalg import spsolve
+    from .newton import solve_linear
     y = y0 + ds * t0
     n = len(y) - 1
     for it in range(1, max_iter + 1):
@@ -148,7 +148,7 @@ def _correct(make, y0, t0, ds, w, dlam, tol, max_iter=12):
         K = _bordered(J, Fl, w * t0)
         try:
             with np.errstate(all="ignore"):
-                d = -spsolve(K, np.concatenate([R, [g]]))
+                d = -solve_linear(K, np.concatenate([R, [g]]))
         except Exception:
             return None, it
         if not np.all(np.isfinite(d)):

@@ -14,7 +14,8 @@ import numpy as np
 
 from ..errors import ConvergenceError
 
-__all__ = ["NewtonPolicy", "DEFAULT_POLICY", "newton", "solve_flat", "solve_gravity", "max_log_T_jump"]
+__all__ = ["NewtonPolicy", "DEFAULT_POLICY", "newton", "solve_linear", "solve_flat", "solve_gravity",
+           "max_log_T_jump"]
 
 
 @dataclass(frozen=True)
@@ -77,13 +78,80 @@ def max_log_T_jump(problem, x) -> float:
     return float(np.max(np.abs(np.diff(y)))) if len(y) > 1 else 0.0
 
 
+#: systems up to this size are solved dense (LAPACK): below it SuperLU's set-up
+#: costs more than the O(n^3) of the dense solve (0.045 against 0.10 ms at 63
+#: unknowns, 0.15 against 0.25 ms at 123)
+DENSE_SOLVE_MAX = 160
+#: SuperLU's diagonal pivot threshold.  A Couette Jacobian (banded, with the one
+#: dense row and column of the shear stress S) factored with full partial
+#: pivoting under COLAMD picks off-band pivots and fills in: 3-5e4 non-zeros in
+#: the factors instead of 2.4-4.3e3 at 403 unknowns, 1.0-1.5 ms a solve instead
+#: of 0.25-0.4 (benchmarks/bench_linear_solve.py); 0.1 still fills in on some
+#: (1.7e4 with gravity)
+PIVOT_THRESHOLD = 0.01
+#: fill-reducing orderings kept, one per sparsity pattern (a Newton solve
+#: factors one pattern many times; the ordering is structural, so reusing it
+#: changes no result)
+ORDERINGS_KEPT = 16
+_ORDERINGS: dict = {}
+
+
+def _ordering(J):
+    """The minimum-degree ordering of J^T + J (SuperLU's MMD_AT_PLUS_A, after its
+    elimination-tree postorder) of J's pattern, computed once per pattern: it
+    costs as much as the factorisation at these sizes."""
+    key = (J.shape[0], J.indptr.tobytes(), J.indices.tobytes())
+    p = _ORDERINGS.pop(key, None)
+    if p is None:
+        from scipy.sparse.linalg import splu
+        p = np.argsort(splu(J, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=PIVOT_THRESHOLD).perm_c)
+        while len(_ORDERINGS) >= ORDERINGS_KEPT:
+            _ORDERINGS.pop(next(iter(_ORDERINGS)))
+    _ORDERINGS[key] = p
+    return p
+
+
+def _permuted(J, p):
+    """P J P^T (entry (i, j) is J[p[i], p[j]]) of a CSC matrix, as CSC."""
+    import scipy.sparse as sp
+    n = J.shape[0]
+    q = np.empty(n, np.intp)
+    q[p] = np.arange(n)
+    counts = np.diff(J.indptr)[p]
+    indptr = np.zeros(n + 1, J.indptr.dtype)
+    np.cumsum(counts, out=indptr[1:])
+    idx = np.repeat(J.indptr[p] - indptr[:-1], counts) + np.arange(indptr[-1])
+    B = sp.csc_matrix((J.data[idx], q[J.indices[idx]], indptr), shape=J.shape)
+    B.sort_indices()
+    return B
+
+
+def solve_linear(J, R):
+    """x with J x = R: dense for small systems, else SuperLU with a minimum-degree
+    ordering of J^T + J (:func:`_ordering`) and threshold pivoting
+    (``PIVOT_THRESHOLD``).
+
+    Raises ``numpy.linalg.LinAlgError`` or ``RuntimeError`` for a singular J;
+    the result may be non-finite for a numerically singular one.
+    """
+    if J.shape[0] <= DENSE_SOLVE_MAX:
+        Jd = J.toarray() if hasattr(J, "toarray") else np.asarray(J)
+        return np.linalg.solve(Jd, R)
+    from scipy.sparse.linalg import splu   # here, not at import: scipy.sparse is ~0.3 s
+    J = J.tocsc()
+    J.sum_duplicates()                      # the canonical pattern: one key per structure
+    p = _ordering(J)
+    x = np.empty(J.shape[0], np.result_type(J.dtype, R.dtype))
+    x[p] = splu(_permuted(J, p), permc_spec="NATURAL", diag_pivot_thresh=PIVOT_THRESHOLD).solve(R[p])
+    return x
+
+
 def newton(problem, x0, policy: NewtonPolicy = DEFAULT_POLICY):
     """Damped Newton from ``x0``; returns ``(x, iterations, scaled residual)``.
 
     Raises :class:`ConvergenceError` with reason ``"singular"``,
     ``"no_descent"`` or ``"max_iter"``.
     """
-    from scipy.sparse.linalg import spsolve   # here, not at import: scipy.sparse is ~0.3 s
     x = np.array(x0, dtype=float)
     R, J, se = problem.residual(x, jac=True)
     res = problem.scaled_norm(R, se)
@@ -92,7 +160,7 @@ def newton(problem, x0, policy: NewtonPolicy = DEFAULT_POLICY):
     for it in range(1, policy.max_iter + 1):
         try:
             with np.errstate(all="ignore"):
-                dx = -spsolve(J, R)
+                dx = -solve_linear(J, R)
         except Exception as exc:  # singular factorisation
             raise ConvergenceError(f"singular Jacobian at iteration {it}: {exc}", "singular") from None
         if not np.all(np.isfinite(dx)):

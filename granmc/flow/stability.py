@@ -568,12 +568,35 @@ def _sparse_stability(tdc, X, control):
                      method=f"sparse ({k} nearest 0)")
 
 
-def _pencil_lu(A, m, sigma):
-    """The sparse LU of A - sigma diag(m) (complex) and diag(m): A is banded (the
-    stencil reaches one vertex), so the factors cost O(size)."""
-    from scipy.sparse.linalg import splu
-    Ms = sps.diags(m).tocsc().astype(complex)
-    return splu((sps.csc_matrix(A).astype(complex) - sigma * Ms).tocsc()), Ms
+class _Pencil:
+    """``A - sigma diag(m)`` factored for many shifts sigma.
+
+    A is banded (the stencil reaches one vertex), so each sparse LU costs
+    O(size).  The complex pattern of A, its whole diagonal included, is built
+    once: a fresh scipy.sparse construction of ``A - sigma M`` costs more than
+    the factorisation itself at these sizes.
+    """
+
+    def __init__(self, A, m):
+        n = A.shape[0]
+        C = sps.csc_matrix(A).tocoo()
+        keep = C.data != 0.0          # stored zeros of the differenced Jacobian
+        ar = np.arange(n)
+        K = sps.csc_matrix((np.concatenate([C.data[keep].astype(complex), np.zeros(n, complex)]),
+                            (np.concatenate([C.row[keep], ar]), np.concatenate([C.col[keep], ar]))),
+                           shape=(n, n))
+        K.sum_duplicates()
+        col = np.repeat(ar, np.diff(K.indptr))
+        self._diag = np.nonzero(K.indices == col)[0]        # one per column, in order
+        self._a_diag = K.data[self._diag].copy()
+        self.K, self.m = K, np.asarray(m, float)
+
+    def lu(self, sigma):
+        """The SuperLU factors of A - sigma diag(m)."""
+        from scipy.sparse.linalg import splu
+        K = self.K.copy()
+        K.data[self._diag] = self._a_diag - sigma * self.m
+        return splu(K)
 
 
 def _start_vector(n):
@@ -581,14 +604,16 @@ def _start_vector(n):
     return np.ones(n, complex) + 0.1j * np.arange(n) / n
 
 
-def _eigvec(A, m, s0, scale):
-    """Right eigenvector of A v = s0 diag(m) v by inverse iteration (s0 known to rounding)."""
+def _eigvec(A, m, s0, scale, pencil: _Pencil | None = None):
+    """Right eigenvector of A v = s0 diag(m) v by inverse iteration (s0 known to
+    rounding); ``pencil``: A's, if already built."""
     # an offset far below the gaps between eigenvalues (a near-degenerate pair at a
     # bifurcation is 1e-9 of the scale apart), far above rounding
-    lu, Ms = _pencil_lu(A, m, complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j))
+    pencil = pencil or _Pencil(A, m)
+    lu = pencil.lu(complex(s0) + 1e-12 * max(scale, 1e-300) * (1 + 1j))
     v = _start_vector(A.shape[0])
     for _ in range(3):
-        v = lu.solve(Ms @ v)
+        v = lu.solve(pencil.m * v)
         v /= np.linalg.norm(v)
     return v
 
@@ -646,12 +671,12 @@ TRACKED_MODES = 3
 _TRACK_ITERATIONS = 40
 
 
-def _shifted_inverse_iteration(lu, Ms, sigma, v, scale):
-    """The eigenvalue of ``A v = s M v`` nearest ``sigma`` and its eigenvector, by
-    inverse iteration with ``lu`` the factors of A - sigma M; None if it does not settle."""
+def _shifted_inverse_iteration(lu, m, sigma, v, scale):
+    """The eigenvalue of ``A v = s diag(m) v`` nearest ``sigma`` and its eigenvector, by
+    inverse iteration with ``lu`` the factors of A - sigma diag(m); None if it does not settle."""
     s_old = None
     for _ in range(_TRACK_ITERATIONS):
-        w = lu.solve(Ms @ v)
+        w = lu.solve(m * v)
         ww = complex(np.vdot(w, w)).real
         if not np.isfinite(ww) or ww == 0.0:
             return None
@@ -683,14 +708,15 @@ def _tracked_spectrum(tdc, X, control, near: Stability):
     pos = m > 0
     scale = float(np.max(np.abs(A.diagonal()[pos]) / m[pos])) if np.any(pos) else 1.0
     found = []
+    pencil = _Pencil(A, m)
     for g in guesses:
         # off the eigenvalue itself (a grid-independent one would make A - sigma M singular)
         sigma = g + 1e-9 * max(abs(g), 1e-6 * scale) * (1 + 1j)
         try:
-            lu, Ms = _pencil_lu(A, m, sigma)
+            lu = pencil.lu(sigma)
         except RuntimeError:
             return None
-        got = _shifted_inverse_iteration(lu, Ms, sigma, _start_vector(tdc.size), scale)
+        got = _shifted_inverse_iteration(lu, pencil.m, sigma, _start_vector(tdc.size), scale)
         if got is None:
             return None
         s, v = got
@@ -737,6 +763,7 @@ def _spectrum(tdc, X, control, method):
     As = tdc.jacobian(X, sparse=True)     # the banded A for the eigenvectors' LUs
     A = As.toarray()
     m = tdc.mass_diagonal(X)
+    pencil = _Pencil(As, m)
     if control in ("volume", "lid"):
         # M is diagonal and positive: a standard eigenproblem of M^{-1} A
         s = sla.eigvals(A / m[:, None])
@@ -758,7 +785,7 @@ def _spectrum(tdc, X, control, method):
         # nearest 0 is tested (and discarded if it carries mass).
         cand = [k for k in np.nonzero(keep)[0] if abs(s[k]) < 1e-8 * spec]
         for k in sorted(cand, key=lambda k: abs(s[k]))[:1]:
-            if _mass_content(tdc, _eigvec(As, m, s[k], spec), X) > 1e-6:
+            if _mass_content(tdc, _eigvec(As, m, s[k], spec, pencil), X) > 1e-6:
                 keep[k] = False
                 discarded += 1
     ks = np.nonzero(keep)[0]
@@ -769,9 +796,9 @@ def _spectrum(tdc, X, control, method):
     # |Re s| within 1e-9 of the spectral scale: neutral to the discretisation's
     # rounding (e -> 1 with no wall flux: the temperature level is free)
     marginal = bool(not stable and s0.real <= _MARGINAL_RTOL * spec)
-    v0 = _eigvec(As, m, s0, spec)
+    v0 = _eigvec(As, m, s0, spec, pencil)
     modes = _unstable_modes(tdc, X, s, order, spec,
-                            lambda j: v0 if j == lead else _eigvec(As, m, s[j], spec))
+                            lambda j: v0 if j == lead else _eigvec(As, m, s[j], spec, pencil))
     return Stability(stable=stable, marginal=marginal, leading_eigenvalue=s0,
                      leading_mode=tdc.describe(X, v0, s0),
                      eigenvalues=s[order], control=control, points=tdc.n, discarded=discarded,
