@@ -1,4 +1,5 @@
 import contextlib
+import importlib
 import math
 import os
 
@@ -123,44 +124,53 @@ def numba_warm_up(request):
 
 
 # ---------------------------------------------------------------- reused LAMMPS runs
-_LAMMPS_SHEAR_RUNS: dict = {}
+_LAMMPS_RUNS: dict = {}
+
+
+def _reused(real, name, copy):
+    def run(**kw):
+        if kw.get("progress") is not None:
+            return real(**kw)
+        key = name + repr(sorted(kw.items()))
+        if key not in _LAMMPS_RUNS:
+            _LAMMPS_RUNS[key] = real(**kw)
+        return copy(_LAMMPS_RUNS[key])
+    return run
 
 
 @contextlib.contextmanager
-def reusing_lammps_shear_runs():
-    """Within the block, a call of ``granmc.dem.shear.engine.run_lammps_shear`` with
-    the same arguments as an earlier call in the session (inside such a block)
-    returns a copy of that run's raw block series instead of running LAMMPS
-    again.  The LAMMPS run is a pure function of its arguments (the seed
-    included), so everything downstream (analysis, replica combination, the
-    validity warnings, the closures' predictions, the CLI's rendering) still
-    runs and is checked in full; only the identical integration is not repeated.
-    Used where several tests run the same case: the scene ``dem_shear.toml``
-    (``tests/test_scenes.py``, ``tests/test_scenes_dem.py``) and the same
-    ``DemShear`` block of docs/dem.md and docs/tutorial.md.  Not used by the tests
-    that compare two runs (resume, workers, replicas), which must run both.
-    A run with a progress callback is always run."""
+def reusing_lammps_runs():
+    """Within the block, a call of ``granmc.dem.shear.engine.run_lammps_shear`` or
+    ``granmc.dem.cell.engine.run_lammps_couette`` with the same arguments as an
+    earlier call in the session (inside such a block) returns a copy of that
+    run's raw block series instead of running LAMMPS again.  The LAMMPS run is a
+    pure function of its arguments (the seed included), so everything downstream
+    (analysis, replica combination, the validity warnings, the closures'
+    predictions, the CLI's rendering) still runs and is checked in full; only
+    the identical integration is not repeated.  Used where several tests run the
+    same case: the scene ``dem_shear.toml`` (``tests/test_scenes.py``,
+    ``tests/test_scenes_dem.py``), the same ``DemShear`` block of docs/dem.md and
+    docs/tutorial.md, and the shear cell of ``tests/test_dem_steadiness.py`` at
+    strain 160, whose two replicas are the first two of ``dem_couette.toml``'s
+    four (``SeedSequence.spawn``).  Not used by the tests that compare two runs
+    (resume, workers, replicas, extensions), which must run both.  A run with a
+    progress callback is always run."""
     import copy
-    try:
-        from granmc.dem.shear import engine
-    except ImportError:              # no lammps: the callers skip or fail on their own
-        yield
-        return
-    real = engine.run_lammps_shear
-
-    def run_lammps_shear(**kw):
-        if kw.get("progress") is not None:
-            return real(**kw)
-        key = repr(sorted(kw.items()))
-        if key not in _LAMMPS_SHEAR_RUNS:
-            _LAMMPS_SHEAR_RUNS[key] = real(**kw)
-        return copy.deepcopy(_LAMMPS_SHEAR_RUNS[key])
-
-    engine.run_lammps_shear = run_lammps_shear
+    patched = []
+    for mod, name in (("granmc.dem.shear.engine", "run_lammps_shear"),
+                      ("granmc.dem.cell.engine", "run_lammps_couette")):
+        try:
+            engine = importlib.import_module(mod)
+        except ImportError:          # no lammps: the callers skip or fail on their own
+            continue
+        real = getattr(engine, name)
+        setattr(engine, name, _reused(real, name, copy.deepcopy))
+        patched.append((engine, name, real))
     try:
         yield
     finally:
-        engine.run_lammps_shear = real
+        for engine, name, real in patched:
+            setattr(engine, name, real)
 
 
 # ---------------------------------------------------------------- printed numbers

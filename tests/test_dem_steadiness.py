@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import reusing_lammps_runs
 from granmc.dem.cell.analysis import STEADY_Z, drift
 from granmc.dem.cell.run import _pooled_z
 
@@ -104,7 +105,8 @@ def test_the_same_cell_is_steady_at_strain_160():
     S/N within 0.3 % of this one: docs/walls.md, "Steady state".)"""
     pytest.importorskip("lammps")
     from granmc.dem import DemCouette, run_dem_couette
-    r = run_dem_couette(DemCouette(**CELL, strain=160))
+    with reusing_lammps_runs():      # its two replicas are the first two of dem_couette.toml's
+        r = run_dem_couette(DemCouette(**CELL, strain=160.0))     # as the scene's TOML has it
     assert r.is_steady
     assert all(abs(t["z"]) <= STEADY_Z for t in r.steadiness["tests"].values())
     assert not {w.code for w in r.warnings} & {"momentum-imbalance", "not-steady"}

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import reusing_lammps_shear_runs
+from conftest import reusing_lammps_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 _GENERATED_DIRS = ("_build", "gallery")
@@ -98,7 +98,7 @@ def test_block_runs(rel, line, marks, code, tmp_path, monkeypatch):
     try:
         # line numbers in a traceback are the doc's own: pad to the fence.  Two
         # pages run the same DemShear case: its LAMMPS integration runs once
-        with reusing_lammps_shear_runs():
+        with reusing_lammps_runs():
             exec(compile("\n" * line + code, str(ROOT / rel), "exec"), {"__name__": "__docs__"})
     finally:
         runners._RUNNERS.clear()
@@ -145,7 +145,7 @@ def test_tutorial_runs_top_to_bottom_in_one_folder_and_prints_what_it_shows(tmp_
     page = ROOT / "docs" / "tutorial.md"
     blocks = fenced_blocks(page)
     shown = 0
-    with reusing_lammps_shear_runs():
+    with reusing_lammps_runs():
         for line, marks, code in blocks:
             if "lammps" in marks:
                 pytest.importorskip("lammps")

@@ -2,13 +2,12 @@
 the scene/command equivalence, and every example scene in scenes/."""
 import json
 import pathlib
-import re
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from conftest import reusing_lammps_shear_runs, same_printout
+from conftest import reusing_lammps_runs, same_printout
 from granmc.cli import main
 from granmc.scenes import SceneError, dumps, execute, loads, resolve
 from granmc.scenes.schema import KINDS, register_kind
@@ -187,7 +186,7 @@ def test_strict_exit_4(tmp_path, capsys):
 @pytest.mark.parametrize("path", SCENES, ids=[p.name for p in SCENES])
 def test_every_example_scene_runs(path, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)                 # a plot path would land here
-    with reusing_lammps_shear_runs():           # dem_shear.toml runs in test_scenes_dem.py too
+    with reusing_lammps_runs():           # dem_shear.toml runs in test_scenes_dem.py too
         rc, out, err = run_cli(capsys, "run", str(path), "--json")
     assert rc == 0, err
     d = json.loads(out)

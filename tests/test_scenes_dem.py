@@ -4,7 +4,7 @@ import pathlib
 
 import pytest
 
-from conftest import reusing_lammps_shear_runs
+from conftest import reusing_lammps_runs
 from granmc.cli import main
 from granmc.dem import INSTALL_HINT, DemUnavailable
 
@@ -25,7 +25,7 @@ def json_run():
     import contextlib
     import io
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), reusing_lammps_shear_runs():
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), reusing_lammps_runs():
         rc = main(["run", str(SCENE), "--json"])
     return rc, json.loads(out.getvalue()), err.getvalue()
 
@@ -60,7 +60,7 @@ def test_json_keys_and_closures(json_run):
 
 @pytest.mark.slow
 def test_text_table(capsys):
-    with reusing_lammps_shear_runs():      # the scene's LAMMPS runs are json_run's
+    with reusing_lammps_runs():      # the scene's LAMMPS runs are json_run's
         rc, out, _ = run_cli(capsys, "run", str(SCENE))
     assert rc == 0
     assert out.startswith("T ") and "S/N" in out and "lun-collisional" in out
