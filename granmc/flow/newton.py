@@ -8,6 +8,7 @@ frozen :class:`NewtonPolicy`.
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,6 +95,9 @@ PIVOT_THRESHOLD = 0.01
 #: changes no result)
 ORDERINGS_KEPT = 16
 _ORDERINGS: dict = {}
+# threads of one process (a threaded sweep) share the store: an eviction racing an
+# insertion would raise RuntimeError, which Newton would take for a singular matrix
+_ORDERINGS_LOCK = threading.Lock()
 
 
 def _ordering(J):
@@ -101,13 +105,15 @@ def _ordering(J):
     elimination-tree postorder) of J's pattern, computed once per pattern: it
     costs as much as the factorisation at these sizes."""
     key = (J.shape[0], J.indptr.tobytes(), J.indices.tobytes())
-    p = _ORDERINGS.pop(key, None)
+    with _ORDERINGS_LOCK:
+        p = _ORDERINGS.pop(key, None)
     if p is None:
         from scipy.sparse.linalg import splu
         p = np.argsort(splu(J, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=PIVOT_THRESHOLD).perm_c)
+    with _ORDERINGS_LOCK:
         while len(_ORDERINGS) >= ORDERINGS_KEPT:
             _ORDERINGS.pop(next(iter(_ORDERINGS)))
-    _ORDERINGS[key] = p
+        _ORDERINGS[key] = p          # most recently used last
     return p
 
 

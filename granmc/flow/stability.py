@@ -81,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sps
-from scipy.sparse.linalg import eigs
+from scipy.sparse.linalg import eigs, splu
 
 from .closures import RHO_P, Closure
 from ..errors import InputError
@@ -593,7 +593,6 @@ class _Pencil:
 
     def lu(self, sigma):
         """The SuperLU factors of A - sigma diag(m)."""
-        from scipy.sparse.linalg import splu
         K = self.K.copy()
         K.data[self._diag] = self._a_diag - sigma * self.m
         return splu(K)
