@@ -51,32 +51,20 @@ import math
 import numpy as np
 
 from ... import series as steady
+from ...integrals.wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, contact_weights, lattice_basis,
+                                     nearest_site_distance as _rho_min, registry_phase as _phases)
 
 __all__ = ["GAP_EDGES", "GAP_FIT", "SUNK_DEPTH", "VREL_EDGES", "lattice_basis", "fractional",
            "gap_to_wall", "shell_volumes", "ideal_layer", "wall_contact_values"]
 
-#: gap bins (sigma) of the density next to the wall spheres
-GAP_EDGES = np.round(np.arange(0.0, 0.3001, 0.025), 10)
-#: bins of the extrapolation of the density to contact, and its polynomial degree
-GAP_FIT = 8
-GAP_DEGREE = 2
-#: a first-layer centre is sunk into a hollow when below (1 + sigma_w)/2 - SUNK_DEPTH
-SUNK_DEPTH = 0.1
+# GAP_EDGES, GAP_FIT, SUNK_DEPTH, the lattice and the registry's phase are the
+# definitions the theory of the layer (granmc.integrals.wall_layer) shares
 #: bins of (v_x - u_w)/U in the first layer
 VREL_EDGES = np.round(np.linspace(-1.0, 3.0, 81), 10)
 #: bins per lattice vector of the registry map
 REGISTRY_BINS = 24
 #: in-plane midpoint grid (per lattice vector) of the exact volumes
 _GRID = 400
-
-
-def lattice_basis(spacing: float, lattice: str) -> np.ndarray:
-    """(2, 2): the lattice vectors a1, a2 as columns (square: (s, 0), (0, s);
-    hexagonal: (s, 0), (s/2, s sqrt(3)/2)), and the origin site of
-    :func:`granmc.dem.cell.engine.wall_sites` is (s/4, a2_y/2)."""
-    if lattice == "square":
-        return np.array([[spacing, 0.0], [0.0, spacing]])
-    return np.array([[spacing, 0.5 * spacing], [0.0, 0.5 * math.sqrt(3.0) * spacing]])
 
 
 def _origin(spacing, lattice):
@@ -90,18 +78,6 @@ def fractional(x, y, spacing: float, lattice: str) -> np.ndarray:
     B = lattice_basis(spacing, lattice)
     d = np.column_stack([x, y]) - _origin(spacing, lattice)
     return np.mod(np.linalg.solve(B, d.T).T, 1.0)
-
-
-def _rho_min(f, spacing, lattice):
-    """In-plane distance to the nearest site: one of the cell's four corners (the
-    Voronoi cell of a square or triangular lattice's site is within the cells
-    that share it)."""
-    B = lattice_basis(spacing, lattice)
-    best = np.full(len(f), np.inf)
-    for c in ((0, 0), (1, 0), (0, 1), (1, 1)):
-        d = (f - np.array(c, float)) @ B.T
-        best = np.minimum(best, np.hypot(d[:, 0], d[:, 1]))
-    return best
 
 
 def gap_to_wall(f, h, spacing: float, lattice: str, wall_diameter: float) -> np.ndarray:
@@ -132,14 +108,6 @@ def shell_volumes(spacing: float, lattice: str, wall_diameter: float, edges=GAP_
     rho = _rho_min(_grid(), spacing, lattice)
     below = np.array([np.mean(np.sqrt(np.maximum((c + g) ** 2 - rho * rho, 0.0))) for g in edges])
     return np.diff(below)
-
-
-def _phases(f, lattice):
-    """cos(G.r) averaged over the shortest reciprocal vectors, and its value at a hollow."""
-    ph = 2.0 * np.pi * np.asarray(f, float)
-    if lattice == "square":
-        return 0.5 * (np.cos(ph[:, 0]) + np.cos(ph[:, 1])), -1.0
-    return (np.cos(ph[:, 0]) + np.cos(ph[:, 1]) + np.cos(ph[:, 0] + ph[:, 1])) / 3.0, -0.5
 
 
 def ideal_layer(spacing: float, lattice: str, wall_diameter: float, layer_top: float) -> dict:
@@ -221,15 +189,12 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     # density at contact: per block, the count in each gap bin over its volume, then
     # the quadratic extrapolation's fixed weights
     dV = shell_volumes(case.wall_spacing, case.wall_lattice, case.wall_diameter)
-    g_mid = 0.5 * (GAP_EDGES[1:] + GAP_EDGES[:-1])
     k = np.searchsorted(GAP_EDGES, gap, side="right") - 1
     ok = (k >= 0) & (k < len(dV))
     dens = np.zeros((nb, len(dV)))
     np.add.at(dens, (blk[ok], k[ok]), 1.0)
     dens /= 2.0 * A * dV
-    X = np.vander(g_mid[:GAP_FIT], GAP_DEGREE + 1, increasing=True)
-    w = np.linalg.pinv(X)[0]            # the intercept's weights
-    m = steady.mean_se(dens[:, :GAP_FIT] @ w)
+    m = steady.mean_se(dens[:, :GAP_FIT] @ contact_weights())
     out["contact_density"] = (m.mean, m.stderr)
     per_bin = [steady.mean_se(dens[:, j]) for j in range(len(dV))]
     out["density_by_gap"] = (np.array([p.mean for p in per_bin]), np.array([p.stderr for p in per_bin]))
