@@ -77,7 +77,11 @@ def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
         nu_centre = float(np.mean(mid[:, 0])) * (math.pi / 6.0) / vol
         A = base.Lx * base.Ly
         Fz = 0.5 * (-np.asarray(raw["force_bottom"])[keep, 2] + np.asarray(raw["force_top"])[keep, 2]) / A
-        reps.append(dict(T=T, nu_centre=nu_centre, traction=float(np.mean(Fz)),
+        nu_bins = np.mean(np.asarray(raw["prof_count"], float)[keep], axis=0) * (math.pi / 6.0) / (
+            A * raw["bin_width"])
+        if raw["n_flow"] != base.n_flow:
+            raise RuntimeError(f"LAMMPS holds {raw['n_flow']} flow spheres, the case {base.n_flow}")
+        reps.append(dict(T=T, nu_centre=nu_centre, traction=float(np.mean(Fz)), nu_profile=nu_bins,
                          overlap_mean=float(np.mean(raw["overlap_mean"][keep])),
                          **{k: (np.asarray(val[0]).tolist(), np.asarray(val[1]).tolist()) for k, val in v.items()
                             if k in ("registry", "sunk_fraction", "contact_density", "density_by_gap",
@@ -93,10 +97,11 @@ def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
             se = vals.std(axis=0, ddof=1) / math.sqrt(R) if R > 1 else np.full_like(m, math.nan)
         return np.asarray(m).tolist(), np.asarray(se).tolist()
 
-    out = dict(label=label, point=dict(geo, nu_mean=base.nu_mean, L=base.L, U=U_REST, e=1.0, e_wall=1.0),
+    z = np.asarray(raw["z_bins"], float)
+    out = dict(label=label, point=dict(geo, nu_mean=base.nu_mean, L=base.L, U=U_REST, e=1.0, e_wall=1.0), z=z.tolist(),
                time=t_run, replicas=R, stiffness=c.stiffness, max_overlap_at_3sqrtT=overlap,
                n_flow=base.n_flow, h_min=base.h_min, wall_layer=base.wall_layer)
-    for key in ("T", "nu_centre", "traction", "overlap_mean", "registry", "sunk_fraction", "contact_density",
+    for key in ("T", "nu_centre", "traction", "nu_profile", "overlap_mean", "registry", "sunk_fraction", "contact_density",
                 "density_by_gap", "collision_rate", "impulse", "multiple_contact_fraction"):
         out[key], out[key + "_stderr"] = pooled(key)
     return out
@@ -129,6 +134,38 @@ def _centre_nu(row) -> float:
     k = len(nu) // 10
     mid = nu[len(nu) // 2 - k: len(nu) // 2 + k]
     return sum(mid) / len(mid)
+
+
+def figure(out, path):
+    """nu against the height above the wall-centre plane: the sheared cell and the gas
+    at rest (both walls folded onto one), with the sheared cell's continuum (Lun,
+    one-collision bumpy wall)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    sheared = _sheared_rows()
+    rows = [json.loads(line) for line in open(out) if line.strip()]
+    fig, axes = plt.subplots(1, len(rows), figsize=(3.2 * len(rows), 3.0), sharey=True)
+    for ax, r in zip(np.atleast_1d(axes), rows):
+        sh = sheared[r["label"]]
+        L = r["point"]["L"]
+        for z, nu, style, lab in ((sh["profiles"]["z"], sh["profiles"]["nu"], "k", "sheared (DEM)"),
+                                  (r["z"], r["nu_profile"], "C3", "at rest (DEM)")):
+            z, nu = np.asarray(z, float), np.asarray(nu, float)
+            half = len(z) // 2
+            ax.step(z[:half] + 0.5 * L, 0.5 * (nu[:half] + nu[::-1][:half]), where="mid", color=style, label=lab)
+        c = sh["continuum"]["bumpy"]
+        ax.plot(np.asarray(c["z"]) + 0.5 * L, c["nu"], "C0--", label="continuum (sheared)")
+        ax.axvspan(r["h_min"], r["wall_layer"], color="0.9", zorder=0)
+        ax.set_xlim(0, 4)
+        ax.set_title(r["label"], fontsize=8)
+        ax.set_xlabel("height above the wall-centre plane")
+    np.atleast_1d(axes)[0].set_ylabel("nu")
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def table(out) -> str:
@@ -171,7 +208,9 @@ if __name__ == "__main__":
     ap.add_argument("--time", type=float, default=600.0, help="run time at T = 1 (reduced units)")
     ap.add_argument("--replicas", type=int, default=2)
     ap.add_argument("--table-only", action="store_true")
+    ap.add_argument("--figure", default=os.path.join(ROOT, "docs", "layer_equilibrium_nu.png"))
     a = ap.parse_args()
     if not a.table_only:
         run(a.out, a.time, a.replicas)
+    figure(a.out, a.figure)
     print(table(a.out))

@@ -148,3 +148,21 @@ def test_layering_doc_table_is_the_script_output():
     assert table in open(os.path.join(root, "docs", "walls.md")).read()
     for f in ("layering_nu.png", "layering_registry.png", "layering_velocity_gap.png"):
         assert os.path.getsize(os.path.join(root, "docs", f)) > 10_000
+
+
+@pytest.mark.slow
+def test_layer_equilibrium_doc_table_is_the_script_output():
+    """docs/walls.md's equilibrium-layer table is what scripts/layer_equilibrium.py
+    prints from its rows and the layering rows (the theory's columns recomputed),
+    and its figure exists."""
+    import importlib.util
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location("layer_equilibrium",
+                                                  os.path.join(root, "scripts", "layer_equilibrium.py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    table = m.table(os.path.join(root, "docs", "layer_equilibrium.jsonl"))
+    assert len(table.splitlines()) == 2 + 5
+    assert table in open(os.path.join(root, "docs", "walls.md")).read()
+    assert os.path.getsize(os.path.join(root, "docs", "layer_equilibrium_nu.png")) > 10_000
