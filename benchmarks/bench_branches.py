@@ -5,7 +5,9 @@ Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_branches.py
 For each case: the median time (of REPS) of ``branches="none"`` (the single
 solve, without the search), of ``"auto"`` (the default) and of ``"all"``, and
 the ratios, all measured in this one run.  The budget: auto/none <= 3
-for the boundary-value problem.  Prints the number of branches found too.
+for the boundary-value problem.  Prints the number of branches found too, and
+the search's extra cost per state found, (auto - none)/states over none (the
+per-state measure proposed where four states' verdicts alone exceed the budget).
 """
 import sys
 
@@ -38,14 +40,15 @@ CASES = [
 def main():
     print(f"# branch search cost, points = 201, median of {REPS} (all 'all' of 1)")
     print(f"{'case':32s} {'none s':>8s} {'auto s':>8s} {'all s':>8s} {'auto/none':>9s} "
-          f"{'all/none':>9s} {'branches':>8s} {'stable':>6s}")
+          f"{'all/none':>9s} {'branches':>8s} {'stable':>6s} {'per state':>9s}")
     for name, fn in CASES:
         fn(branches="none")          # warm-up (numba, caches)
         t0, _ = median_time(lambda: fn(branches="none"), REPS)
         t1, r = median_time(lambda: fn(branches="auto", select=0), REPS)
+        states = len(r.branches)
         t2, ra = median_time(lambda: fn(branches="all", select=0), 1)
         print(f"{name:32s} {t0:8.3f} {t1:8.3f} {t2:8.3f} {t1 / t0:9.2f} {t2 / t0:9.2f} "
-              f"{len(ra.branches):8d} {sum(b.stable for b in ra.branches):6d}")
+              f"{len(ra.branches):8d} {sum(b.stable for b in ra.branches):6d} {(t1 - t0) / states / t0:9.2f}")
 
 
 if __name__ == "__main__":
