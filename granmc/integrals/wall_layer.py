@@ -134,11 +134,9 @@ def lowest_height(geom: WallGeometry) -> float:
 
 # --------------------------------------------------------------------------- V(r)
 @jit(inline=True)
-def _floor(x, y, B, Binv, d):
-    fx = Binv[0, 0] * x + Binv[0, 1] * y
-    fy = Binv[1, 0] * x + Binv[1, 1] * y
-    fx -= math.floor(fx)
-    fy -= math.floor(fy)
+def _nearest_r2(fx, fy, B):
+    """Squared in-plane distance to the nearest site from the fractional position
+    (fx, fy) in [0, 1)^2 (one of the cell's corners, :func:`nearest_site_distance`)."""
     best = 1e300
     for cx in range(2):
         for cy in range(2):
@@ -149,7 +147,16 @@ def _floor(x, y, B, Binv, d):
             r2 = px * px + py * py
             if r2 < best:
                 best = r2
-    q = d * d - best
+    return best
+
+
+@jit(inline=True)
+def _floor(x, y, B, Binv, d):
+    fx = Binv[0, 0] * x + Binv[0, 1] * y
+    fy = Binv[1, 0] * x + Binv[1, 1] * y
+    fx -= math.floor(fx)
+    fy -= math.floor(fy)
+    q = d * d - _nearest_r2(fx, fy, B)
     return math.sqrt(q) if q > 0.0 else 0.0
 
 
