@@ -31,6 +31,7 @@ U_REST = 1e-3          # the walls' speed: all but still (the engine shears at s
 BLOCKS = 300
 T0 = 1.0
 SEEDS = (11, 12)
+HS_SEED = 3            # the hard-sphere Monte Carlo's (granmc.integrals.wall_layer_mc, its default run)
 
 
 def _sheared_rows() -> dict:
@@ -171,13 +172,14 @@ def figure(out, path):
 def table(out) -> str:
     from granmc.integrals.wall import WallGeometry
     from granmc.integrals.wall_layer import layer_structure
+    from granmc.integrals.wall_layer_mc import layer_mc
     from granmc.theory.g0 import g0
     sheared = _sheared_rows()
     rows = [json.loads(line) for line in open(out) if line.strip()]
-    lines = ["| wall | nu_b: sheared, rest | R: sheared | rest | first-order | uniform "
-             "| sunk: sheared | rest | first-order | uniform | n_c/n_b: sheared | rest | first-order "
-             "| rest: P/(n_b T), CS Z(nu_b) | n_c/(P/T): rest | first-order |",
-             "|" + "---|" * 16]
+    lines = ["| wall | nu_b: sheared, rest, HS | R: sheared | rest | hard spheres | first-order | uniform "
+             "| sunk: sheared | rest | hard spheres | first-order | uniform | n_c/n_b: sheared | rest "
+             "| hard spheres | first-order | rest: P/(n_b T), CS Z(nu_b) | n_c/(P/T): rest | first-order |",
+             "|" + "---|" * 19]
     for r in rows:
         sh = sheared[r["label"]]
         c = sh["wall_contacts"]
@@ -186,15 +188,20 @@ def table(out) -> str:
         nu_b, nu_s = r["nu_centre"], _centre_nu(sh)
         n_b, n_s = 6 * nu_b / math.pi, 6 * nu_s / math.pi
         fo = layer_structure(geom, n_b, layer_top=r["wall_layer"])
+        hs = layer_mc(geom, r["n_flow"], Lx=p["Lx"], Ly=p["Ly"], L=p["L"], seed=HS_SEED)
+        n_h = 6 * hs.nu_b / math.pi
         ev = layer_structure(geom, n_b, model="excluded-volume", layer_top=r["wall_layer"])
         P_T = r["traction"] / r["T"]
         Z = 1 + 4 * nu_b * float(g0(nu_b))
         lines.append(
-            f"| {r['label']} | {nu_s:.3f}, {nu_b:.3f} | {c['registry']:.3f} | "
-            f"{r['registry']:.3f} ± {r['registry_stderr']:.3f} | {fo.registry:.3f} | {ev.registry:.3f} | "
-            f"{c['sunk_fraction']:.3f} | {r['sunk_fraction']:.3f} ± {r['sunk_fraction_stderr']:.3f} | "
+            f"| {r['label']} | {nu_s:.3f}, {nu_b:.3f}, {hs.nu_b:.3f} | {c['registry']:.3f} | "
+            f"{r['registry']:.3f} ± {r['registry_stderr']:.1g} | {hs.registry:.3f} ± {hs.registry_stderr:.1g} | "
+            f"{fo.registry:.3f} | {ev.registry:.3f} | "
+            f"{c['sunk_fraction']:.3f} | {r['sunk_fraction']:.3f} ± {r['sunk_fraction_stderr']:.1g} | "
+            f"{hs.sunk_fraction:.3f} ± {hs.sunk_fraction_stderr:.1g} | "
             f"{fo.sunk_fraction:.3f} | {ev.sunk_fraction:.3f} | {c['contact_density'] / n_s:.2f} | "
             f"{r['contact_density'] / n_b:.2f} ± {r['contact_density_stderr'] / n_b:.2f} | "
+            f"{hs.contact_density / n_h:.2f} ± {hs.contact_density_stderr / n_h:.2f} | "
             f"{fo.contact_density / n_b:.2f} | {P_T / n_b:.2f}, {Z:.2f} | {r['contact_density'] / P_T:.2f} | "
             f"{fo.contact_density / fo.contact_density_normal:.2f} |")
     return "\n".join(lines)
