@@ -79,3 +79,16 @@ def test_bad_input_is_refused_with_the_parameters_name():
         layer_mc(g, 50, Lx=6.0, Ly=6.0, L=10.0, sweeps=1000, blocks=30)
     with pytest.raises(InputError, match="L must"):
         layer_mc(g, 50, Lx=6.0, Ly=6.0, L=2.5)
+
+
+def test_a_jammed_start_is_refused_not_reported():
+    """At n = 309 (nu_b ~ 0.49, the hard-sphere freezing point) the start grid does
+    not melt: the spheres rattle in their cages and the moves shrink to nothing.
+    The numbers such a chain gives are the start lattice's, so it is refused."""
+    from granmc.errors import ConvergenceError
+    g = WallGeometry(1.0, 1.0, "square")
+    with pytest.raises(ConvergenceError, match="cages") as exc:
+        layer_mc(g, 309, Lx=6.0, Ly=6.0, L=10.0, seed=1, sweeps=2000, equilibration=200, blocks=20)
+    assert max(exc.value.details["rms_displacement"]) < 1.0
+    ok = layer_mc(g, 186, Lx=6.0, Ly=6.0, L=10.0, seed=1, sweeps=2000, equilibration=200, blocks=20)
+    assert min(ok.extra["rms_displacement"]) > 2.0

@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import series as steady
 from .._numba import jit
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError
 from ..theory.state import check_int, check_real
 from .rng import _uniform, chunk_states, run_streams
 from .wall import WallGeometry
@@ -40,7 +40,9 @@ __all__ = ["LayerMC", "layer_mc"]
 #: quantities per block of the chain: first-layer count, sunk count, registry sum,
 #: centre count, accepted moves, then the gap bins' counts
 _NQ = 5 + len(GAP_EDGES) - 1
-_TARGET_ACCEPTANCE = 0.4
+#: a chain whose spheres moved less than this (rms, diameters) over its production run
+#: sampled a cage, not the fluid: a jammed or crystallised layer, or too short a run
+MIN_RMS_DISPLACEMENT = 1.0
 
 
 @jit(inline=True)
@@ -74,6 +76,7 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
     nq = 5 + edges.size - 1
     delta = delta0
     acc = 0
+    moved = np.zeros((n, 3))        # each sphere's unwrapped displacement over the production run
     for s in range(equil + sweeps):
         for _ in range(n):
             i = int(_uniform(rng) * n)
@@ -83,6 +86,12 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
             x -= Lx * math.floor(x / Lx)
             y -= Ly * math.floor(y / Ly)
             if _fits(pos, i, x, y, z, n, Lx, Ly, L, B, Binv, d):
+                if s >= equil:
+                    ddx = x - pos[i, 0]
+                    ddy = y - pos[i, 1]
+                    moved[i, 0] += ddx - Lx * math.floor(ddx / Lx + 0.5)
+                    moved[i, 1] += ddy - Ly * math.floor(ddy / Ly + 0.5)
+                    moved[i, 2] += z - pos[i, 2]
                 pos[i, 0] = x
                 pos[i, 1] = y
                 pos[i, 2] = z
@@ -131,6 +140,10 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
         for q in range(nq):
             out[b * nq + q] /= per
         out[b * nq + 4] /= n
+    ms = 0.0
+    for i in range(n):
+        ms += moved[i, 0] ** 2 + moved[i, 1] ** 2 + moved[i, 2] ** 2
+    out[blocks * nq] = math.sqrt(ms / n)
 
 
 def _start(n, Lx, Ly, L, d):
@@ -170,6 +183,10 @@ class LayerMC:
         Its extrapolation to contact (the shear cell's estimator).
     acceptance : float
         Of the production moves.
+    extra : dict
+        ``rms_displacement``: each chain's rms sphere displacement over its
+        production run (a chain that moved less than ``MIN_RMS_DISPLACEMENT`` is
+        refused with :class:`~granmc.errors.ConvergenceError`).
     n, sweeps, replicas, seed, seconds : the run.
     """
 
@@ -269,8 +286,15 @@ def layer_mc(geom: WallGeometry, n: int, *, Lx: float, Ly: float, L: float, swee
                          (pos0, Lx, Ly, L, B, np.linalg.inv(B), d, equilibration, blocks, 0.1, layer_top,
                           d - SUNK_DEPTH, geom.lattice == "hexagonal",
                           -1.0 if geom.lattice == "square" else -0.5, z_lo, z_hi, GAP_EDGES),
-                         (blocks * _NQ,))
-    q = out.reshape(replicas, blocks, _NQ)
+                         (blocks * _NQ + 1,))
+    rms = out[:, -1]
+    if np.min(rms) < MIN_RMS_DISPLACEMENT:
+        raise ConvergenceError(
+            f"the hard spheres did not leave their cages: rms displacement {np.min(rms):.3g} diameters over "
+            f"the production run (at least {MIN_RMS_DISPLACEMENT:g} is needed to sample the fluid); the "
+            f"layer is jammed or crystallised at this density (n={n}), or the run is too short: more sweeps",
+            "not_converged", rms_displacement=rms.tolist())
+    q = out[:, :-1].reshape(replicas, blocks, _NQ)
     A = Lx * Ly
     nu_b, nu_se = _pooled([q[r, :, 3] * (math.pi / 6.0) / (A * 2 * half) for r in range(replicas)])
     reg, reg_se = _pooled_ratio([q[r, :, 2] for r in range(replicas)], [q[r, :, 0] for r in range(replicas)])
@@ -284,4 +308,5 @@ def layer_mc(geom: WallGeometry, n: int, *, Lx: float, Ly: float, L: float, swee
                    sunk_fraction_stderr=sunk_se, density_by_gap=np.array([b[0] for b in by_gap]),
                    density_by_gap_stderr=np.array([b[1] for b in by_gap]), contact_density=nc,
                    contact_density_stderr=nc_se, acceptance=float(np.mean(q[:, :, 4])), n=n, sweeps=sweeps,
-                   replicas=replicas, seed=int(seed), seconds=time.perf_counter() - t0)
+                   replicas=replicas, seed=int(seed), seconds=time.perf_counter() - t0,
+                   extra=dict(rms_displacement=rms.tolist()))
