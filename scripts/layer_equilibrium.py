@@ -45,7 +45,7 @@ def _case(geo):
     return DemCouette(**FIXED, **geo, strain=20, replicas=1, seed=7)
 
 
-def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
+def run_wall(label, geo, t_run, replicas, T_wall, overlap_scale=1.0) -> dict:
     import numpy as np
     from granmc.dem.contact import SpringDashpot
     from granmc.dem.cell.engine import run_lammps_couette
@@ -53,7 +53,7 @@ def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
     from granmc.dem.cell.run import layer_height
     base = _case(geo)
     sheared = base.contact()
-    overlap = sheared.max_overlap(3.0 * math.sqrt(T_wall))
+    overlap = overlap_scale * sheared.max_overlap(3.0 * math.sqrt(T_wall))
     c = SpringDashpot.for_overlap(1.0, overlap, 3.0 * math.sqrt(T0))
     cw = SpringDashpot(c.stiffness, 1.0, mass=2.0)
     strain = t_run * 2 * U_REST / base.L
@@ -101,6 +101,7 @@ def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
     z = np.asarray(raw["z_bins"], float)
     out = dict(label=label, point=dict(geo, nu_mean=base.nu_mean, L=base.L, U=U_REST, e=1.0, e_wall=1.0), z=z.tolist(),
                time=t_run, replicas=R, stiffness=c.stiffness, max_overlap_at_3sqrtT=overlap,
+               overlap_scale=overlap_scale,
                n_flow=base.n_flow, h_min=base.h_min, wall_layer=base.wall_layer)
     for key in ("T", "nu_centre", "traction", "nu_profile", "overlap_mean", "registry", "sunk_fraction", "contact_density",
                 "density_by_gap", "collision_rate", "impulse", "multiple_contact_fraction"):
@@ -108,25 +109,26 @@ def run_wall(label, geo, t_run, replicas, T_wall) -> dict:
     return out
 
 
-def run(out, t_run, replicas):
+def run(out, t_run, replicas, walls=None, overlap_scales=(1.0,)):
     from granmc.results import jsonable
     from layering import CELLS
     done = set()
     if os.path.exists(out):
         with open(out) as f:
-            done = {json.loads(line)["label"] for line in f if line.strip()}
+            done = {(r["label"], r.get("overlap_scale", 1.0)) for r in map(json.loads, f) if r}
     sheared = _sheared_rows()
     for label, geo in CELLS:
-        if label in done:
-            continue
-        t0 = time.time()
-        row = run_wall(label, geo, t_run, replicas, sheared[label]["wall_state"]["T"])
-        row["seconds"] = time.time() - t0
-        with open(out, "a") as f:
-            f.write(json.dumps(jsonable(row), allow_nan=False) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        print(f"{label}: {row['seconds']:.0f} s", file=sys.stderr)
+        for scale in overlap_scales:
+            if (label, scale) in done or (walls and label not in walls):
+                continue
+            t0 = time.time()
+            row = run_wall(label, geo, t_run, replicas, sheared[label]["wall_state"]["T"], scale)
+            row["seconds"] = time.time() - t0
+            with open(out, "a") as f:
+                f.write(json.dumps(jsonable(row), allow_nan=False) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            print(f"{label} (overlap x {scale:g}): {row['seconds']:.0f} s", file=sys.stderr)
 
 
 def _centre_nu(row) -> float:
@@ -167,6 +169,29 @@ def figure(out, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def stiffer_table(out, stiff) -> str:
+    """The softness check: the gas at rest as the overlap shrinks, beside the hard spheres."""
+    from granmc.integrals.wall import WallGeometry
+    from granmc.integrals.wall_layer_mc import layer_mc
+    from granmc.theory.g0 import g0
+    rows = [r for r in map(json.loads, open(out)) if r and r["label"] == "square s=1"]
+    rows += [r for r in map(json.loads, open(stiff)) if r]
+    lines = ["| largest overlap at 3 sqrt(T) | sunk | R | n_c/n_b | P/(n_b T) |", "|---|---|---|---|---|"]
+    for r in rows:
+        n_b = 6 * r["nu_centre"] / math.pi
+        lines.append(f"| {r['max_overlap_at_3sqrtT']:.2%} | {r['sunk_fraction']:.3f} ± {r['sunk_fraction_stderr']:.1g} | "
+                     f"{r['registry']:.3f} ± {r['registry_stderr']:.1g} | {r['contact_density'] / n_b:.2f} | "
+                     f"{r['traction'] / r['T'] / n_b:.2f} |")
+    p = rows[0]["point"]
+    hs = layer_mc(WallGeometry(p["wall_diameter"], p["wall_spacing"], p["wall_lattice"]), rows[0]["n_flow"],
+                  Lx=p["Lx"], Ly=p["Ly"], L=p["L"], seed=HS_SEED)
+    n_h = 6 * hs.nu_b / math.pi
+    lines.append(f"| hard spheres | {hs.sunk_fraction:.3f} ± {hs.sunk_fraction_stderr:.1g} | "
+                 f"{hs.registry:.3f} ± {hs.registry_stderr:.1g} | {hs.contact_density / n_h:.2f} | "
+                 f"{1 + 4 * hs.nu_b * float(g0(hs.nu_b)):.2f} (Carnahan-Starling) |")
+    return "\n".join(lines)
 
 
 def table(out) -> str:
@@ -215,8 +240,17 @@ if __name__ == "__main__":
     ap.add_argument("--time", type=float, default=600.0, help="run time at T = 1 (reduced units)")
     ap.add_argument("--replicas", type=int, default=2)
     ap.add_argument("--table-only", action="store_true")
+    ap.add_argument("--stiffer", action="store_true",
+                    help="the softness check: square s=1 with the overlap halved and quartered, rows in "
+                         "docs/layer_equilibrium_stiffer.jsonl, and its table")
     ap.add_argument("--figure", default=os.path.join(ROOT, "docs", "layer_equilibrium_nu.png"))
     a = ap.parse_args()
+    if a.stiffer:
+        out = os.path.join(ROOT, "docs", "layer_equilibrium_stiffer.jsonl")
+        if not a.table_only:
+            run(out, a.time, a.replicas, walls=("square s=1",), overlap_scales=(0.5, 0.25))
+        print(stiffer_table(a.out, out))
+        sys.exit(0)
     if not a.table_only:
         run(a.out, a.time, a.replicas)
     figure(a.out, a.figure)

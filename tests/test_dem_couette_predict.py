@@ -166,3 +166,7 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
     assert len(table.splitlines()) == 2 + 5
     assert table in open(os.path.join(root, "docs", "walls.md")).read()
     assert os.path.getsize(os.path.join(root, "docs", "layer_equilibrium_nu.png")) > 10_000
+    stiffer = m.stiffer_table(os.path.join(root, "docs", "layer_equilibrium.jsonl"),
+                              os.path.join(root, "docs", "layer_equilibrium_stiffer.jsonl"))
+    assert len(stiffer.splitlines()) == 2 + 3 + 1
+    assert stiffer in open(os.path.join(root, "docs", "walls.md")).read()
