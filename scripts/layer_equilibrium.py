@@ -171,10 +171,21 @@ def figure(out, path):
     plt.close(fig)
 
 
-def stiffer_table(out, stiff) -> str:
-    """The softness check: the gas at rest as the overlap shrinks, beside the hard spheres."""
+_HS = {}
+
+
+def _hard_spheres(p, n):
+    """The hard-sphere Monte Carlo of a wall (its default run, ``HS_SEED``), kept per wall."""
     from granmc.integrals.wall import WallGeometry
     from granmc.integrals.wall_layer_mc import layer_mc
+    key = (p["wall_diameter"], p["wall_spacing"], p["wall_lattice"], p["Lx"], p["Ly"], p["L"], n)
+    if key not in _HS:
+        _HS[key] = layer_mc(WallGeometry(*key[:3]), n, Lx=p["Lx"], Ly=p["Ly"], L=p["L"], seed=HS_SEED)
+    return _HS[key]
+
+
+def stiffer_table(out, stiff) -> str:
+    """The softness check: the gas at rest as the overlap shrinks, beside the hard spheres."""
     from granmc.theory.g0 import g0
     rows = [r for r in map(json.loads, open(out)) if r and r["label"] == "square s=1"]
     rows += [r for r in map(json.loads, open(stiff)) if r]
@@ -185,8 +196,7 @@ def stiffer_table(out, stiff) -> str:
                      f"{r['registry']:.3f} ± {r['registry_stderr']:.1g} | {r['contact_density'] / n_b:.2f} | "
                      f"{r['traction'] / r['T'] / n_b:.2f} |")
     p = rows[0]["point"]
-    hs = layer_mc(WallGeometry(p["wall_diameter"], p["wall_spacing"], p["wall_lattice"]), rows[0]["n_flow"],
-                  Lx=p["Lx"], Ly=p["Ly"], L=p["L"], seed=HS_SEED)
+    hs = _hard_spheres(p, rows[0]["n_flow"])
     n_h = 6 * hs.nu_b / math.pi
     lines.append(f"| hard spheres | {hs.sunk_fraction:.3f} ± {hs.sunk_fraction_stderr:.1g} | "
                  f"{hs.registry:.3f} ± {hs.registry_stderr:.1g} | {hs.contact_density / n_h:.2f} | "
@@ -197,7 +207,6 @@ def stiffer_table(out, stiff) -> str:
 def table(out) -> str:
     from granmc.integrals.wall import WallGeometry
     from granmc.integrals.wall_layer import layer_structure
-    from granmc.integrals.wall_layer_mc import layer_mc
     from granmc.theory.g0 import g0
     sheared = _sheared_rows()
     rows = [json.loads(line) for line in open(out) if line.strip()]
@@ -213,7 +222,7 @@ def table(out) -> str:
         nu_b, nu_s = r["nu_centre"], _centre_nu(sh)
         n_b, n_s = 6 * nu_b / math.pi, 6 * nu_s / math.pi
         fo = layer_structure(geom, n_b, layer_top=r["wall_layer"])
-        hs = layer_mc(geom, r["n_flow"], Lx=p["Lx"], Ly=p["Ly"], L=p["L"], seed=HS_SEED)
+        hs = _hard_spheres(p, r["n_flow"])
         n_h = 6 * hs.nu_b / math.pi
         ev = layer_structure(geom, n_b, model="excluded-volume", layer_top=r["wall_layer"])
         P_T = r["traction"] / r["T"]

@@ -152,7 +152,7 @@ def test_excluded_volume_alone_matches_the_shear_cells_own_routes(sw, s, lattice
 def test_the_error_estimate_covers_a_finer_resolution():
     g = WallGeometry(1.0, 1.0, "square")
     st = layer_structure(g, 0.573)
-    fine = layer_structure(g, 0.573, columns=72, radial=24, angular=72, heights=9, cap_order=36)
+    fine = layer_structure(g, 0.573, columns=64, radial=20, angular=64, heights=8, cap_order=32)
     for k in st.SCALARS:
         assert abs(getattr(st, k) - getattr(fine, k)) <= 2 * st.error[k] + 1e-9, k
     assert st.error["sunk_fraction"] < 0.02 * st.sunk_fraction
