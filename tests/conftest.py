@@ -127,14 +127,16 @@ def numba_warm_up(request):
 _LAMMPS_RUNS: dict = {}
 
 
-def _reused(real, name, copy):
+def _reused(real, name):
+    import copy
+
     def run(**kw):
         if kw.get("progress") is not None:
             return real(**kw)
         key = name + repr(sorted(kw.items()))
         if key not in _LAMMPS_RUNS:
             _LAMMPS_RUNS[key] = real(**kw)
-        return copy(_LAMMPS_RUNS[key])
+        return copy.deepcopy(_LAMMPS_RUNS[key])
     return run
 
 
@@ -155,7 +157,6 @@ def reusing_lammps_runs():
     four (``SeedSequence.spawn``).  Not used by the tests that compare two runs
     (resume, workers, replicas, extensions), which must run both.  A run with a
     progress callback is always run."""
-    import copy
     patched = []
     for mod, name in (("granmc.dem.shear.engine", "run_lammps_shear"),
                       ("granmc.dem.cell.engine", "run_lammps_couette")):
@@ -164,7 +165,7 @@ def reusing_lammps_runs():
         except ImportError:          # no lammps: the callers skip or fail on their own
             continue
         real = getattr(engine, name)
-        setattr(engine, name, _reused(real, name, copy.deepcopy))
+        setattr(engine, name, _reused(real, name))
         patched.append((engine, name, real))
     try:
         yield

@@ -10,7 +10,7 @@ flow centre at height h above a wall plane may not sit below that wall's floor
 (:func:`~granmc.integrals.wall_layer.floor_height`), nor closer than 1 to
 another.  Moves: one sphere displaced uniformly in a cube of side 2 delta,
 accepted if it overlaps nothing (the hard-sphere Metropolis rule); delta is
-tuned during the equilibration sweeps (to an acceptance near 0.4) and then
+tuned during the equilibration sweeps (to ``TARGET_ACCEPTANCE``) and then
 fixed.  Each replica is one chain on its own random stream
 (:func:`granmc.integrals.rng.run_streams`: the same seed gives the same
 numbers whatever the thread count); its blocks give the series, and the
@@ -43,13 +43,16 @@ _NQ = 5 + len(GAP_EDGES) - 1
 #: a chain whose spheres moved less than this (rms, diameters) over its production run
 #: sampled a cage, not the fluid: a jammed or crystallised layer, or too short a run
 MIN_RMS_DISPLACEMENT = 1.0
+#: the acceptance the equilibration sweeps tune the step to
+TARGET_ACCEPTANCE = 0.4
 
 
 @jit(inline=True)
 def _fits(pos, i, x, y, z, n, Lx, Ly, L, B, Binv, d):
     """Whether sphere i may sit at (x, y, z): above both walls' floors, and at
     least 1 from every other centre (nearest images in x, y)."""
-    if z < _floor(x, y, B, Binv, d) or L - z < _floor(x, y, B, Binv, d):
+    h_lo = _floor(x, y, B, Binv, d)       # the same lattice under both walls
+    if z < h_lo or L - z < h_lo:
         return False
     for j in range(n):
         if j == i:
@@ -99,7 +102,7 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
         if s < equil:
             if (s + 1) % 20 == 0:      # tune delta to the target acceptance (equilibration only)
                 rate = acc / (20.0 * n)
-                delta *= min(max(rate / 0.4, 0.5), 2.0)
+                delta *= min(max(rate / TARGET_ACCEPTANCE, 0.5), 2.0)
                 delta = min(delta, 0.5)
                 acc = 0
             if s == equil - 1:

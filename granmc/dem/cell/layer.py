@@ -68,6 +68,8 @@ _GRID = 400
 
 
 def _origin(spacing, lattice):
+    """The origin site of :func:`granmc.dem.cell.engine.wall_sites` in the lattice's
+    frame: (s/4, a2_y/2)."""
     B = lattice_basis(spacing, lattice)
     return np.array([0.25 * spacing, 0.5 * B[1, 1]])
 
