@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from granmc.dem.cell.engine import lowest_centre_height, wall_sites
+from granmc.integrals.wall_cap import CAP_BANDS, CAP_CELLS, CAP_SHELL
 from granmc.dem.cell.layer import (GAP_EDGES, SUNK_DEPTH, VREL_EDGES, fractional, gap_to_wall, ideal_layer,
                                    shell_volumes, wall_contact_values)
 
@@ -150,6 +151,8 @@ def test_uniform_density_gives_its_density_at_contact_and_no_order(geom):
         assert abs(v - ideal[k]) < 4 * s, k
     v, s = out["layer_slip"]
     assert abs(v - 0.4) < 4 * s           # both walls mapped onto one: the slip has one sign
+    prof, pse = out["cap_profile"]         # a uniform density is uniform over the cap
+    assert prof.shape == (CAP_CELLS,) and np.all(np.abs(prof - 1.0) < 4.5 * pse)
     f, _ = out["slow_fraction"]
     assert f == pytest.approx(out["slow_fraction_gauss"][0], abs=0.02)
     # the collision rate = arrivals per sample / (2 A x the sampling interval);
@@ -174,6 +177,42 @@ def test_a_locked_population_is_seen():
     assert lock["sunk_slip"][0] < 0.5 * lock["layer_slip"][0]
     i0 = int(np.searchsorted(VREL_EDGES, 0.0, side="right")) - 1       # the bin holding v_x = u_w
     assert lock["vrel_hist"][0][i0] > 2 * free["vrel_hist"][0][i0]
+
+
+def _on_faces(case, raw, sign_bottom, sign_top, per_block, rng):
+    """``per_block`` more centres per wall in the contact shell, on the faces of the
+    wall spheres whose normal has n_x of the given sign in the cell's frame."""
+    sites = wall_sites(case.Lx, case.Ly, case.wall_spacing, case.wall_lattice)
+    d = 0.5 * (1 + case.wall_diameter)
+    rows = []
+    for b in range(len(raw["strain"])):
+        for side, sign in ((0, sign_bottom), (1, sign_top)):
+            k = rng.choice(len(sites), per_block)
+            th = rng.uniform(0.2, 0.5, per_block)           # well inside the cap
+            ph = rng.uniform(-0.6, 0.6, per_block)
+            r = d + 0.5 * CAP_SHELL
+            x = sites[k, 0] + sign * r * np.sin(th) * np.cos(ph)
+            y = sites[k, 1] + r * np.sin(th) * np.sin(ph)
+            row = np.zeros((per_block, 8))
+            row[:, 0], row[:, 1] = b, side
+            row[:, 2], row[:, 3], row[:, 4] = np.mod(x, case.Lx), np.mod(y, case.Ly), r * np.cos(th)
+            row[:, 5] = 0.4 if side == 0 else -0.4
+            rows.append(row)
+    return dict(raw, layer=np.concatenate([raw["layer"]] + rows))
+
+
+def test_upstream_faces_are_seen_at_both_walls():
+    """The flow slips +x over the bottom wall and -x under the top one: centres
+    piled on the bottom spheres' -x faces and the top spheres' +x faces are both
+    upstream, and the mirror of the top wall puts them on one side; the same
+    pile on the top spheres' -x faces is downstream there and cancels."""
+    case = _Case()
+    rng = np.random.default_rng(8)
+    base = _synthetic_raw(case, 0.8, 100, rng)
+    up = wall_contact_values(case, _on_faces(case, base, -1, +1, 6, rng), slice(None))["cap_profile"][0]
+    mixed = wall_contact_values(case, _on_faces(case, base, -1, -1, 6, rng), slice(None))["cap_profile"][0]
+    assert up[:CAP_BANDS].sum() > 1.5 * up[CAP_BANDS:].sum()
+    assert mixed[:CAP_BANDS].sum() == pytest.approx(mixed[CAP_BANDS:].sum(), rel=0.1)
 
 
 def test_the_kept_blocks_only():

@@ -9,7 +9,8 @@ import pytest
 
 from granmc.errors import InputError
 from granmc.integrals.wall import WallGeometry
-from granmc.integrals.wall_layer import layer_structure
+from granmc.integrals.wall_cap import cap_profile_first_order
+from granmc.integrals.wall_layer import floor_height, layer_structure, lowest_height
 from granmc.integrals.wall_layer_mc import layer_mc
 from granmc.theory.g0 import g0
 
@@ -31,6 +32,14 @@ def test_the_dilute_layer_is_the_first_order_theorys(sw, s, lattice, Lx, Ly):
         assert abs(got - want) <= 4 * se + 0.02 * want, (got, se, want)
     assert r.sunk_fraction - ev.sunk_fraction > 5 * r.sunk_fraction_stderr
     assert 0.3 < r.acceptance < 0.9
+    # where on the cap the contact shell's centres sit: the first-order profile
+    cap = cap_profile_first_order(g, n_b)
+    assert np.all(np.abs(r.cap_profile - cap) <= 4 * r.cap_profile_stderr + 0.02 * cap)
+    # the first layer's solid fraction: its count per unit area (a layer one diameter thick)
+    grid = (np.stack(np.meshgrid(np.arange(64), np.arange(64)), -1).reshape(-1, 2) + 0.5) / 64
+    room = np.mean(lowest_height(g) + 1.0 - floor_height(g, grid))
+    want = math.pi / 6 * fo.layer_density * room
+    assert abs(r.nu_layer - want) <= 4 * r.nu_layer_stderr + 0.02 * want, (r.nu_layer, want)
 
 
 @pytest.mark.parametrize("n, bias", [(60, 0.01), (186, 0.05)])
@@ -63,6 +72,7 @@ def test_the_same_seed_gives_the_same_numbers_on_any_thread_count():
         set_threads(old)
     assert (a.sunk_fraction, a.registry, a.nu_b) == (b.sunk_fraction, b.registry, b.nu_b)
     assert np.array_equal(a.density_by_gap, b.density_by_gap)
+    assert np.array_equal(a.cap_profile, b.cap_profile) and a.nu_layer == b.nu_layer
     c = layer_mc(g, 100, Lx=6.0, Ly=6.0, L=10.0, seed=9, sweeps=200, equilibration=40, blocks=10, replicas=3)
     assert c.sunk_fraction != a.sunk_fraction
 

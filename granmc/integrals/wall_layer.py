@@ -134,10 +134,13 @@ def lowest_height(geom: WallGeometry) -> float:
 
 # --------------------------------------------------------------------------- V(r)
 @jit(inline=True)
-def _nearest_r2(fx, fy, B):
-    """Squared in-plane distance to the nearest site from the fractional position
-    (fx, fy) in [0, 1)^2 (one of the cell's corners, :func:`nearest_site_distance`)."""
+def _nearest_offset(fx, fy, B):
+    """``(r2, ox, oy)``: the squared in-plane distance to the nearest site from the
+    fractional position (fx, fy) in [0, 1)^2 (one of the cell's corners,
+    :func:`nearest_site_distance`; ties to the first) and the vector from it."""
     best = 1e300
+    ox = 0.0
+    oy = 0.0
     for cx in range(2):
         for cy in range(2):
             a = fx - cx
@@ -147,7 +150,15 @@ def _nearest_r2(fx, fy, B):
             r2 = px * px + py * py
             if r2 < best:
                 best = r2
-    return best
+                ox = px
+                oy = py
+    return best, ox, oy
+
+
+@jit(inline=True)
+def _nearest_r2(fx, fy, B):
+    """Squared in-plane distance to the nearest site (:func:`_nearest_offset`)."""
+    return _nearest_offset(fx, fy, B)[0]
 
 
 @jit(inline=True)

@@ -32,14 +32,16 @@ from ..errors import ConvergenceError, InputError
 from ..theory.state import check_int, check_real
 from .rng import _uniform, chunk_states, run_streams
 from .wall import WallGeometry
+from .wall_cap import CAP_CELLS, _cap_cell_one, cap_band_edges, cap_shell_volumes
 from .wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, _floor, _nearest_r2, contact_weights, lattice_basis,
                          layer_structure, lowest_height)
 
 __all__ = ["LayerMC", "layer_mc"]
 
 #: quantities per block of the chain: first-layer count, sunk count, registry sum,
-#: centre count, accepted moves, then the gap bins' counts
-_NQ = 5 + len(GAP_EDGES) - 1
+#: centre count, accepted moves, then the gap bins' counts, then the contact
+#: shell's counts per cap cell (:mod:`granmc.integrals.wall_cap`)
+_NQ = 5 + len(GAP_EDGES) - 1 + CAP_CELLS
 #: a chain whose spheres moved less than this (rms, diameters) over its production run
 #: sampled a cage, not the fluid: a jammed or crystallised layer, or too short a run
 MIN_RMS_DISPLACEMENT = 1.0
@@ -71,12 +73,13 @@ def _fits(pos, i, x, y, z, n, Lx, Ly, L, B, Binv, d):
 
 @jit
 def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, layer_top, sunk_h, hex_lattice,
-           hollow, z_lo, z_hi, edges, out):
+           hollow, z_lo, z_hi, edges, cap_edges, out):
     """``equil`` sweeps (delta tuned), then ``sweeps`` production sweeps in ``blocks``
     blocks; ``out[b * _NQ + q]`` the block means of the quantities (module docstring)."""
     pos = pos0.copy()
     n = pos.shape[0]
-    nq = 5 + edges.size - 1
+    nq = 5 + edges.size - 1 + 2 * (cap_edges.size - 1)
+    cap0 = 5 + edges.size - 1
     delta = delta0
     acc = 0
     moved = np.zeros((n, 3))        # each sphere's unwrapped displacement over the production run
@@ -128,6 +131,10 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
                     if edges[k] <= gap < edges[k + 1]:
                         out[base + 5 + k] += 1.0
                         break
+                if 0.0 <= gap < edges[1]:
+                    # the contact shell by cap cell (at rest no side is upstream: the top
+                    # wall needs no mirror, as the shear cell's analysis gives it)
+                    out[base + cap0 + _cap_cell_one(fx, fy, h, B, cap_edges)] += 1.0
                 if h < layer_top:
                     out[base] += 1.0
                     if h < sunk_h:
@@ -178,12 +185,19 @@ class LayerMC:
     ----------
     nu_b : float
         The centre's solid fraction (the bulk the layer is in equilibrium with).
+    nu_layer : float
+        The first layer's (its count per unit wall area times pi/6: a layer one
+        diameter thick, as the shear cell's wall layer).
     registry, sunk_fraction : float
         As :class:`~granmc.integrals.wall_layer.LayerStructure`.
     density_by_gap : ndarray
         Number density per gap bin of :data:`~granmc.integrals.wall_layer.GAP_EDGES`.
     contact_density : float
         Its extrapolation to contact (the shear cell's estimator).
+    cap_profile : ndarray
+        The contact shell's density per cap cell over the whole shell's
+        (:mod:`granmc.integrals.wall_cap`; both walls pooled; at rest the two
+        sides are alike).
     acceptance : float
         Of the production moves.
     extra : dict
@@ -195,6 +209,8 @@ class LayerMC:
 
     nu_b: float
     nu_b_stderr: float
+    nu_layer: float
+    nu_layer_stderr: float
     registry: float
     registry_stderr: float
     sunk_fraction: float
@@ -203,6 +219,8 @@ class LayerMC:
     density_by_gap_stderr: np.ndarray
     contact_density: float
     contact_density_stderr: float
+    cap_profile: np.ndarray
+    cap_profile_stderr: np.ndarray
     acceptance: float
     n: int
     sweeps: int
@@ -288,7 +306,8 @@ def layer_mc(geom: WallGeometry, n: int, *, Lx: float, Ly: float, L: float, swee
     (out,) = run_streams(_chain, states, np.full(replicas, sweeps),
                          (pos0, Lx, Ly, L, B, np.linalg.inv(B), d, equilibration, blocks, 0.1, layer_top,
                           d - SUNK_DEPTH, geom.lattice == "hexagonal",
-                          -1.0 if geom.lattice == "square" else -0.5, z_lo, z_hi, GAP_EDGES),
+                          -1.0 if geom.lattice == "square" else -0.5, z_lo, z_hi, GAP_EDGES,
+                          cap_band_edges(geom)),
                          (blocks * _NQ + 1,))
     rms = out[:, -1]
     if np.min(rms) < MIN_RMS_DISPLACEMENT:
@@ -300,16 +319,24 @@ def layer_mc(geom: WallGeometry, n: int, *, Lx: float, Ly: float, L: float, swee
     q = out[:, :-1].reshape(replicas, blocks, _NQ)
     A = Lx * Ly
     nu_b, nu_se = _pooled([q[r, :, 3] * (math.pi / 6.0) / (A * 2 * half) for r in range(replicas)])
+    nu_layer, nu_layer_se = _pooled([q[r, :, 0] * (math.pi / 6.0) / (2.0 * A) for r in range(replicas)])
     reg, reg_se = _pooled_ratio([q[r, :, 2] for r in range(replicas)], [q[r, :, 0] for r in range(replicas)])
     sunk, sunk_se = _pooled_ratio([q[r, :, 1] for r in range(replicas)], [q[r, :, 0] for r in range(replicas)])
     dV = layer_structure(geom, 0.0, model="excluded-volume", columns=200, heights=4, cap_order=4).shell_volumes
-    dens = q[:, :, 5:] / (2.0 * A * dV)
+    dens = q[:, :, 5:5 + len(dV)] / (2.0 * A * dV)
     by_gap = [_pooled([dens[r, :, k] for r in range(replicas)]) for k in range(dens.shape[2])]
     w = contact_weights()
     nc, nc_se = _pooled([dens[r, :, :GAP_FIT] @ w for r in range(replicas)])
-    return LayerMC(nu_b=nu_b, nu_b_stderr=nu_se, registry=reg, registry_stderr=reg_se, sunk_fraction=sunk,
+    # the contact shell's density per cap cell over the whole shell's
+    cv = cap_shell_volumes(geom)
+    c0 = 5 + len(GAP_EDGES) - 1
+    cap = q[:, :, c0:c0 + CAP_CELLS]
+    prof = [_pooled_ratio([cap[r, :, k] / cv[k] for r in range(replicas)],
+                          [cap[r].sum(1) / cv.sum() for r in range(replicas)]) for k in range(CAP_CELLS)]
+    return LayerMC(nu_b=nu_b, nu_b_stderr=nu_se, nu_layer=nu_layer, nu_layer_stderr=nu_layer_se, registry=reg, registry_stderr=reg_se, sunk_fraction=sunk,
                    sunk_fraction_stderr=sunk_se, density_by_gap=np.array([b[0] for b in by_gap]),
                    density_by_gap_stderr=np.array([b[1] for b in by_gap]), contact_density=nc,
-                   contact_density_stderr=nc_se, acceptance=float(np.mean(q[:, :, 4])), n=n, sweeps=sweeps,
+                   contact_density_stderr=nc_se, cap_profile=np.array([p[0] for p in prof]),
+                   cap_profile_stderr=np.array([p[1] for p in prof]), acceptance=float(np.mean(q[:, :, 4])), n=n, sweeps=sweeps,
                    replicas=replicas, seed=int(seed), seconds=time.perf_counter() - t0,
                    extra=dict(rms_displacement=rms.tolist()))

@@ -39,7 +39,11 @@ From the contact counts of the run (:func:`granmc.dem.cell.engine.run_lammps_cou
   of its centres sunk into the hollows (below ``SUNK_DEPTH`` under the height
   of a sphere resting on a top), beside the uniform density's; and the
   distribution of v_x - u_w (a population locked into the hollows moves with
-  the wall, a peak at 0).
+  the wall, a peak at 0);
+* **where on the cap**: the contact shell's density per cap cell (band of n_z
+  and side, upstream or downstream of the slip) over the whole shell's, the
+  ``cap_profile`` of :mod:`granmc.integrals.wall_cap` (1 everywhere for the
+  uniform density the one-collision wall model assumes).
 
 The top wall is mapped onto the bottom one by the cell's symmetry (a half turn
 about the y axis: x -> -x, z -> -z), so both walls' samples pool.
@@ -51,6 +55,9 @@ import math
 import numpy as np
 
 from ... import series as steady
+from ...integrals.wall import WallGeometry
+from ...integrals.wall_cap import (CAP_CELLS, CAP_SHELL, cap_band_edges, cap_cell, cap_shell_volumes,
+                                   nearest_site_offset)
 from ...integrals.wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, contact_weights, lattice_basis,
                                      nearest_site_distance as _rho_min, registry_phase as _phases)
 
@@ -156,7 +163,8 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     Gaussian expectation ``slow_fraction_gauss``, ``sunk_slip`` (the mean
     v_x - u_w of the sunk centres), ``vrel_hist`` (density over
     :data:`VREL_EDGES` / U), ``registry_map`` (density over the lattice cell,
-    REGISTRY_BINS^2, mean 1)."""
+    REGISTRY_BINS^2, mean 1), ``cap_profile`` (per cap cell of
+    :mod:`granmc.integrals.wall_cap`)."""
     out = {}
     A = case.Lx * case.Ly
     K = np.asarray(raw["wall_contacts"], float)[sl]
@@ -200,6 +208,16 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     out["contact_density"] = (m.mean, m.stderr)
     per_bin = [steady.mean_se(dens[:, j]) for j in range(len(dV))]
     out["density_by_gap"] = (np.array([p.mean for p in per_bin]), np.array([p.stderr for p in per_bin]))
+    # where on the cap: the contact shell per cap cell, in the frame the top wall is mirrored into
+    geom = WallGeometry(case.wall_diameter, case.wall_spacing, case.wall_lattice)
+    shell = (gap >= 0.0) & (gap < CAP_SHELL)
+    cell = cap_cell(nearest_site_offset(f[shell], case.wall_spacing, case.wall_lattice), h[shell],
+                    cap_band_edges(geom))
+    cv = cap_shell_volumes(geom)
+    per_cell = np.zeros((nb, CAP_CELLS))
+    np.add.at(per_cell, (blk[shell], cell), 1.0)
+    prof = [_ratio(per_cell[:, k] / cv[k], per_cell.sum(1) / cv.sum()) for k in range(CAP_CELLS)]
+    out["cap_profile"] = (np.array([p.mean for p in prof]), np.array([p.stderr for p in prof]))
     # the first layer
     c = 0.5 * (1.0 + case.wall_diameter)
     first = h < case.wall_layer

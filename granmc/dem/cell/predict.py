@@ -55,7 +55,7 @@ import numpy as np
 from ...errors import ConvergenceError, InputError
 from ...names import CLOSURES as _FAMILY
 
-__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled", "dem_wall_state"]
+__all__ = ["predict_cell", "CLOSURES", "cell_problem_gap", "pooled", "dem_wall_state", "dem_friction"]
 
 #: every deterministic closure (the Monte Carlo one's noise would blur the comparison)
 CLOSURES = _FAMILY.with_tag("estimator", present=False)
@@ -126,7 +126,7 @@ def _observables(sol, dem) -> dict:
     return dict(T_centre=T_c, slip=u_w - w["u_wall"], T_wall=T_w)
 
 
-def _friction(dem, dof):
+def dem_friction(dem, dof=None):
     """The DEM wall's friction coefficient ``|tau_x|/tau_z`` (bottom wall) with its SE
     (the two SEs combined as if independent: an upper bound where the tractions
     fluctuate together)."""
@@ -165,7 +165,7 @@ def _entry(sol, dem, case, dof, wall=None, closure=None) -> dict:
         # the wall friction coefficient: independent of the contact factor
         b = sol.walls["bottom"]
         tz = float(wall.normal_stress(b["nu"], b["T"], b["slip"], closure))
-        f, se = _friction(dem, dof)
+        f, se = dem_friction(dem, dof)
         out["friction"] = _compare(abs(b["shear_stress"]) / tz, f, se, dof)
         out["normal_traction"] = _compare(tz, w["normal_stress"], w["normal_stress_stderr"], dof)
     if wall is not None and hasattr(wall, "collisions") and getattr(dem, "wall_contacts", None):

@@ -1,0 +1,241 @@
+"""Where on the wall spheres the flow centres touch: the density at contact over the
+exposed cap, by band of n_z and by side, and the one-collision wall integrals with
+that density instead of a uniform one.
+
+The one-collision bumpy wall (:mod:`granmc.integrals.wall`) puts the same density
+of flow centres at contact, n_c, on every exposed cap point.  A dense fluid does
+not: its centres pack into the hollows, where the cap's normal is tilted
+(:mod:`granmc.integrals.wall_layer`), and a sliding layer piles up on the
+upstream faces.  This module measures the density at contact over the cap in
+one set of cells, so that the equilibrium theory, the hard-sphere Monte Carlo
+(:func:`granmc.integrals.wall_layer_mc.layer_mc`) and the shear cell
+(:mod:`granmc.dem.cell.layer`) report the same thing, and it weights the wall
+integrals by it.
+
+Cells.  A flow centre at r, with r_j the nearest wall centre (nearest in the plane:
+all wall centres lie in it), has the normal n = (r - r_j)/|r - r_j| and the gap
+|r - r_j| - d.  The contact shell is the gap range [0, ``CAP_SHELL``), the first
+gap bin of :data:`~granmc.integrals.wall_layer.GAP_EDGES`.  Its centres are
+binned by n_z in ``CAP_BANDS`` bands of equal shell volume from the cap's rim, ``geom.nz_min``
+(no centre of the shell lies lower: n_z = sqrt(1 - rho^2/|r - r_j|^2) with
+rho <= the covering radius and |r - r_j| >= d), to 1, and by side: upstream
+(n_x < 0, the faces the slipping flow runs into; the slip u_s = u_flow - u_wall
+is along +x) or downstream.  Cell index ``side * CAP_BANDS + band``.
+
+The density of a cell is its count over its volume, the part of the shell whose
+normal lies in the cell (:func:`cap_shell_volumes`: exact in the height at each
+in-plane point, the in-plane midpoint rule of ``shell_volumes``).  The *profile*
+is the cells' densities over the whole shell's: 1 everywhere for a uniform
+density.  A shell of 0.025 sigma stands for contact; the profile's change across
+it is the one approximation.
+
+Weighted integrals.  With the profile w(n) (piecewise constant over the cells,
+normalised to area mean 1 over the exposed cap, so that n_c stays the cap's mean
+density at contact), the one-collision integrals become (1/A) int_cap w(n) ...
+dS (:func:`weighted_reduced_integrals`).  The wall friction coefficient
+|tau_x|/tau_z = |S_x|/S_z depends on the profile and s_hat only, not on n_c.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from .._numba import jit
+from ..errors import InputError
+from ..theory.state import check_int
+from .wall import WallGeometry, approach_moment, cap_nodes
+from .wall_layer import GAP_EDGES, _nearest_offset, excluded_overlap, lattice_basis
+
+__all__ = ["CAP_BANDS", "CAP_SHELL", "CAP_CELLS", "cap_band_edges", "nearest_site_offset", "cap_cell",
+           "cap_shell_volumes", "cap_profile_first_order", "weighted_reduced_integrals", "friction_coefficient"]
+
+#: bands of n_z between the cap's rim and its top
+CAP_BANDS = 6
+#: the contact shell's thickness (the first gap bin)
+CAP_SHELL = float(GAP_EDGES[1])
+#: cells: upstream bands, then downstream bands
+CAP_CELLS = 2 * CAP_BANDS
+# the resolution of the equal-volume band edges (n_z steps, in-plane columns)
+_EDGE_RESOLUTION = 400
+_EDGE_COLUMNS = 200
+
+
+def cap_band_edges(geom: WallGeometry) -> np.ndarray:
+    """The CAP_BANDS + 1 band edges of n_z, from ``geom.nz_min`` to 1, each band
+    holding an equal share of the contact shell's volume (so that every cell is
+    sampled alike; equal steps in n_z left the rim band 0.5 % of the shell)."""
+    return _band_edges(geom).copy()
+
+
+@lru_cache(maxsize=64)
+def _band_edges(geom: WallGeometry) -> np.ndarray:
+    fine = np.linspace(geom.nz_min, 1.0, _EDGE_RESOLUTION + 1)
+    _, _, rho2 = _columns(geom, _EDGE_COLUMNS)
+    lo, hi = _cell_intervals(geom, rho2, CAP_SHELL, fine)
+    cum = np.concatenate([[0.0], np.cumsum(np.maximum(hi - lo, 0.0).sum(1))])
+    edges = np.interp(np.linspace(0.0, cum[-1], CAP_BANDS + 1), cum, fine)
+    edges[0], edges[-1] = geom.nz_min, 1.0
+    edges.setflags(write=False)
+    return edges
+
+
+def nearest_site_offset(f, spacing: float, lattice: str) -> np.ndarray:
+    """(n, 2): the in-plane vector from the nearest wall site to each fractional
+    position f in [0, 1)^2 (one of the cell's corners), in the frame of
+    :func:`~granmc.integrals.wall_layer.lattice_basis`."""
+    B = lattice_basis(spacing, lattice)
+    f = np.atleast_2d(np.asarray(f, float))
+    best = np.full(len(f), np.inf)
+    out = np.zeros((len(f), 2))
+    for c in ((0, 0), (1, 0), (0, 1), (1, 1)):
+        dv = (f - np.array(c, float)) @ B.T
+        r2 = dv[:, 0] ** 2 + dv[:, 1] ** 2
+        better = r2 < best
+        best = np.where(better, r2, best)
+        out[better] = dv[better]
+    return out
+
+
+def cap_cell(offset, h, edges) -> np.ndarray:
+    """The cap cell of centres at in-plane ``offset`` (n, 2) from their nearest
+    site and height h: ``side * CAP_BANDS + band`` (module docstring)."""
+    offset = np.atleast_2d(np.asarray(offset, float))
+    h = np.asarray(h, float)
+    nz = h / np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2 + h * h)
+    band = np.clip(np.searchsorted(edges, nz, side="right") - 1, 0, CAP_BANDS - 1)
+    return np.where(offset[:, 0] < 0.0, 0, CAP_BANDS) + band
+
+
+@jit(inline=True)
+def _cap_cell_one(fx, fy, h, B, edges):
+    """:func:`cap_cell` of one centre at fractional (fx, fy) in [0, 1)^2 (the
+    Monte Carlo's kernel; the same nearest corner, ties to the first)."""
+    best, ox, _ = _nearest_offset(fx, fy, B)
+    nz = h / math.sqrt(best + h * h)
+    nb = edges.size - 1
+    band = nb - 1
+    for k in range(nb):
+        if nz < edges[k + 1]:
+            band = k
+            break
+    if band < 0:
+        band = 0
+    return band if ox < 0.0 else nb + band
+
+
+def _columns(geom: WallGeometry, columns: int):
+    g = (np.arange(columns) + 0.5) / columns
+    fa, fb = np.meshgrid(g, g, indexing="ij")
+    f = np.column_stack([fa.ravel(), fb.ravel()])
+    off = nearest_site_offset(f, geom.spacing, geom.lattice)
+    return f, off, off[:, 0] ** 2 + off[:, 1] ** 2
+
+
+def _cell_intervals(geom: WallGeometry, rho2, shell: float, edges):
+    """Per cap band and in-plane point: the height interval [lo, hi) of the shell
+    whose normal lies in the band (n_z = c at height c rho/sqrt(1 - c^2))."""
+    d = geom.d
+    h0 = np.sqrt(np.maximum(d * d - rho2, 0.0))
+    h1 = np.sqrt(np.maximum((d + shell) ** 2 - rho2, 0.0))
+    rho = np.sqrt(rho2)
+    lo, hi = [], []
+    nb = len(edges) - 1
+    for k in range(nb):
+        c1, c2 = edges[k], edges[k + 1]
+        a = c1 * rho / math.sqrt(1.0 - c1 * c1) if c1 < 1.0 else np.inf
+        b = c2 * rho / math.sqrt(1.0 - c2 * c2) if c2 < 1.0 else np.full_like(rho, np.inf)
+        if k == 0:
+            a = 0.0 * rho                  # the rim band takes everything below its top edge
+        if k == nb - 1:
+            b = np.full_like(rho, np.inf)
+        lo.append(np.maximum(h0, a))
+        hi.append(np.minimum(h1, b))
+    return np.array(lo), np.array(hi)
+
+
+def cap_shell_volumes(geom: WallGeometry, *, columns: int = 400, shell: float = CAP_SHELL) -> np.ndarray:
+    """(CAP_CELLS,): the volume per unit wall area of the contact shell's part in
+    each cap cell (module docstring).  Their sum is the first gap bin's
+    :func:`granmc.dem.cell.layer.shell_volumes`."""
+    columns = check_int("columns", columns, 4, 4000)
+    _, off, rho2 = _columns(geom, columns)
+    lo, hi = _cell_intervals(geom, rho2, shell, cap_band_edges(geom))
+    length = np.maximum(hi - lo, 0.0)                         # (bands, columns)
+    up = off[:, 0] < 0.0
+    return np.concatenate([length[:, up].sum(1), length[:, ~up].sum(1)]) / len(rho2)
+
+
+def cap_profile_first_order(geom: WallGeometry, n_b: float, *, columns: int = 64, heights: int = 3,
+                            radial: int = 16, angular: int = 48) -> np.ndarray:
+    """(CAP_CELLS,): the first-order density n_b exp(n_b V(r))
+    (:mod:`granmc.integrals.wall_layer`) averaged over each cap cell's shell, over
+    its mean over the whole shell (the profile; 1 everywhere at n_b = 0).
+    Symmetric in the side at equilibrium."""
+    if not (0.0 <= n_b < 6.0 / math.pi):
+        raise InputError(f"n_b must be in [0, {6.0 / math.pi:.4g}), got {n_b!r}")
+    f, off, rho2 = _columns(geom, columns)
+    B = lattice_basis(geom.spacing, geom.lattice)
+    xy = f @ B.T
+    lo, hi = _cell_intervals(geom, rho2, CAP_SHELL, cap_band_edges(geom))
+    length = np.maximum(hi - lo, 0.0)
+    x, wx = np.polynomial.legendre.leggauss(heights)
+    H = lo[..., None] + length[..., None] * 0.5 * (x + 1.0)   # (bands, columns, heights)
+    W = length[..., None] * 0.5 * wx
+    pts = np.column_stack([np.broadcast_to(xy[None, :, None, 0], H.shape).ravel(),
+                           np.broadcast_to(xy[None, :, None, 1], H.shape).ravel(), H.ravel()])
+    live = W.ravel() > 0
+    dens = np.zeros(len(pts))
+    dens[live] = np.exp(n_b * excluded_overlap(geom, pts[live], radial=radial, angular=angular))
+    mass = np.sum(dens.reshape(H.shape) * W, axis=2)          # (bands, columns)
+    up = off[:, 0] < 0.0
+    m = np.concatenate([mass[:, up].sum(1), mass[:, ~up].sum(1)])
+    v = np.concatenate([length[:, up].sum(1), length[:, ~up].sum(1)])
+    return (m / v) / (m.sum() / v.sum())
+
+
+def _node_weights(geom: WallGeometry, profile, order: int):
+    """The cap's nodes (n_x, n_z, w) and the profile at each node, normalised
+    to area mean 1 over the cap."""
+    profile = np.asarray(profile, float)
+    if profile.shape != (CAP_CELLS,) or not np.all(np.isfinite(profile)) or np.any(profile < 0):
+        raise InputError(f"profile must be {CAP_CELLS} finite non-negative cell densities, got {profile!r}")
+    nx, _, nz, w = cap_nodes(geom, order)
+    edges = cap_band_edges(geom)
+    band = np.clip(np.searchsorted(edges, nz, side="right") - 1, 0, CAP_BANDS - 1)
+    p = profile[np.where(nx < 0.0, 0, CAP_BANDS) + band]
+    mean = float(w @ p) / float(w.sum())
+    if mean <= 0:
+        raise InputError("profile is zero over the whole cap")
+    return nx, nz, w, p / mean
+
+
+def weighted_reduced_integrals(geom: WallGeometry, slip_hat: float, profile, order: int = 96) -> dict:
+    """The one-collision integrals of :func:`granmc.integrals.wall.reduced_integrals`
+    (``Sx``, ``Sz``, ``D``, ``R``) with the density at contact w(n) n_c over the
+    cap, w the cell ``profile`` (module docstring); ``error``: the change of
+    each at half the ``order`` (the profile's steps cost the quadrature its
+    spectral convergence).  A profile of ones gives the unweighted integrals."""
+    order = check_int("order", order, 4, 4096)
+
+    def at(o):
+        nx, nz, w, p = _node_weights(geom, profile, o)
+        m = -float(slip_hat) * nx
+        j1, j2, j3 = (approach_moment(k, m) for k in (1, 2, 3))
+        wp = w * p
+        return {"Sx": float(j2 @ (wp * nx)), "Sz": float(j2 @ (wp * nz)), "D": float(j3 @ wp),
+                "R": float(j1 @ wp)}
+    fine, coarse = at(order), at(max(order // 2, 2))
+    fine["error"] = {k: abs(fine[k] - coarse[k]) for k in ("Sx", "Sz", "D", "R")}
+    return fine
+
+
+def friction_coefficient(geom: WallGeometry, slip_hat: float, profile=None, order: int = 96) -> tuple:
+    """``(|tau_x|/tau_z, error)``: the one-collision wall's friction coefficient at
+    s_hat = u_s/sqrt(T) with the cap ``profile`` (uniform if None)."""
+    prof = np.ones(CAP_CELLS) if profile is None else profile
+    r = weighted_reduced_integrals(geom, slip_hat, prof, order)
+    mu = abs(r["Sx"]) / r["Sz"]
+    err = mu * (r["error"]["Sx"] / max(abs(r["Sx"]), 1e-300) + r["error"]["Sz"] / r["Sz"])
+    return mu, err
