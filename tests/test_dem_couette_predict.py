@@ -155,13 +155,9 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
     """docs/walls.md's equilibrium-layer table is what scripts/layer_equilibrium.py
     prints from its rows and the layering rows (the theory's columns recomputed),
     and its figure exists."""
-    import importlib.util
     import os
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    spec = importlib.util.spec_from_file_location("layer_equilibrium",
-                                                  os.path.join(root, "scripts", "layer_equilibrium.py"))
-    m = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(m)
+    m = _script("layer_equilibrium")
     table = m.table(os.path.join(root, "docs", "layer_equilibrium.jsonl"))
     assert len(table.splitlines()) == 2 + 5
     assert table in open(os.path.join(root, "docs", "walls.md")).read()
@@ -170,3 +166,27 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
                               os.path.join(root, "docs", "layer_equilibrium_stiffer.jsonl"))
     assert len(stiffer.splitlines()) == 2 + 3 + 1
     assert stiffer in open(os.path.join(root, "docs", "walls.md")).read()
+
+
+def test_cap_contacts_doc_table_is_the_script_output():
+    """docs/walls.md's where-on-the-cap table is what scripts/cap_contacts.py prints
+    from its rows (the friction coefficients recomputed from the stored profiles by
+    today's code), and its figure exists."""
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    m = _script("cap_contacts")
+    table = m.table(os.path.join(root, "docs", "cap_contacts.jsonl"))
+    assert len(table.splitlines()) == 2 + 10
+    assert table in open(os.path.join(root, "docs", "walls.md")).read()
+    assert os.path.getsize(os.path.join(root, "docs", "cap_contacts.png")) > 10_000
+
+
+def _script(name):
+    """scripts/<name>.py as a module."""
+    import importlib.util
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location(name, os.path.join(root, "scripts", name + ".py"))
+    m = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(m)
+    return m
