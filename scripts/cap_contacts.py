@@ -12,8 +12,9 @@ same box (granmc.integrals.wall_layer_mc.layer_mc) with the particle number that
 gives the cell's first-layer density (secant on n, at most HS_TRIES runs).  Then the
 one-collision wall's friction coefficient |tau_x|/tau_z at the cell's own
 s_hat = slip/sqrt(T) of the wall layer, with four cap profiles: uniform (the wall
-model), the first-order theory's, the hard spheres', and the cell's own, beside the
-cell's measured coefficient.  Nothing is fitted: the profiles are measured or
+model), the first-order theory's, the hard spheres', and the cell's own, and the
+coefficient of the cell's own approaching spheres at contact (positions and
+velocities, granmc.dem.cell.layer), beside the cell's measured coefficient.  Nothing is fitted: the profiles are measured or
 derived, then used.  Each finished cell is appended to the JSON-lines file at once
 (rerunning skips the cells already there, and any file lock keeps two processes'
 lines whole).
@@ -139,6 +140,7 @@ def run(out, only=None):
         res = {"point": p, "strain": case.strain, "seconds": time.time() - t0, "cells": CAP_CELLS,
                "dem": dict(S_over_N=r.S_over_N, S_over_N_table=row["dem"]["S_over_N"][0], s_hat=s_hat,
                            nu_wall=st["nu"], friction=mu_dem, friction_stderr=mu_dem_se,
+                           shell_friction=c["shell_friction"], shell_friction_stderr=c["shell_friction_stderr"],
                            cap_profile=np.asarray(c["cap_profile"]).tolist(),
                            cap_profile_stderr=np.asarray(c["cap_profile_stderr"]).tolist()),
                "hard_spheres": hs_row, "friction": mu}
@@ -207,9 +209,9 @@ def table(out) -> str:
     from granmc.integrals.wall import WallGeometry
     from granmc.integrals.wall_cap import cap_shell_volumes, friction_coefficient
     head = ("| nu_mean | e | s | s_hat | DEM \\|tau_x\\|/tau_z | uniform cap (the model) | first-order cap "
-            "| hard-sphere cap | the cell's own cap | upstream share: cell, HS | rim/top density: cell, HS "
+            "| hard-sphere cap | the cell's own cap | the cell's own contacts | upstream share: cell, HS | rim/top density: cell, HS "
             "| first-layer nu: cell, HS (n) |")
-    lines = [head, "|" + "---|" * 12]
+    lines = [head, "|" + "---|" * 13]
 
     def dev(v, ref):
         return f"{v:.3f} ({v / ref - 1:+.0%})"
@@ -232,6 +234,7 @@ def table(out) -> str:
             up_h = rt_h = math.nan
             cells += ["refused", "refused"]
         cells += [dev(mu(d["cap_profile"]), ref) + f" ± {m['dem_profile_stderr']:.3f}",
+                  dev(d["shell_friction"], ref) + f" ± {d['shell_friction_stderr']:.3f}",
                   f"{up_c:.2f}, {up_h:.2f}", f"{rt_c:.2f}, {rt_h:.2f}",
                   f"{d['nu_wall']:.3f}, " + (f"{hs['nu_layer']:.3f} ({hs['n']})" if hs else "-")]
         lines.append("| " + " | ".join(cells) + " |")

@@ -96,11 +96,12 @@ class _Case:
         return _C()
 
 
-def _synthetic_raw(case, n0, blocks, rng, locked=0, slip=0.4):
+def _synthetic_raw(case, n0, blocks, rng, locked=0, slip=0.4, isotropic=False):
     """Snapshots of a uniform density n0 of centres (gap >= 0, below the snapshot
     height) at both walls, with ``locked`` more centres per wall sitting exactly in
     hollows and moving with the wall; the top wall's rows written as the engine
-    writes them (its own frame, v_x - u_w of the unmirrored cell)."""
+    writes them (its own frame, v_x - u_w of the unmirrored cell).  ``isotropic``:
+    v_y and v_z Maxwellian too (a Maxwellian of T = 0.09 about the slip), else 0."""
     c = 0.5 * (1 + case.wall_diameter)
     H = max(case.wall_layer, c + GAP_EDGES[-1]) + 0.5      # centres above the first layer too
     A = case.Lx * case.Ly
@@ -127,6 +128,8 @@ def _synthetic_raw(case, n0, blocks, rng, locked=0, slip=0.4):
                 v = -v                  # the engine's top rows: v_x - U, negative for a slipping flow
             r = np.zeros((len(x), 8))
             r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4], r[:, 5] = b, side, x, y, h, v
+            if isotropic:
+                r[:, 6:8] = 0.3 * rng.standard_normal((len(x), 2))
             rows.append(r)
     n = blocks
     return dict(strain=np.arange(1, n + 1, dtype=float), layer=np.concatenate(rows),
@@ -199,6 +202,21 @@ def _on_faces(case, raw, sign_bottom, sign_top, per_block, rng):
             row[:, 5] = 0.4 if side == 0 else -0.4
             rows.append(row)
     return dict(raw, layer=np.concatenate([raw["layer"]] + rows))
+
+
+@pytest.mark.parametrize("geom", [dict(s=1.2), dict(lattice="hexagonal", Ly=3 * math.sqrt(3))])
+def test_a_maxwellian_at_a_uniform_density_has_the_models_friction(geom):
+    """Uniform centres with a Maxwellian of T = 0.09 about the slip 0.4: the contact
+    shell's own friction coefficient is the one-collision wall's at s_hat = 0.4/0.3
+    (both walls pooled: the top's velocities seen through the half turn)."""
+    from granmc.integrals.wall import WallGeometry
+    from granmc.integrals.wall_cap import friction_coefficient
+    case = _Case(**geom)
+    raw = _synthetic_raw(case, 0.8, 3000, np.random.default_rng(9), isotropic=True)
+    v, se = wall_contact_values(case, raw, slice(None))["shell_friction"]
+    want, _ = friction_coefficient(WallGeometry(case.wall_diameter, case.wall_spacing, case.wall_lattice),
+                                   0.4 / 0.3)
+    assert abs(v - want) < 4 * se and se < 0.1 * want, (v, se, want)
 
 
 def test_upstream_faces_are_seen_at_both_walls():

@@ -43,7 +43,10 @@ From the contact counts of the run (:func:`granmc.dem.cell.engine.run_lammps_cou
 * **where on the cap**: the contact shell's density per cap cell (band of n_z
   and side, upstream or downstream of the slip) over the whole shell's, the
   ``cap_profile`` of :mod:`granmc.integrals.wall_cap` (1 everywhere for the
-  uniform density the one-collision wall model assumes).
+  uniform density the one-collision wall model assumes); and
+  ``shell_friction``, -sum b^2 n_x / sum b^2 n_z over the shell's spheres
+  approaching their wall sphere (b = -c.n > 0): the one-collision friction
+  coefficient with the cell's own positions *and* velocities at contact.
 
 The top wall is mapped onto the bottom one by the cell's symmetry (a half turn
 about the y axis: x -> -x, z -> -z), so both walls' samples pool.
@@ -164,7 +167,8 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     v_x - u_w of the sunk centres), ``vrel_hist`` (density over
     :data:`VREL_EDGES` / U), ``registry_map`` (density over the lattice cell,
     REGISTRY_BINS^2, mean 1), ``cap_profile`` (per cap cell of
-    :mod:`granmc.integrals.wall_cap`)."""
+    :mod:`granmc.integrals.wall_cap`), ``shell_friction`` (the one-collision
+    friction coefficient of the contact shell's own approaching spheres)."""
     out = {}
     A = case.Lx * case.Ly
     K = np.asarray(raw["wall_contacts"], float)[sl]
@@ -218,6 +222,20 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     np.add.at(per_cell, (blk[shell], cell), 1.0)
     prof = [_ratio(per_cell[:, k] / cv[k], per_cell.sum(1) / cv.sum()) for k in range(CAP_CELLS)]
     out["cap_profile"] = (np.array([p.mean for p in prof]), np.array([p.stderr for p in prof]))
+    # the one-collision friction coefficient of the shell's own approaching spheres: an
+    # approach speed b = -c.n > 0 brings collisions at a rate ~ b, each an impulse ~ b n
+    off = nearest_site_offset(f[shell], case.wall_spacing, case.wall_lattice)
+    hs = h[shell]
+    r = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + hs * hs)
+    n = np.column_stack([off[:, 0] / r, off[:, 1] / r, hs / r])
+    vel = np.asarray(L[shell][:, 5:8], float).copy()
+    # the top wall seen as the bottom one (a half turn about y: v_x, v_z change sign)
+    vel[top[shell], 0] *= -1.0
+    vel[top[shell], 2] *= -1.0
+    b = -np.sum(vel * n, axis=1)
+    w = np.where(b > 0.0, b * b, 0.0)
+    r = _ratio(_per_block(blk[shell], nb, -w * n[:, 0]), _per_block(blk[shell], nb, w * n[:, 2]))
+    out["shell_friction"] = (r.mean, r.stderr)
     # the first layer
     c = 0.5 * (1.0 + case.wall_diameter)
     first = h < case.wall_layer
