@@ -12,7 +12,8 @@ same box (granmc.integrals.wall_layer_mc.layer_mc) with the particle number that
 gives the cell's first-layer density (secant on n, at most HS_TRIES runs).  Then the
 one-collision wall's friction coefficient |tau_x|/tau_z at the cell's own
 s_hat = slip/sqrt(T) of the wall layer, with four cap profiles: uniform (the wall
-model), the first-order theory's, the hard spheres', and the cell's own, and the
+model), the first-order theory's, the hard spheres', and the cell's own; with a
+Gaussian of the first layer's own velocity covariance instead of the Maxwellian; and the
 coefficient of the cell's own approaching spheres at contact (positions and
 velocities, granmc.dem.cell.layer), beside the cell's measured coefficient.  Nothing is fitted: the profiles are measured or
 derived, then used.  Each finished cell is appended to the JSON-lines file at once
@@ -141,6 +142,9 @@ def run(out, only=None):
                "dem": dict(S_over_N=r.S_over_N, S_over_N_table=row["dem"]["S_over_N"][0], s_hat=s_hat,
                            nu_wall=st["nu"], friction=mu_dem, friction_stderr=mu_dem_se,
                            shell_friction=c["shell_friction"], shell_friction_stderr=c["shell_friction_stderr"],
+                           layer_covariance=np.asarray(c["layer_covariance"]).tolist(),
+                           layer_covariance_stderr=np.asarray(c["layer_covariance_stderr"]).tolist(),
+                           slip=st["slip"],
                            cap_profile=np.asarray(c["cap_profile"]).tolist(),
                            cap_profile_stderr=np.asarray(c["cap_profile_stderr"]).tolist()),
                "hard_spheres": hs_row, "friction": mu}
@@ -206,12 +210,14 @@ def figure(out, path, nu_mean=0.3):
 def table(out) -> str:
     """The friction coefficients recomputed from the rows' profiles and s_hat (the
     code's, not the numbers stored), beside the cell's measured one."""
+    import numpy as np
     from granmc.integrals.wall import WallGeometry
     from granmc.integrals.wall_cap import cap_shell_volumes, friction_coefficient
     head = ("| nu_mean | e | s | s_hat | DEM \\|tau_x\\|/tau_z | uniform cap (the model) | first-order cap "
-            "| hard-sphere cap | the cell's own cap | the cell's own contacts | upstream share: cell, HS | rim/top density: cell, HS "
+            "| hard-sphere cap | the cell's own cap | uniform cap, the layer's Gaussian "
+            "| the cell's own cap, the layer's Gaussian | the cell's own contacts | upstream share: cell, HS | rim/top density: cell, HS "
             "| first-layer nu: cell, HS (n) |")
-    lines = [head, "|" + "---|" * 13]
+    lines = [head, "|" + "---|" * 15]
 
     def dev(v, ref):
         return f"{v:.3f} ({v / ref - 1:+.0%})"
@@ -220,8 +226,12 @@ def table(out) -> str:
         geom = WallGeometry(FIXED["wall_diameter"], p["wall_spacing"], FIXED["wall_lattice"])
         vols = cap_shell_volumes(geom)
 
-        def mu(prof=None):
-            return friction_coefficient(geom, d["s_hat"], prof)[0]
+        def mu(prof=None, gauss=False):
+            if not gauss:
+                return friction_coefficient(geom, d["s_hat"], prof)[0]
+            cov = np.asarray(d["layer_covariance"], float)
+            T = cov[:3].sum() / 3.0          # the covariance's own T, and s_hat with it
+            return friction_coefficient(geom, d["slip"] / math.sqrt(T), prof, covariance=cov / T)[0]
         ref = d["friction"]
         up_c, rt_c = _side_sums(d["cap_profile"], vols)
         cells = [f"{p['nu_mean']:g}", f"{p['e']:g}", f"{p['wall_spacing']:g}", f"{d['s_hat']:.2f}",
@@ -234,6 +244,7 @@ def table(out) -> str:
             up_h = rt_h = math.nan
             cells += ["refused", "refused"]
         cells += [dev(mu(d["cap_profile"]), ref) + f" ± {m['dem_profile_stderr']:.3f}",
+                  dev(mu(None, True), ref), dev(mu(d["cap_profile"], True), ref),
                   dev(d["shell_friction"], ref) + f" ± {d['shell_friction_stderr']:.3f}",
                   f"{up_c:.2f}, {up_h:.2f}", f"{rt_c:.2f}, {rt_h:.2f}",
                   f"{d['nu_wall']:.3f}, " + (f"{hs['nu_layer']:.3f} ({hs['n']})" if hs else "-")]

@@ -213,10 +213,13 @@ def test_a_maxwellian_at_a_uniform_density_has_the_models_friction(geom):
     from granmc.integrals.wall_cap import friction_coefficient
     case = _Case(**geom)
     raw = _synthetic_raw(case, 0.8, 3000, np.random.default_rng(9), isotropic=True)
-    v, se = wall_contact_values(case, raw, slice(None))["shell_friction"]
+    out = wall_contact_values(case, raw, slice(None))
+    v, se = out["shell_friction"]
     want, _ = friction_coefficient(WallGeometry(case.wall_diameter, case.wall_spacing, case.wall_lattice),
                                    0.4 / 0.3)
     assert abs(v - want) < 4 * se and se < 0.1 * want, (v, se, want)
+    cov, cse = out["layer_covariance"]          # xx, yy, zz, xz of the first layer
+    assert np.all(np.abs(cov - [0.09, 0.09, 0.09, 0.0]) < 4 * cse) and np.all(cse < 0.003)
 
 
 def test_upstream_faces_are_seen_at_both_walls():

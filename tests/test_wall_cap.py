@@ -79,11 +79,10 @@ def test_first_order_profile_limits_and_symmetry():
         cap_profile_first_order(g, 2.0)
 
 
-def _cap_mc(g, s_hat, profile, n, seed):
-    """(1/A) int_cap w(n) {n_x J2, n_z J2, J3, J1} dS by uniform points on the
-    exposed cap: directions uniform on the upper hemisphere, kept where the contact
-    point's horizontal position is nearest its own site; area d^2 2 pi per cell area."""
-    rng = np.random.default_rng(seed)
+def _cap_points(g, profile, n, rng):
+    """Uniform points on the exposed cap: directions uniform on the upper hemisphere,
+    kept (weight w = the profile's cell value, else 0) where the contact point's
+    horizontal position is nearest its own site; area d^2 2 pi per cell area."""
     z = rng.random(n)
     ph = 2 * np.pi * rng.random(n)
     st = np.sqrt(1 - z * z)
@@ -93,8 +92,13 @@ def _cap_mc(g, s_hat, profile, n, seed):
     f = np.mod(np.linalg.solve(B, p.T).T, 1.0)
     own = np.hypot(*nearest_site_offset(f, g.spacing, g.lattice).T)
     keep = np.abs(own - np.hypot(p[:, 0], p[:, 1])) < 1e-9     # the nearest site is the sphere's own
-    cell = cap_cell(p, g.d * z, cap_band_edges(g))
-    w = np.where(keep, np.asarray(profile)[cell], 0.0)
+    w = np.where(keep, np.asarray(profile)[cap_cell(p, g.d * z, cap_band_edges(g))], 0.0)
+    return nx, ny, z, keep, w
+
+
+def _cap_mc(g, s_hat, profile, n, seed):
+    """(1/A) int_cap w(n) {n_x J2, n_z J2, J3, J1} dS by uniform cap points."""
+    nx, _, z, keep, w = _cap_points(g, profile, n, np.random.default_rng(seed))
     scale = g.d ** 2 * 2 * np.pi / g.cell_area
     m = -s_hat * nx
     vals = {"Sx": w * nx * approach_moment(2, m), "Sz": w * z * approach_moment(2, m),
@@ -165,3 +169,31 @@ def test_first_order_profile_against_a_shell_monte_carlo(sw, s, lattice):
     got = cap_profile_first_order(g, n_b)
     assert np.all(np.abs(got - want) < 4 * want_se + 2e-3)
     assert np.ptp(got) > 0.2                    # the test has power: the profile is far from flat
+
+
+def test_an_anisotropic_gaussian_against_sampled_velocities():
+    """With a covariance, the integrals against velocities drawn from that Gaussian
+    at uniform cap points (b = -c.n, the moments summed over b > 0): an independent
+    route to sigma^p J_p(m/sigma).  The identity gives the Maxwellian's."""
+    g = WallGeometry(1.0, 1.2, "square")
+    prof = np.linspace(2.0, 0.5, CAP_CELLS)
+    cov = np.array([0.9, 0.8, 1.3, -0.2])
+    s_hat = 1.1
+    got = weighted_reduced_integrals(g, s_hat, prof, covariance=cov)
+    rng = np.random.default_rng(7)
+    n = 1_500_000
+    nx, ny, z, keep, w = _cap_points(g, prof, n, rng)
+    M = np.array([[cov[0], 0, cov[3]], [0, cov[1], 0], [cov[3], 0, cov[2]]])
+    c = rng.standard_normal((n, 3)) @ np.linalg.cholesky(M).T + np.array([s_hat, 0, 0])
+    b = -(c[:, 0] * nx + c[:, 1] * ny + c[:, 2] * z)
+    bp = np.where(b > 0, b, 0.0)
+    scale = g.d ** 2 * 2 * np.pi / g.cell_area
+    norm = np.mean(w) / np.mean(keep)
+    for key, v in (("Sx", w * bp ** 2 * nx), ("Sz", w * bp ** 2 * z), ("D", w * bp ** 3), ("R", w * bp)):
+        mc, se = np.mean(v) * scale / norm, np.std(v) * scale / norm / math.sqrt(n)
+        assert abs(got[key] - mc) < 4 * se + got["error"][key], key
+    same = weighted_reduced_integrals(g, s_hat, prof, covariance=[1, 1, 1, 0])
+    plain = weighted_reduced_integrals(g, s_hat, prof)
+    assert all(same[k] == pytest.approx(plain[k], rel=1e-12) for k in ("Sx", "Sz", "D", "R"))
+    with pytest.raises(InputError, match="covariance"):
+        friction_coefficient(g, 1.0, covariance=[1, 1, 1, 2])

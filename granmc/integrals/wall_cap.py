@@ -196,33 +196,57 @@ def cap_profile_first_order(geom: WallGeometry, n_b: float, *, columns: int = 64
 
 
 def _node_weights(geom: WallGeometry, profile, order: int):
-    """The cap's nodes (n_x, n_z, w) and the profile at each node, normalised
+    """The cap's nodes (n_x, n_y, n_z, w) and the profile at each node, normalised
     to area mean 1 over the cap."""
     profile = np.asarray(profile, float)
     if profile.shape != (CAP_CELLS,) or not np.all(np.isfinite(profile)) or np.any(profile < 0):
         raise InputError(f"profile must be {CAP_CELLS} finite non-negative cell densities, got {profile!r}")
-    nx, _, nz, w = cap_nodes(geom, order)
+    nx, ny, nz, w = cap_nodes(geom, order)
     edges = cap_band_edges(geom)
     band = np.clip(np.searchsorted(edges, nz, side="right") - 1, 0, CAP_BANDS - 1)
     p = profile[np.where(nx < 0.0, 0, CAP_BANDS) + band]
     mean = float(w @ p) / float(w.sum())
     if mean <= 0:
         raise InputError("profile is zero over the whole cap")
-    return nx, nz, w, p / mean
+    return nx, ny, nz, w, p / mean
 
 
-def weighted_reduced_integrals(geom: WallGeometry, slip_hat: float, profile, order: int = 96) -> dict:
+def _check_covariance(covariance):
+    if covariance is None:
+        return None
+    c = np.asarray(covariance, float)
+    if c.shape != (4,) or not np.all(np.isfinite(c)):
+        raise InputError(f"covariance must be 4 finite numbers (xx, yy, zz, xz over T), got {covariance!r}")
+    M = np.array([[c[0], 0.0, c[3]], [0.0, c[1], 0.0], [c[3], 0.0, c[2]]])
+    if np.min(np.linalg.eigvalsh(M)) <= 0:
+        raise InputError(f"covariance must be positive definite, got {covariance!r}")
+    return c
+
+
+def weighted_reduced_integrals(geom: WallGeometry, slip_hat: float, profile, order: int = 96,
+                               covariance=None) -> dict:
     """The one-collision integrals of :func:`granmc.integrals.wall.reduced_integrals`
     (``Sx``, ``Sz``, ``D``, ``R``) with the density at contact w(n) n_c over the
     cap, w the cell ``profile`` (module docstring); ``error``: the change of
     each at half the ``order`` (the profile's steps cost the quadrature its
-    spectral convergence).  A profile of ones gives the unweighted integrals."""
+    spectral convergence).  A profile of ones gives the unweighted integrals.
+
+    ``covariance``: the velocities a Gaussian about the slip with this
+    covariance over T, (xx, yy, zz, xz) (the kinetic stress's anisotropy, as
+    Grad's Gaussian has it), instead of the Maxwellian's identity.  The approach
+    speed b = -c.n is then normal with mean -s_hat n_x and variance
+    sigma^2 = n.Sigma.n, and E[b^p; b > 0] = sigma^p J_p(-s_hat n_x / sigma)."""
     order = check_int("order", order, 4, 4096)
+    cov = _check_covariance(covariance)
 
     def at(o):
-        nx, nz, w, p = _node_weights(geom, profile, o)
+        nx, ny, nz, w, p = _node_weights(geom, profile, o)
         m = -float(slip_hat) * nx
-        j1, j2, j3 = (approach_moment(k, m) for k in (1, 2, 3))
+        if cov is None:
+            sig = np.ones_like(m)
+        else:
+            sig = np.sqrt(cov[0] * nx * nx + cov[1] * ny * ny + cov[2] * nz * nz + 2.0 * cov[3] * nx * nz)
+        j1, j2, j3 = (sig ** k * approach_moment(k, m / sig) for k in (1, 2, 3))
         wp = w * p
         return {"Sx": float(j2 @ (wp * nx)), "Sz": float(j2 @ (wp * nz)), "D": float(j3 @ wp),
                 "R": float(j1 @ wp)}
@@ -231,11 +255,14 @@ def weighted_reduced_integrals(geom: WallGeometry, slip_hat: float, profile, ord
     return fine
 
 
-def friction_coefficient(geom: WallGeometry, slip_hat: float, profile=None, order: int = 96) -> tuple:
+def friction_coefficient(geom: WallGeometry, slip_hat: float, profile=None, order: int = 96,
+                         covariance=None) -> tuple:
     """``(|tau_x|/tau_z, error)``: the one-collision wall's friction coefficient at
-    s_hat = u_s/sqrt(T) with the cap ``profile`` (uniform if None)."""
+    s_hat = u_s/sqrt(T) with the cap ``profile`` (uniform if None) and the
+    velocity ``covariance`` over T (Maxwellian if None;
+    :func:`weighted_reduced_integrals`)."""
     prof = np.ones(CAP_CELLS) if profile is None else profile
-    r = weighted_reduced_integrals(geom, slip_hat, prof, order)
+    r = weighted_reduced_integrals(geom, slip_hat, prof, order, covariance)
     mu = abs(r["Sx"]) / r["Sz"]
     err = mu * (r["error"]["Sx"] / max(abs(r["Sx"]), 1e-300) + r["error"]["Sz"] / r["Sz"])
     return mu, err

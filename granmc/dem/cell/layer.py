@@ -198,7 +198,12 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     f = fractional(L[:, 2], L[:, 3], case.wall_spacing, case.wall_lattice)
     f[top] = _mirror(f[top], case.wall_lattice)
     h = L[:, 4]
-    vrel = np.where(top, -L[:, 5], L[:, 5])
+    # velocities in the wall's frame, the top wall seen as the bottom one (a half turn
+    # about y: v_x - u_w and v_z change sign)
+    vel = np.asarray(L[:, 5:8], float).copy()
+    vel[top, 0] *= -1.0
+    vel[top, 2] *= -1.0
+    vrel = vel[:, 0]
     gap = gap_to_wall(f, h, case.wall_spacing, case.wall_lattice, case.wall_diameter)
     # density at contact: per block, the count in each gap bin over its volume, then
     # the quadratic extrapolation's fixed weights
@@ -228,11 +233,7 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     hs = h[shell]
     r = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + hs * hs)
     n = np.column_stack([off[:, 0] / r, off[:, 1] / r, hs / r])
-    vel = np.asarray(L[shell][:, 5:8], float).copy()
-    # the top wall seen as the bottom one (a half turn about y: v_x, v_z change sign)
-    vel[top[shell], 0] *= -1.0
-    vel[top[shell], 2] *= -1.0
-    b = -np.sum(vel * n, axis=1)
+    b = -np.sum(vel[shell] * n, axis=1)
     w = np.where(b > 0.0, b * b, 0.0)
     r = _ratio(_per_block(blk[shell], nb, -w * n[:, 0]), _per_block(blk[shell], nb, w * n[:, 2]))
     out["shell_friction"] = (r.mean, r.stderr)
@@ -254,6 +255,11 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     r = _ratio(_per_block(blk[first], nb, (v1 - mean_v) ** 2), cnt)
     sd = math.sqrt(max(r.mean, 0.0))
     out["layer_vx_sd"] = (sd, 0.5 * r.stderr / sd if sd > 0 else math.nan)
+    # the first layer's velocity covariance about its mean: xx, yy, zz, xz
+    C = vel[first] - np.array([mean_v, 0.0, 0.0])
+    C[:, 1:] -= C[:, 1:].mean(0) if len(C) else 0.0
+    cov = [_ratio(_per_block(blk[first], nb, C[:, i] * C[:, j]), cnt) for i, j in ((0, 0), (1, 1), (2, 2), (0, 2))]
+    out["layer_covariance"] = (np.array([c.mean for c in cov]), np.array([c.stderr for c in cov]))
     slow = np.abs(v1) < 0.05 * case.U
     r = _ratio(_per_block(blk[first], nb, slow.astype(float)), cnt)
     out["slow_fraction"] = (r.mean, r.stderr)
