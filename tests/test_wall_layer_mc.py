@@ -102,3 +102,19 @@ def test_a_jammed_start_is_refused_not_reported():
     assert max(exc.value.details["rms_displacement"]) < 1.0
     ok = layer_mc(g, 186, Lx=6.0, Ly=6.0, L=10.0, seed=1, sweeps=2000, equilibration=200, blocks=20)
     assert min(ok.extra["rms_displacement"]) > 2.0
+
+
+def test_the_dense_layer_packs_the_hollows_beyond_first_order():
+    """At nu_b ~ 0.3 the contact shell is densest in the hollows and thins toward
+    the tops, band by band on both sides, more steeply than the first-order theory
+    (which carries only part of the dense fluid's packing), and alike on the two
+    sides (at rest no face is upstream)."""
+    g = WallGeometry(1.5, 1.3, "hexagonal")
+    r = layer_mc(g, 190, Lx=6.5, Ly=3 * 1.3 * math.sqrt(3), L=10.0, seed=3, sweeps=10_000)
+    p, se = r.cap_profile, r.cap_profile_stderr
+    b = len(p) // 2
+    for side in (p[:b], p[b:]):
+        assert np.all(np.diff(side) < 0), p
+    fo = cap_profile_first_order(g, 6 * r.nu_b / math.pi)
+    assert p[0] / p[b - 1] > 1.5 * fo[0] / fo[b - 1]
+    assert np.all(np.abs(p[:b] - p[b:]) < 4 * np.hypot(se[:b], se[b:]))
