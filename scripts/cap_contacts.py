@@ -252,6 +252,31 @@ def table(out) -> str:
     return "\n".join(lines)
 
 
+def needed_slip_table(out) -> str:
+    """The slip the one-collision wall (uniform cap) needs to carry each cell's own
+    friction coefficient: the s_hat where its |tau_x|/tau_z reaches the cell's,
+    over the cell's s_hat, and the slip deviation that implies with the Lun
+    prediction's wall temperature, beside the walls table's slip deviation (Lun,
+    one-collision bumpy wall)."""
+    from scipy.optimize import brentq
+    from granmc.integrals.wall import WallGeometry
+    from granmc.integrals.wall_cap import friction_coefficient
+    with open(TABLE) as f:
+        pred = {_key(r["point"]): r["predictions"]["lun/bumpy"] for r in map(json.loads, f) if r.get("steady")}
+    lines = ["| nu_mean | e | s | cell's s_hat | s_hat the model needs | ratio | implied slip deviation "
+             "| walls table's slip deviation |", "|" + "---|" * 8]
+    for r in _rows(out):
+        p, d = r["point"], r["dem"]
+        geom = WallGeometry(FIXED["wall_diameter"], p["wall_spacing"], FIXED["wall_lattice"])
+        s_need = brentq(lambda x: friction_coefficient(geom, x)[0] - d["friction"], 1e-3, 50.0, xtol=1e-10)
+        e = pred[_key(p)]
+        ratio = s_need / d["s_hat"]
+        implied = ratio * math.sqrt(1.0 + e["T_wall"]["rel_dev"]) - 1.0
+        lines.append(f"| {p['nu_mean']:g} | {p['e']:g} | {p['wall_spacing']:g} | {d['s_hat']:.2f} | {s_need:.2f} "
+                     f"| {ratio:.2f} | {implied:+.0%} | {e['slip']['rel_dev']:+.0%} |")
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     sys.path.insert(0, ROOT)
     ap = argparse.ArgumentParser()
@@ -264,3 +289,5 @@ if __name__ == "__main__":
         run(a.out, None if a.cells is None else {int(x) for x in a.cells.split(",")})
         figure(a.out, a.figure)
     print(table(a.out))
+    print()
+    print(needed_slip_table(a.out))

@@ -169,9 +169,9 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
 
 
 def test_cap_contacts_doc_table_is_the_script_output():
-    """docs/walls.md's where-on-the-cap table is what scripts/cap_contacts.py prints
-    from its rows (the friction coefficients recomputed from the stored profiles by
-    today's code), and its figure exists."""
+    """docs/walls.md's where-on-the-cap tables are what scripts/cap_contacts.py prints
+    from its rows (the friction coefficients and the needed slip recomputed from the
+    stored profiles by today's code), and its figure exists."""
     import os
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     m = _script("cap_contacts")
@@ -179,6 +179,9 @@ def test_cap_contacts_doc_table_is_the_script_output():
     assert len(table.splitlines()) == 2 + 10
     assert table in open(os.path.join(root, "docs", "walls.md")).read()
     assert os.path.getsize(os.path.join(root, "docs", "cap_contacts.png")) > 10_000
+    needed = m.needed_slip_table(os.path.join(root, "docs", "cap_contacts.jsonl"))
+    assert len(needed.splitlines()) == 2 + 10
+    assert needed in open(os.path.join(root, "docs", "walls.md")).read()
 
 
 def _script(name):
