@@ -9,6 +9,7 @@ comparison once used T(0) and the boundary values).
 from __future__ import annotations
 
 import math
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -155,41 +156,40 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
     """docs/walls.md's equilibrium-layer table is what scripts/layer_equilibrium.py
     prints from its rows and the layering rows (the theory's columns recomputed),
     and its figure exists."""
-    import os
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     m = _script("layer_equilibrium")
-    table = m.table(os.path.join(root, "docs", "layer_equilibrium.jsonl"))
-    assert len(table.splitlines()) == 2 + 5
-    assert table in open(os.path.join(root, "docs", "walls.md")).read()
-    assert os.path.getsize(os.path.join(root, "docs", "layer_equilibrium_nu.png")) > 10_000
-    stiffer = m.stiffer_table(os.path.join(root, "docs", "layer_equilibrium.jsonl"),
-                              os.path.join(root, "docs", "layer_equilibrium_stiffer.jsonl"))
-    assert len(stiffer.splitlines()) == 2 + 3 + 1
-    assert stiffer in open(os.path.join(root, "docs", "walls.md")).read()
+    _in_walls_doc(m.table(_docs("layer_equilibrium.jsonl")), 5, "layer_equilibrium_nu.png")
+    _in_walls_doc(m.stiffer_table(_docs("layer_equilibrium.jsonl"), _docs("layer_equilibrium_stiffer.jsonl")), 3 + 1)
 
 
 def test_cap_contacts_doc_table_is_the_script_output():
     """docs/walls.md's where-on-the-cap tables are what scripts/cap_contacts.py prints
     from its rows (the friction coefficients and the needed slip recomputed from the
     stored profiles by today's code), and its figure exists."""
-    import os
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     m = _script("cap_contacts")
-    table = m.table(os.path.join(root, "docs", "cap_contacts.jsonl"))
-    assert len(table.splitlines()) == 2 + 10
-    assert table in open(os.path.join(root, "docs", "walls.md")).read()
-    assert os.path.getsize(os.path.join(root, "docs", "cap_contacts.png")) > 10_000
-    needed = m.needed_slip_table(os.path.join(root, "docs", "cap_contacts.jsonl"))
-    assert len(needed.splitlines()) == 2 + 10
-    assert needed in open(os.path.join(root, "docs", "walls.md")).read()
+    _in_walls_doc(m.table(_docs("cap_contacts.jsonl")), 10, "cap_contacts.png")
+    _in_walls_doc(m.needed_slip_table(_docs("cap_contacts.jsonl")), 10)
+
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _docs(name):
+    return os.path.join(_ROOT, "docs", name)
+
+
+def _in_walls_doc(table, rows, figure=None):
+    """The printed table has its header and ``rows`` rows and stands in docs/walls.md
+    as printed; the figure, if named, exists."""
+    assert len(table.splitlines()) == 2 + rows
+    assert table in open(_docs("walls.md")).read()
+    if figure is not None:
+        assert os.path.getsize(_docs(figure)) > 10_000
 
 
 def _script(name):
     """scripts/<name>.py as a module."""
     import importlib.util
-    import os
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    spec = importlib.util.spec_from_file_location(name, os.path.join(root, "scripts", name + ".py"))
+    spec = importlib.util.spec_from_file_location(name, os.path.join(_ROOT, "scripts", name + ".py"))
     m = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(m)
     return m

@@ -14,8 +14,8 @@ from granmc.errors import InputError
 from granmc.integrals.wall import WallGeometry, approach_moment, reduced_integrals
 from granmc.integrals.wall_cap import (CAP_BANDS, CAP_CELLS, CAP_SHELL, _cap_cell_one, cap_band_edges, cap_cell,
                                        cap_profile_first_order, cap_shell_volumes, friction_coefficient,
-                                       nearest_site_offset, weighted_reduced_integrals)
-from granmc.integrals.wall_layer import excluded_overlap, lattice_basis
+                                       weighted_reduced_integrals)
+from granmc.integrals.wall_layer import _nearest_offset, excluded_overlap, lattice_basis, nearest_site_offset
 
 GEOMS = [(1.0, 1.0, "square"), (1.0, 1.2, "square"), (1.0, 1.0, "hexagonal"), (1.5, 1.3, "hexagonal")]
 
@@ -51,7 +51,6 @@ def test_cell_volumes_against_monte_carlo_and_the_gap_bin(sw, s, lattice):
 @pytest.mark.parametrize("sw, s, lattice", GEOMS)
 def test_the_kernels_cell_is_numpys(sw, s, lattice):
     g = WallGeometry(sw, s, lattice)
-    off, h, _ = _shell_points(g, 20_000, 4)
     rng = np.random.default_rng(4)
     f = rng.random((20_000, 2))
     top = g.d + CAP_SHELL
@@ -59,7 +58,7 @@ def test_the_kernels_cell_is_numpys(sw, s, lattice):
     B = lattice_basis(s, lattice)
     edges = cap_band_edges(g)
     want = cap_cell(nearest_site_offset(f, s, lattice), hh, edges)
-    got = np.array([_cap_cell_one(f[i, 0], f[i, 1], hh[i], B, edges) for i in range(len(f))])
+    got = np.array([_cap_cell_one(*_nearest_offset(f[i, 0], f[i, 1], B)[:2], hh[i], edges) for i in range(len(f))])
     assert np.array_equal(got, want)
     assert set(np.unique(want)) == set(range(CAP_CELLS))
 

@@ -46,9 +46,9 @@ from .._numba import jit
 from ..errors import InputError
 from ..theory.state import check_int
 from .wall import WallGeometry, approach_moment, cap_nodes
-from .wall_layer import GAP_EDGES, _nearest_offset, excluded_overlap, lattice_basis
+from .wall_layer import GAP_EDGES, excluded_overlap, lattice_basis, nearest_site_offset
 
-__all__ = ["CAP_BANDS", "CAP_SHELL", "CAP_CELLS", "cap_band_edges", "nearest_site_offset", "cap_cell",
+__all__ = ["CAP_BANDS", "CAP_SHELL", "CAP_CELLS", "cap_band_edges", "cap_cell",
            "cap_shell_volumes", "cap_profile_first_order", "weighted_reduced_integrals", "friction_coefficient"]
 
 #: bands of n_z between the cap's rim and its top
@@ -81,23 +81,6 @@ def _band_edges(geom: WallGeometry) -> np.ndarray:
     return edges
 
 
-def nearest_site_offset(f, spacing: float, lattice: str) -> np.ndarray:
-    """(n, 2): the in-plane vector from the nearest wall site to each fractional
-    position f in [0, 1)^2 (one of the cell's corners), in the frame of
-    :func:`~granmc.integrals.wall_layer.lattice_basis`."""
-    B = lattice_basis(spacing, lattice)
-    f = np.atleast_2d(np.asarray(f, float))
-    best = np.full(len(f), np.inf)
-    out = np.zeros((len(f), 2))
-    for c in ((0, 0), (1, 0), (0, 1), (1, 1)):
-        dv = (f - np.array(c, float)) @ B.T
-        r2 = dv[:, 0] ** 2 + dv[:, 1] ** 2
-        better = r2 < best
-        best = np.where(better, r2, best)
-        out[better] = dv[better]
-    return out
-
-
 def cap_cell(offset, h, edges) -> np.ndarray:
     """The cap cell of centres at in-plane ``offset`` (n, 2) from their nearest
     site and height h: ``side * CAP_BANDS + band`` (module docstring)."""
@@ -109,19 +92,17 @@ def cap_cell(offset, h, edges) -> np.ndarray:
 
 
 @jit(inline=True)
-def _cap_cell_one(fx, fy, h, B, edges):
-    """:func:`cap_cell` of one centre at fractional (fx, fy) in [0, 1)^2 (the
-    Monte Carlo's kernel; the same nearest corner, ties to the first)."""
-    best, ox, _ = _nearest_offset(fx, fy, B)
-    nz = h / math.sqrt(best + h * h)
+def _cap_cell_one(r2, ox, h, edges):
+    """:func:`cap_cell` of one centre at height h whose nearest site is r2 (squared)
+    away in the plane, ox along x (the Monte Carlo's kernel, from
+    :func:`~granmc.integrals.wall_layer._nearest_offset`)."""
+    nz = h / math.sqrt(r2 + h * h)
     nb = edges.size - 1
     band = nb - 1
     for k in range(nb):
         if nz < edges[k + 1]:
             band = k
             break
-    if band < 0:
-        band = 0
     return band if ox < 0.0 else nb + band
 
 
@@ -143,16 +124,18 @@ def _cell_intervals(geom: WallGeometry, rho2, shell: float, edges):
     lo, hi = [], []
     nb = len(edges) - 1
     for k in range(nb):
-        c1, c2 = edges[k], edges[k + 1]
-        a = c1 * rho / math.sqrt(1.0 - c1 * c1) if c1 < 1.0 else np.inf
-        b = c2 * rho / math.sqrt(1.0 - c2 * c2) if c2 < 1.0 else np.full_like(rho, np.inf)
-        if k == 0:
-            a = 0.0 * rho                  # the rim band takes everything below its top edge
-        if k == nb - 1:
-            b = np.full_like(rho, np.inf)
+        # the rim band takes everything below its top edge, the top band everything above
+        a = 0.0 if k == 0 else edges[k] * rho / math.sqrt(1.0 - edges[k] ** 2)
+        b = np.inf if k == nb - 1 else edges[k + 1] * rho / math.sqrt(1.0 - edges[k + 1] ** 2)
         lo.append(np.maximum(h0, a))
         hi.append(np.minimum(h1, b))
     return np.array(lo), np.array(hi)
+
+
+def _by_cell(x, off):
+    """(CAP_CELLS,): the per-band, per-column ``x`` summed over each side's columns."""
+    up = off[:, 0] < 0.0
+    return np.concatenate([x[:, up].sum(1), x[:, ~up].sum(1)])
 
 
 def cap_shell_volumes(geom: WallGeometry, *, columns: int = 400, shell: float = CAP_SHELL) -> np.ndarray:
@@ -162,9 +145,7 @@ def cap_shell_volumes(geom: WallGeometry, *, columns: int = 400, shell: float = 
     columns = check_int("columns", columns, 4, 4000)
     _, off, rho2 = _columns(geom, columns)
     lo, hi = _cell_intervals(geom, rho2, shell, cap_band_edges(geom))
-    length = np.maximum(hi - lo, 0.0)                         # (bands, columns)
-    up = off[:, 0] < 0.0
-    return np.concatenate([length[:, up].sum(1), length[:, ~up].sum(1)]) / len(rho2)
+    return _by_cell(np.maximum(hi - lo, 0.0), off) / len(rho2)
 
 
 def cap_profile_first_order(geom: WallGeometry, n_b: float, *, columns: int = 64, heights: int = 3,
@@ -188,10 +169,8 @@ def cap_profile_first_order(geom: WallGeometry, n_b: float, *, columns: int = 64
     live = W.ravel() > 0
     dens = np.zeros(len(pts))
     dens[live] = np.exp(n_b * excluded_overlap(geom, pts[live], radial=radial, angular=angular))
-    mass = np.sum(dens.reshape(H.shape) * W, axis=2)          # (bands, columns)
-    up = off[:, 0] < 0.0
-    m = np.concatenate([mass[:, up].sum(1), mass[:, ~up].sum(1)])
-    v = np.concatenate([length[:, up].sum(1), length[:, ~up].sum(1)])
+    m = _by_cell(np.sum(dens.reshape(H.shape) * W, axis=2), off)
+    v = _by_cell(length, off)
     return (m / v) / (m.sum() / v.sum())
 
 
@@ -202,9 +181,7 @@ def _node_weights(geom: WallGeometry, profile, order: int):
     if profile.shape != (CAP_CELLS,) or not np.all(np.isfinite(profile)) or np.any(profile < 0):
         raise InputError(f"profile must be {CAP_CELLS} finite non-negative cell densities, got {profile!r}")
     nx, ny, nz, w = cap_nodes(geom, order)
-    edges = cap_band_edges(geom)
-    band = np.clip(np.searchsorted(edges, nz, side="right") - 1, 0, CAP_BANDS - 1)
-    p = profile[np.where(nx < 0.0, 0, CAP_BANDS) + band]
+    p = profile[cap_cell(np.column_stack([nx, ny]), nz, cap_band_edges(geom))]
     mean = float(w @ p) / float(w.sum())
     if mean <= 0:
         raise InputError("profile is zero over the whole cap")

@@ -64,7 +64,7 @@ from ..theory.state import check_int, check_real
 from .wall import WallGeometry, cap_nodes
 
 __all__ = ["GAP_EDGES", "GAP_FIT", "GAP_DEGREE", "SUNK_DEPTH", "LAYER_MODELS", "lattice_basis",
-           "nearest_site_distance", "registry_phase", "contact_weights", "floor_height",
+           "nearest_site_offset", "nearest_site_distance", "registry_phase", "contact_weights", "floor_height",
            "lowest_height", "excluded_overlap", "LayerStructure", "layer_structure"]
 
 #: gap bins (sigma) of the density next to the wall spheres
@@ -88,17 +88,30 @@ def lattice_basis(spacing: float, lattice: str) -> np.ndarray:
     return np.array([[spacing, 0.5 * spacing], [0.0, 0.5 * math.sqrt(3.0) * spacing]])
 
 
-def nearest_site_distance(f, spacing: float, lattice: str) -> np.ndarray:
-    """In-plane distance to the nearest site of fractional positions f in [0, 1)^2:
-    one of the cell's four corners (the Voronoi cell of a square or triangular
-    lattice's site is within the cells that share it)."""
+def nearest_site_offset(f, spacing: float, lattice: str) -> np.ndarray:
+    """(n, 2): the in-plane vector from the nearest site to each fractional
+    position f in [0, 1)^2, in the frame of :func:`lattice_basis`.  The nearest
+    site is one of the cell's four corners (the Voronoi cell of a square or
+    triangular lattice's site is within the cells that share it); ties go to
+    the first, as in the Monte Carlo's kernel (:func:`_nearest_offset`)."""
     B = lattice_basis(spacing, lattice)
-    f = np.asarray(f, float)
+    f = np.atleast_2d(np.asarray(f, float))
     best = np.full(len(f), np.inf)
+    out = np.zeros((len(f), 2))
     for c in ((0, 0), (1, 0), (0, 1), (1, 1)):
         dv = (f - np.array(c, float)) @ B.T
-        best = np.minimum(best, np.hypot(dv[:, 0], dv[:, 1]))
-    return best
+        r2 = dv[:, 0] ** 2 + dv[:, 1] ** 2
+        better = r2 < best
+        best = np.where(better, r2, best)
+        out[better] = dv[better]
+    return out
+
+
+def nearest_site_distance(f, spacing: float, lattice: str) -> np.ndarray:
+    """In-plane distance to the nearest site of fractional positions f in [0, 1)^2
+    (:func:`nearest_site_offset`)."""
+    off = nearest_site_offset(f, spacing, lattice)
+    return np.hypot(off[:, 0], off[:, 1])
 
 
 def registry_phase(f, lattice: str):

@@ -33,7 +33,7 @@ from ..theory.state import check_int, check_real
 from .rng import _uniform, chunk_states, run_streams
 from .wall import WallGeometry
 from .wall_cap import CAP_CELLS, _cap_cell_one, cap_band_edges, cap_shell_volumes
-from .wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, _floor, _nearest_r2, contact_weights, lattice_basis,
+from .wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, _floor, _nearest_offset, contact_weights, lattice_basis,
                          layer_structure, lowest_height)
 
 __all__ = ["LayerMC", "layer_mc"]
@@ -126,7 +126,8 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
                 h = pos[i, 2] if side == 0 else L - pos[i, 2]
                 if h >= layer_top + edges[edges.size - 1] + d:
                     continue
-                gap = math.sqrt(_nearest_r2(fx, fy, B) + h * h) - d    # to the nearest wall sphere
+                r2, ox, _ = _nearest_offset(fx, fy, B)
+                gap = math.sqrt(r2 + h * h) - d    # to the nearest wall sphere
                 for k in range(edges.size - 1):
                     if edges[k] <= gap < edges[k + 1]:
                         out[base + 5 + k] += 1.0
@@ -134,7 +135,7 @@ def _chain(rng, sweeps, pos0, Lx, Ly, L, B, Binv, d, equil, blocks, delta0, laye
                 if 0.0 <= gap < edges[1]:
                     # the contact shell by cap cell (at rest no side is upstream: the top
                     # wall needs no mirror, as the shear cell's analysis gives it)
-                    out[base + cap0 + _cap_cell_one(fx, fy, h, B, cap_edges)] += 1.0
+                    out[base + cap0 + _cap_cell_one(r2, ox, h, cap_edges)] += 1.0
                 if h < layer_top:
                     out[base] += 1.0
                     if h < sunk_h:

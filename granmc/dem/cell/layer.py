@@ -59,10 +59,10 @@ import numpy as np
 
 from ... import series as steady
 from ...integrals.wall import WallGeometry
-from ...integrals.wall_cap import (CAP_CELLS, CAP_SHELL, cap_band_edges, cap_cell, cap_shell_volumes,
-                                   nearest_site_offset)
+from ...integrals.wall_cap import CAP_CELLS, CAP_SHELL, cap_band_edges, cap_cell, cap_shell_volumes
 from ...integrals.wall_layer import (GAP_EDGES, GAP_FIT, SUNK_DEPTH, contact_weights, lattice_basis,
-                                     nearest_site_distance as _rho_min, registry_phase as _phases)
+                                     nearest_site_distance as _rho_min, nearest_site_offset,
+                                     registry_phase as _phases)
 
 __all__ = ["GAP_EDGES", "GAP_FIT", "SUNK_DEPTH", "VREL_EDGES", "lattice_basis", "fractional",
            "gap_to_wall", "shell_volumes", "ideal_layer", "wall_contact_values"]
@@ -220,8 +220,8 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     # where on the cap: the contact shell per cap cell, in the frame the top wall is mirrored into
     geom = WallGeometry(case.wall_diameter, case.wall_spacing, case.wall_lattice)
     shell = (gap >= 0.0) & (gap < CAP_SHELL)
-    cell = cap_cell(nearest_site_offset(f[shell], case.wall_spacing, case.wall_lattice), h[shell],
-                    cap_band_edges(geom))
+    off, hs = nearest_site_offset(f[shell], case.wall_spacing, case.wall_lattice), h[shell]
+    cell = cap_cell(off, hs, cap_band_edges(geom))
     cv = cap_shell_volumes(geom)
     per_cell = np.zeros((nb, CAP_CELLS))
     np.add.at(per_cell, (blk[shell], cell), 1.0)
@@ -229,10 +229,7 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     out["cap_profile"] = (np.array([p.mean for p in prof]), np.array([p.stderr for p in prof]))
     # the one-collision friction coefficient of the shell's own approaching spheres: an
     # approach speed b = -c.n > 0 brings collisions at a rate ~ b, each an impulse ~ b n
-    off = nearest_site_offset(f[shell], case.wall_spacing, case.wall_lattice)
-    hs = h[shell]
-    r = np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + hs * hs)
-    n = np.column_stack([off[:, 0] / r, off[:, 1] / r, hs / r])
+    n = np.column_stack([off, hs]) / np.sqrt(off[:, 0] ** 2 + off[:, 1] ** 2 + hs * hs)[:, None]
     b = -np.sum(vel[shell] * n, axis=1)
     w = np.where(b > 0.0, b * b, 0.0)
     r = _ratio(_per_block(blk[shell], nb, -w * n[:, 0]), _per_block(blk[shell], nb, w * n[:, 2]))
@@ -256,8 +253,7 @@ def wall_contact_values(case, raw: dict, sl: slice) -> dict:
     sd = math.sqrt(max(r.mean, 0.0))
     out["layer_vx_sd"] = (sd, 0.5 * r.stderr / sd if sd > 0 else math.nan)
     # the first layer's velocity covariance about its mean: xx, yy, zz, xz
-    C = vel[first] - np.array([mean_v, 0.0, 0.0])
-    C[:, 1:] -= C[:, 1:].mean(0) if len(C) else 0.0
+    C = vel[first] - (vel[first].mean(0) if first.any() else 0.0)
     cov = [_ratio(_per_block(blk[first], nb, C[:, i] * C[:, j]), cnt) for i, j in ((0, 0), (1, 1), (2, 2), (0, 2))]
     out["layer_covariance"] = (np.array([c.mean for c in cov]), np.array([c.stderr for c in cov]))
     slow = np.abs(v1) < 0.05 * case.U

@@ -126,7 +126,7 @@ def _observables(sol, dem) -> dict:
     return dict(T_centre=T_c, slip=u_w - w["u_wall"], T_wall=T_w)
 
 
-def dem_friction(dem, dof=None):
+def dem_friction(dem):
     """The DEM wall's friction coefficient ``|tau_x|/tau_z`` (bottom wall) with its SE
     (the two SEs combined as if independent: an upper bound where the tractions
     fluctuate together)."""
@@ -165,7 +165,7 @@ def _entry(sol, dem, case, dof, wall=None, closure=None) -> dict:
         # the wall friction coefficient: independent of the contact factor
         b = sol.walls["bottom"]
         tz = float(wall.normal_stress(b["nu"], b["T"], b["slip"], closure))
-        f, se = dem_friction(dem, dof)
+        f, se = dem_friction(dem)
         out["friction"] = _compare(abs(b["shear_stress"]) / tz, f, se, dof)
         out["normal_traction"] = _compare(tz, w["normal_stress"], w["normal_stress_stderr"], dof)
     if wall is not None and hasattr(wall, "collisions") and getattr(dem, "wall_contacts", None):
