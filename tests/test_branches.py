@@ -233,6 +233,37 @@ def test_a_stalled_deflated_run_is_abandoned_and_a_converging_one_is_not():
     assert STAGNATION_STEPS <= a["newton_iterations"]
 
 
+def test_the_default_searchs_line_search_stops_at_its_cap(monkeypatch):
+    """A deflated run of the default search tries at most STAGNATION_MAX_HALVINGS + 1
+    trial steps per Newton step (the closed gravity case with the full density: its
+    only run ends on a step that the policy's 30 halvings would not have saved), and
+    the search under "all" still tries the policy's full line search."""
+    import granmc.flow.branches as br
+    from granmc.flow.newton import DEFAULT_POLICY
+    orig, steps = br._deflated_newton, {}
+
+    def counted(prob, x0, defl, policy, max_iter, stop_stagnant=False):
+        seq, r0 = [], prob.residual
+
+        def residual(x, jac=False):
+            seq.append("J" if jac else ".")
+            return r0(x, jac=jac)
+        prob.residual = residual
+        try:
+            return orig(prob, x0, defl, policy, max_iter, stop_stagnant)
+        finally:
+            del prob.residual
+            steps.setdefault(stop_stagnant, []).append([len(k) for k in "".join(seq).split("J")[1:]])
+    monkeypatch.setattr(br, "_deflated_newton", counted)
+    cf = ClosedFormClosure(0.9, 1.0)
+    auto = solve_couette_gravity(cf, density="full", branches="auto", select=0, **GRAV)
+    assert len(auto.branches) == 1
+    longest = max(max(run) for run in steps[True])
+    assert longest == br.STAGNATION_MAX_HALVINGS + 1 < DEFAULT_POLICY.line_search_halvings
+    solve_couette_gravity(cf, density="full", branches="all", select=0, **GRAV)
+    assert max(max(run) for run in steps[False]) == DEFAULT_POLICY.line_search_halvings
+
+
 def test_several_stable_returns_the_single_solves_state():
     """Volume control: both uniform roots of the table's first row are stable; the one
     returned is the single solve's (the dense root), as with branches='none'."""

@@ -124,7 +124,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
     ts = time.perf_counter()
     inputs.update(branches=search, select=select, stability=control)
     gen = prob if isinstance(prob, CouetteSystem) else CouetteSystem(closure, **prob.params())
-    f = prob.fields(x)
+    # the single solve's fields as finish computed them from x (not again: a scaling
+    # closure's nu is an inversion, 2 ms on 201 points)
+    f = dict(T=r.T, nu=r.nu, S=float(prob.split(x)[-1]))
     x_gen = x if gen is prob else _br._general_x(gen, f["T"], f["nu"], f["S"])
     uniform = prob.gravity == 0.0 and prob.Qb == 0.0 and prob.Qt == 0.0
     info = _br.BranchSearch(method="uniform root scan" if uniform else "deflated Newton",
