@@ -49,6 +49,25 @@ def test_cell_volumes_against_monte_carlo_and_the_gap_bin(sw, s, lattice):
 
 
 @pytest.mark.parametrize("sw, s, lattice", GEOMS)
+def test_the_band_edges_share_the_shell_equally(sw, s, lattice):
+    """The prefix-sum volume below each n_z level is the direct sum of the band
+    intervals, and the edges it gives split the shell's volume into equal bands
+    (at 400 columns a side, not the 200 the edges were found on)."""
+    from granmc.integrals.wall_cap import _cell_intervals, _columns, _shell_volume_below
+    g = WallGeometry(sw, s, lattice)
+    levels = np.linspace(g.nz_min, 1.0, 301)
+    _, _, rho2 = _columns(g, 60)
+    lo, hi = _cell_intervals(g, rho2, CAP_SHELL, levels)
+    direct = np.concatenate([[0.0], np.cumsum(np.maximum(hi - lo, 0.0).sum(1))])
+    fast = _shell_volume_below(g, rho2, CAP_SHELL, levels)
+    assert np.max(np.abs(fast - direct)) < 1e-12 * direct[-1]
+    assert np.all(np.diff(fast) >= -1e-12 * direct[-1])
+    v = cap_shell_volumes(g)
+    bands = v[:CAP_BANDS] + v[CAP_BANDS:]
+    assert bands == pytest.approx(np.full(CAP_BANDS, bands.mean()), rel=2e-3)
+
+
+@pytest.mark.parametrize("sw, s, lattice", GEOMS)
 def test_the_kernels_cell_is_numpys(sw, s, lattice):
     g = WallGeometry(sw, s, lattice)
     rng = np.random.default_rng(4)

@@ -73,8 +73,7 @@ def cap_band_edges(geom: WallGeometry) -> np.ndarray:
 def _band_edges(geom: WallGeometry) -> np.ndarray:
     fine = np.linspace(geom.nz_min, 1.0, _EDGE_RESOLUTION + 1)
     _, _, rho2 = _columns(geom, _EDGE_COLUMNS)
-    lo, hi = _cell_intervals(geom, rho2, CAP_SHELL, fine)
-    cum = np.concatenate([[0.0], np.cumsum(np.maximum(hi - lo, 0.0).sum(1))])
+    cum = _shell_volume_below(geom, rho2, CAP_SHELL, fine)
     edges = np.interp(np.linspace(0.0, cum[-1], CAP_BANDS + 1), cum, fine)
     edges[0], edges[-1] = geom.nz_min, 1.0
     edges.setflags(write=False)
@@ -112,6 +111,38 @@ def _columns(geom: WallGeometry, columns: int):
     f = np.column_stack([fa.ravel(), fb.ravel()])
     off = nearest_site_offset(f, geom.spacing, geom.lattice)
     return f, off, off[:, 0] ** 2 + off[:, 1] ** 2
+
+
+def _shell_volume_below(geom: WallGeometry, rho2, shell: float, c):
+    """Per n_z level c (increasing, from ``geom.nz_min`` to 1): the shell's height
+    summed over the in-plane points ``rho2`` where its normal has n_z < c, the
+    cumulative volume of :func:`_cell_intervals`' bands with edges c.
+
+    At a point the normal's n_z is below c under the height t(c) rho, t = c/sqrt(1 - c^2),
+    so its share is clip(t rho, h0, h1) - h0: zero until t = h0/rho, t rho - h0
+    until t = h1/rho, h1 - h0 after.  Summed by prefix sums over the points sorted
+    by the two thresholds, O(m log m) for m points instead of one pass over them per
+    level (the same sums, rounded otherwise: to 1e-12 of the shell's volume)."""
+    d = geom.d
+    h0 = np.sqrt(np.maximum(d * d - rho2, 0.0))
+    h1 = np.sqrt(np.maximum((d + shell) ** 2 - rho2, 0.0))
+    rho = np.sqrt(rho2)
+    live = h1 > h0
+    h0, h1, rho = h0[live], h1[live], rho[live]
+    with np.errstate(divide="ignore"):
+        t0, t1 = h0 / rho, h1 / rho           # rho = 0: the whole column lies in the top band
+    c = np.asarray(c, float)
+    inner = c[1:-1]
+    t = inner / np.sqrt(1.0 - inner * inner)
+
+    def prefix(thresholds, *values):
+        o = np.argsort(thresholds, kind="stable")
+        k = np.searchsorted(thresholds[o], t, side="right")
+        return [np.concatenate([[0.0], np.cumsum(v[o])])[k] for v in values]
+    r0, a0 = prefix(t0, rho, h0)
+    r1, a1, full = prefix(t1, rho, h0, h1 - h0)
+    below = t * (r0 - r1) - (a0 - a1) + full
+    return np.concatenate([[0.0], below, [float(np.sum(h1 - h0))]])
 
 
 def _cell_intervals(geom: WallGeometry, rho2, shell: float, edges):
