@@ -216,3 +216,24 @@ def test_a_branch_followed_in_G_is_the_direct_solution_at_each_G():
         r = solve_couette_gravity(cl, G=p.lam, points=21, branches="none", propagate=False, **kw)
         assert p.summary["S_over_N"] == pytest.approx(r.S_over_N, rel=1e-7)
         assert p.summary["nu_bottom"] == pytest.approx(r.nu[0], rel=1e-7)
+
+
+def test_a_branch_is_not_followed_past_the_states_the_solver_accepts():
+    """Followed in Q toward 1e6, the closed-form closure's branch heats and packs
+    its walls; the run stops at the first state the steady solver would refuse
+    (on the continuation's grid), lists none of them, and locates no bifurcation
+    beyond the last state listed (before, it ran on to nu = 0.996 and a pitchfork there)."""
+    from granmc.flow.discrete import CouetteSystem
+    from granmc.flow.newton import NewtonPolicy
+    from granmc.flow.solution import state_refusal
+    from granmc.theory.inputs import DENSEST_PACKING
+    cl = make_closure("closed", 0.9)
+    c = follow_couette(cl, L=10, U=1, Q=0.001, N=0.05, parameter="Q", to=1e6)
+    assert "leaves the states the solver accepts" in c.stopped
+    last = c.points[-1].lam
+    assert 0.001 < last < 0.0046
+    for p in c.points:
+        prob = CouetteSystem(cl, gap=10.0, n=61, z0=-5.0, dU=2.0, Qb=p.lam, Qt=p.lam, N=0.05)
+        assert state_refusal(prob, p.x, NewtonPolicy()) == ""
+        assert max(p.summary["nu_bottom"], p.summary["nu_top"]) < DENSEST_PACKING
+    assert all(b.lam <= last for b in c.bifurcations)

@@ -43,6 +43,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..names import GRAVITY_FOLLOW_PARAMETERS
+from .solution import state_refusal
 
 #: a state this close to its mirror image (deflation norm) is symmetric
 SYMMETRIC_BELOW = 1e-4
@@ -165,7 +166,7 @@ def _correct(make, y0, t0, ds, w, dlam, tol, max_iter=12):
 def continue_branch(make, x0, lam0: float, lam_end: float, *, stability, parameter: str = "lam",
                     asymmetry=None, ds0: float | None = None, ds_max: float | None = None,
                     max_steps: int = 400, lam_tol: float = 1e-6, tol: float = 1e-9,
-                    lam_bounds: tuple | None = None, summary=None) -> Continuation:
+                    lam_bounds: tuple | None = None, summary=None, physical=None) -> Continuation:
     """Follow the steady state x0 of ``make(lam0)`` toward ``lam_end`` (module docstring).
 
     Parameters
@@ -186,6 +187,12 @@ def continue_branch(make, x0, lam0: float, lam_end: float, *, stability, paramet
         pitchfork).
     summary : callable, optional
         ``summary(prob, x)`` -> a dict stored with each point (S/N, mean nu, ...).
+    physical : callable, optional
+        ``physical(prob, x)`` -> why the steady solver would refuse the state ("" if
+        it would not: :func:`granmc.flow.solution.state_refusal`).  The run stops at
+        the first point refused, which is not listed: a branch is not followed
+        into states the solver itself would not return (past the densest packing,
+        a temperature at zero).
     """
     if lam_end == lam0:
         raise InputError("the continuation's end value must differ from its start")
@@ -220,6 +227,11 @@ def continue_branch(make, x0, lam0: float, lam_end: float, *, stability, paramet
                 break
             continue
         out.steps += 1
+        why = physical(make(float(yn[-1])), yn[:-1]) if physical is not None else ""
+        if why:
+            out.stopped = (f"the branch leaves the states the solver accepts beyond {parameter} = "
+                           f"{y[-1]:.6g}, the last point listed (at {parameter} = {yn[-1]:.6g}: {why})")
+            break
         tn = _tangent(make, yn[:-1], float(yn[-1]), t0, w, dlam)
         pt = evaluate(yn, tn)
         prev = out.points[-1]
@@ -363,7 +375,8 @@ def _follow_plates(make, lam0, to, r, *, parameter, control, u0, asymmetry=None,
                     nu_bottom=float(f["nu"][0]), nu_top=float(f["nu"][-1]))
 
     return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
-                           asymmetry=asymmetry, summary=summary, **kw)
+                           asymmetry=asymmetry, summary=summary,
+                           physical=lambda prob, x: state_refusal(prob, x, policy), **kw)
 
 
 #: inputs of the plate problem under gravity a branch can be followed in
@@ -454,4 +467,5 @@ def follow_couette_walls(closure, *, L: float, U: float, bottom, top, parameter:
 
     return continue_branch(make, x0, lam0, float(to), stability=stability, parameter=parameter,
                            asymmetry=lambda prob, x: br.state_distance(prob, prob.mirror(x), x),
-                           summary=summary, **kw)
+                           summary=summary, physical=lambda prob, x: state_refusal(prob, x, policy),
+                           **kw)

@@ -141,9 +141,26 @@ def lambda_parameter(sc: ClosureScaling, S_over_N: float, gap: float) -> float:
     return gap * gap * (S_over_N ** 2 / sc.mu_hat - sc.g_hat) / (2.0 * sc.k_hat)
 
 
-def finish(prob, x, it, res, policy, *, u0, t0, inputs):
-    f = prob.fields(x)
-    T, nu, P, S = f["T"], f["nu"], f["P"], f["S"]
+def state_refusal(prob, x, policy: NewtonPolicy) -> str:
+    """Why the steady-state solver would refuse the solution x of ``prob`` ("" if it
+    would not): the checks of :func:`finish` (a positive finite temperature, below
+    the g0 model's divergence and the densest packing of spheres, lambda < pi^2,
+    resolved on the grid), for the points that a continuation reaches."""
+    N = prob.N_of(x) if hasattr(prob, "N_of") else prob.N
+    try:
+        with np.errstate(all="ignore"):
+            _refuse(prob, x, prob.fields(x), policy, N)
+    except ConvergenceError as exc:
+        return str(exc)
+    except (InputError, ValueError) as exc:     # nu outside a closure's range
+        return f"no physical steady state ({exc})"
+    return ""
+
+
+def _refuse(prob, x, f, policy, N):
+    """Raise the ConvergenceError of a solution x (fields f) that the solver refuses;
+    return its lambda (None without a scaling closure)."""
+    T, nu, S = f["T"], f["nu"], f["S"]
     cl = prob.closure
     if not (np.all(np.isfinite(T)) and np.all(T > 0) and math.isfinite(S)):
         raise ConvergenceError("solver produced a non-positive or non-finite temperature",
@@ -152,7 +169,7 @@ def finish(prob, x, it, res, policy, *, u0, t0, inputs):
         raise ConvergenceError(f"no solution below the packing limit nu_max = {cl.g0.nu_max:g} "
                                f"of g0 model {cl.g0.name!r}", "packing")
     sc = cl.scaling()
-    lam = None if sc is None else float(lambda_parameter(sc, S / prob.N, prob.gap))
+    lam = None if sc is None else float(lambda_parameter(sc, S / N, prob.gap))
     if prob.mode == "none" and lam is not None and lam >= math.pi ** 2 * (1.0 - 1e-9):
         # w'' + (lambda/L^2) w = 0 with the flux data has a positive solution only
         # for lambda < pi^2; a discrete solution beyond that is a grid artefact.
@@ -176,6 +193,14 @@ def finish(prob, x, it, res, policy, *, u0, t0, inputs):
             "diverges at packing (torquato, lun-savage), or a hotter flow (faster walls, a lower "
             "N), stays below it",
             "packing")
+    return lam
+
+
+def finish(prob, x, it, res, policy, *, u0, t0, inputs):
+    f = prob.fields(x)
+    T, nu, P, S = f["T"], f["nu"], f["P"], f["S"]
+    cl = prob.closure
+    lam = _refuse(prob, x, f, policy, prob.N)
     mu = cl.shear_viscosity(nu, T)
     kap = cl.conductivity(nu, T)
     w = np.sqrt(T)
