@@ -428,6 +428,18 @@ def test_plot_refuses_a_suffix_it_cannot_write(tmp_path, capsys):
     rc = main(["plot", str(csv), "--x", "nu", "--y", "P_xz", "--out", str(tmp_path / "s.txt")])
     err = capsys.readouterr().err
     assert rc == 2 and "the figure format is given by the suffix" in err and err.count("\n") == 1
+    # the Couette profiles' --plot and a scene's plot: refused before the solve, not after it
+    rc = main(["couette", "--e", "0.9", "--L", "10", "--U", "1", "--Q", "0.001", "--N", "0.05",
+               "--branches", "none", "--plot", str(tmp_path / "p.txt")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "the figure format is given by the suffix" in err and err.count("\n") == 1, err
+    scene = tmp_path / "c.toml"
+    scene.write_text('kind = "couette"\ne = 0.9\nL = 10.0\nU = 1.0\nQ = 0.001\nN = 0.05\n'
+                     f'plot = "{tmp_path / "x.bmp"}"\n')
+    rc = main(["run", str(scene)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "the figure format is given by the suffix" in err and err.count("\n") == 1, err
+    assert not list(tmp_path.glob("p.*")) and not list(tmp_path.glob("x.*"))
 
 
 def test_rqmc_says_it_rounded_the_sample_count(capsys):

@@ -133,3 +133,19 @@ def test_wall_mc_cut_finest_gives_the_same_bits(monkeypatch):
     monkeypatch.setattr(engine, "THREAD_CHUNKS", 1)
     b = wall_mc(g, 0.8, 0.9, samples=5 * CHUNK + 11, seed=3)
     assert np.array_equal(a.values, b.values) and np.array_equal(a.stderr, b.stderr)
+
+
+def test_chunk_counts_by_piece_are_the_whole_runs():
+    """The counts of a run, taken a group of chunks at a time (as ChunkedMC.run
+    takes them, so that 1e15 samples do not hold 3e10 counts at once), are the
+    whole run's: CHUNK each, the rest in the last chunk."""
+    from granmc.integrals.engine import chunk_counts
+    for n in (2, CHUNK - 1, CHUNK, CHUNK + 1, 5 * CHUNK, 7 * CHUNK + 3):
+        whole = chunk_counts(n)
+        assert whole.sum() == n and np.all(whole[:-1] == CHUNK) and 0 < whole[-1] <= CHUNK
+        pieces = np.concatenate([chunk_counts(n, g, g + 3) for g in range(0, whole.size, 3)])
+        assert np.array_equal(pieces, whole)
+    huge = 10 ** 15
+    nch = -(-huge // CHUNK)
+    assert chunk_counts(huge, 0, 8).tolist() == [CHUNK] * 8
+    assert chunk_counts(huge, nch - 2).tolist() == [CHUNK, huge - CHUNK * (nch - 1)]

@@ -61,6 +61,19 @@ def test_dilute_only_for_collisional_closures():
     assert "dilute" not in codes(V.check_fields(0.1, 1.0, 0.8, closure="lun-mfix"))
 
 
+
+def test_a_collisional_closure_at_nu_zero_is_dilute_without_a_crash(capsys):
+    """At nu = 0 the streaming-to-collisional ratio is infinite: the dilute record
+    says so (the largest of a profile found without comparing inf - inf)."""
+    from granmc.cli import main
+    recs = V.check_fields(np.array([0.0, 0.1]), np.ones(2), 0.8, closure="closed", z=np.array([0.0, 1.0]))
+    rec = [r for r in recs if r.code == "dilute"][0]
+    assert "is inf of" in rec.message and rec.where == {"z": 0.0}
+    for c in ("closed", "mc", "lun-collisional"):
+        assert main(["coefficients", "--closure", c, "--nu", "0", "--e", "0.9"]) == 0
+        assert "internal error" not in capsys.readouterr().err
+
+
 # ------------------------------------------------------------- strong gradient
 def test_strong_gradient_simple_shear():
     assert "strong-gradient" in codes(V.check_state(shear(G=0.33)))

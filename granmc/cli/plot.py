@@ -33,13 +33,6 @@ def run(a) -> int:
     from ..sweeps.plotting import plot_sweep
     if not os.path.isfile(a.sweep):
         raise UsageError(f"sweep file {a.sweep!r} not found")
-    if a.out is not None:
-        from matplotlib.figure import Figure
-        formats = Figure().canvas.get_supported_filetypes()
-        suffix = os.path.splitext(a.out)[1].lower().lstrip(".")
-        if suffix not in formats:
-            raise UsageError(f"--out {a.out!r}: the figure format is given by the suffix, one of "
-                             f"{', '.join('.' + f for f in sorted(formats))}")
     out = plot_sweep(a.sweep, a.x, a.y, hue=a.hue, where=a.where, out=a.out,
                      log=lambda line: print(f"granmc: plot: {line}", file=sys.stderr))
     print(out)

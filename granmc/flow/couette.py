@@ -427,8 +427,8 @@ class CouetteProblem(Problem):
         from ..results import Run
         sc = self.scene
         if "plot" in sc:
-            from ..paths import check_output_path
-            check_output_path("plot", sc["plot"])
+            from ..paths import check_figure_path
+            check_figure_path("plot", sc["plot"])
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in res.warnings
             res = self.solve(seed=seed)

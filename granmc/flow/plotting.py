@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ..paths import check_output_path
+from ..paths import check_figure_path
 from ..theory.inputs import DENSEST_PACKING
 
 __all__ = ["plot_profiles", "RCP", "PROFILE_LABELS", "profile_title", "show_or_save"]
@@ -99,7 +99,7 @@ def plot_profiles(res, path: str, title: str | None = None, *, flag: str = "--pl
     InputError
         ``path`` cannot be written (its folder is missing, ...).
     """
-    check_output_path(flag, path)
+    check_figure_path(flag, path)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -167,7 +167,7 @@ def show_or_save(fig, path: str) -> str | None:
         return None
     import matplotlib.pyplot as plt
     if plt.get_backend().lower() in _FILE_BACKENDS:
-        check_output_path("path", path)
+        check_figure_path("path", path)
         fig.savefig(path, dpi=110)
         print(f"wrote {path}")
         return path

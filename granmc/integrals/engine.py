@@ -90,11 +90,15 @@ class Integral(Protocol):
         ``max_samples`` after rounding (a cap is honoured, never rounded past)."""
 
 
-def chunk_counts(nsamples: int) -> np.ndarray:
-    """Samples per chunk of a run of ``nsamples``: :data:`CHUNK` each, the rest last."""
+def chunk_counts(nsamples: int, first: int = 0, last: int | None = None) -> np.ndarray:
+    """Samples per chunk of a run of ``nsamples``: :data:`CHUNK` each, the rest last;
+    chunks ``first`` to ``last`` (exclusive; default: to the end) only, so that a
+    run of 1e15 samples does not hold a count per chunk (227 GB) at once."""
     nch = -(-nsamples // CHUNK)
-    counts = np.full(nch, CHUNK, dtype=np.int64)
-    counts[-1] = nsamples - CHUNK * (nch - 1)
+    last = nch if last is None else min(last, nch)
+    counts = np.full(max(last - first, 0), CHUNK, dtype=np.int64)
+    if last == nch and counts.size:
+        counts[-1] = nsamples - CHUNK * (nch - 1)
     return counts
 
 
@@ -137,20 +141,20 @@ class ChunkedMC:
 
     def run(self, nsamples: int) -> None:
         """Take ``nsamples`` more samples, in the next chunks of the stream sequence."""
-        counts = chunk_counts(nsamples)
-        nch = counts.size
+        nch = -(-nsamples // CHUNK)
         group = max(self.group_chunks, self.thread_chunks * get_threads())
         for g0 in range(0, nch, group):
             g1 = min(nch, g0 + group)
             states = chunk_states(self.seed, self.stream + self.nchunks + g0, g1 - g0)
-            sums, sqs, tallies = self.kernel(states, counts[g0:g1])
+            counts = chunk_counts(nsamples, g0, g1)
+            sums, sqs, tallies = self.kernel(states, counts)
             for j in range(g1 - g0):      # fixed order: thread-count independent
                 self.sum += sums[j]
                 self.sum2 += sqs[j]
                 if tallies is not None:
                     self.tally += tallies[j]
             if self.tick is not None:
-                self.tick(int(counts[g0:g1].sum()))
+                self.tick(int(counts.sum()))
         self.nchunks += nch
         self.n += nsamples
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..paths import check_output_path
+from ..paths import check_figure_path
 from .store import read_rows
 
 __all__ = ["plot_sweep", "label", "select_rows", "z_scores"]
@@ -250,7 +250,7 @@ def plot_sweep(path: str, x: str, ys, *, hue: str | None = None, where=None,
     """
     if out is None:
         out = str(path).rsplit(".", 1)[0] + ".png"
-    check_output_path("--out", out)
+    check_figure_path("--out", out)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -120,7 +120,8 @@ def _worst(values, z):
     reported z flip between machines."""
     v = np.asarray(values, dtype=float).reshape(-1)
     top = np.nanmax(v)
-    i = int(np.flatnonzero(v >= top - 1e-12 * abs(top))[0])
+    # an infinite largest (the streaming-to-collisional ratio at nu = 0) ties only with itself
+    i = int(np.flatnonzero((v == top) if math.isinf(top) else (v >= top - 1e-12 * abs(top)))[0])
     return float(v[i]), (None if z is None else {"z": float(np.asarray(z).reshape(-1)[i])})
 
 
