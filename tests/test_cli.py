@@ -409,6 +409,10 @@ BUMPY_BOTTOM = ["couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1", "-
      "dissipation overflow float64 at T=1e+300"),
     (["coefficients", "--closure", "garzo-dufty", "--nu", "0.3", "--e", "0.5", "--T", "1e-300"],
      "the coefficients' units leave float64 at T=1e-300"),
+    # no state denser than the densest packing of spheres, whatever g0 allows
+    (["coefficients", "--closure", "lun", "--nu", "0.999", "--e", "0.9"], "nu must be in [0, 0.74048)"),
+    (["couette", "--e", "0.9", "--L", "10", "--U", "1", "--wall", "johnson-jackson", "--specularity",
+      "0.5", "--e-wall", "0.9", "--nu-mean", "0.99"], "nu_mean must be in (0, 0.74048)"),
 ])
 def test_extremes_and_mixes_one_line_exit_2(argv, fragment, capsys, tmp_path, monkeypatch):
     from granmc.cli import main

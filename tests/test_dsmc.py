@@ -162,6 +162,8 @@ def test_a_transient_left_in_is_flagged(monkeypatch):
     (dict(flow="shear", nu=0.3, e=0.9, time_step=1.0), "time_step"),
     (dict(flow="shear", nu=0.3, e=0.9, collisions=5), "collisions must be at least"),
     (dict(flow="heated", nu=0.3, e=0.9), "flow must be"),
+    (dict(flow="cooling", nu=0.3, e=0.9, time_step=1e-300), "time steps per block"),
+    (dict(flow="cooling", nu=0.3, e=0.9, collisions=1e12), "blocks of block_collisions"),
 ])
 def test_bad_input_refused(kw, match):
     with pytest.raises(InputError, match=match):
@@ -261,3 +263,13 @@ def test_a_state_past_random_close_packing_is_flagged_dense():
     assert len(dense) == 1 and dense[0].value == 0.7 and dense[0].limit == 0.64
     r = run_dsmc(DsmcCase("shear", nu=0.3, e=0.9, particles=100, collisions=16, replicas=2))
     assert "dense" not in r.warning_codes
+
+
+def test_an_elastic_cooling_state_prints_no_nan():
+    """At e = 1 the cooling rate is zero in theory and in the run: its relative
+    deviation and z are undefined and print as n/a (null in JSON), not as nan."""
+    from granmc.dsmc.problem import text
+    r = run_dsmc(DsmcCase("cooling", nu=0.2, e=1.0, particles=100, collisions=40, replicas=2))
+    assert r.values["cooling_rate"] == 0.0
+    out = text(r)
+    assert "nan" not in out.lower() and "n/a" in out

@@ -17,6 +17,10 @@ FLOWS = ("shear", "cooling")
 
 #: the decades either side of 1 that a run's temperature may span (speeds ~ 1e+-30)
 TEMPERATURE_DECADES = 60
+#: a run's blocks (each holds its tallies and histograms: about 0.5 kB per replica)
+MAX_BLOCKS = 100_000
+#: time steps per block (a step of time_step mean free times: 1e7 steps is days of a run)
+MAX_BLOCK_STEPS = 10_000_000
 
 @dataclass(frozen=True)
 class DsmcCase:
@@ -104,6 +108,14 @@ class DsmcCase:
                    if self.flow == "shear" else "T = 1 sets the unit of speed")
             raise InputError(f"{what}, outside 1e-{TEMPERATURE_DECADES} .. 1e+{TEMPERATURE_DECADES}: "
                              f"rescale the units ({fix})")
+        if self.block_collisions / self.time_step > MAX_BLOCK_STEPS:
+            raise InputError(f"time_step={self.time_step:g} gives {self.block_collisions / self.time_step:.3g} "
+                             f"time steps per block of block_collisions={self.block_collisions:g}; at most "
+                             f"{MAX_BLOCK_STEPS:.0e} (time_step >= {self.block_collisions / MAX_BLOCK_STEPS:.3g})")
+        if self.collisions / self.block_collisions > MAX_BLOCKS:
+            raise InputError(f"collisions={self.collisions:g} gives {self.collisions / self.block_collisions:.3g} "
+                             f"blocks of block_collisions={self.block_collisions:g}; at most {MAX_BLOCKS} "
+                             "(raise block_collisions)")
         if self.collisions < 8 * self.block_collisions:
             raise InputError(f"collisions must be at least 8 blocks of block_collisions="
                              f"{self.block_collisions:g}, got {self.collisions:g}: too few blocks to "

@@ -8,6 +8,8 @@ is the interface (``granmc run``).  Pure Python at import.
 """
 from __future__ import annotations
 
+import math
+
 from ..names import DEFAULT_G0, G0_NAMES, UNIFORM_SHEAR_F1
 from ..problem import Problem
 from ..spec import ABSENT, REQUIRED, Input, Spec
@@ -144,6 +146,12 @@ def _pm(v, s, fmt=".6g"):
     return f"{v:{fmt}} +- {s:.2g}"
 
 
+def _num(x, fmt, width=7) -> str:
+    """``x`` in ``fmt``, or "n/a" in ``width`` where it is undefined (the relative
+    deviation and z of a cooling rate that is zero in theory and run alike, at e = 1)."""
+    return f"{x:{fmt}}" if math.isfinite(x) else f"{'n/a':>{width}}"
+
+
 def text(res) -> str:
     """The terminal summary of a :class:`~granmc.dsmc.DsmcResult`."""
     v, s, c = res.values, res.stderr, res.case
@@ -181,8 +189,8 @@ def text(res) -> str:
         lines.append(f"\n{'theory':<11} {'zeta':>9} {'dev':>7} {'z':>7} {'a2':>9} {'z':>7}")
         for name, d in res.theory.items():
             z, a = d["cooling_rate"], d["a2"]
-            lines.append(f"{name:<11} {z['predicted']:9.5g} {z['rel_dev']:+7.2%} {z['z']:+7.1f} "
-                         f"{a['predicted']:9.5f} {a['z']:+7.1f}")
+            lines.append(f"{name:<11} {z['predicted']:9.5g} {_num(z['rel_dev'], '+7.2%')} "
+                         f"{_num(z['z'], '+7.1f')} {a['predicted']:9.5f} {_num(a['z'], '+7.1f')}")
     return "\n".join(lines)
 
 

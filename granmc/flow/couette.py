@@ -52,7 +52,8 @@ Q = Input("Q", "float", ABSENT, "energy flux out through each wall, q_z(+-L/2) =
 N = Input("N", "float", ABSENT, "normal stress (the bottom pressure with gravity); pressure "
           "control: give N or nu_mean", lo=0.0, lo_open=True)
 NU_MEAN = Input("nu_mean", "float", ABSENT, "volume control: the gap-averaged solid fraction (N is "
-                "then an output); physical walls only", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+                "then an output); physical walls only; below the densest packing of spheres 0.7405",
+                lo=0.0, hi=_state.DENSEST_PACKING, lo_open=True, hi_open=True)
 BRANCHES = Input("branches", "str", "auto", "steady-state search: auto (uniform problems: every root; "
                  "otherwise deflated Newton within ~3x a solve), all (search longer), none (one solve)",
                  choices=("auto", "all", "none"))
@@ -484,8 +485,8 @@ COUETTE_SPEC = Spec(
 CouetteProblem.spec = COUETTE_SPEC
 
 # ---------------------------------------------------------------- coefficients at one state
-_NU = Input("nu", "float", REQUIRED, "solid fraction, below the g0 model's divergence", lo=0.0,
-            hi=1.0, hi_open=True)
+_NU = Input("nu", "float", REQUIRED, "solid fraction, below the g0 model's divergence and the "
+            "densest packing of spheres, pi/(3 sqrt 2) = 0.7405", lo=0.0, hi=_state.DENSEST_PACKING, hi_open=True)
 _ORDER = ("pressure", "shear_viscosity", "conductivity", "dissipation", "second_viscosity",
           "bulk_viscosity", "density_conductivity", "dilatational_cooling")
 

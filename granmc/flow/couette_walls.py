@@ -26,6 +26,7 @@ from .solution import CouetteResult
 from .stability import check_control, stability_of_state
 from .walls import SpecifiedWall, WallModel
 from ..errors import ConvergenceError, InputError
+from ..theory.inputs import DENSEST_PACKING
 from ..theory.state import check_real
 from .wall_system import WallCouetteSystem, WallSystem
 from .wall_scaling import WallScalingCouetteSystem
@@ -273,8 +274,9 @@ def _check_walls(closure, L, U, bottom, top, N, nu_mean, points, tol, max_iter, 
     if not isinstance(closure, Closure):
         raise InputError(f"closure must be a granmc.flow.closures.Closure, got {type(closure).__name__}")
     if nu_mean is not None:
-        nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=closure.g0.nu_max, lo_open=True,
-                             hi_open=True)
+        # no steady state is denser than the densest packing of spheres (the solver refuses one)
+        nu_mean = check_real("nu_mean", nu_mean, lo=0.0, hi=min(closure.g0.nu_max, DENSEST_PACKING),
+                             lo_open=True, hi_open=True)
     gap, U, Nc, n, policy = _sol.check_common(closure, L, U, 1.0 if N is None else N, points, tol,
                                               max_iter, path, policy, branch)
     bottom.check_gap(gap)
