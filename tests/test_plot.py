@@ -340,3 +340,30 @@ def test_gallery_example_run_as_a_script_saves_its_figure(script, tmp_path):
     assert p.returncode == 0, p.stderr
     png = script[len("plot_"):-len(".py")] + ".png"
     assert (tmp_path / png).stat().st_size > 10_000 and f"wrote {png}" in p.stdout
+
+
+def test_a_corrupt_row_a_row_in_writing_and_text_columns(state_csv, tmp_path, capsys):
+    """A complete line that is not a row is refused, as resuming the sweep refuses
+    it (it was dropped in silence); the piece after the last newline, a row being
+    written, is left out; a text column is refused rather than drawn empty; a file
+    that is not a sweep is named as the input, not as an --out to change."""
+    text = state_csv.read_text()
+    fig = str(tmp_path / "f.png")
+    bad = tmp_path / "bad.csv"
+    bad.write_text(text + "99,0.4,abc\n")
+    assert main(["plot", str(bad), "--x", "nu", "--y", "P_xz", "--hue", "e", "--out", fig]) == 2
+    err = capsys.readouterr().err
+    assert f"line {text.count(chr(10)) + 1} is corrupt" in err and err.count("\n") == 1
+    writing = tmp_path / "writing.csv"
+    writing.write_text(text + "99,0.4")
+    assert main(["plot", str(writing), "--x", "nu", "--y", "P_xz", "--hue", "e", "--out", fig]) == 0
+    capsys.readouterr()
+    for col, why in (("method", "e.g. '"), ("error", "every value empty")):
+        assert main(["plot", str(state_csv), "--x", "nu", "--y", col, "--hue", "e", "--out", fig]) == 2
+        err = capsys.readouterr().err
+        assert f"column {col!r}" in err and "not numeric" in err and why in err and err.count("\n") == 1
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    assert main(["plot", str(other), "--x", "a", "--y", "b", "--out", fig]) == 2
+    err = capsys.readouterr().err
+    assert "is not a granmc sweep file" in err and "--out" not in err

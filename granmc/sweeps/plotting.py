@@ -322,6 +322,14 @@ def _plot_rows(path, x, ys, hue, where):
         raise InputError(f"{path}: every one of the {len(rows)} rows "
                          f"{'matching --where ' if flt else ''}has an error (no solution), e.g. "
                          f"point {first['point']}: {first['error']}")
+    for c in ys:
+        # a text output column (error, warnings, the method) would draw an empty panel
+        vals = [_num(r[c]) for rs in groups.values() for r in rs]
+        text = [v for v in vals if isinstance(v, str)]
+        if text or all(math.isnan(v) for v in vals):
+            raise InputError(f"column {c!r} of {path} is not numeric in the rows drawn"
+                             + (f" (e.g. {text[0]!r})" if text else " (every value empty)")
+                             + ": choose a numeric column to plot")
     if failed:
         where_bad = ", ".join(f"{_short_plain(x)} = {_fmt(r[x])}"
                               + (f" ({_short_plain(hue)} = {_fmt(r[hue])})" if hue else "")

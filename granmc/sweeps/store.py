@@ -92,15 +92,16 @@ def _fsync_dir(path: str) -> None:
         os.close(fd)
 
 
-def _parse_header(line: str, path: str) -> tuple[str, dict]:
+def _parse_header(line: str, path: str, hint: str = "; choose another --out") -> tuple[str, dict]:
+    """``hint``: what to do, for the file a sweep would write (read alone: none)."""
     if not line.startswith(MAGIC + " sha256="):
-        raise SweepMismatchError(f"{path} exists and is not a granmc sweep file; choose another --out")
+        raise SweepMismatchError(f"{path} exists and is not a granmc sweep file{hint}")
     rest = line[len(MAGIC + " sha256="):]
     digest, _, d = rest.partition(" definition=")
     try:
         return digest.strip(), json.loads(d)
     except json.JSONDecodeError:
-        raise SweepMismatchError(f"{path}: unreadable sweep header; choose another --out") from None
+        raise SweepMismatchError(f"{path}: unreadable sweep header{hint}") from None
 
 
 def read_header(path: str) -> tuple[str, dict, list[str]]:
@@ -113,7 +114,7 @@ def read_header(path: str) -> tuple[str, dict, list[str]]:
         h = json.loads(md[b"granmc_sweep"])
         return h["digest"], h["definition"], list(h["columns"])
     with open(path, encoding="utf-8", newline="") as f:
-        digest, d = _parse_header(f.readline(), path)
+        digest, d = _parse_header(f.readline(), path, hint="")
         cols = next(csv.reader([f.readline()]), [])
     return digest, d, cols
 
@@ -129,9 +130,19 @@ def read_rows(path: str) -> tuple[dict, list[dict]]:
     with open(path, encoding="utf-8", newline="") as f:
         lines = f.read().split("\n")[2:]
     rows = []
-    for fields in csv.reader([ln for ln in lines if ln]):
-        if len(fields) == len(cols):
-            rows.append(dict(zip(cols, fields)))
+    # the last piece, after the last newline, is a row being written (or cut by a
+    # kill): not yet a row; a complete line that is not one is corruption, refused
+    for n, fields in enumerate(csv.reader(lines[:-1]), start=3):
+        if not fields:
+            continue
+        if len(fields) != len(cols):
+            raise SweepMismatchError(f"{path}: line {n} is corrupt ({len(fields)} fields, "
+                                     f"expected {len(cols)})")
+        try:
+            int(fields[0])
+        except ValueError:
+            raise SweepMismatchError(f"{path}: line {n} is corrupt (point {fields[0]!r})") from None
+        rows.append(dict(zip(cols, fields)))
     rows.sort(key=lambda r: int(r["point"]))
     return d, rows
 
