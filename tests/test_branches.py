@@ -137,7 +137,7 @@ def test_select_and_explicit_start():
     d = solve_couette(cl, branch="dilute", **kw)
     assert d.S_over_N == pytest.approx(0.2346226707, abs=1e-9)
     assert "unstable-steady-state" in d.warning_codes
-    with pytest.raises(InputError, match=r"select must be in \[0, 1\]"):
+    with pytest.raises(InputError, match=r"no steady state 2: 2 found, numbered 0 to 1"):
         solve_couette(cl, select=2, **kw)
     # U < 0: every branch mirrored
     m = solve_couette(cl, L=10, U=-2, Q=0, N=2, points=51)

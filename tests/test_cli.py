@@ -580,3 +580,26 @@ def test_every_scene_kind_at_its_extremes_answers_in_one_line(text, want, tmp_pa
     assert all(ln.startswith("granmc: ") for ln in lines), lines
     if want == 2:
         assert len(lines) == 1 and lines[0].startswith("granmc: error: "), lines
+
+
+def test_a_zero_coefficient_prints_without_a_sign(capsys):
+    """garzo-dufty's dilatational cooling vanishes at e = 1: printed 0, not -0."""
+    from granmc.cli import main
+    assert main(["coefficients", "--closure", "garzo-dufty", "--nu", "0.3", "--e", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "dilatational_cooling" in out and "-0" not in out
+
+
+def test_a_line_search_far_out_warns_nothing(capsys):
+    """A g0 that diverges at once (nu_max = 1e-6) sends Newton's trial steps far out:
+    the merit is inf there and the step is halved, with no numpy overflow warning
+    (on the command line it was printed above the one-line error)."""
+    import warnings
+    from granmc.cli import main
+    with warnings.catch_warnings(record=True) as got:
+        warnings.simplefilter("always")
+        rc = main(["couette", "--e", "0.9", "--L", "10", "--U", "1", "--Q", "0.001", "--N", "0.05",
+                   "--g0", "lun-savage", "--nu-max", "1e-6"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "lun-savage" in err
+    assert not [w for w in got if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in got]

@@ -494,7 +494,7 @@ _ORDER = ("pressure", "shear_viscosity", "conductivity", "dissipation", "second_
 def coefficient_values(closure, nu: float, T: float, sigma: float = 1.0, m: float = 1.0) -> dict:
     """The coefficients of ``closure`` at (nu, T), with MC standard errors."""
     vals = closure.coefficients(nu, T, sigma=sigma, m=m)
-    out = {k: vals[k] for k in _ORDER if k in vals}
+    out = {k: vals[k] + 0.0 for k in _ORDER if k in vals}      # + 0.0: no -0 (a rate that is 0 at e = 1)
     if closure.name == "mc":
         # the closure's constants are a_* = coefficient / (Phi T^k): relative errors carry over
         keys = {"pressure": "a_p", "shear_viscosity": "a_mu", "conductivity": "a_k",

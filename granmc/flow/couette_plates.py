@@ -187,8 +187,9 @@ def _branch_select(closure, prob, x, r, *, search, control, select, policy, u0, 
         select = start
     if select is not None:
         if select >= len(branches):
-            raise InputError(f"select must be in [0, {len(branches) - 1}] ({len(branches)} steady "
-                             f"state(s) found), got {select}")
+            # said without the library's name for it: --branch and a scene's branch get here too
+            raise InputError(f"there is no steady state {select}: {len(branches)} found, numbered "
+                             f"0 to {len(branches) - 1}")
         pick = select
     else:
         stable = [i for i, b in enumerate(branches) if b.stable]

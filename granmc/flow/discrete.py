@@ -152,8 +152,10 @@ class _Base:
         return float(max(re, ru, self._other_norm(R)))
 
     def merit(self, R, scale_e):
-        """Line-search merit: 2-norm of the energy rows scaled by their terms, others raw."""
-        return float(np.linalg.norm(np.concatenate([R[:self.n] / scale_e, R[self.n:]])))
+        """Line-search merit: 2-norm of the energy rows scaled by their terms, others raw
+        (inf for a trial step far out: the line search then halves it, quietly)."""
+        with np.errstate(over="ignore"):
+            return float(np.linalg.norm(np.concatenate([R[:self.n] / scale_e, R[self.n:]])))
 
 
 class ScalingCouetteSystem(_Base):

@@ -173,7 +173,8 @@ class WallSystem:
 
     def merit(self, R, scale_e):
         n = self.n
-        return float(np.linalg.norm(np.concatenate([R[:n] / scale_e, R[n:self.iS], self._rest(R)])))
+        with np.errstate(over="ignore"):      # inf for a trial step far out: halved, quietly
+            return float(np.linalg.norm(np.concatenate([R[:n] / scale_e, R[n:self.iS], self._rest(R)])))
 
     def wall_nu(self, x):
         """nu at the two walls (array of 2) at the iterate x."""
