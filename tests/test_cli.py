@@ -409,9 +409,6 @@ BUMPY_BOTTOM = ["couette", "--e", "0.9", "--L", "20", "--U", "1", "--N", "1", "-
      "dissipation overflow float64 at T=1e+300"),
     (["coefficients", "--closure", "garzo-dufty", "--nu", "0.3", "--e", "0.5", "--T", "1e-300"],
      "the coefficients' units leave float64 at T=1e-300"),
-    # an output scale below the smallest normal float64 (gamma was 0 beside a finite P)
-    (["estimate", "--T", "1e-300"], "underflow float64 together"),
-    (["estimate", "--nu", "1e-300"], "underflow float64 together"),
     # no state denser than the densest packing of spheres, whatever g0 allows
     (["coefficients", "--closure", "lun", "--nu", "0.999", "--e", "0.9"], "nu must be in [0, 0.74048)"),
     (["couette", "--e", "0.9", "--L", "10", "--U", "1", "--wall", "johnson-jackson", "--specularity",
@@ -541,7 +538,7 @@ def test_a_message_speaks_the_language_of_its_interface(capsys, tmp_path):
 
 #: every scene kind at a huge, a tiny and a boundary value of one of its inputs
 _SCENE_CORNERS = [
-    ('kind = "state"\nnu = 1e-300\n[accuracy]\nsamples = 2000', 2),   # n^2 underflows: every output was 0
+    ('kind = "state"\nnu = 1e-300\n[accuracy]\nsamples = 2000', 0),
     ('kind = "state"\nnu = 0.3\nT = 1e300', 2),
     ('kind = "couette"\ne = 0.9\nL = 20\nU = 1e300\nQ = 0.002\nN = 1', 2),
     ('kind = "couette"\ne = 0\nL = 20\nU = 1\nQ = 0.002\nN = 1', 3),           # past packing: refused

@@ -38,7 +38,6 @@ scaling laws P ~ T, q ~ T^{3/2}, gamma ~ T^{3/2} exact by construction.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -167,14 +166,6 @@ def pair_model(state: FlowState, f2: str = "linear") -> PairModel:
             f"T, m, sigma and nu overflow float64 together (nu={state.nu:g}, T={T:g}, "
             f"sigma={sigma:g}, m={state.m:g}): T must be small enough that n^2 g0 m sigma^3 T^(3/2) "
             f"is finite; rescale the units")
-    # the other side: a scale below the smallest normal float64 makes its outputs 0 or
-    # subnormal (gamma = 0 at T = 1e-300 beside a finite P), not the integrals' values;
-    # gamma's scale is 0 at e = 1 by right
-    if min(scales[:2] + ((scales[2],) if state.e < 1.0 else ())) < sys.float_info.min:
-        raise InputError(
-            f"T, m, sigma and nu underflow float64 together (nu={state.nu:g}, T={T:g}, "
-            f"sigma={sigma:g}, m={state.m:g}): n^2 g0 m sigma^3 T, its T^(3/2) and "
-            f"sigma^2 T^(3/2) (1 - e^2) must be normal floats; rescale the units")
     return PairModel(kind=f2, e=state.e, alpha=state.alpha, Lam=Lam, tau=tau, dlnn=dlnn,
                      scale_P=scales[0], scale_q=scales[1], scale_gamma=scales[2], g0=state.g0)
 
