@@ -152,7 +152,7 @@ def state_refusal(prob, x, policy: NewtonPolicy) -> str:
             _refuse(prob, x, prob.fields(x), policy, N)
     except ConvergenceError as exc:
         return str(exc)
-    except (InputError, ValueError) as exc:     # nu outside a closure's range
+    except ValueError as exc:     # an InputError: nu outside a closure's range
         return f"no physical steady state ({exc})"
     return ""
 

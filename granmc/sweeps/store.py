@@ -119,6 +119,27 @@ def read_header(path: str) -> tuple[str, dict, list[str]]:
     return digest, d, cols
 
 
+def _complete_rows(lines, ncols: int, path: str) -> list:
+    """``[(point, fields)]`` of the complete data lines ``lines`` (the header's two
+    lines and the piece after the last newline left out); a line that is not a
+    row (another field count, a point that is not an integer, a point twice) is
+    corruption, refused: the one check of resuming a sweep and of reading it."""
+    out, seen = [], set()
+    for n, fields in enumerate(csv.reader(lines), start=3):
+        if len(fields) != ncols:
+            raise SweepMismatchError(f"{path}: line {n} is corrupt ({len(fields)} fields, "
+                                     f"expected {ncols})")
+        try:
+            p = int(fields[0])
+        except ValueError:
+            raise SweepMismatchError(f"{path}: line {n} is corrupt (point {fields[0]!r})") from None
+        if p in seen:
+            raise SweepMismatchError(f"{path}: point {p} appears twice (line {n})")
+        seen.add(p)
+        out.append((p, fields))
+    return out
+
+
 def read_rows(path: str) -> tuple[dict, list[dict]]:
     """(definition, rows sorted by point) of a sweep file; values are strings
     for CSV (as written) and typed for Parquet."""
@@ -129,20 +150,8 @@ def read_rows(path: str) -> tuple[dict, list[dict]]:
     _, d, cols = read_header(path)
     with open(path, encoding="utf-8", newline="") as f:
         lines = f.read().split("\n")[2:]
-    rows = []
-    # the last piece, after the last newline, is a row being written (or cut by a
-    # kill): not yet a row; a complete line that is not one is corruption, refused
-    for n, fields in enumerate(csv.reader(lines[:-1]), start=3):
-        if not fields:
-            continue
-        if len(fields) != len(cols):
-            raise SweepMismatchError(f"{path}: line {n} is corrupt ({len(fields)} fields, "
-                                     f"expected {len(cols)})")
-        try:
-            int(fields[0])
-        except ValueError:
-            raise SweepMismatchError(f"{path}: line {n} is corrupt (point {fields[0]!r})") from None
-        rows.append(dict(zip(cols, fields)))
+    # the last piece, after the last newline, is a row being written (or cut by a kill)
+    rows = [dict(zip(cols, fields)) for _, fields in _complete_rows(lines[:-1], len(cols), path)]
     rows.sort(key=lambda r: int(r["point"]))
     return d, rows
 
@@ -214,19 +223,7 @@ class CsvStore:
         cols = next(csv.reader([lines[1]]))
         if cols != self.columns:
             raise SweepMismatchError(f"{self.path}: columns differ from this sweep's; use another --out")
-        done = set()
-        for n, fields in enumerate(csv.reader(lines[2:-1]), start=3):
-            if len(fields) != len(self.columns):
-                raise SweepMismatchError(f"{self.path}: line {n} is corrupt ({len(fields)} fields, "
-                                         f"expected {len(self.columns)})")
-            try:
-                p = int(fields[0])
-            except ValueError:
-                raise SweepMismatchError(f"{self.path}: line {n} is corrupt (point {fields[0]!r})") from None
-            if p in done:
-                raise SweepMismatchError(f"{self.path}: point {p} appears twice (line {n})")
-            done.add(p)
-        self.done = done
+        self.done = {p for p, _ in _complete_rows(lines[2:-1], len(self.columns), self.path)}
 
     # -- writing -----------------------------------------------------------
     def append(self, row: dict) -> None:
