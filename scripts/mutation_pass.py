@@ -190,7 +190,7 @@ def run_one(m, repeat=1):
     results = []
     t0 = time.perf_counter()
     for _ in range(repeat):
-        p = subprocess.run([PY, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests],
+        p = subprocess.run([PY, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider", *tests],
                            cwd=WORK, env=env, capture_output=True, text=True)
         failed = re.findall(r"^FAILED (\S+)", p.stdout, re.M)
         results.append((p.returncode, failed[0] if failed else ""))

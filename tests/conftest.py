@@ -27,6 +27,17 @@ CASES = {
 }
 
 
+#: pytest-xdist's ``-n auto`` (pyproject.toml's addopts) starts one worker per
+#: core up to this many: each worker loads numba, scipy and matplotlib and runs
+#: LAMMPS, so a many-core machine would spend memory, not time, beyond it
+MAX_WORKERS = 8
+
+
+def pytest_xdist_auto_num_workers(config):
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(MAX_WORKERS, n))
+
+
 def state(name):
     return g.FlowState(**CASES[name])
 
