@@ -21,8 +21,9 @@ heavy (the command line's ``--help`` imports it).
 
 Values
 ------
-An input's value is typed: ``float``, ``int``, ``count`` (an integer that
-may be written ``1e6``), ``bool``, ``str``, ``vector3`` (3 floats),
+An input's value is typed: ``float``, ``int`` (an integral float, ``201.0``
+or ``1e3``, is taken as that integer, as the Python functions take it),
+``count`` (an ``int`` whose sweep values are read as numbers, ``1e6``), ``bool``, ``str``, ``vector3`` (3 floats),
 ``matrix3`` (3 rows of 3 floats, ``L[i][j] = du_i/dx_j``) or ``names`` (a
 list of words).  :func:`coerce` takes a TOML/JSON/Python value or the text a
 user typed on the command line (``"0,0,0.1"``, ``"0,0,0.2;0,0,0;0,0,0"``,
@@ -215,11 +216,11 @@ def coerce(inp: Input, v, fail, key: str | None = None, *, text: bool = True):
                     x = float(text)
                 except ValueError:
                     fail(key, f"must be an integer, got {text!r}")
-                if t == "count" and math.isfinite(x) and x.is_integer():
+                if math.isfinite(x) and x.is_integer():
                     v = int(x)
                 else:
                     fail(key, f"must be an integer, got {text!r}")
-        if isinstance(v, float) and t == "count" and math.isfinite(v) and v.is_integer():
+        if isinstance(v, float) and math.isfinite(v) and v.is_integer():
             v = int(v)
         if not isinstance(v, int):
             fail(key, f"must be an integer, got {_type_name(v)} {v!r}")

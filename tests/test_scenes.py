@@ -151,6 +151,25 @@ def test_dry_run_round_trip_and_same_result(tmp_path, capsys):
     assert strip(da) == strip(db)
 
 
+def test_dry_run_json_is_the_resolved_scene(tmp_path, capsys):
+    p = write(tmp_path, SHEAR)
+    rc, out, _ = run_cli(capsys, "run", str(p), "--dry-run", "--json")
+    assert rc == 0
+    d = json.loads(out)              # one JSON object, not the TOML text
+    assert d["kind"] == "state" and d["accuracy"]["max_samples"] == 2_000_000_000
+    assert resolve(d) == resolve(loads(SHEAR))
+
+
+def test_an_integer_input_takes_an_integral_float_as_the_python_functions_do(tmp_path, capsys):
+    couette = 'kind = "couette"\ne = 0.9\nL = 10.0\nU = 1.0\nQ = 0.001\nN = 0.05\n'
+    rc, dry, _ = run_cli(capsys, "run", str(write(tmp_path, couette + "points = 101.0\n")), "--dry-run")
+    assert rc == 0 and "\npoints = 101\n" in dry
+    rc, _, err = run_cli(capsys, "run", str(write(tmp_path, couette + "points = 101.5\n")), "--dry-run")
+    assert rc == 2 and "points: must be an integer, got a float 101.5" in err
+    rc, _, err = run_cli(capsys, "run", str(write(tmp_path, couette + "points = 1e300\n")), "--dry-run")
+    assert rc == 2 and "points: must be an integer in [5, " in err
+
+
 def test_scene_equals_its_command_bit_for_bit(tmp_path, capsys):
     import shlex
     p = write(tmp_path, SHEAR.replace("[accuracy]", 'outputs = ["P_xz", "gamma"]\n[accuracy]'))

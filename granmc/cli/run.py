@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_strict, emit
+from .common import add_strict, emit, emit_json
 
 __all__ = ["register", "run"]
 
@@ -18,7 +18,8 @@ def register(sub) -> None:
                    help="print one JSON object: the result plus scene, method, computed, skipped, "
                         "warnings, command")
     p.add_argument("--dry-run", action="store_true",
-                   help="print the resolved scene as TOML (every default filled in) and stop")
+                   help="print the resolved scene as TOML (every default filled in; one JSON "
+                        "object with --json) and stop")
     add_strict(p)
     p.set_defaults(func=run)
 
@@ -27,6 +28,9 @@ def run(a) -> int:
     from ..scenes import dumps, load_resolved, problem
     sc = load_resolved(a.scene)
     if a.dry_run:
+        if a.json:
+            emit_json(sc)
+            return 0
         sys.stdout.write(dumps(sc, header=f"resolved from {a.scene}: every default filled in; "
                                           "`granmc run` on this file gives the same result"))
         return 0
