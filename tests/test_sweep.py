@@ -215,6 +215,11 @@ def test_corrupt_or_duplicated_rows_refused(tmp_path):
     (tmp_path / "short.csv").write_text("".join(lines[:3] + ["4,0.2\n"]))
     with pytest.raises(SweepMismatchError, match="corrupt"):
         run_sweep(sw, str(tmp_path / "short.csv"), workers=1, quiet=True)
+    # two rows run together (a lost newline): more fields than the header's
+    ncols = len(lines[1].split(","))
+    (tmp_path / "long.csv").write_text("".join(lines[:3] + [lines[3].rstrip("\n") + ",0.2\n"]))
+    with pytest.raises(SweepMismatchError, match=f"{ncols + 1} fields, expected {ncols}"):
+        run_sweep(sw, str(tmp_path / "long.csv"), workers=1, quiet=True)
 
 
 def test_full_disk_leaves_no_corrupt_row(tmp_path, monkeypatch, capsys):
