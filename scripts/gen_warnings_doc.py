@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import ast
 import os
-import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "docs", "reference", "warnings.md")

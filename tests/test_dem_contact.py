@@ -1,6 +1,5 @@
 """The spring-dashpot <-> restitution formula (granmc.dem.contact): checked by
 an independent ODE integration, and in LAMMPS with a two-particle collision."""
-import math
 
 import numpy as np
 import pytest

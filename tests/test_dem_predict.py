@@ -6,7 +6,7 @@ import pytest
 
 from granmc.dem import closure_set, js_alpha_for, predict_shear
 from granmc.errors import ConvergenceError
-from granmc.flow.closures import ClosedFormClosure, RHO_P, phi
+from granmc.flow.closures import ClosedFormClosure, phi
 from granmc.flow.lun import LunCollisionalClosure
 from granmc.theory.g0 import get_g0
 

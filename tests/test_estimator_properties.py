@@ -17,7 +17,6 @@ pair distributions.
   k SE for the others.
 """
 import math
-import warnings
 
 import numpy as np
 import pytest

@@ -5,7 +5,6 @@ closed forms, the quadrature and the estimator scale with the model's g0
 exactly as (40)-(42) say (every collisional term is proportional to g0), with
 g0 transcribed here independently from the formulas of the literature.
 """
-import math
 
 import numpy as np
 import pytest

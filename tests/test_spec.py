@@ -1,5 +1,4 @@
 """The one specification of every input (granmc.spec) and what is generated from it."""
-import json
 import os
 import subprocess
 import sys

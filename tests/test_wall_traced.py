@@ -11,7 +11,7 @@ from granmc.flow.bumpy import BumpyWall
 from granmc.flow.bumpy_traced import traced_table
 from granmc.flow.closures import make_closure
 from granmc.flow.walls import finite_difference_response
-from granmc.integrals.wall import PHI0, WallGeometry, wall_mc, wall_quadrature
+from granmc.integrals.wall import PHI0, WallGeometry, wall_quadrature
 from granmc.integrals.wall_traced import FIRST_OUTPUTS, wall_traced_mc, wall_visible_mc
 
 K = 4.0

@@ -7,7 +7,6 @@ same bits.  Usage: python tests/data/make_estimate_reference.py [out.json]
 import json
 import sys
 
-import numpy as np
 
 import granmc as g
 
