@@ -34,6 +34,8 @@ MAX_WORKERS = 8
 
 
 def pytest_xdist_auto_num_workers(config):
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return None         # the user's count: pytest-xdist's own hook reads it
     n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     return max(1, min(MAX_WORKERS, n))
 
