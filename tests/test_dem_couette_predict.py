@@ -161,6 +161,7 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
     _in_walls_doc(m.stiffer_table(_docs("layer_equilibrium.jsonl"), _docs("layer_equilibrium_stiffer.jsonl")), 3 + 1)
 
 
+@pytest.mark.slow
 def test_cap_contacts_doc_table_is_the_script_output():
     """docs/walls.md's where-on-the-cap tables are what scripts/cap_contacts.py prints
     from its rows (the friction coefficients and the needed slip recomputed from the

@@ -46,6 +46,7 @@ def test_gap_against_brute_force_over_the_engines_sites(sw, s, lattice, Lx, Ly):
     assert np.allclose(np.minimum(fs, 1 - fs), 0.0, atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sw, s, lattice, Lx, Ly", GEOMS)
 def test_shell_volumes_against_monte_carlo(sw, s, lattice, Lx, Ly):
     """Uniform points in the box over the whole periodic wall, binned by their

@@ -105,6 +105,7 @@ def test_fast_cache_load_skips_the_refresh_and_changes_no_number():
     assert fast == slow                                  # every sampler, bit for bit
 
 
+@pytest.mark.slow
 def test_fast_loaded_process_still_compiles_new_code():
     # after a cached load that skipped the refresh, numba's compiler refreshes
     # the contexts itself: a new function using numpy's linear algebra and

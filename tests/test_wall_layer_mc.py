@@ -15,6 +15,7 @@ from granmc.integrals.wall_layer_mc import layer_mc
 from granmc.theory.g0 import g0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sw, s, lattice, Lx, Ly", [(1.0, 1.2, "square", 6.0, 6.0),
                                                     (1.5, 1.3, "hexagonal", 6.5, 3 * 1.3 * math.sqrt(3))])
 def test_the_dilute_layer_is_the_first_order_theorys(sw, s, lattice, Lx, Ly):
@@ -42,6 +43,7 @@ def test_the_dilute_layer_is_the_first_order_theorys(sw, s, lattice, Lx, Ly):
     assert abs(r.nu_layer - want) <= 4 * r.nu_layer_stderr + 0.02 * want, (r.nu_layer, want)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n, bias", [(60, 0.01), (186, 0.05)])
 def test_a_flat_wall_meets_the_contact_theorem(n, bias):
     """s = 0.1 (a floor ripple of 0.0025): the density at contact is the bulk's
@@ -104,6 +106,7 @@ def test_a_jammed_start_is_refused_not_reported():
     assert min(ok.extra["rms_displacement"]) > 2.0
 
 
+@pytest.mark.slow
 def test_the_dense_layer_packs_the_hollows_beyond_first_order():
     """At nu_b ~ 0.27 the contact shell is densest in the hollows and thins toward
     the tops (every band denser than the band two above it), more steeply than the

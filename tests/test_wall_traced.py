@@ -52,6 +52,7 @@ def test_first_collision_against_the_visible_set_route(geom, s_hat, e_w):
         assert abs(m - v[k]) <= K * math.hypot(se, vse[k]), (name, m, v[k])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("geom", GEOMS[:2], ids=IDS[:2])
 def test_flat_wall_limit(geom):
     """s -> 0 at fixed sigma_w: no shadowing, one collision, the one-collision
