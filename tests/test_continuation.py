@@ -22,6 +22,7 @@ def _pitchfork(points):
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_the_band_case_has_a_supercritical_pitchfork_in_Q():
     """On the symmetric branch the antisymmetric mode crosses zero at Q_c; the
     value converges at second order in the grid (3.1701e-4, 3.1787e-4,
@@ -113,6 +114,7 @@ def test_the_command_line_prints_the_critical_value(capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_a_pitchfork_between_bumpy_walls_in_the_mean_solid_fraction():
     """A closed cell between bumpy walls (Lun, e 0.9, e_w 0.86, s = sigma_w = 1,
     L 20, U 1): the symmetric state loses its stability to the antisymmetric
@@ -144,6 +146,7 @@ def test_the_command_line_refuses_an_input_the_problem_has_not(capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_the_dem_band_table_in_the_docs_is_the_scripts_output(tmp_path, monkeypatch):
     """docs/couette.md's DEM-against-continuum table is what scripts/dem_band.py
     prints from the stored run (docs/dem_band.json); the stored run has broken
@@ -167,6 +170,7 @@ def test_the_dem_band_table_in_the_docs_is_the_scripts_output(tmp_path, monkeypa
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_a_fold_under_weak_gravity_tends_to_the_gravity_free_one():
     """Under gravity (full density, adiabatic plates, Lun e 0.9, N 1, L 10) the dense
     branch folds in U too; as G -> 0 the fold tends, linearly in G, to the

@@ -162,6 +162,7 @@ def test_layer_equilibrium_doc_table_is_the_script_output():
 
 
 @pytest.mark.slow
+@pytest.mark.rounding
 def test_cap_contacts_doc_table_is_the_script_output():
     """docs/walls.md's where-on-the-cap tables are what scripts/cap_contacts.py prints
     from its rows (the friction coefficients and the needed slip recomputed from the
