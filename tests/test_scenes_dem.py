@@ -98,6 +98,35 @@ def test_bad_scene_one_line_exit_2(tmp_path, capsys, text, key):
     assert rc == 2 and len(lines) == 1 and key in lines[0], lines
 
 
+@pytest.mark.slow
+def test_without_the_dem_extra_every_dem_command_says_how_to_install(tmp_path):
+    """With ``import lammps`` failing for real (a stand-in package that raises
+    ModuleNotFoundError, as a missing extra does): running either DEM scene and
+    sweeping either kind gives the one-line install hint with exit 2, and a sweep
+    makes no file (the shear cell's engine imported lammps itself: exit 70)."""
+    import os
+    import subprocess
+    import sys
+    fake = tmp_path / "fake" / "lammps"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text('raise ModuleNotFoundError("No module named \'lammps\'", '
+                                      'name="lammps")\n')
+    cell = ROOT / "scenes" / "dem_couette.toml"
+    code = ("import sys\nfrom granmc.cli import main\n"
+            f"for argv in [['run', {str(SCENE)!r}], ['run', {str(cell)!r}],\n"
+            f"             ['sweep', {str(SCENE)!r}, '--nu', '0.2,0.3', '--out', 'a.csv'],\n"
+            f"             ['sweep', {str(cell)!r}, '--e', '0.8,0.9', '--out', 'b.csv']]:\n"
+            "    print('rc', main(argv), flush=True)\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(fake.parent), str(ROOT)]))
+    p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert p.stdout.split() == ["rc", "2"] * 4, (p.stdout, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 4 and all(ln.startswith("granmc: error: ") and 'pip install ".[dem]"' in ln
+                                   for ln in lines), lines
+    assert not (tmp_path / "a.csv").exists() and not (tmp_path / "b.csv").exists()
+
+
 def test_without_lammps_one_line_install_hint_exit_2(monkeypatch, capsys):
     import granmc.dem.shear.engine as eng
 

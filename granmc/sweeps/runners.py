@@ -366,7 +366,20 @@ def _dem_label(name: str) -> str:
     return "closed" if name.startswith("closed(") else name.replace("-", "_")
 
 
-class DemShearRunner(ProblemRunner):
+class _DemRunner(ProblemRunner):
+    """A runner of LAMMPS points: refuses the sweep before its file is made when
+    the ``dem`` extra is missing (no point could run)."""
+
+    def validate(self, sweep) -> None:
+        super().validate(sweep)
+        from ..dem._lammps import DemUnavailable, lammps_module
+        try:
+            lammps_module()
+        except DemUnavailable as exc:      # one line with the install command, exit 2
+            raise InputError(str(exc)) from None
+
+
+class DemShearRunner(_DemRunner):
     """One LAMMPS homogeneous-shear run per point (:func:`granmc.dem.run_dem_shear`),
     seeded by the point's seed.  Columns: the P components, T, S_over_N and the
     pressure with their ``_stderr`` (between-replica with ``replicas`` >= 2, Student t
@@ -422,7 +435,7 @@ DEM_COUETTE_COLUMNS = ("S", "N", "S_over_N", "S_wall", "N_wall", "S_over_N_wall"
                        "top_slip", "bottom_T", "top_T", "bottom_nu", "top_nu")
 
 
-class DemCouetteRunner(ProblemRunner):
+class DemCouetteRunner(_DemRunner):
     """One LAMMPS shear cell per point (:func:`granmc.dem.run_dem_couette`), seeded
     by the point's seed: S, N, S/N in the central region and from the wall forces,
     the wall slip, T and nu, each with its ``_stderr``."""

@@ -389,8 +389,9 @@ def run_lammps_couette(*, L: float, Lx: float, Ly: float, U: float, wall_diamete
     end, rows (block, side, x, y, h, v_x, v_y, v_z) in the wall's frame (side 0
     bottom, 1 top); centres below ``layer_height`` (default ``wall_layer``).
     """
-    from .._lammps import new_lammps, read_overlaps
-    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+    from .._lammps import lammps_module, new_lammps, read_overlaps
+    lmod = lammps_module()       # DemUnavailable (one line, exit 2) without the dem extra
+    LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR = lmod.LMP_STYLE_GLOBAL, lmod.LMP_TYPE_VECTOR
 
     L, Lx, Ly, U, z_central, wall_layer = (float(a) for a in (L, Lx, Ly, U, z_central, wall_layer))
     rng = np.random.default_rng(seed)
