@@ -358,7 +358,7 @@ def test_readme_example_output_is_real(capsys):
     # the text exactly, each printed float to one unit of its last digit, the
     # residual (rounding noise) as below 1e-10: conftest.same_printout
     assert rc == 0 and same_printout(out, shown) == []
-    assert "residual" in shown and "branches  1 steady states" in shown
+    assert "residual" in shown and "branches  1 steady state, 1 stable" in shown
 
 
 @pytest.mark.slow

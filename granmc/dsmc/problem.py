@@ -169,7 +169,7 @@ def text(res) -> str:
              ("coll rate", _pm(v["collision_rate"], s["collision_rate"]) + " per particle"),
              ("steady", f"cut at {max(res.steady['cut_collisions']):g} collisions per particle"),
              ("run", f"{res.run['collisions_per_particle']:.0f} collisions per particle, "
-                     f"{res.run['seconds']:.1f} s wall, {res.run['cpu_seconds']:.1f} s CPU, "
+                     f"{res.run['seconds']:.3g} s wall, {res.run['cpu_seconds']:.3g} s CPU, "
                      f"{res.run['collisions_per_second']:.3g} collisions per CPU second")]
     if res.se_dof is not None:
         rows.append(("replicas", f"{res.replicas}: SE = scatter / sqrt({res.replicas}), t with "

@@ -129,7 +129,7 @@ def check_closure(sc, fail, given) -> None:
         mc = sorted(k for k in given if k.startswith(_ACC + "."))
         if mc:
             names = ", ".join(COUETTE_SPEC.by_key()[k].dest for k in mc)
-            fail(_ACC, f"{names} apply only to closure "
+            fail(_ACC, f"{names} appl{'y' if len(mc) > 1 else 'ies'} only to closure "
                        f"{', '.join(CLOSURES.with_tag('estimator'))} (the Monte Carlo closure), "
                        f"not {sc['closure']!r}")
         sc.pop(_ACC, None)
@@ -307,13 +307,15 @@ def couette_text(res, d: dict) -> str:
                                f"shear_stress {w['shear_stress']:.6g}  energy_flux {w['energy_flux']:.6g}"))
     if getattr(res, "branches", None):
         nst = sum(b.stable for b in res.branches)
-        rows.append(("branches", f"{len(res.branches)} steady states, {nst} stable"))
+        nb = len(res.branches)
+        rows.append(("branches", f"{nb} steady state{'s' if nb != 1 else ''}, {nst} stable"))
         for b in res.branches:
             ev = b.leading_eigenvalue
             sym = f" {b.symmetry}" if b.symmetry and b.symmetry != "symmetric" else ""
             rows.append(("", f"[{b.index}] S/N {b.S_over_N:.10g}  nu {b.nu_min:.4g}..{b.nu_max:.4g}{sym}  "
                              f"{'stable' if b.stable else 'unstable'} (max Re {ev.real:.3g})  {b.found_by}"))
-    rows.append(("solved", f"in {res.iterations} Newton iterations ({res.path} path, "
+    its = f"{res.iterations} Newton iteration{'s' if res.iterations != 1 else ''}"
+    rows.append(("solved", f"in {its} ({res.path} path, "
                            f"residual {res.residual:.2e})"))
     return "\n".join(f"{a:<9} {b}" for a, b in rows)
 

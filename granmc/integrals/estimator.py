@@ -545,7 +545,8 @@ def _negative_fraction(negs: np.ndarray, records: list) -> float:
         records.append(issue(WarningRecord(
             "negative-weight",
             f"pair-distribution weight negative at {negfrac:.2%} of collisions: f2 is unphysical "
-            f"at these gradients (sigma |grad u| / T^(1/2) or sigma |grad T| / T not small)",
+            f"at these inputs (a first-order term of (38) is not small: sigma |grad u| / T^(1/2), "
+            f"alpha times it, or sigma |grad T| / T)",
             value=negfrac, limit=NEGATIVE_WEIGHT_WARN), NegativeWeightWarning))
     return negfrac
 
