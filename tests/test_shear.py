@@ -144,6 +144,16 @@ def test_no_positive_solution_near_pi_squared():
         solve_couette(CF, L=L, U=U, Q=1.05 * Qstar, N=N, points=201)
     assert ei.value.reason == "no_positive_solution"
     assert "positive-temperature" in str(ei.value)
+    # the flux continuation says where the branch ends: at Q*, 1/1.05 of the request
+    theta = float(str(ei.value).split("ends at ")[1].split(" times")[0])
+    assert abs(theta * 1.05 - 1.0) < 0.01, str(ei.value)
+
+
+def test_a_branch_that_ends_at_zero_flux_says_so():
+    with pytest.raises(ConvergenceError) as ei:
+        solve_couette(ClosedFormClosure(0.99, ALPHA), L=1000, U=1, Q=0.001, N=0.05)
+    assert ei.value.reason == "no_positive_solution"
+    assert "does not leave zero boundary flux" in str(ei.value) and " 0 x " not in str(ei.value)
 
 
 def test_edge_cases_U0_e1():

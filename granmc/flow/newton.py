@@ -246,9 +246,12 @@ def solve_flat(problem, policy: NewtonPolicy = DEFAULT_POLICY, describe_end=None
             if dtheta < policy.min_step:
                 T = np.exp(p.log_T(xc))
                 extra, details = describe_end(p, xc) if describe_end else ("", {})
+                where = ("does not leave zero boundary flux: no step toward the requested fluxes "
+                         "converges" if theta == 0.0 else
+                         f"ends at {theta:.4g} times the requested boundary fluxes")
                 raise ConvergenceError(
-                    "no positive-temperature solution: the T > 0 branch ends near "
-                    f"{theta:.4g} x the requested boundary fluxes (min T -> {T.min():.3g}{extra})",
+                    f"no positive-temperature solution: the T > 0 branch {where} "
+                    f"(min T -> {T.min():.3g}{extra})",
                     "no_positive_solution", theta=theta, **details) from None
             continue
         total_it += it
