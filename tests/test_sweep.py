@@ -392,6 +392,7 @@ def test_couette_mc_closure_has_stderr(tmp_path):
     (["--shear", "0.1", "--grad-u.xz", "0.1,0.2"], "either shear or grad_u.ij"),
     (["--L", "3"], "not a parameter of a state sweep"),
     (["--grad-u.xq", "1"], "not a parameter"),
+    (["--nuu", "0.1"], "(did you mean --nu? see granmc sweep --base state --help)"),
     (["--nu", "0.1"], "--out"),
     (["--nu"], "needs a value"),
     (["--base", "dem"], "no sweep runner"),

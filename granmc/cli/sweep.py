@@ -14,6 +14,7 @@ file.  Any scalar one takes a SPEC (``a:b:n``, ``log:a:b:n``, ``a,b,c``; see
 from __future__ import annotations
 
 import argparse
+import difflib
 import os
 import sys
 
@@ -118,8 +119,10 @@ def build_sweep(argv: list[str]):
     for flag, spec in pairs:
         p = by_flag.get(flag)
         if p is None:
+            near = difflib.get_close_matches(flag, list(by_flag), n=1, cutoff=0.6)
+            hint = f"did you mean {near[0]}? " if near else ""
             raise UsageError(f"{flag} is not a parameter of a {kind} sweep "
-                             f"(see granmc sweep --base {kind} --help)")
+                             f"({hint}see granmc sweep --base {kind} --help)")
         if not p.scalar:
             base[p.name] = spec
             continue
