@@ -317,6 +317,23 @@ def _capture_states(monkeypatch):
     return seen
 
 
+def test_a_missed_rtol_says_how_many_samples_would_reach_it():
+    """The not-converged record projects the samples rtol needs (SE ~ N^-1/2 for
+    plain MC); a run allowed that many (and some) reaches rtol near there."""
+    import re
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = estimate(state("shear"), rtol=2e-2, max_samples=1 << 16, seed=5, sampler="plain")
+    msg = next(w.message for w in r.warnings if w.code == "not-converged")
+    need = float(re.search(r"about (\S+) samples would reach it \(SE ~ N\^-0.5\)", msg).group(1))
+    assert need > 1 << 16
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r2 = estimate(state("shear"), rtol=2e-2, max_samples=int(3 * need), seed=5, sampler="plain")
+    assert r2.stop_reason == "rtol" and need / 2 < r2.samples < 2 * need, (need, r2.samples)
+
+
 @pytest.mark.slow
 def test_estimate_streams_distinct_across_batches_and_terms(monkeypatch):
     seen = _capture_states(monkeypatch)

@@ -482,9 +482,12 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     negfrac = _negative_fraction(sum(a.negs for a in accs) + side, records)
     converged = not (rtol is not None and stop == "max_samples")
     if not converged:
+        order = min(a.order for a in accs)      # the SE's N^-order law the adaptive run follows
+        need = (f"; about {n_total * (rel / rtol) ** (1.0 / order):.2g} samples would reach it "
+                f"(SE ~ N^-{order:g})" if math.isfinite(rel) and rel > rtol else "")
         records.append(issue(WarningRecord(
             "not-converged", f"rtol {rtol:g} not reached within max_samples {max_samples}: "
-            f"max relative SE {rel:.3g} after {n_total} samples", value=rel, limit=rtol),
+            f"max relative SE {rel:.3g} after {n_total} samples{need}", value=rel, limit=rtol),
             ConvergenceWarning))
     if samples is not None and sampler == "rqmc" and n_total != int(samples):
         records.append(issue(WarningRecord(
