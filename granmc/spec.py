@@ -23,8 +23,8 @@ Values
 ------
 An input's value is typed: ``float``, ``int`` (an integral float, ``201.0``
 or ``1e3``, is taken as that integer, as the Python functions take it),
-``count`` (an ``int`` whose sweep values are read as numbers, ``1e6``), ``bool``, ``str``, ``vector3`` (3 floats),
-``matrix3`` (3 rows of 3 floats, ``L[i][j] = du_i/dx_j``) or ``names`` (a
+``count`` (an ``int`` whose sweep values are read as numbers, ``1e6``),
+``bool``, ``str``, ``vector3`` (3 floats), ``matrix3`` (3 rows of 3 floats, ``L[i][j] = du_i/dx_j``) or ``names`` (a
 list of words).  :func:`coerce` takes a TOML/JSON/Python value or the text a
 user typed on the command line (``"0,0,0.1"``, ``"0,0,0.2;0,0,0;0,0,0"``,
 ``"P_xz,gamma"``, ``"1e6"``) and returns the typed value or calls ``fail``.

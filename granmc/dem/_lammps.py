@@ -14,6 +14,8 @@ import glob
 import os
 import sys
 
+from ..errors import InputError
+
 __all__ = ["INSTALL_HINT", "DemUnavailable", "lammps_module", "new_lammps", "available",
            "read_overlaps"]
 
@@ -21,8 +23,10 @@ INSTALL_HINT = ('the DEM engine needs the "dem" extra: pip install ".[dem]" from
                 '(installs lammps and mpich)')
 
 
-class DemUnavailable(ImportError):
-    """lammps (or its MPI runtime) is not installed."""
+class DemUnavailable(ImportError, InputError):
+    """lammps (or its MPI runtime) is not installed.  An ImportError, and an
+    :class:`~granmc.errors.InputError` too: every interface that reports bad
+    input in one line (the command line, exit 2) reports it so."""
 
 
 _MODULE = None

@@ -43,7 +43,7 @@ from .._numba import compile_seconds, get_threads, set_threads
 from .rng import chunk_states
 
 __all__ = ["CHUNK", "GROUP_CHUNKS", "THREAD_CHUNKS", "PROGRESS_DELAY", "Integral", "ChunkedMC",
-           "Progress", "Sampling", "chunk_counts", "combine", "max_rel", "stop_rule"]
+           "Progress", "Sampling", "chunk_counts", "combine", "max_rel", "projected_samples", "stop_rule"]
 
 CHUNK = 1 << 15
 # chunks per kernel call: ~0.1 s each on one thread for the slowest MC kernel
@@ -365,13 +365,20 @@ class Sampling:
             allocate_and_run(accs, step, True)
 
 
+def projected_samples(accs, n: int, rel: float, rtol: float) -> tuple[float, float]:
+    """``(samples, order)``: the total count at which the largest relative SE,
+    ``rel`` after ``n`` samples, falls to ``rtol`` by the SE's N^-order law
+    (the slowest-converging integral of ``accs`` sets the order)."""
+    order = min(a.order for a in accs)
+    return n * (rel / rtol) ** (1.0 / order), order
+
+
 def _next_step(accs, n, rel, rtol, elapsed, budget) -> int:
     """Samples of the next adaptive batch: what the SE's N^-order law predicts
     for ``rtol`` (5% over, at least n/4 and a chunk, at most ``max_growth``-fold),
     or what the measured rate fills of the ``budget`` (at most 4-fold)."""
     if rtol is not None:
-        order = min(a.order for a in accs)
-        want = n * (rel / rtol) ** (1.0 / order) * 1.05 if math.isfinite(rel) else 4 * n
+        want = projected_samples(accs, n, rel, rtol)[0] * 1.05 if math.isfinite(rel) else 4 * n
         return int(min(max(want - n, n // 4, CHUNK), (min(a.max_growth for a in accs) - 1) * n))
     rate = n / max(elapsed, 1e-9)
     return int(min(max((budget - elapsed) * rate, CHUNK), 4 * n))

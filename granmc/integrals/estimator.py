@@ -482,9 +482,10 @@ def estimate(state: FlowState, *, samples: int | None = None, rtol: float | None
     negfrac = _negative_fraction(sum(a.negs for a in accs) + side, records)
     converged = not (rtol is not None and stop == "max_samples")
     if not converged:
-        order = min(a.order for a in accs)      # the SE's N^-order law the adaptive run follows
-        need = (f"; about {n_total * (rel / rtol) ** (1.0 / order):.2g} samples would reach it "
-                f"(SE ~ N^-{order:g})" if math.isfinite(rel) and rel > rtol else "")
+        need = ""
+        if math.isfinite(rel) and rel > rtol:      # the law the adaptive run steps by
+            n_need, order = engine.projected_samples(accs, n_total, rel, rtol)
+            need = f"; about {n_need:.2g} samples would reach it (SE ~ N^-{order:g})"
         records.append(issue(WarningRecord(
             "not-converged", f"rtol {rtol:g} not reached within max_samples {max_samples}: "
             f"max relative SE {rel:.3g} after {n_total} samples{need}", value=rel, limit=rtol),

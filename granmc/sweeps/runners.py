@@ -372,11 +372,8 @@ class _DemRunner(ProblemRunner):
 
     def validate(self, sweep) -> None:
         super().validate(sweep)
-        from ..dem._lammps import DemUnavailable, lammps_module
-        try:
-            lammps_module()
-        except DemUnavailable as exc:      # one line with the install command, exit 2
-            raise InputError(str(exc)) from None
+        from ..dem._lammps import lammps_module
+        lammps_module()         # DemUnavailable (an InputError) without the extra
 
 
 class DemShearRunner(_DemRunner):

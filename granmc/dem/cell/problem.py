@@ -81,10 +81,9 @@ class DemCouetteProblem(Problem):
 
     def run(self, *, seed: int | None = None, progress=None):
         import warnings as _warnings
-        from .._lammps import DemUnavailable
         from .predict import predict_cell
         from .run import run_dem_couette
-        from ...errors import GranmcWarning, InputError
+        from ...errors import GranmcWarning
         from ...results import Run
         from ...problem import progress_callback
         from ...progress import progress_bar
@@ -92,10 +91,7 @@ class DemCouetteProblem(Problem):
         progress = progress_callback(progress, False, lambda: progress_bar("dem-couette"))
         with _warnings.catch_warnings():
             _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
-            try:
-                res = run_dem_couette(case, progress)
-            except DemUnavailable as exc:     # one line with the install command, exit 2
-                raise InputError(str(exc)) from None
+            res = run_dem_couette(case, progress)     # DemUnavailable: an InputError
         d = res.to_dict()
         d["predictions"] = predictions = predict_cell(case, res)
         method = {"engine": "LAMMPS (granular, walls of fixed spheres moved at +-U, mass 1e12)",

@@ -80,11 +80,10 @@ class DemShearProblem(Problem):
 def _run_dem_shear(problem, seed, progress):
     """Run the DEM case (and, on request, the hard-sphere check)."""
     import warnings as _warnings
-    from ...errors import GranmcWarning, InputError
+    from ...errors import GranmcWarning
     from ...errors import merge_warnings
     from ...problem import progress_callback
     from ...results import Run
-    from .._lammps import DemUnavailable
     from ...progress import progress_bar
     from .check import hard_sphere_check
     from .run import run_dem_shear
@@ -94,14 +93,11 @@ def _run_dem_shear(problem, seed, progress):
     check = None
     with _warnings.catch_warnings():
         _warnings.simplefilter("ignore", GranmcWarning)   # they are in the result's warnings
-        try:
-            if sc["hard_sphere_check"]:
-                check = hard_sphere_check(case, progress=progress)
-                res = check["base"]
-            else:
-                res = run_dem_shear(case, progress)
-        except DemUnavailable as exc:     # one line with the install command, exit 2
-            raise InputError(str(exc)) from None
+        if sc["hard_sphere_check"]:       # DemUnavailable, without the extra: an InputError
+            check = hard_sphere_check(case, progress=progress)
+            res = check["base"]
+        else:
+            res = run_dem_shear(case, progress)
     d = res.to_dict()
     rheology = _rheology(sc, case, res)
     if rheology is not None:
